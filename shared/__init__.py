@@ -1,0 +1,1 @@
+"""The wire protocol both sides speak: messages, codec, signing, bundles, clock, keys."""
