@@ -1,0 +1,132 @@
+"""Link profiles: every shipped profile loads with the figures the issue asks for, and a broken
+profile is refused with an error naming the file and the field."""
+
+from pathlib import Path
+
+import pytest
+import zenoh
+
+from shared.link_profile import LINKS_DIR, ProfileError, load_profile, profile_names
+
+ROOT = Path(__file__).resolve().parents[2]
+SHIPPED = ["local", "iss", "lunar", "lunar-lossy", "mars-near", "mars-far", "disrupted"]
+
+
+def test_every_shipped_profile_loads():
+    assert set(SHIPPED) <= set(profile_names())
+    for name in profile_names():
+        profile = load_profile(name)
+        assert profile.name == name
+        assert profile.description
+
+
+@pytest.mark.parametrize(
+    "name, one_way, loss",
+    [
+        ("local", 0.0, 0.0),
+        ("iss", 0.3, 0.0),
+        ("lunar", 1.28, 0.01),
+        ("lunar-lossy", 1.28, 0.30),
+        ("mars-near", 180.0, 0.0),
+        ("mars-far", 1338.0, 0.0),
+        ("disrupted", 1.28, 0.30),
+    ],
+)
+def test_shipped_figures(name, one_way, loss):
+    profile = load_profile(name)
+    for d in (profile.up, profile.down):
+        assert d.delay_s == pytest.approx(one_way)
+        assert d.nominal_loss == pytest.approx(loss)
+    assert profile.rtt_s == pytest.approx(2 * one_way, abs=1e-9)
+
+
+def test_disrupted_is_bursty_with_two_minute_long_outages():
+    profile = load_profile("disrupted")
+    assert profile.up.loss.model == "gilbert_elliott"
+    assert [o.duration_s for o in profile.up.outages] == [60.0, 60.0]
+    assert profile.down.outages == profile.up.outages
+
+
+def test_a_64_kb_downlink_fits_every_capped_profile():
+    for name in profile_names():
+        down = load_profile(name).down
+        if down.bandwidth_bps:
+            assert down.queue_bytes >= 4 * 65536
+            assert 65536 * 8 / down.bandwidth_bps < 5.0
+
+
+def test_load_by_path_and_defaults_merge(tmp_path):
+    path = tmp_path / "mine.yaml"
+    path.write_text(
+        "defaults: {delay_s: 2.0, loss: 0.1}\n"
+        "down: {delay_s: 3.0, loss: {model: independent, p: 0.2}}\n"
+    )
+    profile = load_profile(path)
+    assert profile.name == "mine"
+    assert (profile.up.delay_s, profile.up.nominal_loss) == (2.0, 0.1)
+    assert (profile.down.delay_s, profile.down.nominal_loss) == (3.0, 0.2)
+    assert profile.rtt_s == 5.0
+    assert load_profile(str(path)).up == profile.up
+
+
+def test_gilbert_elliott_nominal_loss_from_stationary_distribution(tmp_path):
+    path = tmp_path / "ge.yaml"
+    path.write_text(
+        "defaults:\n  loss: {model: gilbert_elliott, p_good_to_bad: 0.1, p_bad_to_good: 0.3,"
+        " loss_in_good: 0.02, loss_in_bad: 0.8}\n"
+    )
+    # stationary bad share 0.1 / 0.4 = 0.25 -> 0.75 * 0.02 + 0.25 * 0.8
+    assert load_profile(path).up.nominal_loss == pytest.approx(0.215)
+
+
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("defaults: {delay_s: -1}", "defaults.delay_s"),
+        ("up: {delay_s: fast}", "up.delay_s"),
+        ("defaults: {loss: 1.5}", "defaults.loss"),
+        ("down: {loss: {model: independent, p: -0.1}}", "down.loss.p"),
+        ("up: {loss: {model: burst}}", "up.loss.model"),
+        ("up: {loss: {model: gilbert_elliott, p_good_to_bad: 0.1}}", "up.loss.p_bad_to_good"),
+        ("defaults: {jitter: {distribution: cauchy, scale: 1}}", "defaults.jitter.distribution"),
+        ("defaults: {jitter: {distribution: normal}}", "defaults.jitter.scale"),
+        ("defaults: {duplicate_p: 2}", "defaults.duplicate_p"),
+        ("down: {reorder_p: .nan}", "down.reorder_p"),
+        ("up: {bandwidth_bps: 0}", "up.bandwidth_bps"),
+        ("up: {queue_bytes: 1.5}", "up.queue_bytes"),
+        ("defaults: {outages: [{start_s: 10}]}", "defaults.outages[0].duration_s"),
+        ("defaults: {outages: [{start_s: 10, duration_s: 0}]}", "defaults.outages[0].duration_s"),
+        ("defaults: {outages: {start_s: 1}}", "defaults.outages"),
+        ("defaults: {delai_s: 1}", "defaults.delai_s"),
+        ("sideways: {}", "sideways"),
+        ("up: [1, 2]", "up"),
+    ],
+)
+def test_broken_profile_names_file_and_field(tmp_path, text, field):
+    path = tmp_path / "broken.yaml"
+    path.write_text(text + "\n")
+    with pytest.raises(ProfileError) as err:
+        load_profile(path)
+    assert err.value.where == field
+    assert str(path) in str(err.value) and field in str(err.value)
+
+
+def test_unknown_name_and_bad_yaml(tmp_path):
+    with pytest.raises(ProfileError, match="no profile named 'venus'"):
+        load_profile("venus")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("defaults: {delay_s: [1,\n")
+    with pytest.raises(ProfileError, match="not valid YAML"):
+        load_profile(bad)
+    with pytest.raises(ProfileError, match="cannot read"):
+        load_profile(tmp_path / "missing.yaml")
+
+
+def test_zenoh_configs_load_with_explicit_endpoints_and_no_scouting():
+    for name, port in (("ground", 7447), ("flight", 7448)):
+        config = zenoh.Config.from_file(str(ROOT / "ops" / "zenoh" / f"{name}.json5"))
+        assert config.get_json("mode") == '"peer"'
+        assert config.get_json("listen/endpoints") == f'["tcp/127.0.0.1:{port}"]'
+        assert config.get_json("scouting/multicast/enabled") == "false"
+        assert config.get_json("scouting/gossip/enabled") == "false"
+    assert LINKS_DIR == ROOT / "ops" / "links"
