@@ -15,7 +15,7 @@ What happens to a message, in this order:
 4. It arrives ``delay_s + jitter`` (clamped at >= 0) after its last bit left. The link stays
    FIFO: a message never overtakes an earlier one through jitter alone...
 5. ...unless it is picked for reordering (``reorder_p``): it is held back ``reorder_delay_s``
-   and later messages may overtake it.
+   after its FIFO place, so later messages overtake it (never earlier ones).
 6. With ``duplicate_p`` a second copy arrives right after it.
 
 Every random decision has its own stream seeded from ``rng_seed``, so the same seed and the
@@ -130,11 +130,11 @@ class Channel:
                 return self._drop("loss", size)
             delay = self.profile.delay_s + sample_jitter(self.profile.jitter, self._rng["jitter"])
             arrival = tx_end + max(0.0, delay)
+            due = max(arrival, self._fifo_due)
             if self._rng["reorder"].random() < self.profile.reorder_p:
-                due = arrival + self.profile.reorder_delay_s
+                due += self.profile.reorder_delay_s  # held back: later messages overtake it
                 c.reordered += 1
             else:
-                due = max(arrival, self._fifo_due)
                 self._fifo_due = due
             self._schedule(due, payload)
             if self._rng["duplicate"].random() < self.profile.duplicate_p:
