@@ -1,0 +1,34 @@
+# The seed paper's experiment (section V): "Remove the CTB from the rack" with one operator
+# command, repeated 20 times. Paper: 85 % succeeded with no help, 10 % asked for help (the
+# restraint was localized slightly low; the operator nudged the template and resumed), 5 % failed
+# on a software e-stop fault. Here the help case is a restraint marker placed 1-3 cm low and the
+# failure an injected e-stop, each drawn per trial from the trial seed with the paper's shares.
+# Base seed 1085 is one where the draw over seeds 1085..1104 gives exactly the paper's counts
+# (2 trials with the marker low, 1 with the e-stop, none with both); other seeds vary binomially.
+name: remove-ctb-paper
+description: The paper's 20 trials over the lunar link, with its help and e-stop cases.
+mission: remove-ctb
+mode: supervisory
+link: lunar
+trials: 20
+seed: 1085
+time_limit_s: 300            # the paper: "This entire process lasts fewer than 5 minutes."
+operator:
+  response_time_s: {distribution: lognormal, median: 20, sigma: 0.4}   # "less than one minute"
+  correction_error_mm: 3.0
+  max_interactions: 3
+faults:
+  - name: marker_displaced   # "the localization of the restraint was slightly lower"
+    probability: 0.10
+    params:
+      object: restraint
+      offset_m: [0, 0, {uniform: [-0.03, -0.01]}]
+  - name: estop_fault        # "a fault causing a software e-stop ... a failed attempt"
+    probability: 0.05
+    params:
+      at_s: {uniform: [30, 150]}
+reference:
+  source: seed paper, section V (20 trials)
+  success: 0.85
+  success_with_help: 0.10
+  failed: 0.05

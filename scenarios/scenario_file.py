@@ -1,0 +1,511 @@
+"""Scenario files: which mission, link(s), faults and operator model a sweep runs, from YAML.
+
+A scenario file describes a set of trials the way the paper's experiment does (20 runs of one
+command over one link, some with a displaced marker, some with an e-stop fault), so a sweep can
+reproduce it or vary it. Layout (``scenarios/remove-ctb-paper.yaml`` is a worked example)::
+
+    name: remove-ctb-paper            # optional, default: the file's stem
+    description: free text
+    mission: remove-ctb               # ping | remove-ctb
+    mode: supervisory                 # or a list: [supervisory, teleop]
+    link: lunar                       # or links: [lunar, iss]; a name in ops/links or a path
+    trials: 20
+    seed: 1000                        # trial i uses seed + i, the same in every condition
+    time_limit_s: 300                 # mission time limit (simulated seconds)
+    trial_timeout_s: 1200             # optional wall-clock limit per trial subprocess
+    operator:
+      response_time_s: {distribution: lognormal, median: 20, sigma: 0.4}
+      correction_error_mm: 3.0        # std of the operator's template correction, per axis
+      max_interactions: 3
+    faults:
+      - name: marker_displaced
+        probability: 0.1              # share of trials that get it (drawn from the trial seed)
+        params: {object: restraint, offset_m: [0, 0, {uniform: [-0.03, -0.01]}]}
+    reference:                        # optional: figures to compare with (e.g. the paper's)
+      source: Seed paper, section V
+      success: 0.85
+      success_with_help: 0.10
+      failed: 0.05
+
+A numeric fault parameter is a number or ``{uniform: [low, high]}``, drawn per trial. Any fault
+in a file is checked against :data:`FAULTS` (names, parameter types and ranges); a bad file
+raises :class:`ScenarioError` naming the file and the field. ``format_fault_arg`` and
+``parse_fault_arg`` are the one encoding of a fault on the ``scenarios run --fault`` command line
+(``name:key=value,key=[x,y,z]``).
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from shared.link_profile import LINKS_DIR, ProfileError, load_profile
+
+__all__ = [
+    "FAULTS",
+    "MISSIONS",
+    "MODES",
+    "ScenarioError",
+    "Uniform",
+    "FaultSpec",
+    "ResponseTime",
+    "OperatorModel",
+    "Scenario",
+    "load_scenario",
+    "parse_scenario",
+    "trial_faults",
+    "format_fault_arg",
+    "parse_fault_arg",
+    "operator_to_dict",
+]
+
+MISSIONS = ("ping", "remove-ctb")
+MODES = ("supervisory", "teleop")
+RESPONSE_DISTRIBUTIONS = {
+    "fixed": ("value",),
+    "uniform": ("low", "high"),
+    "normal": ("mean", "std"),
+    "lognormal": ("median", "sigma"),
+}
+
+
+@dataclass(frozen=True)
+class Param:
+    """One fault parameter's type and allowed range (``kind``: float, int, str or vec3)."""
+
+    kind: str
+    low: float = -math.inf
+    high: float = math.inf
+    open_low: bool = False
+
+
+# The faults the world offers, with their parameters. Ranges are what is physically sensible for
+# the rack scene, so a typo (cm written as m, a share of 30 instead of 0.3) is refused early.
+FAULTS: dict[str, dict[str, Param]] = {
+    "marker_displaced": {"object": Param("str"), "offset_m": Param("vec3", -0.5, 0.5)},
+    "marker_noise": {"std_m": Param("float", 0.0, 0.1), "std_deg": Param("float", 0.0, 30.0)},
+    "errant_detections": {"share": Param("float", 0.0, 1.0)},
+    "stiff_buckle": {"force_n": Param("float", 0.0, 500.0, open_low=True)},
+    "bag_friction": {"mu": Param("float", 0.0, 5.0)},
+    "plan_failures": {"count": Param("int", 0, 1000)},
+    "exec_failures": {"count": Param("int", 0, 1000)},
+    "estop_fault": {"at_s": Param("float", 0.0, 1e6)},
+    "camera_dropout": {
+        "start_s": Param("float", 0.0, 1e6),
+        "duration_s": Param("float", 0.0, 1e6, open_low=True),
+    },
+    "link_outage": {
+        "start_s": Param("float", 0.0, 1e6),
+        "duration_s": Param("float", 0.0, 1e6, open_low=True),
+    },
+}
+
+_TOP_KEYS = {
+    "name", "description", "mission", "mode", "link", "links", "trials", "seed", "time_limit_s",
+    "trial_timeout_s", "operator", "faults", "reference",
+}
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; the message names the file and the field."""
+
+    def __init__(self, source: str, where: str, problem: str) -> None:
+        super().__init__(f"{source}: {where}: {problem}")
+        self.source = source
+        self.where = where
+        self.problem = problem
+
+
+@dataclass(frozen=True)
+class Uniform:
+    """A parameter drawn per trial, uniformly in [low, high] (integers inclusive)."""
+
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
+class FaultSpec:
+    """A fault that a share (``probability``) of the trials get, with its parameters."""
+
+    name: str
+    probability: float
+    params: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class ResponseTime:
+    """The scripted operator's response time distribution, seconds (never below zero)."""
+
+    distribution: str
+    params: dict[str, float]
+
+
+@dataclass(frozen=True)
+class OperatorModel:
+    """How the scripted operator answers help requests."""
+
+    response_time_s: ResponseTime = field(
+        default_factory=lambda: ResponseTime("lognormal", {"median": 20.0, "sigma": 0.4})
+    )
+    correction_error_mm: float = 3.0
+    max_interactions: int = 3
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario file."""
+
+    source: str
+    name: str
+    description: str
+    mission: str
+    modes: tuple[str, ...]
+    links: tuple[str, ...]  # as written: names or paths (paths resolved against the file)
+    link_paths: tuple[Path, ...]
+    trials: int
+    seed: int
+    time_limit_s: float
+    trial_timeout_s: float
+    operator: OperatorModel
+    faults: tuple[FaultSpec, ...]
+    reference: dict[str, Any] | None = None
+
+    @property
+    def seeds(self) -> list[int]:
+        return [self.seed + i for i in range(self.trials)]
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file."""
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ScenarioError(source, "file", f"cannot read: {exc.strerror or exc}") from exc
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(source, "file", f"not valid YAML: {exc}") from exc
+    return parse_scenario(data, source=source, default_name=path.stem, base_dir=path.parent)
+
+
+def parse_scenario(
+    data: Any, *, source: str = "<memory>", default_name: str = "scenario", base_dir: Path | None = None
+) -> Scenario:
+    """Validate a scenario's parsed YAML; raises :class:`ScenarioError` on the first fault."""
+    err = _Errors(source)
+    err.mapping(data, "(top level)")
+    err.unknown(data, _TOP_KEYS, "")
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\ "):
+        err.fail("name", f"must be a non-empty word without slashes or spaces, got {name!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        err.fail("description", "must be text")
+    mission = err.required(data, "mission", "")
+    if mission not in MISSIONS:
+        err.fail("mission", f"must be one of {', '.join(MISSIONS)}, got {mission!r}")
+    modes = _str_list(data.get("mode", "supervisory"), "mode", err)
+    for i, mode in enumerate(modes):
+        if mode not in MODES:
+            err.fail(f"mode[{i}]" if isinstance(data.get("mode"), list) else "mode",
+                     f"must be one of {', '.join(MODES)}, got {mode!r}")
+    if "link" in data and "links" in data:
+        err.fail("links", "give either link or links, not both")
+    key = "links" if "links" in data else "link"
+    links = _str_list(data.get(key, "lunar"), key, err)
+    link_paths = tuple(_link_path(ref, i, key, base_dir, err) for i, ref in enumerate(links))
+    trials = err.integer(data.get("trials", 1), "trials", low=1, high=100_000)
+    seed = err.integer(data.get("seed", 0), "seed", low=0, high=2**31 - 1)
+    time_limit = err.number(data.get("time_limit_s", 300.0), "time_limit_s", low=0.0, open_low=True)
+    timeout_default = max(120.0, 3.0 * time_limit + 60.0)
+    trial_timeout = err.number(
+        data.get("trial_timeout_s", timeout_default), "trial_timeout_s", low=0.0, open_low=True
+    )
+    operator = _operator(data.get("operator", {}), err)
+    faults_raw = data.get("faults", []) or []
+    if not isinstance(faults_raw, list):
+        err.fail("faults", "must be a list of {name, probability, params}")
+    faults = tuple(_fault(item, f"faults[{i}]", err) for i, item in enumerate(faults_raw))
+    reference = _reference(data.get("reference"), err)
+    return Scenario(
+        source=source, name=name, description=description.strip(), mission=mission,
+        modes=tuple(modes), links=tuple(links), link_paths=link_paths, trials=trials, seed=seed,
+        time_limit_s=time_limit, trial_timeout_s=trial_timeout, operator=operator, faults=faults,
+        reference=reference,
+    )
+
+
+def trial_faults(scenario: Scenario, seed: int) -> list[tuple[str, dict[str, Any]]]:
+    """The faults one trial gets, with drawn parameter values; deterministic in the seed.
+
+    Each fault has its own random stream (seed, fault name, occurrence), so adding a fault to
+    a file does not change which trials get the others."""
+    chosen = []
+    seen: dict[str, int] = {}
+    for spec in scenario.faults:
+        occurrence = seen.get(spec.name, 0)
+        seen[spec.name] = occurrence + 1
+        rng = np.random.default_rng([seed, zlib.crc32(spec.name.encode()), occurrence])
+        if rng.random() >= spec.probability:
+            continue
+        params = {
+            key: _draw(value, FAULTS[spec.name][key].kind, rng) for key, value in spec.params.items()
+        }
+        chosen.append((spec.name, params))
+    return chosen
+
+
+def format_fault_arg(name: str, params: dict[str, Any]) -> str:
+    """One fault as ``scenarios run --fault`` takes it: ``name:key=value,key=[x,y,z]``."""
+    parts = []
+    for key, value in params.items():
+        if isinstance(value, (list, tuple)):
+            text = "[" + ",".join(_fmt_number(v) for v in value) + "]"
+        elif isinstance(value, str):
+            text = value
+        else:
+            text = _fmt_number(value)
+        parts.append(f"{key}={text}")
+    return f"{name}:{','.join(parts)}" if parts else name
+
+
+def parse_fault_arg(text: str) -> tuple[str, dict[str, Any]]:
+    """Parse and validate a ``--fault`` argument (the inverse of :func:`format_fault_arg`)."""
+    source = f"--fault {text!r}"
+    name, _, rest = text.partition(":")
+    params: dict[str, Any] = {}
+    for item in _split_top(rest) if rest else []:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            raise ScenarioError(source, item or "(empty)", "expected key=value")
+        params[key] = _parse_value(value, source, key)
+    checked = _fault({"name": name, "probability": 1.0, "params": params}, "fault", _Errors(source))
+    return checked.name, checked.params
+
+
+def operator_to_dict(model: OperatorModel) -> dict[str, Any]:
+    """The operator model as the YAML that ``scenarios run --operator PATH`` reads."""
+    return {
+        "response_time_s": {"distribution": model.response_time_s.distribution,
+                            **model.response_time_s.params},
+        "correction_error_mm": model.correction_error_mm,
+        "max_interactions": model.max_interactions,
+    }
+
+
+# --- validation helpers -------------------------------------------------------------------
+
+
+class _Errors:
+    """Raises ScenarioError for one source; typed field checks."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, where: str, problem: str) -> None:
+        raise ScenarioError(self.source, where, problem)
+
+    def mapping(self, value: Any, where: str) -> None:
+        if not isinstance(value, dict):
+            self.fail(where, f"must be a mapping, got {type(value).__name__}")
+
+    def unknown(self, value: dict, allowed: set[str], prefix: str) -> None:
+        for key in value:
+            if key not in allowed:
+                self.fail(f"{prefix}{key}", f"unknown field (allowed: {', '.join(sorted(allowed))})")
+
+    def required(self, value: dict, key: str, prefix: str) -> Any:
+        if key not in value:
+            self.fail(f"{prefix}{key}", "required")
+        return value[key]
+
+    def number(self, value: Any, where: str, *, low: float = -math.inf, high: float = math.inf,
+               open_low: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            self.fail(where, f"must be a finite number, got {value!r}")
+        if value < low or value > high or (open_low and value == low):
+            lo = f"> {low:g}" if open_low else f">= {low:g}"
+            rng = lo if high == math.inf else f"{lo} and <= {high:g}"
+            self.fail(where, f"must be {rng}, got {value!r}")
+        return float(value)
+
+    def integer(self, value: Any, where: str, *, low: int, high: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(where, f"must be an integer, got {value!r}")
+        if not low <= value <= high:
+            self.fail(where, f"must be in [{low}, {high}], got {value!r}")
+        return int(value)
+
+
+def _str_list(value: Any, where: str, err: _Errors) -> list[str]:
+    items = value if isinstance(value, list) else [value]
+    if not items:
+        err.fail(where, "must not be empty")
+    for i, item in enumerate(items):
+        if not isinstance(item, str) or not item:
+            err.fail(f"{where}[{i}]" if isinstance(value, list) else where,
+                     f"must be a non-empty string, got {item!r}")
+    return list(items)
+
+
+def _link_path(ref: str, index: int, key: str, base_dir: Path | None, err: _Errors) -> Path:
+    """Resolve a profile reference (name in ops/links, or a path relative to the file)."""
+    where = f"{key}[{index}]" if key == "links" else key
+    is_path = "/" in ref or ref.endswith((".yaml", ".yml"))
+    if is_path:
+        path = Path(ref)
+        if not path.is_absolute() and base_dir is not None:
+            path = base_dir / path
+    else:
+        path = LINKS_DIR / f"{ref}.yaml"
+    try:
+        load_profile(path)
+    except ProfileError as exc:
+        known = ", ".join(sorted(p.stem for p in LINKS_DIR.glob("*.yaml")))
+        hint = f" (known profiles: {known})" if not is_path else ""
+        err.fail(where, f"link profile {ref!r} is not usable: {exc}{hint}")
+    return path.resolve()
+
+
+def _operator(raw: Any, err: _Errors) -> OperatorModel:
+    raw = raw or {}
+    err.mapping(raw, "operator")
+    err.unknown(raw, {"response_time_s", "correction_error_mm", "max_interactions"}, "operator.")
+    default = OperatorModel()
+    response = default.response_time_s
+    if "response_time_s" in raw:
+        rt = raw["response_time_s"]
+        where = "operator.response_time_s"
+        if not isinstance(rt, dict):  # a bare number: a fixed response time
+            rt = {"distribution": "fixed", "value": rt}
+        dist = rt.get("distribution")
+        if dist not in RESPONSE_DISTRIBUTIONS:
+            err.fail(f"{where}.distribution",
+                     f"must be one of {', '.join(RESPONSE_DISTRIBUTIONS)}, got {dist!r}")
+        keys = RESPONSE_DISTRIBUTIONS[dist]
+        err.unknown(rt, {"distribution", *keys}, f"{where}.")
+        params = {}
+        for key in keys:
+            params[key] = err.number(err.required(rt, key, f"{where}."), f"{where}.{key}",
+                                     low=0.0, high=3600.0, open_low=key == "median")
+        if dist == "uniform" and params["low"] > params["high"]:
+            err.fail(f"{where}.high", f"must be >= low ({params['low']:g})")
+        response = ResponseTime(dist, params)
+    error_mm = err.number(raw.get("correction_error_mm", default.correction_error_mm),
+                          "operator.correction_error_mm", low=0.0, high=100.0)
+    max_i = err.integer(raw.get("max_interactions", default.max_interactions),
+                        "operator.max_interactions", low=0, high=1000)
+    return OperatorModel(response, error_mm, max_i)
+
+
+def _fault(item: Any, where: str, err: _Errors) -> FaultSpec:
+    err.mapping(item, where)
+    err.unknown(item, {"name", "probability", "params"}, f"{where}.")
+    name = err.required(item, "name", f"{where}.")
+    if name not in FAULTS:
+        err.fail(f"{where}.name", f"unknown fault {name!r}; known: {', '.join(FAULTS)}")
+    probability = err.number(item.get("probability", 1.0), f"{where}.probability", low=0.0, high=1.0)
+    params_raw = item.get("params", {}) or {}
+    err.mapping(params_raw, f"{where}.params")
+    table = FAULTS[name]
+    err.unknown(params_raw, set(table), f"{where}.params.")
+    params = {}
+    for key, spec in table.items():
+        here = f"{where}.params.{key}"
+        if key not in params_raw:
+            err.fail(here, f"required by {name} ({spec.kind})")
+        params[key] = _param(params_raw[key], spec, here, err)
+    return FaultSpec(name, probability, params)
+
+
+def _param(value: Any, spec: Param, where: str, err: _Errors) -> Any:
+    if spec.kind == "str":
+        if not isinstance(value, str) or not value:
+            err.fail(where, f"must be a non-empty string, got {value!r}")
+        return value
+    if spec.kind == "vec3":
+        if not isinstance(value, (list, tuple)) or len(value) != 3:
+            err.fail(where, f"must be a list of 3 numbers [x, y, z], got {value!r}")
+        scalar = Param("float", spec.low, spec.high)
+        return [_param(v, scalar, f"{where}[{i}]", err) for i, v in enumerate(value)]
+    if isinstance(value, dict):
+        err.unknown(value, {"uniform"}, f"{where}.")
+        bounds = err.required(value, "uniform", f"{where}.")
+        if not isinstance(bounds, list) or len(bounds) != 2:
+            err.fail(f"{where}.uniform", f"must be [low, high], got {bounds!r}")
+        low, high = (_scalar(b, spec, f"{where}.uniform[{i}]", err) for i, b in enumerate(bounds))
+        if low > high:
+            err.fail(f"{where}.uniform", f"low must be <= high, got {bounds!r}")
+        return Uniform(low, high)
+    return _scalar(value, spec, where, err)
+
+
+def _scalar(value: Any, spec: Param, where: str, err: _Errors) -> float | int:
+    if spec.kind == "int":
+        return err.integer(value, where, low=int(spec.low), high=int(spec.high))
+    return err.number(value, where, low=spec.low, high=spec.high, open_low=spec.open_low)
+
+
+def _reference(raw: Any, err: _Errors) -> dict[str, Any] | None:
+    if raw is None:
+        return None
+    err.mapping(raw, "reference")
+    keys = ("success", "success_with_help", "failed")
+    err.unknown(raw, {"source", *keys}, "reference.")
+    ref: dict[str, Any] = {"source": str(raw.get("source", ""))}
+    for key in keys:
+        ref[key] = err.number(err.required(raw, key, "reference."), f"reference.{key}", low=0.0, high=1.0)
+    if abs(sum(ref[k] for k in keys) - 1.0) > 1e-6:
+        err.fail("reference", "the three shares must add up to 1")
+    return ref
+
+
+def _draw(value: Any, kind: str, rng: np.random.Generator) -> Any:
+    if isinstance(value, list):
+        return [_draw(v, "float", rng) for v in value]
+    if isinstance(value, Uniform):
+        if kind == "int":
+            return int(rng.integers(int(value.low), int(value.high), endpoint=True))
+        return round(float(rng.uniform(value.low, value.high)), 6)
+    return value
+
+
+def _fmt_number(value: float | int) -> str:
+    return str(value) if isinstance(value, int) else f"{value:.6g}"
+
+
+def _split_top(text: str) -> list[str]:
+    """Split on commas that are not inside brackets."""
+    parts, depth, current = [], 0, ""
+    for ch in text:
+        depth += ch == "["
+        depth -= ch == "]"
+        if ch == "," and depth == 0:
+            parts.append(current)
+            current = ""
+        else:
+            current += ch
+    parts.append(current)
+    return parts
+
+
+def _parse_value(text: str, source: str, key: str) -> Any:
+    if text.startswith("[") and text.endswith("]"):
+        return [_parse_value(v.strip(), source, key) for v in text[1:-1].split(",")]
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
