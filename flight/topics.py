@@ -21,7 +21,7 @@ __all__ = ["TopicBus", "Subscription"]
 
 _log = logging.getLogger(__name__)
 
-Callback = Callable[[str, Any], None]
+Callback = Callable[[Any], None]
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,7 @@ def _matches(pattern: str, topic: str) -> bool:
 
 
 class TopicBus:
-    """Synchronous topic bus. Callbacks receive ``(topic, message)``.
+    """Synchronous topic bus. Callbacks receive the message only (messages say what they are).
 
     A subscriber that raises does not stop delivery to the others: its exception is logged
     and counted in :attr:`errors`, so one broken piece cannot silence the chain.
@@ -83,7 +83,7 @@ class TopicBus:
             targets = [s for s in self._subs if _matches(s.pattern, topic)]
         for sub in targets:
             try:
-                sub.callback(topic, message)
+                sub.callback(message)
             except Exception:  # noqa: BLE001 - one bad subscriber must not stop the others
                 self.errors += 1
                 _log.exception("subscriber of %r (pattern %r) failed", topic, sub.pattern)
