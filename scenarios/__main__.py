@@ -32,6 +32,12 @@ def bench(
         typer.echo(json.dumps(figures))
 
 
+# `scenarios sweep FILE ...`: the latency sweep engine lives in scenarios/sweep.py.
+from scenarios.sweep import cli as _sweep_cli  # noqa: E402
+
+app.command(name="sweep")(_sweep_cli)
+
+
 def main() -> None:
     app()
 

@@ -1,0 +1,436 @@
+"""The sweep engine: every condition x trial of a scenario, each trial a `scenarios run` subprocess.
+
+A condition is one (link profile, mode, one-way delay, loss); a latency or loss override is
+written as a derived profile file in the out folder, so every trial's link is a file a person
+can read and re-run by hand. Trials run in a pool of worker subprocesses; each one's folder is
+``OUT/trials/<condition>/<seed>`` (the `run`'s own) and the sweep's bookkeeping sits beside it
+(``<seed>.sweep.json`` with the command and, if it failed to run, why; ``<seed>.log``).
+Re-running with the same out folder skips trials whose summary.json is complete and was made by
+the same command; a trial whose subprocess fails or times out is recorded as failed, never dropped.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import typer
+import yaml
+
+from scenarios.scenario_file import Scenario, format_fault_arg, operator_to_dict, trial_faults
+from shared.link_profile import load_profile, parse_profile
+
+__all__ = [
+    "SUMMARY_KEYS",
+    "OUTCOMES",
+    "Condition",
+    "Trial",
+    "derive_profile",
+    "plan_conditions",
+    "plan_trials",
+    "summary_complete",
+    "run_trial",
+    "run_sweep",
+    "write_report",
+    "cli",
+]
+
+ROOT = Path(__file__).resolve().parents[1]
+RUN_COMMAND = (sys.executable, "-m", "scenarios", "run")
+SUMMARY_KEYS = (
+    "run_id", "mission", "mode", "link", "seed", "faults", "outcome", "failure_reason",
+    "help_requests", "operator_commands", "sim_time_s", "wall_time_s", "bytes_up", "bytes_down",
+    "bytes_by_type", "recordings",
+)
+OUTCOMES = ("success", "success_with_help", "failed")
+KILL_GRACE_S = 10.0
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One point of the sweep: a link profile file, the mode, and its nominal delay and loss."""
+
+    name: str
+    link: str
+    profile_path: Path
+    mode: str
+    latency_s: float  # nominal one-way delay (mean of both directions)
+    loss: float  # nominal loss probability (mean of both directions)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"condition": self.name, "link": self.link, "mode": self.mode,
+                "latency_s": self.latency_s, "loss": self.loss, "profile": str(self.profile_path)}
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One run of the mission under one condition with one seed."""
+
+    condition: Condition
+    seed: int
+    faults: tuple[str, ...]  # as --fault arguments
+    run_dir: Path
+    argv: tuple[str, ...]  # without the command prefix
+
+    @property
+    def bookkeeping(self) -> Path:
+        return self.run_dir.with_name(f"{self.run_dir.name}.sweep.json")
+
+    @property
+    def log(self) -> Path:
+        return self.run_dir.with_name(f"{self.run_dir.name}.log")
+
+
+def derive_profile(base: Path, dest: Path, *, latency_s: float | None, loss: float | None) -> Path:
+    """Write ``base`` with its one-way delay and/or loss replaced in both directions, validated
+    with shared.link_profile (everything else, jitter, bandwidth, outages, is kept)."""
+    raw = yaml.safe_load(base.read_text()) or {}
+    defaults = dict(raw.get("defaults") or {})
+    overrides = {}
+    if latency_s is not None:
+        overrides["delay_s"] = float(latency_s)
+    if loss is not None:
+        overrides["loss"] = {"model": "independent", "p": float(loss)}
+    defaults.update(overrides)
+    raw["defaults"] = defaults
+    for direction in ("up", "down"):
+        own = dict(raw.get(direction) or {})
+        for key in overrides:
+            own.pop(key, None)
+        raw[direction] = own
+    parse_profile(raw, name=dest.stem, source=str(dest))  # refuse before writing anything
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    header = f"# Derived by `scenarios sweep` from {base}: {', '.join(sorted(overrides))} replaced.\n"
+    dest.write_text(header + yaml.safe_dump(raw, sort_keys=False))
+    load_profile(dest)
+    return dest
+
+
+def _condition_name(link: str, mode: str, latency: float | None, loss: float | None) -> str:
+    name = f"{Path(link).stem}-{mode}"
+    if latency is not None:
+        name += f"-d{latency:g}s"
+    if loss is not None:
+        name += f"-loss{loss:g}"
+    return name
+
+
+def plan_conditions(
+    scenario: Scenario,
+    out: Path,
+    *,
+    latencies: Sequence[float] | None = None,
+    losses: Sequence[float] | None = None,
+    modes: Sequence[str] | None = None,
+) -> list[Condition]:
+    """Every combination of the scenario's links, the modes and the delay/loss overrides."""
+    conditions = []
+    for link, base in zip(scenario.links, scenario.link_paths):
+        for mode in modes or scenario.modes:
+            for latency in latencies or [None]:
+                for loss in losses or [None]:
+                    name = _condition_name(link, mode, latency, loss)
+                    path = base
+                    if latency is not None or loss is not None:
+                        stem = _condition_name(link, "profile", latency, loss)
+                        path = derive_profile(base, out / "profiles" / f"{stem}.yaml",
+                                              latency_s=latency, loss=loss)
+                    profile = load_profile(path)
+                    conditions.append(Condition(
+                        name=name, link=Path(link).stem, profile_path=path.resolve(), mode=mode,
+                        latency_s=round(profile.rtt_s / 2, 9), loss=round(profile.nominal_loss, 9),
+                    ))
+    names = [c.name for c in conditions]
+    if len(set(names)) != len(names):
+        raise ValueError(f"two conditions share a name (repeated link, mode or value?): {names}")
+    return conditions
+
+
+def plan_trials(
+    scenario: Scenario, conditions: Sequence[Condition], out: Path, operator_path: Path,
+    seeds: Sequence[int],
+) -> list[Trial]:
+    """Trials ordered seed-major, so an interrupted sweep has covered every condition evenly."""
+    trials = []
+    for seed in seeds:
+        faults = tuple(format_fault_arg(n, p) for n, p in trial_faults(scenario, seed))
+        for cond in conditions:
+            run_dir = (out / "trials" / cond.name / str(seed)).resolve()
+            argv = [scenario.mission, "--link", str(cond.profile_path), "--seed", str(seed)]
+            for fault in faults:
+                argv += ["--fault", fault]
+            argv += ["--time-limit", f"{scenario.time_limit_s:g}", "--mode", cond.mode,
+                     "--operator", str(operator_path), "--out", str(run_dir), "--json"]
+            trials.append(Trial(cond, seed, faults, run_dir, tuple(argv)))
+    return trials
+
+
+def summary_complete(trial: Trial) -> dict[str, Any] | None:
+    """The trial's summary if it exists, has every contract key, a known outcome, and was made
+    by this same command (else None: the trial is to be run again)."""
+    try:
+        summary = json.loads((trial.run_dir / "summary.json").read_text())
+        book = json.loads(trial.bookkeeping.read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(summary, dict) or any(k not in summary for k in SUMMARY_KEYS):
+        return None
+    if summary["outcome"] not in OUTCOMES or book.get("argv") != list(trial.argv):
+        return None
+    return summary
+
+
+def _row(trial: Trial, summary: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:
+    row = {**trial.condition.as_dict(), "seed": trial.seed}
+    row.update({k: v for k, v in summary.items() if k not in row})
+    row.update(planned_faults=list(trial.faults), trial_dir=str(trial.run_dir), **extra)
+    return row
+
+
+def _failed_row(trial: Trial, scenario: Scenario, reason: str) -> dict[str, Any]:
+    summary = {key: None for key in SUMMARY_KEYS}
+    summary.update(mission=scenario.mission, faults=list(trial.faults), outcome="failed",
+                   failure_reason=reason, recordings=[])
+    return _row(trial, summary, {"sweep_error": True})
+
+
+def _tail(path: Path, lines: int = 5) -> str:
+    try:
+        text = path.read_text(errors="replace").strip().splitlines()
+    except OSError:
+        return ""
+    return " | ".join(text[-lines:])[-400:]
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    """Stop the trial's process group (the run and the three processes it started)."""
+    for sig, wait in ((signal.SIGTERM, KILL_GRACE_S), (signal.SIGKILL, 5.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def run_trial(
+    trial: Trial, scenario: Scenario, *, command: Sequence[str] = RUN_COMMAND,
+    timeout_s: float | None = None, live: set[subprocess.Popen] | None = None,
+) -> dict[str, Any]:
+    """Run one trial as a subprocess; always returns a row (failed with the reason if need be)."""
+    timeout_s = scenario.trial_timeout_s if timeout_s is None else timeout_s
+    trial.run_dir.parent.mkdir(parents=True, exist_ok=True)
+    if trial.run_dir.exists():  # an earlier, incomplete attempt: keep the last one for a look
+        previous = trial.run_dir.with_name(f"{trial.run_dir.name}.prev")
+        shutil.rmtree(previous, ignore_errors=True)
+        trial.run_dir.rename(previous)
+    book = {"argv": list(trial.argv), "command": list(command), "condition": trial.condition.name,
+            "seed": trial.seed, "faults": list(trial.faults)}
+    trial.bookkeeping.write_text(json.dumps(book, indent=1))
+    started = time.monotonic()
+    with trial.log.open("w") as log:
+        proc = subprocess.Popen([*command, *trial.argv], cwd=ROOT, stdout=log,
+                                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                start_new_session=True)
+        if live is not None:
+            live.add(proc)
+        try:
+            code = proc.wait(timeout=timeout_s)
+            reason = None if code == 0 else f"sweep: run exited with code {code}: {_tail(trial.log)}"
+        except subprocess.TimeoutExpired:
+            _stop(proc)
+            reason = f"sweep: run timed out after {timeout_s:g} s of wall time"
+        except BaseException:
+            _stop(proc)
+            raise
+        finally:
+            if live is not None:
+                live.discard(proc)
+    book["sweep_wall_s"] = round(time.monotonic() - started, 3)
+    if reason is None:
+        summary = summary_complete(trial)
+        if summary is not None:
+            trial.bookkeeping.write_text(json.dumps(book, indent=1))
+            return _row(trial, summary, {"sweep_error": False})
+        reason = "sweep: run exited 0 but wrote no complete summary.json"
+    book["error"] = reason
+    trial.bookkeeping.write_text(json.dumps(book, indent=1))
+    return _failed_row(trial, scenario, reason)
+
+
+def run_sweep(
+    scenario: Scenario,
+    out: Path,
+    *,
+    latencies: Sequence[float] | None = None,
+    losses: Sequence[float] | None = None,
+    modes: Sequence[str] | None = None,
+    trials: int | None = None,
+    workers: int = 2,
+    command: Sequence[str] = RUN_COMMAND,
+    timeout_s: float | None = None,
+    on_progress: Callable[[int, int, int], None] | None = None,
+    show_progress: bool = True,
+) -> tuple[list[Condition], list[dict[str, Any]]]:
+    """Run (or resume) a sweep; returns the conditions and one row per trial, in plan order."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    conditions = plan_conditions(scenario, out, latencies=latencies, losses=losses, modes=modes)
+    operator_path = (out / "operator.yaml").resolve()
+    operator_path.write_text(yaml.safe_dump(operator_to_dict(scenario.operator), sort_keys=False))
+    n = scenario.trials if trials is None else trials
+    seeds = [scenario.seed + i for i in range(n)]
+    plan = plan_trials(scenario, conditions, out, operator_path, seeds)
+    manifest = {"scenario": scenario.source, "name": scenario.name, "mission": scenario.mission,
+                "seeds": seeds, "conditions": [c.as_dict() for c in conditions],
+                "reference": scenario.reference}
+    (out / "sweep.json").write_text(json.dumps(manifest, indent=1))
+
+    rows: dict[int, dict[str, Any]] = {}
+    todo = []
+    for i, trial in enumerate(plan):
+        summary = summary_complete(trial)
+        if summary is not None:
+            rows[i] = _row(trial, summary, {"sweep_error": False})
+        else:
+            todo.append(i)
+    live: set[subprocess.Popen] = set()
+    pool = ThreadPoolExecutor(max_workers=max(1, workers))
+    try:
+        with _Progress(len(todo), len(plan) - len(todo), show_progress) as bar:
+            futures = {pool.submit(run_trial, plan[i], scenario, command=command,
+                                   timeout_s=timeout_s, live=live): i for i in todo}
+            for future in as_completed(futures):
+                i = futures[future]
+                try:
+                    rows[i] = future.result()
+                except Exception as exc:  # the sweep's own trouble (disk, permissions): record it
+                    rows[i] = _failed_row(plan[i], scenario, f"sweep: {type(exc).__name__}: {exc}")
+                bar.advance(rows[i]["outcome"])
+                if on_progress is not None:
+                    on_progress(bar.done, len(todo), len(plan) - len(todo))
+    except BaseException:  # Ctrl-C: trials run in their own sessions, so stop them here
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in list(live):
+            _stop(proc)
+        raise
+    pool.shutdown(wait=True)
+    return conditions, [rows[i] for i in range(len(plan))]
+
+
+class _Progress:
+    """A rich progress bar with the time left, counting outcomes as trials finish."""
+
+    def __init__(self, total: int, skipped: int, enabled: bool) -> None:
+        self.total, self.skipped, self.done = total, skipped, 0
+        self.counts = {o: 0 for o in OUTCOMES}
+        self.progress = None
+        if enabled:
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                       TimeElapsedColumn, TimeRemainingColumn)
+            self.progress = Progress(
+                TextColumn("[bold]sweep[/] {task.description}"), BarColumn(), MofNCompleteColumn(),
+                TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(), transient=False,
+            )
+
+    def _text(self) -> str:
+        c = self.counts
+        return (f"{self.skipped} done earlier | ok {c['success']} help {c['success_with_help']}"
+                f" failed {c['failed']}")
+
+    def __enter__(self) -> "_Progress":
+        if self.progress is not None:
+            self.progress.start()
+            self.task = self.progress.add_task(self._text(), total=self.total)
+        return self
+
+    def advance(self, outcome: str) -> None:
+        self.done += 1
+        self.counts[outcome] = self.counts.get(outcome, 0) + 1
+        if self.progress is not None:
+            self.progress.update(self.task, advance=1, description=self._text())
+
+    def __exit__(self, *exc: object) -> None:
+        if self.progress is not None:
+            self.progress.stop()
+
+
+def write_report(out: Path, title: str, rows: Sequence[dict[str, Any]],
+                 reference: dict[str, Any] | None = None) -> list[str]:
+    """results.md/.csv/.json and the plots; returns the files written (relative to ``out``)."""
+    from scenarios.plots import write_plots
+    from scenarios.results import condition_stats, write_results
+
+    plots = write_plots(out, condition_stats(rows))
+    write_results(out, rows, title=title, reference=reference, plots=plots)
+    return ["results.md", "results.csv", "results.json", *plots]
+
+
+def _floats(text: str | None, option: str, low: float, high: float) -> list[float] | None:
+    if text is None:
+        return None
+    values = []
+    for item in text.split(","):
+        try:
+            value = float(item)
+        except ValueError:
+            raise ValueError(f"{option}: {item!r} is not a number") from None
+        if not (low <= value <= high):
+            raise ValueError(f"{option}: {value:g} is outside [{low:g}, {high:g}]")
+        values.append(value)
+    if len(set(values)) != len(values):
+        raise ValueError(f"{option}: a value is repeated in {text!r}")
+    return values
+
+
+def cli(
+    file: Path = typer.Argument(..., help="scenario YAML (e.g. scenarios/remove-ctb-paper.yaml)"),
+    latency: str | None = typer.Option(
+        None, "--latency", help="one-way delays in s, comma-separated (replace the profile's delay)"),
+    loss: str | None = typer.Option(
+        None, "--loss", help="loss probabilities, comma-separated (replace the profile's loss)"),
+    trials: int | None = typer.Option(None, "--trials", min=1, help="trials per condition"),
+    workers: int = typer.Option(2, "--workers", min=1, help="trials run at once"),
+    out: Path | None = typer.Option(
+        None, "--out", help="results folder (default runs/sweeps/<scenario name>); reuse it to resume"),
+    mode: str | None = typer.Option(None, "--mode", help="supervisory, teleop or both, comma-separated"),
+    trial_timeout: float | None = typer.Option(
+        None, "--trial-timeout", min=1.0, help="wall-clock limit per trial, s (default from the file)"),
+) -> None:
+    """Run every condition x trial of a scenario file and write results.md, CSV, JSON and plots."""
+    from scenarios.scenario_file import MODES, ScenarioError, load_scenario
+    from shared.link_profile import ProfileError
+
+    try:
+        scenario = load_scenario(file)
+        latencies = _floats(latency, "--latency", 0.0, 1e5)
+        losses = _floats(loss, "--loss", 0.0, 1.0)
+        modes = None if mode is None else [m.strip() for m in mode.split(",")]
+        if modes is not None and (not modes or any(m not in MODES for m in modes)):
+            raise ValueError(f"--mode: each of {mode!r} must be one of {', '.join(MODES)}")
+        out_dir = out or ROOT / "runs" / "sweeps" / scenario.name
+        conditions, rows = run_sweep(scenario, out_dir, latencies=latencies, losses=losses,
+                                     modes=modes, trials=trials, workers=workers,
+                                     timeout_s=trial_timeout)
+    except (ScenarioError, ProfileError, ValueError) as exc:
+        typer.echo(f"scenarios sweep: {exc}", err=True)
+        raise typer.Exit(2) from None
+    files = write_report(out_dir, scenario.name, rows, scenario.reference)
+    from scenarios.results import condition_stats
+
+    for s in condition_stats(rows):
+        typer.echo(f"{s.condition}: {s.trials} trials, no help {s.share('success'):.0%}, "
+                   f"help {s.share('success_with_help'):.0%}, failed {s.share('failed'):.0%}")
+    typer.echo(f"wrote {', '.join(files)} in {out_dir}")
