@@ -1,0 +1,119 @@
+"""Scenario files: the shipped ones load, bad ones are refused naming the file and the field,
+and the per-trial fault draw is deterministic and has the file's shares."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from scenarios.scenario_file import (
+    ScenarioError, format_fault_arg, load_scenario, parse_fault_arg, parse_scenario, trial_faults,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+GOOD = {
+    "mission": "ping",
+    "link": "lunar",
+    "trials": 3,
+    "faults": [{"name": "marker_displaced", "probability": 0.5,
+                "params": {"object": "restraint", "offset_m": [0, 0, {"uniform": [-0.03, -0.01]}]}}],
+}
+
+
+def _write(tmp_path: Path, data: dict) -> Path:
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_paper_file_reproduces_the_papers_conditions() -> None:
+    s = load_scenario(ROOT / "scenarios" / "remove-ctb-paper.yaml")
+    assert (s.mission, s.modes, s.trials, s.time_limit_s) == ("remove-ctb", ("supervisory",), 20, 300.0)
+    assert s.link_paths[0].name == "lunar.yaml"
+    drawn = [trial_faults(s, seed) for seed in s.seeds]
+    marker = [p for faults in drawn for n, p in faults if n == "marker_displaced"]
+    estop = [p for faults in drawn for n, p in faults if n == "estop_fault"]
+    assert len(marker) == 2 and len(estop) == 1  # the paper's 10 % and 5 % of 20
+    for params in marker:
+        assert params["object"] == "restraint"
+        assert params["offset_m"][:2] == [0.0, 0.0] and -0.03 <= params["offset_m"][2] <= -0.01
+    assert s.reference["success"] == pytest.approx(0.85)
+
+
+def test_nominal_file_loads() -> None:
+    s = load_scenario(ROOT / "scenarios" / "remove-ctb-nominal.yaml")
+    assert s.faults == () and s.trials == 5 and all(trial_faults(s, seed) == [] for seed in s.seeds)
+
+
+@pytest.mark.parametrize(
+    "change, where, words",
+    [
+        ({"faults": [{"name": "marker_moved", "params": {}}]}, "faults[0].name", "unknown fault"),
+        ({"faults": [{"name": "marker_displaced", "params": {"object": "ctb", "offset_m": [0, 0, -3]}}]},
+         "faults[0].params.offset_m[2]", "<= 0.5"),
+        ({"faults": [{"name": "plan_failures", "params": {"count": 2.5}}]},
+         "faults[0].params.count", "integer"),
+        ({"faults": [{"name": "camera_dropout", "params": {"start_s": 3}}]},
+         "faults[0].params.duration_s", "required"),
+        ({"faults": [{"name": "bag_friction", "probability": 1.5, "params": {"mu": 0.3}}]},
+         "faults[0].probability", "<= 1"),
+        ({"faults": [{"name": "stiff_buckle", "params": {"force_n": {"uniform": [30, 10]}}}]},
+         "faults[0].params.force_n.uniform", "low must be <= high"),
+        ({"faults": [{"name": "estop_fault", "params": {"at_s": 5, "when": 3}}]},
+         "faults[0].params.when", "unknown field"),
+        ({"trails": 20}, "trails", "unknown field"),
+        ({"mode": "autonomous"}, "mode", "supervisory, teleop"),
+        ({"mission": "fetch"}, "mission", "ping, remove-ctb"),
+        ({"link": "venus"}, "link", "known profiles"),
+        ({"trials": 0}, "trials", "[1,"),
+        ({"operator": {"response_time_s": {"distribution": "gamma"}}},
+         "operator.response_time_s.distribution", "lognormal"),
+        ({"reference": {"success": 0.8, "success_with_help": 0.1, "failed": 0.2}}, "reference", "add up"),
+    ],
+)
+def test_bad_files_name_file_and_field(tmp_path: Path, change: dict, where: str, words: str) -> None:
+    path = _write(tmp_path, {**GOOD, **change})
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.where == where
+    assert words in info.value.problem
+    assert str(path) in str(info.value)
+
+
+def test_link_by_path_relative_to_the_file(tmp_path: Path) -> None:
+    (tmp_path / "mine.yaml").write_text((ROOT / "ops/links/iss.yaml").read_text())
+    data = {k: v for k, v in GOOD.items() if k != "link"}
+    s = load_scenario(_write(tmp_path, {**data, "links": ["mine.yaml", "lunar"]}))
+    assert s.link_paths == ((tmp_path / "mine.yaml").resolve(), (ROOT / "ops/links/lunar.yaml").resolve())
+
+
+def test_fault_draw_is_deterministic_with_the_files_share() -> None:
+    s = parse_scenario(GOOD)
+    assert [trial_faults(s, seed) for seed in range(50)] == [trial_faults(s, seed) for seed in range(50)]
+    hits = sum(bool(trial_faults(s, seed)) for seed in range(2000))
+    assert 900 < hits < 1100  # probability 0.5
+    offsets = {trial_faults(s, seed)[0][1]["offset_m"][2] for seed in range(200) if trial_faults(s, seed)}
+    assert len(offsets) > 50 and all(-0.03 <= z <= -0.01 for z in offsets)
+
+
+def test_adding_a_fault_leaves_the_others_draw_alone() -> None:
+    s1 = parse_scenario(GOOD)
+    extra = {"name": "estop_fault", "probability": 0.3, "params": {"at_s": 60}}
+    s2 = parse_scenario({**GOOD, "faults": [extra, *GOOD["faults"]]})
+    for seed in range(100):
+        marker = [f for f in trial_faults(s2, seed) if f[0] == "marker_displaced"]
+        assert marker == trial_faults(s1, seed)
+
+
+def test_fault_argument_round_trip_and_errors() -> None:
+    params = {"object": "restraint", "offset_m": [0.0, 0.0, -0.02]}
+    text = format_fault_arg("marker_displaced", params)
+    assert text == "marker_displaced:object=restraint,offset_m=[0,0,-0.02]"
+    assert parse_fault_arg(text) == ("marker_displaced", params)
+    assert parse_fault_arg("plan_failures:count=5") == ("plan_failures", {"count": 5})
+    with pytest.raises(ScenarioError, match="unknown fault"):
+        parse_fault_arg("gremlins:count=5")
+    with pytest.raises(ScenarioError, match="params.count"):
+        parse_fault_arg("plan_failures:count=lots")
