@@ -6,6 +6,15 @@ the samples to the direction's :class:`Channel`, releases payloads at their due 
 and publishes the counters on the ground network about once a wall second (also appended to
 ``<log-dir>/link-counters.jsonl``). The clock may be an accelerated SharedClock whose rate
 changes at any time, so the scheduler never waits longer than a short poll.
+
+Counters message (msgpack map on ``r2/link/counters``; the same dict as one JSON line in the
+log): ``profile``, ``seed``, ``mission_time``, ``elapsed_s`` (mission s since the emulator
+started: the outage windows' origin), ``wall_time`` (for logs), ``final`` (True on the last
+line at shutdown), and ``up``/``down`` maps with ``sent``, ``bytes_sent``, ``delivered``,
+``bytes_delivered``, ``dropped``, ``bytes_dropped``, ``dropped_{loss,outage,queue_full}`` and
+their ``bytes_dropped_*``, ``duplicated``, ``reordered``, ``queued``/``bytes_queued`` (in the
+link now) and ``in_outage``. "Delivered" means released onto the far network; if no one is
+subscribed there at that moment the payload is gone, as on a real link.
 """
 
 from __future__ import annotations
@@ -109,6 +118,7 @@ class LinkBridge:
         return on_sample
 
     def _run(self) -> None:
+        self._publish_counters(final=False)  # a first line at once: the bridge is up
         next_publish = time.monotonic() + self._period
         while not self._stop.is_set():
             self._release_due()

@@ -88,10 +88,10 @@ def test_emulator_bridges_with_profile_delay_and_counters(tmp_path):
         "--seed", "5", "--log-dir", str(tmp_path / "logs"),
     ])
     try:
-        wait_for(lambda: list(ground.info.peers_zid()) and list(flight.info.peers_zid()), 10,
-                 "the emulator to connect to both networks")
         up_pub = ground.declare_publisher(keys.UPLINK)
         down_pub = flight.declare_publisher(keys.DOWNLINK)
+        wait_for(lambda: up_pub.matching_status.matching and down_pub.matching_status.matching,
+                 10, "the emulator's subscribers on both networks")
         sent_at = clock.now()
         up_pub.put(b"command-1")
         down_pub.put(b"report-1")
@@ -146,3 +146,58 @@ def test_bad_profile_is_refused_with_file_and_field(tmp_path):
         assert not (tmp_path / "link-counters.jsonl").exists()
     finally:
         stop_pid(proc)
+
+
+@pytest.mark.slow
+def test_emulator_loss_statistics_and_reconnect_after_ground_restart(tmp_path):
+    """1000 uplink messages over lunar-lossy lose ~30 %, the counters add up, and after the
+    ground station's session dies and comes back on its port the link carries again."""
+    import zenoh
+
+    clock = SharedClock.create(tmp_path / "clock", rate=50.0)
+    p, q = free_port(), free_port()
+    ground = open_session(listen=[f"tcp/127.0.0.1:{p}"])
+    flight = open_session(listen=[f"tcp/127.0.0.1:{q}"])
+    at_flight = Recorder(flight, keys.UPLINK, clock)
+    proc = start_emulator([
+        "--profile", "lunar-lossy", "--ground-connect", f"tcp/127.0.0.1:{p}",
+        "--flight-connect", f"tcp/127.0.0.1:{q}", "--clock", str(tmp_path / "clock"),
+        "--seed", "11", "--log-dir", str(tmp_path),
+    ])
+    try:
+        pub = ground.declare_publisher(keys.UPLINK, congestion_control=zenoh.CongestionControl.BLOCK)
+        wait_for(lambda: pub.matching_status.matching, 10, "the emulator's subscriber")
+        n = 1000
+        for i in range(n):
+            pub.put(i.to_bytes(4, "big"))
+            if i % 100 == 99:
+                time.sleep(0.01)
+        time.sleep(0.5)  # 25 mission s: everything has arrived or been dropped
+        got = [int.from_bytes(x, "big") for x in at_flight.payloads()]
+        assert got == sorted(got)  # lunar-lossy neither reorders nor duplicates
+        assert len(got) / n == pytest.approx(0.70, abs=0.05)
+
+        ground.close()  # the ground station dies...
+        time.sleep(0.3)
+        ground = open_session(listen=[f"tcp/127.0.0.1:{p}"])  # ...and restarts on its port
+        pub = ground.declare_publisher(keys.UPLINK)
+        wait_for(lambda: pub.matching_status.matching, 10, "the emulator to reconnect")
+        before = len(at_flight.items)
+        for i in range(20):
+            pub.put(b"after-restart")
+        wait_for(lambda: len(at_flight.items) > before, 5, "a message after the restart")
+
+        os.kill(proc.pid, signal.SIGTERM)
+        assert proc.wait(timeout=10) == 0
+        final = json.loads((tmp_path / "link-counters.jsonl").read_text().splitlines()[-1])
+        up = final["up"]
+        assert final["final"] and up["sent"] == n + 20
+        assert up["delivered"] == len(at_flight.items)
+        assert up["sent"] == up["delivered"] + up["dropped"] + up["queued"]
+        assert up["dropped"] == up["dropped_loss"]
+        print(f"lunar-lossy through the process: {len(got)}/{n} delivered "
+              f"({1 - len(got) / n:.3f} lost)")
+    finally:
+        stop_pid(proc)
+        ground.close()
+        flight.close()
