@@ -1,0 +1,383 @@
+"""The application messages of the link, versioned and compact.
+
+Each message travels as a msgpack array ``[type, version, field1, field2, ...]`` (no field
+names on the wire: a state change costs ~20 bytes, a command's protocol fields ~60). Decoding
+validates every field's type and bounds and raises :class:`shared.codec.DecodeError` with the
+message type and field named; a receiver never sees a half-valid message.
+
+Uplink: :class:`Command`, :class:`OperatorAction` (both signed, see ``shared.auth``).
+Downlink: :class:`Ack`, :class:`Rejection`, :class:`Event`, :class:`HelpRequest`,
+:class:`StateReport`, :class:`TreeSnapshot`, :class:`FinalReport`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, ClassVar
+
+from shared.codec import DEFAULT_LIMITS, DecodeError, Limits, pack, unpack
+from shared.states import ElementState
+
+__all__ = [
+    "PROTOCOL_VERSION",
+    "Message",
+    "Signed",
+    "Command",
+    "OperatorAction",
+    "OPERATOR_ACTIONS",
+    "Ack",
+    "Rejection",
+    "REJECTION_CODES",
+    "Event",
+    "HelpRequest",
+    "StateReport",
+    "StateChange",
+    "TreeSnapshot",
+    "FinalReport",
+    "encode",
+    "decode",
+    "canonical",
+    "MAX_COMMAND_BYTES",
+]
+
+PROTOCOL_VERSION = 1
+MAX_COMMAND_BYTES = 4096  # uplink messages larger than this are rejected as oversized
+OPERATOR_ACTIONS = ("retry", "skip", "adjust", "resume", "abort", "pause", "autonomy")
+REJECTION_CODES = (
+    "malformed",  # bytes that do not decode to a known message
+    "oversized",  # more than MAX_COMMAND_BYTES
+    "unsigned",  # no MAC
+    "unknown_key",  # key id not known on board
+    "bad_mac",  # MAC does not verify: forged or corrupted
+    "replay",  # sequence number already used or outside the anti-replay window
+    "expired",  # issued_at + lifetime has passed
+    "future",  # issued_at too far ahead of the board clock
+    "unknown_command",  # no handler registered for the name
+    "bad_args",  # the handler's argument check failed
+    "unsupported",  # a message type the board does not take on the uplink
+    "failed",  # the handler raised while running
+)
+
+Checker = Callable[[Any, str], Any]
+
+
+# ---------------------------------------------------------------- field checkers
+def _str(max_len: int = 256) -> Checker:
+    def check(v: Any, where: str) -> str:
+        if not isinstance(v, str):
+            raise DecodeError(f"{where}: expected text, got {type(v).__name__}")
+        if len(v) > max_len:
+            raise DecodeError(f"{where}: text longer than {max_len}")
+        return v
+
+    return check
+
+
+def _int(lo: int, hi: int) -> Checker:
+    def check(v: Any, where: str) -> int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise DecodeError(f"{where}: expected an integer, got {type(v).__name__}")
+        if not lo <= v <= hi:
+            raise DecodeError(f"{where}: {v} outside [{lo}, {hi}]")
+        return v
+
+    return check
+
+
+def _float(v: Any, where: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise DecodeError(f"{where}: expected a number, got {type(v).__name__}")
+    if not math.isfinite(v):
+        raise DecodeError(f"{where}: not finite")
+    return float(v)
+
+
+def _bytes(max_len: int) -> Checker:
+    def check(v: Any, where: str) -> bytes:
+        if not isinstance(v, bytes):
+            raise DecodeError(f"{where}: expected bytes, got {type(v).__name__}")
+        if len(v) > max_len:
+            raise DecodeError(f"{where}: {len(v)} bytes exceed {max_len}")
+        return v
+
+    return check
+
+
+def _optional(inner: Checker) -> Checker:
+    def check(v: Any, where: str) -> Any:
+        return None if v is None else inner(v, where)
+
+    return check
+
+
+def _list(inner: Checker, max_len: int) -> Checker:
+    def check(v: Any, where: str) -> list:
+        if not isinstance(v, list):
+            raise DecodeError(f"{where}: expected a list, got {type(v).__name__}")
+        if len(v) > max_len:
+            raise DecodeError(f"{where}: more than {max_len} items")
+        return [inner(x, f"{where}[{i}]") for i, x in enumerate(v)]
+
+    return check
+
+
+def _data(max_len: int = 64) -> Checker:
+    """A small map of text keys to plain values (the codec already bounded their types)."""
+
+    def check(v: Any, where: str) -> dict[str, Any]:
+        if not isinstance(v, dict):
+            raise DecodeError(f"{where}: expected a map, got {type(v).__name__}")
+        if len(v) > max_len:
+            raise DecodeError(f"{where}: more than {max_len} entries")
+        for key in v:
+            if not isinstance(key, str) or not key or len(key) > 64:
+                raise DecodeError(f"{where}: keys must be text of 1..64 characters")
+        return v
+
+    return check
+
+
+def _choice(options: tuple[str, ...]) -> Checker:
+    def check(v: Any, where: str) -> str:
+        if v not in options:
+            raise DecodeError(f"{where}: {v!r} is not one of {', '.join(options)}")
+        return v
+
+    return check
+
+
+def _name(v: Any, where: str) -> str:
+    s = _str(64)(v, where)
+    if not s or not all(c.isalnum() or c in "_-." for c in s):
+        raise DecodeError(f"{where}: {s!r} is not a name (letters, digits, _ - .)")
+    return s
+
+
+def _state_change(v: Any, where: str) -> "StateChange":
+    if not isinstance(v, list) or len(v) != 3:
+        raise DecodeError(f"{where}: expected [element_id, state, t]")
+    element = _int(0, 0xFFFFFFFF)(v[0], f"{where}.element_id")
+    state = _int(0, max(ElementState))(v[1], f"{where}.state")
+    return StateChange(element, ElementState(state), _float(v[2], f"{where}.t"))
+
+
+def _path_state(v: Any, where: str) -> tuple[str, ElementState]:
+    if not isinstance(v, list) or len(v) != 2:
+        raise DecodeError(f"{where}: expected [path, state]")
+    state = _int(0, max(ElementState))(v[1], f"{where}.state")
+    return (_str(256)(v[0], f"{where}.path"), ElementState(state))
+
+
+# ---------------------------------------------------------------- messages
+@dataclass(frozen=True)
+class Message:
+    """Base of every message: a type code and a schema of (field, checker) in wire order."""
+
+    TYPE: ClassVar[int] = 0
+    SCHEMA: ClassVar[tuple[Checker, ...]] = ()
+
+    def to_wire(self) -> list[Any]:
+        return [self.TYPE, PROTOCOL_VERSION, *(_wire_value(getattr(self, f.name)) for f in dataclasses.fields(self))]
+
+    @classmethod
+    def from_wire(cls, values: list[Any]) -> "Message":
+        names = [f.name for f in dataclasses.fields(cls)]
+        if len(values) != len(names):
+            raise DecodeError(f"{cls.__name__}: expected {len(names)} fields, got {len(values)}")
+        checked = [check(v, f"{cls.__name__}.{n}") for n, check, v in zip(names, cls.SCHEMA, values)]
+        return cls(*checked)
+
+
+class Signed:
+    """Mixin of the uplink messages that carry authentication fields (see shared.auth)."""
+
+    sender: str
+    key_id: str
+    seq: int
+    issued_at: float
+    lifetime: float
+    mac: bytes
+
+    @property
+    def id(self) -> str:
+        """Unique per sender: the sender's monotonic sequence number."""
+        return f"{self.sender}.{self.seq}"
+
+    def unsigned(self) -> "Signed":
+        return dataclasses.replace(self, mac=b"")  # type: ignore[type-var]
+
+
+_AUTH_SCHEMA: tuple[Checker, ...] = (_float, _float, _name, _name, _int(0, 2**63 - 1), _bytes(64))
+
+
+@dataclass(frozen=True)
+class Command(Signed, Message):
+    """An operator command to the flight side (``ping``, later tasks and blocks)."""
+
+    TYPE: ClassVar[int] = 1
+    SCHEMA: ClassVar[tuple[Checker, ...]] = (_name, _data(64), *_AUTH_SCHEMA)
+    name: str
+    args: dict[str, Any] = field(default_factory=dict)
+    issued_at: float = 0.0
+    lifetime: float = 0.0
+    sender: str = ""
+    key_id: str = ""
+    seq: int = 0
+    mac: bytes = b""
+
+
+@dataclass(frozen=True)
+class OperatorAction(Signed, Message):
+    """The operator's answer to a help request, or a control of the running behaviour."""
+
+    TYPE: ClassVar[int] = 2
+    SCHEMA: ClassVar[tuple[Checker, ...]] = (
+        _choice(OPERATOR_ACTIONS), _str(256), _str(64), _data(64), *_AUTH_SCHEMA,
+    )
+    action: str
+    target: str = ""  # element path ("" = the running Block)
+    request: str = ""  # help request id this answers ("" for a plain control)
+    params: dict[str, Any] = field(default_factory=dict)
+    issued_at: float = 0.0
+    lifetime: float = 0.0
+    sender: str = ""
+    key_id: str = ""
+    seq: int = 0
+    mac: bytes = b""
+
+
+@dataclass(frozen=True)
+class Ack(Message):
+    """Application acknowledgement: the command was authenticated and accepted at ``t``."""
+
+    TYPE: ClassVar[int] = 3
+    SCHEMA: ClassVar[tuple[Checker, ...]] = (_str(96), _float)
+    command_id: str
+    t: float
+
+
+@dataclass(frozen=True)
+class Rejection(Message):
+    """A command refused on board, with a code from :data:`REJECTION_CODES`."""
+
+    TYPE: ClassVar[int] = 4
+    SCHEMA: ClassVar[tuple[Checker, ...]] = (_str(96), _choice(REJECTION_CODES), _str(512), _float)
+    command_id: str  # "" when the command could not even be decoded
+    code: str
+    detail: str
+    t: float
+
+
+@dataclass(frozen=True)
+class Event(Message):
+    """Something that happened on board (``pong``, task outcomes, ...)."""
+
+    TYPE: ClassVar[int] = 5
+    SCHEMA: ClassVar[tuple[Checker, ...]] = (_str(256), _name, _float, _data(64))
+    element: str
+    name: str
+    t: float
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class HelpRequest(Message):
+    """The robot is stuck and asks the operator; ``responses`` are the actions it accepts."""
+
+    TYPE: ClassVar[int] = 6
+    SCHEMA: ClassVar[tuple[Checker, ...]] = (
+        _str(64), _str(256), _str(512), _data(64), _list(_choice(OPERATOR_ACTIONS), 8),
+        _optional(_bytes(160 * 1024)), _float,
+    )
+    id: str
+    element: str
+    reason: str
+    context: dict[str, Any]
+    responses: list[str]
+    jpeg: bytes | None
+    t: float
+
+
+@dataclass(frozen=True)
+class StateChange:
+    element_id: int
+    state: ElementState
+    t: float
+
+
+@dataclass(frozen=True)
+class StateReport(Message):
+    """State changes of TaskForce elements by 32-bit id (the ground mirrors the tree)."""
+
+    TYPE: ClassVar[int] = 7
+    SCHEMA: ClassVar[tuple[Checker, ...]] = (_list(_state_change, 512),)
+    changes: list[StateChange]
+
+
+@dataclass(frozen=True)
+class TreeSnapshot(Message):
+    """The whole element tree (on request): paths and states."""
+
+    TYPE: ClassVar[int] = 8
+    SCHEMA: ClassVar[tuple[Checker, ...]] = (_float, _list(_path_state, 1024))
+    t: float
+    elements: list[tuple[str, ElementState]]
+
+
+@dataclass(frozen=True)
+class FinalReport(Message):
+    """A Block's end: outcome and figures."""
+
+    TYPE: ClassVar[int] = 9
+    SCHEMA: ClassVar[tuple[Checker, ...]] = (_str(64), _float, _data(64))
+    outcome: str
+    t: float
+    figures: dict[str, Any] = field(default_factory=dict)
+
+
+_TYPES: dict[int, type[Message]] = {
+    cls.TYPE: cls
+    for cls in (Command, OperatorAction, Ack, Rejection, Event, HelpRequest, StateReport, TreeSnapshot, FinalReport)
+}
+
+
+def _wire_value(v: Any) -> Any:
+    if isinstance(v, StateChange):
+        return [v.element_id, int(v.state), float(v.t)]
+    if isinstance(v, ElementState):
+        return int(v)
+    if isinstance(v, (list, tuple)):
+        return [_wire_value(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _wire_value(v[k]) for k in sorted(v)}
+    if isinstance(v, float):
+        return float(v)
+    return v
+
+
+def encode(message: Message) -> bytes:
+    """Canonical bytes of a message (maps sorted by key, so signing is reproducible)."""
+    return pack(message.to_wire())
+
+
+canonical = encode
+
+
+def decode(data: bytes, limits: Limits = DEFAULT_LIMITS) -> Message:
+    """Parse and validate one message, or raise :class:`DecodeError` naming the fault."""
+    values = unpack(data, limits)
+    if not isinstance(values, list) or len(values) < 2:
+        raise DecodeError("a message is an array [type, version, fields...]")
+    type_code, version = values[0], values[1]
+    if isinstance(type_code, bool) or not isinstance(type_code, int) or type_code not in _TYPES:
+        raise DecodeError(f"unknown message type {type_code!r}")
+    if version != PROTOCOL_VERSION:
+        raise DecodeError(f"unsupported protocol version {version!r} (this side speaks {PROTOCOL_VERSION})")
+    try:
+        return _TYPES[type_code].from_wire(values[2:])
+    except DecodeError:
+        raise
+    except (TypeError, ValueError) as exc:  # a dataclass refusing a checked value
+        raise DecodeError(f"{_TYPES[type_code].__name__}: {exc}") from None

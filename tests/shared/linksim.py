@@ -1,0 +1,87 @@
+"""Two delivery endpoints joined in-process by the emulator's channel model, on a ManualClock.
+
+The loop jumps the clock from event to event (the next copy to send, the next arrival, the
+next timer), so minutes of mission time with thousands of bundles run in a fraction of a
+second, deterministically."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from link_emulator.channel import Channel
+from shared.clock import ManualClock
+from shared.delivery import Delivery, Endpoint, Outcome
+from shared.link_profile import DirectionProfile, LinkProfile
+from shared.store import Store
+
+
+class LinkSim:
+    def __init__(self, profile: LinkProfile, folder: Path, *, seed: int = 1, start: float = 1000.0) -> None:
+        self.clock = ManualClock(start)
+        self.profile = profile
+        self.folder = folder
+        self.seed = seed
+        self.up = Channel(profile.up, self.clock, f"{seed}:up")
+        self.down = Channel(profile.down, self.clock, f"{seed}:down")
+        self.outcomes: dict[str, list[Outcome]] = {"g": [], "f": []}
+        self.received: dict[str, list[Delivery]] = {"g": [], "f": []}
+        self.ground = self.make("g")
+        self.flight = self.make("f")
+
+    def make(self, name: str) -> Endpoint:
+        """(Re)open one side from its database, as a restarted process would."""
+        ground = name == "g"
+        channel = self.up if ground else self.down
+        out_dir, in_dir = (self.profile.up, self.profile.down) if ground else (self.profile.down, self.profile.up)
+        return Endpoint(
+            name, "f" if ground else "g", Store(self.folder / f"{name}.db"), self.clock,
+            lambda raw: channel.offer(raw),
+            rtt_seed=self.profile.rtt_s, loss_out_seed=out_dir.nominal_loss, loss_in_seed=in_dir.nominal_loss,
+            on_outcome=self.outcomes[name].append,
+        )
+
+    def restart(self, name: str) -> None:
+        """A SIGKILL: in-memory state gone, copies not yet sent gone; the database stays."""
+        old = self.ground if name == "g" else self.flight
+        old.store.close()
+        new = self.make(name)
+        if name == "g":
+            self.ground = new
+        else:
+            self.flight = new
+
+    def step(self, handler: dict[str, Callable[[Delivery], None]] | None = None) -> bool:
+        """Process everything due now, then jump to the next event; False when idle."""
+        for raw in self.up.due():
+            self.flight.receive(raw)
+        for raw in self.down.due():
+            self.ground.receive(raw)
+        for name, ep in (("g", self.ground), ("f", self.flight)):
+            ep.service()
+            ep.consume((handler or {}).get(name) or self.received[name].append)
+        times = [t for t in (
+            self.ground.service(), self.flight.service(), self.up.next_due_time(), self.down.next_due_time(),
+        ) if t is not None]
+        if not times:
+            return False
+        nxt = min(times)
+        if nxt > self.clock.now():
+            self.clock.advance(nxt - self.clock.now())
+        return True
+
+    def run_until(self, done: Callable[[], bool], limit_s: float, handler: dict | None = None) -> None:
+        end = self.clock.now() + limit_s
+        while not done() and self.clock.now() < end:
+            if not self.step(handler):
+                self.clock.advance(0.01)
+
+
+def direction(delay: float = 1.28, loss: float = 0.0, dup: float = 0.0, reorder: float = 0.0,
+              outages: tuple = ()) -> DirectionProfile:
+    from shared.link_profile import Jitter, Loss
+
+    return DirectionProfile(
+        delay_s=delay, jitter=Jitter("normal", 0.005) if delay else Jitter(), loss=Loss(p=loss),
+        duplicate_p=dup, reorder_p=reorder, reorder_delay_s=0.2, outages=outages,
+    )

@@ -1,0 +1,128 @@
+"""Delivery endpoints over the emulator's channel model: exactly once, in order, whatever the link."""
+
+from __future__ import annotations
+
+import pytest
+
+from shared.delivery import LossEstimator, copies_for
+from shared.link_profile import LinkProfile, Outage
+from tests.shared.linksim import LinkSim, direction
+
+N = 200
+
+
+def _profile(loss: float, outage: bool = True) -> LinkProfile:
+    outages = (Outage(6.0, 40.0),) if outage else ()
+    d = direction(1.28, loss=loss, dup=0.05, reorder=0.05, outages=outages)
+    return LinkProfile("test", "<test>", d, d)
+
+
+def _exchange(sim: LinkSim, restart_at: dict[int, str] | None = None) -> None:
+    """200 commands up and 200 reports down, in two halves around the outage; optional
+    restarts of a side after the i-th bundle of the second half was queued."""
+    for i in range(N // 2):
+        sim.ground.send(b"cmd-%d" % i)
+        sim.flight.send(b"rep-%d" % i, stream=1)
+        sim.clock.advance(0.02)
+        sim.step()
+    sim.run_until(lambda: False, 8.0)  # into the outage
+    for i in range(N // 2, N):
+        sim.ground.send(b"cmd-%d" % i)
+        sim.flight.send(b"rep-%d" % i, stream=1)
+        if restart_at and i in restart_at:
+            sim.restart(restart_at[i])
+        sim.step()
+
+    def done() -> bool:
+        return (len(sim.received["f"]) == N and len(sim.received["g"]) == N
+                and sim.ground.pending() == 0 and sim.flight.pending() == 0)
+
+    sim.run_until(done, 900.0)
+
+
+def _check(sim: LinkSim) -> None:
+    up = [d.payload for d in sim.received["f"]]
+    down = [d.payload for d in sim.received["g"]]
+    assert up == [b"cmd-%d" % i for i in range(N)]
+    assert down == [b"rep-%d" % i for i in range(N)]
+    assert not any(d.expired for d in sim.received["f"] + sim.received["g"])
+    assert sim.ground.pending() == 0 and sim.flight.pending() == 0
+
+
+@pytest.mark.parametrize("loss", [0.0, 0.1, 0.3, 0.5])
+def test_exactly_once_in_order_through_loss_dup_reorder_and_outage(tmp_path, loss):
+    sim = LinkSim(_profile(loss), tmp_path, seed=int(loss * 100) + 7)
+    _exchange(sim)
+    _check(sim)
+    acked = {(o.stream, o.seq) for o in sim.outcomes["g"] if o.status == "acked"}
+    assert len(acked) == N
+    assert sim.up.counters.duplicated > 0 and sim.up.counters.reordered > 0
+    assert sim.up.counters.dropped_outage > 0
+    if loss:
+        assert sim.up.counters.dropped_loss > 0
+
+
+@pytest.mark.parametrize("loss", [0.1, 0.3])
+def test_redundancy_follows_the_measured_loss(tmp_path, loss):
+    sim = LinkSim(_profile(loss, outage=False), tmp_path, seed=11)
+    sim.ground.estimate.loss_out = 0.0  # a profile that claims a clean link: it must learn
+    for i in range(300):
+        sim.ground.send(b"c%d" % i)
+        sim.flight.send(b"r%d" % i)
+        sim.run_until(lambda: False, 0.05)
+    sim.run_until(lambda: sim.ground.pending() == 0 and sim.flight.pending() == 0, 600)
+    for ep in (sim.ground, sim.flight):
+        assert abs(ep.estimate.loss_out - loss) < 0.07, ep.stats()
+        assert ep.stats()["copies_out"] == copies_for(ep.estimate.loss_out) > 1
+
+
+@pytest.mark.parametrize("side", ["f", "g"])
+def test_restart_mid_stream_loses_and_duplicates_nothing(tmp_path, side):
+    sim = LinkSim(_profile(0.3), tmp_path, seed=3)
+    _exchange(sim, restart_at={120: side, 150: side, 180: side})
+    _check(sim)
+
+
+def test_expired_bundle_reported_on_both_sides_and_stream_continues(tmp_path):
+    d = direction(1.28, outages=(Outage(0.0, 30.0),))
+    sim = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path)
+    sim.ground.send(b"short", lifetime=5)
+    sim.ground.send(b"long", lifetime=3600)
+    sim.run_until(lambda: len(sim.received["f"]) == 2 and sim.ground.pending() == 0, 300.0)
+    got = [(d.seq, d.expired, d.payload) for d in sim.received["f"]]
+    assert got == [(1, True, b""), (2, False, b"long")]
+    statuses = {o.seq: o.status for o in sim.outcomes["g"]}
+    assert statuses == {1: "expired", 2: "acked"}
+    row = sim.ground.store.conn.execute("SELECT status FROM outbox WHERE seq=1").fetchone()
+    assert row[0] == "expired"
+
+
+def test_ack_time_is_one_rtt_on_a_clean_link(tmp_path):
+    d = direction(1.28)
+    sim = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path)
+    for i in range(20):
+        sim.ground.send(b"x%d" % i)
+        sim.run_until(lambda: sim.ground.pending() == 0, 30.0)
+    times = [o.t - o.first_tx for o in sim.outcomes["g"]]
+    assert len(times) == 20
+    assert max(times) <= 1.05 * 2.56
+    assert sim.ground.stats()["retransmissions"] == 0
+
+
+def test_malformed_and_foreign_bundles_are_counted_not_fatal(tmp_path):
+    d = direction(0.0)
+    sim = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path)
+    sim.flight.receive(b"\xc1garbage")
+    sim.flight.receive(b"")
+    sim.ground.send(b"ok")
+    sim.run_until(lambda: len(sim.received["f"]) == 1, 10.0)
+    assert sim.flight.counters.malformed == 2
+    assert [d.payload for d in sim.received["f"]] == [b"ok"]
+
+
+def test_loss_estimator_and_copies():
+    est = LossEstimator(seed=0.0)
+    for _ in range(200):
+        est.add(7, 10)
+    assert abs(est.p - 0.3) < 0.02
+    assert [copies_for(p) for p in (0.0, 0.01, 0.1, 0.3, 0.5)] == [1, 1, 2, 4, 7]

@@ -1,0 +1,118 @@
+"""Messages round-trip, stay small, and bad bytes always give one clear error."""
+
+from __future__ import annotations
+
+import msgpack
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from shared.bundle import AckBundle, DataBundle, StreamAck, decode_bundle, encode_bundle
+from shared.codec import DecodeError, Limits, pack, unpack
+from shared.protocol import (
+    Ack, Command, Event, FinalReport, HelpRequest, OperatorAction, Rejection, StateChange,
+    StateReport, TreeSnapshot, decode, encode,
+)
+from shared.states import ElementState, element_id
+
+MESSAGES = [
+    Command("ping", {"n": 1, "note": "hi"}, 12.5, 600.0, "op", "k1", 7, b"\x01" * 32),
+    OperatorAction("retry", "remove_ctb.grasp", "h3", {"dx": 0.01}, 1.0, 60.0, "op", "k1", 8, b""),
+    Ack("op.7", 13.0),
+    Rejection("op.7", "bad_mac", "the MAC does not verify", 13.0),
+    Event("remove_ctb.press", "pong", 14.0, {"issued_at": 12.5}),
+    HelpRequest("h3", "remove_ctb.grasp", "no_ik", {"tried": ["a", "b"], "pose": [0.1, 0.2]},
+                ["retry", "skip"], b"\xff\xd8jpeg", 15.0),
+    StateReport([StateChange(element_id("remove_ctb.press"), ElementState.RUNNING, 16.0)]),
+    TreeSnapshot(17.0, [("remove_ctb", ElementState.RUNNING), ("remove_ctb.press", ElementState.IDLE)]),
+    FinalReport("success", 18.0, {"duration_s": 100.0}),
+]
+
+
+@pytest.mark.parametrize("message", MESSAGES, ids=lambda m: type(m).__name__)
+def test_round_trip(message):
+    assert decode(encode(message)) == message
+
+
+def test_state_change_is_tiny_on_the_wire_with_its_bundle():
+    report = StateReport([StateChange(element_id("remove_ctb.grasp"), ElementState.SUCCEEDED, 1.7e9 + 0.25)])
+    bundle = DataBundle("f", 1, 40000, 1.7e9, 3600, 1, encode(report), tx=1, copy=0, copies=1)
+    assert len(encode_bundle(bundle)) <= 48
+
+
+def test_command_protocol_overhead_is_small():
+    cmd = Command("ping", {}, 1.7e9, 600.0, "operator", "k1a2b3c", 123456, b"\x00" * 32)
+    raw = encode_bundle(DataBundle("g", 0, 123456, 1.7e9, 3600, 2, encode(cmd)))
+    assert len(raw) - len(pack("ping")) - len(pack({})) <= 200
+
+
+@pytest.mark.parametrize("bad, why", [
+    (pack([1, 1, "ping"]), "expected 8 fields"),
+    (pack([1, 2, "ping", {}, 1.0, 1.0, "op", "k", 1, b""]), "version"),
+    (pack([99, 1]), "unknown message type"),
+    (pack([1, 1, "pi ng", {}, 1.0, 1.0, "op", "k", 1, b""]), "not a name"),
+    (pack([1, 1, "ping", {"a": 1}, "soon", 1.0, "op", "k", 1, b""]), "Command.issued_at"),
+    (pack([2, 1, "explode", "", "", {}, 1.0, 1.0, "op", "k", 1, b""]), "not one of"),
+    (pack([7, 1, [[1, 99, 1.0]]]), "state"),
+    (pack({"type": 1}), "array"),
+    (b"\x91" * 50 + b"\x01", "nesting"),
+    (pack([1, 1, "ping", {1: 2}, 1.0, 1.0, "op", "k", 1, b""]), "msgpack"),
+    (b"\xcb\x7f\xf8\x00\x00\x00\x00\x00\x00", "non-finite"),
+    (b"", "empty"),
+])
+def test_malformed_messages_name_the_fault(bad, why):
+    with pytest.raises(DecodeError, match=why):
+        decode(bad)
+
+
+def test_limits_refuse_big_input():
+    with pytest.raises(DecodeError, match="exceeds"):
+        unpack(b"\x00" * 100, Limits(max_bytes=50))
+    with pytest.raises(DecodeError):
+        unpack(pack("x" * 5000))
+    with pytest.raises(DecodeError):
+        unpack(pack(list(range(2000))))
+
+
+def test_bundles_round_trip():
+    d = DataBundle("g", 3, 9, 5.5, 60, 2, b"abc", tx=2, copy=1, copies=3)
+    a = AckBundle("f", 4, 300, (StreamAck(0, 5, ((7, 9), (12, 12))),), copy=0, copies=2)
+    assert decode_bundle(encode_bundle(d)) == d
+    assert decode_bundle(encode_bundle(a)) == a
+
+
+plain = st.recursive(
+    st.none() | st.booleans() | st.integers(-(2**63), 2**64 - 1) | st.floats() | st.text(max_size=20) | st.binary(max_size=20),
+    lambda children: st.lists(children, max_size=5) | st.dictionaries(st.text(max_size=5), children, max_size=5),
+    max_leaves=30,
+)
+
+
+def _must_answer_clearly(data: bytes) -> None:
+    for parse in (decode, decode_bundle):
+        try:
+            parse(data)
+        except DecodeError as exc:
+            assert str(exc)
+
+
+@settings(max_examples=1500, deadline=None)
+@given(st.binary(max_size=300))
+def test_fuzz_random_bytes(data):
+    _must_answer_clearly(data)
+
+
+@settings(max_examples=800, deadline=None)
+@given(st.integers(0, 12), st.lists(plain, max_size=12))
+def test_fuzz_structured(type_code, fields):
+    _must_answer_clearly(msgpack.packb([type_code, 1, *fields], use_bin_type=True))
+    _must_answer_clearly(msgpack.packb([16 | (type_code % 3), *fields], use_bin_type=True))
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.sampled_from([encode(m) for m in MESSAGES]), st.data())
+def test_fuzz_mutated_valid_messages(raw, data):
+    i = data.draw(st.integers(0, len(raw) - 1))
+    b = data.draw(st.integers(0, 255))
+    mutated = raw[:i] + bytes([b]) + raw[i + 1:]
+    _must_answer_clearly(mutated)
+    _must_answer_clearly(mutated[: data.draw(st.integers(0, len(mutated)))])
