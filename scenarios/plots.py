@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Sequence
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -71,8 +72,8 @@ def _median_iqr(values: Sequence[float]) -> tuple[float, float, float]:
 def _outcomes(stats: Sequence[ConditionStats], delays: list[float], path: Path) -> None:
     series = _series(stats)
     keys = list(series)
-    fig, axes = plt.subplots(1, len(keys), figsize=(max(5.0, 1.2 * len(delays) + 3) * len(keys) ** 0.8, 4.2),
-                             squeeze=False, sharey=True)
+    width = max(7.0, (1.2 * len(delays) + 3) * len(keys) ** 0.8)
+    fig, axes = plt.subplots(1, len(keys), figsize=(width, 4.4), squeeze=False, sharey=True)
     for ax, key in zip(axes[0], keys):
         by_delay = {s.latency_s: s for s in series[key]}
         bottom = [0.0] * len(delays)
@@ -126,11 +127,18 @@ def _lines(ax: plt.Axes, stats: Sequence[ConditionStats], delays: list[float], a
             hi.append((q3 - med) * scale)
         if xs:
             drawn = True
+            if len(xs) <= 6:  # label the medians: the reader wants the figure, not a guess
+                for x, y in zip(xs, ys):
+                    ax.annotate(f"{y:,.0f}" if y >= 100 else f"{y:.3g}", (x, y), textcoords="offset points", xytext=(6, 6),
+                                fontsize=8, color=colour)
             ax.errorbar(xs, ys, yerr=[lo, hi], color=colour, marker=marker, linestyle=style,
                         capsize=4, label=_label(key, keys))
+    ax.margins(y=0.15)
     positive = [v for v in values if v > 0]
     if positive and max(positive) / min(positive) > 30:  # e.g. teleop at Mars delays
         ax.set_yscale("log")
+        ax.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     else:
         ax.set_ylim(bottom=0)
     return drawn
@@ -138,9 +146,11 @@ def _lines(ax: plt.Axes, stats: Sequence[ConditionStats], delays: list[float], a
 
 def _metric(stats: Sequence[ConditionStats], delays: list[float], path: Path, panels: list[tuple[str, str, str]],
             title: str) -> bool:
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.2), squeeze=False)
+    cols = min(len(panels), 2)
+    rows = math.ceil(len(panels) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.4 * cols, 4.0 * rows + 0.4), squeeze=False)
     drawn = False
-    for ax, (attr, ylabel, subtitle) in zip(axes[0], panels):
+    for ax, (attr, ylabel, subtitle) in zip(axes.flat, panels):
         scale = 1e-3 if attr.startswith("bytes") else 1.0
         if _lines(ax, stats, delays, attr, scale):
             drawn = True
