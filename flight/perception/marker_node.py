@@ -43,6 +43,7 @@ class MarkerDetectorNode:
         stereo: bool = True,
         ambiguity_ratio: float = 3.0,
         prior_max_age: float = 2.0,
+        output: str = MARKERS_TOPIC,
     ) -> None:
         if not cameras:
             raise ValueError("the marker detector node needs at least one camera")
@@ -52,6 +53,7 @@ class MarkerDetectorNode:
         self.stereo = stereo
         self.ambiguity_ratio = ambiguity_ratio
         self.prior_max_age = prior_max_age
+        self.output = output
         self._pending: dict[str, CameraFrame] = {}
         self._prior: dict[int, tuple[float, Pose]] = {}
         for cam in self.cameras:
@@ -84,7 +86,7 @@ class MarkerDetectorNode:
             out.append(self._locate(marker_id, views, stamp))
             self._prior[marker_id] = (stamp, out[-1].pose)
         msg = MarkerDetections(tuple(out), stamp)
-        self.bus.publish(MARKERS_TOPIC, msg)
+        self.bus.publish(self.output, msg)
         return msg
 
     def _locate(

@@ -32,6 +32,7 @@ class TransformSupervisor:
         window: int = 20,
         max_age: float = 1.0,
         min_samples: int = 3,
+        input: str = MARKERS_TOPIC,
     ) -> None:
         if window < 1 or min_samples < 1 or min_samples > window or max_age <= 0:
             raise ValueError(f"need 1 <= min_samples <= window and max_age > 0, got {min_samples}, {window}, {max_age}")
@@ -44,7 +45,7 @@ class TransformSupervisor:
         self._windows: dict[str, deque[tuple[float, np.ndarray, np.ndarray]]] = {
             name: deque(maxlen=window) for name in dictionary.objects
         }
-        bus.subscribe(MARKERS_TOPIC, self._on_markers)
+        bus.subscribe(input, self._on_markers)
 
     def _on_markers(self, msg: MarkerDetections) -> None:
         touched: list[str] = []

@@ -19,7 +19,7 @@ from flight.perception.geometry import compose, pose_from_rotation, rotation_of
 from flight.robot.interface import CameraFrame, CameraIntrinsics, Pose
 
 W, H = 640, 480
-FOVY_DEG = 45.0
+FOVY_DEG = 50.0
 BASELINE = 0.098
 _OPT_TO_MJ = Rotation.from_euler("x", 180, degrees=True)  # optical (+z view, +y down) -> MuJoCo cam
 
