@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -204,11 +205,14 @@ def _failed_row(trial: Trial, scenario: Scenario, reason: str) -> dict[str, Any]
 
 
 def _tail(path: Path, lines: int = 5) -> str:
+    """The last lines of a trial's log, without rich's box drawing, for a one-line reason."""
     try:
-        text = path.read_text(errors="replace").strip().splitlines()
+        text = path.read_text(errors="replace")
     except OSError:
         return ""
-    return " | ".join(text[-lines:])[-400:]
+    text = re.sub(r"[\u2500-\u257f]+", " ", text)
+    kept = [" ".join(line.split()) for line in text.splitlines()]
+    return " | ".join([line for line in kept if line][-lines:])[-400:]
 
 
 def _stop(proc: subprocess.Popen) -> None:
