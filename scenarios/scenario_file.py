@@ -63,6 +63,7 @@ __all__ = [
     "format_fault_arg",
     "parse_fault_arg",
     "operator_to_dict",
+    "load_operator",
 ]
 
 MISSIONS = ("ping", "remove-ctb")
@@ -292,6 +293,21 @@ def parse_fault_arg(text: str) -> tuple[str, dict[str, Any]]:
     return checked.name, checked.params
 
 
+def load_operator(path: str | Path) -> OperatorModel:
+    """Read an operator model file (what ``scenarios run --operator PATH`` takes; the sweep
+    writes one per sweep with :func:`operator_to_dict`)."""
+    source = str(path)
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except OSError as exc:
+        raise ScenarioError(source, "file", f"cannot read: {exc.strerror or exc}") from exc
+    except yaml.YAMLError as exc:
+        raise ScenarioError(source, "file", f"not valid YAML: {exc}") from exc
+    errors = _Errors(source)
+    errors.mapping(data, "(top level)")
+    return _operator(data, errors, prefix="")
+
+
 def operator_to_dict(model: OperatorModel) -> dict[str, Any]:
     """The operator model as the YAML that ``scenarios run --operator PATH`` reads."""
     return {
@@ -376,15 +392,15 @@ def _link_path(ref: str, index: int, key: str, base_dir: Path | None, err: _Erro
     return path.resolve()
 
 
-def _operator(raw: Any, err: _Errors) -> OperatorModel:
+def _operator(raw: Any, err: _Errors, prefix: str = "operator.") -> OperatorModel:
     raw = raw or {}
-    err.mapping(raw, "operator")
-    err.unknown(raw, {"response_time_s", "correction_error_mm", "max_interactions"}, "operator.")
+    err.mapping(raw, prefix.rstrip(".") or "(top level)")
+    err.unknown(raw, {"response_time_s", "correction_error_mm", "max_interactions"}, prefix)
     default = OperatorModel()
     response = default.response_time_s
     if "response_time_s" in raw:
         rt = raw["response_time_s"]
-        where = "operator.response_time_s"
+        where = f"{prefix}response_time_s"
         if not isinstance(rt, dict):  # a bare number: a fixed response time
             rt = {"distribution": "fixed", "value": rt}
         dist = rt.get("distribution")
@@ -401,9 +417,9 @@ def _operator(raw: Any, err: _Errors) -> OperatorModel:
             err.fail(f"{where}.high", f"must be >= low ({params['low']:g})")
         response = ResponseTime(dist, params)
     error_mm = err.number(raw.get("correction_error_mm", default.correction_error_mm),
-                          "operator.correction_error_mm", low=0.0, high=100.0)
+                          f"{prefix}correction_error_mm", low=0.0, high=100.0)
     max_i = err.integer(raw.get("max_interactions", default.max_interactions),
-                        "operator.max_interactions", low=0, high=1000)
+                        f"{prefix}max_interactions", low=0, high=1000)
     return OperatorModel(response, error_mm, max_i)
 
 

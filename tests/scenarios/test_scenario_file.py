@@ -9,7 +9,8 @@ import pytest
 import yaml
 
 from scenarios.scenario_file import (
-    ScenarioError, format_fault_arg, load_scenario, parse_fault_arg, parse_scenario, trial_faults,
+    ScenarioError, format_fault_arg, load_operator, load_scenario, operator_to_dict, parse_fault_arg,
+    parse_scenario, trial_faults,
 )
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -117,3 +118,14 @@ def test_fault_argument_round_trip_and_errors() -> None:
         parse_fault_arg("gremlins:count=5")
     with pytest.raises(ScenarioError, match="params.count"):
         parse_fault_arg("plan_failures:count=lots")
+
+
+def test_operator_file_round_trip_and_errors(tmp_path: Path) -> None:
+    s = load_scenario(ROOT / "scenarios" / "remove-ctb-paper.yaml")
+    path = tmp_path / "operator.yaml"
+    path.write_text(yaml.safe_dump(operator_to_dict(s.operator)))
+    assert load_operator(path) == s.operator
+    path.write_text("correction_error_mm: -1\n")
+    with pytest.raises(ScenarioError) as info:
+        load_operator(path)
+    assert info.value.where == "correction_error_mm" and str(path) in str(info.value)
