@@ -1,0 +1,44 @@
+# The object dictionary: which fiducial sits where on which object (format: docs/contracts.md).
+# Perception turns a marker pose into the object's centre with `object_in_marker`; the simulator
+# places its printed markers from the same numbers (so a fault can move a marker away from them).
+#
+# Object frames: origin at the object's centre, +x out of the front face (towards the robot when
+# it stands in front of the rack), +z up, +y = z cross x (the robot's right as it faces the rack).
+# Marker frame: ArUco/IPPE_SQUARE, +x image right, +y image up, +z out of the printed face.
+# `size` is the black square's edge; each marker has a white quiet zone of `quiet_zone` m around it.
+#
+# Geometry the templates need (object frame, m):
+#   ctb (single CTB, 0.25 deep x 0.50 wide x 0.42 high): front face x = +0.125;
+#     front handle: a bar along y from y=-0.07 to +0.07, centre (0.170, 0, 0.12), radius 0.012
+#     (0.033 m clear between bar and face); side handles: bars along x from x=-0.07 to +0.07,
+#     centres (0, +-0.290, 0.12), radius 0.012.
+#   restraint (the buckle housing at the strap's free end, 0.03 deep x 0.09 wide x 0.15 high):
+#     front face x = +0.015; push button: front centre (0.019, 0, -0.03), radius 0.008,
+#     pressed along -x (into the face), releases at 4 mm of travel (~15 N); once released the
+#     strap swings up about a hinge at (-0.011, -0.49, -0.015) (axis along x).
+aruco_dictionary: DICT_4X4_50
+objects:
+  ctb:
+    template: ctb
+    markers:
+      - id: 7                       # front face, the robot's left of the handle
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker:
+          position: [0.16, -0.12, -0.1255]
+          rpy_deg: [-90, -90, 0]
+      - id: 8                       # front face, the robot's right of the handle
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker:
+          position: [-0.16, -0.12, -0.1255]
+          rpy_deg: [-90, -90, 0]
+  restraint:
+    template: restraint_buckle
+    markers:
+      - id: 3                       # buckle housing front face, above the push button
+        size: 0.05
+        quiet_zone: 0.01
+        object_in_marker:
+          position: [0.0, -0.035, -0.0155]
+          rpy_deg: [-90, -90, 0]
