@@ -45,7 +45,7 @@ def _caller_where(depth: int = 2) -> str:
 class ChildSpec:
     name: str
     type: str | type[Task] | BlockSpec  # registered name, a Task class or a spec
-    params: dict[str, Any] = field(default_factory=dict)
+    params: dict[str, Any] | str = field(default_factory=dict)  # or "$name" of a dict block parameter
     timeout: float | None = None
     where: str = ""
     param_where: dict[str, str] = field(default_factory=dict)
@@ -214,8 +214,13 @@ def _build_child(child: ChildSpec, values: dict[str, Any], registry: Registry, s
             type_ = registry.lookup(type_)
         except KeyError as exc:
             raise DefinitionError(str(exc.args[0]), child.where) from None
+    given = _resolve(child.params, values, child.where)
+    if isinstance(given, _Unbound):
+        given = {}
+    if not isinstance(given, dict):
+        raise DefinitionError(f"params of {child.name!r} must be a mapping, got {given!r}", child.where)
     params = {}
-    for k, v in child.params.items():
+    for k, v in given.items():
         r = _resolve(v, values, child.param_where.get(k, child.where))
         if not isinstance(r, _Unbound):
             params[k] = r

@@ -152,7 +152,9 @@ def _child(ctx: _Ctx, key: str, knode: Node, vnode: Node) -> ChildSpec:
     if "type" not in fields:
         raise ctx.err(vnode, f"element {key!r} has no type")
     child = ChildSpec(key, str(ctx.value(fields["type"][1])), where=where)
-    if "params" in fields:
+    if "params" in fields and isinstance(fields["params"][1], ScalarNode):
+        child.params = ctx.value(fields["params"][1])  # "$name": a dict parameter of the block
+    elif "params" in fields:
         for pk, (pknode, pvnode) in ctx.mapping(fields["params"][1], f"params of {key!r}").items():
             child.params[pk] = ctx.value(pvnode)
             child.param_where[pk] = ctx.where(pknode)

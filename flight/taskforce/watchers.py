@@ -84,7 +84,9 @@ class RetryWatcher(Task):
             self.emit(self.retry_event, attempt=1, operator=response, **data)
         elif response == "skip":
             target = request.element
-            if self.p["skip_target"] and self.parent is not None:
+            if self.p["skip_target"] == "self" and self.parent is not None:
+                target = self.parent.path
+            elif self.p["skip_target"] and self.parent is not None:
                 target = f"{self.parent.path}.{self.p['skip_target']}"
             eng.skip(target)
         elif response == "abort" and self.parent is not None:
@@ -93,7 +95,7 @@ class RetryWatcher(Task):
 
 _COMMON = (
     Param("pause", bool, True, doc="pause the enclosing block while asking"),
-    Param("skip_target", str, "", doc="sibling to skip on the operator's 'skip' (default: the failing element)"),
+    Param("skip_target", str, "", doc="sibling to skip on the operator's 'skip' ('self': the whole block; default: the failing element)"),
 )
 
 

@@ -1,0 +1,71 @@
+"""Compact state reports for the downlink: one tiny message per state change, the full tree on
+request (wire format and the ground's mirror: :mod:`shared.tree_mirror`)."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from flight.taskforce.block import Block
+from flight.taskforce.engine import Engine
+from flight.taskforce.events import SELF
+from flight.taskforce.task import Element
+from shared.states import ElementState
+from shared.tree_mirror import encode_change, encode_changes, encode_snapshot
+
+__all__ = ["StateReporter", "snapshot", "tree_parts"]
+
+
+def tree_parts(engine: Engine) -> tuple[list[tuple[str, str, str, int]], list[tuple[str, str, str, str, int]]]:
+    """(elements, edges): every element as (path, type, kind, state) in tree order, and every
+    subscription as (source path, event, target path, handler, required autonomy)."""
+    elements = [(el.path, el.type_name, el.kind, int(el.state)) for el in engine.root.walk()]
+    edges = []
+    for el in engine.root.walk():
+        if isinstance(el, Block):
+            def full(name: str, b: Block = el) -> str:
+                return b.path if name == SELF else f"{b.path}.{name}"
+
+            for s in el.subscriptions:
+                edges.append((full(s.source), s.event, full(s.target), s.handler, int(s.autonomy)))
+    return elements, edges
+
+
+def snapshot(engine: Engine) -> bytes:
+    """The full tree, for a ground that asks (or has just connected)."""
+    elements, edges = tree_parts(engine)
+    return encode_snapshot(engine.epoch, int(engine.autonomy), elements, edges)
+
+
+class StateReporter:
+    """Turns the engine's state changes into downlink messages.
+
+    ``send(bytes)`` gets one message per change; with ``batch=True`` changes wait in a list
+    until :meth:`flush` (the flight app flushes once per downlink bundle)."""
+
+    def __init__(self, engine: Engine, send: Callable[[bytes], None] | None = None, *, batch: bool = False) -> None:
+        self.engine = engine
+        self.send = send
+        self.batch = batch
+        self.outbox: list[bytes] = []
+        self._pending: list[tuple[int, int, float]] = []
+        engine.on_state_change(self._on_change)
+
+    def _on_change(self, el: Element, state: ElementState, t: float) -> None:
+        if self.batch:
+            self._pending.append((el.eid, int(state), t))
+            return
+        msg = encode_change(el.eid, state, t, self.engine.epoch)
+        if self.send is not None:
+            self.send(msg)
+        else:
+            self.outbox.append(msg)
+
+    def flush(self) -> bytes | None:
+        """The batched changes as one message (None if there were none)."""
+        if not self._pending:
+            return None
+        msg = encode_changes(self._pending, self.engine.epoch)
+        self._pending = []
+        if self.send is not None:
+            self.send(msg)
+        return msg
