@@ -26,7 +26,7 @@ import numpy as np
 
 from flight.robot.interface import Pose
 
-__all__ = ["PoseFilter", "TrimmedSlerpFilter", "slerp", "iterative_slerp"]
+__all__ = ["PoseFilter", "TrimmedSlerpFilter", "MedianHalfFilter", "slerp", "iterative_slerp"]
 
 
 class PoseFilter(Protocol):
@@ -76,6 +76,33 @@ class TrimmedSlerpFilter:
         dist = np.linalg.norm(p - p.mean(axis=0), axis=1)
         order = np.argsort(dist, kind="stable")
         return np.sort(order[k : n - k])
+
+    def __call__(self, positions: np.ndarray, quaternions: np.ndarray) -> Pose:
+        p = np.asarray(positions, dtype=float)
+        q = np.asarray(quaternions, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0 or q.shape != (len(p), 4):
+            raise ValueError(f"need (N, 3) positions and (N, 4) quaternions, got {p.shape}, {q.shape}")
+        keep = self.middle(p)
+        return Pose(p[keep].mean(axis=0), iterative_slerp(q[keep]))
+
+
+class MedianHalfFilter:
+    """A more robust alternative (not the paper's): keep the half of the samples nearest the
+    coordinate-wise *median* position, average their positions, iterative-SLERP their
+    rotations. The paper's filter anchors on the mean, so once errant samples exceed a quarter
+    of the window (which random 20 % errant detections do in ~1 window of 6) some survive the
+    trim; the median anchor tolerates up to half."""
+
+    def __init__(self, keep_fraction: float = 0.5) -> None:
+        if not 0.0 < keep_fraction <= 1.0:
+            raise ValueError(f"keep_fraction must be in (0, 1], got {keep_fraction}")
+        self.keep_fraction = keep_fraction
+
+    def middle(self, positions: np.ndarray) -> np.ndarray:
+        p = np.asarray(positions, dtype=float)
+        n_keep = max(1, int(np.ceil(len(p) * self.keep_fraction)))
+        dist = np.linalg.norm(p - np.median(p, axis=0), axis=1)
+        return np.sort(np.argsort(dist, kind="stable")[:n_keep])
 
     def __call__(self, positions: np.ndarray, quaternions: np.ndarray) -> Pose:
         p = np.asarray(positions, dtype=float)
