@@ -44,6 +44,7 @@ class MarkerSpec:
     id: int
     size: float  # black square edge, m
     object_in_marker: Pose  # object centre in the marker frame
+    quiet_zone: float | None = None  # white margin around the black square, m (optional key)
 
 
 @dataclass(frozen=True)
@@ -108,7 +109,7 @@ class _Reader:
 
 
 def _marker(r: _Reader, raw: Any, field: str) -> MarkerSpec:
-    m = r.mapping(raw, field, ("id", "size", "object_in_marker"), ("id", "size", "object_in_marker"))
+    m = r.mapping(raw, field, ("id", "size", "object_in_marker"), ("id", "size", "object_in_marker", "quiet_zone"))
     mid = m["id"]
     if isinstance(mid, bool) or not isinstance(mid, int) or mid < 0:
         raise r.fail(f"{field}.id", f"must be an integer >= 0, got {mid!r}")
@@ -119,7 +120,12 @@ def _marker(r: _Reader, raw: Any, field: str) -> MarkerSpec:
     tf = r.mapping(m["object_in_marker"], tf_field, ("position", "rpy_deg"), ("position", "rpy_deg"))
     position = r.vector3(tf["position"], f"{tf_field}.position")
     rpy = r.vector3(tf["rpy_deg"], f"{tf_field}.rpy_deg")
-    return MarkerSpec(mid, size, pose_from_rotation(position, Rotation.from_euler("xyz", rpy, degrees=True)))
+    quiet = None
+    if "quiet_zone" in m:
+        quiet = r.number(m["quiet_zone"], f"{field}.quiet_zone")
+        if quiet < 0:
+            raise r.fail(f"{field}.quiet_zone", f"must be >= 0 m, got {quiet}")
+    return MarkerSpec(mid, size, pose_from_rotation(position, Rotation.from_euler("xyz", rpy, degrees=True)), quiet)
 
 
 def load_dictionary(path: str | Path) -> ObjectDictionary:

@@ -19,6 +19,7 @@ objects:
         object_in_marker: {position: [0.0, -0.1, -0.125], rpy_deg: [0, 90, 0]}
       - id: 8
         size: 0.04
+        quiet_zone: 0.008
         object_in_marker: {position: [0.1, 0.0, -0.125], rpy_deg: [0, 0, 0]}
   restraint:
     template: restraint_buckle
@@ -38,7 +39,7 @@ def test_good_file(tmp_path):
     assert d.aruco_dictionary == "DICT_4X4_50"
     assert set(d.objects) == {"ctb", "restraint"}
     obj, m = d.marker(8)
-    assert obj.name == "ctb" and obj.template == "ctb" and m.size == 0.04
+    assert obj.name == "ctb" and obj.template == "ctb" and m.size == 0.04 and m.quiet_zone == 0.008
     assert d.marker(99) is None
     assert d.marker_sizes() == {7: 0.05, 8: 0.04, 3: 0.04}
     _obj, m7 = d.marker(7)
@@ -62,6 +63,7 @@ def test_good_file(tmp_path):
         ("[0.0, -0.1, -0.125]", "[0.0, -0.1]", "objects.ctb.markers[0].object_in_marker.position"),
         ("rpy_deg: [10, 20, 30]", "rpy_deg: [10, .nan, 30]", "objects.restraint.markers[0].object_in_marker.rpy_deg[1]"),
         ("rpy_deg: [0, 0, 0]}", "}", "objects.ctb.markers[1].object_in_marker.rpy_deg"),
+        ("quiet_zone: 0.008", "quiet_zone: -1", "objects.ctb.markers[1].quiet_zone"),
     ],
 )
 def test_bad_field_names_file_and_field(tmp_path, old, new, field):
@@ -71,6 +73,13 @@ def test_bad_field_names_file_and_field(tmp_path, old, new, field):
         load_dictionary(p)
     assert err.value.field == field
     assert str(p) in str(err.value) and field in str(err.value)
+
+
+def test_the_project_dictionary_loads():
+    from pathlib import Path
+
+    d = load_dictionary(Path(__file__).resolve().parents[2] / "ops" / "objects.yaml")
+    assert {"ctb", "restraint"} <= set(d.objects)
 
 
 def test_unreadable_and_malformed_files(tmp_path):
