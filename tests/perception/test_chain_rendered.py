@@ -208,3 +208,28 @@ def test_displaced_marker_shifts_the_template(harness):
     shifted = harness.latest("restraint").pose
     shift = np.asarray(shifted.position) - np.asarray(honest.position)
     np.testing.assert_allclose(shift, [0.0, 0.0, -0.02], atol=0.002)
+
+
+def test_detector_node_stereo_grouping_and_camera_dropout(tmp_path):
+    h = Harness(tmp_path, chain=False)
+    detector = make_detector("aruco", h.dictionary.marker_sizes(), h.dictionary.aruco_dictionary)
+    MarkerDetectorNode(h.bus, detector, ("head_left", "head_right"))
+    got: list[MarkerDetections] = []
+    h.bus.subscribe("markers", got.append)
+    ctb = object_pose(0.7, 0.0, 5.0)
+    h.place("ctb", ctb)
+    h.hide("restraint")
+    h.bus.publish("camera/head_left", h.capture("head_left"))
+    assert got == []  # waits for its stereo partner
+    h.bus.publish("camera/head_right", h.capture("head_right"))
+    assert len(got) == 1 and {d.id for d in got[0].detections} == {7, 8}
+    assert all(d.cameras == ("head_left", "head_right") for d in got[0].detections)
+    # the right camera drops out: each left frame is processed alone when the next one arrives
+    h.clock.advance(0.1)
+    h.bus.publish("camera/head_left", h.capture("head_left"))
+    h.clock.advance(0.1)
+    h.bus.publish("camera/head_left", h.capture("head_left"))
+    assert len(got) == 2 and all(d.cameras == ("head_left",) for d in got[1].detections)
+    for d in got[1].detections:
+        _obj, spec = h.dictionary.marker(d.id)
+        assert position_error(compose(d.pose, spec.object_in_marker), ctb) < 0.006
