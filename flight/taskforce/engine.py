@@ -157,6 +157,8 @@ class Engine:
                     self._finish(self.by_path[path], "timeout", {"timeout": self.by_path[path].timeout})
         n += self._dispatch()
         self.ticks += 1
+        if self.journal is not None:
+            self.journal.sync()
         return n
 
     def busy(self) -> bool:
@@ -550,7 +552,7 @@ class Engine:
     @classmethod
     def restore(
         cls, root: Element, clock: Clock, journal_path: str | Path, *, autonomy: Autonomy | str | None = None,
-        fsync: str = "final",
+        fsync: str = "tick",
     ) -> Engine:
         """Rebuild a run from its journal after a crash and carry on appending to it.
 

@@ -3,9 +3,10 @@ line each, appended to a file so that a killed flight process can resume its Blo
 
 Each record is written with a single ``write`` on an unbuffered descriptor, so a SIGKILL loses
 nothing already written (the kernel has it); a torn last line (power loss) is ignored on read.
-``fsync`` policy: ``"final"`` (default) syncs on records the restore depends on most -- a Task
-starting or ending, help requests and answers; ``"always"`` syncs every record; ``"never"``
-leaves it to the OS.
+``fsync`` policy (fsync guards against power loss, not SIGKILL): ``"tick"`` (default) syncs at
+most once per engine tick, at its end, and at once for help requests, answers and operator
+commands; ``"final"`` also syncs each record of a Task starting or ending; ``"always"`` syncs
+every record; ``"never"`` leaves it to the OS.
 
 Record kinds (``k``): ``hdr`` tree header, ``st`` state change (``p`` path, ``s`` state, ``in``
 start payload, ``ev`` the outcome event it emits, ``prev`` state before a pause), ``ev`` event,
@@ -23,7 +24,7 @@ from typing import Any, Iterator
 
 __all__ = ["Journal", "read_journal", "FSYNC_POLICIES"]
 
-FSYNC_POLICIES = ("final", "always", "never")
+FSYNC_POLICIES = ("tick", "final", "always", "never")
 _SYNC_KINDS = frozenset({"hdr", "help", "resp", "restore", "op"})
 
 
@@ -38,7 +39,7 @@ def _default(o: Any) -> Any:
 class Journal:
     """Append-only JSON-lines journal."""
 
-    def __init__(self, path: str | os.PathLike[str], *, fsync: str = "final") -> None:
+    def __init__(self, path: str | os.PathLike[str], *, fsync: str = "tick") -> None:
         if fsync not in FSYNC_POLICIES:
             raise ValueError(f"fsync policy must be one of {FSYNC_POLICIES}, got {fsync!r}")
         self.path = Path(path)
@@ -46,15 +47,25 @@ class Journal:
         self.fsync = fsync
         self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
         self.records = 0
+        self._dirty = False
 
     def append(self, rec: dict[str, Any]) -> None:
         line = json.dumps(rec, separators=(",", ":"), default=_default) + "\n"
         os.write(self._fd, line.encode("utf-8"))
         self.records += 1
-        if self.fsync == "always" or (
-            self.fsync == "final" and (rec["k"] in _SYNC_KINDS or (rec["k"] == "st" and ("in" in rec or "ev" in rec)))
+        self._dirty = True
+        if self.fsync == "never":
+            return
+        if self.fsync == "always" or rec["k"] in _SYNC_KINDS or (
+            self.fsync == "final" and rec["k"] == "st" and ("in" in rec or "ev" in rec)
         ):
+            self.sync()
+
+    def sync(self) -> None:
+        """fsync if anything was written since the last sync (the engine calls it per tick)."""
+        if self._dirty and self._fd >= 0 and self.fsync != "never":
             os.fsync(self._fd)
+            self._dirty = False
 
     def close(self) -> None:
         if self._fd >= 0:
