@@ -161,7 +161,7 @@ def _rack(world: ET.Element, map_yaml: Path) -> None:
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"{map_yaml}: bad box {box!r} ({exc})") from exc
         ET.SubElement(world, "geom", name=name, type="box", size=_f(*size), pos=_f(*pos), quat=_f(*quat),
-                      rgba=_RACK_RGBA, friction="0.6 0.01 0.001", **_WORLD_CONTACT)
+                      rgba=_RACK_RGBA, friction="0.3 0.01 0.001", **_WORLD_CONTACT)
 
 
 def _marker_geom(body: ET.Element, spec: MarkerSpec) -> None:
