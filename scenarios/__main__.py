@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 import json
 import pkgutil
+from pathlib import Path
 
 import typer
 
@@ -30,6 +31,38 @@ def bench(
     figures = module.run(quiet=as_json)
     if as_json:
         typer.echo(json.dumps(figures))
+
+
+@app.command()
+def run(
+    mission: str = typer.Argument(..., help="mission: ping (issue 2), remove-ctb (issue 7)"),
+    link: str = typer.Option("lunar", "--link", help="link profile name or file"),
+    seed: int = typer.Option(0, "--seed", help="seed of the link emulator (and the world)"),
+    fault: list[str] = typer.Option(None, "--fault", help="NAME[:key=value,...] (not for ping)"),
+    time_limit: float = typer.Option(None, "--time-limit", help="wall seconds to wait for the answers"),
+    mode: str = typer.Option("supervisory", "--mode", help="supervisory | teleop"),
+    operator: Path = typer.Option(None, "--operator", help="scripted operator file (not used by ping)"),
+    out: Path = typer.Option(None, "--out", help="run folder (default runs/<run-id>)"),
+    as_json: bool = typer.Option(False, "--json", help="print the summary as one JSON object"),
+) -> None:
+    """Run one trial of a mission with the three processes, and summarise it."""
+    from scenarios.run import print_summary, run_ping
+
+    if mission != "ping":
+        typer.echo(f"mission {mission!r} is not available yet; known: ping", err=True)
+        raise typer.Exit(2)
+    if fault:
+        typer.echo("the ping mission takes no --fault", err=True)
+        raise typer.Exit(2)
+    say = (lambda text: typer.echo(text, err=True)) if as_json else typer.echo
+    summary = run_ping(link=link, seed=seed, out=out, time_limit=time_limit, say=say)
+    summary["mode"] = mode
+    if as_json:
+        typer.echo(json.dumps(summary))
+    else:
+        print_summary(summary, say)
+    if summary.get("could_not_run"):
+        raise typer.Exit(1)
 
 
 # `scenarios sweep FILE ...`: the latency sweep engine lives in scenarios/sweep.py.

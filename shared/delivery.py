@@ -223,6 +223,7 @@ class Endpoint:
 
     def _run(self) -> None:
         while not self._stop.is_set():
+            self._wake.clear()  # before servicing: a wake-up during service is not lost
             try:
                 due = self.service()
             except Exception:  # keep the link alive; the fault is in the log
@@ -230,7 +231,6 @@ class Endpoint:
                 due = None
             wait = 0.05 if due is None else self.clock.wall_timeout(max(0.0, due - self.clock.now()))
             self._wake.wait(min(wait, 0.05))
-            self._wake.clear()
 
     # ------------------------------------------------------------ application side
     def send(self, payload: bytes, *, stream: int = 0, priority: int = 1, lifetime: int | None = None) -> tuple[int, int]:

@@ -1,0 +1,95 @@
+"""``flight`` / ``python -m flight``: the flight process (for now: the dispatcher and ``ping``)."""
+
+from __future__ import annotations
+
+import logging
+import signal
+import threading
+import time
+from pathlib import Path
+
+import typer
+
+from flight.app import FlightApp
+from shared import keys as kx
+from shared.auth import DEFAULT_KEYS_DIR, load_keys
+from shared.bus import open_session
+from shared.clock import SharedClock, clock_from_spec
+from shared.link import LinkEnd, open_link_end, store_path
+from shared.link_profile import ProfileError, load_profile
+from shared.store import Store
+
+ROOT = Path(__file__).resolve().parents[1]
+app = typer.Typer(add_completion=False, help=__doc__)
+log = logging.getLogger("flight")
+
+
+@app.command()
+def run(
+    listen: list[str] = typer.Option(None, "--listen", help="Zenoh listen endpoint(s) of the flight network."),
+    connect: list[str] = typer.Option(None, "--connect", help="Zenoh endpoint(s) to connect to."),
+    run_dir: Path = typer.Option(..., "--run-dir", help="Run folder: flight.db and flight.log go here."),
+    clock: str = typer.Option("wall", "--clock", help="'wall' or a SharedClock file."),
+    clock_master: bool = typer.Option(False, "--clock-master", help="Open the SharedClock as its master."),
+    profile: str = typer.Option(None, "--profile", help="Link profile (seeds RTT and loss estimates)."),
+    keys_dir: Path = typer.Option(DEFAULT_KEYS_DIR, "--keys", help="Folder of operator key files."),
+    config: Path = typer.Option(ROOT / "ops" / "zenoh" / "flight.json5", "--config", help="Zenoh config."),
+) -> None:
+    """Run the flight side until SIGTERM/SIGINT."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    _setup_logging(run_dir / "flight.log")
+    try:
+        link = load_profile(profile) if profile else None
+        mission_clock = SharedClock(clock, master=True) if clock_master and clock != "wall" else clock_from_spec(clock)
+        keys = load_keys(keys_dir)
+    except (ProfileError, OSError, ValueError) as exc:
+        typer.echo(f"flight: {exc}", err=True)
+        raise typer.Exit(2) from exc
+    if not keys:
+        log.warning("no operator keys in %s: every command will be rejected as unknown_key", keys_dir)
+    stop = threading.Event()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: stop.set())
+    session = open_session(config, listen=listen or (), connect=connect or ())
+    end = open_link_end(
+        session, name="f", peer="g", out_key=kx.DOWNLINK, in_key=kx.UPLINK,
+        store=Store(store_path(run_dir, "flight")), clock=mission_clock, profile=link, outbound="down",
+    )
+    flight = FlightApp(end.endpoint, mission_clock, keys)
+    log.info("flight up: listen %s, keys %s, profile %s, clock %s%s", listen, sorted(keys),
+             link.name if link else None, clock, " (master)" if clock_master else "")
+    next_status = 0.0
+    try:
+        while not stop.is_set():
+            flight.poll()
+            if time.monotonic() >= next_status:
+                next_status = time.monotonic() + 0.5
+                _write_status(flight, end)
+            end.endpoint.wait_inbox(0.05)
+    finally:
+        _write_status(flight, end)
+        end.close()
+        log.info("flight stopped; delivery %s", end.endpoint.stats())
+
+
+def _write_status(flight: FlightApp, end: LinkEnd) -> None:
+    """Figures for the scenario runner and the logs (flight.db, key ``flight``)."""
+    with flight.store.transaction():
+        flight.store.put("flight", {"t": flight.clock.now(), "link_present": end.peer_present(),
+                                    "executed": flight.executed, **end.endpoint.stats()})
+
+
+def _setup_logging(path: Path) -> None:
+    handler = logging.FileHandler(path)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s %(message)s"))
+    root = logging.getLogger()
+    root.setLevel(logging.INFO)
+    root.addHandler(handler)
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

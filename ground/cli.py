@@ -1,0 +1,193 @@
+"""``ground``: the operator's command line (station, send, watch, status, keys)."""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import typer
+from rich.console import Console as RichConsole
+from rich.progress import BarColumn, Progress, TextColumn
+from rich.table import Table
+
+from ground.console import Console, ConsoleError, CommandStatus, parse_args
+from shared.auth import DEFAULT_KEYS_DIR, generate_key
+from shared.bus import open_session
+from shared.clock import clock_from_spec
+from shared.link_profile import ProfileError, load_profile
+
+ROOT = Path(__file__).resolve().parents[1]
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+keys_app = typer.Typer(add_completion=False, no_args_is_help=True, help="Operator keys.")
+app.add_typer(keys_app, name="keys")
+out = RichConsole()
+err = RichConsole(stderr=True)
+
+RunDir = typer.Option(Path(os.environ.get("R2_RUN_DIR", "runs/latest")), "--run-dir",
+                      help="Run folder of the station (env R2_RUN_DIR).")
+KeysDir = typer.Option(DEFAULT_KEYS_DIR, "--keys", help="Folder of operator key files.")
+
+
+def _console(run_dir: Path, keys_dir: Path = DEFAULT_KEYS_DIR, key_id: str | None = None, sender: str = "op") -> Console:
+    try:
+        return Console(run_dir, keys_dir=keys_dir, key_id=key_id, sender=sender)
+    except (ConsoleError, ProfileError, OSError) as exc:
+        err.print(f"[red]ground:[/] {exc}")
+        raise typer.Exit(2) from exc
+
+
+@app.command()
+def station(
+    listen: list[str] = typer.Option(None, "--listen", help="Zenoh listen endpoint(s) of the ground network."),
+    connect: list[str] = typer.Option(None, "--connect", help="Zenoh endpoint(s) to connect to."),
+    run_dir: Path = typer.Option(..., "--run-dir", help="Run folder: ground.db and ground.log go here."),
+    clock: str = typer.Option("wall", "--clock", help="'wall' or a SharedClock file."),
+    profile: str = typer.Option(None, "--profile", help="Link profile (expected arrival times, seeds)."),
+    config: Path = typer.Option(ROOT / "ops" / "zenoh" / "ground.json5", "--config", help="Zenoh config."),
+) -> None:
+    """Run the ground station until SIGTERM/SIGINT."""
+    from ground.station import Station
+
+    run_dir.mkdir(parents=True, exist_ok=True)
+    handler = logging.FileHandler(run_dir / "ground.log")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(name)s %(levelname)s %(message)s"))
+    logging.getLogger().addHandler(handler)
+    logging.getLogger().setLevel(logging.INFO)
+    try:
+        link = load_profile(profile) if profile else None
+        mission_clock = clock_from_spec(clock)
+    except (ProfileError, OSError, ValueError) as exc:
+        err.print(f"[red]ground station:[/] {exc}")
+        raise typer.Exit(2) from exc
+    stop = threading.Event()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: stop.set())
+    session = open_session(config, listen=listen or (), connect=connect or ())
+    st = Station(session, run_dir, mission_clock, clock_spec=clock, profile=link)
+    logging.getLogger("ground.station").info("station up: listen %s, profile %s", listen, link and link.name)
+    st.run(stop)
+
+
+@app.command()
+def send(
+    command: str = typer.Argument(..., help="command name, e.g. ping"),
+    args: list[str] = typer.Argument(None, help="arguments as key=value (values read as JSON if they parse)"),
+    run_dir: Path = RunDir,
+    keys_dir: Path = KeysDir,
+    key_id: str = typer.Option(None, "--key", help="key id (default: the first key in --keys)"),
+    sender: str = typer.Option("op", "--sender", help="operator name (its own sequence numbers)"),
+    lifetime: float = typer.Option(None, "--lifetime", help="seconds the command stays valid"),
+    no_wait: bool = typer.Option(False, "--no-wait", help="print the id and return at once"),
+    timeout: float = typer.Option(600.0, "--timeout", help="wall seconds to wait for the answer"),
+) -> None:
+    """Sign a command, queue it on the link, and follow it to its acknowledgement."""
+    console = _console(run_dir, keys_dir, key_id, sender)
+    try:
+        cid = console.send(command, parse_args(args or []), lifetime=lifetime)
+    except ConsoleError as exc:
+        err.print(f"[red]ground send:[/] {exc}")
+        raise typer.Exit(2) from exc
+    out.print(f"command [bold]{cid}[/] {command} queued")
+    if no_wait:
+        return
+    final = _follow(console, cid, timeout)
+    if final.status == "accepted":
+        out.print(f"[green]accepted[/] by flight, ack after {final.answered_at - final.issued_at:.2f} s")
+    elif final.status in ("rejected", "expired"):
+        out.print(f"[red]{final.status}[/]: {final.code} {final.detail or ''}")
+        raise typer.Exit(1)
+    else:
+        out.print(f"[yellow]still {final.status}[/] after {timeout:g} s of waiting (ground status shows it)")
+        raise typer.Exit(3)
+
+
+def _follow(console: Console, cid: str, timeout: float) -> CommandStatus:
+    """A progress bar over the expected round trip of the link profile."""
+    profile = console.profile
+    up = profile.up.nominal_delay_s if profile else 0.0
+    rtt = profile.rtt_s if profile else 0.0
+    issued = console.command(cid).issued_at
+    if profile:
+        out.print(f"link {profile.name}: expected at flight in {up:.2f} s, acknowledgement in {rtt:.2f} s")
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
+                  console=out, transient=True) as progress:
+        task = progress.add_task(cid, total=max(rtt, 1e-9), info="")
+
+        def tick(status: CommandStatus) -> None:
+            elapsed = console.clock.now() - issued
+            where = "at flight (expected)" if elapsed >= up else "going up"
+            progress.update(task, completed=min(elapsed, rtt), info=f"{status.status}, {where}, t+{elapsed:.2f} s")
+
+        return console.wait(cid, wall_timeout=timeout, poll_wall_s=0.05, on_tick=tick)
+
+
+@app.command()
+def watch(
+    run_dir: Path = RunDir,
+    follow: bool = typer.Option(True, "--follow/--once", help="keep watching, or print what is there and exit"),
+    after: int = typer.Option(0, "--after", help="only rows after this id"),
+) -> None:
+    """Print downlinked messages as they arrive, with their age (now - creation time)."""
+    console = _console(run_dir)
+    last = after
+    try:
+        while True:
+            for row in console.downlink(after=last):
+                last = row["id"]
+                age = console.clock.now() - row["created"]
+                body = {k: v for k, v in row["body"].items() if k != "type"}
+                out.print(f"[dim]{row['id']:>5}[/] age {age:8.2f} s  [bold]{row['type']}[/] {body}")
+            if not follow:
+                return
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        return
+
+
+@app.command()
+def status(run_dir: Path = RunDir) -> None:
+    """Link state and counters, pending commands, the last report."""
+    s = _console(run_dir).status()
+    link = s["link"]
+    table = Table(title=f"link {s['station'].get('profile_name') or '?'} at t={s['now']:.2f}")
+    for col in ("direction", "sent", "delivered", "dropped", "duplicated", "bytes sent", "queued", "outage"):
+        table.add_column(col)
+    if link:
+        for d in ("up", "down"):
+            c = link[d]
+            table.add_row(d, str(c["sent"]), str(c["delivered"]), str(c["dropped"]), str(c["duplicated"]),
+                          str(c["bytes_sent"]), str(c["queued"]), "LOS" if c.get("in_outage") else "")
+        age = s["now"] - link.get("received_at", s["now"])
+        table.caption = f"counters {age:.1f} s old"
+    else:
+        table.caption = "no counters from the link emulator yet (is it running?)"
+    out.print(table)
+    d = s["delivery"] or {}
+    if d:
+        out.print(f"delivery: srtt {d['srtt']:.2f} s, loss up {d['loss_out']:.1%}, loss down {d['loss_in']:.1%}, "
+                  f"{d['copies_out']} copies, {d['pending']} bundles unacknowledged, "
+                  f"{d['retransmissions']} retransmissions")
+    out.print(f"commands: {s['commands'] or 'none'}")
+    for p in s["pending"]:
+        out.print(f"  pending {p['id']} {p['name']}: {p['status']}, age {s['now'] - p['issued_at']:.2f} s")
+    last = s["last_report"]
+    if last:
+        out.print(f"last report: #{last['id']} {last['type']} {last['body']}, age {s['now'] - last['created']:.2f} s")
+
+
+@keys_app.command("generate")
+def keys_generate(
+    keys_dir: Path = KeysDir,
+    key_id: str = typer.Option(None, "--key-id", help="name of the key (default: random)"),
+) -> None:
+    """Create an operator key file (copy it to the flight side's --keys folder)."""
+    try:
+        key, path = generate_key(keys_dir, key_id)
+    except (FileExistsError, OSError) as exc:
+        err.print(f"[red]ground keys:[/] {exc}")
+        raise typer.Exit(2) from exc
+    out.print(f"key [bold]{key.key_id}[/] written to {path} (keep it secret)")

@@ -1,0 +1,239 @@
+"""The operator's console over a run folder: what ``ground send|watch|status`` do, as
+functions, so a scripted operator (the scenario runner) plays through exactly the same code.
+
+A :class:`Console` talks to the station only through ``ground.db``: it signs a command with the
+operator's key, writes it for the station to put on the link, and reads back what the station
+recorded (acknowledgements, rejections, downlinked events, link counters).
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ground.records import FINAL_STATUSES, PENDING_STATUSES
+from shared.auth import DEFAULT_KEYS_DIR, Key, load_keys, sign
+from shared.clock import Clock, clock_from_spec
+from shared.link import store_path
+from shared.link_profile import LinkProfile, load_profile
+from shared.protocol import MAX_COMMAND_BYTES, Command, OperatorAction, encode
+from shared.store import connect
+
+__all__ = ["Console", "ConsoleError", "CommandStatus", "parse_args", "default_lifetime"]
+
+
+class ConsoleError(Exception):
+    """Something the operator must fix (no station, no key, a bad argument)."""
+
+
+@dataclass(frozen=True)
+class CommandStatus:
+    id: str
+    name: str
+    status: str
+    issued_at: float
+    first_tx: float | None
+    delivered_at: float | None
+    answered_at: float | None
+    code: str | None
+    detail: str | None
+
+    @property
+    def final(self) -> bool:
+        return self.status in FINAL_STATUSES
+
+
+def parse_args(items: list[str]) -> dict[str, Any]:
+    """``key=value`` words; a value is read as JSON when it parses (1, 2.5, true, [1,2]) else text."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise ConsoleError(f"argument {item!r} is not key=value")
+        try:
+            out[key] = json.loads(raw)
+        except ValueError:
+            out[key] = raw
+    return out
+
+
+def default_lifetime(profile: LinkProfile | None) -> float:
+    """Long enough to cross the link a few times and survive an outage."""
+    rtt = profile.rtt_s if profile else 0.0
+    return max(600.0, 4 * rtt + 600.0)
+
+
+class Console:
+    def __init__(
+        self,
+        run_dir: str | Path,
+        *,
+        keys_dir: str | Path = DEFAULT_KEYS_DIR,
+        key_id: str | None = None,
+        sender: str = "op",
+        clock: Clock | None = None,
+    ) -> None:
+        self.run_dir = Path(run_dir)
+        db = store_path(self.run_dir, "ground")
+        if not db.exists():
+            raise ConsoleError(f"no ground station database in {self.run_dir} (start `ground station` first)")
+        self.conn = connect(db)
+        self.station = self._get("station") or {}
+        if not self.station:
+            raise ConsoleError(f"{db} has no station record: is it a ground station database?")
+        self.clock = clock or clock_from_spec(self.station.get("clock"))
+        self.profile = load_profile(self.station["profile"]) if self.station.get("profile") else None
+        self.keys_dir = Path(keys_dir)
+        self.key_id = key_id
+        self.sender = sender
+
+    def close(self) -> None:
+        self.conn.close()
+
+    # ------------------------------------------------------------ sending
+    def key(self) -> Key:
+        keys = load_keys(self.keys_dir) if self.keys_dir.is_dir() else {}
+        if not keys:
+            raise ConsoleError(f"no operator key in {self.keys_dir}: run `ground keys generate`")
+        if self.key_id:
+            if self.key_id not in keys:
+                raise ConsoleError(f"no key {self.key_id!r} in {self.keys_dir}; have {sorted(keys)}")
+            return keys[self.key_id]
+        return keys[sorted(keys)[0]]
+
+    def send(self, name: str, args: dict[str, Any] | None = None, *, lifetime: float | None = None) -> str:
+        """Sign and queue a command; returns its id (``sender.seq``)."""
+        return self._submit(lambda seq, key, now, life: Command(
+            name, dict(args or {}), now, life, self.sender, key.key_id, seq), lifetime)
+
+    def act(self, action: str, target: str = "", *, request: str = "", params: dict[str, Any] | None = None,
+            lifetime: float | None = None) -> str:
+        """Sign and queue an operator action (a help-request answer or a control)."""
+        return self._submit(lambda seq, key, now, life: OperatorAction(
+            action, target, request, dict(params or {}), now, life, self.sender, key.key_id, seq), lifetime)
+
+    def _submit(self, build: Callable[[int, Key, float, float], Any], lifetime: float | None) -> str:
+        key = self.key()
+        life = float(lifetime if lifetime is not None else default_lifetime(self.profile))
+        slot = f"{key.key_id}/{self.sender}"
+        self.conn.execute("BEGIN IMMEDIATE")
+        try:
+            row = self.conn.execute("SELECT next FROM auth_seq WHERE slot=?", (slot,)).fetchone()
+            seq = row[0] if row else 1
+            self.conn.execute("INSERT OR REPLACE INTO auth_seq(slot, next) VALUES(?, ?)", (slot, seq + 1))
+            message = sign(build(seq, key, self.clock.now(), life), key)
+            payload = encode(message)
+            if len(payload) > MAX_COMMAND_BYTES:
+                raise ConsoleError(f"command of {len(payload)} bytes exceeds {MAX_COMMAND_BYTES}")
+            self._insert(message, payload)
+            self.conn.execute("COMMIT")
+        except BaseException:
+            self.conn.execute("ROLLBACK")
+            raise
+        return message.id
+
+    def submit_raw(self, command: Command | OperatorAction, payload: bytes | None = None) -> str:
+        """Queue a message as given, unsigned or tampered (for drills and tests of the board's
+        defences); ``payload`` overrides its bytes entirely."""
+        self.conn.execute("BEGIN IMMEDIATE")
+        try:
+            self._insert(command, encode(command) if payload is None else payload)
+            self.conn.execute("COMMIT")
+        except BaseException:
+            self.conn.execute("ROLLBACK")
+            raise
+        return command.id
+
+    def _insert(self, m: Command | OperatorAction, payload: bytes) -> None:
+        kind = "command" if isinstance(m, Command) else "action"
+        name = m.name if isinstance(m, Command) else m.action
+        args = m.args if isinstance(m, Command) else {"target": m.target, "request": m.request, **m.params}
+        try:
+            self.conn.execute(
+                "INSERT INTO commands(id, kind, name, args, sender, key_id, seq, issued_at, lifetime, payload, status) "
+                "VALUES(?,?,?,?,?,?,?,?,?,?, 'new')",
+                (m.id, kind, name, json.dumps(args), m.sender, m.key_id, m.seq, m.issued_at, m.lifetime, payload),
+            )
+        except sqlite3.IntegrityError as exc:
+            raise ConsoleError(f"command id {m.id} was already used") from exc
+
+    # ------------------------------------------------------------ reading back
+    def command(self, command_id: str) -> CommandStatus:
+        row = self.conn.execute(
+            "SELECT id, name, status, issued_at, first_tx, delivered_at, answered_at, code, detail FROM commands "
+            "WHERE id=?", (command_id,)).fetchone()
+        if row is None:
+            raise ConsoleError(f"no command {command_id!r}")
+        return CommandStatus(*row)
+
+    def wait(self, command_id: str, *, wall_timeout: float, poll_wall_s: float = 0.01,
+             on_tick: Callable[[CommandStatus], None] | None = None) -> CommandStatus:
+        """Block until the command is accepted, rejected or expired (or the wall timeout)."""
+        end = time.monotonic() + wall_timeout
+        while True:
+            status = self.command(command_id)
+            if on_tick:
+                on_tick(status)
+            if status.final or time.monotonic() >= end:
+                return status
+            time.sleep(poll_wall_s)
+
+    def downlink(self, *, after: int = 0, command_id: str | None = None, kind: str | None = None) -> list[dict[str, Any]]:
+        """Downlinked messages with row id > ``after`` (each: id, type, command_id, created,
+        received_at, size, body)."""
+        sql = "SELECT id, type, command_id, created, received_at, stream, seq, size, body FROM downlink WHERE id > ?"
+        params: list[Any] = [after]
+        if command_id is not None:
+            sql += " AND command_id = ?"
+            params.append(command_id)
+        if kind is not None:
+            sql += " AND type = ?"
+            params.append(kind)
+        rows = self.conn.execute(sql + " ORDER BY id", params).fetchall()
+        keys = ("id", "type", "command_id", "created", "received_at", "stream", "seq", "size", "body")
+        return [dict(zip(keys, r[:-1] + (json.loads(r[-1]),))) for r in rows]
+
+    def wait_event(self, command_id: str, name: str, *, wall_timeout: float, poll_wall_s: float = 0.01) -> dict | None:
+        """The first downlinked Event ``name`` answering ``command_id``, waiting for it."""
+        end = time.monotonic() + wall_timeout
+        while time.monotonic() < end:
+            for row in self.downlink(command_id=command_id, kind="Event"):
+                if row["body"].get("name") == name:
+                    return row
+            time.sleep(poll_wall_s)
+        return None
+
+    def pending(self) -> list[CommandStatus]:
+        marks = ",".join("?" * len(PENDING_STATUSES))
+        rows = self.conn.execute(
+            "SELECT id, name, status, issued_at, first_tx, delivered_at, answered_at, code, detail FROM commands "
+            f"WHERE status IN ({marks}) ORDER BY rowid", PENDING_STATUSES).fetchall()
+        return [CommandStatus(*r) for r in rows]
+
+    def status(self) -> dict[str, Any]:
+        """Link counters (as the emulator last published them), the station's delivery figures,
+        pending commands and the last report."""
+        last = self.conn.execute("SELECT MAX(id) FROM downlink").fetchone()[0]
+        counts = dict(self.conn.execute("SELECT status, COUNT(*) FROM commands GROUP BY status").fetchall())
+        return {
+            "now": self.clock.now(),
+            "station": self.station,
+            "link": self._get("link.counters"),
+            "delivery": self._get("delivery"),
+            "commands": counts,
+            "pending": [_as_dict(p) for p in self.pending()],
+            "last_report": self.downlink(after=last - 1)[0] if last else None,
+        }
+
+    def _get(self, key: str) -> Any:
+        row = self.conn.execute("SELECT value FROM kv WHERE key=?", (key,)).fetchone()
+        return json.loads(row[0]) if row else None
+
+
+def _as_dict(status: CommandStatus) -> dict[str, Any]:
+    return {f: getattr(status, f) for f in status.__dataclass_fields__}
