@@ -68,7 +68,7 @@ class _Ctx:
             raise self.err(node, f"expected a {what}")
         out: dict[str, tuple[Node, Node]] = {}
         for k, v in node.value:
-            key = self.value(k)
+            key = k.value if isinstance(k, ScalarNode) else self.value(k)  # raw text: YAML 1.1 reads 'on' as true
             if not isinstance(key, str):
                 raise self.err(k, f"keys of the {what} must be text, got {key!r}")
             if key in out:
@@ -94,8 +94,10 @@ def parse_spec(text: str, file: str, name: str) -> BlockSpec:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
+        ctx_mark = getattr(exc, "context_mark", None)
         where = f"{file}:{mark.line + 1}" if mark else file
-        raise DefinitionError(f"not valid YAML: {getattr(exc, 'problem', exc)}", where) from None
+        since = f" (in what starts at line {ctx_mark.line + 1})" if ctx_mark and mark and ctx_mark.line != mark.line else ""
+        raise DefinitionError(f"not valid YAML: {getattr(exc, 'problem', exc)}{since}", where) from None
     if root is None:
         raise DefinitionError("empty block definition", f"{file}:1")
     top = ctx.mapping(root, "block definition", _TOP)
@@ -180,7 +182,8 @@ def _sub(ctx: _Ctx, node: Node) -> SubSpec:
                 raise ctx.err(node, f"a subscription needs '{k}'")
         left, right = str(ctx.value(fields["on"][1])), str(ctx.value(fields["call"][1]))
         if "autonomy" in fields:
-            level = ctx.value(fields["autonomy"][1])
+            anode = fields["autonomy"][1]
+            level = anode.value if isinstance(anode, ScalarNode) and anode.tag.endswith(":bool") else ctx.value(anode)
     s, e = parse_endpoint(left, where)
     t, h = parse_endpoint(right, where)
     try:
