@@ -2,15 +2,17 @@
 
 FlexBE mirrors a whole behaviour on the operator station from tiny messages; so do we. The
 flight side sends the full tree (paths, types, states, subscriptions) only on request, and
-otherwise one small message per state change: ``(element_id u32, state, time)`` where the
+otherwise one small message per state change: ``(element_id u32, state, time, seq)`` where the
 element id is :func:`shared.states.element_id` of the dotted path (the mirror recomputes it
-from the snapshot's paths) and the time is in coarse units (0.1 s) since the snapshot's epoch.
+from a snapshot's paths), the time is in coarse units (0.1 s) since the snapshot's epoch, and
+``seq`` (16 bits, wrapping) orders changes, so a late or duplicated one never undoes a newer one.
 
 Messages (msgpack arrays):
 
-* ``[1, eid, state, dt]`` -- one state change (about 10 bytes);
-* ``[2, [[eid, state, dt], ...]]`` -- several changes in one message;
-* ``[3, epoch, autonomy, [[path, type, kind, state], ...], [[src, event, dst, handler, autonomy], ...]]``
+* ``[1, eid, state, dt, seq]`` -- one state change (10 to 16 bytes);
+* ``[2, [[eid, state, dt, seq], ...]]`` -- several changes in one message;
+* ``[3, epoch, autonomy, seq, [[path, type, kind, state], ...], [[src, event, dst, handler, autonomy], ...]]``
+  -- the full tree; ``seq`` is that of the next change.
   -- the full tree.
 
 This module imports nothing of flight/ or ground/: the flight side encodes with it, the ground
@@ -34,6 +36,7 @@ __all__ = [
 TIME_UNIT_S = 0.1
 KIND_CHANGE, KIND_CHANGES, KIND_SNAPSHOT = 1, 2, 3
 _MAX_U32 = 0xFFFFFFFF
+SEQ_MOD = 1 << 16
 _SYMBOL = {
     ElementState.IDLE: " ", ElementState.RUNNING: ">", ElementState.SUCCEEDED: "+", ElementState.FAILED: "x",
     ElementState.PAUSED: "=", ElementState.WAITING_OPERATOR: "?", ElementState.ABORTED: "!", ElementState.SKIPPED: "-",
@@ -48,17 +51,22 @@ def _coarse(t: float, epoch: float) -> int:
     return max(0, min(_MAX_U32, int(round((t - epoch) / TIME_UNIT_S))))
 
 
-def encode_change(eid: int, state: ElementState | int, t: float, epoch: float) -> bytes:
-    return msgpack.packb([KIND_CHANGE, eid, int(state), _coarse(t, epoch)])
+def _newer(a: int, b: int) -> bool:
+    """Serial-number order on 16 bits: a comes after b."""
+    return a != b and (a - b) % SEQ_MOD < SEQ_MOD // 2
 
 
-def encode_changes(changes: list[tuple[int, int, float]], epoch: float) -> bytes:
-    return msgpack.packb([KIND_CHANGES, [[e, int(s), _coarse(t, epoch)] for e, s, t in changes]])
+def encode_change(eid: int, state: ElementState | int, t: float, epoch: float, seq: int = 0) -> bytes:
+    return msgpack.packb([KIND_CHANGE, eid, int(state), _coarse(t, epoch), seq % SEQ_MOD])
 
 
-def encode_snapshot(epoch: float, autonomy: int, elements: list[tuple[str, str, str, int]],
+def encode_changes(changes: list[tuple[int, int, float, int]], epoch: float) -> bytes:
+    return msgpack.packb([KIND_CHANGES, [[e, int(s), _coarse(t, epoch), q % SEQ_MOD] for e, s, t, q in changes]])
+
+
+def encode_snapshot(epoch: float, autonomy: int, seq: int, elements: list[tuple[str, str, str, int]],
                     edges: list[tuple[str, str, str, str, int]]) -> bytes:
-    return msgpack.packb([KIND_SNAPSHOT, float(epoch), int(autonomy),
+    return msgpack.packb([KIND_SNAPSHOT, float(epoch), int(autonomy), seq % SEQ_MOD,
                           [list(e) for e in elements], [list(e) for e in edges]])
 
 
@@ -88,6 +96,7 @@ class MirrorNode:
     kind: str  # "task" | "block"
     state: ElementState
     t: float = 0.0
+    seq: int = 0  # of the last change applied
 
     @property
     def depth(self) -> int:
@@ -120,18 +129,18 @@ class TreeMirror:
             if msg[0] == KIND_SNAPSHOT:
                 self._snapshot(msg)
             elif msg[0] == KIND_CHANGE:
-                self._change(msg[1], msg[2], msg[3])
+                self._change(msg[1], msg[2], msg[3], msg[4])
             else:
-                for eid, st, dt in msg[1]:
-                    self._change(eid, st, dt)
+                for eid, st, dt, seq in msg[1]:
+                    self._change(eid, st, dt, seq)
         except (TypeError, IndexError) as exc:
             raise MirrorError(f"malformed tree message: {exc}") from None
 
     def _snapshot(self, msg: list[Any]) -> None:
-        _, epoch, autonomy, elements, edges = msg
+        _, epoch, autonomy, seq, elements, edges = msg
         nodes = {}
         for path, type_, kind, st in elements:
-            nodes[path] = MirrorNode(str(path), str(type_), str(kind), _state(st))
+            nodes[path] = MirrorNode(str(path), str(type_), str(kind), _state(st), seq=(int(seq) - 1) % SEQ_MOD)
         self.nodes = nodes
         self._by_id = {element_id(p): n for p, n in nodes.items()}
         self.edges = [tuple(e) for e in edges]  # type: ignore[misc]
@@ -139,16 +148,15 @@ class TreeMirror:
         self.autonomy = int(autonomy)
         self.unknown_ids = 0
 
-    def _change(self, eid: int, st: int, dt: int) -> None:
+    def _change(self, eid: int, st: int, dt: int, seq: int) -> None:
         if self.epoch is None:
             raise MirrorError("a state change before any snapshot")
         node = self._by_id.get(eid)
         if node is None:
             self.unknown_ids += 1
             return
-        t = self.epoch + dt * TIME_UNIT_S
-        if t >= node.t:  # late, out-of-order changes never undo newer ones
-            node.state, node.t = _state(st), t
+        if _newer(int(seq), node.seq):  # late or repeated changes never undo newer ones
+            node.state, node.t, node.seq = _state(st), self.epoch + dt * TIME_UNIT_S, int(seq)
 
     def state(self, path: str) -> ElementState:
         return self.nodes[path].state

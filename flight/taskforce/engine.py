@@ -21,7 +21,7 @@ from typing import Any, Callable
 from flight.taskforce.block import Block
 from flight.taskforce.events import SELF, Autonomy, Event, Route
 from flight.taskforce.help import HelpRequest
-from flight.taskforce.journal import Journal, read_journal
+from flight.taskforce.journal import Journal, read_journal, repair
 from flight.taskforce.task import Element, Task
 from shared.clock import Clock
 from shared.states import ElementState, element_id
@@ -85,6 +85,7 @@ class Engine:
         self.help: dict[str, HelpRequest] = {}
         self.outcome: str | None = None
         self.events_dispatched = 0
+        self.state_seq = 0  # state changes so far (orders the downlink's reports)
         self.ticks = 0
         self.epoch = clock.now()
         self._state_hooks: list[StateHook] = []
@@ -263,6 +264,7 @@ class Engine:
     # ------------------------------------------------------------------ life of an element
     def _set(self, el: Element, state: ElementState, **extra: Any) -> None:
         el.state = state
+        self.state_seq += 1
         t = self.clock.now()
         if self.journal is not None:
             self._j({"k": "st", "p": el.path, "s": int(state), "t": t, **extra})
@@ -562,6 +564,7 @@ class Engine:
         a help request saying why. Events not yet delivered are delivered now."""
         from flight.taskforce.restore import replay
 
+        repair(journal_path)
         records = list(read_journal(journal_path))
         engine = cls(root, clock, journal=Journal(journal_path, fsync=fsync), autonomy=autonomy or Autonomy.HIGH)
         replay(engine, records, autonomy_given=autonomy is not None)

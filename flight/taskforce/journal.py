@@ -22,7 +22,7 @@ import os
 from pathlib import Path
 from typing import Any, Iterator
 
-__all__ = ["Journal", "read_journal", "FSYNC_POLICIES"]
+__all__ = ["Journal", "read_journal", "repair", "FSYNC_POLICIES"]
 
 FSYNC_POLICIES = ("tick", "final", "always", "never")
 _SYNC_KINDS = frozenset({"hdr", "help", "resp", "restore", "op"})
@@ -94,3 +94,16 @@ def read_journal(path: str | os.PathLike[str]) -> Iterator[dict[str, Any]]:
                 return
             raise ValueError(f"{path}:{i + 1}: corrupt journal record") from None
         yield rec
+
+
+def repair(path: str | os.PathLike[str]) -> int:
+    """Cut a torn last line (a write cut by power loss) so that appending goes on cleanly.
+    Returns the bytes removed."""
+    with open(path, "rb+") as f:
+        data = f.read()
+        if not data or data.endswith(b"\n"):
+            return 0
+        keep = data.rfind(b"\n") + 1
+        f.truncate(keep)
+        os.fsync(f.fileno())
+        return len(data) - keep

@@ -33,7 +33,7 @@ def tree_parts(engine: Engine) -> tuple[list[tuple[str, str, str, int]], list[tu
 def snapshot(engine: Engine) -> bytes:
     """The full tree, for a ground that asks (or has just connected)."""
     elements, edges = tree_parts(engine)
-    return encode_snapshot(engine.epoch, int(engine.autonomy), elements, edges)
+    return encode_snapshot(engine.epoch, int(engine.autonomy), engine.state_seq, elements, edges)
 
 
 class StateReporter:
@@ -47,14 +47,15 @@ class StateReporter:
         self.send = send
         self.batch = batch
         self.outbox: list[bytes] = []
-        self._pending: list[tuple[int, int, float]] = []
+        self._pending: list[tuple[int, int, float, int]] = []
         engine.on_state_change(self._on_change)
 
     def _on_change(self, el: Element, state: ElementState, t: float) -> None:
+        seq = self.engine.state_seq - 1  # the engine counts the change before the hooks run
         if self.batch:
-            self._pending.append((el.eid, int(state), t))
+            self._pending.append((el.eid, int(state), t, seq))
             return
-        msg = encode_change(el.eid, state, t, self.engine.epoch)
+        msg = encode_change(el.eid, state, t, self.engine.epoch, seq)
         if self.send is not None:
             self.send(msg)
         else:

@@ -52,7 +52,7 @@ def run(quiet: bool = False) -> dict:
     with tempfile.TemporaryDirectory() as d:
         eps_j, nj = _events_per_s(Path(d) / "journal.jsonl", True, 200)
     # one state change as sent, and in a batch of 10, at a mission time 3 h after the epoch
-    one = encode_change(0xFFFFFFFF, ElementState.WAITING_OPERATOR, 10_800.0, 0.0)
+    one = encode_change(0xFFFFFFFF, ElementState.WAITING_OPERATOR, 10_800.0, 0.0, 0xFFFF)  # largest fields
     engine = Engine(build(ring_spec(loops=1), "bench_ring", REGISTRY), ManualClock(10_800.0))
     engine.epoch = 0.0
     rep = StateReporter(engine, batch=True)
