@@ -104,6 +104,7 @@ class Stack:
     procs: dict[str, subprocess.Popen] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        self.run_dir.mkdir(parents=True, exist_ok=True)
         self.link = load_profile(self.profile)
         self.rate = self.rate or clock_rate_for(self.link)
         self.clock_path = self.run_dir / "clock.bin"

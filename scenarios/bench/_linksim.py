@@ -1,4 +1,5 @@
-"""Two delivery endpoints joined in-process by the emulator's channel model, on a ManualClock.
+"""In-process link harness (delivery tests and ``scenarios bench link``): two delivery
+endpoints joined by the link emulator's channel model, on a ManualClock.
 
 The loop jumps the clock from event to event (the next copy to send, the next arrival, the
 next timer), so minutes of mission time with thousands of bundles run in a fraction of a
@@ -26,6 +27,7 @@ class LinkSim:
         self.down = Channel(profile.down, self.clock, f"{seed}:down")
         self.outcomes: dict[str, list[Outcome]] = {"g": [], "f": []}
         self.received: dict[str, list[Delivery]] = {"g": [], "f": []}
+        self.auto_consume = {"g": True, "f": True}  # False: the test's own application consumes
         self.ground = self.make("g")
         self.flight = self.make("f")
 
@@ -51,18 +53,22 @@ class LinkSim:
         else:
             self.flight = new
 
-    def step(self, handler: dict[str, Callable[[Delivery], None]] | None = None) -> bool:
-        """Process everything due now, then jump to the next event; False when idle."""
+    def step(self, handler: dict[str, Callable[[Delivery], None]] | None = None, until: float | None = None) -> bool:
+        """Process everything due now, then jump to the next event (never past ``until``);
+        False when idle."""
         for raw in self.up.due():
             self.flight.receive(raw)
         for raw in self.down.due():
             self.ground.receive(raw)
         for name, ep in (("g", self.ground), ("f", self.flight)):
             ep.service()
-            ep.consume((handler or {}).get(name) or self.received[name].append)
+            if self.auto_consume[name]:
+                ep.consume((handler or {}).get(name) or self.received[name].append)
         times = [t for t in (
             self.ground.service(), self.flight.service(), self.up.next_due_time(), self.down.next_due_time(),
         ) if t is not None]
+        if until is not None:
+            times.append(max(until, self.clock.now()))
         if not times:
             return False
         nxt = min(times)

@@ -6,7 +6,7 @@ import pytest
 
 from shared.delivery import LossEstimator, copies_for
 from shared.link_profile import LinkProfile, Outage
-from tests.shared.linksim import LinkSim, direction
+from scenarios.bench._linksim import LinkSim, direction
 
 N = 200
 

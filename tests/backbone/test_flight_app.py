@@ -1,0 +1,95 @@
+"""The flight application behind the delivery layer: only authentic, fresh, known, well-formed
+commands reach a handler; everything else comes back down as a Rejection with its reason."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from flight.app import FlightApp
+from shared.auth import generate_key, sign
+from shared.link_profile import LinkProfile
+from shared.protocol import Ack, Command, Event, OperatorAction, Rejection, decode, encode
+from scenarios.bench._linksim import LinkSim, direction
+
+
+@pytest.fixture
+def rig(tmp_path):
+    key = generate_key(tmp_path / "keys", "k1")[0]
+    d = direction(0.5, loss=0.2, dup=0.05, reorder=0.05)
+    sim = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path)
+    app = FlightApp(sim.flight, sim.clock, {"k1": key})
+    sim.auto_consume["f"] = False  # the FlightApp takes the flight inbox
+    calls: list[Command] = []
+    app.dispatcher.register("move", lambda c, a: calls.append(c), args={"dx": float, "fast": bool}, required=("dx",))
+    return sim, app, key, calls
+
+
+def test_rejections_with_reasons_and_handlers_never_see_bad_commands(rig):
+    sim, app, key, calls = rig
+    now = sim.clock.now()
+
+    def cmd(seq, name="move", args=None, issued=None, lifetime=60.0):
+        return Command(name, {"dx": 0.1} if args is None else args, now if issued is None else issued, lifetime,
+                       "op", "k1", seq)
+
+    good = sign(cmd(1), key)
+    sent = [
+        ("op.1", None, encode(good)),
+        ("op.1", "replay", encode(good)),  # the same bytes again
+        ("op.2", "bad_mac", encode(dataclasses.replace(sign(cmd(2), key), args={"dx": 9.0}))),
+        ("op.3", "unsigned", encode(cmd(3))),
+        ("op.4", "unknown_key", encode(dataclasses.replace(sign(cmd(4), key), key_id="k9"))),
+        ("op.5", "expired", encode(sign(cmd(5, issued=now - 100.0), key))),
+        ("op.6", "unknown_command", encode(sign(cmd(6, name="selfdestruct", args={}), key))),
+        ("op.7", "bad_args", encode(sign(cmd(7, args={"dx": "far"}), key))),
+        ("op.8", "bad_args", encode(sign(cmd(8, args={}), key))),
+        ("op.9", "oversized", encode(sign(cmd(9, args={"dx": 1.0, "fast": True, **{f"p{i}": "x" * 100 for i in range(50)}}), key))),
+        ("", "malformed", b"\x93\x01\x01\xa4junk"),
+        ("", "malformed", b"\xc1"),
+        ("op.10", "unsupported", encode(sign(OperatorAction("retry", "a.b", "", {}, now, 60.0, "op", "k1", 10), key))),
+        ("op.11", None, encode(sign(cmd(11, args={"dx": 2, "fast": False}), key))),
+    ]
+    for _, _, payload in sent:
+        sim.ground.send(payload)
+
+    def flight_tick() -> bool:
+        app.poll()
+        return len(sim.received["g"]) >= len(sent)
+
+    sim.run_until(flight_tick, 120.0)
+    deliveries = [decode(d.payload) for d in sim.received["g"]]
+    rejections = [(m.command_id, m.code) for m in deliveries if isinstance(m, Rejection)]
+    acks = [m.command_id for m in deliveries if isinstance(m, Ack)]
+    assert acks == ["op.1", "op.11"]
+    assert rejections == [(cid, code) for cid, code, _ in sent if code]
+    assert [c.id for c in calls] == ["op.1", "op.11"]
+    assert all(m.detail for m in deliveries if isinstance(m, Rejection))
+
+
+def test_ping_pong_and_replay_window_survives_restart(rig):
+    sim, app, key, _ = rig
+    ping = sign(Command("ping", {}, sim.clock.now(), 60.0, "op", "k1", 1), key)
+    sim.ground.send(encode(ping))
+
+    def tick() -> bool:
+        app.poll()
+        return len(sim.received["g"]) >= 2
+
+    sim.run_until(tick, 60.0)
+    got = [decode(d.payload) for d in sim.received["g"]]
+    pong = next(m for m in got if isinstance(m, Event))
+    assert pong.name == "pong" and pong.data == {"command": "op.1", "issued_at": ping.issued_at}
+    # a restarted flight still remembers the used sequence number
+    sim.restart("f")
+    app2 = FlightApp(sim.flight, sim.clock, {"k1": key})
+    sim.ground.send(encode(ping))
+
+    def tick2() -> bool:
+        app2.poll()
+        return len(sim.received["g"]) >= 3
+
+    sim.run_until(tick2, 60.0)
+    last = decode(sim.received["g"][-1].payload)
+    assert isinstance(last, Rejection) and last.code == "replay"
