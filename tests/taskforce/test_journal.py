@@ -119,3 +119,32 @@ def test_a_torn_last_line_is_ignored_and_a_foreign_journal_refused(tmp_path: Pat
 
     with pytest.raises(ValueError, match="different tree"):
         Engine.restore(build(plan_block(0), "affordance_task", REG), ManualClock(), journal)
+
+
+def test_restore_keeps_autonomy_holds_and_operator_retry_reruns_an_interrupted_task(tmp_path: Path):
+    from tests.taskforce.test_operator import autonomy_block
+
+    journal = tmp_path / "a.jsonl"
+    eng, _, _ = engine_for(autonomy_block("low"), journal=journal, autonomy="low")
+    eng.start()
+    eng.run_until_idle(20)
+    assert eng.pending_confirmations()
+    eng2 = Engine.restore(build(autonomy_block("low"), "auto", REG), ManualClock(), journal)  # the first one "died"
+    assert eng2.autonomy.name == "LOW" and eng2.by_path["auto.grasp"].state is S.WAITING_OPERATOR
+    (pc,) = eng2.pending_confirmations()
+    eng2.confirm(pc.id)
+    eng2.run_until_idle(20)
+    assert eng2.outcome == "succeeded"
+
+    log, journal = tmp_path / "log", tmp_path / "b.jsonl"
+    spec = crash_spec(str(log), "s3")
+    eng3 = Engine(build(spec, "crash_block", REG), ManualClock(), journal=journal)
+    eng3.start()
+    for _ in range(12):
+        eng3.tick()
+    assert eng3.by_path["crash_block.s3"].state is S.RUNNING
+    eng4 = Engine.restore(build(crash_spec(str(log), "none"), "crash_block", REG), ManualClock(), journal)
+    (req,) = eng4.pending_help()
+    eng4.respond(req.id, "retry")  # the operator decides it is safe after all
+    eng4.run_until_idle(50)
+    assert eng4.outcome == "succeeded" and log.read_text().count("crash_block.s3 start") == 2
