@@ -64,11 +64,13 @@ class Engine:
         journal: Journal | str | Path | None = None,
         autonomy: Autonomy | str = Autonomy.HIGH,
         max_events_per_tick: int = 100_000,
+        services: Any = None,
     ) -> None:
         self.root = root
         self.clock = clock
         self.autonomy = Autonomy.parse(autonomy)
         self.max_events_per_tick = max_events_per_tick
+        self.services = services  # opaque to TaskForce: what library Tasks of the robot need
         self.journal = Journal(journal) if isinstance(journal, (str, Path)) else journal
         self.by_path: dict[str, Element] = {}
         self.by_eid: dict[int, Element] = {}
@@ -554,7 +556,7 @@ class Engine:
     @classmethod
     def restore(
         cls, root: Element, clock: Clock, journal_path: str | Path, *, autonomy: Autonomy | str | None = None,
-        fsync: str = "tick",
+        fsync: str = "tick", services: Any = None,
     ) -> Engine:
         """Rebuild a run from its journal after a crash and carry on appending to it.
 
@@ -566,6 +568,7 @@ class Engine:
 
         repair(journal_path)
         records = list(read_journal(journal_path))
-        engine = cls(root, clock, journal=Journal(journal_path, fsync=fsync), autonomy=autonomy or Autonomy.HIGH)
+        engine = cls(root, clock, journal=Journal(journal_path, fsync=fsync), autonomy=autonomy or Autonomy.HIGH,
+                     services=services)
         replay(engine, records, autonomy_given=autonomy is not None)
         return engine

@@ -244,6 +244,11 @@ class Task(Element):
     def now(self) -> float:
         return self._eng().clock.now()
 
+    @property
+    def services(self) -> Any:
+        """What the engine was given for library Tasks (the robot, perception, planning)."""
+        return self._eng().services
+
     def _eng(self) -> Engine:
         if self.engine is None:
             raise RuntimeError(f"task {self.name!r} is not attached to an engine")
