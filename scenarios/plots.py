@@ -129,7 +129,7 @@ def _lines(ax: plt.Axes, stats: Sequence[ConditionStats], delays: list[float], a
             drawn = True
             if len(xs) <= 6:  # label the medians: the reader wants the figure, not a guess
                 for x, y in zip(xs, ys):
-                    ax.annotate(f"{y:,.0f}" if y >= 100 else f"{y:.3g}", (x, y), textcoords="offset points", xytext=(6, 6),
+                    ax.annotate(f"{y:,.0f}" if y >= 100 else f"{y:.3g}", (x, y), textcoords="offset points", xytext=(6, 6 if j % 2 == 0 else -13),
                                 fontsize=8, color=colour)
             ax.errorbar(xs, ys, yerr=[lo, hi], color=colour, marker=marker, linestyle=style,
                         capsize=4, label=_label(key, keys))
@@ -151,7 +151,11 @@ def _metric(stats: Sequence[ConditionStats], delays: list[float], path: Path, pa
     fig, axes = plt.subplots(rows, cols, figsize=(5.4 * cols, 4.0 * rows + 0.4), squeeze=False)
     drawn = False
     for ax, (attr, ylabel, subtitle) in zip(axes.flat, panels):
-        scale = 1e-3 if attr.startswith("bytes") else 1.0
+        scale = 1.0
+        if attr.startswith("bytes"):  # KB once the figures are large enough to need it
+            largest = max((v for s in stats for v in getattr(s, attr)), default=0.0)
+            scale = 1e-3 if largest >= 2000 else 1.0
+            ylabel = ylabel.replace("(KB)", "(KB)" if scale < 1 else "(bytes)")
         if _lines(ax, stats, delays, attr, scale):
             drawn = True
             ax.legend(fontsize=8)
