@@ -1,0 +1,193 @@
+"""The flight side's rerun recording: what the robot saw, believed, planned and did.
+
+Everything logged here is the autonomy's own view (camera frames, detections, filtered
+poses, templates, plans, the robot's geometry posed by its own joint encoders, block states,
+events, help requests), never the simulator's ground truth, so a reviewer sees exactly what
+the robot knew when it acted."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import cv2
+import mujoco
+import numpy as np
+import rerun as rr
+
+from flight.robot.interface import CameraFrame, JointState, Pose
+from shared.recording import Recording
+
+__all__ = ["FlightRecorder"]
+
+_STATE_COLOURS = {
+    "IDLE": (150, 150, 150), "RUNNING": (60, 140, 255), "SUCCEEDED": (40, 180, 80),
+    "FAILED": (220, 50, 50), "PAUSED": (240, 180, 0), "WAITING_OPERATOR": (255, 120, 0),
+    "ABORTED": (120, 0, 0), "SKIPPED": (110, 110, 180),
+}
+
+
+def _compose(a: Pose, b: Pose) -> Pose:
+    """``a * b`` for poses with (w, x, y, z) quaternions."""
+    ra = np.empty(9)
+    mujoco.mju_quat2Mat(ra, np.asarray(a.quaternion, dtype=float))
+    q = np.empty(4)
+    mujoco.mju_mulQuat(q, np.asarray(a.quaternion, dtype=float), np.asarray(b.quaternion, dtype=float))
+    return Pose(np.asarray(a.position) + ra.reshape(3, 3) @ np.asarray(b.position), q)
+
+
+def _xyzw(q_wxyz: Sequence[float]) -> rr.Quaternion:
+    w, x, y, z = (float(v) for v in q_wxyz)
+    return rr.Quaternion(xyzw=[x, y, z, w])
+
+
+def _transform(pose: Pose) -> rr.Transform3D:
+    return rr.Transform3D(translation=np.asarray(pose.position, dtype=float), quaternion=_xyzw(pose.quaternion))
+
+
+class FlightRecorder:
+    """Writes ``flight.rrd`` in the run folder on the mission timeline.
+
+    ``robot_model`` is the robot-only model (``flight.robot.sim.model.robot_mjcf``): the same
+    kinematics the robot's own planner uses, posed from joint encoders."""
+
+    def __init__(self, run_dir: str | Path, run_id: str, robot_model: mujoco.MjModel,
+                 *, camera_period: float = 1.0, state_period: float = 0.1, jpeg_quality: int = 70) -> None:
+        self.path = Path(run_dir) / "flight.rrd"
+        self.rec = Recording("r2-flight", run_id, self.path)
+        self.model = robot_model
+        self.data = mujoco.MjData(robot_model)
+        self.camera_period = camera_period
+        self.state_period = state_period
+        self.jpeg_quality = jpeg_quality
+        self._last_camera: dict[str, float] = {}
+        self._last_state = -np.inf
+        self._qadr = {robot_model.joint(j).name: int(robot_model.jnt_qposadr[j]) for j in range(robot_model.njnt)}
+        self._bodies = [b for b in range(1, robot_model.nbody) if self._body_geoms(b)]
+        self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self._log_robot_geometry()
+
+    # ---------------------------------------------------------------- robot
+    def _body_geoms(self, body: int) -> list[int]:
+        m = self.model
+        return [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and m.geom_group[g] < 3]
+
+    def _entity(self, body: int) -> str:
+        return f"world/robot/{self.model.body(body).name or f'body{body}'}"
+
+    def _log_robot_geometry(self) -> None:
+        m = self.model
+        for b in self._bodies:
+            for g in self._body_geoms(b):
+                size = m.geom_size[g]
+                rgba = (np.clip(m.geom_rgba[g], 0, 1) * 255).astype(np.uint8)
+                kind = m.geom_type[g]
+                centre = m.geom_pos[g].astype(float)
+                quat = _xyzw(m.geom_quat[g])
+                if kind == mujoco.mjtGeom.mjGEOM_BOX:
+                    arch: Any = rr.Boxes3D(half_sizes=[size], centers=[centre], quaternions=[quat], colors=[rgba],
+                                           fill_mode="solid")
+                elif kind in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
+                    # rerun's capsules and cylinders run along their local +z from the origin / centre
+                    axis = np.empty(9)
+                    mujoco.mju_quat2Mat(axis, m.geom_quat[g])
+                    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                        start = centre - axis.reshape(3, 3)[:, 2] * size[1]
+                        arch = rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]], translations=[start],
+                                             quaternions=[quat], colors=[rgba])
+                    else:
+                        arch = rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], centers=[centre],
+                                              quaternions=[quat], colors=[rgba])
+                elif kind in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ELLIPSOID):
+                    half = [size[0]] * 3 if kind == mujoco.mjtGeom.mjGEOM_SPHERE else size
+                    arch = rr.Ellipsoids3D(half_sizes=[half], centers=[centre], quaternions=[quat], colors=[rgba],
+                                           fill_mode="solid")
+                else:
+                    continue
+                self.rec.log(f"{self._entity(b)}/g{g}", arch, static=True)
+
+    def robot_state(self, state: JointState, *, force: bool = False) -> None:
+        """Pose every robot body from the encoders (at most every ``state_period`` s)."""
+        if not force and state.stamp - self._last_state < self.state_period:
+            return
+        self._last_state = state.stamp
+        for name, q in zip(state.names, state.position):
+            adr = self._qadr.get(name)
+            if adr is not None:
+                self.data.qpos[adr] = q
+        mujoco.mj_kinematics(self.model, self.data)
+        self.rec.at(state.stamp)
+        for b in self._bodies:
+            self.rec.log(self._entity(b), rr.Transform3D(translation=self.data.xpos[b].copy(),
+                                                         quaternion=_xyzw(self.data.xquat[b])))
+
+    # ---------------------------------------------------------------- perception
+    def camera(self, frame: CameraFrame) -> None:
+        """A JPEG of the frame with its pinhole, at most every ``camera_period`` s per camera."""
+        if frame.stamp - self._last_camera.get(frame.camera, -np.inf) < self.camera_period:
+            return
+        self._last_camera[frame.camera] = frame.stamp
+        ok, jpeg = cv2.imencode(".jpg", cv2.cvtColor(frame.image, cv2.COLOR_RGB2BGR),
+                                [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
+        if not ok:
+            return
+        entity = f"world/cameras/{frame.camera}"
+        k = frame.intrinsics
+        self.rec.at(frame.stamp)
+        self.rec.log(entity, _transform(_compose(frame.base_in_odom, frame.pose_in_base)))
+        self.rec.log(entity, rr.Pinhole(focal_length=[k.fx, k.fy], principal_point=[k.cx, k.cy],
+                                        width=k.width, height=k.height, camera_xyz=rr.ViewCoordinates.RDF,
+                                        image_plane_distance=0.15))
+        self.rec.log(f"{entity}/image", rr.EncodedImage(contents=jpeg.tobytes(), media_type="image/jpeg"))
+
+    def markers(self, stamp: float, detections: Iterable[Any]) -> None:
+        """Marker detections (id and pose in odom) as labelled points with axes."""
+        dets = list(detections)
+        self.rec.at(stamp)
+        self.rec.log("world/markers", rr.Points3D([d.pose.position for d in dets] or np.zeros((0, 3)),
+                                                  labels=[f"marker {d.id}" for d in dets], radii=0.006,
+                                                  colors=[(255, 0, 255)] * len(dets)))
+
+    def object_pose(self, name: str, pose: Pose, stamp: float) -> None:
+        self.rec.at(stamp)
+        self.rec.log(f"world/objects/{name}", _transform(pose))
+        self.rec.log(f"world/objects/{name}", rr.TransformAxes3D(0.08))
+
+    def template(self, name: str, pose: Pose, shapes: Iterable[tuple[np.ndarray, Pose]], stamp: float) -> None:
+        """A template instance: its collision boxes ((half sizes, pose in object frame)) at ``pose``."""
+        shapes = list(shapes)
+        self.rec.at(stamp)
+        self.rec.log(f"world/templates/{name}", _transform(pose))
+        self.rec.log(f"world/templates/{name}/geometry",
+                     rr.Boxes3D(half_sizes=[h for h, _ in shapes], centers=[p.position for _, p in shapes],
+                                quaternions=[_xyzw(p.quaternion) for _, p in shapes],
+                                colors=[(0, 200, 255, 90)] * len(shapes)))
+
+    def template_removed(self, name: str, stamp: float) -> None:
+        self.rec.at(stamp)
+        self.rec.log(f"world/templates/{name}", rr.Clear(recursive=True))
+
+    def path(self, name: str, points: np.ndarray, stamp: float) -> None:
+        """A planned end-effector path (N, 3) in odom."""
+        self.rec.at(stamp)
+        self.rec.log(f"world/plans/{name}", rr.LineStrips3D([np.asarray(points, dtype=float)], radii=0.003,
+                                                           colors=[(255, 200, 0)]))
+
+    # ---------------------------------------------------------------- commanding
+    def block_graph(self, stamp: float, nodes: Sequence[dict[str, Any]], edges: Sequence[tuple[str, str]]) -> None:
+        """The block tree as a graph, coloured by element state."""
+        self.rec.at(stamp)
+        self.rec.log("taskforce/graph", rr.GraphNodes(
+            [n["id"] for n in nodes], labels=[n.get("label", n["id"]) for n in nodes],
+            colors=[_STATE_COLOURS.get(str(n.get("state", "IDLE")), (150, 150, 150)) for n in nodes]))
+        self.rec.log("taskforce/graph", rr.GraphEdges([list(e) for e in edges], graph_type="directed"))
+
+    def event(self, stamp: float, text: str, *, level: str = "INFO", data: dict[str, Any] | None = None) -> None:
+        self.rec.at(stamp).text("taskforce/events", text, level=level, data=data)
+
+    def help_request(self, stamp: float, text: str, data: dict[str, Any]) -> None:
+        self.rec.at(stamp).text("taskforce/help", text, level="WARN", data=data)
+
+    def close(self) -> None:
+        self.rec.close()
