@@ -6,6 +6,10 @@ fall in the middle) and the real :class:`flight.app.FlightApp` answers each with
 the emulator's own channel model (delay, jitter, loss, duplication, reordering, bandwidth queue,
 outages) driven in-process on an event-driven clock, so a 44-minute round trip costs no wall
 time and adds no timing noise. Times are multiples of the profile's nominal RTT.
+
+As a check of the whole chain, each profile also gets a few ``ping`` round trips through the
+real processes (flight, link-emulator, ground station over Zenoh) on a SharedClock whose rate
+makes one RTT last ~2 s of wall time (``ping_rtt_processes``: median measured RTT / profile RTT).
 """
 
 from __future__ import annotations
@@ -17,12 +21,15 @@ from pathlib import Path
 from typing import Any
 
 from flight.app import FlightApp
+from ground.console import Console
 from scenarios.bench._linksim import LinkSim
+from scenarios.run import Stack
 from shared.auth import generate_key, sign
 from shared.codec import pack
 from shared.link_profile import load_profile
 from shared.protocol import Ack, Command, Event, decode, encode
 
+PINGS_PER_PROFILE = 3
 PROFILES = ("local", "iss", "lunar", "lunar-lossy", "mars-near", "mars-far", "disrupted")
 N_COMMANDS = 200
 COMMAND = ("run_block", {"block": "remove_ctb", "speed": 0.5})
@@ -107,6 +114,33 @@ def _figures(name, profile, sim, executed, sent, wall0) -> dict[str, Any]:
     }
 
 
+def process_pings(name: str, folder: Path, seed: int = 1) -> dict[str, Any]:
+    """A few pings through the three real processes; measured RTT per ping (first
+    transmission of the command -> pong received at the station)."""
+    keys = folder / "keys"
+    generate_key(keys, "bench")
+    with Stack(folder / "run", name, keys_dir=keys, seed=seed) as stack:
+        stack.start_all()
+        console = Console(stack.run_dir, keys_dir=keys, clock=stack.clock)
+        ids = [console.send("ping") for _ in range(PINGS_PER_PROFILE)]
+        wall = 20.0 + 20 * stack.link.rtt_s / stack.rate
+        rtts = []
+        for cid in ids:
+            status = console.wait(cid, wall_timeout=wall)
+            pong = console.wait_event(cid, "pong", wall_timeout=wall) if status.status == "accepted" else None
+            if pong is not None and status.first_tx is not None:
+                rtts.append(pong["received_at"] - status.first_tx)
+        console.close()
+    rtt = stack.link.rtt_s
+    median = statistics.median(rtts) if rtts else None
+    return {
+        "ping_answered": len(rtts),
+        "ping_rtt_s": median,
+        "ping_rtt_processes": (median / rtt) if median is not None and rtt > 0 else None,
+        "ping_clock_rate": stack.rate,
+    }
+
+
 def _check(row: dict[str, Any]) -> list[str]:
     misses = []
     if row["delivered"] != row["sent"]:
@@ -120,6 +154,8 @@ def _check(row: dict[str, Any]) -> list[str]:
         misses.append("median")
     if row["profile"] == "lunar-lossy" and (median > 1.1 or p95 > 2.2):
         misses.append("lossy")
+    if row.get("ping_answered") != PINGS_PER_PROFILE:
+        misses.append("process pings")
     return misses
 
 
@@ -130,6 +166,8 @@ def run(quiet: bool) -> dict[str, Any]:
             folder = Path(tmp) / name
             folder.mkdir()
             row = bench_profile(name, folder)
+            (folder / "processes").mkdir()
+            row.update(process_pings(name, folder / "processes"))
             row["targets_missed"] = _check(row)
             rows.append(row)
     if not quiet:
@@ -146,12 +184,12 @@ def _print(rows: list[dict[str, Any]]) -> None:
 
     table = Table(title="delivery over each link profile (times in RTTs; bytes per command)")
     for col in ("profile", "loss", "sent", "deliv", "dups", "retx/b", "ack med", "ack p95", "payload", "overhead",
-                "redund.", "retx B", "ack B", "copies", "wall s", "targets"):
+                "redund.", "retx B", "ack B", "copies", "ping (procs)", "wall s", "targets"):
         table.add_column(col, justify="right")
     for r in rows:
         table.add_row(r["profile"], f(r["loss"], "{:.0%}"), str(r["sent"]), str(r["delivered"]), str(r["duplicates"]),
                       f(r["retransmissions_per_bundle"], "{:.2f}"), f(r["ack_rtt_median"]), f(r["ack_rtt_p95"]),
                       str(r["payload_bytes"]), f(r["overhead_bytes"], "{:.0f}"), f(r["redundancy_bytes"], "{:.0f}"),
-                      f(r["retransmission_bytes"], "{:.0f}"), f(r["ack_bytes"], "{:.0f}"), str(r["copies_final"]),
+                      f(r["retransmission_bytes"], "{:.0f}"), f(r["ack_bytes"], "{:.0f}"), str(r["copies_final"]), f(r["ping_rtt_processes"]),
                       f(r["wall_time_s"], "{:.1f}"), ", ".join(r["targets_missed"]) or "met")
     Console().print(table)

@@ -85,17 +85,20 @@ def test_sigkill_mid_stream_loses_and_duplicates_nothing(tmp_path, keys, victim)
     with Stack(run, str(profile), keys_dir=keys, rate=1.0, seed=5) as stack:
         stack.start_all()
         console = Console(run, keys_dir=keys, clock=stack.clock)
-        ids = [console.send("ping", lifetime=3600) for _ in range(N)]
+        ids: list[str] = []
 
         def answered() -> int:
             return len(console.downlink(kind="Ack"))
 
-        _wait(lambda: answered() >= N // 3, 60, "a third of the acks")
-        stack.kill(victim)
-        at_kill = answered()
-        assert at_kill < N - 20  # really mid-stream
-        time.sleep(0.5)
-        stack.start(victim)
+        for i in range(N):  # a stream of commands; the victim dies in the middle of it
+            ids.append(console.send("ping", lifetime=3600))
+            if i % 10 == 9:
+                time.sleep(0.1)
+            if i == N // 2:
+                assert 0 < answered() < len(ids)  # bundles in flight both ways
+                stack.kill(victim)
+            if i == N // 2 + 50:
+                stack.start(victim)
         _wait(lambda: len(console.downlink(kind="Event")) >= N and answered() >= N, 120, "every ack and pong")
         time.sleep(1.5)  # anything duplicated would have arrived by now
         acks = [r["command_id"] for r in console.downlink(kind="Ack")]

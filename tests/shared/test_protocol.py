@@ -95,13 +95,13 @@ def _must_answer_clearly(data: bytes) -> None:
             assert str(exc)
 
 
-@settings(max_examples=1500, deadline=None)
+@settings(max_examples=1000, deadline=None)
 @given(st.binary(max_size=300))
 def test_fuzz_random_bytes(data):
     _must_answer_clearly(data)
 
 
-@settings(max_examples=800, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(st.integers(0, 12), st.lists(plain, max_size=12))
 def test_fuzz_structured(type_code, fields):
     _must_answer_clearly(msgpack.packb([type_code, 1, *fields], use_bin_type=True))

@@ -1,0 +1,56 @@
+"""The ground console and CLI without a link: argument parsing, keys, clear errors, and the
+station's tables filled by a Console the way `ground send` does it."""
+
+from __future__ import annotations
+
+import pytest
+from typer.testing import CliRunner
+
+from ground.cli import app
+from ground.console import Console, ConsoleError, parse_args
+from ground.records import create_tables
+from shared.auth import Verifier, load_keys
+from shared.clock import ManualClock
+from shared.protocol import decode
+from shared.store import Store
+
+
+def test_parse_args():
+    assert parse_args(["n=3", "x=2.5", "on=true", "name=ctb", "v=[1,2]"]) == {
+        "n": 3, "x": 2.5, "on": True, "name": "ctb", "v": [1, 2]}
+    with pytest.raises(ConsoleError, match="key=value"):
+        parse_args(["oops"])
+
+
+def test_keys_generate_cli(tmp_path):
+    result = CliRunner().invoke(app, ["keys", "generate", "--keys", str(tmp_path), "--key-id", "ops1"])
+    assert result.exit_code == 0, result.output
+    assert "ops1" in load_keys(tmp_path)
+    again = CliRunner().invoke(app, ["keys", "generate", "--keys", str(tmp_path), "--key-id", "ops1"])
+    assert again.exit_code == 2
+
+
+def test_console_needs_a_station(tmp_path):
+    with pytest.raises(ConsoleError, match="ground station"):
+        Console(tmp_path)
+    result = CliRunner().invoke(app, ["status", "--run-dir", str(tmp_path)])
+    assert result.exit_code == 2
+
+
+def test_console_signs_with_monotonic_sequences(tmp_path):
+    store = Store(tmp_path / "ground.db")
+    with store.transaction() as conn:
+        create_tables(conn)
+        store.put("station", {"clock": "wall", "profile": None})
+    CliRunner().invoke(app, ["keys", "generate", "--keys", str(tmp_path / "keys"), "--key-id", "k"])
+    clock = ManualClock(50.0)
+    ids = [Console(tmp_path, keys_dir=tmp_path / "keys", clock=clock).send("ping") for _ in range(3)]
+    assert ids == ["op.1", "op.2", "op.3"]
+    verifier = Verifier(load_keys(tmp_path / "keys"))
+    payloads = [r[0] for r in store.conn.execute("SELECT payload FROM commands ORDER BY rowid")]
+    for raw in payloads:
+        verifier.verify(decode(raw), now=51.0)
+    console = Console(tmp_path, keys_dir=tmp_path / "nokeys", clock=clock)
+    with pytest.raises(ConsoleError, match="keys generate"):
+        console.send("ping")
+    assert [p.id for p in Console(tmp_path, clock=clock).pending()] == ids
