@@ -1,0 +1,45 @@
+# The restraint's buckle housing at the strap's free end (0.03 deep x 0.09 wide x 0.15 high).
+# Object frame: origin at the housing centre, +x out of its front face (x = 0.015), +z up. The
+# push button stands 6 mm proud, front centre (0.021, 0, -0.03), r 0.009, pressed along -x; it
+# releases at 3 mm of travel (15 N). The strap runs from the housing to its hinge at
+# (-0.011, -0.56, -0.015). The press aims 5 mm past the button's face.
+#
+# Point frame (docs/contracts.md): +z along the push, out of the index fingertip. The push is
+# along -x of the buckle, so +z = -x; any turn about the push axis will do (free_yaw: any).
+name: restraint_buckle
+description: strap buckle with a push button that releases the restraint
+collision:
+  - {name: housing, shape: box, extents: [0.03, 0.09, 0.15]}
+  - {name: button, shape: cylinder, radius: 0.009, length: 0.006, position: [0.018, 0, -0.03], rpy_deg: [0, 90, 0]}
+  - {name: strap, shape: box, extents: [0.008, 0.515, 0.04], position: [-0.011, -0.3025, -0.015]}
+waypoint_sets:
+  press_button:
+    description: right index finger (POINT preset) pushes the button in along its axis, then backs off
+    waypoints:
+      - name: prepress
+        site: r_point
+        position: [0.08, 0, -0.03]
+        rpy_deg: [180, 90, 0]
+        hand: point
+        motion: free
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 15}
+      - name: press
+        site: r_point
+        position: [0.016, 0, -0.03]
+        rpy_deg: [180, 90, 0]
+        hand: point
+        motion: approach
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_min: 8, force_max: 60}
+      - name: retreat
+        site: r_point
+        position: [0.08, 0, -0.03]
+        rpy_deg: [180, 90, 0]
+        hand: point
+        motion: retreat
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 40}
