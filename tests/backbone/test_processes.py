@@ -3,6 +3,7 @@ without the emulator, and SIGKILL of either end mid-stream loses and duplicates 
 
 from __future__ import annotations
 
+import sqlite3
 import time
 from collections import Counter
 
@@ -67,13 +68,17 @@ def test_without_the_emulator_nothing_crosses(tmp_path, keys):
         time.sleep(2.0)  # many retransmission timeouts on a link with no delay
         assert console.command(cid).status == "queued"
         assert console.downlink() == []
-        import sqlite3
         flight = sqlite3.connect(run / "flight.db")
         assert flight.execute("SELECT COUNT(*) FROM rx_cum").fetchone()[0] == 0
         assert flight.execute("SELECT COUNT(*) FROM outbox").fetchone()[0] == 0
         flight.close()
         stack.start_link()  # the bridge appears: the queued command goes through
         assert console.wait(cid, wall_timeout=20).status == "accepted"
+        stack.stop("link-emulator")  # and when it goes away, nothing crosses again
+        cid2 = console.send("ping")
+        time.sleep(1.5)
+        assert console.command(cid2).status == "queued"
+        assert [r["command_id"] for r in console.downlink(kind="Ack")] == [cid]
 
 
 @pytest.mark.parametrize("victim", ["flight", "ground"])
