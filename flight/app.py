@@ -4,7 +4,8 @@
 its inbox, and for each one, in one database transaction, checks size, decoding and
 authentication (anything that fails is answered with a :class:`Rejection` and never reaches
 a handler), records the used sequence number, acknowledges, and runs the handler. A later
-autonomy loop calls ``poll()`` once per tick on its own thread.
+autonomy loop calls ``poll()`` once per tick on its own thread. Handlers run inside that
+transaction, with the delivery endpoint waiting: they must be quick (start work, don't do it).
 
 Downlink streams are priority classes (order holds within one): 2 control (acks,
 rejections), 1 reports and events, 0 bulk (snapshots, images).

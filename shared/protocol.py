@@ -38,7 +38,6 @@ __all__ = [
     "FinalReport",
     "encode",
     "decode",
-    "canonical",
     "MAX_COMMAND_BYTES",
 ]
 
@@ -360,9 +359,6 @@ def _wire_value(v: Any) -> Any:
 def encode(message: Message) -> bytes:
     """Canonical bytes of a message (maps sorted by key, so signing is reproducible)."""
     return pack(message.to_wire())
-
-
-canonical = encode
 
 
 def decode(data: bytes, limits: Limits = DEFAULT_LIMITS) -> Message:
