@@ -10,6 +10,9 @@ own ``pose_in_base`` and ``base_in_odom``, and settles the planar pose ambiguity
   when it is clearly lower (``ambiguity_ratio``); otherwise the candidate nearest in rotation
   to this marker's last pose (a prior younger than ``prior_max_age`` s), else the lower error.
 
+A stereo pose whose corners still miss by more than ``max_stereo_rms_px`` (RMS) is dropped:
+the two images disagree about the marker (a glitch in one of them), so neither can be trusted.
+
 Frames of one instant are grouped by stamp: a group is processed when every listed camera has
 delivered, or when a newer frame arrives (a camera that drops out delays nothing).
 """
@@ -44,6 +47,7 @@ class MarkerDetectorNode:
         ambiguity_ratio: float = 3.0,
         prior_max_age: float = 2.0,
         output: str = MARKERS_TOPIC,
+        max_stereo_rms_px: float = 1.5,
     ) -> None:
         if not cameras:
             raise ValueError("the marker detector node needs at least one camera")
@@ -54,6 +58,8 @@ class MarkerDetectorNode:
         self.ambiguity_ratio = ambiguity_ratio
         self.prior_max_age = prior_max_age
         self.output = output
+        self.max_stereo_rms_px = max_stereo_rms_px
+        self.dropped = 0  # stereo detections refused by the consistency gate
         self._pending: dict[str, CameraFrame] = {}
         self._prior: dict[int, tuple[float, Pose]] = {}
         for cam in self.cameras:
@@ -83,15 +89,19 @@ class MarkerDetectorNode:
                 seen.setdefault(det.id, []).append((frame, cam_in_odom, det))
         out = []
         for marker_id, views in sorted(seen.items()):
-            out.append(self._locate(marker_id, views, stamp))
-            self._prior[marker_id] = (stamp, out[-1].pose)
+            det = self._locate(marker_id, views, stamp)
+            if det is None:
+                self.dropped += 1
+                continue
+            out.append(det)
+            self._prior[marker_id] = (stamp, det.pose)
         msg = MarkerDetections(tuple(out), stamp)
         self.bus.publish(self.output, msg)
         return msg
 
     def _locate(
         self, marker_id: int, views: list[tuple[CameraFrame, Pose, CameraDetection]], stamp: float
-    ) -> MarkerDetection:
+    ) -> MarkerDetection | None:
         size = views[0][2].size
         with_corners = [(f, c, d) for f, c, d in views if d.corners is not None]
         if self.stereo and len(with_corners) >= 2:
@@ -104,6 +114,8 @@ class MarkerDetectorNode:
                     if best is None or rms < best[1]:
                         best = (pose, rms)
             assert best is not None
+            if best[1] > self.max_stereo_rms_px:
+                return None
             cams = tuple(f.camera for f, _c, _d in with_corners)
             return MarkerDetection(marker_id, size, best[0], cams, best[1])
         frame, cam_in_odom, det = min(views, key=lambda v: v[2].errors_px[0] if v[2].errors_px else math.inf)
