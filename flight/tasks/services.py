@@ -1,0 +1,35 @@
+"""What the robot's library Tasks need, handed to the TaskForce engine as one opaque object.
+
+TaskForce knows nothing of robots; the flight wiring (``flight.autonomy``) builds this and
+gives it to the engine, and robot Tasks reach it as ``self.services``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from flight.affordance.scene import PlanningScene
+from flight.perception.chain import PerceptionChain
+from flight.planning.motion import MotionPlanner, Plan
+from flight.robot.interface import Pose, RobotInterface
+from flight.topics import TopicBus
+
+__all__ = ["Services"]
+
+
+@dataclass
+class Services:
+    robot: RobotInterface
+    bus: TopicBus
+    scene: PlanningScene
+    planner: MotionPlanner
+    perception: PerceptionChain
+    stations: dict[str, dict[str, float]]  # named joint postures (ops/map.yaml `stations`)
+    tick_dt: float = 0.05  # s of mission time a robot Task lets pass per engine tick
+    plans: dict[str, Plan] = field(default_factory=dict)  # latest plan per step, from plan to execute
+    estimates: dict[str, dict[str, Pose]] = field(default_factory=dict)  # per step: object poses it planned with
+    recorder: Any = None  # flight.recording.FlightRecorder, or None
+    counters: dict[str, int] = field(default_factory=dict)  # e.g. help requests saved by recovery
+
+    def count(self, name: str, n: int = 1) -> None:
+        self.counters[name] = self.counters.get(name, 0) + n
