@@ -2,7 +2,8 @@
 # Object frame: origin at the housing centre, +x out of its front face (x = 0.015), +z up. The
 # push button stands 6 mm proud, front centre (0.021, 0, -0.03), r 0.009, pressed along -x; it
 # releases at 3 mm of travel (15 N). The strap runs from the housing to its hinge at
-# (-0.011, -0.56, -0.015). The press aims 5 mm past the button's face.
+# (-0.011, -0.56, -0.015). The press aims 12 mm past the button's face: the arm's servo
+# stiffness turns the last millimetres into the push force.
 #
 # Point frame (docs/contracts.md): +z along the push, out of the index fingertip. The push is
 # along -x of the buckle, so +z = -x; any turn about the push axis will do (free_yaw: any).
@@ -27,7 +28,7 @@ waypoint_sets:
         wrench: {force_max: 15}
       - name: press
         site: r_point
-        position: [0.016, 0, -0.03]
+        position: [0.010, 0, -0.03]
         rpy_deg: [180, 90, 0]
         hand: point
         motion: approach

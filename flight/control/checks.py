@@ -1,0 +1,60 @@
+"""Execution checks by the robot's own senses: where the hand is (pinocchio FK from the joint
+encoders), how hard the wrist pushes, what the touch pads feel, and how far the measured joint
+efforts are from what the motion alone needs (RNEA): a residual means something is pushing."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from flight.affordance.poses import pose_error
+from flight.planning.kinematics import Kinematics
+from flight.robot.interface import JointState, Pose, Wrench
+
+__all__ = ["ReachError", "reach_error", "force_magnitude", "touch_total", "effort_residual"]
+
+
+@dataclass(frozen=True)
+class ReachError:
+    position: float  # m
+    angle: float  # rad
+    reached: Pose
+
+    def within(self, position: float, angle: float) -> bool:
+        return self.position <= position and self.angle <= angle
+
+
+def reach_error(kin: Kinematics, state: JointState, site: str, target: Pose) -> ReachError:
+    """The site's pose from the encoders (the robot's own FK) against the target."""
+    reached = kin.site_pose(kin.q_of(state), site)
+    dp, da = pose_error(reached, target)
+    return ReachError(dp, da, reached)
+
+
+def force_magnitude(wrench: Wrench) -> float:
+    return float(np.linalg.norm(wrench.force))
+
+
+def touch_total(touch: dict[str, float], pads: tuple[str, ...]) -> float:
+    return float(sum(touch.get(p, 0.0) for p in pads))
+
+
+def effort_residual(
+    kin: Kinematics,
+    state: JointState,
+    joints: tuple[str, ...],
+    acceleration: np.ndarray,
+    *,
+    with_gravity: bool,
+) -> np.ndarray:
+    """|measured - expected| effort per joint of ``joints``; expected = RNEA at the measured
+    position and velocity with the commanded acceleration (gravity left out where the robot
+    compensates it outside its servos, as the simulator's gravcomp links do)."""
+    q, v = kin.q_of(state), kin.v_of(state)
+    a = np.zeros(kin.model.nv)
+    idx = kin.v_indices(joints)
+    a[idx] = acceleration
+    tau = kin.rnea(q, v, a, gravity=with_gravity)
+    measured = np.array([state.effort[state.names.index(n)] for n in joints])
+    return np.abs(measured - tau[idx])

@@ -1,0 +1,261 @@
+"""Execution of a plan through the robot interface, watched and ended with an outcome.
+
+An :class:`Execution` is ticked: ``step()`` looks at the robot once (never blocks) and returns
+the :class:`Outcome` when the execution has ended, so a TaskForce Task can tick it between other
+work; ``step(dt)`` also advances the robot by ``dt`` first, and :func:`run` loops that to the end.
+
+Per segment (one waypoint): command the waypoint's hand preset (and let it settle), start the
+trajectory from where the arm really is, and watch: faults (``fault``), the controller's tracking
+error (``tracking_error``), wrist force above the waypoint's range (``unexpected_force`` on
+contact motions, ``collision`` on free ones, where the joint-effort residual against RNEA also
+counts), time (``timeout``). At the motion's end the hand must be within the waypoint's tolerance
+by the robot's own FK (``tracking_error``); then the ``on_arrival`` preset, then the peak force
+at least ``force_min`` and the touch pads at least ``touch.min`` (``unexpected_force``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from flight.control.checks import effort_residual, force_magnitude, reach_error, touch_total
+from flight.control.outcome import Outcome, Reason
+from flight.planning.kinematics import Kinematics
+from flight.planning.motion import Plan, Segment
+from flight.planning.trajectory import sample
+from flight.robot.interface import HandPreset, JointTrajectory, RobotInterface
+from shared.clock import Clock
+
+__all__ = ["ExecutorConfig", "Execution", "run"]
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    hand_settle_s: float = 0.6  # wait after a preset change
+    free_force_max: float = 15.0  # N at the wrist on free motions without an explicit range
+    force_debounce_s: float = 0.05  # a force must stay out of range this long to count
+    tracking_max: float = 0.1  # rad, free motions
+    contact_tracking_max: float = 0.3  # rad, approach/pull/retreat (contact slows the arm)
+    effort_residual_max: float = 40.0  # N m over the RNEA expectation, free motions
+    effort_includes_gravity: bool = False  # the simulator's links are gravity-compensated
+    start_tolerance: float = 0.05  # rad: the arm must be this close to a segment's start
+    timeout_factor: float = 2.0
+    timeout_margin_s: float = 3.0
+
+
+class Execution:
+    """One plan being executed. Create it, then tick :meth:`step` until it returns an outcome."""
+
+    def __init__(
+        self,
+        robot: RobotInterface,
+        kinematics: Kinematics,
+        plan: Plan,
+        clock: Clock,
+        config: ExecutorConfig = ExecutorConfig(),
+        on_outcome: Callable[[Outcome], None] | None = None,
+    ) -> None:
+        self.robot = robot
+        self.kin = kinematics
+        self.plan = plan
+        self.clock = clock
+        self.config = config
+        self.on_outcome = on_outcome
+        self.outcome: Outcome | None = None
+        self.figures: dict[str, list[float]] = {"reach_mm": [], "reach_deg": [], "peak_force_n": []}
+        self._k = -1  # segment index
+        self._phase = "next"
+        self._until = 0.0
+        self._preset: HandPreset | None = None
+        self._over_since: float | None = None
+        self._peak = 0.0
+        self._t_start = 0.0
+        if not plan.ok:
+            self._finish(Reason(plan.outcome.reason), f"plan failed: {plan.outcome.detail}")
+
+    # -- public -------------------------------------------------------------------------
+    @property
+    def done(self) -> bool:
+        return self.outcome is not None
+
+    @property
+    def segment(self) -> Segment | None:
+        return self.plan.segments[self._k] if 0 <= self._k < len(self.plan.segments) else None
+
+    def abort(self, reason: Reason, detail: str) -> Outcome:
+        """End it now (an operator stop, a watcher's time limit): the arm holds where it is."""
+        if self.outcome is None:
+            self.robot.stop()
+            self._finish(reason, detail)
+        assert self.outcome is not None
+        return self.outcome
+
+    def step(self, dt: float | None = None) -> Outcome | None:
+        """Advance the robot by ``dt`` (if given), then look once; the outcome when done."""
+        if self.outcome is not None:
+            return self.outcome
+        if dt:
+            self.robot.advance(dt)
+        now = self.clock.now()
+        fault = self.robot.fault_state()
+        if fault.estop or fault.faults:
+            self.robot.stop()
+            return self._finish(Reason.FAULT, f"robot fault: {', '.join(fault.faults) or 'e-stop'}")
+        if self._phase == "next":
+            return self._next_segment(now)
+        seg = self.segment
+        assert seg is not None
+        if self._phase == "hand":
+            if now >= self._until:
+                return self._start_motion(seg, now)
+            return None
+        if self._phase == "move":
+            return self._watch_motion(seg, now)
+        if self._phase == "arrive":
+            if self._force_exceeded(seg, now):
+                return self.outcome
+            if now >= self._until:
+                return self._check_arrival(seg)
+        return None
+
+    # -- phases -------------------------------------------------------------------------
+    def _next_segment(self, now: float) -> Outcome | None:
+        self._k += 1
+        if self._k >= len(self.plan.segments):
+            return self._finish(Reason.SUCCESS, f"{len(self.plan.segments)} waypoints reached")
+        seg = self.plan.segments[self._k]
+        self._peak, self._over_since = 0.0, None
+        if self._preset != seg.waypoint.hand:
+            self.robot.set_hand(seg.waypoint.side, seg.waypoint.hand)
+            self._preset = seg.waypoint.hand
+            self._phase, self._until = "hand", now + self.config.hand_settle_s
+            return None
+        return self._start_motion(seg, now)
+
+    def _start_motion(self, seg: Segment, now: float) -> Outcome | None:
+        traj = seg.trajectory
+        state = self.robot.joint_state()
+        q = np.array([state.position[state.names.index(n)] for n in traj.joint_names])
+        gap = float(np.max(np.abs(q - traj.positions[0])))
+        if gap > self.config.start_tolerance:
+            return self._finish(
+                Reason.TRACKING_ERROR, f"{seg.waypoint.name}: the arm is {gap:.3f} rad from the plan's start; replan"
+            )
+        positions = traj.positions.copy()
+        positions[0] = q  # start exactly where the arm is (the gap is small)
+        self._traj = JointTrajectory(traj.joint_names, traj.times, positions)
+        self.robot.start_trajectory(self._traj)
+        self._phase, self._t_start = "move", now
+        return None
+
+    def _watch_motion(self, seg: Segment, now: float) -> Outcome | None:
+        cfg = self.config
+        wp = seg.waypoint
+        status = self.robot.trajectory_status()
+        if status.aborted_reason:
+            reason = Reason.TRACKING_ERROR if "tracking" in status.aborted_reason else Reason.FAULT
+            return self._finish(reason, f"{wp.name}: controller stopped the motion ({status.aborted_reason})")
+        limit = cfg.contact_tracking_max if wp.cartesian else cfg.tracking_max
+        if status.tracking_error > limit:
+            self.robot.stop()
+            return self._finish(
+                Reason.TRACKING_ERROR, f"{wp.name}: tracking error {status.tracking_error:.3f} > {limit:.3f}",
+                tracking_error=status.tracking_error,
+            )
+        if self._force_exceeded(seg, now):
+            return self.outcome
+        if not wp.cartesian:
+            t = now - self._t_start
+            _, v0 = sample(self._traj, t - 0.01)
+            _, v1 = sample(self._traj, t + 0.01)
+            residual = effort_residual(
+                self.kin, self.robot.joint_state(), self._traj.joint_names, (v1 - v0) / 0.02,
+                with_gravity=cfg.effort_includes_gravity,
+            )
+            if float(np.max(residual)) > cfg.effort_residual_max:
+                self.robot.stop()
+                return self._finish(
+                    Reason.COLLISION, f"{wp.name}: joint effort {float(np.max(residual)):.1f} N m above the expected",
+                    effort_residual=float(np.max(residual)),
+                )
+        duration = float(self._traj.times[-1])
+        if now - self._t_start > duration * cfg.timeout_factor + cfg.timeout_margin_s:
+            self.robot.stop()
+            return self._finish(Reason.TIMEOUT, f"{wp.name}: not done {now - self._t_start:.1f} s after a {duration:.1f} s motion")
+        if not status.active and status.progress >= 1.0:
+            err = reach_error(self.kin, self.robot.joint_state(), wp.site, seg.target)
+            self.figures["reach_mm"].append(err.position * 1e3)
+            self.figures["reach_deg"].append(float(np.rad2deg(err.angle)))
+            if not err.within(wp.tolerance.position, wp.tolerance.angle):
+                return self._finish(
+                    Reason.TRACKING_ERROR,
+                    f"{wp.name}: hand {err.position * 1e3:.1f} mm / {np.rad2deg(err.angle):.1f} deg from the waypoint",
+                )
+            if wp.on_arrival is not None and wp.on_arrival != self._preset:
+                self.robot.set_hand(wp.side, wp.on_arrival)
+                self._preset = wp.on_arrival
+                self._phase, self._until = "arrive", now + cfg.hand_settle_s
+                return None
+            return self._check_arrival(seg)
+        return None
+
+    def _force_exceeded(self, seg: Segment, now: float) -> bool:
+        wp = seg.waypoint
+        force = force_magnitude(self.robot.wrist_wrench(wp.side))
+        self._peak = max(self._peak, force)
+        limit = wp.wrench.force_max if wp.wrench is not None else self.config.free_force_max
+        if force <= limit:
+            self._over_since = None
+            return False
+        self._over_since = now if self._over_since is None else self._over_since
+        if now - self._over_since < self.config.force_debounce_s:
+            return False
+        self.robot.stop()
+        reason = Reason.UNEXPECTED_FORCE if wp.cartesian else Reason.COLLISION
+        self._finish(reason, f"{wp.name}: wrist force {force:.1f} N above {limit:.1f} N", force_n=force)
+        return True
+
+    def _check_arrival(self, seg: Segment) -> Outcome | None:
+        wp = seg.waypoint
+        self.figures["peak_force_n"].append(self._peak)
+        if wp.wrench is not None and self._peak < wp.wrench.force_min:
+            return self._finish(
+                Reason.UNEXPECTED_FORCE, f"{wp.name}: peak wrist force {self._peak:.1f} N below the expected {wp.wrench.force_min:.1f} N"
+            )
+        if wp.touch is not None:
+            felt = touch_total(self.robot.touch(wp.side), wp.touch.pads)
+            if felt < wp.touch.min:
+                return self._finish(
+                    Reason.UNEXPECTED_FORCE, f"{wp.name}: touch {felt:.2f} N on {list(wp.touch.pads)} below {wp.touch.min:.2f} N"
+                )
+        self._phase = "next"
+        return None
+
+    def _finish(self, reason: Reason, detail: str, **figures: float) -> Outcome:
+        seg = self.segment
+        self.outcome = Outcome(
+            "execute",
+            reason,
+            detail,
+            self.plan.object,
+            self.plan.waypoint_set,
+            seg.waypoint.name if seg is not None else None,
+            self.clock.now(),
+            {**{k: list(v) for k, v in self.figures.items()}, **figures},
+        )
+        if self.on_outcome is not None:
+            self.on_outcome(self.outcome)
+        return self.outcome
+
+
+def run(execution: Execution, *, step_s: float = 0.02, max_s: float = 600.0) -> Outcome:
+    """Tick ``execution`` to its end, advancing the robot ``step_s`` at a time (tests, scripts)."""
+    t0 = execution.clock.now()
+    while True:
+        outcome = execution.step(step_s)
+        if outcome is not None:
+            return outcome
+        if execution.clock.now() - t0 > max_s:
+            return execution.abort(Reason.TIMEOUT, f"execution still running after {max_s:.0f} s")
