@@ -2,10 +2,14 @@
 
 The flight loop calls :meth:`poll` as often as it likes; a capture happens only when one is due
 on the mission clock, so the frame rate is set here, not by the loop, and stays the same at
-any clock warp. All cameras are captured at one instant, so stereo frames share a stamp.
+any clock warp. All cameras are captured at one instant, so stereo frames share a stamp. A
+camera that fails to deliver (the robot raises RuntimeError, e.g. a dropout) is skipped for
+that instant and counted; the others are still published.
 """
 
 from __future__ import annotations
+
+import logging
 
 from flight.perception.messages import camera_topic
 from flight.robot.interface import CameraFrame, RobotInterface
@@ -13,6 +17,8 @@ from flight.topics import TopicBus
 from shared.clock import Clock
 
 __all__ = ["CameraFeed"]
+
+_log = logging.getLogger(__name__)
 
 
 class CameraFeed:
@@ -37,13 +43,20 @@ class CameraFeed:
         self.clock = clock
         self.period = 1.0 / rate_hz
         self._next = clock.now()
+        self.failures = 0
 
     def poll(self) -> list[CameraFrame]:
         """Capture and publish every camera if a frame is due; returns the frames published."""
         now = self.clock.now()
         if now < self._next:
             return []
-        frames = [self.robot.capture(c) for c in self.cameras]
+        frames = []
+        for camera in self.cameras:
+            try:
+                frames.append(self.robot.capture(camera))
+            except RuntimeError as exc:
+                self.failures += 1
+                _log.warning("camera %s gave no frame at %.3f: %s", camera, now, exc)
         for frame in frames:
             self.bus.publish(camera_topic(frame.camera), frame)
         # keep the cadence; after a long gap (the loop stalled) restart it from now

@@ -15,11 +15,11 @@ from flight.perception.camera_feed import CameraFeed
 from flight.perception.chain import PerceptionChain
 from flight.perception.detectors import make_detector
 from flight.perception.filters import MedianHalfFilter, TrimmedSlerpFilter
-from flight.perception.geometry import angle_error, compose, pose_from_rotation, position_error, rotation_of
+from flight.perception.geometry import angle_error, pose_from_rotation, position_error, rotation_of
 from flight.perception.marker_node import MarkerDetectorNode
 from flight.perception.messages import MarkerDetection, MarkerDetections, ObjectPose
 from flight.perception.transform_supervisor import TransformSupervisor
-from flight.robot.sim.faults import MarkerDisplaced, MarkerNoise
+from flight.robot.sim.faults import CameraDropoutFault, MarkerDisplaced, MarkerNoise
 from flight.topics import TopicBus
 from tests.perception.flight_world import FlightWorld
 
@@ -194,3 +194,14 @@ def test_detector_node_stereo_grouping_and_camera_dropout():
     assert len(got) == 2 and all(d.cameras == ("head_left",) for d in got[1].detections)
     for d in got[1].detections:
         assert position_error(d.pose, w.oracle.marker_pose(d.id)) < 0.006
+
+
+def test_right_camera_dropout_keeps_the_chain_going_on_one_camera():
+    w = FlightWorld(faults=(CameraDropoutFault(start=0.0, end=1e9, cameras=("head_right",)),))
+    w.aim(0.8)
+    _bus, chain, rec = chain_on(w)
+    run(w, chain.poll, 1.0)
+    assert chain.feed.failures >= 9
+    assert all(d.cameras == ("head_left",) for m in rec.markers for d in m.detections)
+    for name in ("ctb", "restraint"):
+        assert position_error(rec.poses[name][-1].pose, w.oracle.object_pose(name)) <= 0.005
