@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, ClassVar
+from typing import Any, Callable, ClassVar, NamedTuple
 
 from shared.codec import DEFAULT_LIMITS, DecodeError, Limits, pack, unpack
 from shared.states import ElementState
@@ -35,6 +35,10 @@ __all__ = [
     "StateReport",
     "StateChange",
     "TreeSnapshot",
+    "TreeElement",
+    "TreeEdge",
+    "TIME_UNIT_S",
+    "SEQ_MOD",
     "FinalReport",
     "encode",
     "decode",
@@ -42,6 +46,8 @@ __all__ = [
 ]
 
 PROTOCOL_VERSION = 1
+TIME_UNIT_S = 0.1  # a state change's time: whole 0.1 s since its tree's epoch (small ints on the wire)
+SEQ_MOD = 1 << 16  # state changes are numbered on 16 bits, wrapping (see shared.tree_mirror)
 MAX_COMMAND_BYTES = 4096  # uplink messages larger than this are rejected as oversized
 OPERATOR_ACTIONS = ("retry", "skip", "adjust", "resume", "abort", "pause", "autonomy")
 REJECTION_CODES = (
@@ -155,18 +161,28 @@ def _name(v: Any, where: str) -> str:
 
 
 def _state_change(v: Any, where: str) -> "StateChange":
-    if not isinstance(v, list) or len(v) != 3:
-        raise DecodeError(f"{where}: expected [element_id, state, t]")
+    if not isinstance(v, list) or len(v) != 4:
+        raise DecodeError(f"{where}: expected [element_id, state, dt, seq]")
     element = _int(0, 0xFFFFFFFF)(v[0], f"{where}.element_id")
     state = _int(0, max(ElementState))(v[1], f"{where}.state")
-    return StateChange(element, ElementState(state), _float(v[2], f"{where}.t"))
+    dt = _int(0, 0xFFFFFFFF)(v[2], f"{where}.dt")
+    return StateChange(element, ElementState(state), dt, _int(0, SEQ_MOD - 1)(v[3], f"{where}.seq"))
 
 
-def _path_state(v: Any, where: str) -> tuple[str, ElementState]:
-    if not isinstance(v, list) or len(v) != 2:
-        raise DecodeError(f"{where}: expected [path, state]")
-    state = _int(0, max(ElementState))(v[1], f"{where}.state")
-    return (_str(256)(v[0], f"{where}.path"), ElementState(state))
+def _tree_element(v: Any, where: str) -> "TreeElement":
+    if not isinstance(v, list) or len(v) != 4:
+        raise DecodeError(f"{where}: expected [path, type, kind, state]")
+    state = _int(0, max(ElementState))(v[3], f"{where}.state")
+    return TreeElement(_str(256)(v[0], f"{where}.path"), _str(64)(v[1], f"{where}.type"),
+                       _choice(("task", "block"))(v[2], f"{where}.kind"), ElementState(state))
+
+
+def _tree_edge(v: Any, where: str) -> "TreeEdge":
+    if not isinstance(v, list) or len(v) != 5:
+        raise DecodeError(f"{where}: expected [source, event, target, handler, autonomy]")
+    return TreeEdge(_str(256)(v[0], f"{where}.source"), _str(64)(v[1], f"{where}.event"),
+                    _str(256)(v[2], f"{where}.target"), _str(64)(v[3], f"{where}.handler"),
+                    _int(0, 255)(v[4], f"{where}.autonomy"))
 
 
 # ---------------------------------------------------------------- messages
@@ -301,28 +317,62 @@ class HelpRequest(Message):
 
 @dataclass(frozen=True)
 class StateChange:
-    element_id: int
+    """One element's new state: ``dt`` in :data:`TIME_UNIT_S` since the tree's epoch (the
+    :class:`TreeSnapshot` gives it), ``seq`` the engine's 16-bit change number, so a late or
+    repeated change never undoes a newer one."""
+
+    element_id: int  # shared.states.element_id of the element's dotted path
     state: ElementState
-    t: float
+    dt: int
+    seq: int
+
+    def t(self, epoch: float) -> float:
+        return epoch + self.dt * TIME_UNIT_S
 
 
 @dataclass(frozen=True)
 class StateReport(Message):
-    """State changes of TaskForce elements by 32-bit id (the ground mirrors the tree)."""
+    """State changes of TaskForce elements (the ground mirrors the tree, shared.tree_mirror).
+    One change is about 20 bytes, under 48 with its bundle."""
 
     TYPE: ClassVar[int] = 7
     SCHEMA: ClassVar[tuple[Checker, ...]] = (_list(_state_change, 512),)
     changes: list[StateChange]
 
 
+class TreeElement(NamedTuple):
+    path: str
+    type: str
+    kind: str  # "task" | "block"
+    state: ElementState
+
+
+class TreeEdge(NamedTuple):
+    """A subscription: ``source``'s ``event`` runs ``handler`` of ``target`` (at ``autonomy``)."""
+
+    source: str
+    event: str
+    target: str
+    handler: str
+    autonomy: int
+
+
 @dataclass(frozen=True)
 class TreeSnapshot(Message):
-    """The whole element tree (on request): paths and states."""
+    """The whole element tree (on request, or when a Block starts): ``epoch`` of the change
+    times, the engine's autonomy level, ``seq`` of the next change, elements in tree order and
+    the subscriptions between them."""
 
     TYPE: ClassVar[int] = 8
-    SCHEMA: ClassVar[tuple[Checker, ...]] = (_float, _list(_path_state, 1024))
+    SCHEMA: ClassVar[tuple[Checker, ...]] = (
+        _float, _float, _int(0, 255), _int(0, SEQ_MOD - 1), _list(_tree_element, 1024), _list(_tree_edge, 1024),
+    )
     t: float
-    elements: list[tuple[str, ElementState]]
+    epoch: float
+    autonomy: int
+    seq: int
+    elements: list[TreeElement]
+    edges: list[TreeEdge] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -344,7 +394,7 @@ _TYPES: dict[int, type[Message]] = {
 
 def _wire_value(v: Any) -> Any:
     if isinstance(v, StateChange):
-        return [v.element_id, int(v.state), float(v.t)]
+        return [v.element_id, int(v.state), v.dt, v.seq]
     if isinstance(v, ElementState):
         return int(v)
     if isinstance(v, (list, tuple)):

@@ -1,19 +1,14 @@
-"""The ground's mirror of a running TaskForce tree, and the wire format that feeds it.
+"""The ground's mirror of a running TaskForce tree, and the encoders the flight side uses.
 
 FlexBE mirrors a whole behaviour on the operator station from tiny messages; so do we. The
-flight side sends the full tree (paths, types, states, subscriptions) only on request, and
-otherwise one small message per state change: ``(element_id u32, state, time, seq)`` where the
-element id is :func:`shared.states.element_id` of the dotted path (the mirror recomputes it
-from a snapshot's paths), the time is in coarse units (0.1 s) since the snapshot's epoch, and
-``seq`` (16 bits, wrapping) orders changes, so a late or duplicated one never undoes a newer one.
-
-Messages (msgpack arrays):
-
-* ``[1, eid, state, dt, seq]`` -- one state change (10 to 16 bytes);
-* ``[2, [[eid, state, dt, seq], ...]]`` -- several changes in one message;
-* ``[3, epoch, autonomy, seq, [[path, type, kind, state], ...], [[src, event, dst, handler, autonomy], ...]]``
-  -- the full tree; ``seq`` is that of the next change.
-  -- the full tree.
+flight side sends the full tree (a :class:`shared.protocol.TreeSnapshot`: paths, types, states,
+subscriptions) when a Block starts or on request, and otherwise one small
+:class:`shared.protocol.StateReport` per state change: ``(element_id u32, state, dt, seq)``
+where the element id is :func:`shared.states.element_id` of the dotted path (the mirror
+recomputes it from a snapshot's paths), ``dt`` is in coarse units (0.1 s) since the snapshot's
+epoch, and ``seq`` (16 bits, wrapping) orders changes, so a late or duplicated one never undoes
+a newer one. These are ordinary protocol messages (one wire format, validated by
+:func:`shared.protocol.decode`); a single change is about 20 bytes, under 48 with its bundle.
 
 This module imports nothing of flight/ or ground/: the flight side encodes with it, the ground
 side decodes and mirrors with it.
@@ -24,19 +19,19 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-import msgpack
-
+from shared.codec import DecodeError
+from shared.protocol import (
+    SEQ_MOD, TIME_UNIT_S, Message, StateChange, StateReport, TreeEdge, TreeElement, TreeSnapshot, decode as _decode,
+    encode,
+)
 from shared.states import ElementState, element_id
 
 __all__ = [
-    "TIME_UNIT_S", "KIND_CHANGE", "KIND_CHANGES", "KIND_SNAPSHOT",
-    "encode_change", "encode_changes", "encode_snapshot", "decode", "TreeMirror", "MirrorError",
+    "TIME_UNIT_S", "SEQ_MOD", "change", "encode_change", "encode_changes", "snapshot_message", "encode_snapshot",
+    "decode", "TreeMirror", "MirrorError",
 ]
 
-TIME_UNIT_S = 0.1
-KIND_CHANGE, KIND_CHANGES, KIND_SNAPSHOT = 1, 2, 3
 _MAX_U32 = 0xFFFFFFFF
-SEQ_MOD = 1 << 16
 _SYMBOL = {
     ElementState.IDLE: " ", ElementState.RUNNING: ">", ElementState.SUCCEEDED: "+", ElementState.FAILED: "x",
     ElementState.PAUSED: "=", ElementState.WAITING_OPERATOR: "?", ElementState.ABORTED: "!", ElementState.SKIPPED: "-",
@@ -56,37 +51,41 @@ def _newer(a: int, b: int) -> bool:
     return a != b and (a - b) % SEQ_MOD < SEQ_MOD // 2
 
 
+def change(eid: int, state: ElementState | int, t: float, epoch: float, seq: int = 0) -> StateChange:
+    return StateChange(eid, ElementState(state), _coarse(t, epoch), seq % SEQ_MOD)
+
+
 def encode_change(eid: int, state: ElementState | int, t: float, epoch: float, seq: int = 0) -> bytes:
-    return msgpack.packb([KIND_CHANGE, eid, int(state), _coarse(t, epoch), seq % SEQ_MOD])
+    """One change as a complete StateReport message."""
+    return encode(StateReport([change(eid, state, t, epoch, seq)]))
 
 
 def encode_changes(changes: list[tuple[int, int, float, int]], epoch: float) -> bytes:
-    return msgpack.packb([KIND_CHANGES, [[e, int(s), _coarse(t, epoch), q % SEQ_MOD] for e, s, t, q in changes]])
+    """Several changes ``(eid, state, t, seq)`` in one StateReport."""
+    return encode(StateReport([change(e, s, t, epoch, q) for e, s, t, q in changes]))
+
+
+def snapshot_message(epoch: float, autonomy: int, seq: int, elements: list[tuple[str, str, str, int]],
+                     edges: list[tuple[str, str, str, str, int]], *, t: float | None = None) -> TreeSnapshot:
+    return TreeSnapshot(float(epoch if t is None else t), float(epoch), int(autonomy), seq % SEQ_MOD,
+                        [TreeElement(p, ty, k, ElementState(st)) for p, ty, k, st in elements],
+                        [TreeEdge(*e) for e in edges])
 
 
 def encode_snapshot(epoch: float, autonomy: int, seq: int, elements: list[tuple[str, str, str, int]],
-                    edges: list[tuple[str, str, str, str, int]]) -> bytes:
-    return msgpack.packb([KIND_SNAPSHOT, float(epoch), int(autonomy), seq % SEQ_MOD,
-                          [list(e) for e in elements], [list(e) for e in edges]])
+                    edges: list[tuple[str, str, str, str, int]], *, t: float | None = None) -> bytes:
+    return encode(snapshot_message(epoch, autonomy, seq, elements, edges, t=t))
 
 
-def decode(data: bytes) -> list[Any]:
-    """The message as a list, checked for shape; MirrorError otherwise."""
+def decode(data: bytes) -> StateReport | TreeSnapshot:
+    """A tree message (StateReport or TreeSnapshot), validated; MirrorError otherwise."""
     try:
-        msg = msgpack.unpackb(data, raw=False, strict_map_key=True, max_str_len=4096, max_bin_len=0,
-                              max_array_len=100_000, max_map_len=64, max_ext_len=0)
-    except (ValueError, msgpack.UnpackException) as exc:
+        msg = _decode(data)
+    except DecodeError as exc:
         raise MirrorError(f"undecodable tree message: {exc}") from None
-    if not isinstance(msg, list) or not msg or msg[0] not in (KIND_CHANGE, KIND_CHANGES, KIND_SNAPSHOT):
-        raise MirrorError("not a tree message")
+    if not isinstance(msg, (StateReport, TreeSnapshot)):
+        raise MirrorError(f"not a tree message: {type(msg).__name__}")
     return msg
-
-
-def _state(v: Any) -> ElementState:
-    try:
-        return ElementState(v)
-    except ValueError:
-        raise MirrorError(f"unknown element state {v!r}") from None
 
 
 @dataclass
@@ -122,41 +121,36 @@ class TreeMirror:
     def needs_snapshot(self) -> bool:
         return self.epoch is None or self.unknown_ids > 0
 
-    def apply(self, data: bytes) -> None:
-        """Apply one message (snapshot or changes)."""
-        msg = decode(data)
-        try:
-            if msg[0] == KIND_SNAPSHOT:
-                self._snapshot(msg)
-            elif msg[0] == KIND_CHANGE:
-                self._change(msg[1], msg[2], msg[3], msg[4])
-            else:
-                for eid, st, dt, seq in msg[1]:
-                    self._change(eid, st, dt, seq)
-        except (TypeError, IndexError) as exc:
-            raise MirrorError(f"malformed tree message: {exc}") from None
+    def apply(self, message: bytes | Message) -> None:
+        """Apply one message (snapshot or changes), as bytes or decoded."""
+        msg = decode(message) if isinstance(message, (bytes, bytearray, memoryview)) else message
+        if isinstance(msg, TreeSnapshot):
+            self._snapshot(msg)
+        elif isinstance(msg, StateReport):
+            for c in msg.changes:
+                self._change(c)
+        else:
+            raise MirrorError(f"not a tree message: {type(msg).__name__}")
 
-    def _snapshot(self, msg: list[Any]) -> None:
-        _, epoch, autonomy, seq, elements, edges = msg
-        nodes = {}
-        for path, type_, kind, st in elements:
-            nodes[path] = MirrorNode(str(path), str(type_), str(kind), _state(st), seq=(int(seq) - 1) % SEQ_MOD)
+    def _snapshot(self, msg: TreeSnapshot) -> None:
+        before = (msg.seq - 1) % SEQ_MOD
+        nodes = {e.path: MirrorNode(e.path, e.type, e.kind, ElementState(e.state), seq=before) for e in msg.elements}
         self.nodes = nodes
         self._by_id = {element_id(p): n for p, n in nodes.items()}
-        self.edges = [tuple(e) for e in edges]  # type: ignore[misc]
-        self.epoch = float(epoch)
-        self.autonomy = int(autonomy)
+        self.edges = [tuple(e) for e in msg.edges]  # type: ignore[misc]
+        self.epoch = msg.epoch
+        self.autonomy = msg.autonomy
         self.unknown_ids = 0
 
-    def _change(self, eid: int, st: int, dt: int, seq: int) -> None:
+    def _change(self, c: StateChange) -> None:
         if self.epoch is None:
             raise MirrorError("a state change before any snapshot")
-        node = self._by_id.get(eid)
+        node = self._by_id.get(c.element_id)
         if node is None:
             self.unknown_ids += 1
             return
-        if _newer(int(seq), node.seq):  # late or repeated changes never undo newer ones
-            node.state, node.t, node.seq = _state(st), self.epoch + dt * TIME_UNIT_S, int(seq)
+        if _newer(c.seq, node.seq):  # late or repeated changes never undo newer ones
+            node.state, node.t, node.seq = c.state, c.t(self.epoch), c.seq
 
     def state(self, path: str) -> ElementState:
         return self.nodes[path].state

@@ -1,5 +1,6 @@
 """Compact state reports for the downlink: one tiny message per state change, the full tree on
-request (wire format and the ground's mirror: :mod:`shared.tree_mirror`)."""
+request. Both are :mod:`shared.protocol` messages (StateReport, TreeSnapshot) already encoded,
+ready for the delivery endpoint; the ground mirrors them with :mod:`shared.tree_mirror`."""
 
 from __future__ import annotations
 
@@ -10,9 +11,10 @@ from flight.taskforce.engine import Engine
 from flight.taskforce.events import SELF
 from flight.taskforce.task import Element
 from shared.states import ElementState
-from shared.tree_mirror import encode_change, encode_changes, encode_snapshot
+from shared.protocol import TreeSnapshot, encode
+from shared.tree_mirror import encode_change, encode_changes, snapshot_message
 
-__all__ = ["StateReporter", "snapshot", "tree_parts"]
+__all__ = ["StateReporter", "snapshot", "snapshot_of", "tree_parts"]
 
 
 def tree_parts(engine: Engine) -> tuple[list[tuple[str, str, str, int]], list[tuple[str, str, str, str, int]]]:
@@ -30,16 +32,22 @@ def tree_parts(engine: Engine) -> tuple[list[tuple[str, str, str, int]], list[tu
     return elements, edges
 
 
-def snapshot(engine: Engine) -> bytes:
-    """The full tree, for a ground that asks (or has just connected)."""
+def snapshot_of(engine: Engine) -> TreeSnapshot:
+    """The full tree as a TreeSnapshot message, for a ground that asks (or has just connected)."""
     elements, edges = tree_parts(engine)
-    return encode_snapshot(engine.epoch, int(engine.autonomy), engine.state_seq, elements, edges)
+    return snapshot_message(engine.epoch, int(engine.autonomy), engine.state_seq, elements, edges,
+                            t=engine.clock.now())
+
+
+def snapshot(engine: Engine) -> bytes:
+    """:func:`snapshot_of`, encoded."""
+    return encode(snapshot_of(engine))
 
 
 class StateReporter:
     """Turns the engine's state changes into downlink messages.
 
-    ``send(bytes)`` gets one message per change; with ``batch=True`` changes wait in a list
+    ``send(bytes)`` gets one encoded StateReport per change; with ``batch=True`` changes wait in a list
     until :meth:`flush` (the flight app flushes once per downlink bundle)."""
 
     def __init__(self, engine: Engine, send: Callable[[bytes], None] | None = None, *, batch: bool = False) -> None:

@@ -7,11 +7,10 @@ import tempfile
 import time
 from pathlib import Path
 
-import msgpack
-
 from flight.taskforce import REGISTRY, BlockSpec, Engine, build
 from flight.taskforce.report import StateReporter, snapshot
 from shared.clock import ManualClock
+from shared.protocol import decode
 from shared.states import ElementState
 from shared.tree_mirror import TreeMirror, encode_change
 
@@ -59,7 +58,7 @@ def run(quiet: bool = False) -> dict:
     engine.start()
     engine.run_until_idle(10)
     batch = rep.flush() or b""
-    n_changes = len(msgpack.unpackb(batch)[1])
+    n_changes = len(decode(batch).changes)
     snap = snapshot(engine)
     mirror = TreeMirror()
     mirror.apply(snap)

@@ -10,7 +10,7 @@ from shared.bundle import AckBundle, DataBundle, StreamAck, decode_bundle, encod
 from shared.codec import DecodeError, Limits, pack, unpack
 from shared.protocol import (
     Ack, Command, Event, FinalReport, HelpRequest, OperatorAction, Rejection, StateChange,
-    StateReport, TreeSnapshot, decode, encode,
+    StateReport, TreeEdge, TreeElement, TreeSnapshot, decode, encode,
 )
 from shared.states import ElementState, element_id
 
@@ -22,8 +22,10 @@ MESSAGES = [
     Event("remove_ctb.press", "pong", 14.0, {"issued_at": 12.5}),
     HelpRequest("h3", "remove_ctb.grasp", "no_ik", {"tried": ["a", "b"], "pose": [0.1, 0.2]},
                 ["retry", "skip"], b"\xff\xd8jpeg", 15.0),
-    StateReport([StateChange(element_id("remove_ctb.press"), ElementState.RUNNING, 16.0)]),
-    TreeSnapshot(17.0, [("remove_ctb", ElementState.RUNNING), ("remove_ctb.press", ElementState.IDLE)]),
+    StateReport([StateChange(element_id("remove_ctb.press"), ElementState.RUNNING, 160, 3)]),
+    TreeSnapshot(17.0, 1.0, 2, 4, [TreeElement("remove_ctb", "remove_ctb", "block", ElementState.RUNNING),
+                                   TreeElement("remove_ctb.press", "press", "task", ElementState.IDLE)],
+                 [TreeEdge("remove_ctb.press", "done", "remove_ctb.verify", "start", 0)]),
     FinalReport("success", 18.0, {"duration_s": 100.0}),
 ]
 
@@ -34,7 +36,7 @@ def test_round_trip(message):
 
 
 def test_state_change_is_tiny_on_the_wire_with_its_bundle():
-    report = StateReport([StateChange(element_id("remove_ctb.grasp"), ElementState.SUCCEEDED, 1.7e9 + 0.25)])
+    report = StateReport([StateChange(0xFFFFFFFF, ElementState.SUCCEEDED, 0xFFFFFFFF, 0xFFFF)])  # largest fields
     bundle = DataBundle("f", 1, 40000, 1.7e9, 3600, 1, encode(report), tx=1, copy=0, copies=1)
     assert len(encode_bundle(bundle)) <= 48
 
@@ -52,7 +54,9 @@ def test_command_protocol_overhead_is_small():
     (pack([1, 1, "pi ng", {}, 1.0, 1.0, "op", "k", 1, b""]), "not a name"),
     (pack([1, 1, "ping", {"a": 1}, "soon", 1.0, "op", "k", 1, b""]), "Command.issued_at"),
     (pack([2, 1, "explode", "", "", {}, 1.0, 1.0, "op", "k", 1, b""]), "not one of"),
-    (pack([7, 1, [[1, 99, 1.0]]]), "state"),
+    (pack([7, 1, [[1, 99, 10, 1]]]), "state"),
+    (pack([7, 1, [[1, 2, 1.5, 1]]]), "dt"),
+    (pack([7, 1, [[1, 2, 10, 70000]]]), "seq"),
     (pack({"type": 1}), "array"),
     (b"\x91" * 50 + b"\x01", "nesting"),
     (pack([1, 1, "ping", {1: 2}, 1.0, 1.0, "op", "k", 1, b""]), "msgpack"),

@@ -7,6 +7,8 @@ import pytest
 
 from flight.taskforce.render import graph, render_text
 from flight.taskforce.report import StateReporter, snapshot
+from shared.bundle import DataBundle, encode_bundle
+from shared.protocol import StateReport, decode
 from shared.states import ElementState as S
 from shared.states import element_id
 from shared.tree_mirror import MirrorError, TreeMirror, encode_change
@@ -36,9 +38,11 @@ def test_the_mirror_follows_the_engine_from_a_snapshot_and_changes():
 
 def test_a_state_change_is_a_few_tens_of_bytes_at_most():
     worst = encode_change(0xFFFFFFFF, S.WAITING_OPERATOR, 400 * 86400.0, 0.0, 65535)  # 400 days in
-    assert len(worst) <= 16
-    kind, eid, st, dt, seq = msgpack.unpackb(worst)
-    assert (kind, eid, st, dt, seq) == (1, 0xFFFFFFFF, int(S.WAITING_OPERATOR), 400 * 864000, 65535)
+    assert len(worst) <= 20
+    kind, version, [[eid, st, dt, seq]] = msgpack.unpackb(worst)
+    assert (kind, eid, st, dt, seq) == (StateReport.TYPE, 0xFFFFFFFF, int(S.WAITING_OPERATOR), 400 * 864000, 65535)
+    bundle = DataBundle("f", 1, 2**32 - 1, 400 * 86400.0, 3600, 1, worst, tx=1, copy=0, copies=1)
+    assert len(encode_bundle(bundle)) <= 48
 
 
 def test_batched_changes_and_late_ones_do_not_undo_newer_states():
@@ -52,9 +56,9 @@ def test_batched_changes_and_late_ones_do_not_undo_newer_states():
     assert rep.flush() is None
     mirror.apply(batch)
     assert mirror.state("affordance_task") is S.SUCCEEDED
-    first = msgpack.unpackb(batch)[1][0]
-    assert first[0] == element_id("affordance_task") and first[1] == int(S.RUNNING)
-    mirror.apply(encode_change(first[0], S.RUNNING, 0.0, eng.epoch, first[3]))  # the first change again, late
+    first = decode(batch).changes[0]
+    assert first.element_id == element_id("affordance_task") and first.state is S.RUNNING
+    mirror.apply(encode_change(first.element_id, S.RUNNING, 0.0, eng.epoch, first.seq))  # the first change again, late
     assert mirror.state("affordance_task") is S.SUCCEEDED
     stale = TreeMirror()
     stale.apply(snapshot(eng))
@@ -75,7 +79,7 @@ def test_the_mirror_refuses_bad_messages_and_notices_unknown_elements():
     m.apply(encode_change(12345, S.RUNNING, 0.0, 0.0))
     assert m.needs_snapshot
     with pytest.raises(MirrorError):
-        m.apply(msgpack.packb([1, element_id("affordance_task"), 99, 0, 7]))
+        m.apply(msgpack.packb([StateReport.TYPE, 1, [[element_id("affordance_task"), 99, 0, 7]]]))
 
 
 def test_graph_form_has_nodes_containment_and_subscriptions():
