@@ -1,12 +1,16 @@
-"""``ground``: the operator's command line (station, send, watch, status, keys)."""
+"""``ground``: the operator's command line (station, send, watch, status, keys; during a
+mission: help, adjust, resume, abort, pause, retry, skip, autonomy, tree; after it: review)."""
 
 from __future__ import annotations
 
 import logging
 import os
+import shutil
 import signal
+import subprocess
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import typer
@@ -48,6 +52,8 @@ def station(
     clock: str = typer.Option("wall", "--clock", help="'wall' or a SharedClock file."),
     profile: str = typer.Option(None, "--profile", help="Link profile (expected arrival times, seeds)."),
     config: Path = typer.Option(ROOT / "ops" / "zenoh" / "ground.json5", "--config", help="Zenoh config."),
+    run_id: str = typer.Option(None, "--run-id", help="Recording id of ground.rrd (default: the run folder's name)."),
+    record: bool = typer.Option(True, "--record/--no-record", help="Write the rerun recording ground.rrd."),
 ) -> None:
     """Run the ground station until SIGTERM/SIGINT."""
     from ground.station import Station
@@ -67,7 +73,7 @@ def station(
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
     session = open_session(config, listen=listen or (), connect=connect or ())
-    st = Station(session, run_dir, mission_clock, clock_spec=clock, profile=link)
+    st = Station(session, run_dir, mission_clock, clock_spec=clock, profile=link, run_id=run_id, record=record)
     logging.getLogger("ground.station").info("station up: listen %s, profile %s", listen, link and link.name)
     st.run(stop)
 
@@ -177,6 +183,198 @@ def status(run_dir: Path = RunDir) -> None:
     last = s["last_report"]
     if last:
         out.print(f"last report: #{last['id']} {last['type']} {last['body']}, age {s['now'] - last['created']:.2f} s")
+
+
+# ---------------------------------------------------------------- the mission's operator actions
+NoWait = typer.Option(False, "--no-wait", help="print the id and return at once")
+Timeout = typer.Option(600.0, "--timeout", help="wall seconds to wait for the acknowledgement")
+Request = typer.Option("", "--request", help="the help request this answers (see `ground help`)")
+Target = typer.Argument("", help="element path (default: the mission Block)")
+
+
+def _act(run_dir: Path, what: str, do: Callable[[Console], str], no_wait: bool, timeout: float) -> None:
+    """Sign and send one operator action, then follow it to its acknowledgement."""
+    console = _console(run_dir)
+    try:
+        cid = do(console)
+    except ConsoleError as exc:
+        err.print(f"[red]ground {what}:[/] {exc} (nothing was sent)")
+        raise typer.Exit(2) from exc
+    out.print(f"action [bold]{cid}[/] {what} queued")
+    if no_wait:
+        return
+    final = _follow(console, cid, timeout)
+    if final.status == "accepted":
+        out.print(f"[green]accepted[/] by flight, ack after {final.answered_at - final.issued_at:.2f} s")
+    elif final.status in ("rejected", "expired"):
+        out.print(f"[red]{final.status}[/]: {final.code} {final.detail or ''}")
+        raise typer.Exit(1)
+    else:
+        out.print(f"[yellow]still {final.status}[/] after {timeout:g} s of waiting (ground status shows it)")
+        raise typer.Exit(3)
+
+
+@app.command("help")
+def help_(
+    run_dir: Path = RunDir,
+    show_all: bool = typer.Option(False, "--all", help="answered ones too"),
+) -> None:
+    """Pending help requests, each with its snapshot saved as a JPEG file.
+
+    For each: id, reason, step, the estimates the robot used, what it tried, the image path."""
+    console = _console(run_dir)
+    requests = console.help_requests(pending_only=not show_all)
+    if not requests:
+        out.print("no pending help requests" if not show_all else "no help requests came down")
+        return
+    now = console.clock.now()
+    table = Table(title=f"help requests at t={now:.1f}")
+    for col in ("id", "step", "reason", "estimates used", "tried", "asked", "state", "snapshot"):
+        table.add_column(col, overflow="fold")
+    for h in requests:
+        est = "\n".join(f"{obj}: {_fmt_pose(p)}" for obj, p in h.estimates.items()) or "-"
+        tried = "\n".join(str(t) for t in h.tried) or "-"
+        state = "pending" if h.pending else ", ".join(f"{a['name']} {a['id']} {a['status']}" for a in h.answers) or "closed"
+        table.add_row(h.id, h.element, h.reason, est, tried, f"t={h.t:.1f}, {now - h.t:.1f} s ago", state,
+                      str(h.jpeg_path) if h.jpeg_path else "no image")
+    out.print(table)
+    for h in requests:
+        if h.pending:
+            out.print(f"answer {h.id} with one of {', '.join(h.responses)}, e.g. "
+                      f"`ground adjust OBJECT --dz 0.01 --request {h.id}` or `ground retry --request {h.id}`")
+
+
+def _fmt_pose(pose) -> str:  # noqa: ANN001 - {"position": [...], "quaternion": [...]} from the downlink
+    if not isinstance(pose, dict):
+        return str(pose)
+    pos = pose.get("position")
+    q = pose.get("quaternion")
+    text = "p=(" + ", ".join(f"{v:.3f}" for v in pos) + ")" if isinstance(pos, list) else ""
+    if isinstance(q, list):
+        text += " q=(" + ", ".join(f"{v:.3f}" for v in q) + ")"
+    return text or str(pose)
+
+
+@app.command()
+def adjust(
+    obj: str = typer.Argument(..., metavar="OBJECT", help="object whose template to move, e.g. restraint"),
+    dx: float = typer.Option(0.0, "--dx", help="metres, odom x"),
+    dy: float = typer.Option(0.0, "--dy", help="metres, odom y"),
+    dz: float = typer.Option(0.0, "--dz", help="metres, odom z"),
+    droll: float = typer.Option(0.0, "--droll", help="degrees about odom x"),
+    dpitch: float = typer.Option(0.0, "--dpitch", help="degrees about odom y"),
+    dyaw: float = typer.Option(0.0, "--dyaw", help="degrees about odom z"),
+    request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait, timeout: float = Timeout,
+) -> None:
+    """Set an object's template offset (at most 0.10 m and 20 deg).
+
+    With --request it answers that help request and the robot resumes from the failed step."""
+    _act(run_dir, "adjust", lambda c: c.adjust(obj, request=request, dx=dx, dy=dy, dz=dz, droll=droll,
+                                                dpitch=dpitch, dyaw=dyaw), no_wait, timeout)
+
+
+@app.command()
+def resume(target: str = Target, request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait,
+           timeout: float = Timeout) -> None:
+    """Resume a paused element (or answer a help request with resume)."""
+    _act(run_dir, "resume", lambda c: c.resume(target, request=request), no_wait, timeout)
+
+
+@app.command()
+def abort(target: str = Target, request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait,
+          timeout: float = Timeout) -> None:
+    """Abort the mission (or an element): the robot stops safely."""
+    _act(run_dir, "abort", lambda c: c.abort(target, request=request), no_wait, timeout)
+
+
+@app.command()
+def pause(target: str = Target, run_dir: Path = RunDir, no_wait: bool = NoWait, timeout: float = Timeout) -> None:
+    """Pause the mission (or an element)."""
+    _act(run_dir, "pause", lambda c: c.pause(target), no_wait, timeout)
+
+
+@app.command()
+def retry(target: str = Target, request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait,
+          timeout: float = Timeout) -> None:
+    """Retry the failed step (answering a help request with --request)."""
+    _act(run_dir, "retry", lambda c: c.retry(target, request=request), no_wait, timeout)
+
+
+@app.command()
+def skip(target: str = Target, request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait,
+         timeout: float = Timeout) -> None:
+    """Skip the step, going on as if it had succeeded."""
+    _act(run_dir, "skip", lambda c: c.skip(target, request=request), no_wait, timeout)
+
+
+@app.command()
+def autonomy(level: str = typer.Argument(..., help="full | high | low | off"), run_dir: Path = RunDir,
+             no_wait: bool = NoWait, timeout: float = Timeout) -> None:
+    """Set the robot's autonomy level (which transitions it may take without asking)."""
+    _act(run_dir, "autonomy", lambda c: c.autonomy(level), no_wait, timeout)
+
+
+@app.command()
+def tree(
+    run_dir: Path = RunDir,
+    ask: bool = typer.Option(True, "--ask/--no-ask", help="send `tree` when the ground has no (complete) snapshot"),
+    wait: float = typer.Option(0.0, "--wait", help="wall seconds to wait for the snapshot asked for"),
+) -> None:
+    """The mission's block tree with live states (mirrored from the TreeSnapshot and StateReports)."""
+    console = _console(run_dir)
+    mirror = console.tree()
+    if mirror.needs_snapshot and ask:
+        try:
+            cid = console.request_tree()
+        except ConsoleError as exc:
+            err.print(f"[red]ground tree:[/] {exc}")
+            raise typer.Exit(2) from exc
+        out.print(f"asked flight for the tree ({cid}); it arrives one round trip from now")
+        end = time.monotonic() + wait
+        while mirror.needs_snapshot and time.monotonic() < end:
+            time.sleep(0.1)
+            mirror = console.tree()
+    if mirror.epoch is None:
+        out.print("no tree has come down yet")
+        return
+    out.print(mirror.rich_tree())
+    pending = console.help_requests()
+    for h in pending:
+        out.print(f"[bold magenta]HELP {h.id}[/] at {h.element}: {h.reason}")
+
+
+@app.command()
+def review(
+    run: str = typer.Argument(..., help="run folder, or a run id under runs/"),
+    viewer: bool = typer.Option(True, "--viewer/--print", help="open the viewer if a display is available"),
+) -> None:
+    """Open the run's flight.rrd and ground.rrd together in the rerun viewer (or print the command)."""
+    run_dir = Path(run)
+    if not run_dir.is_dir():
+        run_dir = ROOT / "runs" / run
+    if not run_dir.is_dir():
+        err.print(f"[red]ground review:[/] no run folder {run!r} (nor runs/{run})")
+        raise typer.Exit(2)
+    files = review_files(run_dir)
+    if not files:
+        err.print(f"[red]ground review:[/] no .rrd recordings in {run_dir}")
+        raise typer.Exit(2)
+    argv = ["rerun", *map(str, files)]
+    display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    exe = shutil.which("rerun") or (str(ROOT / ".venv" / "bin" / "rerun") if (ROOT / ".venv/bin/rerun").exists() else None)
+    if viewer and display and exe:
+        out.print(f"opening {' '.join(argv[1:])} in the rerun viewer")
+        subprocess.Popen([exe, *argv[1:]], start_new_session=True)
+        return
+    out.print("no display for the viewer here; to review the run, run:" if viewer else "to review the run, run:")
+    out.print(" ".join(argv), soft_wrap=True)
+
+
+def review_files(run_dir: Path) -> list[Path]:
+    """flight.rrd first, then the ground's (ground.rrd and any written after a restart)."""
+    flight = sorted(run_dir.glob("flight*.rrd"))
+    ground = sorted(run_dir.glob("ground*.rrd"), key=lambda p: (len(p.name), p.name))
+    return [*flight, *ground]
 
 
 @keys_app.command("generate")

@@ -3,7 +3,10 @@ functions, so a scripted operator (the scenario runner) plays through exactly th
 
 A :class:`Console` talks to the station only through ``ground.db``: it signs a command with the
 operator's key, writes it for the station to put on the link, and reads back what the station
-recorded (acknowledgements, rejections, downlinked events, link counters).
+recorded (acknowledgements, rejections, downlinked events, link counters). The mission's
+operator actions (help answers, adjust, resume, abort, pause, retry, skip, autonomy) are checked
+locally first (:mod:`ground.actions`) and signed and sent exactly like commands; the block tree
+is mirrored from the TreeSnapshot and StateReports that came down.
 """
 
 from __future__ import annotations
@@ -16,13 +19,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ground.actions import ActionError, adjust_params, autonomy_params
+from ground.help import HelpInfo, help_requests
 from ground.records import FINAL_STATUSES, PENDING_STATUSES
 from shared.auth import DEFAULT_KEYS_DIR, Key, load_keys, sign
 from shared.clock import Clock, clock_from_spec
 from shared.link import store_path
 from shared.link_profile import LinkProfile, load_profile
-from shared.protocol import MAX_COMMAND_BYTES, Command, OperatorAction, encode
+from shared.codec import DecodeError
+from shared.protocol import MAX_COMMAND_BYTES, Command, OperatorAction, decode, encode
 from shared.store import connect
+from shared.tree_mirror import MirrorError, TreeMirror
 
 __all__ = ["Console", "ConsoleError", "CommandStatus", "parse_args", "default_lifetime"]
 
@@ -116,6 +123,89 @@ class Console:
         """Sign and queue an operator action (a help-request answer or a control)."""
         return self._submit(lambda seq, key, now, life: OperatorAction(
             action, target, request, dict(params or {}), now, life, self.sender, key.key_id, seq), lifetime)
+
+    # ------------------------------------------------------------ the mission's operator actions
+    def adjust(self, obj: str, *, request: str = "", **offsets: float) -> str:
+        """Set the template offset of ``obj`` (metres/degrees, odom axes); with ``request`` it
+        also answers that help request (the robot resumes from the failed step)."""
+        params = self._checked(lambda: adjust_params(obj, **offsets))
+        return self._answer("adjust", "", request, params)
+
+    def resume(self, target: str = "", *, request: str = "") -> str:
+        return self._answer("resume", target, request)
+
+    def abort(self, target: str = "", *, request: str = "") -> str:
+        return self._answer("abort", target, request)
+
+    def pause(self, target: str = "") -> str:
+        return self._answer("pause", target, "")
+
+    def retry(self, target: str = "", *, request: str = "") -> str:
+        return self._answer("retry", target, request)
+
+    def skip(self, target: str = "", *, request: str = "") -> str:
+        return self._answer("skip", target, request)
+
+    def autonomy(self, level: str) -> str:
+        return self._answer("autonomy", "", "", self._checked(lambda: autonomy_params(level)))
+
+    def _checked(self, make: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+        try:
+            return make()
+        except ActionError as exc:
+            raise ConsoleError(str(exc)) from None
+
+    def _answer(self, action: str, target: str, request: str, params: dict[str, Any] | None = None) -> str:
+        if request:
+            known = {h.id: h for h in self.help_requests(pending_only=False)}
+            if request not in known:
+                raise ConsoleError(f"no help request {request!r} came down (have {sorted(known) or 'none'})")
+            if not known[request].pending:
+                done = ", ".join(f"{a['id']} {a['name']} ({a['status']})" for a in known[request].answers)
+                raise ConsoleError(f"help request {request} is no longer pending"
+                                   + (f": answered by {done}" if done else ": the mission has ended"))
+            if action not in known[request].responses and action != "resume":
+                raise ConsoleError(f"help request {request} accepts {known[request].responses}, not {action!r}")
+        return self.act(action, target, request=request, params=params)
+
+    # ------------------------------------------------------------ what came down for the mission
+    def help_requests(self, *, pending_only: bool = True) -> list[HelpInfo]:
+        """Help requests (pending ones by default), snapshots saved under ``DIR/help/``."""
+        found = help_requests(self.conn, self.run_dir)
+        return [h for h in found if h.pending] if pending_only else found
+
+    def tree(self) -> TreeMirror:
+        """The block tree as the ground knows it: the latest TreeSnapshot, then every
+        StateReport (late ones never undo newer states). ``needs_snapshot`` says to ask."""
+        mirror = TreeMirror()
+        row = self.conn.execute("SELECT payload FROM downlink WHERE type='TreeSnapshot' ORDER BY id DESC LIMIT 1").fetchone()
+        if row is None:
+            return mirror
+        mirror.apply(row[0])
+        for (payload,) in self.conn.execute("SELECT payload FROM downlink WHERE type='StateReport' ORDER BY id"):
+            try:
+                mirror.apply(payload)
+            except MirrorError:
+                continue
+        return mirror
+
+    def request_tree(self) -> str:
+        """Ask the flight side for a TreeSnapshot (the ``tree`` command)."""
+        return self.send("tree")
+
+    def final_report(self) -> dict[str, Any] | None:
+        rows = self.downlink(kind="FinalReport")
+        return rows[-1] if rows else None
+
+    def message(self, row_id: int) -> Any:
+        """A downlinked message decoded again from the bytes that came (images included)."""
+        row = self.conn.execute("SELECT payload FROM downlink WHERE id=?", (row_id,)).fetchone()
+        if row is None or row[0] is None:
+            raise ConsoleError(f"no downlinked message #{row_id}")
+        try:
+            return decode(row[0])
+        except DecodeError as exc:
+            raise ConsoleError(f"downlinked message #{row_id} does not decode: {exc}") from None
 
     def _submit(self, build: Callable[[int, Key, float, float], Any], lifetime: float | None) -> str:
         key = self.key()

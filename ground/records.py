@@ -4,7 +4,9 @@ process and the short CLI commands that talk to it through the database.
 * ``commands``: every command/action the operator sent, its payload, and how it fared:
   ``new`` (written by the CLI) -> ``queued`` (in the delivery outbox) -> ``delivered`` (the
   bundle was acknowledged) -> ``accepted`` | ``rejected`` (the flight's answer), or ``expired``.
-* ``downlink``: every message that came down, decoded, with its bundle's creation time.
+* ``downlink``: every message that came down, decoded (``body``, JSON) and as it came
+  (``payload``: the message bytes, so images and tree reports can be read back exactly), with
+  its bundle's creation time.
 * ``auth_seq``: the next sequence number per (key, sender), so they stay monotonic across CLIs.
 """
 
@@ -27,8 +29,9 @@ CREATE INDEX IF NOT EXISTS commands_status ON commands(status);
 CREATE TABLE IF NOT EXISTS downlink(
     id INTEGER PRIMARY KEY AUTOINCREMENT, type TEXT NOT NULL, command_id TEXT, created REAL NOT NULL,
     received_at REAL NOT NULL, stream INTEGER NOT NULL, seq INTEGER NOT NULL, size INTEGER NOT NULL,
-    body TEXT NOT NULL);
+    body TEXT NOT NULL, payload BLOB);
 CREATE INDEX IF NOT EXISTS downlink_command ON downlink(command_id);
+CREATE INDEX IF NOT EXISTS downlink_type ON downlink(type);
 CREATE TABLE IF NOT EXISTS auth_seq(slot TEXT PRIMARY KEY, next INTEGER NOT NULL);
 """
 

@@ -4,7 +4,8 @@ It owns the ground end of the link (Zenoh session, delivery endpoint, ``ground.d
 commands the CLI wrote into the database onto the link, writes everything that comes down into
 the database, and keeps the link emulator's latest counters and its own delivery figures there
 for ``ground status``. Messages and their effects on the tables commit together with the
-delivery state, so a SIGKILL loses or duplicates nothing.
+delivery state, so a SIGKILL loses or duplicates nothing. It also writes the ground's rerun
+recording (``ground.rrd``, :mod:`ground.recording`) as things go up and come down.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from typing import Any
 
 import zenoh
 
+from ground.recording import GroundRecorder
 from ground.records import command_of, create_tables, to_jsonable
 from shared import keys as kx
 from shared.clock import Clock
@@ -49,16 +51,20 @@ class Station:
         *,
         clock_spec: str,
         profile: LinkProfile | None,
+        run_id: str | None = None,
+        record: bool = True,
     ) -> None:
         self.run_dir = Path(run_dir)
+        self.run_id = run_id or self.run_dir.resolve().name
         self.clock = clock
         self.store = Store(store_path(self.run_dir, "ground"))
         with self.store.transaction() as conn:
             create_tables(conn)
             self.store.put("station", {
                 "pid": os.getpid(), "clock": clock_spec, "profile": profile.source if profile else None,
-                "profile_name": profile.name if profile else None, "started": clock.now(),
+                "profile_name": profile.name if profile else None, "started": clock.now(), "run_id": self.run_id,
             })
+        self.recorder = GroundRecorder(self.run_dir, self.run_id) if record else None
         self._counters: queue.SimpleQueue[bytes] = queue.SimpleQueue()
         self.end: LinkEnd = open_link_end(
             session, name="g", peer="f", out_key=kx.UPLINK, in_key=kx.DOWNLINK, store=self.store,
@@ -76,6 +82,8 @@ class Station:
         finally:
             self.write_stats()
             self.end.close()
+            if self.recorder is not None:
+                self.recorder.close()
 
     def step(self) -> None:
         self._queue_new_commands()
@@ -92,13 +100,17 @@ class Station:
 
     # ------------------------------------------------------------ uplink
     def _queue_new_commands(self) -> None:
-        rows = self.store.conn.execute("SELECT id, payload FROM commands WHERE status='new' ORDER BY rowid").fetchall()
-        for cid, payload in rows:
+        rows = self.store.conn.execute(
+            "SELECT id, kind, name, args, payload FROM commands WHERE status='new' ORDER BY rowid").fetchall()
+        for cid, kind, name, args, payload in rows:
+            now = self.clock.now()
             with self.store.transaction() as conn:
                 _, seq = self.end.endpoint.send(payload, stream=COMMAND_STREAM, priority=2)
                 conn.execute("UPDATE commands SET status='queued', bundle_seq=?, queued_at=? WHERE id=?",
-                             (seq, self.clock.now(), cid))
-            log.info("command %s queued as bundle %d", cid, seq)
+                             (seq, now, cid))
+            log.info("%s %s %s queued as bundle %d", kind, cid, name, seq)
+            if self.recorder is not None:
+                self.recorder.sent(now, kind, name, cid, json.loads(args), len(payload))
 
     def _on_outcome(self, outcome: Outcome) -> None:
         """Called by the endpoint inside its transaction when one of our bundles ends."""
@@ -128,9 +140,12 @@ class Station:
         except DecodeError as exc:
             message, kind, body, cid = None, "malformed", {"error": str(exc)}, None
         conn.execute(
-            "INSERT INTO downlink(type, command_id, created, received_at, stream, seq, size, body) VALUES(?,?,?,?,?,?,?,?)",
-            (kind, cid, d.created, d.received_at, d.stream, d.seq, len(d.payload), json.dumps(body)),
+            "INSERT INTO downlink(type, command_id, created, received_at, stream, seq, size, body, payload) "
+            "VALUES(?,?,?,?,?,?,?,?,?)",
+            (kind, cid, d.created, d.received_at, d.stream, d.seq, len(d.payload), json.dumps(body), d.payload),
         )
+        if self.recorder is not None:
+            self.recorder.received(d.received_at, message, created=d.created, size=len(d.payload), kind=kind)
         if cid:
             conn.execute("UPDATE commands SET first_tx=(SELECT first_tx FROM outbox WHERE stream=? AND "
                          "seq=commands.bundle_seq) WHERE id=? AND first_tx IS NULL", (COMMAND_STREAM, cid))
@@ -160,3 +175,5 @@ class Station:
             latest["received_at"] = self.clock.now()
             with self.store.transaction():
                 self.store.put("link.counters", latest)
+            if self.recorder is not None:
+                self.recorder.counters(latest["received_at"], latest)

@@ -1,0 +1,55 @@
+"""Local checks of operator actions before anything is signed or sent.
+
+On a link with minutes of delay a typo costs a round trip (or worse, moves the robot): an
+offset in centimetres typed as metres, an angle in radians typed as degrees, an unknown
+autonomy level. These checks refuse such input on the ground with a message that says what to
+fix; the flight side checks again (it never trusts the ground)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+__all__ = ["ActionError", "MAX_OFFSET_M", "MAX_ROTATION_DEG", "AUTONOMY_LEVELS", "adjust_params", "autonomy_params"]
+
+MAX_OFFSET_M = 0.10
+MAX_ROTATION_DEG = 20.0
+AUTONOMY_LEVELS = ("full", "high", "low", "off")
+_LINEAR = ("dx", "dy", "dz")
+_ANGULAR = ("droll", "dpitch", "dyaw")
+
+
+class ActionError(ValueError):
+    """An operator action refused locally; nothing was sent."""
+
+
+def _name(obj: str) -> str:
+    if not obj or len(obj) > 64 or not all(c.isalnum() or c in "_-." for c in obj):
+        raise ActionError(f"object {obj!r} is not a name (letters, digits, _ - .), e.g. restraint or ctb")
+    return obj
+
+
+def adjust_params(obj: str, **offsets: float) -> dict[str, Any]:
+    """The ``params`` of an ``adjust`` action: the object and its template offset in odom axes
+    (metres, degrees), each within :data:`MAX_OFFSET_M` / :data:`MAX_ROTATION_DEG`. The offset
+    is *set*, not added (all zero puts the template back where perception sees it)."""
+    unknown = sorted(set(offsets) - set(_LINEAR + _ANGULAR))
+    if unknown:
+        raise ActionError(f"unknown offset(s) {unknown}: use {', '.join(_LINEAR + _ANGULAR)}")
+    params: dict[str, Any] = {"object": _name(obj)}
+    for key in _LINEAR + _ANGULAR:
+        value = offsets.get(key, 0.0) or 0.0
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ActionError(f"{key} must be a finite number, got {value!r}")
+        limit, unit = (MAX_OFFSET_M, "m") if key in _LINEAR else (MAX_ROTATION_DEG, "deg")
+        if abs(value) > limit:
+            hint = " (metres: 2 cm is 0.02)" if unit == "m" else " (degrees, not radians)"
+            raise ActionError(f"{key}={value:g} {unit} is beyond the {limit:g} {unit} an adjust may move a template{hint}")
+        params[key] = float(value)
+    return params
+
+
+def autonomy_params(level: str) -> dict[str, Any]:
+    if level not in AUTONOMY_LEVELS:
+        raise ActionError(f"autonomy level {level!r} is not one of {', '.join(AUTONOMY_LEVELS)}")
+    return {"level": level}
