@@ -6,10 +6,29 @@ boxes:
   - {name: rack_left_wall,   size: [0.86, 0.03, 2.0],  pose: {position: [2.28, 0.51, 1.0],   rpy_deg: [0, 0, 0]}}
   - {name: rack_right_wall,  size: [0.86, 0.03, 2.0],  pose: {position: [2.28, -0.51, 1.0],  rpy_deg: [0, 0, 0]}}
   - {name: rack_back,        size: [0.02, 0.99, 2.0],  pose: {position: [2.70, 0.0, 1.0],    rpy_deg: [0, 0, 0]}}
-  - {name: rack_shelf,       size: [0.86, 0.99, 0.03], pose: {position: [2.28, 0.0, 0.985],  rpy_deg: [0, 0, 0]}}
+  # the shelf runs 0.15 m out of the rack as a ledge, so a bag drawn out stays supported
+  - {name: rack_shelf,       size: [1.01, 0.99, 0.03], pose: {position: [2.205, 0.0, 0.985], rpy_deg: [0, 0, 0]}}
   - {name: rack_upper_shelf, size: [0.86, 0.99, 0.03], pose: {position: [2.28, 0.0, 1.815],  rpy_deg: [0, 0, 0]}}
   - {name: rack_top,         size: [0.86, 0.99, 0.02], pose: {position: [2.28, 0.0, 1.99],   rpy_deg: [0, 0, 0]}}
   - {name: rack_lower_panel, size: [0.02, 0.99, 0.97], pose: {position: [1.86, 0.0, 0.485],  rpy_deg: [0, 0, 0]}}
-  # restraint hardware fixed to the rack: the strap's hinge block and the buckle's catch
-  - {name: strap_anchor,     size: [0.024, 0.04, 0.06], pose: {position: [2.042, 0.325, 1.11], rpy_deg: [0, 0, 0]}}
-  - {name: buckle_catch,     size: [0.03, 0.036, 0.09], pose: {position: [2.031, -0.27, 1.125], rpy_deg: [0, 0, 0]}}
+  # restraint hardware fixed to the rack: the strap's retractor (left wall) and the buckle's catch
+  - {name: strap_retractor,  size: [0.05, 0.07, 0.08], pose: {position: [2.035, 0.46, 1.125],  rpy_deg: [0, 0, 0]}}
+  - {name: buckle_catch,     size: [0.03, 0.036, 0.20], pose: {position: [2.031, -0.29, 1.10],  rpy_deg: [0, 0, 0]}}
+
+# Standing poses for the mission's joint moves (joint values in rad / m). At rack_front the
+# bag's front face is 0.70 m in front of the shoulders, both CTB markers and the buckle marker
+# are in both head cameras' views, and the right hand reaches the buckle button (POINT preset,
+# pushing along +x odom) and the CTB's top-edge front handle (palm down, fingers forward) within R2's
+# limits (checked by tests/robot/test_reachability.py).
+stations:
+  start:
+    joints: {carriage_x: 0.0, carriage_y: 0.0, carriage_yaw: 0.0, waist: 0.0,
+             neck_0: 0.0, neck_1: 0.0, neck_2: 0.0}
+  rack_front:
+    joints: {carriage_x: 1.35, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
+             neck_0: -0.35, neck_1: 0.0, neck_2: -0.35}
+    arms:
+      right_ready: {r_joint0: -0.435, r_joint1: -0.16, r_joint2: -1.278, r_joint3: -2.224,
+                    r_joint4: 1.878, r_wrist_pitch: 0.13, r_wrist_yaw: -0.261}
+      left_ready: {l_joint0: -0.3, l_joint1: 0.3, l_joint2: -1.5708, l_joint3: -2.0,
+                   l_joint4: 1.5708, l_wrist_pitch: 0.0, l_wrist_yaw: 0.0}

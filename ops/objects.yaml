@@ -9,13 +9,14 @@
 #
 # Geometry the templates need (object frame, m):
 #   ctb (single CTB, 0.25 deep x 0.50 wide x 0.42 high): front face x = +0.125;
-#     front handle: a bar along y from y=-0.07 to +0.07, centre (0.170, 0, 0.12), radius 0.012
-#     (0.033 m clear between bar and face); side handles: bars along x from x=-0.07 to +0.07,
+#     front handle, on the face's top edge: a bar along y from y=-0.07 to +0.07, centre
+#     (0.170, 0, 0.23), radius 0.012 (0.033 m clear of the face, 0.008 above the top; grasp it
+#     palm down, fingers curling down behind it); side handles: bars along x from x=-0.07 to +0.07,
 #     centres (0, +-0.290, 0.12), radius 0.012.
 #   restraint (the buckle housing at the strap's free end, 0.03 deep x 0.09 wide x 0.15 high):
-#     front face x = +0.015; push button: front centre (0.019, 0, -0.03), radius 0.008,
-#     pressed along -x (into the face), releases at 4 mm of travel (~15 N); once released the
-#     strap swings up about a hinge at (-0.011, -0.49, -0.015) (axis along x).
+#     front face x = +0.015; push button: front centre (0.021, 0, -0.03), radius 0.009, 6 mm proud,
+#     pressed along -x (into the face), releases at 3 mm of travel (15 N); once released a
+#     retractor pulls the strap 0.52 m to the robot's left (-y of this frame), clear of the bag.
 aruco_dictionary: DICT_4X4_50
 objects:
   ctb:

@@ -8,7 +8,9 @@ and pinocchio / the planner (``robot_mjcf()``: robot only, root body first).
 
 Kinematic zero: arms hang down; at ``joint2 = -90 deg`` and ``joint4 = +90 deg`` the arm has no
 net twist (R2's odd ranges, -258..-19 and -88..268 deg, are centred on those values), the elbow
-flexes forward with negative angles and the palm faces the body.
+flexes forward with negative angles and the palm faces the body. ``joint0`` > 0 raises the arm
+forward, ``joint1`` < 0 abducts it; wrist pitch > 0 flexes the palm; wrist yaw < 0 (to -43 deg)
+is the ulnar deviation (towards the little finger), > 0 (to 9 deg) the radial one.
 """
 
 from __future__ import annotations
@@ -124,9 +126,9 @@ _HAND_DYN = {
     "thumb_1": ((-0.3, 0.7), 3.0, 4.0),
     "thumb_2": ((-0.1, 1.3), 2.0, 3.0),
     "thumb_3": ((-0.1, 1.3), 2.0, 3.0),
-    "index_0": (_HAND_FLEX, 3.0, 4.0),
-    "index_1": (_HAND_FLEX, 2.0, 3.0),
-    "index_2": ((-0.1, 1.3), 1.5, 2.0),
+    "index_0": (_HAND_FLEX, 6.0, 5.0),
+    "index_1": (_HAND_FLEX, 4.0, 4.0),
+    "index_2": ((-0.1, 1.3), 3.0, 3.0),
     "middle_0": (_HAND_FLEX, 3.0, 4.0),
     "middle_1": (_HAND_FLEX, 2.0, 3.0),
     "middle_2": ((-0.1, 1.3), 1.5, 2.0),
@@ -323,7 +325,7 @@ def _arm(torso: ET.Element, side: str) -> None:
     _joint(b5, f"{p}wrist_pitch", s.axis(1, 0, 0), *dyn("wrist_pitch"))
     _geom(b5, name=f"{p}wrist_geom", type="sphere", size="0.03", mass="0.3", rgba="0.6 0.6 0.62 1")
     b6 = _body(b5, f"{p}link6", "0 0 0", gravcomp="1")
-    _joint(b6, f"{p}wrist_yaw", s.axis(0, 1, 0), *dyn("wrist_yaw"))
+    _joint(b6, f"{p}wrist_yaw", s.axis(0, -1, 0), *dyn("wrist_yaw"))
     ET.SubElement(b6, "inertial", pos="0 0 0", mass="0.2", diaginertia="0.0002 0.0002 0.0002")
     _hand(b6, s)
 

@@ -4,11 +4,13 @@ The rack is built from the same boxes the planner reads (``ops/map.yaml``); the 
 markers are placed from the object dictionary (``ops/objects.yaml``) so that a fault can move a
 marker away from where the dictionary says it is. The bag is a free body: only contact moves it.
 
-The restraint is a rigid strap hinged on the rack at the robot's left, running across the bag's
-front to a buckle housing at its free end. A latch (an equality constraint on the strap hinge)
-holds it shut; a spring-loaded push button in the housing unlatches it when pushed in by
-``RELEASE_TRAVEL`` (which takes ``RELEASE_FORCE`` newtons), and a hinge spring swings the strap up
-and clear of the bag. The latch logic itself runs in :mod:`flight.robot.sim.physics`.
+The restraint is a strap across the bag's front, 4 mm off its face, with a buckle housing at
+its free end (the robot's right) and a spring retractor in the rack's left wall (the band runs
+through a slot in the wall). A latch (an equality constraint on the strap's slide) holds it
+shut; a spring-loaded push button in the housing unlatches it when pushed in by
+``RELEASE_TRAVEL`` (which takes ``RELEASE_FORCE`` newtons), and the retractor pulls the strap
+sideways until the housing is clear of the bag. The latch logic runs in
+:mod:`flight.robot.sim.physics`.
 """
 
 from __future__ import annotations
@@ -46,23 +48,27 @@ OPS_DIR = Path(__file__).resolve().parents[3] / "ops"
 # the shelf (top at z = 1.0) with its front face 0.2 m inside the rack, facing the robot (-x odom).
 BAG_HALF = (0.125, 0.25, 0.21)
 BAG_MASS = 1.8
-BAG_FRICTION = 0.4
+BAG_FRICTION = 0.2  # Nomex on the shelf; the contact uses the larger of the two geoms
 BAG_POSE = (np.array([2.175, 0.0, 1.0 + BAG_HALF[2]]), np.array([0.0, 0.0, 0.0, 1.0]))  # yaw pi
 HANDLE_R = 0.012
-FRONT_HANDLE_X = 0.17  # bar centre in the bag frame (0.045 off the face)
-HANDLE_Z = 0.12
+# The front handle sits on the face's top edge: a bar along y, 0.045 m in front of the face and
+# 0.02 m above the top, so a palm-down hand wraps it with the fingers curling down behind it.
+FRONT_HANDLE = (BAG_HALF[0] + 0.045, BAG_HALF[2] + 0.02)  # (x, z) of the bar's axis, bag frame
+HANDLE_Z = 0.12  # side handles
 
-# Restraint, in odom: strap hinge, buckle housing centre (the "restraint" object's origin).
-STRAP_HINGE = np.array([2.042, 0.29, 1.11])
-HOUSING_CENTRE = np.array([2.031, -0.20, 1.125])
+# Restraint, in odom: the buckle housing's centre (the "restraint" object's origin); the band
+# runs from it to the retractor in the rack's left wall (inner face at y = 0.495).
+HOUSING_CENTRE = np.array([2.031, -0.20, 1.155])
 HOUSING_HALF = (0.015, 0.045, 0.075)
-BUTTON_R = 0.008
+STRAP_BAND_END_Y = 0.51  # inside the wall's slot
+STRAP_TRAVEL = 0.52  # the retractor pulls the housing this far (+y): clear of the bag (y <= 0.25)
+BUTTON_R = 0.009
+BUTTON_PROUD = 0.006  # the button stands this far out of the housing face
 BUTTON_Z = -0.03  # in the housing frame
 BUTTON_STIFFNESS = 2500.0  # N/m
-BUTTON_PRELOAD = 0.002  # m of spring compression at rest
-RELEASE_TRAVEL = 0.004  # m of button travel that unlatches the strap
+BUTTON_PRELOAD = 0.003  # m of spring compression at rest
+RELEASE_TRAVEL = 0.003  # m of button travel that unlatches the strap
 RELEASE_FORCE = BUTTON_STIFFNESS * (RELEASE_TRAVEL + BUTTON_PRELOAD)  # 15 N
-STRAP_OPEN_ANGLE = 1.75
 
 _WORLD_CONTACT = {"contype": "1", "conaffinity": "3"}
 _RACK_RGBA = "0.72 0.74 0.78 1"
@@ -161,7 +167,7 @@ def _rack(world: ET.Element, map_yaml: Path) -> None:
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"{map_yaml}: bad box {box!r} ({exc})") from exc
         ET.SubElement(world, "geom", name=name, type="box", size=_f(*size), pos=_f(*pos), quat=_f(*quat),
-                      rgba=_RACK_RGBA, friction="0.3 0.01 0.001", **_WORLD_CONTACT)
+                      rgba=_RACK_RGBA, friction="0.15 0.01 0.001", **_WORLD_CONTACT)
 
 
 def _marker_geom(body: ET.Element, spec: MarkerSpec) -> None:
@@ -184,13 +190,15 @@ def _bag(world: ET.Element, markers: Sequence[MarkerSpec]) -> None:
     ET.SubElement(bag, "geom", name="ctb_box", type="box", size=_f(*BAG_HALF), mass=_f(BAG_MASS - 0.1),
                   rgba="0.86 0.84 0.76 1", friction=fr, **_WORLD_CONTACT)
     hcol = "0.25 0.3 0.45 1"
+    fx, fz = FRONT_HANDLE
     ET.SubElement(bag, "geom", name="ctb_front_handle", type="capsule", size=_f(HANDLE_R),
-                  fromto=_f(FRONT_HANDLE_X, -0.07, HANDLE_Z, FRONT_HANDLE_X, 0.07, HANDLE_Z), mass="0.03",
-                  rgba=hcol, friction="1 0.01 0.001", **_WORLD_CONTACT)
-    for y in (-0.075, 0.075):
+                  fromto=_f(fx, -0.07, fz, fx, 0.07, fz), mass="0.03", rgba=hcol, friction="1 0.01 0.001",
+                  **_WORLD_CONTACT)
+    for y in (-0.077, 0.077):
+        # brackets from the face's top edge out to the bar
         ET.SubElement(bag, "geom", name=f"ctb_front_post_{'r' if y > 0 else 'l'}", type="box",
-                      size=_f(0.024, 0.006, 0.011), pos=_f(hx + 0.024, y, HANDLE_Z), mass="0.005",
-                      rgba=hcol, **_WORLD_CONTACT)
+                      size=_f((fx - hx) / 2 + 0.006, 0.006, 0.02), pos=_f((fx + hx) / 2 + 0.003, y, fz - 0.008),
+                      mass="0.005", rgba=hcol, **_WORLD_CONTACT)
     for side, y in (("r", hy + 0.04), ("l", -hy - 0.04)):
         ET.SubElement(bag, "geom", name=f"ctb_side_handle_{side}", type="capsule", size=_f(HANDLE_R),
                       fromto=_f(-0.07, y, HANDLE_Z, 0.07, y, HANDLE_Z), mass="0.03", rgba=hcol,
@@ -204,32 +212,29 @@ def _bag(world: ET.Element, markers: Sequence[MarkerSpec]) -> None:
 
 
 def _restraint(world: ET.Element, markers: Sequence[MarkerSpec]) -> None:
-    """The strap (hinged at STRAP_HINGE), its buckle housing and the push button."""
-    strap = ET.SubElement(world, "body", name="restraint_strap", pos=_f(*STRAP_HINGE))
-    ET.SubElement(strap, "joint", name="restraint_strap_hinge", type="hinge", axis="-1 0 0",
-                  range=_f(0.0, STRAP_OPEN_ANGLE), stiffness="2.5", springref="2.2", damping="0.6",
-                  armature="0.01")
+    """The strap (a slide along +y odom), its buckle housing and the push button."""
+    strap = ET.SubElement(world, "body", name="restraint_strap", pos=_f(*HOUSING_CENTRE))
+    ET.SubElement(strap, "joint", name="restraint_strap_slide", type="slide", axis="0 1 0",
+                  range=_f(0.0, STRAP_TRAVEL), stiffness="15", springref="0.8", damping="25", armature="0.2")
     col = "0.2 0.45 0.25 1"
-    length = STRAP_HINGE[1] - (HOUSING_CENTRE[1] + HOUSING_HALF[1])
-    ET.SubElement(strap, "geom", name="strap_hub", type="cylinder", size="0.012 0.006",
-                  quat=_f(*_quat_wxyz(Rotation.from_euler("y", 90, degrees=True))), mass="0.02", rgba=col,
-                  **_WORLD_CONTACT)
+    y0 = HOUSING_HALF[1]
+    length = STRAP_BAND_END_Y - HOUSING_CENTRE[1] - y0
     ET.SubElement(strap, "geom", name="strap_band", type="box", size=_f(0.004, length / 2, 0.02),
-                  pos=_f(0, -length / 2, 0), mass="0.15", rgba=col, **_WORLD_CONTACT)
+                  pos=_f(HOUSING_HALF[0] - 0.004, y0 + length / 2, -0.03), mass="0.15", rgba=col, **_WORLD_CONTACT)
     # the housing is the "restraint" object: its frame has +x towards the robot (yaw pi)
-    housing = ET.SubElement(strap, "body", name="restraint", pos=_f(*(HOUSING_CENTRE - STRAP_HINGE)),
-                            quat="0 0 0 1")
+    housing = ET.SubElement(strap, "body", name="restraint", pos="0 0 0", quat="0 0 0 1")
     ET.SubElement(housing, "geom", name="buckle_housing", type="box", size=_f(*HOUSING_HALF), mass="0.25",
                   rgba="0.15 0.15 0.17 1", friction="0.8 0.01 0.001", **_WORLD_CONTACT)
     for spec in markers:
         _marker_geom(housing, spec)
-    button = ET.SubElement(housing, "body", name="buckle_button", pos=_f(HOUSING_HALF[0] - 0.002, 0, BUTTON_Z))
+    button = ET.SubElement(housing, "body", name="buckle_button", pos=_f(HOUSING_HALF[0] + BUTTON_PROUD, 0, BUTTON_Z))
     # +x of the housing points out of its face: pressing moves the button along -x
     ET.SubElement(button, "joint", name="buckle_button_slide", type="slide", axis="-1 0 0",
-                  range=_f(0.0, 0.006), stiffness=_f(BUTTON_STIFFNESS), springref=_f(-BUTTON_PRELOAD),
+                  range=_f(0.0, BUTTON_PROUD + 0.002), stiffness=_f(BUTTON_STIFFNESS), springref=_f(-BUTTON_PRELOAD),
                   damping="8", armature="0.05")
-    ET.SubElement(button, "geom", name="buckle_button", type="cylinder", size=_f(BUTTON_R, 0.003),
-                  pos="0.003 0 0", quat=_f(*_quat_wxyz(Rotation.from_euler("y", 90, degrees=True))), mass="0.005",
+    # the body's origin is the button's front face; the cap reaches 8 mm into the housing
+    ET.SubElement(button, "geom", name="buckle_button", type="cylinder", size=_f(BUTTON_R, 0.007),
+                  pos="-0.007 0 0", quat=_f(*_quat_wxyz(Rotation.from_euler("y", 90, degrees=True))), mass="0.005",
                   rgba="0.85 0.1 0.1 1", friction="0.8 0.01 0.001", **_WORLD_CONTACT)
 
 
@@ -273,8 +278,11 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     _restraint(world, by_object.get("restraint", []))
     root.extend(sections)
     equality = ET.SubElement(root, "equality")
-    ET.SubElement(equality, "joint", name="restraint_latch", joint1="restraint_strap_hinge", polycoef="0 0 0 0 0",
+    ET.SubElement(equality, "joint", name="restraint_latch", joint1="restraint_strap_slide", polycoef="0 0 0 0 0",
                   solref="0.005 1")
+    # the band runs through the retractor and a slot in the rack's wall
+    contact = ET.SubElement(root, "contact")
+    ET.SubElement(contact, "exclude", body1="world", body2="restraint_strap")
     keyframe = ET.SubElement(root, "keyframe")
     home = [robot_model.HOME_POSTURE[name] for name in _tree_joint_order()]
     pos, quat = BAG_POSE

@@ -1,0 +1,164 @@
+"""Faults the scenario harness injects, each a dataclass with its parameters and a seed.
+
+A fault is a hook the simulation calls at fixed points (see physics.Simulation):
+``on_build(world)`` edits the compiled model, ``on_tick(sim, t)`` runs after physics steps,
+``persisting_cause(t)`` blocks a reset, ``before_capture``/``perturb_scene``/``after_capture``
+act on camera frames. Every effect is physical or visual, so the autonomy meets it the way a
+real robot would: through its sensors. Only ``scenarios/`` and tests import this module.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from flight.robot.sim.errors import CameraDropout
+from flight.robot.sim.physics import Simulation
+from flight.robot.sim.world import RELEASE_FORCE, World
+
+__all__ = [
+    "BagFriction",
+    "BuckleStiff",
+    "CameraDropoutFault",
+    "JointFault",
+    "MarkerDisplaced",
+    "MarkerNoise",
+]
+
+
+@dataclass
+class MarkerDisplaced:
+    """A marker printed/stuck away from where the object dictionary says (the paper's help
+    case: the restraint marker a little low). ``offset`` is in the object's frame; when None it
+    is drawn from ``low_range`` metres straight down, with ``seed``."""
+
+    marker_id: int
+    offset: tuple[float, float, float] | None = None
+    low_range: tuple[float, float] = (0.01, 0.03)
+    rot_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)  # extra tilt of the marker, extrinsic xyz
+    seed: int = 0
+
+    def resolved_offset(self) -> np.ndarray:
+        if self.offset is not None:
+            return np.asarray(self.offset, float)
+        lo, hi = self.low_range
+        return np.array([0.0, 0.0, -float(np.random.default_rng(self.seed).uniform(lo, hi))])
+
+    def on_build(self, world: World) -> None:
+        if self.marker_id not in world.marker_geom:
+            raise ValueError(f"MarkerDisplaced: no marker {self.marker_id} in the world")
+        g = world.marker_geom[self.marker_id]
+        m = world.model
+        m.geom_pos[g] += self.resolved_offset()
+        if any(self.rot_deg):
+            w, x, y, z = m.geom_quat[g]
+            rot = Rotation.from_euler("xyz", self.rot_deg, degrees=True) * Rotation.from_quat([x, y, z, w])
+            qx, qy, qz, qw = rot.as_quat()
+            m.geom_quat[g] = [qw, qx, qy, qz]
+
+
+@dataclass
+class MarkerNoise:
+    """Per-frame jitter of the printed markers' rendered poses, and now and then an errant one
+    (a large jump), as a detector on a real camera sees: small pose noise and outliers."""
+
+    sigma_pos: float = 0.002  # m, per axis
+    sigma_rot_deg: float = 1.0
+    errant_prob: float = 0.05  # per marker and frame
+    errant_offset: float = 0.06  # m
+    errant_rot_deg: float = 20.0
+    marker_ids: tuple[int, ...] | None = None  # None: all
+    seed: int = 0
+    _rng: np.random.Generator = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._rng = np.random.default_rng(self.seed)
+
+    def perturb_scene(self, sim: Simulation, camera: str, t: float) -> None:
+        d = sim.data
+        for mid, g in sim.world.marker_geom.items():
+            if self.marker_ids is not None and mid not in self.marker_ids:
+                continue
+            errant = self._rng.random() < self.errant_prob
+            dp = self._rng.normal(0.0, self.sigma_pos, 3)
+            rv = np.radians(self._rng.normal(0.0, self.sigma_rot_deg, 3))
+            if errant:
+                dp += self._rng.normal(0.0, 1.0, 3) / np.sqrt(3) * self.errant_offset
+                rv += np.radians(self.errant_rot_deg) * self._unit()
+            r = d.geom_xmat[g].reshape(3, 3)
+            d.geom_xmat[g] = (Rotation.from_rotvec(rv).as_matrix() @ r).reshape(9)
+            d.geom_xpos[g] += dp
+
+    def _unit(self) -> np.ndarray:
+        v = self._rng.normal(0.0, 1.0, 3)
+        return v / np.linalg.norm(v)
+
+
+@dataclass
+class BuckleStiff:
+    """The buckle's button needs ``factor`` times the nominal force (a stiff or dirty buckle)."""
+
+    factor: float = 2.0
+    seed: int = 0
+
+    @property
+    def release_force(self) -> float:
+        return RELEASE_FORCE * self.factor
+
+    def on_build(self, world: World) -> None:
+        if self.factor <= 0:
+            raise ValueError(f"BuckleStiff.factor must be > 0, got {self.factor}")
+        world.model.jnt_stiffness[world.joint("buckle_button_slide")] *= self.factor
+
+
+@dataclass
+class BagFriction:
+    """More friction between the bag and the shelf (a snagged or heavier-packed bag)."""
+
+    friction: float = 0.9
+    seed: int = 0
+
+    def on_build(self, world: World) -> None:
+        m = world.model
+        bag = world.body("ctb")
+        for g in range(m.ngeom):
+            if m.geom_bodyid[g] == bag and m.geom_contype[g]:
+                m.geom_friction[g][0] = self.friction
+
+
+@dataclass
+class JointFault:
+    """A joint reports a fault at mission time ``at_time``; the software e-stop trips. The cause
+    persists for ``persist_for`` s (a reset before then is refused)."""
+
+    joint: str = "r_joint3"
+    at_time: float = 0.0
+    persist_for: float = 0.0
+    seed: int = 0
+    fired: bool = field(default=False, init=False)
+
+    def on_tick(self, sim: Simulation, t: float) -> None:
+        if not self.fired and t >= self.at_time:
+            self.fired = True
+            sim.report_fault(f"joint_fault:{self.joint}")
+
+    def persisting_cause(self, t: float) -> str | None:
+        if self.fired and t < self.at_time + self.persist_for:
+            return f"joint_fault:{self.joint}"
+        return None
+
+
+@dataclass
+class CameraDropoutFault:
+    """Cameras deliver nothing between mission times ``start`` and ``end``."""
+
+    start: float = 0.0
+    end: float = 1.0
+    cameras: tuple[str, ...] | None = None  # None: all
+    seed: int = 0
+
+    def before_capture(self, sim: Simulation, camera: str, t: float) -> None:
+        if self.start <= t < self.end and (self.cameras is None or camera in self.cameras):
+            raise CameraDropout(f"camera {camera} dropout until t={self.end:.3f}")

@@ -1,0 +1,97 @@
+"""Ground truth of the simulated world, for the scenario harness and tests only.
+
+The autonomy never sees this (tests/robot/test_ground_truth_guard.py enforces it): it judges
+success (is the strap released? how far did the bag come out?) and injects faults.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from flight.robot.interface import FaultState, Pose, RobotInterface
+from flight.robot.sim.physics import Simulation
+from flight.robot.sim.world import BAG_POSE
+
+__all__ = ["WorldOracle"]
+
+_OBJECT_BODIES = {"ctb": "ctb", "restraint": "restraint"}
+_CLEAR_TRAVEL = 0.47  # m: beyond this the buckle housing is out of the bag's way
+
+
+def _quat(mat: np.ndarray) -> np.ndarray:
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(mat).reshape(9))
+    return q
+
+
+class WorldOracle:
+    """True poses (odom = MuJoCo world), restraint state, bag displacement, fault injection."""
+
+    def __init__(self, sim: Simulation, robot: RobotInterface | None = None) -> None:
+        self.sim = sim
+        self.robot = robot
+        w = sim.world
+        self._bodies = {name: w.body(body) for name, body in _OBJECT_BODIES.items()}
+        self._strap_adr = int(sim.model.jnt_qposadr[w.joint("restraint_strap_slide")])
+        self._bag_start = BAG_POSE[0].copy()
+        self._outward = np.array([-1.0, 0.0, 0.0])  # out of the rack, towards the robot
+
+    # ------------------------------------------------------------------ poses
+    def object_names(self) -> tuple[str, ...]:
+        return tuple(self._bodies)
+
+    def object_pose(self, name: str) -> Pose:
+        if name not in self._bodies:
+            raise KeyError(f"unknown object {name!r}; known: {sorted(self._bodies)}")
+        self.sim.sync_kinematics()
+        b = self._bodies[name]
+        return Pose(self.sim.data.xpos[b].copy(), self.sim.data.xquat[b].copy())
+
+    def marker_pose(self, marker_id: int) -> Pose:
+        """Where the printed marker really is (marker frame: origin on the printed face)."""
+        if marker_id not in self.sim.world.marker_geom:
+            raise KeyError(f"no marker {marker_id} in the world")
+        self.sim.sync_kinematics()
+        g = self.sim.world.marker_geom[marker_id]
+        r = self.sim.data.geom_xmat[g].reshape(3, 3)
+        half_t = float(self.sim.model.geom_size[g][2])
+        return Pose(self.sim.data.geom_xpos[g] + r[:, 2] * half_t, _quat(r))
+
+    def marker_ids(self) -> tuple[int, ...]:
+        return tuple(sorted(self.sim.world.marker_geom))
+
+    # ------------------------------------------------------------------ restraint and bag
+    def strap_travel(self) -> float:
+        """How far the retractor has pulled the strap (m)."""
+        return float(self.sim.data.qpos[self._strap_adr])
+
+    def strap_latched(self) -> bool:
+        return self.sim.latched
+
+    def strap_released(self) -> bool:
+        """Unlatched and retracted clear of the bag."""
+        return not self.sim.latched and self.strap_travel() > _CLEAR_TRAVEL
+
+    def button_travel(self) -> float:
+        return self.sim.button_travel()
+
+    def bag_displacement(self) -> float:
+        """How far the bag's centre has come out of the rack (m, along -x odom)."""
+        return float((self.object_pose("ctb").position - self._bag_start) @ self._outward)
+
+    def bag_offset(self) -> np.ndarray:
+        return self.object_pose("ctb").position - self._bag_start
+
+    def estop(self) -> FaultState | None:
+        return None if self.robot is None else self.robot.fault_state()
+
+    # ------------------------------------------------------------------ faults
+    def inject(self, fault: object) -> None:
+        """Add a fault now (faults with ``on_build`` edit the compiled model in place)."""
+        self.sim.world.hooks.append(fault)
+        if hasattr(fault, "on_build"):
+            fault.on_build(self.sim.world)
+
+    def faults(self) -> tuple[object, ...]:
+        return tuple(self.sim.world.hooks)

@@ -1,0 +1,75 @@
+"""Test-only scripted motions through the robot interface (targets from ground truth)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from flight.robot.interface import JointTrajectory
+from flight.robot.sim import model as robot_model
+from flight.robot.sim.physics import Simulation
+from flight.robot.sim.robot import MujocoRobot
+from tests.robot.ik_helper import solve_ik
+
+MAP = Path(__file__).resolve().parents[2] / "ops" / "map.yaml"
+
+
+def station(name: str = "rack_front") -> dict[str, float]:
+    doc = yaml.safe_load(MAP.read_text())["stations"][name]
+    joints = dict(doc["joints"])
+    for posture in (doc.get("arms") or {}).values():
+        joints.update(posture)
+    return joints
+
+
+def move(robot: MujocoRobot, targets: dict[str, float], duration: float, *, settle: float = 0.3) -> None:
+    """Straight joint-space move to ``targets`` over ``duration`` s, then wait ``settle`` s."""
+    names = tuple(targets)
+    state = robot.joint_state()
+    q0 = np.array([state.get(n) for n in names])
+    q1 = np.array([targets[n] for n in names])
+    s = np.linspace(0.0, 1.0, 21)
+    smooth = 3 * s**2 - 2 * s**3
+    robot.start_trajectory(JointTrajectory(names, s * duration, q0 + np.outer(smooth, q1 - q0)))
+    run_until_done(robot, duration + 5.0)
+    robot.advance(settle)
+
+
+def run_until_done(robot: MujocoRobot, timeout: float) -> None:
+    t = 0.0
+    while robot.trajectory_status().active and t < timeout:
+        robot.advance(0.1)
+        t += 0.1
+
+
+def go_to_station(robot: MujocoRobot, name: str = "rack_front", duration: float = 3.0) -> None:
+    move(robot, station(name), duration)
+
+
+def cartesian_move(robot: MujocoRobot, sim: Simulation, site: str, side: str, target: np.ndarray,
+                   axes: dict[int, np.ndarray], duration: float, *, steps: int = 12, settle: float = 0.3) -> None:
+    """Move ``site`` along a straight line to ``target`` (IK at each waypoint, chained)."""
+    joints = robot_model.ARM_JOINTS[side]
+    qpos = sim.data.qpos.copy()
+    start = sim.data.site(site).xpos.copy()
+    adr = [sim.model.jnt_qposadr[sim.model.joint(j).id] for j in joints]
+    rows = [qpos[adr].copy()]
+    for s in np.linspace(0.0, 1.0, steps + 1)[1:]:
+        q, perr, aerr = solve_ik(sim.model, qpos, site, joints, start + s * (target - start), axes)
+        assert perr < 2e-3 and aerr < 2e-2, f"IK failed for {site} on the way to {target}: {perr:.4f} m"
+        qpos[adr] = q
+        rows.append(q)
+    times = np.linspace(0.0, duration, steps + 1)
+    robot.start_trajectory(JointTrajectory(joints, times, np.array(rows)))
+    run_until_done(robot, duration + 5.0)
+    robot.advance(settle)
+
+
+def site_targets(sim: Simulation, site: str, side: str, pos: np.ndarray, axes: dict[int, np.ndarray]) -> dict[str, float]:
+    """Arm joint values putting ``site`` at ``pos`` (IK from the current state); asserts success."""
+    joints = robot_model.ARM_JOINTS[side]
+    q, perr, aerr = solve_ik(sim.model, sim.data.qpos.copy(), site, joints, pos, axes)
+    assert perr < 2e-3 and aerr < 2e-2, f"IK failed for {site} at {pos}: {perr:.4f} m, {aerr:.3f} rad"
+    return dict(zip(joints, q))
