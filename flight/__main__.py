@@ -1,7 +1,9 @@
-"""``flight`` / ``python -m flight``: the flight process (for now: the dispatcher and ``ping``)."""
+"""``flight`` / ``python -m flight``: the flight process: dispatcher, delivery and, with ``--sim``,
+the autonomy on the simulated robot (the scenario harness's faults and truth file beside it)."""
 
 from __future__ import annotations
 
+import json
 import logging
 import signal
 import threading
@@ -11,10 +13,12 @@ from pathlib import Path
 import typer
 
 from flight.app import FlightApp
+from flight.autonomy import Autonomy
+from flight.simhost import SimHost
 from shared import keys as kx
 from shared.auth import DEFAULT_KEYS_DIR, load_keys
 from shared.bus import open_session
-from shared.clock import SharedClock, clock_from_spec
+from shared.clock import Clock, SharedClock, clock_from_spec
 from shared.link import LinkEnd, open_link_end, store_path
 from shared.link_profile import ProfileError, load_profile
 from shared.store import Store
@@ -34,6 +38,10 @@ def run(
     profile: str = typer.Option(None, "--profile", help="Link profile (seeds RTT and loss estimates)."),
     keys_dir: Path = typer.Option(DEFAULT_KEYS_DIR, "--keys", help="Folder of operator key files."),
     config: Path = typer.Option(ROOT / "ops" / "zenoh" / "flight.json5", "--config", help="Zenoh config."),
+    sim: bool = typer.Option(False, "--sim", help="Run the autonomy on the simulated robot (MuJoCo world)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the simulated world's faults."),
+    faults: Path = typer.Option(None, "--faults", help='JSON list of faults [{"name", "params"}] (harness only).'),
+    run_id: str = typer.Option("", "--run-id", help="Recording id shared by both sides' recordings."),
 ) -> None:
     """Run the flight side until SIGTERM/SIGINT."""
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -42,6 +50,7 @@ def run(
         link = load_profile(profile) if profile else None
         mission_clock = SharedClock(clock, master=True) if clock_master and clock != "wall" else clock_from_spec(clock)
         keys = load_keys(keys_dir)
+        fault_list = json.loads(faults.read_text()) if faults else []
     except (ProfileError, OSError, ValueError) as exc:
         typer.echo(f"flight: {exc}", err=True)
         raise typer.Exit(2) from exc
@@ -56,20 +65,45 @@ def run(
         store=Store(store_path(run_dir, "flight")), clock=mission_clock, profile=link, outbound="down",
     )
     flight = FlightApp(end.endpoint, mission_clock, keys)
-    log.info("flight up: listen %s, keys %s, profile %s, clock %s%s", listen, sorted(keys),
-             link.name if link else None, clock, " (master)" if clock_master else "")
+    host = autonomy = None
+    if sim:
+        try:
+            host, autonomy = _simulation(flight, mission_clock, run_dir, run_id or run_dir.name, seed, fault_list)
+        except ValueError as exc:  # a fault this world cannot make, a broken config file
+            end.close()
+            typer.echo(f"flight: {exc}", err=True)
+            raise typer.Exit(2) from exc
+    log.info("flight up: listen %s, keys %s, profile %s, clock %s%s, sim %s", listen, sorted(keys),
+             link.name if link else None, clock, " (master)" if clock_master else "", sim)
     next_status = 0.0
     try:
         while not stop.is_set():
             flight.poll()
+            busy = autonomy.tick() if autonomy is not None else False
+            if host is not None:
+                host.tick()
             if time.monotonic() >= next_status:
                 next_status = time.monotonic() + 0.5
                 _write_status(flight, end)
-            end.endpoint.wait_inbox(0.05)
+            if not busy:
+                end.endpoint.wait_inbox(0.05)
     finally:
+        if autonomy is not None:
+            autonomy.close()
+        if host is not None:
+            host.close()
         _write_status(flight, end)
         end.close()
         log.info("flight stopped; delivery %s", end.endpoint.stats())
+
+
+def _simulation(flight: FlightApp, clock: Clock, run_dir: Path, run_id: str, seed: int,
+                faults: list[dict]) -> tuple[SimHost, Autonomy]:
+    """The simulated world (harness side) and the autonomy that sees it only through the robot."""
+    host = SimHost(run_dir, clock, seed=seed, faults=faults)
+    autonomy = Autonomy(flight, host.robot, clock, run_dir, run_id, planner_wrapper=host.planner,
+                        on_mission_start=host.on_mission_start)
+    return host, autonomy
 
 
 def _write_status(flight: FlightApp, end: LinkEnd) -> None:

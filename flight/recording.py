@@ -54,8 +54,8 @@ class FlightRecorder:
 
     def __init__(self, run_dir: str | Path, run_id: str, robot_model: mujoco.MjModel,
                  *, camera_period: float = 1.0, state_period: float = 0.1, jpeg_quality: int = 70) -> None:
-        self.path = Path(run_dir) / "flight.rrd"
-        self.rec = Recording("r2-flight", run_id, self.path)
+        self.file = Path(run_dir) / "flight.rrd"
+        self.rec = Recording("r2-flight", run_id, self.file)
         self.model = robot_model
         self.data = mujoco.MjData(robot_model)
         self.camera_period = camera_period
@@ -159,6 +159,9 @@ class FlightRecorder:
         shapes = list(shapes)
         self.rec.at(stamp)
         self.rec.log(f"world/templates/{name}", _transform(pose))
+        self.rec.log(f"world/templates/{name}", rr.TransformAxes3D(0.05))
+        if not shapes:
+            return
         self.rec.log(f"world/templates/{name}/geometry",
                      rr.Boxes3D(half_sizes=[h for h, _ in shapes], centers=[p.position for _, p in shapes],
                                 quaternions=[_xyzw(p.quaternion) for _, p in shapes],
@@ -173,6 +176,20 @@ class FlightRecorder:
         self.rec.at(stamp)
         self.rec.log(f"world/plans/{name}", rr.LineStrips3D([np.asarray(points, dtype=float)], radii=0.003,
                                                            colors=[(255, 200, 0)]))
+
+    def plan(self, step: str, plan: Any, kinematics: Any, state: JointState) -> None:
+        """A plan's end-effector path, by the planner's own kinematics from the current joints."""
+        joints = dict(zip(state.names, state.position))
+        points = []
+        for seg in plan.segments:
+            names = seg.trajectory.joint_names
+            rows = seg.trajectory.positions
+            for row in rows[:: max(1, len(rows) // 20)]:
+                joints.update(zip(names, row))
+                q = kinematics.q_from(tuple(joints), np.fromiter(joints.values(), dtype=float))
+                points.append(kinematics.site_pose(q, seg.waypoint.site).position)
+        if points:
+            self.path(step, np.array(points), state.stamp)
 
     # ---------------------------------------------------------------- commanding
     def block_graph(self, stamp: float, nodes: Sequence[dict[str, Any]], edges: Sequence[tuple[str, str]]) -> None:

@@ -45,6 +45,10 @@ class RetryWatcher(Task):
         """The failure count at which the watcher stops retrying and asks."""
         return self.p["max_retries"] + 1
 
+    def correction_for(self, failures: int) -> str:
+        """The event to emit after ``failures`` consecutive failures (below the limit)."""
+        return self.retry_event
+
     @handler("failed")
     def failed(self, event: Event) -> None:
         if self.memory.get("asking"):
@@ -55,7 +59,7 @@ class RetryWatcher(Task):
                   "reason": event.payload.get("reason", event.payload.get("error", event.name))}][-10:]
         self.remember(failures=n, tried=tried, last=dict(event.payload))
         if n < self.limit():
-            self.emit(self.retry_event, attempt=n + 1, reason=tried[-1]["reason"])
+            self.emit(self.correction_for(n), attempt=n + 1, reason=tried[-1]["reason"])
             return
         self.remember(asking=True)
         block = self.parent.path if self.parent is not None else None

@@ -11,13 +11,9 @@ import numpy as np
 
 from flight.perception.messages import MARKERS_TOPIC, MarkerDetections, ObjectPose, object_pose_topic
 from flight.taskforce import Event, Param, Task, register_task
+from flight.tasks.affordance import pose_dict
 
-__all__ = ["WaitForTemplates", "VerifyMoved"]
-
-
-def _pose_dict(pose: Any) -> dict[str, list[float]]:
-    return {"position": [round(float(v), 4) for v in pose.position],
-            "quaternion": [round(float(v), 4) for v in pose.quaternion]}
+__all__ = ["WaitForTemplates", "VerifyMoved", "Sightings"]
 
 
 @register_task("wait_for_templates")
@@ -39,13 +35,45 @@ class WaitForTemplates(Task):
         scene = self.services.scene
         missing = [o for o in self.p["objects"] if o not in scene]
         if not missing:
-            self.remember(estimates={o: _pose_dict(scene.get(o).pose) for o in self.p["objects"]})
+            self.remember(estimates={o: pose_dict(scene.get(o).pose) for o in self.p["objects"]})
             return "done"
         if self.now - self._since > self.p["timeout_s"]:
             seen = sorted(scene.instances())
             self.request_help(f"no template for {', '.join(missing)} after {self.p['timeout_s']:.0f} s",
                               context={"missing": missing, "seen": seen}, responses=("retry", "skip", "abort"))
         return None
+
+
+class Sightings:
+    """What perception has said lately about one object: its newest filtered pose, and the
+    newest frame in which any marker was seen (so "not seen" can tell a swung-away object
+    from a blind camera)."""
+
+    def __init__(self, bus: Any, obj: str) -> None:
+        self.latest: ObjectPose | None = None
+        self.last_sight = -np.inf
+        bus.subscribe(object_pose_topic(obj), self._on_pose)
+        bus.subscribe(MARKERS_TOPIC, self._on_markers)
+
+    def _on_pose(self, msg: ObjectPose) -> None:
+        self.latest = msg
+
+    def _on_markers(self, msg: MarkerDetections) -> None:
+        if msg.detections:
+            self.last_sight = max(self.last_sight, msg.stamp)
+
+    def move(self, since: float, ref: np.ndarray, axis: list[float] | None = None) -> float | None:
+        """How far the object is from ``ref`` in poses captured after ``since`` (None: not seen)."""
+        if self.latest is None or self.latest.stamp < since:
+            return None
+        delta = np.asarray(self.latest.pose.position, dtype=float) - ref
+        if axis:
+            return float(np.dot(delta, np.asarray(axis, dtype=float) / np.linalg.norm(axis)))
+        return float(np.linalg.norm(delta))
+
+    def vanished(self, since: float) -> bool:
+        """Not seen after ``since`` although other markers were."""
+        return (self.latest is None or self.latest.stamp < since) and self.last_sight >= since
 
 
 @register_task("verify_moved")
@@ -69,17 +97,7 @@ class VerifyMoved(Task):
     )
 
     def setup(self) -> None:
-        self._latest: ObjectPose | None = None
-        self._last_sight = -np.inf  # newest frame in which any marker was seen
-        self.services.bus.subscribe(object_pose_topic(self.p["object"]), self._on_pose)
-        self.services.bus.subscribe(MARKERS_TOPIC, self._on_markers)
-
-    def _on_pose(self, msg: ObjectPose) -> None:
-        self._latest = msg
-
-    def _on_markers(self, msg: MarkerDetections) -> None:
-        if msg.detections:
-            self._last_sight = max(self._last_sight, msg.stamp)
+        self._seen = Sightings(self.services.bus, self.p["object"])
 
     def on_start(self, event: Event) -> str | None:
         self._since = self.now
@@ -90,25 +108,20 @@ class VerifyMoved(Task):
         self._ref = np.asarray(ref.position, dtype=float)
         return None
 
-    def _moved(self, pose: ObjectPose) -> float:
-        delta = np.asarray(pose.pose.position, dtype=float) - self._ref
-        axis = self.p["axis"]
-        if axis:
-            return float(np.dot(delta, np.asarray(axis, dtype=float) / np.linalg.norm(axis)))
-        return float(np.linalg.norm(delta))
-
     def update(self) -> str | None:
         elapsed = self.now - self._since
         if elapsed < self.p["settle_s"]:
             return None
-        fresh = self._latest is not None and self._latest.stamp >= self._since + self.p["settle_s"] * 0.5
-        if fresh and self._moved(self._latest) >= self.p["min_move_m"]:
-            return "done"
+        fresh_after = self._since + self.p["settle_s"]
+        moved = self._seen.move(fresh_after, self._ref, self.p["axis"])
+        if moved is not None and moved >= self.p["min_move_m"]:
+            self.finish("done", moved_m=round(moved, 3))
+            return None
         if elapsed < self.p["settle_s"] + self.p["observe_s"]:
             return None
-        if not fresh and self.p["vanish_ok"] and self._last_sight >= self._since + self.p["settle_s"]:
-            return "done"
-        moved = self._moved(self._latest) if fresh else None
+        if moved is None and self.p["vanish_ok"] and self._seen.vanished(fresh_after):
+            self.finish("done", moved_m=None, vanished=True)
+            return None
         self.finish("failed", reason="not_moved",
                     detail=(f"{self.p['object']} moved {moved * 100:.1f} cm, expected {self.p['min_move_m'] * 100:.0f} cm"
                             if moved is not None else f"{self.p['object']} not seen since the action"),

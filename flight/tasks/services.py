@@ -13,6 +13,7 @@ from flight.perception.chain import PerceptionChain
 from flight.planning.motion import MotionPlanner, Plan
 from flight.robot.interface import Pose, RobotInterface
 from flight.topics import TopicBus
+from shared.clock import Clock
 
 __all__ = ["Services"]
 
@@ -20,6 +21,7 @@ __all__ = ["Services"]
 @dataclass
 class Services:
     robot: RobotInterface
+    clock: Clock
     bus: TopicBus
     scene: PlanningScene
     planner: MotionPlanner

@@ -1,0 +1,339 @@
+"""The flight side's autonomy, wired: perception, planning scene, planner, TaskForce engine,
+recording, and the mission's commands on the dispatcher.
+
+One loop drives it (``flight.__main__``): ``app.poll()`` delivers commands and operator actions,
+:meth:`Autonomy.tick` runs one engine tick, lets ``tick_dt`` of robot time pass while a Task is
+running, feeds the perception chain and sends the compact reports down."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import cv2
+import mujoco
+import yaml
+
+from flight.affordance.scene import OffsetRejected, PlanningScene
+from flight.affordance.template import TemplateLibrary
+from flight.app import PRIORITY_BULK, PRIORITY_CONTROL, PRIORITY_REPORT, FlightApp
+from flight.dispatcher import Rejected
+from flight.perception.chain import PerceptionChain
+from flight.perception.dictionary import load_dictionary
+from flight.perception.messages import MARKERS_TOPIC, SCENE_REMOVE, SCENE_UPSERT
+from flight.planning.kinematics import Kinematics
+from flight.planning.motion import MotionPlanner
+from flight.planning.world import PlanningWorld, load_map
+from flight.recording import FlightRecorder
+from flight.robot.interface import RobotInterface
+from flight.robot.sim.model import robot_mjcf
+from flight.taskforce import REGISTRY, BlockSpec, Engine, build, load_spec
+from flight.taskforce.help import HelpRequest as TaskHelp
+from flight.taskforce.operator import apply as apply_operator
+from flight.taskforce.render import graph
+from flight.taskforce.report import StateReporter, snapshot_of
+from flight.tasks import LIBRARY_FOLDER
+from flight.tasks.services import Services
+from flight.topics import TopicBus
+from shared.clock import Clock, SharedClock
+from shared.protocol import Command, Event, FinalReport, HelpRequest, OperatorAction
+
+__all__ = ["Autonomy", "TELEOP_STEPS", "load_stations"]
+
+log = logging.getLogger("flight.autonomy")
+ROOT = Path(__file__).resolve().parents[1]
+OPS = ROOT / "ops"
+MISSION_FILE = LIBRARY_FOLDER / "remove_ctb.yaml"
+# The chain runs all through the mission: templates follow what moves (the released strap, the
+# bag), and a template whose markers are gone for stale_after (the strap swung away) leaves the scene.
+PERCEPTION = {"rate_hz": 5.0, "window": 10, "max_age": 2.0, "min_samples": 3, "stale_after": 3.0}
+SNAPSHOT_QUALITY = 55
+
+# The teleoperation baseline's steps: the mission's pieces, commanded one at a time from the ground.
+_PRESS = {"step": "press", "object": "restraint", "waypoint_set": "press_button"}
+_GRASP = {"step": "grasp", "object": "ctb", "waypoint_set": "front_handle_right", "last": 1}
+_PULL = {"step": "pull", "object": "ctb", "waypoint_set": "front_handle_right", "first": 2}
+
+
+def _act(plan: dict[str, Any], step: str) -> tuple[str, dict[str, Any]]:
+    return "supervised_step", {"plan_type": "plan_step", "plan_params": plan,
+                               "execute_type": "execute_step", "execute_params": {"step": step}}
+
+
+TELEOP_STEPS: dict[str, tuple[str, dict[str, Any]]] = {
+    "move_to_rack": ("move_to_station", {"station": "rack_front"}),
+    "look": ("wait_for_templates", {"objects": ["restraint", "ctb"], "timeout_s": 20.0}),
+    "press_buckle": _act(_PRESS, "press"),
+    "verify_release": ("verify_moved", {"object": "restraint", "step": "press", "min_move_m": 0.05, "vanish_ok": True}),
+    "grasp_handle": _act(_GRASP, "grasp"),
+    "verify_grasp": ("verify_touch", {"side": "right", "pads": ["index", "middle", "ring", "little", "palm"],
+                                      "min_n": 1.0, "min_pads": 2}),
+    "pull_bag": _act(_PULL, "pull"),
+    "verify_bag_moved": ("verify_moved", {"object": "ctb", "step": "pull", "min_move_m": 0.2, "axis": [-1.0, 0.0, 0.0]}),
+    "carry_clear": ("move_to_station", {"station": "carry_clear", "speed": 0.15}),
+}
+
+
+def load_stations(path: Path = OPS / "map.yaml") -> dict[str, dict[str, float]]:
+    """Named postures of the map file, each flattened to {joint: value}."""
+    out: dict[str, dict[str, float]] = {}
+    for name, doc in (yaml.safe_load(path.read_text()).get("stations") or {}).items():
+        joints = {k: float(v) for k, v in (doc.get("joints") or {}).items()}
+        for posture in (doc.get("arms") or {}).values():
+            joints.update({k: float(v) for k, v in posture.items()})
+        out[name] = joints
+    return out
+
+
+class Autonomy:
+    """Everything the flight process does on its own between two operator commands."""
+
+    def __init__(self, app: FlightApp, robot: RobotInterface, clock: Clock, run_dir: Path, run_id: str,
+                 *, planner_wrapper: Any = None, on_mission_start: Any = None, tick_dt: float = 0.05) -> None:
+        self.app, self.robot, self.clock, self.run_dir = app, robot, clock, Path(run_dir)
+        self.bus = TopicBus()
+        dictionary = load_dictionary(OPS / "objects.yaml")
+        perception = PerceptionChain(self.bus, robot, clock, dictionary, PERCEPTION)
+        scene = PlanningScene(TemplateLibrary(), self.bus)
+        xml = robot_mjcf()
+        planner: Any = MotionPlanner(PlanningWorld(xml, load_map(OPS / "map.yaml"), scene), Kinematics(xml))
+        if planner_wrapper is not None:
+            planner = planner_wrapper(planner)
+        self.recorder = FlightRecorder(self.run_dir, run_id, mujoco.MjModel.from_xml_string(xml))
+        self.services = Services(robot, clock, self.bus, scene, planner, perception, load_stations(),
+                                 tick_dt=tick_dt, recorder=self.recorder)
+        self._record_perception()
+        self.engine: Engine | None = None
+        self.reporter: StateReporter | None = None
+        self.mode = ""  # "mission" or "step:<name>"
+        self._on_mission_start = on_mission_start
+        self._final_sent = False
+        self._help_count = 0
+        self._warp = clock.rate if isinstance(clock, SharedClock) and clock.master else None
+        self._register()
+        journal = self.run_dir / "taskforce.jsonl"
+        if journal.exists():
+            self._restore(journal)
+
+    # ------------------------------------------------------------------ commands
+    def _register(self) -> None:
+        d = self.app.dispatcher
+        d.register("remove-ctb", self._cmd_mission, args={"autonomy": str}, check=self._check_idle)
+        d.register("tree", self._cmd_tree)
+        d.register("snapshot", self._cmd_snapshot, args={"camera": str},
+                   check=lambda a: None if a.get("camera", "head_left") in self.robot.camera_names()
+                   else f"no camera {a.get('camera')!r}")
+        d.register("step", self._cmd_step, args={"name": str}, required=("name",),
+                   check=lambda a: self._check_idle(a) or (None if a["name"] in TELEOP_STEPS
+                                                          else f"no step {a['name']!r}; known: {', '.join(TELEOP_STEPS)}"))
+        self.app.on_action = self._on_action
+
+    def _check_idle(self, args: dict[str, Any]) -> str | None:
+        if self.engine is not None and not self.engine.finished:
+            return f"{self.mode or 'a block'} is still running (abort it first)"
+        level = args.get("autonomy")
+        if level is not None and level not in ("full", "high", "low", "off"):
+            return f"autonomy must be full, high, low or off, not {level!r}"
+        return None
+
+    def _cmd_mission(self, command: Command, app: FlightApp) -> None:
+        root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY)
+        self._start(root, "mission", command.args.get("autonomy", "high"))
+        if self._on_mission_start is not None:
+            self._on_mission_start(self.clock.now())
+
+    def _cmd_step(self, command: Command, app: FlightApp) -> None:
+        name = command.args["name"]
+        type_name, params = TELEOP_STEPS[name]
+        spec = BlockSpec(f"teleop_{name}").add("step", type_name, **params)
+        ok = "succeeded" if type_name.endswith("_step") else "done"
+        spec.connect("self.start", "step.start").connect(f"step.{ok}", "self.succeeded").connect("step.failed", "self.failed")
+        self._start(build(spec, name, REGISTRY), f"step:{name}", "high")
+        if self._on_mission_start is not None:
+            self._on_mission_start(self.clock.now())
+
+    def _cmd_tree(self, command: Command, app: FlightApp) -> None:
+        if self.engine is None:
+            raise Rejected("unsupported", "nothing has run yet")
+        app.send_down(snapshot_of(self.engine), PRIORITY_BULK)
+
+    def _cmd_snapshot(self, command: Command, app: FlightApp) -> None:
+        camera = command.args.get("camera", "head_left")
+        app.send_down(Event("", "snapshot", self.clock.now(), {"camera": camera, "jpeg": self._jpeg(camera)}),
+                      PRIORITY_BULK)
+
+    def _jpeg(self, camera: str = "head_left") -> bytes | None:
+        try:
+            frame = self.robot.capture(camera)
+        except Exception as exc:  # a blind camera must not stop a report
+            log.warning("snapshot from %s failed: %s", camera, exc)
+            return None
+        ok, data = cv2.imencode(".jpg", cv2.cvtColor(frame.image, cv2.COLOR_RGB2BGR),
+                                [cv2.IMWRITE_JPEG_QUALITY, SNAPSHOT_QUALITY])
+        return data.tobytes() if ok else None
+
+    # ------------------------------------------------------------------ operator actions
+    def _on_action(self, action: OperatorAction, app: FlightApp) -> None:
+        """Operator actions map onto the engine's controls; a refused one is answered with a rejection."""
+        if self.engine is None:
+            raise Rejected("unsupported", "no block is running")
+        target = action.target or self.engine.root.path
+        if action.action == "adjust":
+            self._adjust(action)
+            cmd: dict[str, Any] = {"op": "respond", "help_id": action.request, "response": "adjust",
+                                   "data": {"object": action.params.get("object")}} if action.request else {}
+        elif action.action == "autonomy":
+            cmd = {"op": "autonomy", "level": action.params.get("level")}
+        elif action.request and action.action in ("retry", "skip", "abort"):
+            cmd = {"op": "respond", "help_id": action.request, "response": action.action}
+        elif action.action == "resume" and action.request:
+            cmd = {"op": "respond", "help_id": action.request, "response": "retry"}
+        else:
+            cmd = {"op": action.action, "path": target}
+        if cmd:
+            result = apply_operator(self.engine, cmd)
+            if not result["ok"]:
+                raise Rejected("bad_args", result["error"])
+        self.recorder.event(self.clock.now(), f"operator {action.action} {target}", data=dict(action.params))
+
+    def _adjust(self, action: OperatorAction) -> None:
+        p = action.params
+        obj = p.get("object")
+        if not isinstance(obj, str):
+            raise Rejected("bad_args", "adjust needs params.object")
+        try:
+            values = [float(p.get(k, 0.0)) for k in ("dx", "dy", "dz", "droll", "dpitch", "dyaw")]
+        except (TypeError, ValueError):
+            raise Rejected("bad_args", "adjust offsets must be numbers") from None
+        try:
+            self.services.scene.set_offset(obj, values[:3], values[3:])
+        except (OffsetRejected, KeyError) as exc:
+            raise Rejected("bad_args", str(exc).strip("'\"")) from None
+
+    # ------------------------------------------------------------------ running
+    def _start(self, root: Any, mode: str, autonomy: str) -> None:
+        journal = self.run_dir / "taskforce.jsonl"
+        journal.unlink(missing_ok=True)
+        self.engine = Engine(root, self.clock, journal=journal, autonomy=autonomy, services=self.services)
+        self._attach(mode)
+        self.engine.start()
+
+    def _restore(self, journal: Path) -> None:
+        """After a crash: rebuild the mission from its journal and carry on (or ask, for an
+        interrupted Task that is not safe to repeat)."""
+        root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY)
+        try:
+            self.engine = Engine.restore(root, self.clock, journal, services=self.services)
+        except Exception as exc:  # a journal from another block, or unreadable: say so, start clean
+            log.error("cannot restore from %s: %s", journal, exc)
+            self.engine = None
+            return
+        self._attach("mission")
+        self.app.send_down(Event(root.path, "restored", self.clock.now(),
+                                 {"state": self.engine.root.state.name}), PRIORITY_REPORT)
+        log.info("restored %s from %s: %s", root.path, journal, self.engine.root.state.name)
+
+    def _attach(self, mode: str) -> None:
+        assert self.engine is not None
+        self.mode = mode
+        self._final_sent = self.engine.finished
+        self.reporter = StateReporter(self.engine, send=lambda b: self.app.endpoint.send(
+            b, stream=PRIORITY_REPORT, priority=PRIORITY_REPORT))
+        self.engine.on_help_request(self._on_help)
+        self.engine.on_event(self._on_event)
+        self.app.send_down(snapshot_of(self.engine), PRIORITY_BULK)
+
+    def _on_help(self, req: TaskHelp) -> None:
+        self._help_count += 1
+        msg = HelpRequest(req.id, req.element, req.reason, _small(req.context), list(req.responses),
+                          self._jpeg(), self.clock.now())
+        self.app.send_down(msg, PRIORITY_CONTROL)
+        self.recorder.help_request(self.clock.now(), f"help {req.id} {req.element}: {req.reason}", _small(req.context))
+
+    def _on_event(self, ev: Any) -> None:
+        """Failures (with their reasons) go down as events; the states travel as StateReports."""
+        if ev.name in ("failed", "timeout") or ev.name in ("recover", "replan", "retry"):
+            data = {k: ev.payload[k] for k in ("reason", "detail", "attempt") if k in ev.payload}
+            if "detail" in data:
+                data["detail"] = str(data["detail"])[:120]
+            self.app.send_down(Event(ev.source, ev.name, ev.t, data), PRIORITY_REPORT)
+        self.recorder.event(ev.t, f"{ev.source}.{ev.name}", data=_small(ev.payload))
+
+    def busy(self) -> bool:
+        return self.engine is not None and self.engine.busy()
+
+    def tick(self) -> bool:
+        """One engine tick and ``tick_dt`` of robot time if anything runs; False when idle."""
+        engine = self.engine
+        if engine is None or not engine.busy():
+            self._idle()
+            return False
+        fault = self.robot.fault_state()
+        if fault.estop and not engine.finished:
+            self._estop(fault.faults)
+            return False
+        engine.tick()
+        self.robot.advance(self.services.tick_dt)
+        self.services.perception.poll()
+        state = self.robot.joint_state()
+        self.recorder.robot_state(state)
+        if engine.finished:
+            self._final()
+        return True
+
+    def _estop(self, reasons: tuple[str, ...]) -> None:
+        """A software e-stop: nothing may keep moving; the mission ends and says why."""
+        assert self.engine is not None
+        self.robot.stop()
+        log.error("e-stop during %s: %s", self.mode, reasons)
+        self.app.send_down(Event(self.engine.root.path, "estop", self.clock.now(), {"faults": list(reasons)}),
+                           PRIORITY_CONTROL)
+        apply_operator(self.engine, {"op": "abort", "path": self.engine.root.path})
+        self._final(reason="estop: " + "; ".join(reasons))
+
+    def _final(self, reason: str = "") -> None:
+        if self._final_sent or self.engine is None:
+            return
+        self._final_sent = True
+        outcome = self.engine.outcome or ("aborted" if self.engine.root.state.name == "ABORTED" else "failed")
+        figures = {"mode": self.mode, "help_requests": self._help_count, **self.services.counters}
+        if reason:
+            figures["reason"] = reason
+        if self.mode.startswith("step:"):
+            step = self.mode.split(":", 1)[1]
+            self.app.send_down(Event(self.engine.root.path, "step_done", self.clock.now(),
+                                     {"step": step, "outcome": outcome, "reason": reason}), PRIORITY_REPORT)
+            self._cmd_snapshot(Command("snapshot", {}), self.app)
+        else:
+            self.app.send_down(FinalReport(outcome, self.clock.now(), figures), PRIORITY_CONTROL)
+        nodes, edges = graph(self.engine)
+        self.recorder.block_graph(self.clock.now(), nodes, edges)
+        log.info("%s ended: %s %s", self.mode, outcome, figures)
+
+    def _idle(self) -> None:
+        """Nothing runs: let the scenario clock warp again (the robot holds still)."""
+        if self._warp is not None and self.clock.rate != self._warp:  # type: ignore[union-attr]
+            self.clock.set_rate(self._warp)  # type: ignore[union-attr]
+
+    def _record_perception(self) -> None:
+        rec, bus = self.recorder, self.bus
+        bus.subscribe("camera/*", rec.camera)
+        bus.subscribe(MARKERS_TOPIC, lambda m: rec.markers(m.stamp, m.detections))
+        bus.subscribe("object_pose/*", lambda m: rec.object_pose(m.object, m.pose, m.stamp))
+        bus.subscribe(SCENE_UPSERT, lambda m: rec.template(m.object, m.pose, (), m.stamp))
+        bus.subscribe(SCENE_REMOVE, lambda name: rec.template_removed(name, self.clock.now()))
+
+    def close(self) -> None:
+        if self.engine is not None and self.engine.journal is not None:
+            self.engine.journal.sync()
+        self.recorder.close()
+
+
+def _small(data: dict[str, Any], limit: int = 600) -> dict[str, Any]:
+    """Context for the downlink, with long values cut (help requests must stay compact)."""
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        text = repr(value)
+        out[key] = value if len(text) <= limit else text[:limit] + "..."
+    return out

@@ -1,0 +1,205 @@
+"""The simulation host: the world the flight process lives in during scenarios.
+
+It builds the MuJoCo world with the harness's faults, hands the autonomy nothing but the
+:class:`MujocoRobot` (the robot interface), and on the harness's side of the fence writes the
+world oracle's truth to ``truth.json`` for the judge. It also keeps the world's physical state
+on disk, because the world of a real robot does not vanish when its flight software crashes:
+a restarted flight process finds the arm, the strap and the bag where they were."""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+import yaml
+
+from flight.control.outcome import Outcome, Reason
+from flight.planning.motion import MotionPlanner, Plan
+from flight.robot.sim.faults import (
+    BagFriction, BuckleStiff, CameraDropoutFault, JointFault, MarkerDisplaced, MarkerNoise,
+)
+from flight.robot.sim.oracle import WorldOracle
+from flight.robot.sim.pacer import Pacer
+from flight.robot.sim.physics import Simulation
+from flight.robot.sim.robot import MujocoRobot
+from flight.robot.sim.world import OPS_DIR, RELEASE_FORCE, build_world
+from shared.clock import Clock, SharedClock
+
+__all__ = ["SimHost", "FaultError", "FaultyPlanner"]
+
+log = logging.getLogger("flight.sim")
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+_TIMED = ("estop_fault", "camera_dropout")  # timed from the start of the mission, not of the process
+_HANDLED_ELSEWHERE = ("link_outage",)  # the link emulator's profile carries it
+
+
+class FaultError(ValueError):
+    """A fault the harness asked for that this world cannot make."""
+
+
+class FaultyPlanner:
+    """The planner with its first ``count`` plans failing (the harness's planning-failure fault)."""
+
+    def __init__(self, planner: MotionPlanner, count: int) -> None:
+        self._planner = planner
+        self.remaining = count
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._planner, name)
+
+    def plan_set(self, object: str, waypoint_set: str, state: Any, **kw: Any) -> Plan:
+        if self.remaining > 0:
+            self.remaining -= 1
+            detail = "injected planning failure"
+            return Plan(Outcome("plan", Reason.NO_PLAN, detail, object, waypoint_set, stamp=kw.get("stamp", 0.0)),
+                        object, waypoint_set, None)
+        return self._planner.plan_set(object, waypoint_set, state, **kw)
+
+
+def _markers_of(obj: str, objects_yaml: Path) -> list[int]:
+    data = yaml.safe_load(objects_yaml.read_text())
+    try:
+        return [int(m["id"]) for m in data["objects"][obj]["markers"]]
+    except KeyError as exc:
+        raise FaultError(f"marker_displaced: no object {obj!r} in {objects_yaml}") from exc
+
+
+def _world_faults(faults: Sequence[dict[str, Any]], seed: int, objects_yaml: Path) -> list[Any]:
+    """Faults that shape the world from the start (markers, buckle, friction, camera noise)."""
+    out: list[Any] = []
+    for i, f in enumerate(faults):
+        name, p, s = f["name"], f.get("params", {}), seed * 100 + i
+        if name == "marker_displaced":
+            offset = tuple(float(v) for v in p["offset_m"])
+            out += [MarkerDisplaced(mid, offset=offset, seed=s) for mid in _markers_of(p["object"], objects_yaml)]
+        elif name == "marker_noise":
+            out.append(MarkerNoise(sigma_pos=float(p["std_m"]), sigma_rot_deg=float(p["std_deg"]), errant_prob=0.0, seed=s))
+        elif name == "errant_detections":
+            out.append(MarkerNoise(sigma_pos=0.0, sigma_rot_deg=0.0, errant_prob=float(p["share"]), seed=s))
+        elif name == "stiff_buckle":
+            out.append(BuckleStiff(factor=float(p["force_n"]) / RELEASE_FORCE, seed=s))
+        elif name == "bag_friction":
+            out.append(BagFriction(friction=float(p["mu"]), seed=s))
+        elif name in (*_TIMED, *_HANDLED_ELSEWHERE, "plan_failures"):
+            continue
+        else:
+            raise FaultError(f"fault {name!r} is not offered by this world")
+    return out
+
+
+class SimHost:
+    """The simulated world of one run: robot, oracle, faults, truth file, persisted state."""
+
+    def __init__(self, run_dir: Path, clock: Clock, *, seed: int = 0, faults: Sequence[dict[str, Any]] = (),
+                 objects_yaml: Path = OPS_DIR / "objects.yaml", map_yaml: Path = OPS_DIR / "map.yaml") -> None:
+        self.run_dir = Path(run_dir)
+        self.clock = clock
+        self.faults = [dict(f) for f in faults]
+        self.seed = seed
+        self.sim = Simulation(build_world(objects_yaml, map_yaml, faults=_world_faults(self.faults, seed, objects_yaml)))
+        self._state_path = self.run_dir / "world_state.npz"
+        self.restored = self._restore()
+        idle_rate = 1.0 if isinstance(clock, SharedClock) and clock.master else None
+        self.robot = MujocoRobot(self.sim, clock, pacer=Pacer(clock, idle_rate=idle_rate))
+        self.oracle = WorldOracle(self.sim, self.robot)
+        self._rack_front = min(b["pose"]["position"][0] - b["size"][0] / 2
+                               for b in yaml.safe_load(map_yaml.read_text())["boxes"] if b["name"].startswith("rack_"))
+        self._truth_path = self.run_dir / "truth.json"
+        self._last_truth: tuple[Any, ...] | None = None
+        self._next_save = 0.0
+        self.mission_started: float | None = None
+        self.write_truth(force=True)
+
+    # ------------------------------------------------------------------ faults
+    def planner(self, planner: MotionPlanner) -> MotionPlanner | FaultyPlanner:
+        """The planner, wrapped if the harness injected planning failures."""
+        count = sum(int(f["params"]["count"]) for f in self.faults if f["name"] == "plan_failures")
+        return FaultyPlanner(planner, count) if count else planner
+
+    def on_mission_start(self, t: float) -> None:
+        """Arm the faults timed from the start of the mission (not of the process)."""
+        if self.mission_started is not None:
+            return
+        self.mission_started = t
+        for i, f in enumerate(self.faults):
+            p = f.get("params", {})
+            if f["name"] == "estop_fault":
+                self.oracle.inject(JointFault(at_time=t + float(p["at_s"]), seed=self.seed * 100 + i))
+            elif f["name"] == "camera_dropout":
+                start = t + float(p["start_s"])
+                self.oracle.inject(CameraDropoutFault(start=start, end=start + float(p["duration_s"])))
+        log.info("mission started at %.3f; faults %s", t, self.faults)
+
+    # ------------------------------------------------------------------ truth (harness only)
+    def truth(self) -> dict[str, Any]:
+        o = self.oracle
+        bag_out = o.bag_displacement()
+        bag_rear = float(o.object_pose("ctb").position[0]) + 0.125
+        fault = self.robot.fault_state()
+        return {
+            "t": round(self.clock.now(), 3),
+            "objects": {n: {"position": [round(float(v), 5) for v in o.object_pose(n).position],
+                            "quaternion": [round(float(v), 5) for v in o.object_pose(n).quaternion]}
+                        for n in o.object_names()},
+            "strap_released": bool(o.strap_released()),
+            "bag_out_m": round(bag_out, 4),
+            "bag_clear": bool(bag_rear < self._rack_front - 0.01),
+            "estop": bool(fault.estop),
+            "estop_reasons": list(fault.faults),
+            "faults": self.faults,
+            "mission_started": self.mission_started,
+        }
+
+    def write_truth(self, *, force: bool = False) -> None:
+        truth = self.truth()
+        key = (truth["strap_released"], round(truth["bag_out_m"], 2), truth["bag_clear"], truth["estop"],
+               truth["mission_started"])
+        if not force and key == self._last_truth:
+            return
+        self._last_truth = key
+        tmp = self._truth_path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(truth))
+        os.replace(tmp, self._truth_path)
+
+    # ------------------------------------------------------------------ persistence
+    def _restore(self) -> bool:
+        if not self._state_path.exists():
+            return False
+        saved = np.load(self._state_path)
+        state = saved["state"]
+        if state.size != mujoco.mj_stateSize(self.sim.model, _STATE_SPEC):
+            log.warning("world state in %s does not fit this world; starting fresh", self._state_path)
+            return False
+        mujoco.mj_setState(self.sim.model, self.sim.data, state, _STATE_SPEC)
+        mujoco.mj_forward(self.sim.model, self.sim.data)
+        if float(saved["released_at"]) >= 0:
+            self.sim.released_at = float(saved["released_at"])
+        log.info("world state restored from %s (t=%.2f)", self._state_path, self.sim.data.time)
+        return True
+
+    def save_state(self) -> None:
+        state = np.empty(mujoco.mj_stateSize(self.sim.model, _STATE_SPEC))
+        mujoco.mj_getState(self.sim.model, self.sim.data, state, _STATE_SPEC)
+        tmp = self.run_dir / "world_state.tmp.npz"
+        released = -1.0 if self.sim.released_at is None else float(self.sim.released_at)
+        np.savez(tmp, state=state, released_at=released)
+        os.replace(tmp, self._state_path)
+
+    def tick(self) -> None:
+        """Once per flight loop: truth on change; the world's state about once a mission second."""
+        self.write_truth()
+        now = self.clock.now()
+        if now >= self._next_save:
+            self._next_save = now + 1.0
+            self.save_state()
+
+    def close(self) -> None:
+        self.write_truth(force=True)
+        self.save_state()
+        self.sim.close()

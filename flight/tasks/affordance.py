@@ -1,0 +1,141 @@
+"""Affordance Task steps: plan a template's waypoint set, execute the plan, check touch.
+
+A step's plan goes from ``plan_step`` to ``execute_step`` through ``Services.plans[step]``
+(events carry only small data). Each ends with the outcome reasons the Plan and Execute
+watchers count (docs/contracts.md, "Outcomes")."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from flight.control.executor import Execution
+from flight.robot.interface import Pose
+from flight.taskforce import Event, Param, Task, register_task
+from shared.states import ElementState
+
+__all__ = ["PlanStep", "ExecuteStep", "VerifyTouch", "pose_dict"]
+
+
+def pose_dict(pose: Pose) -> dict[str, list[float]]:
+    """A pose as plain, short data for events, journals and help requests."""
+    return {"position": [round(float(v), 4) for v in pose.position],
+            "quaternion": [round(float(v), 4) for v in pose.quaternion]}
+
+
+@register_task("plan_step")
+class PlanStep(Task):
+    """Plans waypoints ``first..last`` of a template's waypoint set from the current joints."""
+
+    outcomes = ("done", "failed")
+    params = (
+        Param("step", str, required=True, doc="name under which the plan is kept for execute_step"),
+        Param("object", str, required=True),
+        Param("waypoint_set", str, required=True),
+        Param("first", int, 0, (0, 100)),
+        Param("last", int, -1, (-1, 100), doc="-1: to the end of the set"),
+    )
+
+    def on_start(self, event: Event) -> str | None:
+        s = self.services
+        if self.p["object"] not in s.scene:
+            self.finish("failed", reason="no_plan", detail=f"no template for {self.p['object']} in the scene")
+            return None
+        last = None if self.p["last"] < 0 else self.p["last"]
+        estimates = {name: inst.pose for name, inst in s.scene.instances().items()}
+        plan = s.planner.plan_set(self.p["object"], self.p["waypoint_set"], s.robot.joint_state(),
+                                  first=self.p["first"], last=last, stamp=self.now)
+        s.plans[self.p["step"]] = plan
+        s.estimates[self.p["step"]] = estimates
+        if s.recorder is not None and plan.ok:
+            s.recorder.plan(self.p["step"], plan, s.planner.kin, s.robot.joint_state())
+        used = {self.p["object"]: pose_dict(estimates[self.p["object"]])}
+        if plan.ok:
+            self.finish("done", segments=len(plan.segments))
+        else:
+            self.finish("failed", reason=plan.outcome.reason.value, detail=plan.outcome.detail,
+                        waypoint=plan.outcome.waypoint, estimates=used)
+        return None
+
+
+@register_task("execute_step")
+class ExecuteStep(Task):
+    """Executes the step's latest plan through the robot interface, watched by the executor."""
+
+    outcomes = ("done", "failed")
+    params = (Param("step", str, required=True),)
+    repeat_safe = False  # after a crash the arm is elsewhere: the operator decides
+
+    def on_start(self, event: Event) -> str | None:
+        s = self.services
+        plan = s.plans.get(self.p["step"])
+        if plan is None:
+            self.finish("failed", reason="no_plan", detail="no plan for this step (replan)")
+            return None
+        self._run = Execution(s.robot, s.planner.kin, plan, s.clock)
+        return None
+
+    def update(self) -> str | None:
+        outcome = self._run.step()
+        if outcome is None:
+            return None
+        if outcome.ok:
+            self.finish("done", **_figures(outcome.figures))
+        else:
+            self.finish("failed", reason=outcome.reason.value, detail=outcome.detail, waypoint=outcome.waypoint,
+                        **_figures(outcome.figures))
+        return None
+
+    def on_pause(self) -> None:
+        self.services.robot.stop()
+
+    def on_resume(self) -> None:
+        # the arm stopped part-way: this plan no longer starts where the arm is; replan
+        self.finish("failed", reason="interrupted", detail="paused mid-motion; replanning from here")
+
+    def on_terminate(self, state: ElementState) -> None:
+        if state is not ElementState.SUCCEEDED:
+            self.services.robot.stop()
+
+
+def _figures(figures: dict[str, Any]) -> dict[str, Any]:
+    """The executor's measured figures, rounded, for the event payload."""
+    out: dict[str, Any] = {}
+    for key, value in figures.items():
+        if isinstance(value, list):
+            out[key] = [round(float(v), 2) for v in value][-8:]
+        elif isinstance(value, (int, float)):
+            out[key] = round(float(value), 3)
+    return out
+
+
+@register_task("verify_touch")
+class VerifyTouch(Task):
+    """Checks a grasp by touch: the summed normal force on the named pads of a hand."""
+
+    outcomes = ("done", "failed")
+    params = (
+        Param("side", str, "right", choices=("right", "left")),
+        Param("pads", list, ["palm", "index", "middle", "thumb"]),
+        Param("min_n", float, 2.0, (0.0, 200.0)),
+        Param("min_pads", int, 2, (1, 6), doc="how many pads must each feel at least 0.2 N"),
+        Param("settle_s", float, 0.3, (0.0, 10.0)),
+    )
+
+    def on_start(self, event: Event) -> str | None:
+        self._since = self.now
+        return None
+
+    def update(self) -> str | None:
+        if self.now - self._since < self.p["settle_s"]:
+            return None
+        touch = self.services.robot.touch(self.p["side"])
+        forces = {pad: float(touch.get(pad, 0.0)) for pad in self.p["pads"]}
+        total = sum(forces.values())
+        contact = sum(1 for f in forces.values() if f >= 0.2)
+        if total >= self.p["min_n"] and contact >= self.p["min_pads"]:
+            self.finish("done", touch_n=round(total, 2))
+        else:
+            self.finish("failed", reason="no_grasp",
+                        detail=f"touch {total:.1f} N on {contact} pads (need {self.p['min_n']} N on {self.p['min_pads']})",
+                        touch={k: round(v, 2) for k, v in forces.items()})
+        return None

@@ -1,0 +1,57 @@
+doc: >
+  "Remove the CTB from the rack" (the paper's experiment), from one operator command: move in
+  front of the rack, wait for perception to place the restraint's and the bag's templates, then
+  the Affordance Task: press the buckle's button and check by looking that the strap let go,
+  hook the bag's front handle and check the grasp by touch, pull the bag out and check by
+  looking that it moved, carry it clear. Every step is watched (Plan, Execute and Verify
+  watchers); the press has a tactile search before it asks for help.
+outcomes: [succeeded, failed]
+params:
+  side: {type: str, default: right}
+children:
+  move_to_rack: {type: move_to_station, params: {station: rack_front}}
+  look: {type: wait_for_templates, params: {objects: [restraint, ctb], timeout_s: 20.0}}
+  press_buckle:
+    type: recovering_step
+    params:
+      plan_type: plan_step
+      plan_params: {step: press, object: restraint, waypoint_set: press_button}
+      execute_type: execute_step
+      execute_params: {step: press}
+      check_type: verify_moved
+      check_params: {object: restraint, step: press, min_move_m: 0.05, vanish_ok: true}
+      recover_type: tactile_search
+      recover_params: {step: press}
+  grasp_handle:
+    type: supervised_step
+    params:
+      plan_type: plan_step
+      plan_params: {step: grasp, object: ctb, waypoint_set: front_handle_right, last: 1}
+      execute_type: execute_step
+      execute_params: {step: grasp}
+      check_type: verify_touch
+      check_params: {side: right, pads: [index, middle, ring, little, palm], min_n: 1.0, min_pads: 2}
+  pull_bag:
+    type: supervised_step
+    params:
+      plan_type: plan_step
+      plan_params: {step: pull, object: ctb, waypoint_set: front_handle_right, first: 2}
+      execute_type: execute_step
+      execute_params: {step: pull}
+      check_type: verify_moved
+      check_params: {object: ctb, step: pull, min_move_m: 0.2, axis: [-1.0, 0.0, 0.0]}
+  carry_clear: {type: move_to_station, params: {station: carry_clear, speed: 0.15}}
+subscriptions:
+  - self.start -> move_to_rack.start
+  - move_to_rack.done -> look.start
+  - look.done -> press_buckle.start
+  - press_buckle.succeeded -> grasp_handle.start
+  - grasp_handle.succeeded -> pull_bag.start
+  - pull_bag.succeeded -> carry_clear.start
+  - carry_clear.done -> self.succeeded
+  - move_to_rack.failed -> self.failed
+  - look.failed -> self.failed
+  - press_buckle.failed -> self.failed
+  - grasp_handle.failed -> self.failed
+  - pull_bag.failed -> self.failed
+  - carry_clear.failed -> self.failed

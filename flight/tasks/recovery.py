@@ -1,0 +1,138 @@
+"""What a careful person tries before asking for help: retry once, then feel around.
+
+:class:`RecoverWatcher` is the paper's verification pattern with one more rung: after the
+check has failed and the step was retried, it starts a recovery (here a tactile search) before
+it raises a help request. :class:`TactileSearch` re-presses around the estimated button on a
+widening ring in the template's own frame, by moving the robot's own template offset, and
+watches whether the restraint let go; it is bounded in probes and time, and the press itself
+is bounded in force by the template's wrench range (the executor enforces it)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from flight.control.executor import Execution
+from flight.taskforce import Event, Param, Task, register_task
+from flight.taskforce.watchers import _COMMON, RetryWatcher
+from flight.tasks.perception import Sightings
+
+__all__ = ["RecoverWatcher", "TactileSearch", "probe_offsets"]
+
+
+@register_task("recover_watcher")
+class RecoverWatcher(RetryWatcher):
+    """On a failed check: retry the step ``max_retries`` times, then emit ``recover`` once,
+    and ask the operator only if the check still fails after the recovery."""
+
+    events = ("retry", "recover", "adjust")
+    what = "checks"
+    params = (Param("max_retries", int, 1, (0, 100)), *_COMMON)
+
+    def limit(self) -> int:
+        return self.p["max_retries"] + 2
+
+    def correction_for(self, failures: int) -> str:
+        return "retry" if failures <= self.p["max_retries"] else "recover"
+
+
+def probe_offsets(spacing: float, rings: int) -> list[tuple[float, float]]:
+    """(lateral, vertical) probe offsets on rings of 4, 8, 12... points, nearest ring first,
+    each ring starting straight up and going round, so no direction is favoured."""
+    probes: list[tuple[float, float]] = []
+    for ring in range(1, rings + 1):
+        n = 4 * ring
+        for k in range(n):
+            a = 2 * np.pi * k / n
+            probes.append((round(ring * spacing * np.sin(a), 4), round(ring * spacing * np.cos(a), 4)))
+    return probes
+
+
+@register_task("tactile_search")
+class TactileSearch(Task):
+    """Presses again at small offsets around the estimate until the object is seen to move."""
+
+    outcomes = ("done", "failed")
+    params = (
+        Param("object", str, "restraint"),
+        Param("waypoint_set", str, "press_button"),
+        Param("step", str, required=True, doc="the step whose estimate is the search's centre"),
+        Param("spacing_m", float, 0.01, (0.002, 0.05)),
+        Param("rings", int, 2, (1, 5)),
+        Param("max_probes", int, 12, (1, 60)),
+        Param("time_budget_s", float, 120.0, (1.0, 1800.0)),
+        Param("min_move_m", float, 0.05, (0.001, 1.0)),
+        Param("observe_s", float, 2.0, (0.2, 30.0)),
+    )
+    repeat_safe = False  # it moves the arm and its template offset
+
+    def setup(self) -> None:
+        self._seen = Sightings(self.services.bus, self.p["object"])
+
+    def on_start(self, event: Event) -> str | None:
+        s = self.services
+        ref = s.estimates.get(self.p["step"], {}).get(self.p["object"])
+        if ref is None or self.p["object"] not in s.scene:
+            self.finish("failed", reason="no_reference", detail=f"nothing to search around for {self.p['object']}")
+            return None
+        self._ref = np.asarray(ref.position, dtype=float)
+        self._frame = Rotation.from_quat(np.roll(np.asarray(ref.quaternion, dtype=float), -1))
+        base = s.scene.offset(self.p["object"])
+        self._base_t, self._base_rpy = base.translation.copy(), base.rpy_deg.copy()
+        self._probes = probe_offsets(self.p["spacing_m"], self.p["rings"])[: self.p["max_probes"]]
+        self._tried: list[dict[str, float | str]] = []
+        self._deadline = self.now + self.p["time_budget_s"]
+        self._run: Execution | None = None
+        self._observe_from = 0.0
+        self._next()
+        return None
+
+    def _shift(self, lateral: float, vertical: float) -> np.ndarray:
+        return self._base_t + self._frame.apply([0.0, lateral, vertical])
+
+    def _next(self) -> None:
+        """Plan the next probe (skipping probes that cannot be planned) or give up."""
+        s = self.services
+        while self._probes and self.now < self._deadline:
+            lateral, vertical = self._probes.pop(0)
+            s.scene.set_offset(self.p["object"], self._shift(lateral, vertical), self._base_rpy)
+            plan = s.planner.plan_set(self.p["object"], self.p["waypoint_set"], s.robot.joint_state(), stamp=self.now)
+            self._probe = {"lateral_m": lateral, "vertical_m": vertical}
+            if plan.ok:
+                self._run = Execution(s.robot, s.planner.kin, plan, s.clock)
+                return
+            self._tried.append({**self._probe, "result": plan.outcome.reason.value})
+        self._give_up()
+
+    def _give_up(self) -> None:
+        self.services.scene.set_offset(self.p["object"], self._base_t, self._base_rpy)
+        self._run = None
+        self.finish("failed", reason="search_exhausted",
+                    detail=f"{len(self._tried)} probes around the estimate; the {self.p['object']} did not move",
+                    tried_probes=self._tried[-12:],
+                    estimates={self.p["object"]: {"position": [round(float(v), 4) for v in self._ref]}})
+
+    def update(self) -> str | None:
+        if self._run is not None:
+            outcome = self._run.step()
+            if outcome is None:
+                return None
+            self._run = None
+            if outcome.reason.value == "fault":
+                self.services.scene.set_offset(self.p["object"], self._base_t, self._base_rpy)
+                self.finish("failed", reason="fault", detail=outcome.detail)
+                return None
+            self._probe["result"] = outcome.reason.value
+            self._observe_from = self.now
+            return None
+        moved = self._seen.move(self._observe_from + 0.5, self._ref)
+        if (moved is not None and moved >= self.p["min_move_m"]) or self._seen.vanished(self._observe_from + 0.5):
+            self._tried.append({**self._probe, "result": "released"})
+            self.services.count("recoveries_tactile")
+            self.finish("done", probe=self._probe, probes=len(self._tried))
+            return None
+        if self.now - self._observe_from < self.p["observe_s"]:
+            return None
+        self._tried.append(self._probe)
+        self._next()
+        return None
