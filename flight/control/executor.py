@@ -9,7 +9,7 @@ trajectory from where the arm really is, and watch: faults (``fault``), the cont
 error (``tracking_error``), wrist force above the waypoint's range (``unexpected_force`` on
 contact motions, ``collision`` on free ones, where the joint-effort residual against RNEA also
 counts), time (``timeout``). At the motion's end the hand must be within the waypoint's tolerance
-by the robot's own FK (``tracking_error``); then the ``on_arrival`` preset, then the peak force
+by the robot's own FK (``tracking_error``), except on a push (``force_min`` > 0), judged by force; then the ``on_arrival`` preset, then the peak force
 at least ``force_min`` and the touch pads at least ``touch.min`` (``unexpected_force``).
 """
 
@@ -188,7 +188,10 @@ class Execution:
             err = reach_error(self.kin, self.robot.joint_state(), wp.site, seg.target)
             self.figures["reach_mm"].append(err.position * 1e3)
             self.figures["reach_deg"].append(float(np.rad2deg(err.angle)))
-            if not err.within(wp.tolerance.position, wp.tolerance.angle):
+            # A push (a waypoint expecting a minimum force) aims past the surface on purpose and
+            # may move what it pushes: its check is the force, not the position.
+            push = wp.wrench is not None and wp.wrench.force_min > 0
+            if not push and not err.within(wp.tolerance.position, wp.tolerance.angle):
                 return self._finish(
                     Reason.TRACKING_ERROR,
                     f"{wp.name}: hand {err.position * 1e3:.1f} mm / {np.rad2deg(err.angle):.1f} deg from the waypoint",

@@ -53,13 +53,16 @@ def plan_line(
     allowed_objects: tuple[str, ...],
     step: float = 0.01,
     angle_step: float = np.deg2rad(3.0),
-    max_joint_step: float = 0.25,
+    max_joint_step: float = 0.5,
 ) -> CartesianPath:
     poses = line_poses(start_pose, goal, step=step, angle_step=angle_step)
     q = np.asarray(start_q, dtype=float)
     path = [q]
     for j, pose in enumerate(poses):
-        res = ik.solve(site, pose, q, tolerance=tolerance, allowed_objects=allowed_objects, checker=checker)
+        res = ik.solve(
+            site, pose, q, tolerance=tolerance, allowed_objects=allowed_objects, checker=checker, min_distance=checker.clearance,
+            local=True,
+        )
         done = j / len(poses)
         if not res.ok:
             # The goal itself unreachable is no_ik; failing on the way there is no_plan.

@@ -3,7 +3,7 @@
 Only pairs whose relative pose the planned joints can change are judged: an arm link against
 the rack, against a template, or against another part of the robot that does not move with
 it. Environment contacts count when closer than a clearance (the safety margin); robot self
-contacts when they penetrate. Contacts with allowed objects (the object a Cartesian motion
+contacts when they penetrate by more than ``SELF_SLACK``. Contacts with allowed objects (the object a Cartesian motion
 is meant to touch) are ignored.
 """
 
@@ -17,7 +17,12 @@ import numpy as np
 from flight.planning.trajectory import resample
 from flight.planning.world import PlanningWorld
 
-__all__ = ["Contact", "CollisionChecker", "group_geom_masks", "excluded_body_pairs"]
+__all__ = ["Contact", "CollisionChecker", "group_geom_masks", "excluded_body_pairs", "SELF_SLACK"]
+
+# Robot self contacts count only past this penetration: the model's link primitives overlap by a
+# few millimetres near the joints (the forearm capsule and the wrist flange) where the real
+# links do not.
+SELF_SLACK = 0.005
 
 
 def group_geom_masks(model: mujoco.MjModel, group: tuple[str, ...]) -> np.ndarray:
@@ -99,7 +104,7 @@ class CollisionChecker:
         relevant = self.geom_mask[g1] != self.geom_mask[g2]
         relevant &= ~(self.allowed[g1] | self.allowed[g2])
         env_pair = self.env[g1] | self.env[g2]
-        too_close = np.where(env_pair, dist < clearance, dist < 0.0)
+        too_close = np.where(env_pair, dist < clearance, dist < -SELF_SLACK)
         return np.nonzero(relevant & too_close)[0]
 
     def valid(self, q: np.ndarray, clearance: float | None = None) -> bool:

@@ -87,21 +87,35 @@ class IkSolver:
         rng = np.random.default_rng(7)  # fixed: the same request gives the same answer
         self.seeds = [lo + (hi - lo) * rng.uniform(0.2, 0.8, len(group)) for _ in range(seeds)]
         self._built_for = -1
-        self._allowed: tuple[str, ...] = ()
         self.build_ms = 0.0  # the last rebuild of the small model (on scene or frozen-joint change)
 
-    def _needs_build(self, allowed_objects: tuple[str, ...]) -> bool:
+    def _needs_build(self) -> bool:
         w = self.world
-        if self._built_for != w.model_version or self._allowed != allowed_objects:
+        if self._built_for != w.model_version:
             return True
         # The frozen joints (carriage, waist, hands...) moved since the small model was made.
         return bool(np.max(np.abs(w.qpos[self._frozen_adr] - self._frozen_at), initial=0.0) > 1e-3)
 
-    def _build(self, allowed_objects: tuple[str, ...]) -> None:
+    def _build(self) -> None:
         w = self.world
         m = w.frozen_model(self.group)
         self.model = m
         self.configuration = mink.Configuration(m)
+        self.qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in self.group], dtype=int)
+        group_adr = set(int(x) for x in w.joint_qadr(self.group))
+        self._frozen_adr = np.array([i for i in range(len(w.qpos)) if i not in group_adr], dtype=int)
+        self._frozen_at = w.qpos[self._frozen_adr].copy()
+        self._built_for = w.model_version
+        self._limits: dict[tuple[tuple[str, ...], float], list[mink.Limit]] = {}
+
+    def _limits_for(self, allowed_objects: tuple[str, ...], min_distance: float) -> list[mink.Limit]:
+        key = (allowed_objects, min_distance)
+        if key not in self._limits:
+            self._limits[key] = self._make_limits(allowed_objects, min_distance)
+        return self._limits[key]
+
+    def _make_limits(self, allowed_objects: tuple[str, ...], min_distance: float) -> list[mink.Limit]:
+        m = self.model
         mask = group_geom_masks(m, self.group)
         collides = [g for g in range(m.ngeom) if m.geom_contype[g] or m.geom_conaffinity[g]]
         names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in range(m.ngeom)]
@@ -122,25 +136,20 @@ class IkSolver:
             and (int(body[b]), int(body[a])) not in excluded
         ]
         # A cap on each iteration's joint step keeps the linearized collision limit honest.
-        self.limits: list[mink.Limit] = [
+        limits: list[mink.Limit] = [
             mink.ConfigurationLimit(m),
             mink.VelocityLimit(m, {n: self.max_step for n in self.group}),
         ]
         if pairs:
-            self.limits.append(
+            limits.append(
                 mink.CollisionAvoidanceLimit(
                     m,
                     geom_pairs=pairs,
-                    minimum_distance_from_collisions=self.min_distance,
+                    minimum_distance_from_collisions=min_distance,
                     collision_detection_distance=0.05,
                 )
             )
-        self.qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in self.group], dtype=int)
-        group_adr = set(int(x) for x in w.joint_qadr(self.group))
-        self._frozen_adr = np.array([i for i in range(len(w.qpos)) if i not in group_adr], dtype=int)
-        self._frozen_at = w.qpos[self._frozen_adr].copy()
-        self._built_for = w.model_version
-        self._allowed = allowed_objects
+        return limits
 
     def solve(
         self,
@@ -152,15 +161,20 @@ class IkSolver:
         free_yaw: tuple[float, ...] | Literal["any"] = (0.0,),
         allowed_objects: tuple[str, ...] = (),
         checker: CollisionChecker | None = None,
+        min_distance: float | None = None,
+        local: bool = False,
     ) -> IkResult:
-        """Solve from ``start`` (group joint values) with the world's baseline for the rest."""
+        """Solve from ``start`` (group joint values) with the world's baseline for the rest;
+        ``min_distance`` overrides the kept distance to obstacles (lines near the object);
+        ``local`` tries the start only (no other seeds or turns: a continuous line)."""
         t0 = time.perf_counter()
         w = self.world
-        if self._needs_build(allowed_objects):
+        if self._needs_build():
             tb = time.perf_counter()
-            self._build(allowed_objects)
+            self._build()
             self.build_ms = (time.perf_counter() - tb) * 1e3
             t0 += time.perf_counter() - tb  # the solve time excludes making the small model
+        limits = self._limits_for(allowed_objects, self.min_distance if min_distance is None else min_distance)
         conf = self.configuration
         conf.data.mocap_pos[:] = w.data.mocap_pos
         conf.data.mocap_quat[:] = w.data.mocap_quat
@@ -177,7 +191,12 @@ class IkSolver:
         # Nearest yaw first; for each yaw the start, then the fixed seeds (local minima at joint
         # limits are the usual failure), within an attempt cap and a time budget.
         attempts = [(yaw, seed) for yaw in yaw_candidates(target, current, free_yaw) for seed in [start, *self.seeds]]
-        for yaw, seed in attempts[: self.max_attempts]:
+        attempts = attempts[:1] if local else attempts[: self.max_attempts]
+        # mink's collision limit is a velocity damper that can hold the hand short of a target
+        # near an obstacle; the same attempts without it follow, judged by the checker alone.
+        plain = limits[:2]
+        tries = [(y, s, limits) for y, s in attempts] + ([(y, s, plain) for y, s in attempts] if checker is not None else [])
+        for yaw, seed, use in tries:
             if best is not None and (time.perf_counter() - t0) * 1e3 > self.budget_ms:
                 break
             goal = compose(target, rot_z(yaw))
@@ -190,7 +209,7 @@ class IkSolver:
             for k in range(self.max_iterations):
                 iterations += 1
                 try:
-                    v = mink.solve_ik(conf, [frame, posture], 1.0, SOLVER, damping=1e-3, limits=self.limits)
+                    v = mink.solve_ik(conf, [frame, posture], 1.0, SOLVER, damping=1e-3, limits=use)
                 except mink.NoSolutionFound:
                     break
                 conf.integrate_inplace(v, 1.0)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -25,9 +26,11 @@ from flight.planning.kinematics import Kinematics
 from flight.planning.planner import JointSpacePlanner
 from flight.planning.trajectory import JointLimits, time_parameterize
 from flight.planning.world import PlanningWorld
-from flight.robot.interface import JointState, JointTrajectory, Pose, Side
+from flight.robot.interface import HandPreset, JointState, JointTrajectory, Pose, Side
 
-__all__ = ["ARM_JOINTS", "PlannerConfig", "Segment", "Plan", "MotionPlanner"]
+__all__ = ["ARM_JOINTS", "PlannerConfig", "Segment", "Plan", "MotionPlanner", "HandPose"]
+
+HandPose = Callable[[Side, HandPreset], dict[str, float]]
 
 ARM_JOINTS: dict[str, tuple[str, ...]] = {
     side: tuple(f"{p}_{j}" for j in ("joint0", "joint1", "joint2", "joint3", "joint4", "wrist_pitch", "wrist_yaw"))
@@ -80,10 +83,20 @@ class Plan:
 class MotionPlanner:
     """Plans waypoint sets of the template instances in ``scene``."""
 
-    def __init__(self, world: PlanningWorld, kinematics: Kinematics, config: PlannerConfig = PlannerConfig()) -> None:
+    def __init__(
+        self,
+        world: PlanningWorld,
+        kinematics: Kinematics,
+        config: PlannerConfig = PlannerConfig(),
+        hand_pose: HandPose | None = None,
+    ) -> None:
         self.world = world
         self.kin = kinematics
         self.config = config
+        # The hand's joint values for a preset (the robot's preset table). With it each segment
+        # is planned with the hand shaped as the waypoint commands, not as the encoders last
+        # saw it (a finger bent by a push springs back); without it, the measured hand is used.
+        self.hand_pose = hand_pose
         self.joint_planner = JointSpacePlanner(config.planner, time_limit=config.time_limit)
         self._ik: dict[Side, IkSolver] = {}
 
@@ -132,6 +145,8 @@ class MotionPlanner:
         figures: dict[str, list[float]] = {"ik_ms": [], "plan_ms": [], "exact": []}
         for wp in waypoints:
             target = compose(inst.pose, wp.pose)
+            if self.hand_pose is not None:
+                self.world.set_joints(self.hand_pose(side, wp.hand))
             seg = self._plan_waypoint(object, wp, target, group, q)
             if isinstance(seg, Outcome):
                 plan.outcome = Outcome(

@@ -201,6 +201,11 @@ class PlanningWorld:
                 continue
             self.qpos[self.model.jnt_qposadr[jid]] = x
 
+    def set_joints(self, values: dict[str, float]) -> None:
+        """Override baseline joints by name (e.g. a hand shaped by its preset)."""
+        for n, x in values.items():
+            self.qpos[self.model.jnt_qposadr[self.model.joint(n).id]] = x
+
     def object_geoms(self, obj: str) -> np.ndarray:
         """Geom ids of one scene instance (for allowed contacts)."""
         prefix = f"{ENV_PREFIX_SCENE}{obj}/"

@@ -19,6 +19,7 @@ from flight.planning.motion import MotionPlanner, Plan, PlannerConfig
 from flight.planning.trajectory import JointLimits, time_parameterize
 from flight.planning.world import PlanningWorld, load_map
 from flight.robot.sim import model as robot_model
+from flight.robot.sim.hands import preset_targets
 from flight.robot.sim.oracle import WorldOracle
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot
@@ -47,7 +48,7 @@ class PlanningWorldFixture:
         self.kin = Kinematics(xml)
         self.scene = PlanningScene(library or TemplateLibrary())
         self.world = PlanningWorld(xml, load_map(OPS / "map.yaml"), self.scene)
-        self.planner = MotionPlanner(self.world, self.kin, planner_config)
+        self.planner = MotionPlanner(self.world, self.kin, planner_config, hand_pose)
 
     def go_to_station(self, name: str = "rack_front") -> None:
         target = station_joints(name)
@@ -75,3 +76,8 @@ class PlanningWorldFixture:
     def execute(self, plan: Plan, config: ExecutorConfig = ExecutorConfig()) -> tuple[Outcome, Execution]:
         execution = Execution(self.robot, self.kin, plan, self.clock, config)
         return run(execution, step_s=0.02), execution
+
+
+def hand_pose(side, preset) -> dict[str, float]:
+    """The robot's preset table (part of the robot description, like its MJCF)."""
+    return preset_targets(preset, robot_model.HAND_JOINTS[side])
