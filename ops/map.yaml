@@ -26,7 +26,7 @@ stations:
              neck_0: 0.0, neck_1: 0.0, neck_2: 0.0}
   rack_front:
     joints: {carriage_x: 1.35, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
-             neck_0: -0.35, neck_1: 0.0, neck_2: -0.35}
+             neck_0: -0.262, neck_1: -0.305, neck_2: -0.262}
     arms:
       right_ready: {r_joint0: -0.435, r_joint1: -0.16, r_joint2: -1.278, r_joint3: -2.224,
                     r_joint4: 1.878, r_wrist_pitch: 0.13, r_wrist_yaw: -0.261}

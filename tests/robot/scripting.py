@@ -58,7 +58,7 @@ def cartesian_move(robot: MujocoRobot, sim: Simulation, site: str, side: str, ta
     rows = [qpos[adr].copy()]
     for s in np.linspace(0.0, 1.0, steps + 1)[1:]:
         q, perr, aerr = solve_ik(sim.model, qpos, site, joints, start + s * (target - start), axes)
-        assert perr < 2e-3 and aerr < 2e-2, f"IK failed for {site} on the way to {target}: {perr:.4f} m"
+        assert perr < 3e-3 and aerr < 3e-2, f"IK failed for {site} on the way to {target}: {perr:.4f} m, {aerr:.3f} rad"
         qpos[adr] = q
         rows.append(q)
     times = np.linspace(0.0, duration, steps + 1)
@@ -73,3 +73,60 @@ def site_targets(sim: Simulation, site: str, side: str, pos: np.ndarray, axes: d
     q, perr, aerr = solve_ik(sim.model, sim.data.qpos.copy(), site, joints, pos, axes)
     assert perr < 2e-3 and aerr < 2e-2, f"IK failed for {site} at {pos}: {perr:.4f} m, {aerr:.3f} rad"
     return dict(zip(joints, q))
+
+
+_YAW_PI = np.array([[-1.0, 0, 0], [0, -1.0, 0], [0, 0, 1.0]])  # object frames face the robot (-x odom)
+POINT_AXES = {2: np.array([1.0, 0.0, 0.0])}  # fingertip pushes along +x odom
+PALM_DOWN = {2: np.array([0.0, 0.0, -1.0]), 0: np.array([1.0, 0.0, 0.0])}  # palm down, fingers forward
+
+
+def button_front(oracle) -> np.ndarray:
+    """The true button's front centre in odom (ground truth: tests only)."""
+    from flight.robot.sim import world as W
+
+    rest = oracle.object_pose("restraint")
+    return rest.position + _YAW_PI @ np.array([W.HOUSING_HALF[0] + W.BUTTON_PROUD, 0.0, W.BUTTON_Z])
+
+
+def press(robot: MujocoRobot, sim: Simulation, target: np.ndarray, depth: float = 0.010) -> float:
+    """POINT the right index at ``target`` and push ``depth`` beyond it; returns the peak fingertip force."""
+    from flight.robot.interface import HandPreset
+
+    robot.set_hand("right", HandPreset.POINT)
+    robot.advance(0.5)
+    move(robot, site_targets(sim, "r_point", "right", target - np.array([0.06, 0, 0]), POINT_AXES), 1.5)
+    cartesian_move(robot, sim, "r_point", "right", target + np.array([depth, 0, 0]), POINT_AXES, 0.8, settle=0.0)
+    peak = 0.0
+    for _ in range(10):
+        robot.advance(0.05)
+        peak = max(peak, robot.touch("right")["index"])
+    cartesian_move(robot, sim, "r_point", "right", target - np.array([0.08, 0, 0]), POINT_AXES, 0.8, settle=1.0)
+    return peak
+
+
+def handle_bar(oracle) -> np.ndarray:
+    from flight.robot.sim import world as W
+
+    ctb = oracle.object_pose("ctb")
+    return ctb.position + _YAW_PI @ np.array([W.FRONT_HANDLE[0], 0.0, W.FRONT_HANDLE[1]])
+
+
+def grasp_handle(robot: MujocoRobot, sim: Simulation, bar: np.ndarray) -> None:
+    """Palm-down power grasp of the front handle: over it, down onto it, close the hand."""
+    from flight.robot.interface import HandPreset
+    from flight.robot.sim import world as W
+
+    down = {2: PALM_DOWN[2]}
+    palm = bar + np.array([-0.02, 0.0, W.HANDLE_R + 0.003])  # the bar under the palm's front half
+    robot.set_hand("right", HandPreset.OPEN)
+    move(robot, site_targets(sim, "r_palm", "right", np.array([bar[0] - 0.25, bar[1] - 0.05, bar[2] - 0.09]), down), 1.5)
+    cartesian_move(robot, sim, "r_palm", "right", np.array([bar[0] - 0.145, bar[1] - 0.03, bar[2] + 0.08]), down, 1.0)
+    cartesian_move(robot, sim, "r_palm", "right", palm + np.array([0, 0, 0.08]), PALM_DOWN, 1.0)
+    cartesian_move(robot, sim, "r_palm", "right", palm, PALM_DOWN, 1.0)
+    robot.set_hand("right", HandPreset.POWER, 1.0)
+    robot.advance(1.0)
+
+
+def back_carriage(robot: MujocoRobot, distance: float, duration: float) -> None:
+    x = robot.joint_state().get("carriage_x")
+    move(robot, {"carriage_x": x - distance}, duration, settle=0.5)

@@ -88,6 +88,10 @@ class MarkerNoise:
                 dp += self._rng.normal(0.0, 1.0, 3) / np.sqrt(3) * self.errant_offset
                 rv += np.radians(self.errant_rot_deg) * self._unit()
             r = d.geom_xmat[g].reshape(3, 3)
+            # keep the tilted plate in front of the surface it is printed on, or it hides
+            lift = float(sim.model.geom_size[g][0]) * np.sin(min(np.linalg.norm(rv), 0.5)) + 0.001
+            normal = r[:, 2]
+            dp = dp - (dp @ normal) * normal + max(dp @ normal, 0.0) * normal + lift * normal
             d.geom_xmat[g] = (Rotation.from_rotvec(rv).as_matrix() @ r).reshape(9)
             d.geom_xpos[g] += dp
 

@@ -157,7 +157,7 @@ def joint_specs() -> dict[str, JointSpec]:
 # --------------------------------------------------------------------------- xml helpers
 
 def _f(*vals: float) -> str:
-    return " ".join(f"{v:.6g}" for v in vals)
+    return " ".join(f"{v:.10g}" for v in vals)
 
 
 class _Side:
