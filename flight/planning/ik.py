@@ -87,6 +87,8 @@ class IkSolver:
         rng = np.random.default_rng(7)  # fixed: the same request gives the same answer
         self.seeds = [lo + (hi - lo) * rng.uniform(0.2, 0.8, len(group)) for _ in range(seeds)]
         self._built_for = -1
+        self._cache: list[tuple[np.ndarray, tuple[mujoco.MjModel, mink.Configuration, dict]]] = []
+        self._cache_version = -1
         self.build_ms = 0.0  # the last rebuild of the small model (on scene or frozen-joint change)
 
     def _needs_build(self) -> bool:
@@ -97,16 +99,24 @@ class IkSolver:
         return bool(np.max(np.abs(w.qpos[self._frozen_adr] - self._frozen_at), initial=0.0) > 1e-3)
 
     def _build(self) -> None:
+        """Make (or take from the cache) the small model for the world's current frozen joints:
+        hand presets alternate during a task, so a few recent models are kept."""
         w = self.world
-        m = w.frozen_model(self.group)
-        self.model = m
-        self.configuration = mink.Configuration(m)
-        self.qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in self.group], dtype=int)
         group_adr = set(int(x) for x in w.joint_qadr(self.group))
         self._frozen_adr = np.array([i for i in range(len(w.qpos)) if i not in group_adr], dtype=int)
         self._frozen_at = w.qpos[self._frozen_adr].copy()
+        if self._cache_version != w.model_version:
+            self._cache, self._cache_version = [], w.model_version
+        for frozen_at, entry in self._cache:
+            if np.max(np.abs(frozen_at - self._frozen_at), initial=0.0) <= 1e-3:
+                break
+        else:
+            m = w.frozen_model(self.group)
+            entry = (m, mink.Configuration(m), {})
+            self._cache = [(self._frozen_at, entry), *self._cache][:4]
+        self.model, self.configuration, self._limits = entry
+        self.qadr = np.array([self.model.jnt_qposadr[self.model.joint(n).id] for n in self.group], dtype=int)
         self._built_for = w.model_version
-        self._limits: dict[tuple[tuple[str, ...], float], list[mink.Limit]] = {}
 
     def _limits_for(self, allowed_objects: tuple[str, ...], min_distance: float) -> list[mink.Limit]:
         key = (allowed_objects, min_distance)
@@ -169,12 +179,14 @@ class IkSolver:
         ``local`` tries the start only (no other seeds or turns: a continuous line)."""
         t0 = time.perf_counter()
         w = self.world
+        tb = time.perf_counter()
         if self._needs_build():
-            tb = time.perf_counter()
             self._build()
-            self.build_ms = (time.perf_counter() - tb) * 1e3
-            t0 += time.perf_counter() - tb  # the solve time excludes making the small model
         limits = self._limits_for(allowed_objects, self.min_distance if min_distance is None else min_distance)
+        setup = time.perf_counter() - tb
+        if setup > 1e-3:
+            self.build_ms = setup * 1e3
+        t0 += setup  # the solve time excludes making the small model and its limits
         conf = self.configuration
         conf.data.mocap_pos[:] = w.data.mocap_pos
         conf.data.mocap_quat[:] = w.data.mocap_quat
@@ -192,10 +204,11 @@ class IkSolver:
         # limits are the usual failure), within an attempt cap and a time budget.
         attempts = [(yaw, seed) for yaw in yaw_candidates(target, current, free_yaw) for seed in [start, *self.seeds]]
         attempts = attempts[:1] if local else attempts[: self.max_attempts]
-        # mink's collision limit is a velocity damper that can hold the hand short of a target
-        # near an obstacle; the same attempts without it follow, judged by the checker alone.
+        # With a checker to judge, each attempt first runs without mink's collision limit (a
+        # velocity damper: slower, and it can hold the hand short of a target near an obstacle),
+        # then with it if the plain answer collides or falls short.
         plain = limits[:2]
-        tries = [(y, s, limits) for y, s in attempts] + ([(y, s, plain) for y, s in attempts] if checker is not None else [])
+        tries = [t for y, s in attempts for t in (((y, s, plain), (y, s, limits)) if checker is not None else ((y, s, limits),))]
         for yaw, seed, use in tries:
             if best is not None and (time.perf_counter() - t0) * 1e3 > self.budget_ms:
                 break
