@@ -26,8 +26,9 @@ from flight.planning.kinematics import Kinematics
 from flight.planning.motion import MotionPlanner
 from flight.planning.world import PlanningWorld, load_map
 from flight.recording import FlightRecorder
-from flight.robot.interface import RobotInterface
-from flight.robot.sim.model import robot_mjcf
+from flight.robot.interface import HandPreset, RobotInterface
+from flight.robot.sim.hands import preset_targets
+from flight.robot.sim.model import HAND_JOINTS, robot_mjcf
 from flight.taskforce import REGISTRY, BlockSpec, Engine, build, load_spec
 from flight.taskforce.help import HelpRequest as TaskHelp
 from flight.taskforce.operator import apply as apply_operator
@@ -47,7 +48,7 @@ OPS = ROOT / "ops"
 MISSION_FILE = LIBRARY_FOLDER / "remove_ctb.yaml"
 # The chain runs all through the mission: templates follow what moves (the released strap, the
 # bag), and a template whose markers are gone for stale_after (the strap swung away) leaves the scene.
-PERCEPTION = {"rate_hz": 5.0, "window": 10, "max_age": 2.0, "min_samples": 3, "stale_after": 3.0}
+PERCEPTION = {"rate_hz": 2.5, "window": 8, "max_age": 2.5, "min_samples": 3, "stale_after": 3.0}
 SNAPSHOT_QUALITY = 55
 
 # The teleoperation baseline's steps: the mission's pieces, commanded one at a time from the ground.
@@ -97,7 +98,8 @@ class Autonomy:
         perception = PerceptionChain(self.bus, robot, clock, dictionary, PERCEPTION)
         scene = PlanningScene(TemplateLibrary(), self.bus)
         xml = robot_mjcf()
-        planner: Any = MotionPlanner(PlanningWorld(xml, load_map(OPS / "map.yaml"), scene), Kinematics(xml))
+        planner: Any = MotionPlanner(PlanningWorld(xml, load_map(OPS / "map.yaml"), scene), Kinematics(xml),
+                                     hand_pose=_hand_pose)
         if planner_wrapper is not None:
             planner = planner_wrapper(planner)
         self.recorder = FlightRecorder(self.run_dir, run_id, mujoco.MjModel.from_xml_string(xml))
@@ -328,6 +330,12 @@ class Autonomy:
         if self.engine is not None and self.engine.journal is not None:
             self.engine.journal.sync()
         self.recorder.close()
+
+
+def _hand_pose(side: str, preset: HandPreset) -> dict[str, float]:
+    """The hand's joint angles for a preset: the planner checks each segment with the hand
+    shaped as the waypoint commands (the robot's own hand table, not the world)."""
+    return preset_targets(preset, HAND_JOINTS[side])
 
 
 def _small(data: dict[str, Any], limit: int = 600) -> dict[str, Any]:
