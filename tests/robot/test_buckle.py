@@ -39,9 +39,9 @@ def _push_button(rig, force: float, duration: float = 0.5) -> None:
 
 
 def test_release_threshold_is_about_fifteen_newtons(rig) -> None:
-    _push_button(rig, 0.85 * RELEASE_FORCE)
+    _push_button(rig, 0.95 * RELEASE_FORCE)
     assert rig.oracle.strap_latched()
-    _push_button(rig, 1.15 * RELEASE_FORCE)
+    _push_button(rig, 1.05 * RELEASE_FORCE)
     assert not rig.oracle.strap_latched()
 
 

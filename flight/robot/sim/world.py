@@ -231,7 +231,7 @@ def _restraint(world: ET.Element, markers: Sequence[MarkerSpec]) -> None:
     # +x of the housing points out of its face: pressing moves the button along -x
     ET.SubElement(button, "joint", name="buckle_button_slide", type="slide", axis="-1 0 0",
                   range=_f(0.0, BUTTON_PROUD + 0.002), stiffness=_f(BUTTON_STIFFNESS), springref=_f(-BUTTON_PRELOAD),
-                  damping="8", armature="0.05", solreflimit="0.004 1")
+                  damping="25", armature="0.05", solreflimit="0.004 1")  # about critically damped
     # the body's origin is the button's front face; the cap reaches 8 mm into the housing
     ET.SubElement(button, "geom", name="buckle_button", type="cylinder", size=_f(BUTTON_R, 0.007),
                   pos="-0.007 0 0", quat=_f(*_quat_wxyz(Rotation.from_euler("y", 90, degrees=True))), mass="0.005",
