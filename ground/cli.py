@@ -233,7 +233,7 @@ def help_(
         table.add_column(col, overflow="fold")
     for h in requests:
         est = "\n".join(f"{obj}: {_fmt_pose(p)}" for obj, p in h.estimates.items()) or "-"
-        tried = "\n".join(str(t) for t in h.tried) or "-"
+        tried = "\n".join(_fmt_tried(t) for t in h.tried) or "-"
         state = "pending" if h.pending else ", ".join(f"{a['name']} {a['id']} {a['status']}" for a in h.answers) or "closed"
         table.add_row(h.id, h.element, h.reason, est, tried, f"t={h.t:.1f}, {now - h.t:.1f} s ago", state,
                       str(h.jpeg_path) if h.jpeg_path else "no image")
@@ -242,6 +242,13 @@ def help_(
         if h.pending:
             out.print(f"answer {h.id} with one of {', '.join(h.responses)}, e.g. "
                       f"`ground adjust OBJECT --dz 0.01 --request {h.id}` or `ground retry --request {h.id}`")
+
+
+def _fmt_tried(item) -> str:  # noqa: ANN001 - one entry of the context's "tried" list
+    if isinstance(item, dict):
+        keys = [k for k in ("event", "reason", "result", "lateral_m", "vertical_m", "detail") if k in item]
+        return " ".join(f"{item[k]}" if k in ("event", "reason", "result") else f"{k}={item[k]}" for k in keys) or str(item)
+    return str(item)
 
 
 def _fmt_pose(pose) -> str:  # noqa: ANN001 - {"position": [...], "quaternion": [...]} from the downlink

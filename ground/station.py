@@ -29,10 +29,10 @@ from shared.codec import DecodeError, Limits, unpack
 from shared.delivery import Delivery, Outcome
 from shared.link import LinkEnd, open_link_end, store_path
 from shared.link_profile import LinkProfile
-from shared.protocol import Ack, Rejection, decode
+from shared.protocol import Ack, Message, Rejection, decode
 from shared.store import Store
 
-__all__ = ["Station", "COMMAND_STREAM"]
+__all__ = ["Station", "COMMAND_STREAM", "record_downlink"]
 
 log = logging.getLogger("ground.station")
 
@@ -129,33 +129,9 @@ class Station:
 
     # ------------------------------------------------------------ downlink
     def _on_downlink(self, d: Delivery) -> None:
-        conn = self.store.conn
-        if d.expired:
-            conn.execute("INSERT INTO downlink(type, command_id, created, received_at, stream, seq, size, body) "
-                         "VALUES('expired', NULL, ?, ?, ?, ?, 0, '{}')", (d.created, d.received_at, d.stream, d.seq))
-            return
-        try:
-            message = decode(d.payload)
-            kind, body, cid = type(message).__name__, to_jsonable(message), command_of(message)
-        except DecodeError as exc:
-            message, kind, body, cid = None, "malformed", {"error": str(exc)}, None
-        conn.execute(
-            "INSERT INTO downlink(type, command_id, created, received_at, stream, seq, size, body, payload) "
-            "VALUES(?,?,?,?,?,?,?,?,?)",
-            (kind, cid, d.created, d.received_at, d.stream, d.seq, len(d.payload), json.dumps(body), d.payload),
-        )
-        if self.recorder is not None:
+        message, kind = record_downlink(self.store.conn, d)
+        if self.recorder is not None and not d.expired:
             self.recorder.received(d.received_at, message, created=d.created, size=len(d.payload), kind=kind)
-        if cid:
-            conn.execute("UPDATE commands SET first_tx=(SELECT first_tx FROM outbox WHERE stream=? AND "
-                         "seq=commands.bundle_seq) WHERE id=? AND first_tx IS NULL", (COMMAND_STREAM, cid))
-        if isinstance(message, Ack):
-            conn.execute("UPDATE commands SET status='accepted', answered_at=? WHERE id=? AND status IN "
-                         "('new', 'queued', 'delivered')", (d.received_at, message.command_id))
-        elif isinstance(message, Rejection):
-            conn.execute("UPDATE commands SET status='rejected', answered_at=?, code=?, detail=? WHERE id=? AND "
-                         "status IN ('new', 'queued', 'delivered', 'accepted')",
-                         (d.received_at, message.code, message.detail, message.command_id))
 
     def _take_counters(self) -> None:
         latest: dict[str, Any] | None = None
@@ -177,3 +153,34 @@ class Station:
                 self.store.put("link.counters", latest)
             if self.recorder is not None:
                 self.recorder.counters(latest["received_at"], latest)
+
+
+def record_downlink(conn, d: Delivery) -> tuple[Message | None, str]:  # noqa: ANN001 - sqlite3.Connection
+    """Write one delivered downlink message into the ground's tables (inside the caller's
+    transaction) and apply what it answers; returns the message (None if it did not decode)
+    and its type name."""
+    if d.expired:
+        conn.execute("INSERT INTO downlink(type, command_id, created, received_at, stream, seq, size, body) "
+                     "VALUES('expired', NULL, ?, ?, ?, ?, 0, '{}')", (d.created, d.received_at, d.stream, d.seq))
+        return None, "expired"
+    try:
+        message = decode(d.payload)
+        kind, body, cid = type(message).__name__, to_jsonable(message), command_of(message)
+    except DecodeError as exc:
+        message, kind, body, cid = None, "malformed", {"error": str(exc)}, None
+    conn.execute(
+        "INSERT INTO downlink(type, command_id, created, received_at, stream, seq, size, body, payload) "
+        "VALUES(?,?,?,?,?,?,?,?,?)",
+        (kind, cid, d.created, d.received_at, d.stream, d.seq, len(d.payload), json.dumps(body), d.payload),
+    )
+    if cid:
+        conn.execute("UPDATE commands SET first_tx=(SELECT first_tx FROM outbox WHERE stream=? AND "
+                     "seq=commands.bundle_seq) WHERE id=? AND first_tx IS NULL", (COMMAND_STREAM, cid))
+    if isinstance(message, Ack):
+        conn.execute("UPDATE commands SET status='accepted', answered_at=? WHERE id=? AND status IN "
+                     "('new', 'queued', 'delivered')", (d.received_at, message.command_id))
+    elif isinstance(message, Rejection):
+        conn.execute("UPDATE commands SET status='rejected', answered_at=?, code=?, detail=? WHERE id=? AND "
+                     "status IN ('new', 'queued', 'delivered', 'accepted')",
+                     (d.received_at, message.code, message.detail, message.command_id))
+    return message, kind

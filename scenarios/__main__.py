@@ -37,31 +37,49 @@ def bench(
 def run(
     mission: str = typer.Argument(..., help="mission: ping (issue 2), remove-ctb (issue 7)"),
     link: str = typer.Option("lunar", "--link", help="link profile name or file"),
-    seed: int = typer.Option(0, "--seed", help="seed of the link emulator (and the world)"),
-    fault: list[str] = typer.Option(None, "--fault", help="NAME[:key=value,...] (not for ping)"),
-    time_limit: float = typer.Option(None, "--time-limit", help="wall seconds to wait for the answers"),
+    seed: int = typer.Option(0, "--seed", help="seed of the link emulator, the world and the operator model"),
+    fault: list[str] = typer.Option(None, "--fault", help="NAME[:key=value,...] (remove-ctb; repeatable)"),
+    time_limit: float = typer.Option(None, "--time-limit", help="mission seconds the task may take (default 300)"),
     mode: str = typer.Option("supervisory", "--mode", help="supervisory | teleop"),
-    operator: Path = typer.Option(None, "--operator", help="scripted operator file (not used by ping)"),
+    operator: Path = typer.Option(None, "--operator", help="scripted operator file (remove-ctb)"),
     out: Path = typer.Option(None, "--out", help="run folder (default runs/<run-id>)"),
     as_json: bool = typer.Option(False, "--json", help="print the summary as one JSON object"),
 ) -> None:
     """Run one trial of a mission with the three processes, and summarise it."""
-    from scenarios.run import print_summary, run_ping
+    from scenarios.run import print_summary, run_ping, run_remove_ctb
+    from scenarios.scenario_file import ScenarioError, load_operator, parse_fault_arg
 
-    if mission != "ping":
-        typer.echo(f"mission {mission!r} is not available yet; known: ping", err=True)
+    if mission not in ("ping", "remove-ctb"):
+        typer.echo(f"unknown mission {mission!r}; known: ping, remove-ctb", err=True)
         raise typer.Exit(2)
-    if fault:
-        typer.echo("the ping mission takes no --fault", err=True)
+    if mode not in ("supervisory", "teleop"):
+        typer.echo(f"--mode must be supervisory or teleop, not {mode!r}", err=True)
+        raise typer.Exit(2)
+    if time_limit is not None and time_limit <= 0:
+        typer.echo("--time-limit must be positive (mission seconds)", err=True)
         raise typer.Exit(2)
     say = (lambda text: typer.echo(text, err=True)) if as_json else typer.echo
-    summary = run_ping(link=link, seed=seed, out=out, time_limit=time_limit, say=say)
-    summary["mode"] = mode
+    if mission == "ping":
+        if fault or mode != "supervisory":
+            typer.echo("the ping mission takes no --fault and runs only in supervisory mode", err=True)
+            raise typer.Exit(2)
+        summary = run_ping(link=link, seed=seed, out=out, time_limit=time_limit, say=say)
+    else:
+        try:
+            for f in fault or []:
+                parse_fault_arg(f)
+            if operator is not None:
+                load_operator(operator)
+        except ScenarioError as exc:
+            typer.echo(f"scenarios run: {exc}", err=True)
+            raise typer.Exit(2) from exc
+        summary = run_remove_ctb(link=link, seed=seed, faults=list(fault or []), time_limit=time_limit, mode=mode,
+                                 operator=operator, out=out, say=say)
     if as_json:
-        typer.echo(json.dumps(summary))
+        typer.echo(json.dumps(summary, default=str))
     else:
         print_summary(summary, say)
-    if summary.get("could_not_run"):
+    if summary.get("could_not_run") or summary.get("interrupted"):
         raise typer.Exit(1)
 
 

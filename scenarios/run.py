@@ -1,10 +1,13 @@
 """The main job: start the three processes of one trial, play the operator, judge, summarise.
 
-:class:`Stack` starts ``flight`` (the clock master), ``ground station`` and ``link-emulator``
-as processes on free loopback ports in a fresh run folder, with one SharedClock whose rate makes
-the profile's round trip last about :data:`TARGET_RTT_WALL_S` of wall time, and stops them by
-PID. :func:`run_ping` is the ``ping`` mission: one command through the ground Console, its
-acknowledgement and its ``pong``, the measured round trip against the profile's.
+:class:`Stack` starts ``flight`` (the clock master; with ``sim`` the simulated robot and the
+autonomy), ``ground station`` and ``link-emulator`` as processes on free loopback ports in a
+fresh run folder, with one SharedClock whose rate makes the profile's round trip last about
+:data:`TARGET_RTT_WALL_S` of wall time, and stops them by PID. :func:`run_ping` is the ``ping``
+mission: one command through the ground Console, its acknowledgement and its ``pong``, the
+measured round trip against the profile's. :func:`run_remove_ctb` is the main job: the one
+command ``remove-ctb`` (or, in teleop mode, the steps one by one, :mod:`scenarios.teleop`), the
+scripted operator answering help requests, the judge on the world's truth, the summary.
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ from shared.auth import DEFAULT_KEYS_DIR, generate_key, load_keys
 from shared.clock import SharedClock
 from shared.link_profile import LinkProfile, load_profile
 
-__all__ = ["Stack", "run_ping", "free_port", "clock_rate_for", "new_run_dir", "TARGET_RTT_WALL_S"]
+__all__ = ["Stack", "run_ping", "run_remove_ctb", "free_port", "clock_rate_for", "new_run_dir", "TARGET_RTT_WALL_S",
+           "RunInterrupted"]
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_RTT_WALL_S = 2.0
@@ -99,6 +103,9 @@ class Stack:
     seed: int = 0
     rate: float | None = None
     keys_dir: Path = DEFAULT_KEYS_DIR
+    sim: bool = False  # flight runs the simulated robot and the autonomy
+    faults: list[dict[str, Any]] = field(default_factory=list)  # [{"name", "params"}] for the sim host
+    run_id: str | None = None  # both recordings' id (default: the run folder's name)
     ground_port: int = field(default_factory=free_port)
     flight_port: int = field(default_factory=free_port)
     procs: dict[str, subprocess.Popen] = field(default_factory=dict)
@@ -111,16 +118,24 @@ class Stack:
         if not self.clock_path.exists():
             SharedClock.create(self.clock_path, rate=self.rate, start=0.0)
         self.clock = SharedClock(self.clock_path)
+        self.run_id = self.run_id or self.run_dir.resolve().name
+        self.faults_path = self.run_dir / "faults.json"
+        if self.sim:
+            self.faults_path.write_text(json.dumps(self.faults))
 
     # ------------------------------------------------------------ processes
     def argv(self, name: str) -> list[str]:
         py, clock = sys.executable, str(self.clock_path)
         if name == "flight":
-            return [py, "-m", "flight", "--listen", f"tcp/127.0.0.1:{self.flight_port}", "--run-dir", str(self.run_dir),
+            argv = [py, "-m", "flight", "--listen", f"tcp/127.0.0.1:{self.flight_port}", "--run-dir", str(self.run_dir),
                     "--clock", clock, "--clock-master", "--profile", self.profile, "--keys", str(self.keys_dir)]
+            if self.sim:
+                argv += ["--sim", "--seed", str(self.seed), "--faults", str(self.faults_path), "--run-id", self.run_id]
+            return argv
         if name == "ground":
             return [py, "-m", "ground", "station", "--listen", f"tcp/127.0.0.1:{self.ground_port}",
-                    "--run-dir", str(self.run_dir), "--clock", clock, "--profile", self.profile]
+                    "--run-dir", str(self.run_dir), "--clock", clock, "--profile", self.profile,
+                    "--run-id", str(self.run_id)]
         if name == "link-emulator":
             return [py, "-m", "link_emulator", "--profile", self.profile,
                     "--ground-connect", f"tcp/127.0.0.1:{self.ground_port}",
@@ -131,7 +146,8 @@ class Stack:
     def start(self, name: str) -> subprocess.Popen:
         with open(self.run_dir / f"{name}.out", "ab") as log:
             proc = subprocess.Popen(self.argv(name), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                                    stdin=subprocess.DEVNULL,
+                                    env={"MUJOCO_GL": "egl", **os.environ, "PYTHONUNBUFFERED": "1"})
         self.procs[name] = proc
         return proc
 
@@ -201,28 +217,128 @@ def ensure_key(keys_dir: Path = DEFAULT_KEYS_DIR, say=print) -> None:
         "(use `ground keys generate` for a real one)")
 
 
+class RunInterrupted(Exception):
+    """SIGTERM/SIGINT during a trial: the three processes are stopped, the summary says so."""
+
+
+def _raise_interrupted(signum: int, frame: object) -> None:
+    raise RunInterrupted(f"stopped by signal {signum}")
+
+
+def run_folder(mission: str, out: Path | None) -> tuple[str, Path]:
+    if out is None:
+        return new_run_dir(mission)
+    run_dir = Path(out)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    return run_dir.name, run_dir
+
+
+def base_summary(run_id: str, mission: str, mode: str, profile: LinkProfile, seed: int, faults: list[str],
+                 run_dir: Path, rate: float) -> dict[str, Any]:
+    """Every key of the contract's summary.json, not yet filled in."""
+    return {
+        "run_id": run_id, "mission": mission, "mode": mode, "link": profile.name, "seed": seed,
+        "faults": list(faults), "outcome": "failed", "failure_reason": None, "help_requests": 0,
+        "operator_commands": 0, "sim_time_s": None, "wall_time_s": None, "bytes_up": None, "bytes_down": None,
+        "bytes_by_type": {"up": {}, "down": {}}, "recordings": [], "clock_rate": rate,
+        "rtt_profile_s": profile.rtt_s, "logs": str(run_dir),
+    }
+
+
+def finish_summary(summary: dict[str, Any], stack: "Stack", wall0: float, *, verify: bool = False) -> dict[str, Any]:
+    """Link bytes (the emulator's counters), bytes per message type (the station's records),
+    recordings, wall time; written to summary.json."""
+    run_dir = stack.run_dir
+    counters = stack.link_counters()
+    if counters:
+        summary["bytes_up"] = counters["up"]["bytes_sent"]
+        summary["bytes_down"] = counters["down"]["bytes_sent"]
+        summary["messages_up"] = counters["up"]["sent"]
+        summary["messages_down"] = counters["down"]["sent"]
+    summary["bytes_by_type"] = _bytes_by_type(run_dir)
+    recordings = sorted(str(p) for p in run_dir.glob("*.rrd"))
+    summary["recordings"] = recordings
+    if verify and recordings:
+        summary["recordings_verified"] = verify_recordings([Path(r) for r in recordings])
+    summary["wall_time_s"] = time.monotonic() - wall0
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    return summary
+
+
+def verify_recordings(paths: list[Path]) -> dict[str, str]:
+    """``rerun rrd verify`` of each file: "ok" or its complaint."""
+    exe = Path(sys.executable).with_name("rerun")
+    out = {}
+    for path in paths:
+        try:
+            res = subprocess.run([str(exe), "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120)
+            out[path.name] = "ok" if res.returncode == 0 else (res.stderr or res.stdout).strip()[-300:]
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            out[path.name] = f"could not verify: {exc}"
+    return out
+
+
+def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | None = None,
+                   time_limit: float | None = None, mode: str = "supervisory", operator: Path | None = None,
+                   out: Path | None = None, keys_dir: Path = DEFAULT_KEYS_DIR, say=print,
+                   wall_limit_s: float | None = None, on_tick=None) -> dict[str, Any]:
+    """The main job: one trial of remove-ctb; returns the summary (also in summary.json).
+
+    ``time_limit`` is in mission seconds from the start of the task on board (default 300);
+    ``on_tick(stack, console)`` is called on every turn of the runner's wait loop (tests use it to
+    kill and restart flight mid-task)."""
+    from scenarios.mission import supervise
+    from scenarios.scenario_file import OperatorModel, load_operator, parse_fault_arg
+    from scenarios.teleop import teleoperate
+
+    if mode not in ("supervisory", "teleop"):
+        raise ValueError(f"mode must be supervisory or teleop, not {mode!r}")
+    fault_specs = [parse_fault_arg(f) for f in faults or []]  # ScenarioError before anything starts
+    model = load_operator(operator) if operator else OperatorModel()
+    limit = float(time_limit) if time_limit else 300.0
+    wall0 = time.monotonic()
+    run_id, run_dir = run_folder("remove-ctb", out)
+    ensure_key(keys_dir, say)
+    stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, sim=True, run_id=run_id,
+                  faults=[{"name": n, "params": p} for n, p in fault_specs])
+    summary = base_summary(run_id, "remove-ctb", mode, stack.link, seed, list(faults or []), run_dir, stack.rate)
+    summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default")
+    say(f"run {run_id}: remove-ctb ({mode}) over {stack.link.name} (RTT {stack.link.rtt_s:.2f} s), seed {seed}, "
+        f"faults {faults or 'none'}, clock x{stack.rate:.1f}, in {run_dir}")
+    previous = {sig: signal.signal(sig, _raise_interrupted) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        with stack:
+            stack.start_all()
+            console = Console(run_dir, keys_dir=keys_dir, clock=stack.clock)
+            try:
+                play = supervise if mode == "supervisory" else teleoperate
+                summary.update(play(stack, console, model, time_limit=limit, seed=seed, say=say,
+                                    wall_limit_s=wall_limit_s, on_tick=on_tick))
+            finally:
+                console.close()
+    except RuntimeError as exc:
+        summary["failure_reason"] = f"could not run: {exc}"
+        summary["could_not_run"] = True
+    except RunInterrupted as exc:
+        summary["failure_reason"] = f"interrupted: {exc}"
+        summary["interrupted"] = True
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return finish_summary(summary, stack, wall0, verify=True)
+
+
 def run_ping(*, link: str = "lunar", seed: int = 0, out: Path | None = None, time_limit: float | None = None,
              keys_dir: Path = DEFAULT_KEYS_DIR, say=print) -> dict[str, Any]:
     """The ``ping`` mission; returns the summary (also written to ``summary.json``)."""
     wall0 = time.monotonic()
-    if out is None:
-        run_id, run_dir = new_run_dir("ping")
-    else:
-        run_dir = Path(out)
-        run_dir.mkdir(parents=True, exist_ok=True)
-        run_id = run_dir.name
+    run_id, run_dir = run_folder("ping", out)
     ensure_key(keys_dir, say)
-    stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir)
+    stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, run_id=run_id)
     profile = stack.link
-    wait_wall = time_limit if time_limit else 30.0 + 10 * profile.rtt_s / stack.rate
+    wait_wall = 30.0 + 10 * profile.rtt_s / stack.rate + (time_limit or 0.0) / stack.rate
     say(f"run {run_id}: ping over {profile.name} (RTT {profile.rtt_s:.2f} s), clock x{stack.rate:.1f}, in {run_dir}")
-    summary: dict[str, Any] = {
-        "run_id": run_id, "mission": "ping", "mode": "supervisory", "link": profile.name, "seed": seed,
-        "faults": [], "outcome": "failed", "failure_reason": None, "help_requests": 0, "operator_commands": 0,
-        "sim_time_s": None, "wall_time_s": None, "bytes_up": None, "bytes_down": None,
-        "bytes_by_type": {"up": {}, "down": {}}, "recordings": [], "clock_rate": stack.rate,
-        "rtt_profile_s": profile.rtt_s, "logs": str(run_dir),
-    }
+    summary = base_summary(run_id, "ping", "supervisory", profile, seed, [], run_dir, stack.rate)
     t_start = None
     try:
         with stack:
@@ -239,14 +355,7 @@ def run_ping(*, link: str = "lunar", seed: int = 0, out: Path | None = None, tim
     except RuntimeError as exc:
         summary["failure_reason"] = f"could not run: {exc}"
         summary["could_not_run"] = True
-    counters = stack.link_counters()
-    if counters:
-        summary["bytes_up"] = counters["up"]["bytes_sent"]
-        summary["bytes_down"] = counters["down"]["bytes_sent"]
-    summary["bytes_by_type"] = _bytes_by_type(run_dir)
-    summary["wall_time_s"] = time.monotonic() - wall0
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    return summary
+    return finish_summary(summary, stack, wall0)
 
 
 def _ping_figures(console: Console, cid: str, status, pong, profile: LinkProfile) -> dict[str, Any]:
@@ -294,7 +403,28 @@ def print_summary(summary: dict[str, Any], say=print) -> None:
         say(f"round trip: measured {summary['rtt_measured_s']:.3f} s vs profile {summary['rtt_profile_s']:.3f} s"
             + (f" (x{ratio:.4f})" if ratio else "")
             + f"; issue->ack {summary['issue_to_ack_s']:.3f} s, issue->pong {summary['issue_to_pong_s']:.3f} s")
-    say(f"bytes on the link: up {summary['bytes_up']}, down {summary['bytes_down']}; by type {summary['bytes_by_type']}")
-    say(f"mission time {summary['sim_time_s'] and round(summary['sim_time_s'], 2)} s, wall {summary['wall_time_s']:.2f} s")
+    if summary["mission"] != "ping":
+        final = summary.get("final_report") or {}
+        say(f"mode {summary['mode']}, link {summary['link']}, seed {summary['seed']}, faults {summary['faults'] or 'none'}")
+        say(f"flight's final report: {final.get('outcome', 'none')}"
+            + (f", task time on board {summary['task_time_s']:.1f} s" if summary.get("task_time_s") is not None else "")
+            + (f", seen on the ground {summary['final_delay_s']:.2f} s after" if summary.get("final_delay_s") is not None else ""))
+        say(f"operator commands sent: {summary['operator_commands']}; help requests: {summary['help_requests']}"
+            + (f"; self-recoveries: {summary['recoveries']}" if summary.get("recoveries") else ""))
+        for d in summary.get("operator_decisions") or []:
+            say(f"  {d['request']} {d['element']}: {d['reason']} -> {d['action']} {d['params'] or ''} "
+                f"(after {d['waited_s']:.1f} s)")
+    sim = summary.get("sim_time_s")
+    say(f"simulated (mission) time {sim:.1f} s, wall time {summary['wall_time_s']:.1f} s" if sim is not None
+        else f"simulated time unknown, wall time {summary['wall_time_s']:.1f} s")
+    say(f"bytes on the link (emulator): up {summary['bytes_up']}, down {summary['bytes_down']}")
+    for direction in ("up", "down"):
+        by = summary["bytes_by_type"].get(direction) or {}
+        if by:
+            say(f"  {direction} by message type: " + ", ".join(f"{k} {v}" for k, v in sorted(by.items(), key=lambda kv: -kv[1])))
+    if summary.get("recordings"):
+        verified = summary.get("recordings_verified") or {}
+        say("recordings: " + ", ".join(f"{r} ({verified.get(Path(r).name, 'not verified')})" for r in summary["recordings"]))
+        say(f"review: ground review {summary['logs']}")
     say(f"logs and databases: {summary['logs']} (summary.json, flight.log, ground.log, link-emulator.out, "
         "link-counters.jsonl)")

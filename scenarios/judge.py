@@ -1,0 +1,99 @@
+"""The judge of a remove-ctb trial: the world's truth decides, never what the robot reports.
+
+Success (as the issue defines it): the strap released, the bag at least :data:`MIN_BAG_OUT_M`
+out of the rack and clear of it, no e-stop, all within the time limit counted from the start of
+the mission on board. The outcome is ``success`` without help requests, ``success_with_help``
+with some, else ``failed`` with the first reason that failed. Truth comes from the sim host's
+``DIR/truth.json`` (harness side); :class:`TruthWatch` follows that file during the run so the
+moment success first held, and any e-stop on the way, are known even if the world changes later.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+__all__ = ["MIN_BAG_OUT_M", "Verdict", "success_conditions", "judge", "TruthWatch", "read_truth"]
+
+MIN_BAG_OUT_M = 0.3
+
+
+@dataclass(frozen=True)
+class Verdict:
+    outcome: str  # success | success_with_help | failed
+    failure_reason: str | None
+    task_time_s: float | None  # mission start on board -> success first held
+
+
+def read_truth(path: Path) -> dict[str, Any] | None:
+    """The truth file, or None if it is missing or half-written."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def success_conditions(truth: dict[str, Any]) -> str | None:
+    """None when the world is in the success state, else what is missing."""
+    if truth.get("estop"):
+        reasons = truth.get("estop_reasons") or []
+        return "e-stop" + (f": {'; '.join(map(str, reasons))}" if reasons else "")
+    if not truth.get("strap_released"):
+        return "the strap was not released"
+    out = float(truth.get("bag_out_m") or 0.0)
+    if out < MIN_BAG_OUT_M:
+        return f"the bag is {out:.3f} m out of the rack (needs {MIN_BAG_OUT_M} m)"
+    if not truth.get("bag_clear"):
+        return "the bag is not clear of the rack"
+    return None
+
+
+def judge(truth: dict[str, Any] | None, *, help_requests: int, time_limit_s: float | None,
+          success_at: float | None = None, estop_seen: bool = False) -> Verdict:
+    """The verdict from the final truth; ``success_at`` is the mission time success first held
+    (from :class:`TruthWatch`; default: the final truth's time if it holds there)."""
+    if truth is None:
+        return Verdict("failed", "no truth file from the simulation", None)
+    if estop_seen and not truth.get("estop"):
+        return Verdict("failed", "e-stop during the run", None)
+    missing = success_conditions(truth)
+    if missing:
+        return Verdict("failed", missing, None)
+    started = truth.get("mission_started")
+    at = success_at if success_at is not None else truth.get("t")
+    task_time = (float(at) - float(started)) if started is not None and at is not None else None
+    if time_limit_s is not None and (task_time is None or task_time > time_limit_s):
+        when = "unknown" if task_time is None else f"{task_time:.1f} s"
+        return Verdict("failed", f"time limit: success after {when} > {time_limit_s:g} s", task_time)
+    return Verdict("success_with_help" if help_requests > 0 else "success", None, task_time)
+
+
+class TruthWatch:
+    """Follows ``truth.json`` during a run: first time the success state held, e-stop seen."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.last: dict[str, Any] | None = None
+        self.success_at: float | None = None
+        self.estop_seen = False
+        self._mtime: int | None = None
+
+    def poll(self) -> dict[str, Any] | None:
+        try:
+            mtime = self.path.stat().st_mtime_ns
+        except OSError:
+            return self.last
+        if mtime == self._mtime:
+            return self.last
+        truth = read_truth(self.path)
+        if truth is None:
+            return self.last
+        self._mtime = mtime
+        self.last = truth
+        self.estop_seen = self.estop_seen or bool(truth.get("estop"))
+        if self.success_at is None and success_conditions(truth) is None and truth.get("t") is not None:
+            self.success_at = float(truth["t"])
+        return truth

@@ -1,0 +1,137 @@
+"""Supervisory control of one remove-ctb trial: ONE command, then only the operator's answers.
+
+The runner sends ``remove-ctb`` through the ground Console, lets the scripted operator answer
+help requests, and waits for the flight's FinalReport (or the time limit in mission seconds,
+or a process that died); the judge then decides on the world's truth."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+from ground.console import Console
+from scenarios.judge import TruthWatch, judge
+from scenarios.operator_model import ScriptedOperator
+from scenarios.scenario_file import OperatorModel
+
+__all__ = ["supervise", "mission_figures", "wait_limits"]
+
+_POLL_WALL_S = 0.05
+
+
+def wait_limits(stack: Any, time_limit: float, wall_limit_s: float | None) -> tuple[float, float]:
+    """(mission seconds after the command's issue, wall seconds) the runner waits at most: the
+    task's time limit plus a round trip (the command goes up, the result comes down)."""
+    mission = time_limit + stack.link.rtt_s + max(30.0, 0.1 * time_limit)
+    wall = wall_limit_s if wall_limit_s is not None else 4 * time_limit + 2 * stack.link.rtt_s / stack.rate + 180.0
+    return mission, wall
+
+
+def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit: float, seed: int,
+              say: Callable[[str], None] = print, wall_limit_s: float | None = None,
+              on_tick: Callable[[Any, Console], None] | None = None) -> dict[str, Any]:
+    clock = stack.clock
+    watch = TruthWatch(stack.run_dir / "truth.json")
+    operator = ScriptedOperator(console, model, clock, truth=watch.poll, seed=seed, say=say)
+    mission_wait, wall_wait = wait_limits(stack, time_limit, wall_limit_s)
+    t0 = clock.now()
+    cid = console.send("remove-ctb")
+    say(f"sent {cid} remove-ctb at t={t0:.2f}")
+    wall_end = time.monotonic() + wall_wait
+    stopped: str | None = None
+    final = None
+    ended = _TreeEnd(console, stack.link.rtt_s + 10.0)
+    while True:
+        watch.poll()
+        operator.poll()
+        status = console.command(cid)
+        if status.status in ("rejected", "expired"):
+            stopped = f"remove-ctb {status.status}: {status.code} {status.detail or ''}".strip()
+            break
+        final = console.final_report()
+        if final is not None:
+            break
+        if clock.now() - t0 > mission_wait:
+            stopped = f"no final report {mission_wait:.0f} mission s after the command"
+            break
+        if time.monotonic() > wall_end:
+            stopped = f"no final report after {wall_wait:.0f} s of wall time"
+            break
+        dead = [f"{n} exited with code {p.returncode}" for n, p in stack.procs.items() if p.poll() is not None]
+        if dead:
+            stopped = "; ".join(dead)
+            break
+        if ended.poll():
+            stopped = f"the mission Block ended {ended.state} on board but no final report came down"
+            break
+        if on_tick is not None:
+            on_tick(stack, console)
+        time.sleep(_POLL_WALL_S)
+    truth = watch.poll()
+    figures = mission_figures(console, t0, final)
+    verdict = judge(truth, help_requests=figures["help_requests"], time_limit_s=time_limit,
+                    success_at=watch.success_at, estop_seen=watch.estop_seen)
+    reason = verdict.failure_reason
+    flight_reason = (final or {}).get("body", {}).get("figures", {}).get("reason")
+    if reason and flight_reason:
+        reason += f" (flight: {flight_reason})"
+    if reason and stopped:
+        reason += f" (runner: {stopped})"
+    figures.update(
+        outcome=verdict.outcome, failure_reason=reason, task_time_s=verdict.task_time_s, runner_stop=stopped,
+        operator_interactions=operator.interactions, operator_decisions=operator.decisions, command_id=cid,
+        truth=truth,
+    )
+    if figures.get("task_time_s") is None and truth and truth.get("mission_started") is not None and final:
+        figures["task_time_s"] = final["body"]["t"] - truth["mission_started"]
+    return figures
+
+
+class _TreeEnd:
+    """Whether the mirrored mission Block has ended (a final state) for ``grace`` mission seconds
+    without a FinalReport: the runner stops waiting then, instead of running to the time limit."""
+
+    def __init__(self, console: Console, grace: float, period_wall_s: float = 1.0) -> None:
+        self.console, self.grace, self.period = console, grace, period_wall_s
+        self.state: str | None = None
+        self._since: float | None = None
+        self._next = 0.0
+
+    def poll(self) -> bool:
+        if time.monotonic() < self._next:
+            return False
+        self._next = time.monotonic() + self.period
+        mirror = self.console.tree()
+        root = next(iter(mirror.nodes.values()), None)
+        if root is None or not root.state.final:
+            self._since = None
+            return False
+        self.state = root.state.name
+        now = self.console.clock.now()
+        self._since = now if self._since is None else self._since
+        return now - self._since > self.grace
+
+
+def mission_figures(console: Console, t0: float, final: dict[str, Any] | None) -> dict[str, Any]:
+    """What the ground's records say about the trial."""
+    conn = console.conn
+    help_requests = conn.execute("SELECT COUNT(*) FROM downlink WHERE type='HelpRequest'").fetchone()[0]
+    operator_commands = conn.execute("SELECT COUNT(*) FROM commands").fetchone()[0]
+    by_name = dict(conn.execute("SELECT name, COUNT(*) FROM commands GROUP BY name").fetchall())
+    rejected = [dict(zip(("id", "name", "code", "detail"), r)) for r in conn.execute(
+        "SELECT id, name, code, detail FROM commands WHERE status IN ('rejected', 'expired')")]
+    now = console.clock.now()
+    out: dict[str, Any] = {
+        "help_requests": help_requests, "operator_commands": operator_commands, "commands_by_name": by_name,
+        "commands_refused": rejected, "sim_time_s": (final["received_at"] if final else now) - t0,
+        "final_report": None, "final_delay_s": None, "recoveries": 0,
+    }
+    if final is not None:
+        body = final["body"]
+        figures = body.get("figures") or {}
+        out["final_report"] = {"outcome": body.get("outcome"), "t": body.get("t"), "figures": figures,
+                               "received_at": final["received_at"]}
+        out["final_delay_s"] = final["received_at"] - body["t"]
+        out["recoveries"] = int(figures.get("recoveries_tactile", 0) or 0)
+    return out

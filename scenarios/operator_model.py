@@ -1,0 +1,161 @@
+"""The scripted operator: answers help requests as a person at the ground console would.
+
+It sees what came down (the help request's reason, step, what the robot tried, the estimates it
+used, the snapshot) and answers after a modelled response time (the scenario's operator
+parameters). Where it must judge a correction -- the robot's template of an object is off, as
+a person sees by comparing the snapshot with the template overlay -- it is given the object's
+true position only through a person's error (a few mm, seeded), and sends ``adjust`` with the
+offset that moves the template onto the object, answering the request. Planning or execution
+trouble without a visible template error gets ``retry`` (a few times); an e-stop or a fault gets
+``abort``. Every answer goes through the same :class:`ground.console.Console` methods as the CLI.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ground.actions import MAX_OFFSET_M
+from ground.console import Console
+from ground.help import HelpInfo
+from scenarios.scenario_file import OperatorModel, ResponseTime
+from shared.clock import Clock
+
+__all__ = ["Decision", "ScriptedOperator", "decide", "draw_response_time", "NOTICE_M", "MAX_RETRIES"]
+
+NOTICE_M = 0.008  # a template this far off its object is visible in the snapshot
+MAX_RETRIES = 2  # retries of one step before the operator gives up on it
+_FAULT_WORDS = ("estop", "e-stop", "fault", "unexpected_force")
+
+
+@dataclass(frozen=True)
+class Decision:
+    action: str  # adjust | retry | abort
+    params: dict[str, Any]
+    why: str
+
+
+def draw_response_time(rt: ResponseTime, rng: np.random.Generator) -> float:
+    """Seconds until the operator answers (never below zero)."""
+    p = rt.params
+    if rt.distribution == "fixed":
+        value = p["value"]
+    elif rt.distribution == "uniform":
+        value = rng.uniform(p["low"], p["high"])
+    elif rt.distribution == "normal":
+        value = rng.normal(p["mean"], p["std"])
+    elif rt.distribution == "lognormal":
+        value = p["median"] * math.exp(p["sigma"] * rng.standard_normal())
+    else:
+        raise ValueError(f"unknown response time distribution {rt.distribution!r}")
+    return max(0.0, float(value))
+
+
+def _is_fault(h: HelpInfo) -> bool:
+    text = f"{h.reason} {h.context.get('reason', '')} {h.context.get('tried', '')}".lower()
+    return any(w in text for w in _FAULT_WORDS)
+
+
+def decide(h: HelpInfo, truth: dict[str, Any] | None, *, offsets: dict[str, np.ndarray], retries: int,
+           error: np.ndarray, interactions: int, max_interactions: int) -> Decision:
+    """What the operator does about one help request.
+
+    ``offsets`` are the template offsets this operator has set so far (the estimates the robot
+    used already include them), ``error`` the person's error for this judgement (m, per axis),
+    ``retries`` how often this step has been retried on the operator's word."""
+    if _is_fault(h):
+        return Decision("abort", {}, f"fault: {h.reason}")
+    if interactions >= max_interactions:
+        return Decision("abort", {}, f"{interactions} interactions already; the operator stops the mission")
+    correction = _correction(h, truth, offsets, error) if "adjust" in h.responses else None
+    if correction is not None:
+        obj, offset, seen = correction
+        if float(np.linalg.norm(offset)) > MAX_OFFSET_M:
+            return Decision("abort", {}, f"{obj} template {seen * 1000:.0f} mm off: too far to correct by offset")
+        params = {"object": obj, **dict(zip(("dx", "dy", "dz"), (round(float(v), 4) for v in offset)))}
+        return Decision("adjust", params, f"{obj} template {seen * 1000:.0f} mm off its object")
+    if "retry" in h.responses and retries < MAX_RETRIES:
+        return Decision("retry", {}, f"{h.reason}: retry {retries + 1} of {MAX_RETRIES}")
+    return Decision("abort", {}, f"{h.reason}: nothing left to try")
+
+
+def _correction(h: HelpInfo, truth: dict[str, Any] | None, offsets: dict[str, np.ndarray],
+                error: np.ndarray) -> tuple[str, np.ndarray, float] | None:
+    """(object, new offset, discrepancy seen) for the estimate furthest off its object, if a
+    person would notice it."""
+    if not truth:
+        return None
+    best = None
+    for obj, est in h.estimates.items():
+        true = (truth.get("objects") or {}).get(obj)
+        if not isinstance(est, dict) or not isinstance(true, dict):
+            continue
+        try:
+            e = np.asarray(est["position"], dtype=float)
+            t = np.asarray(true["position"], dtype=float)
+        except (KeyError, TypeError, ValueError):
+            continue
+        if e.shape != (3,) or t.shape != (3,):
+            continue
+        seen = t - e + error  # what the person reads off the snapshot
+        if float(np.linalg.norm(seen)) >= NOTICE_M and (best is None or np.linalg.norm(seen) > np.linalg.norm(best[2])):
+            best = (obj, offsets.get(obj, np.zeros(3)) + seen, seen)
+    return None if best is None else (best[0], best[1], float(np.linalg.norm(best[2])))
+
+
+@dataclass
+class ScriptedOperator:
+    """Plays the operator over a Console during a run (the runner calls :meth:`poll`)."""
+
+    console: Console
+    model: OperatorModel
+    clock: Clock
+    truth: Callable[[], dict[str, Any] | None]  # the harness's truth (used only through a person's error)
+    seed: int = 0
+    say: Callable[[str], None] = lambda text: None
+    interactions: int = 0
+    decisions: list[dict[str, Any]] = field(default_factory=list)
+    _due: dict[str, float] = field(default_factory=dict)
+    _offsets: dict[str, np.ndarray] = field(default_factory=dict)
+    _retries: dict[str, int] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.rng = np.random.default_rng([self.seed, 0x0BE7A70B])
+
+    def poll(self) -> list[str]:
+        """Answer the pending help requests whose response time has passed; returns the ids sent."""
+        sent = []
+        now = self.clock.now()
+        for h in self.console.help_requests():
+            due = self._due.setdefault(h.id, h.received_at + draw_response_time(self.model.response_time_s, self.rng))
+            if now < due:
+                continue
+            error = self.rng.normal(0.0, self.model.correction_error_mm / 1000.0, 3)
+            d = decide(h, self.truth(), offsets=self._offsets, retries=self._retries.get(h.element, 0), error=error,
+                       interactions=self.interactions, max_interactions=self.model.max_interactions)
+            cid = self._send(h, d)
+            self.interactions += 1
+            self.decisions.append({"request": h.id, "element": h.element, "reason": h.reason, "action": d.action,
+                                   "params": d.params, "why": d.why, "command_id": cid, "t": now,
+                                   "waited_s": now - h.received_at})
+            self.say(f"operator: {h.id} ({h.element}: {h.reason}) -> {d.action} {d.params or ''} [{d.why}]")
+            sent.append(cid)
+        return sent
+
+    def _send(self, h: HelpInfo, d: Decision) -> str:
+        if d.action == "adjust":
+            p = dict(d.params)
+            obj = p.pop("object")
+            cid = self.console.adjust(obj, request=h.id, **p)
+            self._offsets[obj] = np.array([p["dx"], p["dy"], p["dz"]])
+            return cid
+        if d.action == "retry":
+            self._retries[h.element] = self._retries.get(h.element, 0) + 1
+            return self.console.retry(request=h.id)
+        if "abort" in h.responses:
+            return self.console.abort(request=h.id)
+        return self.console.abort()  # the request does not take abort: stop the mission itself

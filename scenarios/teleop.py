@@ -1,0 +1,124 @@
+"""The teleoperation baseline: the same task commanded step by step from the ground.
+
+Where supervisory control sends one command and answers the odd help request, a teleoperator
+sends each step (``step NAME``), waits for its ``step_done`` and the snapshot that follows it,
+looks (the operator model's response time), and sends the next; a failed step (an action and
+its check) is tried again up to twice. Same link, same robot, same judge, same summary keys,
+so a sweep shows wall time and bytes against one-way delay for both modes side by side."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ground.console import Console
+from scenarios.judge import TruthWatch, judge
+from scenarios.mission import mission_figures, wait_limits
+from scenarios.operator_model import ScriptedOperator, draw_response_time
+from scenarios.scenario_file import OperatorModel
+
+__all__ = ["teleoperate", "STEP_GROUPS", "MAX_RETRIES"]
+
+# An action and the check that tells the operator whether it worked are retried together.
+STEP_GROUPS: tuple[tuple[str, ...], ...] = (
+    ("move_to_rack",), ("look",), ("press_buckle", "verify_release"), ("grasp_handle", "verify_grasp"),
+    ("pull_bag", "verify_bag_moved"), ("carry_clear",),
+)
+MAX_RETRIES = 2
+_POLL_WALL_S = 0.05
+
+
+class _Stop(Exception):
+    """The trial cannot go on (limit reached, a process died, a command refused)."""
+
+
+def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limit: float, seed: int,
+                say: Callable[[str], None] = print, wall_limit_s: float | None = None,
+                on_tick: Callable[[Any, Console], None] | None = None) -> dict[str, Any]:
+    clock = stack.clock
+    watch = TruthWatch(stack.run_dir / "truth.json")
+    helper = ScriptedOperator(console, model, clock, truth=watch.poll, seed=seed, say=say)
+    rng = np.random.default_rng([seed, 0x7E1E0])
+    mission_wait, wall_wait = wait_limits(stack, time_limit, wall_limit_s)
+    t0 = clock.now()
+    wall_end = time.monotonic() + wall_wait
+    steps: list[dict[str, Any]] = []
+
+    def wait_for(what: str, found: Callable[[], Any]) -> Any:
+        while True:
+            watch.poll()
+            helper.poll()  # a step can still ask for help (e.g. no template): the same operator answers
+            value = found()
+            if value is not None:
+                return value
+            if clock.now() - t0 > mission_wait:
+                raise _Stop(f"time limit: still waiting for {what} {mission_wait:.0f} mission s after the start")
+            if time.monotonic() > wall_end:
+                raise _Stop(f"no {what} after {wall_wait:.0f} s of wall time")
+            dead = [f"{n} exited with code {p.returncode}" for n, p in stack.procs.items() if p.poll() is not None]
+            if dead:
+                raise _Stop("; ".join(dead))
+            if on_tick is not None:
+                on_tick(stack, console)
+            time.sleep(_POLL_WALL_S)
+
+    def run_step(name: str) -> dict[str, Any]:
+        after = console.conn.execute("SELECT COALESCE(MAX(id), 0) FROM downlink").fetchone()[0]
+        issued = clock.now()
+        cid = console.send("step", {"name": name})
+        status = wait_for(f"the answer to step {name}", lambda: (lambda s: s if s.final else None)(console.command(cid)))
+        if status.status != "accepted":
+            raise _Stop(f"step {name} {status.status}: {status.code} {status.detail or ''}".strip())
+        done = wait_for(f"step_done of {name}", lambda: _event_after(console, after, "step_done", name))
+        snap = wait_for(f"the snapshot after {name}", lambda: _event_after(console, done["id"], "snapshot"))
+        data = done["body"]["data"]
+        record = {"step": name, "command_id": cid, "outcome": data.get("outcome"), "reason": data.get("reason"),
+                  "issued_at": issued, "done_at": done["received_at"], "snapshot_bytes": snap["size"]}
+        steps.append(record)
+        say(f"step {name}: {record['outcome']}" + (f" ({record['reason']})" if record["reason"] else "")
+            + f", {record['done_at'] - issued:.1f} s")
+        think = draw_response_time(model.response_time_s, rng)  # the operator looks at the snapshot
+        until = clock.now() + think
+        wait_for("the operator", lambda: True if clock.now() >= until else None)
+        return record
+
+    stopped: str | None = None
+    try:
+        for group in STEP_GROUPS:
+            for attempt in range(MAX_RETRIES + 1):
+                results = []
+                for name in group:
+                    results.append(run_step(name))
+                    if results[-1]["outcome"] != "succeeded":
+                        break
+                if all(r["outcome"] == "succeeded" for r in results) and len(results) == len(group):
+                    break
+                if attempt == MAX_RETRIES:
+                    raise _Stop(f"{'/'.join(group)} failed {MAX_RETRIES + 1} times: {results[-1]['reason'] or results[-1]['outcome']}")
+    except _Stop as exc:
+        stopped = str(exc)
+    truth = watch.poll()
+    figures = mission_figures(console, t0, None)
+    if steps:
+        figures["sim_time_s"] = steps[-1]["done_at"] - t0
+    verdict = judge(truth, help_requests=figures["help_requests"], time_limit_s=time_limit,
+                    success_at=watch.success_at, estop_seen=watch.estop_seen)
+    reason = verdict.failure_reason
+    if reason and stopped:
+        reason += f" (teleop: {stopped})"
+    figures.update(outcome=verdict.outcome, failure_reason=reason, task_time_s=verdict.task_time_s,
+                   runner_stop=stopped, steps=steps, steps_sent=len(steps),
+                   operator_interactions=helper.interactions + len(steps), operator_decisions=helper.decisions,
+                   truth=truth)
+    return figures
+
+
+def _event_after(console: Console, after: int, name: str, step: str | None = None) -> dict[str, Any] | None:
+    for row in console.downlink(after=after, kind="Event"):
+        body = row["body"]
+        if body.get("name") == name and (step is None or (body.get("data") or {}).get("step") == step):
+            return row
+    return None
