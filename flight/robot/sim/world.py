@@ -19,7 +19,7 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol, Sequence
+from typing import Any, Sequence
 
 import cv2
 import mujoco
@@ -37,7 +37,6 @@ __all__ = [
     "RELEASE_FORCE",
     "RELEASE_TRAVEL",
     "World",
-    "WorldHook",
     "build_world",
     "load_markers",
 ]
@@ -85,10 +84,6 @@ class MarkerSpec:
     marker_in_object: tuple[np.ndarray, np.ndarray]  # position, quaternion (w, x, y, z)
 
 
-class WorldHook(Protocol):
-    """What a fault may do to the world. Every method is optional (see physics.Simulation)."""
-
-
 @dataclass
 class World:
     """A compiled world and the indices the simulation, renderer and oracle need."""
@@ -97,7 +92,7 @@ class World:
     xml: str
     markers: dict[int, MarkerSpec]
     marker_geom: dict[int, int]  # marker id -> geom id
-    hooks: list[Any] = field(default_factory=list)
+    hooks: list[Any] = field(default_factory=list)  # faults (flight/robot/sim/faults.py), called by physics
 
     def body(self, name: str) -> int:
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
