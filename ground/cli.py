@@ -239,6 +239,8 @@ def help_(
                       str(h.jpeg_path) if h.jpeg_path else "no image")
     out.print(table)
     for h in requests:
+        if h.jpeg_path:
+            out.print(f"snapshot of {h.id}: {h.jpeg_path}", soft_wrap=True)
         if h.pending:
             out.print(f"answer {h.id} with one of {', '.join(h.responses)}, e.g. "
                       f"`ground adjust OBJECT --dz 0.01 --request {h.id}` or `ground retry --request {h.id}`")

@@ -1,0 +1,92 @@
+"""The scripted operator's decisions on synthetic help requests, its response time, and its
+answers going out signed through the same Console as the CLI's."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ground.help import HelpInfo
+from scenarios.operator_model import MAX_RETRIES, ScriptedOperator, decide, draw_response_time
+from scenarios.scenario_file import OperatorModel, ResponseTime
+from shared.protocol import HelpRequest, OperatorAction, decode
+from tests.ground.helpers import GroundDB
+
+TRUE = {"restraint": {"position": [0.60, -0.10, 1.05], "quaternion": [1, 0, 0, 0]},
+        "ctb": {"position": [0.70, 0.10, 1.10], "quaternion": [1, 0, 0, 0]}}
+TRUTH = {"objects": TRUE}
+
+
+def info(reason: str, estimates: dict, responses=("retry", "skip", "adjust", "abort"), element="m.press_buckle.check",
+         **ctx) -> HelpInfo:
+    return HelpInfo("h1", element, reason, {"estimates": estimates, **ctx}, list(responses), 50.0, 51.3, 1)
+
+
+def est(obj: str, dz: float = 0.0, dy: float = 0.0) -> dict:
+    x, y, z = TRUE[obj]["position"]
+    return {obj: {"position": [x, y + dy, z + dz]}}
+
+
+def run(h, *, offsets=None, retries=0, error=(0.0, 0.0, 0.0), interactions=0, max_interactions=3):
+    return decide(h, TRUTH, offsets=offsets or {}, retries=retries, error=np.array(error), interactions=interactions,
+                  max_interactions=max_interactions)
+
+
+def test_a_template_2cm_low_gets_an_adjust_of_the_true_offset_with_a_persons_error():
+    d = run(info("search_exhausted: the restraint did not move", est("restraint", dz=-0.02)), error=(0.001, -0.002, 0.003))
+    assert d.action == "adjust" and d.params["object"] == "restraint"
+    assert (d.params["dx"], d.params["dy"], d.params["dz"]) == pytest.approx((0.001, -0.002, 0.023))
+    # the robot's estimate already includes the operator's earlier offset: the new one adds to it
+    d2 = run(info("missed again", est("restraint", dz=-0.01)), offsets={"restraint": np.array([0.0, 0.0, 0.015])})
+    assert d2.action == "adjust" and d2.params["dz"] == pytest.approx(0.025)
+    assert run(info("missed", est("restraint", dz=-0.005))).action == "retry"  # 5 mm: not visible, so no adjust
+
+
+def test_planning_trouble_without_a_visible_error_is_retried_then_aborted():
+    h = info("5 failed plans of m.press_buckle.plan: no_plan", est("restraint", dz=0.002), element="m.press_buckle.plan")
+    assert run(h).action == "retry"
+    assert run(h, retries=MAX_RETRIES - 1).action == "retry"
+    assert run(h, retries=MAX_RETRIES).action == "abort"
+    assert run(info("no template for ctb after 20 s", {}, responses=("retry", "skip", "abort"))).action == "retry"
+    # no adjust offered: never adjusts, whatever it sees
+    assert run(info("missed", est("restraint", dz=-0.03), responses=("retry", "abort"))).action == "retry"
+
+
+def test_faults_abort_and_so_does_a_spent_operator():
+    assert run(info("execution fault: e-stop", {})).action == "abort"
+    assert run(info("3 failed executions", {}, tried=[{"reason": "unexpected_force"}])).action == "abort"
+    assert run(info("missed", est("restraint", dz=-0.02)), interactions=3, max_interactions=3).action == "abort"
+    far = run(info("missed", est("restraint", dz=-0.12)))
+    assert far.action == "abort" and "too far" in far.why
+
+
+def test_response_times():
+    rng = np.random.default_rng(1)
+    assert draw_response_time(ResponseTime("fixed", {"value": 7.5}), rng) == 7.5
+    draws = [draw_response_time(ResponseTime("lognormal", {"median": 20.0, "sigma": 0.4}), rng) for _ in range(4000)]
+    assert np.median(draws) == pytest.approx(20.0, rel=0.05) and min(draws) > 0
+    assert draw_response_time(ResponseTime("normal", {"mean": -5.0, "std": 0.1}), rng) == 0.0
+    u = [draw_response_time(ResponseTime("uniform", {"low": 2.0, "high": 3.0}), rng) for _ in range(100)]
+    assert 2.0 <= min(u) and max(u) <= 3.0
+
+
+def test_the_operator_answers_after_its_response_time_through_the_console(tmp_path):
+    db = GroundDB(tmp_path)
+    model = OperatorModel(ResponseTime("fixed", {"value": 12.0}), correction_error_mm=2.0, max_interactions=3)
+    op = ScriptedOperator(db.console(), model, db.clock, truth=lambda: TRUTH, seed=3)
+    assert op.poll() == []
+    x, y, z = TRUE["restraint"]["position"]
+    db.down(HelpRequest("h1", "m.press_buckle.check", "search_exhausted", {
+        "estimates": {"restraint": {"position": [x, y, z - 0.02]}}}, ["retry", "skip", "adjust", "abort"], None, 99.0))
+    assert op.poll() == [] and op.interactions == 0
+    db.clock.advance(11.9)
+    assert op.poll() == []
+    db.clock.advance(0.2)
+    [cid] = op.poll()
+    assert op.interactions == 1 and op.poll() == []  # answered once
+    [(payload,)] = db.store.conn.execute("SELECT payload FROM commands").fetchall()
+    action = decode(payload)
+    assert isinstance(action, OperatorAction) and action.id == cid and action.mac  # signed
+    assert (action.action, action.request, action.params["object"]) == ("adjust", "h1", "restraint")
+    assert abs(action.params["dz"] - 0.02) < 0.008 and abs(action.params["dx"]) < 0.008  # a few mm of error
+    assert op.decisions[0]["waited_s"] == pytest.approx(12.1)
