@@ -1,0 +1,63 @@
+"""`scenarios run remove-ctb` as a command: bad arguments refused before anything starts,
+and SIGTERM during a trial stops the three processes and still writes summary.json."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from typer.testing import CliRunner
+
+from scenarios.__main__ import app
+from scenarios.sweep import SUMMARY_KEYS
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["remove-ctb", "--fault", "plan_failures:count=-1"], "plan_failures"),
+    (["remove-ctb", "--fault", "no_such_fault"], "no_such_fault"),
+    (["remove-ctb", "--mode", "manual"], "supervisory or teleop"),
+    (["remove-ctb", "--time-limit", "-5"], "positive"),
+    (["fly-to-mars"], "unknown mission"),
+    (["ping", "--fault", "estop_fault:at_s=1"], "takes no --fault"),
+])
+def test_bad_arguments_are_refused_before_anything_starts(tmp_path, argv, words):
+    out = tmp_path / "run"
+    result = CliRunner().invoke(app, ["run", *argv, "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert words in result.output
+    assert not (out / "clock.bin").exists()
+
+
+@pytest.mark.slow
+def test_sigterm_stops_the_three_processes_and_writes_the_summary(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "scenarios", "run", "remove-ctb", "--link", "local", "--out",
+                             str(run_dir), "--json"], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env={**os.environ, "MUJOCO_GL": "egl"})
+    try:
+        end = time.monotonic() + 60
+        while time.monotonic() < end and not (run_dir / "ground.db").exists():
+            time.sleep(0.2)
+        time.sleep(2.0)
+        children = [int(p) for p in subprocess.check_output(["pgrep", "-P", str(proc.pid)]).split()]
+        assert len(children) == 3
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, err.decode()[-2000:]
+    for pid in children:
+        assert not os.path.exists(f"/proc/{pid}") or open(f"/proc/{pid}/stat").read().split()[2] == "Z"
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert all(k in summary for k in SUMMARY_KEYS)
+    assert summary["mode"] == "supervisory" and summary["outcome"] == "failed"
+    assert summary["failure_reason"].startswith("interrupted")
+    assert json.loads(out) == json.loads(json.dumps(summary))
