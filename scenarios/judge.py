@@ -79,6 +79,7 @@ class TruthWatch:
         self.last: dict[str, Any] | None = None
         self.success_at: float | None = None
         self.estop_seen = False
+        self.estop_truth: dict[str, Any] | None = None  # the world when the e-stop was first seen
         self._mtime: int | None = None
 
     def poll(self) -> dict[str, Any] | None:
@@ -93,7 +94,8 @@ class TruthWatch:
             return self.last
         self._mtime = mtime
         self.last = truth
-        self.estop_seen = self.estop_seen or bool(truth.get("estop"))
+        if truth.get("estop") and not self.estop_seen:
+            self.estop_seen, self.estop_truth = True, truth
         if self.success_at is None and success_conditions(truth) is None and truth.get("t") is not None:
             self.success_at = float(truth["t"])
         return truth

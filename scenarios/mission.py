@@ -81,7 +81,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     figures.update(
         outcome=verdict.outcome, failure_reason=reason, task_time_s=verdict.task_time_s, runner_stop=stopped,
         operator_interactions=operator.interactions, operator_decisions=operator.decisions, command_id=cid,
-        truth=truth,
+        truth=truth, truth_at_estop=watch.estop_truth,
     )
     if figures.get("task_time_s") is None and truth and truth.get("mission_started") is not None and final:
         figures["task_time_s"] = final["body"]["t"] - truth["mission_started"]

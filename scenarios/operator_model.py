@@ -25,9 +25,13 @@ from ground.help import HelpInfo
 from scenarios.scenario_file import OperatorModel, ResponseTime
 from shared.clock import Clock
 
-__all__ = ["Decision", "ScriptedOperator", "decide", "draw_response_time", "NOTICE_M", "MAX_RETRIES"]
+__all__ = ["Decision", "ScriptedOperator", "decide", "draw_response_time", "NOTICE_M", "MAX_RETRIES", "JUDGED_STEPS"]
 
 NOTICE_M = 0.008  # a template this far off its object is visible in the snapshot
+# Steps where a person can judge a template against its object in the snapshot: the buckle
+# press (and its check) acts on a restraint that has not moved yet. Later steps move the bag, so
+# "template vs object" there is the motion itself, not an error to correct.
+JUDGED_STEPS = ("press_buckle",)
 MAX_RETRIES = 2  # retries of one step before the operator gives up on it
 _FAULT_WORDS = ("estop", "e-stop", "fault", "unexpected_force")
 
@@ -71,7 +75,8 @@ def decide(h: HelpInfo, truth: dict[str, Any] | None, *, offsets: dict[str, np.n
         return Decision("abort", {}, f"fault: {h.reason}")
     if interactions >= max_interactions:
         return Decision("abort", {}, f"{interactions} interactions already; the operator stops the mission")
-    correction = _correction(h, truth, offsets, error) if "adjust" in h.responses else None
+    judged = any(part in JUDGED_STEPS for part in h.element.split("."))
+    correction = _correction(h, truth, offsets, error) if "adjust" in h.responses and judged else None
     if correction is not None:
         obj, offset, seen = correction
         if float(np.linalg.norm(offset)) > MAX_OFFSET_M:

@@ -112,7 +112,7 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
     figures.update(outcome=verdict.outcome, failure_reason=reason, task_time_s=verdict.task_time_s,
                    runner_stop=stopped, steps=steps, steps_sent=len(steps),
                    operator_interactions=helper.interactions + len(steps), operator_decisions=helper.decisions,
-                   truth=truth)
+                   truth=truth, truth_at_estop=watch.estop_truth)
     return figures
 
 

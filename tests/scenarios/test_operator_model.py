@@ -17,7 +17,7 @@ TRUE = {"restraint": {"position": [0.60, -0.10, 1.05], "quaternion": [1, 0, 0, 0
 TRUTH = {"objects": TRUE}
 
 
-def info(reason: str, estimates: dict, responses=("retry", "skip", "adjust", "abort"), element="m.press_buckle.check",
+def info(reason: str, estimates: dict, responses=("retry", "skip", "adjust", "abort"), element="remove_ctb.press_buckle.check",
          **ctx) -> HelpInfo:
     return HelpInfo("h1", element, reason, {"estimates": estimates, **ctx}, list(responses), 50.0, 51.3, 1)
 
@@ -43,13 +43,17 @@ def test_a_template_2cm_low_gets_an_adjust_of_the_true_offset_with_a_persons_err
 
 
 def test_planning_trouble_without_a_visible_error_is_retried_then_aborted():
-    h = info("5 failed plans of m.press_buckle.plan: no_plan", est("restraint", dz=0.002), element="m.press_buckle.plan")
+    h = info("5 failed plans of m.press_buckle.plan: no_plan", est("restraint", dz=0.002),
+             element="remove_ctb.press_buckle.plan")
     assert run(h).action == "retry"
     assert run(h, retries=MAX_RETRIES - 1).action == "retry"
     assert run(h, retries=MAX_RETRIES).action == "abort"
     assert run(info("no template for ctb after 20 s", {}, responses=("retry", "skip", "abort"))).action == "retry"
     # no adjust offered: never adjusts, whatever it sees
     assert run(info("missed", est("restraint", dz=-0.03), responses=("retry", "abort"))).action == "retry"
+    # a bag that moved too little is not a template error to correct: its check is retried
+    moved = info("2 failed checks: not_moved", est("ctb", dy=0.04), element="remove_ctb.pull_bag.check")
+    assert run(moved).action == "retry"
 
 
 def test_faults_abort_and_so_does_a_spent_operator():
@@ -76,7 +80,7 @@ def test_the_operator_answers_after_its_response_time_through_the_console(tmp_pa
     op = ScriptedOperator(db.console(), model, db.clock, truth=lambda: TRUTH, seed=3)
     assert op.poll() == []
     x, y, z = TRUE["restraint"]["position"]
-    db.down(HelpRequest("h1", "m.press_buckle.check", "search_exhausted", {
+    db.down(HelpRequest("h1", "remove_ctb.press_buckle.check", "search_exhausted", {
         "estimates": {"restraint": {"position": [x, y, z - 0.02]}}}, ["retry", "skip", "adjust", "abort"], None, 99.0))
     assert op.poll() == [] and op.interactions == 0
     db.clock.advance(11.9)

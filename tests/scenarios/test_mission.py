@@ -1,0 +1,132 @@
+"""The mission end to end (issue 7, "Must show"): the three real processes, the simulated robot,
+the scripted operator, the judge on the world's truth. Each case is one `scenarios run
+remove-ctb` trial (minutes of wall time each: these are the slowest tests of the project)."""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+import pytest
+
+from scenarios.run import run_remove_ctb
+from scenarios.sweep import SUMMARY_KEYS
+from shared.auth import generate_key
+from shared.link_profile import load_profile
+
+pytestmark = pytest.mark.slow
+
+TIME_LIMIT_S = 180.0  # the paper: under 5 minutes; the issue: within 180 s of simulated time
+
+
+@pytest.fixture(scope="module")
+def keys(tmp_path_factory):
+    path = tmp_path_factory.mktemp("keys")
+    generate_key(path, "test")
+    return path
+
+
+def trial(tmp_path: Path, keys: Path, *, link: str = "lunar", seed: int = 0, faults=(), on_tick=None,
+          time_limit: float = TIME_LIMIT_S) -> dict:
+    summary = run_remove_ctb(link=link, seed=seed, faults=list(faults), time_limit=time_limit,
+                             out=tmp_path / f"run-{seed}", keys_dir=keys, say=lambda text: None, on_tick=on_tick)
+    assert all(k in summary for k in SUMMARY_KEYS)
+    assert not summary.get("could_not_run"), summary["failure_reason"]
+    return summary
+
+
+def downlink(summary: dict, sql: str) -> list[tuple]:
+    conn = sqlite3.connect(f"file:{summary['logs']}/ground.db?mode=ro", uri=True)
+    try:
+        return conn.execute(sql).fetchall()
+    finally:
+        conn.close()
+
+
+def why(summary: dict) -> str:
+    keep = ("outcome", "failure_reason", "help_requests", "operator_decisions", "final_report", "task_time_s",
+            "runner_stop", "logs")
+    return str({k: summary.get(k) for k in keep})
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
+def test_nominal_lunar_one_command_no_help(tmp_path, keys, seed):
+    s = trial(tmp_path, keys, seed=seed)
+    assert s["outcome"] == "success", why(s)
+    assert s["operator_commands"] == 1 and s["help_requests"] == 0
+    assert s["task_time_s"] <= TIME_LIMIT_S
+    assert s["bytes_up"] <= 2 * 1024, s["bytes_by_type"]
+    assert s["bytes_down"] <= 64 * 1024, s["bytes_by_type"]
+    assert set(s["recordings_verified"]) >= {"flight.rrd", "ground.rrd"}
+    assert set(s["recordings_verified"].values()) == {"ok"}, s["recordings_verified"]
+
+
+def test_restraint_marker_2cm_low_recovers_or_asks_once_and_the_operator_fixes_it(tmp_path, keys):
+    s = trial(tmp_path, keys, faults=["marker_displaced:object=restraint,offset_m=[0,0,-0.02]"])
+    assert s["outcome"] in ("success", "success_with_help"), why(s)
+    events = [r[0] for r in downlink(s, "SELECT json_extract(body, '$.name') FROM downlink WHERE type='Event'")]
+    assert "recover" in events  # the press missed, the check caught it, the robot tried on its own first
+    if s["outcome"] == "success_with_help":
+        assert s["help_requests"] == 1, why(s)
+        [decision] = s["operator_decisions"]
+        assert decision["action"] == "adjust" and decision["params"]["object"] == "restraint", why(s)
+        assert s["operator_commands"] == 2
+    else:
+        assert s["recoveries"] >= 1, why(s)
+
+
+def test_five_planning_failures_pause_with_one_help_request(tmp_path, keys):
+    s = trial(tmp_path, keys, faults=["plan_failures:count=5"])
+    assert s["help_requests"] == 1, why(s)
+    [decision] = s["operator_decisions"]
+    assert decision["action"] == "retry"
+    assert s["outcome"] == "success_with_help", why(s)
+    states = downlink(s, "SELECT json_extract(body, '$.changes[0].state') FROM downlink WHERE type='StateReport'")
+    assert ("PAUSED",) in states
+
+
+def test_estop_stops_the_task_safely_and_reports_the_fault(tmp_path, keys):
+    s = trial(tmp_path, keys, faults=["estop_fault:at_s=25"])
+    assert s["outcome"] == "failed" and "e-stop" in s["failure_reason"], why(s)
+    assert s["final_report"] is not None and s["final_report"]["outcome"] in ("aborted", "failed"), why(s)
+    assert "estop" in str(s["final_report"]["figures"].get("reason", ""))
+    events = [r[0] for r in downlink(s, "SELECT json_extract(body, '$.name') FROM downlink WHERE type='Event'")]
+    assert "estop" in events
+    at, end = s["truth_at_estop"], s["truth"]
+    assert at is not None
+    for name, pose in at["objects"].items():  # nothing kept moving after the stop
+        moved = max(abs(a - b) for a, b in zip(pose["position"], end["objects"][name]["position"]))
+        assert moved < 0.01, (name, moved)
+
+
+def test_nominal_over_mars_far_on_the_accelerated_clock(tmp_path, keys):
+    one_way = load_profile("mars-far").down.nominal_delay_s
+    s = trial(tmp_path, keys, link="mars-far")
+    assert s["outcome"] == "success", why(s)
+    assert s["final_delay_s"] == pytest.approx(one_way, rel=0.01)  # the ground sees it one one-way delay later
+    assert s["wall_time_s"] < 900
+
+
+def test_flight_killed_mid_task_and_restarted_resumes_or_stops_saying_why(tmp_path, keys):
+    done = {}
+
+    def kill_in_the_grasp(stack, console):
+        if done:
+            return
+        node = console.tree().nodes.get("remove_ctb.grasp_handle")
+        if node is not None and node.state.name == "RUNNING":
+            stack.kill("flight")
+            stack.start("flight")
+            done["at"] = stack.clock.now()
+
+    s = trial(tmp_path, keys, on_tick=kill_in_the_grasp, time_limit=300.0)
+    assert done, "the grasp never ran: " + why(s)
+    events = [r[0] for r in downlink(s, "SELECT json_extract(body, '$.name') FROM downlink WHERE type='Event'")]
+    assert "restored" in events
+    if s["outcome"] == "failed":
+        assert s["final_report"] is not None and s["failure_reason"], why(s)  # stopped safely and said why
+    # nothing lost or duplicated on either side
+    rows = downlink(s, "SELECT stream, seq, COUNT(*) FROM downlink GROUP BY stream, seq HAVING COUNT(*) > 1")
+    assert rows == []
+    statuses = downlink(s, "SELECT status FROM commands")
+    assert statuses and all(st in ("accepted", "rejected") for (st,) in statuses), statuses
