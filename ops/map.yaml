@@ -32,3 +32,11 @@ stations:
                     r_joint4: 1.878, r_wrist_pitch: 0.13, r_wrist_yaw: -0.261}
       left_ready: {l_joint0: -0.3, l_joint1: 0.3, l_joint2: -1.5708, l_joint3: -2.0,
                    l_joint4: 1.5708, l_wrist_pitch: 0.0, l_wrist_yaw: 0.0}
+  # the pull: the carriage backs 0.45 m with the hand closed on the CTB's front handle (the arm
+  # holds its grasp posture, so no arm joints here); the bag comes ~0.35 m out onto the ledge
+  pull_out:
+    joints: {carriage_x: 0.90, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
+             neck_0: -0.262, neck_1: -0.305, neck_2: -0.262}
+  carry_clear:
+    joints: {carriage_x: 0.55, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
+             neck_0: -0.262, neck_1: -0.305, neck_2: -0.262}

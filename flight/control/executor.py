@@ -35,6 +35,10 @@ __all__ = ["ExecutorConfig", "Execution", "run"]
 class ExecutorConfig:
     hand_settle_s: float = 0.6  # wait after a preset change
     free_force_max: float = 15.0  # N at the wrist on free motions without an explicit range
+    # N while an on_arrival preset closes the hand: the fingers squeezing what they wrap load the
+    # wrist too (a power grasp of the CTB's bar reads ~50 N), so the approach's own range would
+    # trip on a good grasp; the touch pads then judge the grasp.
+    grip_force_max: float = 90.0
     force_debounce_s: float = 0.05  # a force must stay out of range this long to count
     tracking_max: float = 0.1  # rad, free motions
     contact_tracking_max: float = 0.3  # rad, approach/pull/retreat (contact slows the arm)
@@ -209,6 +213,8 @@ class Execution:
         force = force_magnitude(self.robot.wrist_wrench(wp.side))
         self._peak = max(self._peak, force)
         limit = wp.wrench.force_max if wp.wrench is not None else self.config.free_force_max
+        if self._phase == "arrive":
+            limit = max(limit, self.config.grip_force_max)
         if force <= limit:
             self._over_since = None
             return False

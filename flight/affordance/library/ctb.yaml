@@ -27,7 +27,7 @@ waypoint_sets:
     waypoints:
       - name: pregrasp
         site: r_palm
-        position: [0.215, 0, 0.296]
+        position: [0.190, 0, 0.325]
         rpy_deg: [0, 180, 0]
         hand: open
         motion: free
@@ -35,7 +35,7 @@ waypoint_sets:
         wrench: {force_max: 15}
       - name: grasp
         site: r_palm
-        position: [0.215, 0, 0.246]
+        position: [0.190, 0, 0.245]
         rpy_deg: [0, 180, 0]
         hand: open
         on_arrival: power
@@ -56,7 +56,7 @@ waypoint_sets:
     waypoints:
       - name: pregrasp
         site: l_palm
-        position: [0.215, 0, 0.296]
+        position: [0.190, 0, 0.325]
         rpy_deg: [0, 180, 0]
         hand: open
         motion: free
@@ -64,7 +64,7 @@ waypoint_sets:
         wrench: {force_max: 15}
       - name: grasp
         site: l_palm
-        position: [0.215, 0, 0.246]
+        position: [0.190, 0, 0.245]
         rpy_deg: [0, 180, 0]
         hand: open
         on_arrival: power

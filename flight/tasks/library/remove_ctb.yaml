@@ -34,12 +34,12 @@ children:
   pull_bag:
     type: supervised_step
     params:
-      plan_type: plan_step
-      plan_params: {step: pull, object: ctb, waypoint_set: front_handle_right, first: 2}
-      execute_type: execute_step
-      execute_params: {step: pull}
+      # the arm alone draws the bag ~3 cm: the carriage backs off with the hand closed and the arm
+      # held, and the check looks that the bag came out (reference: the grasp's estimate)
+      execute_type: move_to_station
+      execute_params: {station: pull_out, speed: 0.15}
       check_type: verify_moved
-      check_params: {object: ctb, step: pull, min_move_m: 0.2, axis: [-1.0, 0.0, 0.0]}
+      check_params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [-1.0, 0.0, 0.0]}
   carry_clear: {type: move_to_station, params: {station: carry_clear, speed: 0.15}}
 subscriptions:
   - self.start -> move_to_rack.start
