@@ -244,6 +244,7 @@ class Autonomy:
             b, stream=PRIORITY_REPORT, priority=PRIORITY_REPORT))
         self.engine.on_help_request(self._on_help)
         self.engine.on_event(self._on_event)
+        self.engine.on_state_change(self._on_state)
         self.app.send_down(snapshot_of(self.engine), PRIORITY_BULK)
 
     def _on_help(self, req: TaskHelp) -> None:
@@ -261,6 +262,11 @@ class Autonomy:
                 data["detail"] = str(data["detail"])[:120]
             self.app.send_down(Event(ev.source, ev.name, ev.t, data), PRIORITY_REPORT)
         self.recorder.event(ev.t, f"{ev.source}.{ev.name}", data=_small(ev.payload))
+
+    def _on_state(self, el: Any, state: Any, t: float) -> None:
+        """The block graph in the recording, redrawn when a step of the mission changes state."""
+        if self.engine is not None and (el.parent is None or el.parent is self.engine.root):
+            self.recorder.block_graph(t, graph(self.engine))
 
     def busy(self) -> bool:
         return self.engine is not None and self.engine.busy()
@@ -309,8 +315,6 @@ class Autonomy:
             self._cmd_snapshot(Command("snapshot", {}), self.app)
         else:
             self.app.send_down(FinalReport(outcome, self.clock.now(), figures), PRIORITY_CONTROL)
-        nodes, edges = graph(self.engine)
-        self.recorder.block_graph(self.clock.now(), nodes, edges)
         log.info("%s ended: %s %s", self.mode, outcome, figures)
 
     def _idle(self) -> None:

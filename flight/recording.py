@@ -18,6 +18,7 @@ import rerun as rr
 
 from flight.robot.interface import CameraFrame, JointState, Pose
 from shared.recording import Recording
+from shared.states import ElementState
 
 __all__ = ["FlightRecorder"]
 
@@ -192,13 +193,14 @@ class FlightRecorder:
             self.path(step, np.array(points), state.stamp)
 
     # ---------------------------------------------------------------- commanding
-    def block_graph(self, stamp: float, nodes: Sequence[dict[str, Any]], edges: Sequence[tuple[str, str]]) -> None:
-        """The block tree as a graph, coloured by element state."""
+    def block_graph(self, stamp: float, graph: dict[str, list[dict[str, Any]]]) -> None:
+        """The block tree (containment and subscriptions) as a graph, coloured by element state."""
+        nodes, edges = graph["nodes"], graph["edges"]
         self.rec.at(stamp)
         self.rec.log("taskforce/graph", rr.GraphNodes(
             [n["id"] for n in nodes], labels=[n.get("label", n["id"]) for n in nodes],
-            colors=[_STATE_COLOURS.get(str(n.get("state", "IDLE")), (150, 150, 150)) for n in nodes]))
-        self.rec.log("taskforce/graph", rr.GraphEdges([list(e) for e in edges], graph_type="directed"))
+            colors=[_STATE_COLOURS.get(ElementState(int(n.get("state", 0))).name, (150, 150, 150)) for n in nodes]))
+        self.rec.log("taskforce/graph", rr.GraphEdges([[e["src"], e["dst"]] for e in edges], graph_type="directed"))
 
     def event(self, stamp: float, text: str, *, level: str = "INFO", data: dict[str, Any] | None = None) -> None:
         self.rec.at(stamp).text("taskforce/events", text, level=level, data=data)
