@@ -7,7 +7,7 @@ a person sees by comparing the snapshot with the template overlay -- it is given
 true position only through a person's error (a few mm, seeded), and sends ``adjust`` with the
 offset that moves the template onto the object, answering the request. Planning or execution
 trouble without a visible template error gets ``retry`` (a few times); an e-stop or a fault gets
-``abort``. Every answer goes through the same :class:`ground.console.Console` methods as the CLI.
+``abort`` of the whole mission. Every answer goes through the same :class:`ground.console.Console` methods as the CLI.
 """
 
 from __future__ import annotations
@@ -127,6 +127,7 @@ class ScriptedOperator:
     _due: dict[str, float] = field(default_factory=dict)
     _offsets: dict[str, np.ndarray] = field(default_factory=dict)
     _retries: dict[str, int] = field(default_factory=dict)
+    _stopped: set[str] = field(default_factory=set)  # requests answered by aborting the whole mission
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng([self.seed, 0x0BE7A70B])
@@ -136,6 +137,8 @@ class ScriptedOperator:
         sent = []
         now = self.clock.now()
         for h in self.console.help_requests():
+            if h.id in self._stopped:
+                continue
             due = self._due.setdefault(h.id, h.received_at + draw_response_time(self.model.response_time_s, self.rng))
             if now < due:
                 continue
@@ -161,6 +164,5 @@ class ScriptedOperator:
         if d.action == "retry":
             self._retries[h.element] = self._retries.get(h.element, 0) + 1
             return self.console.retry(request=h.id)
-        if "abort" in h.responses:
-            return self.console.abort(request=h.id)
-        return self.console.abort()  # the request does not take abort: stop the mission itself
+        self._stopped.add(h.id)
+        return self.console.abort()  # the whole mission, not just the step that asked

@@ -130,3 +130,14 @@ def test_flight_killed_mid_task_and_restarted_resumes_or_stops_saying_why(tmp_pa
     assert rows == []
     statuses = downlink(s, "SELECT status FROM commands")
     assert statuses and all(st in ("accepted", "rejected") for (st,) in statuses), statuses
+
+
+def test_teleop_baseline_runs_the_same_task_step_by_step(tmp_path, keys):
+    s = run_remove_ctb(link="lunar", seed=1, mode="teleop", time_limit=600.0, out=tmp_path / "teleop", keys_dir=keys,
+                       say=lambda text: None)
+    assert all(k in s for k in SUMMARY_KEYS) and s["mode"] == "teleop"
+    names = [st["step"] for st in s["steps"]]
+    assert names[:2] == ["move_to_rack", "look"], why(s)
+    assert s["operator_commands"] >= len(names) and all(st["snapshot_bytes"] > 1000 for st in s["steps"])
+    assert s["outcome"] == "success", why(s)
+    assert len(names) >= 9
