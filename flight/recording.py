@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 import rerun as rr
 
+from flight.geometry import compose
 from flight.robot.interface import CameraFrame, JointState, Pose
 from shared.recording import Recording
 from shared.states import ElementState
@@ -27,15 +28,6 @@ _STATE_COLOURS = {
     "FAILED": (220, 50, 50), "PAUSED": (240, 180, 0), "WAITING_OPERATOR": (255, 120, 0),
     "ABORTED": (120, 0, 0), "SKIPPED": (110, 110, 180),
 }
-
-
-def _compose(a: Pose, b: Pose) -> Pose:
-    """``a * b`` for poses with (w, x, y, z) quaternions."""
-    ra = np.empty(9)
-    mujoco.mju_quat2Mat(ra, np.asarray(a.quaternion, dtype=float))
-    q = np.empty(4)
-    mujoco.mju_mulQuat(q, np.asarray(a.quaternion, dtype=float), np.asarray(b.quaternion, dtype=float))
-    return Pose(np.asarray(a.position) + ra.reshape(3, 3) @ np.asarray(b.position), q)
 
 
 def _xyzw(q_wxyz: Sequence[float]) -> rr.Quaternion:
@@ -136,7 +128,7 @@ class FlightRecorder:
         entity = f"world/cameras/{frame.camera}"
         k = frame.intrinsics
         self.rec.at(frame.stamp)
-        self.rec.log(entity, _transform(_compose(frame.base_in_odom, frame.pose_in_base)))
+        self.rec.log(entity, _transform(compose(frame.base_in_odom, frame.pose_in_base)))
         self.rec.log(entity, rr.Pinhole(focal_length=[k.fx, k.fy], principal_point=[k.cx, k.cy],
                                         width=k.width, height=k.height, camera_xyz=rr.ViewCoordinates.RDF,
                                         image_plane_distance=0.15))

@@ -16,7 +16,7 @@ from typing import Any, Callable, Protocol, Sequence
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from flight.affordance.poses import pose_from, rotation_of
+from flight.geometry import pose_from, rotation_of
 from flight.affordance.template import Template, TemplateLibrary
 from flight.robot.interface import Pose
 

@@ -40,7 +40,7 @@ from typing import Any, Literal, Mapping
 import numpy as np
 import yaml
 
-from flight.affordance.poses import pose_from_rpy_deg
+from flight.geometry import pose_from_rpy_deg
 from flight.robot.interface import HandPreset, Pose, Side
 
 __all__ = [

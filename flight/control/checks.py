@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flight.affordance.poses import pose_error
+from flight.geometry import pose_error
 from flight.planning.kinematics import Kinematics
 from flight.robot.interface import JointState, Pose, Wrench
 

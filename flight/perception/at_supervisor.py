@@ -10,7 +10,7 @@ whose newest pose is older than ``stale_after`` seconds of mission time.
 from __future__ import annotations
 
 from flight.perception.dictionary import ObjectDictionary
-from flight.perception.geometry import angle_error, position_error
+from flight.geometry import angle_error, position_error
 from flight.perception.messages import SCENE_REMOVE, SCENE_UPSERT, ObjectPose, TemplatePlacement
 from flight.topics import TopicBus
 from shared.clock import Clock

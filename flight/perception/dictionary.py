@@ -21,7 +21,7 @@ import numpy as np
 import yaml
 from scipy.spatial.transform import Rotation
 
-from flight.perception.geometry import pose_from_rotation
+from flight.geometry import pose_from
 from flight.robot.interface import Pose
 
 __all__ = ["DictionaryError", "MarkerSpec", "ObjectSpec", "ObjectDictionary", "load_dictionary"]
@@ -125,7 +125,7 @@ def _marker(r: _Reader, raw: Any, field: str) -> MarkerSpec:
         quiet = r.number(m["quiet_zone"], f"{field}.quiet_zone")
         if quiet < 0:
             raise r.fail(f"{field}.quiet_zone", f"must be >= 0 m, got {quiet}")
-    return MarkerSpec(mid, size, pose_from_rotation(position, Rotation.from_euler("xyz", rpy, degrees=True)), quiet)
+    return MarkerSpec(mid, size, pose_from(position, Rotation.from_euler("xyz", rpy, degrees=True)), quiet)
 
 
 def load_dictionary(path: str | Path) -> ObjectDictionary:

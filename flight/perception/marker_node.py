@@ -25,7 +25,7 @@ import numpy as np
 
 from flight.perception.detectors.aruco import square_corners
 from flight.perception.detectors.base import CameraDetection, MarkerDetector
-from flight.perception.geometry import angle_error, compose
+from flight.geometry import angle_error, compose
 from flight.perception.messages import MARKERS_TOPIC, MarkerDetection, MarkerDetections, camera_topic
 from flight.perception.multiview import View, refine_pose
 from flight.robot.interface import CameraFrame, Pose

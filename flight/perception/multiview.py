@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from flight.perception.geometry import inverse, matrix_of, pose_from_rotation
+from flight.geometry import inverse, matrix_of, pose_from
 from flight.robot.interface import Pose
 from scipy.spatial.transform import Rotation
 
@@ -91,5 +91,5 @@ def refine_pose(views: list[View], start: Pose, model: np.ndarray) -> tuple[Pose
         damping = max(damping / 10.0, 1e-7)
         if converged:
             break
-    pose = pose_from_rotation(t, Rotation.from_matrix(r))
+    pose = pose_from(t, Rotation.from_matrix(r))
     return pose, float(np.sqrt(cost / (len(res) / 2)))

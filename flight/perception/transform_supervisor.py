@@ -15,7 +15,7 @@ import numpy as np
 
 from flight.perception.dictionary import ObjectDictionary
 from flight.perception.filters import PoseFilter, TrimmedSlerpFilter
-from flight.perception.geometry import compose
+from flight.geometry import compose
 from flight.perception.messages import MARKERS_TOPIC, MarkerDetections, ObjectPose, object_pose_topic
 from flight.topics import TopicBus
 

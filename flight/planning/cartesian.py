@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from flight.affordance.poses import pose_from, rotation_of
+from flight.geometry import pose_from, rotation_of
 from flight.affordance.template import Tolerance
 from flight.control.outcome import Reason
 from flight.planning.collision import CollisionChecker

@@ -20,7 +20,7 @@ import mink
 import mujoco
 import numpy as np
 
-from flight.affordance.poses import compose, pose_error, rot_z, rotation_of
+from flight.geometry import compose, pose_error, rot_z, rotation_of
 from flight.affordance.template import Tolerance
 from flight.control.outcome import Reason
 from flight.planning.collision import CollisionChecker, excluded_body_pairs, group_geom_masks

@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
-from flight.affordance.poses import pose_from
+from flight.geometry import pose_from
 from flight.robot.interface import JointState, Pose
 
 __all__ = ["Kinematics"]

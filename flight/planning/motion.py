@@ -15,7 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-from flight.affordance.poses import compose, rot_z
+from flight.geometry import compose, rot_z
 from flight.affordance.scene import PlanningScene
 from flight.affordance.template import Waypoint
 from flight.control.outcome import Outcome, Reason

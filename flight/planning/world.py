@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 import yaml
 
-from flight.affordance.poses import pose_from_rpy_deg
+from flight.geometry import pose_from_rpy_deg
 from flight.affordance.scene import PlanningScene
 from flight.robot.interface import JointState, Pose
 

@@ -25,7 +25,7 @@ import numpy as np
 from flight.perception.chain import PerceptionChain
 from flight.perception.detectors import make_detector
 from flight.perception.dictionary import ObjectDictionary, load_dictionary
-from flight.perception.geometry import angle_error, compose, position_error, rotation_of
+from flight.geometry import angle_error, compose, position_error, rotation_of
 from flight.perception.marker_node import MarkerDetectorNode
 from flight.robot.interface import CameraFrame, Pose
 from flight.robot.sim.oracle import WorldOracle

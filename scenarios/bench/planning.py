@@ -12,7 +12,7 @@ from types import SimpleNamespace
 import numpy as np
 import yaml
 
-from flight.affordance.poses import compose, pose_from_rpy_deg
+from flight.geometry import compose, pose_from_rpy_deg
 from flight.affordance.scene import PlanningScene
 from flight.affordance.template import TemplateLibrary
 from flight.planning.kinematics import Kinematics

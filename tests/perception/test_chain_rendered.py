@@ -15,7 +15,7 @@ from flight.perception.camera_feed import CameraFeed
 from flight.perception.chain import PerceptionChain
 from flight.perception.detectors import make_detector
 from flight.perception.filters import MedianHalfFilter, TrimmedSlerpFilter
-from flight.perception.geometry import angle_error, pose_from_rotation, position_error, rotation_of
+from flight.geometry import angle_error, pose_from, position_error, rotation_of
 from flight.perception.marker_node import MarkerDetectorNode
 from flight.perception.messages import MarkerDetection, MarkerDetections, ObjectPose
 from flight.perception.transform_supervisor import TransformSupervisor
@@ -96,7 +96,7 @@ def test_twenty_percent_errant_poses(mode, pose_filter):
                 count["errant"] += 1
                 off = rng.uniform(0.03, 0.15) * rng.choice([-1, 1], 3)
                 turn = Rotation.from_rotvec(rng.normal(0, math.radians(20), 3))
-                d = MarkerDetection(d.id, d.size, pose_from_rotation(d.pose.position + off, turn * rotation_of(d.pose)),
+                d = MarkerDetection(d.id, d.size, pose_from(d.pose.position + off, turn * rotation_of(d.pose)),
                                     d.cameras, d.reprojection_error_px)
             out.append(d)
         bus.publish("markers", MarkerDetections(tuple(out), msg.stamp))

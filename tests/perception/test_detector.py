@@ -7,7 +7,7 @@ import pytest
 
 from flight.perception.detectors import MarkerDetector, make_detector
 from flight.perception.detectors.aruco import ArucoMarkerDetector, square_corners
-from flight.perception.geometry import angle_error, pose_from_rotation, position_error
+from flight.geometry import angle_error, pose_from, position_error
 from flight.robot.interface import CameraIntrinsics
 from scipy.spatial.transform import Rotation
 
@@ -43,7 +43,7 @@ def truth_rvec(pose):
 
 def facing(distance, tilt):
     rot = Rotation.from_euler("x", 180, degrees=True) * Rotation.from_euler("xyz", tilt, degrees=True)
-    return pose_from_rotation(np.array([0.04, -0.02, distance]), rot)
+    return pose_from(np.array([0.04, -0.02, distance]), rot)
 
 
 @pytest.mark.parametrize("distance,tilt", [(0.6, (20, 10, 5)), (0.8, (-15, 25, 0)), (1.0, (10, -20, 30))])

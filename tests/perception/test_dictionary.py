@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from flight.perception.dictionary import DictionaryError, load_dictionary
-from flight.perception.geometry import rotation_of
+from flight.geometry import rotation_of
 
 GOOD = """
 aruco_dictionary: DICT_4X4_50

@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
 from flight.perception.filters import TrimmedSlerpFilter, iterative_slerp, slerp
-from flight.perception.geometry import quat_wxyz, rotation_of
+from flight.geometry import quat_wxyz, rotation_of
 
 
 def wxyz(rot: Rotation) -> np.ndarray:

@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from flight.perception.at_supervisor import ATSupervisor
 from flight.perception.dictionary import load_dictionary
-from flight.perception.geometry import angle_error, compose, inverse, pose_from_rotation, position_error
+from flight.geometry import angle_error, compose, inverse, pose_from, position_error
 from flight.perception.messages import MarkerDetection, MarkerDetections, ObjectPose
 from flight.perception.transform_supervisor import TransformSupervisor
 from flight.robot.interface import Pose
@@ -52,7 +52,7 @@ def detections(dictionary, stamp, obj_in_odom, ids=(7, 8), noise=0.0, rng=None):
     return MarkerDetections(tuple(out), stamp)
 
 
-CTB = pose_from_rotation(np.array([0.9, 0.05, 1.1]), Rotation.from_euler("z", 170, degrees=True))
+CTB = pose_from(np.array([0.9, 0.05, 1.1]), Rotation.from_euler("z", 170, degrees=True))
 
 
 def test_static_transform_and_window(dictionary):

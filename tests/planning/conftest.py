@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from flight.affordance.poses import pose_from_rpy_deg
+from flight.geometry import pose_from_rpy_deg
 from flight.affordance.scene import PlanningScene
 from flight.affordance.template import TemplateLibrary
 from flight.planning.kinematics import Kinematics

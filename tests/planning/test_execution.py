@@ -11,7 +11,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from flight.affordance.poses import compose, rotation_of
+from flight.geometry import compose, rotation_of
 from flight.control.executor import Execution, run
 from flight.control.outcome import Reason
 from flight.planning.motion import Plan

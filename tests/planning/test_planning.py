@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from flight.affordance.poses import compose, pose_error, pose_from_rpy_deg
+from flight.geometry import compose, pose_error, pose_from_rpy_deg
 from flight.control.outcome import Reason
 from flight.planning.collision import CollisionChecker
 from flight.planning.motion import ARM_JOINTS, MotionPlanner, Plan, PlannerConfig

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from flight.affordance.poses import pose_from_rpy_deg
+from flight.geometry import pose_from_rpy_deg
 from flight.affordance.scene import OffsetRejected, PlanningScene
 from flight.affordance.template import LIBRARY_DIR, TemplateError, TemplateLibrary, load_template, parse_template
 from flight.perception.messages import TemplatePlacement

@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 from flight.perception.detectors.base import CameraDetection
-from flight.perception.geometry import pose_from_rvec_tvec
+from flight.geometry import pose_from_rvec_tvec
 from flight.robot.interface import CameraIntrinsics
 
 __all__ = ["ArucoMarkerDetector", "square_corners"]
