@@ -46,6 +46,10 @@ class ExecutorConfig:
     effort_includes_gravity: bool = False  # the simulator's links are gravity-compensated
     start_tolerance: float = 0.05  # rad: the arm must be this close to a segment's start
     timeout_factor: float = 2.0
+    # a plan's step taking longer than this is mistimed (time_parameterize gives a one-step path,
+    # under its resampling step, no speed at all: ~1e10 s); such a step is retimed at short_move_speed
+    max_step_s: float = 30.0
+    short_move_speed: float = 0.1  # rad/s
     timeout_margin_s: float = 3.0
 
 
@@ -149,7 +153,7 @@ class Execution:
             )
         positions = traj.positions.copy()
         positions[0] = q  # start exactly where the arm is (the gap is small)
-        self._traj = JointTrajectory(traj.joint_names, traj.times, positions)
+        self._traj = JointTrajectory(traj.joint_names, _sane_times(traj.times, positions, self.config), positions)
         self.robot.start_trajectory(self._traj)
         self._phase, self._t_start = "move", now
         return None
@@ -257,6 +261,18 @@ class Execution:
         if self.on_outcome is not None:
             self.on_outcome(self.outcome)
         return self.outcome
+
+
+def _sane_times(times: np.ndarray, positions: np.ndarray, config: ExecutorConfig) -> np.ndarray:
+    """The plan's times, with any mistimed step (non-finite or longer than ``max_step_s``)
+    given a plain rest-to-rest duration, so a tiny correction move cannot hang the execution."""
+    dt = np.diff(times)
+    bad = ~np.isfinite(dt) | (dt > config.max_step_s)
+    if not bad.any():
+        return times
+    span = np.max(np.abs(np.diff(positions, axis=0)), axis=1)
+    dt = np.where(bad, np.maximum(0.5, span / config.short_move_speed), dt)
+    return np.concatenate([[0.0], np.cumsum(dt)])
 
 
 def run(execution: Execution, *, step_s: float = 0.02, max_s: float = 600.0) -> Outcome:
