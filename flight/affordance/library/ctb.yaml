@@ -6,11 +6,10 @@
 #
 # Palm frame (docs/contracts.md): +z out of the palm (n), +x along the fingers (f).
 # Front handle: palm down (n = -z), fingers forward over the bag's top (f = -x), rpy [0, 180, 0];
-# the bar lies under the finger bases (45 mm out from the palm centre, 16 mm below the palm), so
-# closing wraps the fingers down behind it and the pull hooks it. The approach comes straight
-# down from 5 cm above. The arm's pull is 3 cm (palm down, the hand cannot come closer to the
-# chest from the rack_front station); the rest of the way out is a carriage move with the hand
-# closed (the mission's task).
+# as the world's scripted grasp (tests/robot/scripting.py): the palm 2 cm behind the bar (robot
+# side) and HANDLE_R + 3 mm above its axis, so the fingers close down behind the bar and hook it;
+# the approach comes straight down from 8 cm above. The arm's pull is 3 cm; the mission draws the
+# bag out with a carriage move, the hand closed (the `pull` waypoint is for the arm-only pull).
 # Side handle: a hook from below: the palm faces the bag and down at 45 deg (n), the open fingers
 # point up and in (f), 20 mm off the bar, the bar 75 mm out along them: palm = bar - 0.02 n -
 # 0.075 f; pregrasp = palm - 0.08 n.
