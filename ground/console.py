@@ -175,16 +175,23 @@ class Console:
         return [h for h in found if h.pending] if pending_only else found
 
     def tree(self) -> TreeMirror:
-        """The block tree as the ground knows it: the latest TreeSnapshot, then every
-        StateReport (late ones never undo newer states). ``needs_snapshot`` says to ask."""
+        """The block tree as the ground knows it: the latest TreeSnapshot, then the StateReports
+        (late ones never undo newer states). When the snapshot came on the reports' own stream
+        (delivered in order), only the changes after it count: earlier ones are in it, or belong
+        to a Block that ran before. ``needs_snapshot`` says to ask for one."""
         mirror = TreeMirror()
-        row = self.conn.execute("SELECT payload FROM downlink WHERE type='TreeSnapshot' ORDER BY id DESC LIMIT 1").fetchone()
+        row = self.conn.execute(
+            "SELECT payload, stream, seq FROM downlink WHERE type='TreeSnapshot' ORDER BY id DESC LIMIT 1").fetchone()
         if row is None:
             return mirror
-        mirror.apply(row[0])
-        for (payload,) in self.conn.execute("SELECT payload FROM downlink WHERE type='StateReport' ORDER BY id"):
+        payload, stream, seq = row
+        mirror.apply(payload)
+        reports = self.conn.execute("SELECT payload, stream, seq FROM downlink WHERE type='StateReport' ORDER BY id")
+        for data, s, q in reports:
+            if s == stream and q < seq:
+                continue
             try:
-                mirror.apply(payload)
+                mirror.apply(data)
             except MirrorError:
                 continue
         return mirror

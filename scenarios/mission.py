@@ -15,7 +15,7 @@ from scenarios.judge import TruthWatch, judge
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 
-__all__ = ["supervise", "mission_figures", "wait_limits"]
+__all__ = ["supervise", "mission_figures", "wait_limits", "TreeEnd"]
 
 _POLL_WALL_S = 0.05
 
@@ -41,7 +41,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     wall_end = time.monotonic() + wall_wait
     stopped: str | None = None
     final = None
-    ended = _TreeEnd(console, stack.link.rtt_s + 10.0)
+    ended = TreeEnd(console, stack.link.rtt_s + 10.0)
     while True:
         watch.poll()
         operator.poll()
@@ -88,12 +88,12 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     return figures
 
 
-class _TreeEnd:
+class TreeEnd:
     """Whether the mirrored mission Block has ended (a final state) for ``grace`` mission seconds
     without a FinalReport: the runner stops waiting then, instead of running to the time limit."""
 
-    def __init__(self, console: Console, grace: float, period_wall_s: float = 1.0) -> None:
-        self.console, self.grace, self.period = console, grace, period_wall_s
+    def __init__(self, console: Console, grace: float, period_wall_s: float = 1.0, root: str | None = None) -> None:
+        self.console, self.grace, self.period, self.root = console, grace, period_wall_s, root
         self.state: str | None = None
         self._since: float | None = None
         self._next = 0.0
@@ -104,7 +104,7 @@ class _TreeEnd:
         self._next = time.monotonic() + self.period
         mirror = self.console.tree()
         root = next(iter(mirror.nodes.values()), None)
-        if root is None or not root.state.final:
+        if root is None or not root.state.final or (self.root is not None and root.path != self.root):
             self._since = None
             return False
         self.state = root.state.name

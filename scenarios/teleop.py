@@ -16,7 +16,7 @@ import numpy as np
 
 from ground.console import Console
 from scenarios.judge import TruthWatch, judge
-from scenarios.mission import mission_figures, wait_limits
+from scenarios.mission import TreeEnd, mission_figures, wait_limits
 from scenarios.operator_model import ScriptedOperator, draw_response_time
 from scenarios.scenario_file import OperatorModel
 
@@ -72,7 +72,15 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
         status = wait_for(f"the answer to step {name}", lambda: (lambda s: s if s.final else None)(console.command(cid)))
         if status.status != "accepted":
             raise _Stop(f"step {name} {status.status}: {status.code} {status.detail or ''}".strip())
-        done = wait_for(f"step_done of {name}", lambda: _event_after(console, after, "step_done", name))
+        ended = TreeEnd(console, stack.link.rtt_s + 10.0, root=name)
+
+        def step_done() -> dict[str, Any] | None:
+            row = _event_after(console, after, "step_done", name)
+            if row is None and ended.poll():
+                raise _Stop(f"step {name} ended {ended.state} on board but no step_done came down")
+            return row
+
+        done = wait_for(f"step_done of {name}", step_done)
         snap = wait_for(f"the snapshot after {name}", lambda: _event_after(console, done["id"], "snapshot"))
         data = done["body"]["data"]
         record = {"step": name, "command_id": cid, "outcome": data.get("outcome"), "reason": data.get("reason"),

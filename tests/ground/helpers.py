@@ -31,9 +31,10 @@ class GroundDB:
     def console(self) -> Console:
         return Console(self.run_dir, keys_dir=self.keys, clock=self.clock)
 
-    def down(self, message: Message, created: float | None = None) -> None:
-        """One message arriving now, as the station records it."""
+    def down(self, message: Message, created: float | None = None, stream: int = 1) -> None:
+        """One message arriving now on ``stream``, as the station records it."""
         now = self.clock.now()
-        d = Delivery(0, 1, next(self._seq), now - 1.28 if created is None else created, now, False, encode(message))
+        d = Delivery(0, stream, next(self._seq), now - 1.28 if created is None else created, now, False,
+                     encode(message))
         with self.store.transaction() as conn:
             record_downlink(conn, d)

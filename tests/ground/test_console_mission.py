@@ -122,6 +122,20 @@ def test_the_tree_is_mirrored_from_the_snapshot_and_reports(tmp_path):
     assert "move_to_rack" in result.output and "succeeded" in result.output and "running" in result.output
 
 
+def test_a_new_blocks_tree_ignores_the_changes_of_the_block_before(tmp_path):
+    """Teleop runs one Block per step, each numbering its changes from 0: with the snapshot on the
+    reports' stream, the changes before it are not applied to the new tree."""
+    db = GroundDB(tmp_path)
+    elements = [("look", "look", "block", 0), ("look.step", "wait_for_templates", "task", 0)]
+    db.down(snapshot_message(0.0, 2, 0, elements, []))
+    for seq, state in enumerate([S.RUNNING, S.FAILED, S.ABORTED]):  # the first attempt's changes
+        db.down(decode(encode_change(element_id("look.step"), state, 1.0 + seq, 0.0, seq)))
+    db.down(snapshot_message(10.0, 2, 0, elements, []))  # the retry: a new Block, same paths
+    db.down(decode(encode_change(element_id("look"), S.RUNNING, 10.0, 10.0, 0)))
+    mirror = db.console().tree()
+    assert mirror.state("look") is S.RUNNING and mirror.state("look.step") is S.IDLE
+
+
 def test_cli_help_adjust_and_review(tmp_path, monkeypatch):
     db = GroundDB(tmp_path)
     db.down(_help("h1"))
