@@ -54,7 +54,6 @@ SNAPSHOT_QUALITY = 55
 # The teleoperation baseline's steps: the mission's pieces, commanded one at a time from the ground.
 _PRESS = {"step": "press", "object": "restraint", "waypoint_set": "press_button"}
 _GRASP = {"step": "grasp", "object": "ctb", "waypoint_set": "front_handle_right", "last": 1}
-_PULL = {"step": "pull", "object": "ctb", "waypoint_set": "front_handle_right", "first": 2}
 
 
 def _act(plan: dict[str, Any], step: str) -> tuple[str, dict[str, Any]]:
@@ -70,8 +69,8 @@ TELEOP_STEPS: dict[str, tuple[str, dict[str, Any]]] = {
     "grasp_handle": _act(_GRASP, "grasp"),
     "verify_grasp": ("verify_touch", {"side": "right", "pads": ["index", "middle", "ring", "little", "palm"],
                                       "min_n": 1.0, "min_pads": 2}),
-    "pull_bag": _act(_PULL, "pull"),
-    "verify_bag_moved": ("verify_moved", {"object": "ctb", "step": "pull", "min_move_m": 0.2, "axis": [-1.0, 0.0, 0.0]}),
+    "pull_bag": ("move_to_station", {"station": "pull_out", "speed": 0.15}),
+    "verify_bag_moved": ("verify_moved", {"object": "ctb", "step": "grasp", "min_move_m": 0.3, "axis": [-1.0, 0.0, 0.0]}),
     "carry_clear": ("move_to_station", {"station": "carry_clear", "speed": 0.15}),
 }
 
