@@ -76,7 +76,8 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
 
         def step_done() -> dict[str, Any] | None:
             row = _event_after(console, after, "step_done", name)
-            if row is None and ended.poll():
+            # only after the operator aborted: a step that ended by itself always says so
+            if row is None and helper.decisions and helper.decisions[-1]["action"] == "abort" and ended.poll():
                 raise _Stop(f"step {name} ended {ended.state} on board but no step_done came down")
             return row
 
