@@ -256,6 +256,7 @@ def finish_summary(summary: dict[str, Any], stack: "Stack", wall0: float, *, ver
         summary["messages_up"] = counters["up"]["sent"]
         summary["messages_down"] = counters["down"]["sent"]
     summary["bytes_by_type"] = _bytes_by_type(run_dir)
+    summary.update(_ground_counts(run_dir))
     recordings = sorted(str(p) for p in run_dir.glob("*.rrd"))
     summary["recordings"] = recordings
     if verify and recordings:
@@ -375,6 +376,22 @@ def _ping_figures(console: Console, cid: str, status, pong, profile: LinkProfile
         rtt_ratio=(rtt / profile.rtt_s) if rtt is not None and profile.rtt_s > 0 else None,
     )
     return figures
+
+
+def _ground_counts(run_dir: Path) -> dict[str, int]:
+    """Operator commands sent and help requests received, from the station's records (also
+    when the trial was interrupted)."""
+    db = run_dir / "ground.db"
+    if not db.exists():
+        return {}
+    conn = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1.0)
+    try:
+        return {"operator_commands": conn.execute("SELECT COUNT(*) FROM commands").fetchone()[0],
+                "help_requests": conn.execute("SELECT COUNT(*) FROM downlink WHERE type='HelpRequest'").fetchone()[0]}
+    except sqlite3.Error:
+        return {}
+    finally:
+        conn.close()
 
 
 def _bytes_by_type(run_dir: Path) -> dict[str, dict[str, int]]:
