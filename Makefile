@@ -11,7 +11,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	MUJOCO_GL=egl .venv/bin/scenarios run ping $(ARGS)
+	MUJOCO_GL=egl .venv/bin/scenarios run remove-ctb $(ARGS)
 
 test: $(STAMP)
 	MUJOCO_GL=egl $(PY) -m pytest -q $(ARGS)
