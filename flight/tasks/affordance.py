@@ -33,11 +33,19 @@ class PlanStep(Task):
         Param("waypoint_set", str, required=True),
         Param("first", int, 0, (0, 100)),
         Param("last", int, -1, (-1, 100), doc="-1: to the end of the set"),
+        Param("wait_s", float, 5.0, (0.0, 120.0), doc="how long to wait for the object's template"),
     )
 
     def on_start(self, event: Event) -> str | None:
+        self._since = self.now
+        return None
+
+    def update(self) -> str | None:
         s = self.services
         if self.p["object"] not in s.scene:
+            # the template went stale while the robot was not looking: give perception a moment
+            if self.now - self._since < self.p["wait_s"]:
+                return None
             self.finish("failed", reason="no_plan", detail=f"no template for {self.p['object']} in the scene")
             return None
         last = None if self.p["last"] < 0 else self.p["last"]
