@@ -256,6 +256,9 @@ def finish_summary(summary: dict[str, Any], stack: "Stack", wall0: float, *, ver
         summary["messages_up"] = counters["up"]["sent"]
         summary["messages_down"] = counters["down"]["sent"]
     summary["bytes_by_type"] = _bytes_by_type(run_dir)
+    if counters:  # bundle framing, acknowledgements, redundant copies and retransmissions
+        summary["link_overhead_bytes"] = {
+            d: summary[f"bytes_{d}"] - sum(summary["bytes_by_type"][d].values()) for d in ("up", "down")}
     summary.update(_ground_counts(run_dir))
     recordings = sorted(str(p) for p in run_dir.glob("*.rrd"))
     summary["recordings"] = recordings
@@ -434,7 +437,9 @@ def print_summary(summary: dict[str, Any], say=print) -> None:
     sim = summary.get("sim_time_s")
     say(f"simulated (mission) time {sim:.1f} s, wall time {summary['wall_time_s']:.1f} s" if sim is not None
         else f"simulated time unknown, wall time {summary['wall_time_s']:.1f} s")
-    say(f"bytes on the link (emulator): up {summary['bytes_up']}, down {summary['bytes_down']}")
+    overhead = summary.get("link_overhead_bytes") or {}
+    say(f"bytes on the link (emulator): up {summary['bytes_up']}, down {summary['bytes_down']}"
+        + (f" (of which link overhead: up {overhead['up']}, down {overhead['down']})" if overhead else ""))
     for direction in ("up", "down"):
         by = summary["bytes_by_type"].get(direction) or {}
         if by:
