@@ -26,7 +26,7 @@ waypoint_sets:
     waypoints:
       - name: pregrasp
         site: r_palm
-        position: [0.190, 0, 0.325]
+        position: [0.234, 0, 0.3215]
         rpy_deg: [0, 180, 0]
         hand: open
         motion: free
@@ -34,7 +34,7 @@ waypoint_sets:
         wrench: {force_max: 15}
       - name: grasp
         site: r_palm
-        position: [0.190, 0, 0.245]
+        position: [0.234, 0, 0.2415]
         rpy_deg: [0, 180, 0]
         hand: open
         on_arrival: power
@@ -44,7 +44,7 @@ waypoint_sets:
         touch: {pads: [index, middle, ring, little], min: 0.3}
       - name: pull
         site: r_palm
-        position: [0.245, 0, 0.246]
+        position: [0.289, 0, 0.2425]
         rpy_deg: [0, 180, 0]
         hand: power
         motion: pull
@@ -55,7 +55,7 @@ waypoint_sets:
     waypoints:
       - name: pregrasp
         site: l_palm
-        position: [0.190, 0, 0.325]
+        position: [0.234, 0, 0.3215]
         rpy_deg: [0, 180, 0]
         hand: open
         motion: free
@@ -63,7 +63,7 @@ waypoint_sets:
         wrench: {force_max: 15}
       - name: grasp
         site: l_palm
-        position: [0.190, 0, 0.245]
+        position: [0.234, 0, 0.2415]
         rpy_deg: [0, 180, 0]
         hand: open
         on_arrival: power
@@ -73,7 +73,7 @@ waypoint_sets:
         touch: {pads: [index, middle, ring, little], min: 0.3}
       - name: pull
         site: l_palm
-        position: [0.245, 0, 0.246]
+        position: [0.289, 0, 0.2425]
         rpy_deg: [0, 180, 0]
         hand: power
         motion: pull
