@@ -244,7 +244,6 @@ class Autonomy:
         self.engine.on_help_request(self._on_help)
         self.engine.on_event(self._on_event)
         self.engine.on_state_change(self._on_state)
-        self.app.send_down(snapshot_of(self.engine), PRIORITY_BULK)
 
     def _on_help(self, req: TaskHelp) -> None:
         self._help_count += 1
