@@ -15,9 +15,27 @@ from scenarios.judge import TruthWatch, judge
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 
-__all__ = ["supervise", "mission_figures", "wait_limits", "TreeEnd"]
+__all__ = ["supervise", "mission_figures", "wait_limits", "TreeEnd", "ClockStall"]
 
 _POLL_WALL_S = 0.05
+STALL_WALL_S = 60.0  # the mission clock standing still this long (wall) means the flight is stuck
+
+
+class ClockStall:
+    """Whether the mission clock has stood still for ``wall_s`` of wall time (the flight, its
+    master, froze it for physics and stopped): the mission-time limit would then never come."""
+
+    def __init__(self, clock: Any, wall_s: float = STALL_WALL_S) -> None:
+        self.clock, self.wall_s = clock, wall_s
+        self._t, self._since = clock.now(), time.monotonic()
+
+    def poll(self) -> str | None:
+        now = self.clock.now()
+        if now != self._t:
+            self._t, self._since = now, time.monotonic()
+            return None
+        stood = time.monotonic() - self._since
+        return f"the mission clock stood still at t={now:.1f} for {stood:.0f} s of wall time" if stood > self.wall_s else None
 
 
 def wait_limits(stack: Any, time_limit: float, wall_limit_s: float | None) -> tuple[float, float]:
@@ -42,6 +60,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     stopped: str | None = None
     final = None
     ended = TreeEnd(console, stack.link.rtt_s + 10.0)
+    stall = ClockStall(clock)
     while True:
         watch.poll()
         operator.poll()
@@ -64,6 +83,9 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
             break
         if ended.poll():
             stopped = f"the mission Block ended {ended.state} on board but no final report came down"
+            break
+        stopped = stall.poll()
+        if stopped:
             break
         if on_tick is not None:
             on_tick(stack, console)

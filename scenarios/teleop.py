@@ -16,7 +16,7 @@ import numpy as np
 
 from ground.console import Console
 from scenarios.judge import TruthWatch, judge
-from scenarios.mission import TreeEnd, mission_figures, wait_limits
+from scenarios.mission import ClockStall, TreeEnd, mission_figures, wait_limits
 from scenarios.operator_model import ScriptedOperator, draw_response_time
 from scenarios.scenario_file import OperatorModel
 
@@ -46,6 +46,7 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
     t0 = clock.now()
     wall_end = time.monotonic() + wall_wait
     steps: list[dict[str, Any]] = []
+    stall = ClockStall(clock)
 
     def wait_for(what: str, found: Callable[[], Any]) -> Any:
         while True:
@@ -61,6 +62,9 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
             dead = [f"{n} exited with code {p.returncode}" for n, p in stack.procs.items() if p.poll() is not None]
             if dead:
                 raise _Stop("; ".join(dead))
+            stuck = stall.poll()
+            if stuck:
+                raise _Stop(stuck)
             if on_tick is not None:
                 on_tick(stack, console)
             time.sleep(_POLL_WALL_S)
