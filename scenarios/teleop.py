@@ -86,7 +86,9 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
             return row
 
         done = wait_for(f"step_done of {name}", step_done)
-        snap = wait_for(f"the snapshot after {name}", lambda: _event_after(console, done["id"], "snapshot"))
+        # the snapshot travels on the bulk stream: it may come down before the step_done
+        snap = wait_for(f"the snapshot after {name}",
+                        lambda: _event_after(console, after, "snapshot", since=done["body"]["t"]))
         data = done["body"]["data"]
         record = {"step": name, "command_id": cid, "outcome": data.get("outcome"), "reason": data.get("reason"),
                   "issued_at": issued, "done_at": done["received_at"], "snapshot_bytes": snap["size"]}
@@ -129,9 +131,14 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
     return figures
 
 
-def _event_after(console: Console, after: int, name: str, step: str | None = None) -> dict[str, Any] | None:
+def _event_after(console: Console, after: int, name: str, step: str | None = None,
+                 since: float | None = None) -> dict[str, Any] | None:
+    """The first Event ``name`` (of ``step``) recorded after row ``after`` and made on board at
+    ``since`` or later."""
     for row in console.downlink(after=after, kind="Event"):
         body = row["body"]
-        if body.get("name") == name and (step is None or (body.get("data") or {}).get("step") == step):
+        if body.get("name") != name or (since is not None and body.get("t", -1.0) < since):
+            continue
+        if step is None or (body.get("data") or {}).get("step") == step:
             return row
     return None
