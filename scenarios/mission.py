@@ -15,7 +15,7 @@ from scenarios.judge import TruthWatch, judge
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 
-__all__ = ["supervise", "mission_figures", "wait_limits", "TreeEnd", "ClockStall"]
+__all__ = ["supervise", "mission_figures", "wait_limits", "after_abort", "ClockStall"]
 
 _POLL_WALL_S = 0.05
 STALL_WALL_S = 60.0  # the mission clock standing still this long (wall) means the flight is stuck
@@ -59,7 +59,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     wall_end = time.monotonic() + wall_wait
     stopped: str | None = None
     final = None
-    ended = TreeEnd(console, stack.link.rtt_s + 10.0)
+    grace = 2 * stack.link.rtt_s + 30.0
     stall = ClockStall(clock)
     while True:
         watch.poll()
@@ -81,10 +81,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
         if dead:
             stopped = "; ".join(dead)
             break
-        if ended.poll():
-            stopped = f"the mission Block ended {ended.state} on board but no final report came down"
-            break
-        stopped = stall.poll()
+        stopped = after_abort(operator, clock, grace) or stall.poll()
         if stopped:
             break
         if on_tick is not None:
@@ -110,29 +107,13 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     return figures
 
 
-class TreeEnd:
-    """Whether the mirrored mission Block has ended (a final state) for ``grace`` mission seconds
-    without a FinalReport: the runner stops waiting then, instead of running to the time limit."""
-
-    def __init__(self, console: Console, grace: float, period_wall_s: float = 1.0, root: str | None = None) -> None:
-        self.console, self.grace, self.period, self.root = console, grace, period_wall_s, root
-        self.state: str | None = None
-        self._since: float | None = None
-        self._next = 0.0
-
-    def poll(self) -> bool:
-        if time.monotonic() < self._next:
-            return False
-        self._next = time.monotonic() + self.period
-        mirror = self.console.tree()
-        root = next(iter(mirror.nodes.values()), None)
-        if root is None or not root.state.final or (self.root is not None and root.path != self.root):
-            self._since = None
-            return False
-        self.state = root.state.name
-        now = self.console.clock.now()
-        self._since = now if self._since is None else self._since
-        return now - self._since > self.grace
+def after_abort(operator: ScriptedOperator, clock: Any, grace: float) -> str | None:
+    """Why to stop waiting, when the operator aborted ``grace`` mission seconds ago and no final
+    report came (the flight must say how the mission ended; the runner will not wait forever)."""
+    last = operator.decisions[-1] if operator.decisions else None
+    if last is None or last["action"] != "abort" or clock.now() - last["t"] < grace:
+        return None
+    return f"the operator aborted at t={last['t']:.1f} and no final report came down within {grace:.0f} s"
 
 
 def mission_figures(console: Console, t0: float, final: dict[str, Any] | None) -> dict[str, Any]:

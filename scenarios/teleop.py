@@ -16,7 +16,7 @@ import numpy as np
 
 from ground.console import Console
 from scenarios.judge import TruthWatch, judge
-from scenarios.mission import ClockStall, TreeEnd, mission_figures, wait_limits
+from scenarios.mission import ClockStall, after_abort, mission_figures, wait_limits
 from scenarios.operator_model import ScriptedOperator, draw_response_time
 from scenarios.scenario_file import OperatorModel
 
@@ -76,16 +76,16 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
         status = wait_for(f"the answer to step {name}", lambda: (lambda s: s if s.final else None)(console.command(cid)))
         if status.status != "accepted":
             raise _Stop(f"step {name} {status.status}: {status.code} {status.detail or ''}".strip())
-        ended = TreeEnd(console, stack.link.rtt_s + 10.0, root=name)
-
         def step_done() -> dict[str, Any] | None:
             row = _event_after(console, after, "step_done", name)
-            # only after the operator aborted: a step that ended by itself always says so
-            if row is None and helper.decisions and helper.decisions[-1]["action"] == "abort" and ended.poll():
-                raise _Stop(f"step {name} ended {ended.state} on board but no step_done came down")
+            stop = None if row is not None else after_abort(helper, clock, 2 * stack.link.rtt_s + 30.0)
+            if stop:
+                raise _Stop(f"step {name}: {stop}")
             return row
 
         done = wait_for(f"step_done of {name}", step_done)
+        if helper.decisions and helper.decisions[-1]["action"] == "abort":
+            raise _Stop(f"the operator aborted during {name}: {helper.decisions[-1]['why']}")
         # the snapshot travels on the bulk stream: it may come down before the step_done
         snap = wait_for(f"the snapshot after {name}",
                         lambda: _event_after(console, after, "snapshot", since=done["body"]["t"]))
