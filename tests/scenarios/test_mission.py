@@ -13,6 +13,7 @@ from scenarios.run import run_remove_ctb
 from scenarios.sweep import SUMMARY_KEYS
 from shared.auth import generate_key
 from shared.link_profile import load_profile
+from shared.states import element_id
 
 pytestmark = pytest.mark.slow
 
@@ -110,11 +111,13 @@ def test_nominal_over_mars_far_on_the_accelerated_clock(tmp_path, keys):
 def test_flight_killed_mid_task_and_restarted_resumes_or_stops_saying_why(tmp_path, keys):
     done = {}
 
+    grasp = element_id("remove_ctb.grasp_handle")  # the ground knows the ids of the paths it expects
+
     def kill_in_the_grasp(stack, console):
         if done:
             return
-        node = console.tree().nodes.get("remove_ctb.grasp_handle")
-        if node is not None and node.state.name == "RUNNING":
+        changes = [c for r in console.downlink(kind="StateReport") for c in r["body"]["changes"]]
+        if any(c["element_id"] == grasp and c["state"] == "RUNNING" for c in changes):
             stack.kill("flight")
             stack.start("flight")
             done["at"] = stack.clock.now()
