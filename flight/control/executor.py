@@ -4,13 +4,14 @@ An :class:`Execution` is ticked: ``step()`` looks at the robot once (never block
 the :class:`Outcome` when the execution has ended, so a TaskForce Task can tick it between other
 work; ``step(dt)`` also advances the robot by ``dt`` first, and :func:`run` loops that to the end.
 
-Per segment (one waypoint): command the waypoint's hand preset (and let it settle), start the
-trajectory from where the arm really is, and watch: faults (``fault``), the controller's tracking
-error (``tracking_error``), wrist force above the waypoint's range (``unexpected_force`` on
-contact motions, ``collision`` on free ones, where the joint-effort residual against RNEA also
-counts), time (``timeout``). At the motion's end the hand must be within the waypoint's tolerance
-by the robot's own FK (``tracking_error``), except on a push (``force_min`` > 0), judged by force; then the ``on_arrival`` preset, then the peak force
-at least ``force_min`` and the touch pads at least ``touch.min`` (``unexpected_force``).
+Per segment (one waypoint): command the waypoint's hand preset at the waypoint's grip effort
+(and let it settle), start the trajectory from where the arm really is, and watch: faults
+(``fault``), the controller's tracking error (``tracking_error``), wrist force above the
+waypoint's range (``unexpected_force`` on contact motions, ``collision`` on free ones, where the
+joint-effort residual against RNEA also counts), time (``timeout``). At the motion's end the hand
+must be within the waypoint's tolerance by the robot's own FK (``tracking_error``), except on a
+push (``force_min`` > 0), judged by force; then the ``on_arrival`` preset (same effort), then the
+peak force at least ``force_min`` and the touch pads at least ``touch.min`` (``unexpected_force``).
 """
 
 from __future__ import annotations
@@ -46,10 +47,6 @@ class ExecutorConfig:
     effort_includes_gravity: bool = False  # the simulator's links are gravity-compensated
     start_tolerance: float = 0.05  # rad: the arm must be this close to a segment's start
     timeout_factor: float = 2.0
-    # a plan's step taking longer than this is mistimed (time_parameterize gives a one-step path,
-    # under its resampling step, no speed at all: ~1e10 s); such a step is retimed at short_move_speed
-    max_step_s: float = 30.0
-    short_move_speed: float = 0.1  # rad/s
     timeout_margin_s: float = 3.0
 
 
@@ -76,7 +73,7 @@ class Execution:
         self._k = -1  # segment index
         self._phase = "next"
         self._until = 0.0
-        self._preset: HandPreset | None = None
+        self._preset: tuple[HandPreset, float] | None = None  # last commanded (preset, effort)
         self._over_since: float | None = None
         self._peak = 0.0
         self._t_start = 0.0
@@ -135,9 +132,8 @@ class Execution:
             return self._finish(Reason.SUCCESS, f"{len(self.plan.segments)} waypoints reached")
         seg = self.plan.segments[self._k]
         self._peak, self._over_since = 0.0, None
-        if self._preset != seg.waypoint.hand:
-            self.robot.set_hand(seg.waypoint.side, seg.waypoint.hand)
-            self._preset = seg.waypoint.hand
+        if self._preset != (seg.waypoint.hand, seg.waypoint.effort):
+            self._set_hand(seg, seg.waypoint.hand)
             self._phase, self._until = "hand", now + self.config.hand_settle_s
             return None
         return self._start_motion(seg, now)
@@ -153,7 +149,7 @@ class Execution:
             )
         positions = traj.positions.copy()
         positions[0] = q  # start exactly where the arm is (the gap is small)
-        self._traj = JointTrajectory(traj.joint_names, _sane_times(traj.times, positions, self.config), positions)
+        self._traj = JointTrajectory(traj.joint_names, traj.times, positions)
         self.robot.start_trajectory(self._traj)
         self._phase, self._t_start = "move", now
         return None
@@ -204,13 +200,16 @@ class Execution:
                     Reason.TRACKING_ERROR,
                     f"{wp.name}: hand {err.position * 1e3:.1f} mm / {np.rad2deg(err.angle):.1f} deg from the waypoint",
                 )
-            if wp.on_arrival is not None and wp.on_arrival != self._preset:
-                self.robot.set_hand(wp.side, wp.on_arrival)
-                self._preset = wp.on_arrival
+            if wp.on_arrival is not None and (wp.on_arrival, wp.effort) != self._preset:
+                self._set_hand(seg, wp.on_arrival)
                 self._phase, self._until = "arrive", now + cfg.hand_settle_s
                 return None
             return self._check_arrival(seg)
         return None
+
+    def _set_hand(self, seg: Segment, preset: HandPreset) -> None:
+        self.robot.set_hand(seg.waypoint.side, preset, seg.waypoint.effort)
+        self._preset = (preset, seg.waypoint.effort)
 
     def _force_exceeded(self, seg: Segment, now: float) -> bool:
         wp = seg.waypoint
@@ -261,18 +260,6 @@ class Execution:
         if self.on_outcome is not None:
             self.on_outcome(self.outcome)
         return self.outcome
-
-
-def _sane_times(times: np.ndarray, positions: np.ndarray, config: ExecutorConfig) -> np.ndarray:
-    """The plan's times, with any mistimed step (non-finite or longer than ``max_step_s``)
-    given a plain rest-to-rest duration, so a tiny correction move cannot hang the execution."""
-    dt = np.diff(times)
-    bad = ~np.isfinite(dt) | (dt > config.max_step_s)
-    if not bad.any():
-        return times
-    span = np.max(np.abs(np.diff(positions, axis=0)), axis=1)
-    dt = np.where(bad, np.maximum(0.5, span / config.short_move_speed), dt)
-    return np.concatenate([[0.0], np.cumsum(dt)])
 
 
 def run(execution: Execution, *, step_s: float = 0.02, max_s: float = 600.0) -> Outcome:

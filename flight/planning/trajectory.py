@@ -2,7 +2,9 @@
 velocity and acceleration limits.
 
 The path is resampled densely (the controller interpolates linearly between points, so long
-segments would mean velocity steps), each segment gets the fastest constant-acceleration
+segments would mean velocity steps), and a short move into at least ``MIN_SEGMENTS`` pieces (a
+single piece would have to start and end at rest: no speed at all, so no finite duration); each
+segment gets the fastest constant-acceleration
 profile a forward/backward pass allows (rest to rest), with a speed cap at every vertex from
 its change of direction. A final check on the finite differences of the result, exactly what
 the controller will see, stretches time if any joint would still exceed a limit.
@@ -16,7 +18,11 @@ import numpy as np
 
 from flight.robot.interface import JointTrajectory
 
-__all__ = ["JointLimits", "time_parameterize", "resample", "finite_difference_peaks", "sample"]
+__all__ = ["JointLimits", "MIN_SEGMENTS", "time_parameterize", "resample", "finite_difference_peaks", "sample"]
+
+# Pieces a move is cut into at least: enough for the passes below to shape a rest-to-rest
+# speed-up and slow-down however short the move is.
+MIN_SEGMENTS = 4
 
 
 @dataclass(frozen=True)
@@ -65,7 +71,9 @@ def time_parameterize(
 ) -> JointTrajectory:
     """Rest-to-rest timing of ``path`` (M, n) within ``limits``; a single point gives a
     zero-length trajectory of one point."""
-    q = resample(np.atleast_2d(path), max_step)
+    path = np.atleast_2d(np.asarray(path, dtype=float))
+    span = float(np.sum(np.max(np.abs(np.diff(path, axis=0)), axis=1))) if len(path) > 1 else 0.0
+    q = resample(path, min(max_step, span / MIN_SEGMENTS) if span > 0 else max_step)
     n = q.shape[1]
     if n != len(joint_names) or n != len(limits.velocity):
         raise ValueError(f"path has {n} joints, names {len(joint_names)}, limits {len(limits.velocity)}")
