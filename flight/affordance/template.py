@@ -20,6 +20,9 @@ file). Everything is in the object frame of docs/contracts.md (origin at the obj
             rpy_deg: [0, -90, 0]           # site orientation in the object frame (scipy "xyz")
             hand: open                     # preset held while moving to this waypoint
             on_arrival: power              # optional preset commanded once there
+            effort: 0.5                    # optional grip effort 0..1 (default 1) of this waypoint's
+                                           #   preset commands (hand and on_arrival): a soft hook
+                                           #   holds a handle without crushing what is under it
             motion: free                   # free (joint-space plan) | approach | pull | retreat
             free_yaw: [0, 180]             # optional: equally good turns (deg) about the site's +z,
                                            #   or "any" for a continuous symmetry (a button)
@@ -117,6 +120,7 @@ class Waypoint:
     free_yaw: tuple[float, ...] | Literal["any"] = (0.0,)  # rad about the site's +z
     wrench: WrenchRange | None = None
     touch: TouchExpectation | None = None
+    effort: float = 1.0  # grip effort of this waypoint's preset commands, 0..1
 
     @property
     def side(self) -> Side:
@@ -225,7 +229,7 @@ def _waypoint(where: str, d: Any) -> Waypoint:
         where,
         d,
         {"name", "site", "position", "rpy_deg", "hand", "motion"},
-        {"on_arrival", "free_yaw", "tolerance", "wrench", "touch"},
+        {"on_arrival", "effort", "free_yaw", "tolerance", "wrench", "touch"},
     )
     site = d["site"]
     if site not in END_EFFECTOR_SITES:
@@ -258,6 +262,9 @@ def _waypoint(where: str, d: Any) -> Waypoint:
         if not pads or any(p not in TOUCH_PADS for p in pads):
             raise TemplateError(f"{where}.touch.pads: expected a list from {list(TOUCH_PADS)}, got {t['pads']!r}")
         touch = TouchExpectation(pads, _pos(f"{where}.touch.min", t["min"]))
+    effort = d.get("effort", 1.0)
+    if isinstance(effort, bool) or not isinstance(effort, (int, float)) or not 0.0 < effort <= 1.0:
+        raise TemplateError(f"{where}.effort: expected a grip effort in (0, 1], got {effort!r}")
     return Waypoint(
         name=str(d["name"]),
         site=site,
@@ -269,6 +276,7 @@ def _waypoint(where: str, d: Any) -> Waypoint:
         free_yaw=free_yaw,
         wrench=wrench,
         touch=touch,
+        effort=float(effort),
     )
 
 

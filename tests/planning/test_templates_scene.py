@@ -59,6 +59,10 @@ def test_a_new_object_needs_only_a_new_file(tmp_path: Path) -> None:
         (lambda d: d["collision"][0].update(extents=[0.2, -1, 0.3]), "extents"),
         (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][1].update(wrench={"force_min": 9, "force_max": 3}), "wrench"),
         (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][0].pop("position"), "missing"),
+        (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][1].update(effort=1.5), r"\.effort"),
+        (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][1].update(effort=0), r"\.effort"),
+        (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][1].update(effort="soft"), r"\.effort"),
+        (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][1].update(effort=True), r"\.effort"),
     ],
 )
 def test_bad_template_fields_are_named(edit, where: str) -> None:
@@ -66,6 +70,16 @@ def test_bad_template_fields_are_named(edit, where: str) -> None:
     edit(doc)
     with pytest.raises(TemplateError, match=where):
         parse_template(doc, source="ctb.yaml")
+
+
+def test_grip_effort_is_read_per_waypoint_and_defaults_to_full() -> None:
+    doc = _doc()
+    wps = doc["waypoint_sets"]["front_handle_right"]["waypoints"]
+    wps[1]["effort"] = 0.35
+    wps[0].pop("effort", None)
+    parsed = parse_template(doc, source="ctb.yaml").waypoint_set("front_handle_right").waypoints
+    assert parsed[0].effort == 1.0
+    assert parsed[1].effort == pytest.approx(0.35)
 
 
 def test_file_name_must_match(tmp_path: Path) -> None:
