@@ -100,9 +100,16 @@ def run(
 def _simulation(flight: FlightApp, clock: Clock, run_dir: Path, run_id: str, seed: int,
                 faults: list[dict]) -> tuple[SimHost, Autonomy]:
     """The simulated world (harness side) and the autonomy that sees it only through the robot."""
+    warp = None
+    if isinstance(clock, SharedClock) and clock.master:
+        # the idle (warp) rate is the clock's rate at the first start; a restart after a crash
+        # may find the clock frozen by the dead master, so the first start's rate is kept
+        warp = flight.store.get("clock.warp") or clock.rate
+        with flight.store.transaction():
+            flight.store.put("clock.warp", warp)
     host = SimHost(run_dir, clock, seed=seed, faults=faults)
     autonomy = Autonomy(flight, host.robot, clock, run_dir, run_id, planner_wrapper=host.planner,
-                        on_mission_start=host.on_mission_start)
+                        on_mission_start=host.on_mission_start, warp=warp)
     return host, autonomy
 
 

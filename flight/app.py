@@ -88,25 +88,30 @@ class FlightApp:
         except Rejected as exc:
             self._reject(command.id, exc.code, exc.detail, now)
             return
-        self.send_down(Ack(command.id, now), PRIORITY_CONTROL)
-        log.info("command %s %s(%s) accepted", command.id, command.name, command.args)
-        try:
-            handler(command, self)
+        if self._run(command.id, lambda: handler(command, self), now):
             self.executed += 1
-        except Exception as exc:  # a failing handler is reported, never fatal to the link
-            log.exception("command %s failed", command.id)
-            self._reject(command.id, "failed", f"{type(exc).__name__}: {exc}", self.clock.now())
+            log.info("command %s %s(%s) accepted", command.id, command.name, command.args)
 
     def _run_action(self, action: OperatorAction, now: float) -> None:
         if self.on_action is None:
             self._reject(action.id, "unsupported", "no behaviour is running to take operator actions", now)
             return
-        self.send_down(Ack(action.id, now), PRIORITY_CONTROL)
+        self._run(action.id, lambda: self.on_action(action, self), now)  # type: ignore[misc]
+
+    def _run(self, message_id: str, handle: Callable[[], None], now: float) -> bool:
+        """Run a handler; acknowledge it, or answer the handler's refusal (``Rejected``, raised
+        before it changed anything) or its failure with one Rejection, never both."""
         try:
-            self.on_action(action, self)
-        except Exception as exc:
-            log.exception("operator action %s failed", action.id)
-            self._reject(action.id, "failed", f"{type(exc).__name__}: {exc}", self.clock.now())
+            handle()
+        except Rejected as exc:
+            self._reject(message_id, exc.code, exc.detail, now)
+            return False
+        except Exception as exc:  # a failing handler is reported, never fatal to the link
+            log.exception("%s failed", message_id)
+            self._reject(message_id, "failed", f"{type(exc).__name__}: {exc}", self.clock.now())
+            return False
+        self.send_down(Ack(message_id, now), PRIORITY_CONTROL)
+        return True
 
     def _reject(self, command_id: str, code: str, detail: str, now: float) -> None:
         log.warning("rejected %s: %s (%s)", command_id or "<undecodable>", code, detail)

@@ -90,7 +90,8 @@ class Autonomy:
     """Everything the flight process does on its own between two operator commands."""
 
     def __init__(self, app: FlightApp, robot: RobotInterface, clock: Clock, run_dir: Path, run_id: str,
-                 *, planner_wrapper: Any = None, on_mission_start: Any = None, tick_dt: float = 0.05) -> None:
+                 *, planner_wrapper: Any = None, on_mission_start: Any = None, tick_dt: float = 0.05,
+                 warp: float | None = None) -> None:
         self.app, self.robot, self.clock, self.run_dir = app, robot, clock, Path(run_dir)
         self.bus = TopicBus()
         dictionary = load_dictionary(OPS / "objects.yaml")
@@ -111,7 +112,8 @@ class Autonomy:
         self._on_mission_start = on_mission_start
         self._final_sent = False
         self._help_count = 0
-        self._warp = clock.rate if isinstance(clock, SharedClock) and clock.master else None
+        # the scenario clock's idle rate (a restarted master may find the clock frozen mid-physics)
+        self._warp = warp if isinstance(clock, SharedClock) and clock.master else None
         self._register()
         journal = self.run_dir / "taskforce.jsonl"
         if journal.exists():
@@ -186,7 +188,12 @@ class Autonomy:
                                    "data": {"object": action.params.get("object")}} if action.request else {}
         elif action.action == "autonomy":
             cmd = {"op": "autonomy", "level": action.params.get("level")}
-        elif action.request and action.action in ("retry", "skip", "abort"):
+        elif action.action == "abort":
+            # an abort ends the mission, whatever it answers: nothing half-done keeps running
+            if action.request:
+                apply_operator(self.engine, {"op": "respond", "help_id": action.request, "response": "abort"})
+            cmd = {"op": "abort", "path": self.engine.root.path}
+        elif action.request and action.action in ("retry", "skip"):
             cmd = {"op": "respond", "help_id": action.request, "response": action.action}
         elif action.action == "resume" and action.request:
             cmd = {"op": "respond", "help_id": action.request, "response": "retry"}
@@ -273,6 +280,8 @@ class Autonomy:
         """One engine tick and ``tick_dt`` of robot time if anything runs; False when idle."""
         engine = self.engine
         if engine is None or not engine.busy():
+            if engine is not None and engine.finished:
+                self._final()  # an operator's abort ends a block between ticks
             self._idle()
             return False
         fault = self.robot.fault_state()

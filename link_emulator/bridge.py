@@ -40,7 +40,7 @@ from shared.link_profile import LinkProfile
 log = logging.getLogger("link_emulator")
 
 COUNTERS_FILE = "link-counters.jsonl"
-_POLL_WALL_S = 0.02  # longest scheduler wait: bounds lateness after a clock-rate change
+_POLL_WALL_S = 0.002  # longest scheduler wait: bounds lateness after a clock-rate change (2 ms = 2.7 s at x1338)
 
 
 class LinkBridge:
