@@ -77,7 +77,10 @@ def _world_faults(faults: Sequence[dict[str, Any]], seed: int, objects_yaml: Pat
         name, p, s = f["name"], f.get("params", {}), seed * 100 + i
         if name == "marker_displaced":
             offset = tuple(float(v) for v in p["offset_m"])
-            out += [MarkerDisplaced(mid, offset=offset, seed=s) for mid in _markers_of(p["object"], objects_yaml)]
+            rot = tuple(float(v) for v in p.get("rot_deg", (0.0, 0.0, 0.0)))  # extra tilt, object frame, xyz
+            if len(rot) != 3:
+                raise FaultError(f"marker_displaced: rot_deg needs 3 angles, got {p['rot_deg']!r}")
+            out += [MarkerDisplaced(mid, offset=offset, rot_deg=rot, seed=s) for mid in _markers_of(p["object"], objects_yaml)]
         elif name == "marker_noise":
             out.append(MarkerNoise(sigma_pos=float(p["std_m"]), sigma_rot_deg=float(p["std_deg"]), errant_prob=0.0, seed=s))
         elif name == "errant_detections":

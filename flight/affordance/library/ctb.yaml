@@ -5,11 +5,20 @@
 # at (0, +-0.290, 0.12), r 0.012.
 #
 # Palm frame (docs/contracts.md): +z out of the palm (n), +x along the fingers (f).
-# Front handle: palm down (n = -z), fingers forward over the bag's top (f = -x), rpy [0, 180, 0];
-# as the world's scripted grasp (tests/robot/scripting.py): the palm 2 cm behind the bar (robot
-# side) and HANDLE_R + 3 mm above its axis, so the fingers close down behind the bar and hook it;
-# the approach comes straight down from 8 cm above. The arm's pull is 3 cm; the mission draws the
-# bag out with a carriage move, the hand closed (the `pull` waypoint is for the arm-only pull).
+# Front handle: a hook over the bar. Palm down (n = -z), fingers forward over the bag's top
+# (f = -x), turned 10 deg about z (the right hand's wrist would be near its ulnar limit with the
+# fingers straight ahead; -10 for the left). The finger bases sit just in front of the bar
+# (palm centre x 0.255, 8.5 cm out from the bar's axis) and the straight fingers 5 mm above its
+# top (palm at z 0.2415): closing, the first links fold down onto the bar and the second ones
+# down behind it, into the 33 mm gap to the face, the tips under it. With the finger bases over
+# or behind the bar (the scripted grasp's palm, 2 cm behind it) the fingers sweep down onto the
+# bag's top and the pre-curled ring finger wedges there: a squeeze that tips the bag over when
+# it is pulled. Measured in the whole mission: the hook holds with the estimate off +-5 mm in
+# x/y/z and +-2 deg, and with the palm anywhere in x 0.245..0.265, z 0.2365..0.2465 under the
+# +-5 mm errors. Full grip effort: the hook squeezes only the bar; a softer one closes less far (at 0.3
+# the fingertips do not reach it; 0.4 and 0.7 passed the same trials).
+# The approach comes straight down from 8 cm above. The mission draws the bag out with a carriage
+# move, the hand closed (the `pull` waypoint is for an arm-only pull).
 # Side handle: a hook from below: the palm faces the bag and down at 45 deg (n), the open fingers
 # point up and in (f), 20 mm off the bar, the bar 75 mm out along them: palm = bar - 0.02 n -
 # 0.075 f; pregrasp = palm - 0.08 n.
@@ -26,27 +35,29 @@ waypoint_sets:
     waypoints:
       - name: pregrasp
         site: r_palm
-        position: [0.234, 0, 0.3215]
-        rpy_deg: [0, 180, 0]
+        position: [0.255, 0, 0.3215]
+        rpy_deg: [0, 180, 10]
         hand: open
         motion: free
         tolerance: {position: 0.01, angle_deg: 3}
         wrench: {force_max: 15}
       - name: grasp
         site: r_palm
-        position: [0.234, 0, 0.2415]
-        rpy_deg: [0, 180, 0]
+        position: [0.255, 0, 0.2415]
+        rpy_deg: [0, 180, 10]
         hand: open
         on_arrival: power
+        effort: 1.0
         motion: approach
         tolerance: {position: 0.01, angle_deg: 3}
         wrench: {force_max: 30}
         touch: {pads: [index, middle, ring, little], min: 0.3}
       - name: pull
         site: r_palm
-        position: [0.289, 0, 0.2425]
-        rpy_deg: [0, 180, 0]
+        position: [0.310, 0, 0.2425]
+        rpy_deg: [0, 180, 10]
         hand: power
+        effort: 1.0
         motion: pull
         tolerance: {position: 0.03, angle_deg: 6}
         wrench: {force_max: 80}
@@ -55,27 +66,29 @@ waypoint_sets:
     waypoints:
       - name: pregrasp
         site: l_palm
-        position: [0.234, 0, 0.3215]
-        rpy_deg: [0, 180, 0]
+        position: [0.255, 0, 0.3215]
+        rpy_deg: [0, 180, -10]
         hand: open
         motion: free
         tolerance: {position: 0.01, angle_deg: 3}
         wrench: {force_max: 15}
       - name: grasp
         site: l_palm
-        position: [0.234, 0, 0.2415]
-        rpy_deg: [0, 180, 0]
+        position: [0.255, 0, 0.2415]
+        rpy_deg: [0, 180, -10]
         hand: open
         on_arrival: power
+        effort: 1.0
         motion: approach
         tolerance: {position: 0.01, angle_deg: 3}
         wrench: {force_max: 30}
         touch: {pads: [index, middle, ring, little], min: 0.3}
       - name: pull
         site: l_palm
-        position: [0.289, 0, 0.2425]
-        rpy_deg: [0, 180, 0]
+        position: [0.310, 0, 0.2425]
+        rpy_deg: [0, 180, -10]
         hand: power
+        effort: 1.0
         motion: pull
         tolerance: {position: 0.03, angle_deg: 6}
         wrench: {force_max: 80}

@@ -1,0 +1,38 @@
+"""The executor closes the hand at the waypoint's grip effort: the finger servos' torques stay
+within that share of their limits (read from the joint state), and a full effort closes the
+fingers further around the CTB's handle than a soft one."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from flight.robot.sim.model import HAND_JOINTS, joint_specs
+from tests.planning.flight_world import PlanningWorldFixture
+
+FINGERS = [n for n in HAND_JOINTS["right"] if "thumb" not in n]
+
+
+def _close_on_handle(effort: float) -> tuple[float, float]:
+    """Hook the front handle at ``effort``: (largest finger torque over its limit, summed finger
+    flexion in rad)."""
+    w = PlanningWorldFixture()
+    w.go_to_station()
+    w.place_from_truth("ctb", "restraint")
+    plan = w.plan("ctb", "front_handle_right", first=0, last=1)
+    assert plan.ok, plan.outcome.detail
+    grasp = plan.segments[-1]
+    plan.segments[-1] = replace(grasp, waypoint=replace(grasp.waypoint, effort=effort, touch=None))
+    outcome, _ = w.execute(plan)
+    assert outcome.ok, outcome.detail
+    state = w.robot.joint_state()
+    specs = joint_specs()
+    share = max(abs(float(state.effort[state.names.index(n)])) / specs[n].force for n in FINGERS)
+    return share, sum(state.get(n) for n in FINGERS)
+
+
+def test_soft_grip_keeps_the_finger_torques_within_its_effort() -> None:
+    soft_share, soft_flex = _close_on_handle(0.3)
+    assert soft_share <= 0.3 + 1e-6, soft_share
+    assert soft_share > 0.15  # the servos push on the bar as hard as the effort allows
+    _, full_flex = _close_on_handle(1.0)
+    assert full_flex > soft_flex + 0.3, (full_flex, soft_flex)
