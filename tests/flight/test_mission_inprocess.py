@@ -21,6 +21,9 @@ from shared.store import Store
 NOMINAL_LIMIT_S = 180.0  # issue 7: nominal within 180 s of simulated time
 MAX_SIM_S = 300.0  # a run still going after this has hung
 DISPLACED = [{"name": "marker_displaced", "params": {"object": "restraint", "offset_m": [0, 0, -0.02]}}]
+# the bag's markers 5 mm off in x/y/z and turned 2 deg: its estimate is off by as much
+CTB_OFF = [{"name": "marker_displaced",
+            "params": {"object": "ctb", "offset_m": [0.005, -0.005, -0.005], "rot_deg": [0, 0, 2]}}]
 
 
 @dataclass
@@ -87,3 +90,12 @@ def test_displaced_marker_is_saved_by_the_tactile_search(tmp_path: Path) -> None
     assert run.recovered == ["remove_ctb.press_buckle.recover"], run.recovered
     assert run.counters.get("recoveries_tactile") == 1, run.counters
     assert run.help_requests == 0
+
+
+@pytest.mark.slow
+def test_bag_estimate_off_5mm_and_2deg_still_hooks_and_carries(tmp_path: Path) -> None:
+    # once a hard squeeze on the bag's top with this error: the bag rolled over in the pull
+    run = run_mission(tmp_path, seed=2, faults=CTB_OFF)
+    _assert_success(run)
+    assert run.help_requests == 0
+    assert run.sim_s <= NOMINAL_LIMIT_S, run.sim_s
