@@ -240,6 +240,8 @@ class Autonomy:
         self._attach("mission")
         self.app.send_down(Event(root.path, "restored", self.clock.now(),
                                  {"state": self.engine.root.state.name}), PRIORITY_REPORT)
+        for req in self.engine.pending_help():  # raised while replaying, before the hooks were on
+            self._on_help(req)
         log.info("restored %s from %s: %s", root.path, journal, self.engine.root.state.name)
 
     def _attach(self, mode: str) -> None:

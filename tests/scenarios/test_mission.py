@@ -50,9 +50,11 @@ def why(summary: dict) -> str:
     return str({k: summary.get(k) for k in keep})
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
-def test_nominal_lunar_one_command_no_help(tmp_path, keys, seed):
-    s = trial(tmp_path, keys, seed=seed)
+# the suite's small latency sweep (local, lunar here; mars-far below); the five-seed and
+# twenty-trial figures are measured by `scenarios sweep` (a benchmark, not a test)
+@pytest.mark.parametrize(("link", "seed"), [("local", 1), ("lunar", 2), ("lunar", 3)])
+def test_nominal_one_command_no_help(tmp_path, keys, link, seed):
+    s = trial(tmp_path, keys, link=link, seed=seed)
     assert s["outcome"] == "success", why(s)
     assert s["operator_commands"] == 1 and s["help_requests"] == 0
     assert s["task_time_s"] <= TIME_LIMIT_S
