@@ -27,10 +27,18 @@ def keys(tmp_path_factory):
     return path
 
 
+def quick_operator(tmp_path: Path) -> Path:
+    """A scripted operator that decides in 2 s (the modelled ~20 s is for sweeps): short tests."""
+    path = tmp_path / "operator.yaml"
+    path.write_text("response_time_s: {distribution: fixed, value: 2.0}\n")
+    return path
+
+
 def trial(tmp_path: Path, keys: Path, *, link: str = "lunar", seed: int = 0, faults=(), on_tick=None,
           time_limit: float = TIME_LIMIT_S) -> dict:
     summary = run_remove_ctb(link=link, seed=seed, faults=list(faults), time_limit=time_limit,
-                             out=tmp_path / f"run-{seed}", keys_dir=keys, say=lambda text: None, on_tick=on_tick)
+                             operator=quick_operator(tmp_path), out=tmp_path / f"run-{seed}", keys_dir=keys,
+                             say=lambda text: None, on_tick=on_tick)
     assert all(k in summary for k in SUMMARY_KEYS)
     assert not summary.get("could_not_run"), summary["failure_reason"]
     return summary
@@ -139,7 +147,7 @@ def test_flight_killed_mid_task_and_restarted_resumes_or_stops_saying_why(tmp_pa
 
 def test_teleop_baseline_runs_the_same_task_step_by_step(tmp_path, keys):
     s = run_remove_ctb(link="lunar", seed=1, mode="teleop", time_limit=600.0, out=tmp_path / "teleop", keys_dir=keys,
-                       say=lambda text: None)
+                       operator=quick_operator(tmp_path), say=lambda text: None)
     assert all(k in s for k in SUMMARY_KEYS) and s["mode"] == "teleop"
     names = [st["step"] for st in s["steps"]]
     assert names[:2] == ["move_to_rack", "look"], why(s)
