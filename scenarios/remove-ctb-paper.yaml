@@ -26,7 +26,7 @@ faults:
   - name: estop_fault        # "a fault causing a software e-stop ... a failed attempt"
     probability: 0.05
     params:
-      at_s: {uniform: [30, 150]}
+      at_s: {uniform: [5, 30]}   # mission seconds from the start of the task: while the robot works (it takes ~35 s)
 reference:
   source: seed paper, section V (20 trials)
   success: 0.85
