@@ -50,6 +50,7 @@ MISSION_FILE = LIBRARY_FOLDER / "remove_ctb.yaml"
 # bag), and a template whose markers are gone for stale_after (the strap swung away) leaves the scene.
 PERCEPTION = {"rate_hz": 2.5, "window": 8, "max_age": 2.5, "min_samples": 3, "stale_after": 3.0}
 SNAPSHOT_QUALITY = 55
+REPORT_PERIOD_S = 1.0  # state changes are batched into one StateReport about this often
 
 # The teleoperation baseline's steps: the mission's pieces, commanded one at a time from the ground.
 _PRESS = {"step": "press", "object": "restraint", "waypoint_set": "press_button"}
@@ -249,12 +250,21 @@ class Autonomy:
         self.mode = mode
         self._final_sent = self.engine.finished
         self.reporter = StateReporter(self.engine, send=lambda b: self.app.endpoint.send(
-            b, stream=PRIORITY_REPORT, priority=PRIORITY_REPORT))
+            b, stream=PRIORITY_REPORT, priority=PRIORITY_REPORT), batch=True)
+        self._next_flush = self.clock.now()
         self.engine.on_help_request(self._on_help)
         self.engine.on_event(self._on_event)
         self.engine.on_state_change(self._on_state)
 
+    def _flush(self, *, force: bool = False) -> None:
+        """State changes go down batched, at most about once a mission second (or at once before
+        a help request or the final report): one small bundle instead of one per change."""
+        if self.reporter is not None and (force or self.clock.now() >= self._next_flush):
+            self.reporter.flush()
+            self._next_flush = self.clock.now() + REPORT_PERIOD_S
+
     def _on_help(self, req: TaskHelp) -> None:
+        self._flush(force=True)
         self._help_count += 1
         msg = HelpRequest(req.id, req.element, req.reason, _small(req.context), list(req.responses),
                           self._jpeg(), self.clock.now())
@@ -284,6 +294,7 @@ class Autonomy:
         if engine is None or not engine.busy():
             if engine is not None and engine.finished:
                 self._final()  # an operator's abort ends a block between ticks
+            self._flush(force=True)
             self._idle()
             return False
         fault = self.robot.fault_state()
@@ -297,6 +308,7 @@ class Autonomy:
         self.recorder.robot_state(state)
         if engine.finished:
             self._final()
+        self._flush()
         return True
 
     def _estop(self, reasons: tuple[str, ...]) -> None:
@@ -313,6 +325,7 @@ class Autonomy:
         if self._final_sent or self.engine is None:
             return
         self._final_sent = True
+        self._flush(force=True)
         outcome = self.engine.outcome or ("aborted" if self.engine.root.state.name == "ABORTED" else "failed")
         figures = {"mode": self.mode, "help_requests": self._help_count, **self.services.counters}
         if reason:
