@@ -192,9 +192,10 @@ Request = typer.Option("", "--request", help="the help request this answers (see
 Target = typer.Argument("", help="element path (default: the mission Block)")
 
 
-def _act(run_dir: Path, what: str, do: Callable[[Console], str], no_wait: bool, timeout: float) -> None:
+def _act(run_dir: Path, what: str, do: Callable[[Console], str], no_wait: bool, timeout: float,
+         keys_dir: Path = DEFAULT_KEYS_DIR) -> None:
     """Sign and send one operator action, then follow it to its acknowledgement."""
-    console = _console(run_dir)
+    console = _console(run_dir, keys_dir)
     try:
         cid = do(console)
     except ConsoleError as exc:
@@ -274,53 +275,55 @@ def adjust(
     dpitch: float = typer.Option(0.0, "--dpitch", help="degrees about odom y"),
     dyaw: float = typer.Option(0.0, "--dyaw", help="degrees about odom z"),
     request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait, timeout: float = Timeout,
+    keys_dir: Path = KeysDir,
 ) -> None:
     """Set an object's template offset (at most 0.10 m and 20 deg).
 
     With --request it answers that help request and the robot resumes from the failed step."""
     _act(run_dir, "adjust", lambda c: c.adjust(obj, request=request, dx=dx, dy=dy, dz=dz, droll=droll,
-                                                dpitch=dpitch, dyaw=dyaw), no_wait, timeout)
+                                                dpitch=dpitch, dyaw=dyaw), no_wait, timeout, keys_dir)
 
 
 @app.command()
 def resume(target: str = Target, request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait,
-           timeout: float = Timeout) -> None:
+           timeout: float = Timeout, keys_dir: Path = KeysDir) -> None:
     """Resume a paused element (or answer a help request with resume)."""
-    _act(run_dir, "resume", lambda c: c.resume(target, request=request), no_wait, timeout)
+    _act(run_dir, "resume", lambda c: c.resume(target, request=request), no_wait, timeout, keys_dir)
 
 
 @app.command()
 def abort(target: str = Target, request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait,
-          timeout: float = Timeout) -> None:
+          timeout: float = Timeout, keys_dir: Path = KeysDir) -> None:
     """Abort the mission (or an element): the robot stops safely."""
-    _act(run_dir, "abort", lambda c: c.abort(target, request=request), no_wait, timeout)
+    _act(run_dir, "abort", lambda c: c.abort(target, request=request), no_wait, timeout, keys_dir)
 
 
 @app.command()
-def pause(target: str = Target, run_dir: Path = RunDir, no_wait: bool = NoWait, timeout: float = Timeout) -> None:
+def pause(target: str = Target, run_dir: Path = RunDir, no_wait: bool = NoWait, timeout: float = Timeout,
+          keys_dir: Path = KeysDir) -> None:
     """Pause the mission (or an element)."""
-    _act(run_dir, "pause", lambda c: c.pause(target), no_wait, timeout)
+    _act(run_dir, "pause", lambda c: c.pause(target), no_wait, timeout, keys_dir)
 
 
 @app.command()
 def retry(target: str = Target, request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait,
-          timeout: float = Timeout) -> None:
+          timeout: float = Timeout, keys_dir: Path = KeysDir) -> None:
     """Retry the failed step (answering a help request with --request)."""
-    _act(run_dir, "retry", lambda c: c.retry(target, request=request), no_wait, timeout)
+    _act(run_dir, "retry", lambda c: c.retry(target, request=request), no_wait, timeout, keys_dir)
 
 
 @app.command()
 def skip(target: str = Target, request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait,
-         timeout: float = Timeout) -> None:
+         timeout: float = Timeout, keys_dir: Path = KeysDir) -> None:
     """Skip the step, going on as if it had succeeded."""
-    _act(run_dir, "skip", lambda c: c.skip(target, request=request), no_wait, timeout)
+    _act(run_dir, "skip", lambda c: c.skip(target, request=request), no_wait, timeout, keys_dir)
 
 
 @app.command()
 def autonomy(level: str = typer.Argument(..., help="full | high | low | off"), run_dir: Path = RunDir,
-             no_wait: bool = NoWait, timeout: float = Timeout) -> None:
+             no_wait: bool = NoWait, timeout: float = Timeout, keys_dir: Path = KeysDir) -> None:
     """Set the robot's autonomy level (which transitions it may take without asking)."""
-    _act(run_dir, "autonomy", lambda c: c.autonomy(level), no_wait, timeout)
+    _act(run_dir, "autonomy", lambda c: c.autonomy(level), no_wait, timeout, keys_dir)
 
 
 @app.command()

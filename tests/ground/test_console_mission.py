@@ -148,7 +148,8 @@ def test_cli_help_adjust_and_review(tmp_path, monkeypatch):
     assert "0.610" in shown.output  # the estimate the robot used
     bad = run(app, ["adjust", "restraint", "--dz", "0.2", "--request", "h1", "--run-dir", str(tmp_path), "--no-wait"])
     assert bad.exit_code == 2 and "nothing was sent" in bad.output and _sent(db) == []
-    ok = run(app, ["adjust", "restraint", "--dz", "0.02", "--request", "h1", "--run-dir", str(tmp_path), "--no-wait"])
+    ok = run(app, ["adjust", "restraint", "--dz", "0.02", "--request", "h1", "--run-dir", str(tmp_path), "--no-wait",
+                   "--keys", str(db.keys)])
     assert ok.exit_code == 0, ok.output
     [(cid, kind, name, args, _)] = _sent(db)
     assert (kind, name, json.loads(args)["dz"], json.loads(args)["request"]) == ("action", "adjust", 0.02, "h1")

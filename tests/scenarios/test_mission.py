@@ -92,7 +92,9 @@ def test_five_planning_failures_pause_with_one_help_request(tmp_path, keys):
     [decision] = s["operator_decisions"]
     assert decision["action"] == "retry"
     assert s["outcome"] == "success_with_help", why(s)
-    states = downlink(s, "SELECT json_extract(body, '$.changes[0].state') FROM downlink WHERE type='StateReport'")
+    # state changes come down batched: look at every change of every report
+    states = downlink(s, "SELECT json_extract(c.value, '$.state') FROM downlink AS d, json_each(d.body, '$.changes') AS c "
+                         "WHERE d.type='StateReport'")
     assert ("PAUSED",) in states
 
 
