@@ -98,17 +98,8 @@ def send(
         err.print(f"[red]ground send:[/] {exc}")
         raise typer.Exit(2) from exc
     out.print(f"command [bold]{cid}[/] {command} queued")
-    if no_wait:
-        return
-    final = _follow(console, cid, timeout)
-    if final.status == "accepted":
-        out.print(f"[green]accepted[/] by flight, ack after {final.answered_at - final.issued_at:.2f} s")
-    elif final.status in ("rejected", "expired"):
-        out.print(f"[red]{final.status}[/]: {final.code} {final.detail or ''}")
-        raise typer.Exit(1)
-    else:
-        out.print(f"[yellow]still {final.status}[/] after {timeout:g} s of waiting (ground status shows it)")
-        raise typer.Exit(3)
+    if not no_wait:
+        _answer(console, cid, timeout)
 
 
 def _follow(console: Console, cid: str, timeout: float) -> CommandStatus:
@@ -202,8 +193,12 @@ def _act(run_dir: Path, what: str, do: Callable[[Console], str], no_wait: bool, 
         err.print(f"[red]ground {what}:[/] {exc} (nothing was sent)")
         raise typer.Exit(2) from exc
     out.print(f"action [bold]{cid}[/] {what} queued")
-    if no_wait:
-        return
+    if not no_wait:
+        _answer(console, cid, timeout)
+
+
+def _answer(console: Console, cid: str, timeout: float) -> None:
+    """Follow a queued command or action to flight's answer; the exit code says which."""
     final = _follow(console, cid, timeout)
     if final.status == "accepted":
         out.print(f"[green]accepted[/] by flight, ack after {final.answered_at - final.issued_at:.2f} s")
