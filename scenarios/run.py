@@ -285,8 +285,12 @@ def verify_recordings(paths: list[Path]) -> dict[str, str]:
 def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | None = None,
                    time_limit: float | None = None, mode: str = "supervisory", operator: Path | None = None,
                    out: Path | None = None, keys_dir: Path = DEFAULT_KEYS_DIR, say=print,
-                   wall_limit_s: float | None = None, on_tick=None) -> dict[str, Any]:
+                   wall_limit_s: float | None = None, on_tick=None, clock_rate: float | None = None) -> dict[str, Any]:
     """The main job: one trial of remove-ctb; returns the summary (also in summary.json).
+
+    ``clock_rate``: mission seconds per wall second (default: the link's round trip lasts
+    TARGET_RTT_WALL_S of wall time). Every wall millisecond of scheduling noise is ``clock_rate``
+    mission milliseconds, so timing checks choose a slower clock.
 
     ``time_limit`` is in mission seconds from the start of the task on board (default 300);
     ``on_tick(stack, console)`` is called on every turn of the runner's wait loop (tests use it to
@@ -303,7 +307,7 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     wall0 = time.monotonic()
     run_id, run_dir = run_folder("remove-ctb", out)
     ensure_key(keys_dir, say)
-    stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, sim=True, run_id=run_id,
+    stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, sim=True, run_id=run_id, rate=clock_rate,
                   faults=[{"name": n, "params": p} for n, p in fault_specs])
     summary = base_summary(run_id, "remove-ctb", mode, stack.link, seed, list(faults or []), run_dir, stack.rate)
     summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default")

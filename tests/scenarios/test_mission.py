@@ -35,8 +35,8 @@ def quick_operator(tmp_path: Path) -> Path:
 
 
 def trial(tmp_path: Path, keys: Path, *, link: str = "lunar", seed: int = 0, faults=(), on_tick=None,
-          time_limit: float = TIME_LIMIT_S) -> dict:
-    summary = run_remove_ctb(link=link, seed=seed, faults=list(faults), time_limit=time_limit,
+          time_limit: float = TIME_LIMIT_S, clock_rate: float | None = None) -> dict:
+    summary = run_remove_ctb(link=link, seed=seed, faults=list(faults), time_limit=time_limit, clock_rate=clock_rate,
                              operator=quick_operator(tmp_path), out=tmp_path / f"run-{seed}", keys_dir=keys,
                              say=lambda text: None, on_tick=on_tick)
     assert all(k in summary for k in SUMMARY_KEYS)
@@ -114,7 +114,9 @@ def test_estop_stops_the_task_safely_and_reports_the_fault(tmp_path, keys):
 
 def test_nominal_over_mars_far_on_the_accelerated_clock(tmp_path, keys):
     one_way = load_profile("mars-far").down.nominal_delay_s
-    s = trial(tmp_path, keys, link="mars-far")
+    # the round trip lasts 20 s of wall time (x134): a loaded machine's ~0.1 s of wall-clock
+    # scheduling noise is then 13 s of mission time, inside the 1 % (13.4 s) this checks
+    s = trial(tmp_path, keys, link="mars-far", clock_rate=load_profile("mars-far").rtt_s / 20.0)
     assert s["outcome"] == "success", why(s)
     assert s["final_delay_s"] == pytest.approx(one_way, rel=0.01)  # the ground sees it one one-way delay later
     assert s["wall_time_s"] < 900
