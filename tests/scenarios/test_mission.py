@@ -114,9 +114,10 @@ def test_estop_stops_the_task_safely_and_reports_the_fault(tmp_path, keys):
 
 def test_nominal_over_mars_far_on_the_accelerated_clock(tmp_path, keys):
     one_way = load_profile("mars-far").down.nominal_delay_s
-    # the round trip lasts 20 s of wall time (x134): a loaded machine's ~0.1 s of wall-clock
-    # scheduling noise is then 13 s of mission time, inside the 1 % (13.4 s) this checks
-    s = trial(tmp_path, keys, link="mars-far", clock_rate=load_profile("mars-far").rtt_s / 20.0)
+    # the round trip lasts 60 s of wall time (x45): the ~0.1 s of wall time a loaded machine
+    # takes to carry a report from the emulator into the ground's database is then ~5 s of
+    # mission time, well inside the 1 % (13.4 s) this checks (at x1338 it would be 130 s)
+    s = trial(tmp_path, keys, link="mars-far", clock_rate=load_profile("mars-far").rtt_s / 60.0)
     assert s["outcome"] == "success", why(s)
     assert s["final_delay_s"] == pytest.approx(one_way, rel=0.01)  # the ground sees it one one-way delay later
     assert s["wall_time_s"] < 900
