@@ -12,6 +12,7 @@ import pytest
 from ground.console import Console
 from scenarios.run import Stack
 from shared.auth import generate_key
+from shared.link_profile import load_profile
 
 pytestmark = pytest.mark.slow
 
@@ -45,12 +46,15 @@ def _wait(predicate, wall_s: float, what: str) -> None:
 
 
 def test_ping_over_mars_far_matches_the_profile_rtt(tmp_path, keys):
-    with Stack(tmp_path / "run", "mars-far", keys_dir=keys) as stack:
+    # the 44.6-minute round trip over 20 s of wall time (x134): tens of milliseconds of wall-clock
+    # latency on a loaded machine are then a few mission seconds, well inside the 1 % checked
+    rate = load_profile("mars-far").rtt_s / 20.0
+    with Stack(tmp_path / "run", "mars-far", keys_dir=keys, rate=rate) as stack:
         stack.start_all()
         console = Console(stack.run_dir, keys_dir=keys, clock=stack.clock)
         cid = console.send("ping")
-        status = console.wait(cid, wall_timeout=30)
-        pong = console.wait_event(cid, "pong", wall_timeout=30)
+        status = console.wait(cid, wall_timeout=60)
+        pong = console.wait_event(cid, "pong", wall_timeout=60)
         assert status.status == "accepted" and pong is not None
         rtt = pong["received_at"] - status.first_tx
         assert stack.link.rtt_s == pytest.approx(2676.0, rel=1e-3)
