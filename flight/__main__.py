@@ -9,12 +9,11 @@ import signal
 import threading
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
 from flight.app import FlightApp
-from flight.autonomy import Autonomy
-from flight.simhost import SimHost
 from shared import keys as kx
 from shared.auth import DEFAULT_KEYS_DIR, load_keys
 from shared.bus import open_session
@@ -22,6 +21,10 @@ from shared.clock import Clock, SharedClock, clock_from_spec
 from shared.link import LinkEnd, open_link_end, store_path
 from shared.link_profile import ProfileError, load_profile
 from shared.store import Store
+
+if TYPE_CHECKING:
+    from flight.autonomy import Autonomy
+    from flight.simhost import SimHost
 
 ROOT = Path(__file__).resolve().parents[1]
 app = typer.Typer(add_completion=False, help=__doc__)
@@ -99,7 +102,11 @@ def run(
 
 def _simulation(flight: FlightApp, clock: Clock, run_dir: Path, run_id: str, seed: int,
                 faults: list[dict]) -> tuple[SimHost, Autonomy]:
-    """The simulated world (harness side) and the autonomy that sees it only through the robot."""
+    """The simulated world (harness side) and the autonomy that sees it only through the robot.
+    Imported here: a flight process without ``--sim`` never loads MuJoCo, pinocchio or OMPL."""
+    from flight.autonomy import Autonomy
+    from flight.simhost import SimHost
+
     warp = None
     if isinstance(clock, SharedClock) and clock.master:
         # the idle (warp) rate is the clock's rate at the first start; a restart after a crash

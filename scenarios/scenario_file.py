@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from shared.errors import FileFieldError
 from shared.link_profile import LINKS_DIR, ProfileError, load_profile
 
 __all__ = [
@@ -113,14 +114,8 @@ _TOP_KEYS = {
 }
 
 
-class ScenarioError(ValueError):
+class ScenarioError(FileFieldError):
     """A scenario file that cannot be used; the message names the file and the field."""
-
-    def __init__(self, source: str, where: str, problem: str) -> None:
-        super().__init__(f"{source}: {where}: {problem}")
-        self.source = source
-        self.where = where
-        self.problem = problem
 
 
 @dataclass(frozen=True)

@@ -37,6 +37,8 @@ from typing import Any
 
 import yaml
 
+from shared.errors import FileFieldError
+
 __all__ = [
     "ProfileError",
     "Jitter",
@@ -68,14 +70,8 @@ _DIRECTION_KEYS = {
 _TOP_KEYS = {"description", "defaults", "up", "down"}
 
 
-class ProfileError(ValueError):
+class ProfileError(FileFieldError):
     """A link profile that cannot be used; the message names the file and the field."""
-
-    def __init__(self, source: str, where: str, problem: str) -> None:
-        super().__init__(f"{source}: {where}: {problem}")
-        self.source = source
-        self.where = where
-        self.problem = problem
 
 
 @dataclass(frozen=True)

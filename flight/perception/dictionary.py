@@ -23,20 +23,27 @@ from scipy.spatial.transform import Rotation
 
 from flight.geometry import pose_from
 from flight.robot.interface import Pose
+from shared.errors import FileFieldError
 
 __all__ = ["DictionaryError", "MarkerSpec", "ObjectSpec", "ObjectDictionary", "load_dictionary"]
 
 _log = logging.getLogger(__name__)
 
 
-class DictionaryError(ValueError):
+class DictionaryError(FileFieldError):
     """The object dictionary file is unusable; ``path`` and ``field`` say where."""
 
-    def __init__(self, path: str, field: str, reason: str) -> None:
-        super().__init__(f"{path}: {field}: {reason}")
-        self.path = path
-        self.field = field
-        self.reason = reason
+    @property
+    def path(self) -> str:
+        return self.source
+
+    @property
+    def field(self) -> str:
+        return self.where
+
+    @property
+    def reason(self) -> str:
+        return self.problem
 
 
 @dataclass(frozen=True)
