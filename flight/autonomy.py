@@ -113,6 +113,7 @@ class Autonomy:
         self._on_mission_start = on_mission_start
         self._final_sent = False
         self._help_count = 0
+        self._started_at: float | None = None  # on board, when the running block started
         # the scenario clock's idle rate (a restarted master may find the clock frozen mid-physics)
         self._warp = warp if isinstance(clock, SharedClock) and clock.master else None
         self._register()
@@ -225,6 +226,7 @@ class Autonomy:
         journal = self.run_dir / "taskforce.jsonl"
         journal.unlink(missing_ok=True)
         self.engine = Engine(root, self.clock, journal=journal, autonomy=autonomy, services=self.services)
+        self._started_at = self.clock.now()
         self._attach(mode)
         self.engine.start()
 
@@ -333,7 +335,8 @@ class Autonomy:
         if self.mode.startswith("step:"):
             step = self.mode.split(":", 1)[1]
             self.app.send_down(Event(self.engine.root.path, "step_done", self.clock.now(),
-                                     {"step": step, "outcome": outcome, "reason": reason}), PRIORITY_REPORT)
+                                     {"step": step, "outcome": outcome, "reason": reason,
+                                      "started": self._started_at}), PRIORITY_REPORT)
             self._cmd_snapshot(Command("snapshot", {}), self.app)
         else:
             self.app.send_down(FinalReport(outcome, self.clock.now(), figures), PRIORITY_CONTROL)
