@@ -15,7 +15,7 @@ from scenarios.judge import TruthWatch, judge
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 
-__all__ = ["supervise", "mission_figures", "wait_limits", "after_abort", "ClockStall"]
+__all__ = ["supervise", "mission_figures", "wait_limits", "after_abort", "ClockStall", "added_time"]
 
 _POLL_WALL_S = 0.05
 STALL_WALL_S = 60.0  # the mission clock standing still this long (wall) means the flight is stuck
@@ -102,9 +102,21 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
         operator_interactions=operator.interactions, operator_decisions=operator.decisions, command_id=cid,
         truth=truth, truth_at_estop=watch.estop_truth,
     )
-    if figures.get("task_time_s") is None and truth and truth.get("mission_started") is not None and final:
-        figures["task_time_s"] = final["body"]["t"] - truth["mission_started"]
+    started = (truth or {}).get("mission_started")
+    if figures.get("task_time_s") is None and started is not None and final:
+        figures["task_time_s"] = final["body"]["t"] - started
+    robot = final["body"]["t"] - started if final and started is not None else figures["task_time_s"]
+    figures.update(added_time(figures["sim_time_s"], robot, stack.link.rtt_s))
     return figures
+
+
+def added_time(sim_time_s: float | None, robot_time_s: float | None, rtt_s: float) -> dict[str, Any]:
+    """What the link and the operator add to the robot's own working time (on board), in
+    mission seconds and in round trips: the figure that tells supervisory control (about one
+    round trip) from teleoperation (about one per step) at any delay."""
+    added = sim_time_s - robot_time_s if sim_time_s is not None and robot_time_s is not None else None
+    trips = added / rtt_s if added is not None and rtt_s > 0 else None
+    return {"robot_time_s": robot_time_s, "added_time_s": added, "added_round_trips": trips}
 
 
 def after_abort(operator: ScriptedOperator, clock: Any, grace: float) -> str | None:

@@ -4,7 +4,9 @@ Where supervisory control sends one command and answers the odd help request, a 
 sends each step (``step NAME``), waits for its ``step_done`` and the snapshot that follows it,
 looks (the operator model's response time), and sends the next; a failed step (an action and
 its check) is tried again up to twice. Same link, same robot, same judge, same summary keys,
-so a sweep shows wall time and bytes against one-way delay for both modes side by side."""
+so a sweep shows wall time and bytes against one-way delay for both modes side by side. The
+robot's working time is the sum of the steps' on-board times (``step_done`` says when each
+started); the rest of the operator's wait is what the link and the operator add."""
 
 from __future__ import annotations
 
@@ -16,7 +18,7 @@ import numpy as np
 
 from ground.console import Console
 from scenarios.judge import TruthWatch, judge
-from scenarios.mission import ClockStall, after_abort, mission_figures, wait_limits
+from scenarios.mission import ClockStall, added_time, after_abort, mission_figures, wait_limits
 from scenarios.operator_model import ScriptedOperator, draw_response_time
 from scenarios.scenario_file import OperatorModel
 
@@ -90,8 +92,11 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
         snap = wait_for(f"the snapshot after {name}",
                         lambda: _event_after(console, after, "snapshot", since=done["body"]["t"]))
         data = done["body"]["data"]
+        started = data.get("started")  # on board: the robot's own time for the step, no link in it
+        robot = done["body"]["t"] - started if started is not None else None
         record = {"step": name, "command_id": cid, "outcome": data.get("outcome"), "reason": data.get("reason"),
-                  "issued_at": issued, "done_at": done["received_at"], "snapshot_bytes": snap["size"]}
+                  "issued_at": issued, "done_at": done["received_at"], "robot_time_s": robot,
+                  "snapshot_bytes": snap["size"]}
         steps.append(record)
         say(f"step {name}: {record['outcome']}" + (f" ({record['reason']})" if record["reason"] else "")
             + f", {record['done_at'] - issued:.1f} s")
@@ -119,6 +124,9 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
     figures = mission_figures(console, t0, None)
     if steps:
         figures["sim_time_s"] = steps[-1]["done_at"] - t0
+    robot_times = [st["robot_time_s"] for st in steps]
+    robot = sum(robot_times) if steps and None not in robot_times else None
+    figures.update(added_time(figures["sim_time_s"], robot, stack.link.rtt_s))
     verdict = judge(truth, help_requests=figures["help_requests"], time_limit_s=time_limit,
                     success_at=watch.success_at, estop_seen=watch.estop_seen)
     reason = verdict.failure_reason

@@ -181,7 +181,7 @@ class Endpoint:
         self.on_outcome = on_outcome
         self.counters = Counters()
         self._lock = store.lock
-        self._inbound: deque[bytes] = deque()
+        self._inbound: deque[tuple[bytes, float]] = deque()  # (bytes, mission time they arrived)
         self._wake = threading.Event()
         self._inbox_ready = threading.Event()
         self._copies: list[tuple[float, int, bytes, str]] = []  # (due, tiebreak, raw, kind) heap
@@ -268,8 +268,10 @@ class Endpoint:
         return self._inbox_ready.wait(wall_timeout)
 
     def receive(self, raw: bytes) -> None:
-        """Thread-safe entry for bytes from the link (e.g. a Zenoh callback)."""
-        self._inbound.append(bytes(raw))
+        """Thread-safe entry for bytes from the link (e.g. a Zenoh callback). They are stamped
+        here, on arrival: the service may run a little later (on an accelerated clock a wall
+        millisecond is many mission seconds) and what arrived when must not depend on it."""
+        self._inbound.append((bytes(raw), self.clock.now()))
         self._wake.set()
 
     def pending(self) -> int:
@@ -296,7 +298,7 @@ class Endpoint:
             if self._inbound:
                 with self.store.transaction():
                     while self._inbound:
-                        self._on_raw(self._inbound.popleft(), now)
+                        self._on_raw(*self._inbound.popleft())
             self._expire(now)
             self._start_rounds(now)
             if self._ack_due is not None and self._ack_due <= now:
