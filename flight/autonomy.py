@@ -27,7 +27,7 @@ from flight.planning.motion import MotionPlanner
 from flight.planning.world import PlanningWorld, load_map
 from flight.recording import FlightRecorder
 from flight.robot.interface import HandPreset, RobotInterface
-from flight.robot.sim.hands import preset_targets
+from flight.robot.hands import preset_targets
 from flight.robot.sim.model import HAND_JOINTS, robot_mjcf
 from flight.taskforce import REGISTRY, BlockSpec, Engine, build, load_spec
 from flight.taskforce.help import HelpRequest as TaskHelp

@@ -25,6 +25,14 @@ import numpy as np
 Side = Literal["left", "right"]
 
 
+class RobotFault(RuntimeError):
+    """A command was refused: the software e-stop is latched (reset it once the cause is gone)."""
+
+
+class CameraDropout(RuntimeError):
+    """The camera delivered no image (a dropout); try again later."""
+
+
 @dataclass(frozen=True)
 class Pose:
     """A rigid transform: position (3,) and unit quaternion (w, x, y, z)."""

@@ -19,7 +19,7 @@ from flight.planning.motion import MotionPlanner, Plan, PlannerConfig
 from flight.planning.trajectory import JointLimits, time_parameterize
 from flight.planning.world import PlanningWorld, load_map
 from flight.robot.sim import model as robot_model
-from flight.robot.sim.hands import preset_targets
+from flight.robot.hands import preset_targets
 from flight.robot.sim.oracle import WorldOracle
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot

@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from flight.robot.interface import CameraFrame, Pose
-from flight.robot.sim.errors import CameraDropout
+from flight.robot.interface import CameraDropout, CameraFrame, Pose
 from flight.robot.sim.faults import CameraDropoutFault, MarkerDisplaced, MarkerNoise
 from tests.robot.conftest import make_rig
 from tests.robot.scripting import go_to_station

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flight.robot.interface import JointTrajectory
+from flight.robot.interface import JointTrajectory, RobotFault
 from flight.robot.sim import model as robot_model
-from flight.robot.sim.errors import RobotFault
 from flight.robot.sim.faults import JointFault
 from tests.robot.conftest import make_rig
 

@@ -12,10 +12,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from flight.robot.interface import HandPreset, JointTrajectory, Side, TrajectoryStatus
-from flight.robot.sim import hands
+from flight.robot import hands
+from flight.robot.interface import HandPreset, JointTrajectory, RobotFault, Side, TrajectoryStatus
 from flight.robot.sim import model as robot_model
-from flight.robot.sim.errors import RobotFault
 from flight.robot.sim.physics import Simulation
 
 __all__ = ["CONTROL_DT", "JointController"]

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from flight.robot.sim.errors import CameraDropout
+from flight.robot.interface import CameraDropout
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.world import RELEASE_FORCE, World
 
