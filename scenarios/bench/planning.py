@@ -20,7 +20,7 @@ from flight.planning.motion import ARM_JOINTS, MotionPlanner
 from flight.planning.world import PlanningWorld, load_map
 from flight.robot.interface import JointState
 from flight.robot.sim import model as robot_model
-from flight.robot.sim.hands import preset_targets
+from flight.robot.hands import preset_targets
 from flight.robot.sim.world import BAG_POSE, HOUSING_CENTRE
 
 OPS = Path(__file__).resolve().parents[2] / "ops"
