@@ -15,7 +15,7 @@ from scenarios.judge import TruthWatch, judge
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 
-__all__ = ["supervise", "mission_figures", "wait_limits", "after_abort", "ClockStall", "added_time"]
+__all__ = ["ClockStall", "added_time", "after_abort", "mission_figures", "supervise", "wait_limits"]
 
 _POLL_WALL_S = 0.05
 STALL_WALL_S = 60.0  # the mission clock standing still this long (wall) means the flight is stuck

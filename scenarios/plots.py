@@ -1,5 +1,6 @@
 """Sweep plots (PNG): outcome shares, task time and bytes against one-way delay, and
-supervisory against teleop where both modes were swept.
+supervisory against teleop where both modes were swept (the operator's wait and the bytes on
+the link, both on log axes, and the time the link and operator add, in round trips).
 
 Delays in a sweep often span orders of magnitude (0 s to 22 min), so the x axis is categorical:
 one evenly spaced slot per swept delay, labelled with its value. A series is one (mode, link,
@@ -10,16 +11,16 @@ from __future__ import annotations
 
 import math
 import statistics
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 import matplotlib.ticker
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from scenarios.results import OUTCOME_LABELS, ConditionStats  # noqa: E402
+from scenarios.results import OUTCOME_LABELS, ConditionStats
 
 __all__ = ["write_plots"]
 
@@ -103,8 +104,9 @@ def _outcomes(stats: Sequence[ConditionStats], delays: list[float], path: Path) 
 
 
 def _lines(ax: plt.Axes, stats: Sequence[ConditionStats], delays: list[float], attr: str,
-           scale: float = 1.0) -> bool:
-    """Median with interquartile bars per series; returns whether anything was drawn."""
+           scale: float = 1.0, log: bool = False) -> bool:
+    """Median with interquartile bars per series; returns whether anything was drawn. The y axis
+    is logarithmic when ``log`` or when the medians span more than 30x."""
     series = _series(stats)
     keys = list(series)
     drawn = False
@@ -135,7 +137,7 @@ def _lines(ax: plt.Axes, stats: Sequence[ConditionStats], delays: list[float], a
                         capsize=4, label=_label(key, keys))
     ax.margins(y=0.15)
     positive = [v for v in values if v > 0]
-    if positive and max(positive) / min(positive) > 30:  # e.g. teleop at Mars delays
+    if positive and (log or max(positive) / min(positive) > 30):  # e.g. teleop at Mars delays
         ax.set_yscale("log")
         ax.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
         ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
@@ -145,10 +147,13 @@ def _lines(ax: plt.Axes, stats: Sequence[ConditionStats], delays: list[float], a
 
 
 def _metric(stats: Sequence[ConditionStats], delays: list[float], path: Path, panels: list[tuple[str, str, str]],
-            title: str) -> bool:
-    cols = min(len(panels), 2)
+            title: str, *, cols: int = 2, log: Sequence[str] = ()) -> bool:
+    """One panel per (attribute, y label, subtitle); the attributes in ``log`` get a log y axis."""
+    cols = min(len(panels), cols)
     rows = math.ceil(len(panels) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(5.4 * cols, 4.0 * rows + 0.4), squeeze=False)
+    for ax in axes.flat[len(panels):]:
+        ax.set_visible(False)
     drawn = False
     for ax, (attr, ylabel, subtitle) in zip(axes.flat, panels):
         scale = 1.0
@@ -156,7 +161,7 @@ def _metric(stats: Sequence[ConditionStats], delays: list[float], path: Path, pa
             largest = max((v for s in stats for v in getattr(s, attr)), default=0.0)
             scale = 1e-3 if largest >= 2000 else 1.0
             ylabel = ylabel.replace("(KB)", "(KB)" if scale < 1 else "(bytes)")
-        if _lines(ax, stats, delays, attr, scale):
+        if _lines(ax, stats, delays, attr, scale, log=attr in log):
             drawn = True
             ax.legend(fontsize=8)
         else:
@@ -179,8 +184,8 @@ def write_plots(out: Path, stats: Sequence[ConditionStats]) -> list[str]:
     names = ["outcomes_vs_delay.png", "task_time_vs_delay.png", "bytes_vs_delay.png"]
     _outcomes(stats, delays, out / names[0])
     _metric(stats, delays, out / names[1],
-            [("task_time_s", "simulated task time (s)", "task time, successful trials"),
-             ("wall_time_s", "wall time (s)", "wall time, successful trials")],
+            [("task_time_s", "mission time, command to result (s)", "task time, successful trials"),
+             ("wall_time_s", "this machine's wall time (s)", "wall time, successful trials")],
             "Task time against one-way delay")
     _metric(stats, delays, out / names[2],
             [("bytes_up", "bytes up per trial (KB)", "ground to flight"),
@@ -189,9 +194,8 @@ def write_plots(out: Path, stats: Sequence[ConditionStats]) -> list[str]:
     if {"supervisory", "teleop"} <= {s.mode for s in stats}:
         names.append("supervisory_vs_teleop.png")
         _metric(stats, delays, out / names[-1],
-                [("wall_time_s", "wall time (s)", "wall time"),
-                 ("task_time_s", "simulated task time (s)", "task time"),
-                 ("bytes_up", "bytes up per trial (KB)", "bytes up"),
-                 ("bytes_down", "bytes down per trial (KB)", "bytes down")],
-                "Supervisory control against teleoperation")
+                [("task_time_s", "mission time, command to result (s)", "the operator's wait"),
+                 ("bytes_total", "bytes on the link per trial (KB)", "bytes, both directions"),
+                 ("added_round_trips", "added time (round trips)", "added by the link and the operator")],
+                "Supervisory control against teleoperation", cols=3, log=("task_time_s", "bytes_total"))
     return names

@@ -1,8 +1,9 @@
 """Sweep results: one row per trial (CSV, JSON) and the paper's table per condition (markdown).
 
 The paper reports its 20 trials as three shares (no help, help, failed); results.md gives that
-table for every condition, the figures behind it (task time, operator interactions, bytes on the
-link) and, when both modes were swept, supervisory against teleoperation by one-way delay.
+table for every condition, the figures behind it (time to result, the robot's own working time and
+what the link and operator add to it, operator interactions, bytes on the link) and, when both
+modes were swept, supervisory against teleoperation by one-way delay.
 """
 
 from __future__ import annotations
@@ -12,11 +13,12 @@ import json
 import math
 import statistics
 from collections import Counter
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
-__all__ = ["ConditionStats", "condition_stats", "write_rows", "markdown", "write_results", "FIRST_COLUMNS"]
+__all__ = ["FIRST_COLUMNS", "ConditionStats", "condition_stats", "markdown", "write_results", "write_rows"]
 
 OUTCOME_LABELS = {
     "success": "Succeeded with no help",
@@ -37,12 +39,21 @@ class ConditionStats:
     loss: float
     trials: int
     counts: dict[str, int]
-    task_time_s: list[float] = field(default_factory=list)  # simulated, successful trials
-    wall_time_s: list[float] = field(default_factory=list)  # successful trials
+    # successful trials, mission clock: command issued -> result seen on the ground (the
+    # operator's wait), the robot's own working time on board, and the difference
+    task_time_s: list[float] = field(default_factory=list)
+    robot_time_s: list[float] = field(default_factory=list)
+    added_time_s: list[float] = field(default_factory=list)
+    added_round_trips: list[float] = field(default_factory=list)
+    wall_time_s: list[float] = field(default_factory=list)  # successful trials, this machine
+    clock_rate: list[float] = field(default_factory=list)
+    rtt_s: list[float] = field(default_factory=list)  # the profile's round trip
     operator_commands: list[float] = field(default_factory=list)
+    steps: list[float] = field(default_factory=list)  # teleop: step commands sent
     help_requests: list[float] = field(default_factory=list)
     bytes_up: list[float] = field(default_factory=list)
     bytes_down: list[float] = field(default_factory=list)
+    bytes_total: list[float] = field(default_factory=list)  # trials with both directions counted
     failure_reasons: Counter = field(default_factory=Counter)
 
     def share(self, outcome: str) -> float:
@@ -73,13 +84,26 @@ def condition_stats(rows: Iterable[dict[str, Any]]) -> list[ConditionStats]:
         if outcome == "failed":
             s.failure_reasons[_reason_class(row.get("failure_reason"))] += 1
         else:
-            for attr, key in (("task_time_s", "sim_time_s"), ("wall_time_s", "wall_time_s")):
+            for attr, key in _SUCCESS_FIGURES:
                 if (v := _num(row.get(key))) is not None:
                     getattr(s, attr).append(v)
-        for key in ("operator_commands", "help_requests", "bytes_up", "bytes_down"):
+        for attr, key in _TRIAL_FIGURES:
             if (v := _num(row.get(key))) is not None:
-                getattr(s, key).append(v)
+                getattr(s, attr).append(v)
+        up, down = _num(row.get("bytes_up")), _num(row.get("bytes_down"))
+        if up is not None and down is not None:
+            s.bytes_total.append(up + down)
     return list(stats.values())
+
+
+# (ConditionStats list, row key): times only from successful trials (a failed trial's time says
+# when it stopped, not how long the task takes); counts and bytes from every trial
+_SUCCESS_FIGURES = (("task_time_s", "sim_time_s"), ("robot_time_s", "robot_time_s"),
+                    ("added_time_s", "added_time_s"), ("added_round_trips", "added_round_trips"),
+                    ("wall_time_s", "wall_time_s"))
+_TRIAL_FIGURES = (("operator_commands", "operator_commands"), ("steps", "steps_sent"),
+                  ("help_requests", "help_requests"), ("bytes_up", "bytes_up"), ("bytes_down", "bytes_down"),
+                  ("clock_rate", "clock_rate"), ("rtt_s", "rtt_profile_s"))
 
 
 def _reason_class(reason: Any) -> str:
@@ -143,8 +167,8 @@ def _spread(values: Sequence[float], unit: str = "", digits: int = 1) -> str:
 
 def _condition_section(s: ConditionStats, reference: dict[str, Any] | None) -> list[str]:
     lines = [f"### {s.condition}", "",
-             f"{s.link}, {s.mode}; one-way delay {_fmt_delay(s.latency_s)}, loss {s.loss:.0%}; "
-             f"{s.trials} trials.", ""]
+             (f"{s.link}, {s.mode}; one-way delay {_fmt_delay(s.latency_s)}, loss {s.loss:.0%}; "
+              f"{s.trials} trials."), ""]
     ref_head = f" {reference.get('source') or 'Reference'} |" if reference else ""
     lines += [f"| Outcome | Trials | Share |{ref_head}",
               "|---|---:|---:|" + ("---:|" if reference else "")]
@@ -152,7 +176,10 @@ def _condition_section(s: ConditionStats, reference: dict[str, Any] | None) -> l
         ref = f" {reference[outcome]:.0%} |" if reference else ""
         lines.append(f"| {label} | {s.counts[outcome]} | {s.share(outcome):.0%} |{ref}")
     lines += ["", "| Figure | Median | Range |", "|---|---:|---:|",
-              f"| Task time, simulated (successful trials) | {_fmt(_median(s.task_time_s), ' s')} | {_spread(s.task_time_s, ' s')} |",
+              f"| Task time, simulated: command to result on the ground (successful trials) | {_fmt(_median(s.task_time_s), ' s')} | {_spread(s.task_time_s, ' s')} |",
+              f"| Robot's working time, on board | {_fmt(_median(s.robot_time_s), ' s')} | {_spread(s.robot_time_s, ' s')} |",
+              f"| Added by the link and the operator | {_fmt(_median(s.added_time_s), ' s')} | {_spread(s.added_time_s, ' s')} |",
+              f"| Added, in round trips of the link | {_fmt(_median(s.added_round_trips), '', 2)} | {_spread(s.added_round_trips, '', 2)} |",
               f"| Wall time (successful trials) | {_fmt(_median(s.wall_time_s), ' s')} | {_spread(s.wall_time_s, ' s')} |",
               f"| Operator commands per trial | {_fmt(_median(s.operator_commands), '', 0)} | {_spread(s.operator_commands, '', 0)} |",
               f"| Help requests per trial | {_fmt(_median(s.help_requests), '', 0)} | {_spread(s.help_requests, '', 0)} |",
@@ -169,8 +196,8 @@ def _condition_section(s: ConditionStats, reference: dict[str, Any] | None) -> l
 
 
 def _overview(stats: Sequence[ConditionStats]) -> list[str]:
-    lines = ["| Condition | Mode | One-way delay | Loss | Trials | No help | Help | Failed "
-             "| Median task time | Median bytes up | Median bytes down |",
+    lines = [("| Condition | Mode | One-way delay | Loss | Trials | No help | Help | Failed "
+              "| Median task time | Median bytes up | Median bytes down |"),
              "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for s in stats:
         lines.append(
@@ -181,31 +208,90 @@ def _overview(stats: Sequence[ConditionStats]) -> list[str]:
     return lines + [""]
 
 
+_MODES_NOTE = (
+    "Time to result is what an operator on this link waits, on the mission clock: from the command's "
+    "issue on the ground until its result is seen there (teleop: the last step's). The robot's working "
+    "time is its own time on board (teleop: the sum of its steps); the added time is the rest, the delay "
+    "and the operator's looks, also counted in round trips of the link. Wall time is this machine's: "
+    "the mission clock ran faster than real time (the clock rate), so it measures the test bench, not "
+    "the operator's wait.")
+
+
+def _fmt_s(seconds: float | None) -> str:
+    """Seconds with the digits that matter at their size (2.56 s, 35.1 s, 2753 s), and hours
+    beside them once they are long (teleoperation at Mars delays)."""
+    if seconds is None:
+        return "-"
+    digits = 2 if abs(seconds) < 10 else 1 if abs(seconds) < 100 else 0
+    text = f"{seconds:.{digits}f} s"
+    return text + f" ({seconds / 3600:.1f} h)" if abs(seconds) >= 7200 else text
+
+
+def _fmt_rate(rate: float | None) -> str:
+    if rate is None:
+        return "-"
+    return f"x{rate:.0f}" if rate >= 100 else f"x{rate:.3g}"
+
+
+def _added(s: ConditionStats) -> str:
+    added, trips = _median(s.added_time_s), _median(s.added_round_trips)
+    return _fmt_s(added) + (f" ({trips:.{2 if trips < 10 else 1}f} RTT)" if trips is not None else "")
+
+
+def _succeeded(s: ConditionStats) -> float:
+    return s.share("success") + s.share("success_with_help")
+
+
+def _where(key: tuple[str, float, float]) -> str:
+    link, loss, latency = key
+    return f"| {link} | {loss:.0%} | {_fmt_delay(latency)} "
+
+
+def _ratio(numerator: float | None, denominator: float | None) -> str:
+    return f"{numerator / denominator:.0f}x" if numerator is not None and denominator else "-"
+
+
 def _modes_table(stats: Sequence[ConditionStats]) -> list[str]:
-    """Supervisory against teleop at each (link, loss, delay) where both were run."""
+    """Supervisory against teleop at each (link, loss, delay) where both were run: what the
+    operator waits and what the link carries, then, apart, this machine's wall time."""
     by_key: dict[tuple, dict[str, ConditionStats]] = {}
     for s in stats:
         by_key.setdefault((s.link, s.loss, s.latency_s), {})[s.mode] = s
-    pairs = [(k, v) for k, v in sorted(by_key.items()) if {"supervisory", "teleop"} <= set(v)]
+    pairs = [(k, v["supervisory"], v["teleop"]) for k, v in sorted(by_key.items())
+             if {"supervisory", "teleop"} <= set(v)]
     if not pairs:
         return []
     lines = ["## Supervisory control against teleoperation", "",
-             "Medians over successful trials; bytes over all trials.", "",
-             "| Link | Loss | One-way delay | Wall time sup. | Wall time teleop | Task time sup. "
-             "| Task time teleop | Bytes up sup. | Bytes up teleop | Bytes down sup. | Bytes down teleop "
-             "| Success sup. | Success teleop |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for (link, loss, latency), modes in pairs:
-        sup, tel = modes["supervisory"], modes["teleop"]
-        ok = lambda s: s.share("success") + s.share("success_with_help")  # noqa: E731
+             "Time on the mission clock (medians over successful trials):", "",
+             ("| Link | Loss | One-way delay | Round trip | Time to result, sup. | Time to result, teleop "
+              "| Robot working, sup. | Robot working, teleop | Added, sup. | Added, teleop |"),
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for key, sup, tel in pairs:
         lines.append(
-            f"| {link} | {loss:.0%} | {_fmt_delay(latency)} "
-            f"| {_fmt(_median(sup.wall_time_s), ' s')} | {_fmt(_median(tel.wall_time_s), ' s')} "
-            f"| {_fmt(_median(sup.task_time_s), ' s')} | {_fmt(_median(tel.task_time_s), ' s')} "
-            f"| {_fmt(_median(sup.bytes_up), 'B')} | {_fmt(_median(tel.bytes_up), 'B')} "
-            f"| {_fmt(_median(sup.bytes_down), 'B')} | {_fmt(_median(tel.bytes_down), 'B')} "
-            f"| {ok(sup):.0%} | {ok(tel):.0%} |")
-    return lines + [""]
+            _where(key) + f"| {_fmt_s(_median(sup.rtt_s or tel.rtt_s))} "
+            f"| {_fmt_s(_median(sup.task_time_s))} | {_fmt_s(_median(tel.task_time_s))} "
+            f"| {_fmt_s(_median(sup.robot_time_s))} | {_fmt_s(_median(tel.robot_time_s))} "
+            f"| {_added(sup)} | {_added(tel)} |")
+    lines += ["", "Operator commands and bytes on the link, both directions (medians over all trials):", "",
+              ("| Link | Loss | One-way delay | Commands, sup. | Steps, teleop | Bytes, sup. | Bytes, teleop "
+               "| Bytes teleop / sup. | Success, sup. | Success, teleop |"),
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for key, sup, tel in pairs:
+        sup_bytes, tel_bytes = _median(sup.bytes_total), _median(tel.bytes_total)
+        lines.append(
+            _where(key) + f"| {_fmt(_median(sup.operator_commands), '', 0)} "
+            f"| {_fmt(_median(tel.steps), '', 0)} | {_fmt(sup_bytes, 'B')} | {_fmt(tel_bytes, 'B')} "
+            f"| {_ratio(tel_bytes, sup_bytes)} | {_succeeded(sup):.0%} | {_succeeded(tel):.0%} |")
+    lines += ["", ("This machine's wall time on the accelerated mission clock (not what an operator waits; "
+                   "medians over successful trials):"), "",
+              "| Link | Loss | One-way delay | Clock rate | Wall time, sup. | Wall time, teleop |",
+              "|---|---:|---:|---:|---:|---:|"]
+    for key, sup, tel in pairs:
+        lines.append(
+            _where(key) + f"| {_fmt_rate(_median(sup.clock_rate or tel.clock_rate))} "
+            f"| {_fmt_s(_median(sup.wall_time_s))} | {_fmt_s(_median(tel.wall_time_s))} |")
+    lines += ["", _MODES_NOTE, ""]
+    return lines
 
 
 def markdown(title: str, stats: Sequence[ConditionStats], reference: dict[str, Any] | None = None,

@@ -18,11 +18,17 @@ import numpy as np
 
 from ground.console import Console
 from scenarios.judge import TruthWatch, judge
-from scenarios.mission import ClockStall, added_time, after_abort, mission_figures, wait_limits
+from scenarios.mission import (
+    ClockStall,
+    added_time,
+    after_abort,
+    mission_figures,
+    wait_limits,
+)
 from scenarios.operator_model import ScriptedOperator, draw_response_time
 from scenarios.scenario_file import OperatorModel
 
-__all__ = ["teleoperate", "STEP_GROUPS", "MAX_RETRIES"]
+__all__ = ["MAX_RETRIES", "STEP_GROUPS", "teleoperate"]
 
 # An action and the check that tells the operator whether it worked are retried together.
 STEP_GROUPS: tuple[tuple[str, ...], ...] = (
@@ -75,7 +81,11 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
         after = console.conn.execute("SELECT COALESCE(MAX(id), 0) FROM downlink").fetchone()[0]
         issued = clock.now()
         cid = console.send("step", {"name": name})
-        status = wait_for(f"the answer to step {name}", lambda: (lambda s: s if s.final else None)(console.command(cid)))
+        def answered() -> Any:
+            answer = console.command(cid)
+            return answer if answer.final else None
+
+        status = wait_for(f"the answer to step {name}", answered)
         if status.status != "accepted":
             raise _Stop(f"step {name} {status.status}: {status.code} {status.detail or ''}".strip())
         def step_done() -> dict[str, Any] | None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import json
+import statistics
 import subprocess
 import sys
 import time
@@ -19,10 +20,16 @@ import pytest
 from typer.testing import CliRunner
 
 from scenarios.__main__ import app
+from scenarios.mission import added_time
 from scenarios.results import condition_stats, markdown
 from scenarios.scenario_file import parse_scenario
 from scenarios.sweep import (
-    SUMMARY_KEYS, derive_profile, plan_conditions, plan_trials, run_sweep, write_report,
+    SUMMARY_KEYS,
+    derive_profile,
+    plan_conditions,
+    plan_trials,
+    run_sweep,
+    write_report,
 )
 from shared.link_profile import load_profile
 
@@ -128,6 +135,9 @@ def test_resume_skips_complete_trials_and_reruns_the_rest(tmp_path: Path) -> Non
 
 
 def _synthetic_rows(tmp_path: Path, modes: list[str]) -> list[dict]:
+    """20 trials per condition with the paper's shares (one failed, two with help) and the figures
+    as the modes give them: supervisory waits the robot's 30+i s plus one round trip and a second;
+    teleop sends 9 steps, each a round trip and a 20 s look, robot 60+i s, 100x the bytes."""
     s = parse_scenario({**SCENARIO, "trials": 20, "faults": []})
     conds = plan_conditions(s, tmp_path, latencies=[1.28, 180.0], modes=modes)
     trials = plan_trials(s, conds, tmp_path, tmp_path / "op.yaml", s.seeds)
@@ -135,11 +145,24 @@ def _synthetic_rows(tmp_path: Path, modes: list[str]) -> list[dict]:
     for t in trials:
         i = t.seed - s.seed
         outcome = "failed" if i == 0 else "success_with_help" if i in (1, 2) else "success"
-        slow = 4.0 if t.condition.mode == "teleop" else 1.0
-        summary = _summary(t, outcome, sim_time_s=slow * (100 + i + t.condition.latency_s),
-                           bytes_down=50000 * slow)
+        rtt = 2 * t.condition.latency_s
+        if t.condition.mode == "teleop":
+            robot, added, up, down, extra = 60.0 + i, 9 * (rtt + 20.0), 2000 + i, 200000, {"steps_sent": 9}
+        else:
+            robot, added, up, down, extra = 30.0 + i, rtt + 1.0, 300 + i, 1700, {}
+        summary = _summary(t, outcome, sim_time_s=robot + added, robot_time_s=robot, added_time_s=added,
+                           added_round_trips=added / rtt, rtt_profile_s=rtt, clock_rate=rtt / 2,
+                           bytes_up=up, bytes_down=down, operator_commands=extra.get("steps_sent", 1), **extra)
         rows.append({**summary, **t.condition.as_dict(), "seed": t.seed, "sweep_error": False})
     return rows
+
+
+def test_added_time_counts_what_the_link_and_operator_add() -> None:
+    assert added_time(401.0, 40.0, 360.0) == {"robot_time_s": 40.0, "added_time_s": 361.0,
+                                              "added_round_trips": pytest.approx(361.0 / 360.0)}
+    assert added_time(10.0, 9.0, 0.0)["added_round_trips"] is None  # the local link has no round trip
+    assert added_time(None, 9.0, 2.0)["added_time_s"] is None
+    assert added_time(50.0, None, 2.0) == {"robot_time_s": None, "added_time_s": None, "added_round_trips": None}
 
 
 def test_aggregation_gives_the_papers_table(tmp_path: Path) -> None:
@@ -149,13 +172,18 @@ def test_aggregation_gives_the_papers_table(tmp_path: Path) -> None:
     s = stats[0]
     assert s.trials == 20 and s.counts == {"success": 17, "success_with_help": 2, "failed": 1}
     assert s.share("success") == pytest.approx(0.85)
-    assert len(s.task_time_s) == 19 and sorted(s.task_time_s)[9] == pytest.approx(111.28)  # i = 1..19: median i = 10
+    assert len(s.task_time_s) == 19 and sorted(s.task_time_s)[9] == pytest.approx(43.56)  # i = 1..19: median i = 10
+    assert len(s.robot_time_s) == 19 and statistics.median(s.robot_time_s) == 40.0  # failed trials' times left out
+    assert len(s.bytes_total) == 20 and statistics.median(s.bytes_total) == 2009.5  # bytes of every trial
     assert s.failure_reasons == {"fault": 1} and sum(s.help_requests) == 2
     text = markdown("t", stats, {"source": "paper", "success": 0.85, "success_with_help": 0.1, "failed": 0.05})
     assert "| Succeeded with no help | 17 | 85% | 85% |" in text
     assert "| Succeeded with help | 2 | 10% | 10% |" in text
     assert "| Failed | 1 | 5% | 5% |" in text
     assert "Supervisory control against teleoperation" not in text
+    assert "| Robot's working time, on board | 40.0 s | 31.0 s - 49.0 s |" in text
+    assert "| Added by the link and the operator | 3.6 s | 3.6 s - 3.6 s |" in text
+    assert "| Added, in round trips of the link | 1.39 | 1.39 - 1.39 |" in text
 
 
 def test_report_files_rows_and_plots(tmp_path: Path) -> None:
@@ -175,7 +203,13 @@ def test_report_files_rows_and_plots(tmp_path: Path) -> None:
     assert json.loads(table[0]["bytes_by_type"]) == {"down": {"report": 900}, "up": {"command": 300}}
     md = (tmp_path / "results.md").read_text()
     assert "## Supervisory control against teleoperation" in md
-    assert "| lunar | 1% | 3.0 min |" in md
+    # time: round trip, the operator's wait, the robot's own time, the added time and its round trips
+    assert "| lunar | 1% | 1.28 s | 2.56 s | 43.6 s | 273 s | 40.0 s | 70.0 s | 3.56 s (1.39 RTT) | 203 s (79.3 RTT) |" in md
+    assert "| lunar | 1% | 3.0 min | 360 s | 401 s | 3490 s | 40.0 s | 70.0 s | 361 s (1.00 RTT) | 3420 s (9.50 RTT) |" in md
+    # commands (teleop: steps), bytes both ways and their ratio, success; then the wall clock apart
+    assert "| lunar | 1% | 3.0 min | 1 | 9 | 2.0 KB | 202.0 KB | 101x | 95% | 95% |" in md
+    assert "| lunar | 1% | 3.0 min | x180 | 20.0 s | 20.0 s |" in md
+    assert md.index("Time to result is what an operator") > md.index("| x180 |")
 
 
 def test_cli_refuses_bad_input_with_exit_2(tmp_path: Path) -> None:
@@ -193,7 +227,7 @@ def test_cli_refuses_bad_input_with_exit_2(tmp_path: Path) -> None:
 
 
 def _run_exists() -> bool:
-    proc = subprocess.run([sys.executable, "-m", "scenarios", "run", "--help"], cwd=ROOT,
+    proc = subprocess.run([sys.executable, "-m", "scenarios", "run", "--help"], cwd=ROOT, check=False,
                           capture_output=True, text=True, timeout=60)
     return proc.returncode == 0
 
