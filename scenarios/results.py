@@ -217,14 +217,14 @@ _MODES_NOTE = (
     "the operator's wait.")
 
 
-def _fmt_s(seconds: float | None) -> str:
-    """Seconds with the digits that matter at their size (2.56 s, 35.1 s, 2753 s), and hours
-    beside them once they are long (teleoperation at Mars delays)."""
+def _fmt_s(seconds: float | None, hours: bool = True) -> str:
+    """Seconds with the digits that matter at their size (2.56 s, 35.1 s, 2753 s), and, with
+    ``hours``, hours beside them once they are long (teleoperation at Mars delays)."""
     if seconds is None:
         return "-"
     digits = 2 if abs(seconds) < 10 else 1 if abs(seconds) < 100 else 0
     text = f"{seconds:.{digits}f} s"
-    return text + f" ({seconds / 3600:.1f} h)" if abs(seconds) >= 7200 else text
+    return text + f" ({seconds / 3600:.1f} h)" if hours and abs(seconds) >= 7200 else text
 
 
 def _fmt_rate(rate: float | None) -> str:
@@ -235,7 +235,7 @@ def _fmt_rate(rate: float | None) -> str:
 
 def _added(s: ConditionStats) -> str:
     added, trips = _median(s.added_time_s), _median(s.added_round_trips)
-    return _fmt_s(added) + (f" ({trips:.{2 if trips < 10 else 1}f} RTT)" if trips is not None else "")
+    return _fmt_s(added, hours=False) + (f" ({trips:.{2 if trips < 10 else 1}f} RTT)" if trips is not None else "")
 
 
 def _succeeded(s: ConditionStats) -> float:
