@@ -19,30 +19,36 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Self
 
 import typer
 import yaml
 
-from scenarios.scenario_file import Scenario, format_fault_arg, operator_to_dict, trial_faults
+from scenarios.scenario_file import (
+    Scenario,
+    format_fault_arg,
+    operator_to_dict,
+    trial_faults,
+)
 from shared.link_profile import load_profile, parse_profile
 
 __all__ = [
-    "SUMMARY_KEYS",
     "OUTCOMES",
+    "SUMMARY_KEYS",
     "Condition",
     "Trial",
+    "cli",
     "derive_profile",
     "plan_conditions",
     "plan_trials",
-    "summary_complete",
-    "run_trial",
     "run_sweep",
+    "run_trial",
+    "summary_complete",
     "write_report",
-    "cli",
 ]
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -282,20 +288,26 @@ def run_sweep(
     losses: Sequence[float] | None = None,
     modes: Sequence[str] | None = None,
     trials: int | None = None,
+    seeds: Sequence[int] | None = None,
     workers: int = 2,
     command: Sequence[str] = RUN_COMMAND,
     timeout_s: float | None = None,
     on_progress: Callable[[int, int, int], None] | None = None,
     show_progress: bool = True,
 ) -> tuple[list[Condition], list[dict[str, Any]]]:
-    """Run (or resume) a sweep; returns the conditions and one row per trial, in plan order."""
+    """Run (or resume) a sweep; returns the conditions and one row per trial, in plan order.
+
+    ``seeds`` picks the trials' seeds (e.g. the ones that draw a fault) instead of ``trials``
+    consecutive ones from the scenario's seed."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     conditions = plan_conditions(scenario, out, latencies=latencies, losses=losses, modes=modes)
     operator_path = (out / "operator.yaml").resolve()
     operator_path.write_text(yaml.safe_dump(operator_to_dict(scenario.operator), sort_keys=False))
-    n = scenario.trials if trials is None else trials
-    seeds = [scenario.seed + i for i in range(n)]
+    if seeds is None:
+        n = scenario.trials if trials is None else trials
+        seeds = [scenario.seed + i for i in range(n)]
+    seeds = list(seeds)
     plan = plan_trials(scenario, conditions, out, operator_path, seeds)
     manifest = {"scenario": scenario.source, "name": scenario.name, "mission": scenario.mission,
                 "seeds": seeds, "conditions": [c.as_dict() for c in conditions],
@@ -320,7 +332,7 @@ def run_sweep(
                 i = futures[future]
                 try:
                     rows[i] = future.result()
-                except Exception as exc:  # the sweep's own trouble (disk, permissions): record it
+                except Exception as exc:  # noqa: BLE001 -- the sweep's own trouble (disk, permissions): record it
                     rows[i] = _failed_row(plan[i], scenario, f"sweep: {type(exc).__name__}: {exc}")
                 bar.advance(rows[i]["outcome"])
                 if on_progress is not None:
@@ -342,8 +354,14 @@ class _Progress:
         self.counts = {o: 0 for o in OUTCOMES}
         self.progress = None
         if enabled:
-            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                       TimeElapsedColumn, TimeRemainingColumn)
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
             self.progress = Progress(
                 TextColumn("[bold]sweep[/] {task.description}"), BarColumn(), MofNCompleteColumn(),
                 TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(), transient=False,
@@ -354,7 +372,7 @@ class _Progress:
         return (f"{self.skipped} done earlier | ok {c['success']} help {c['success_with_help']}"
                 f" failed {c['failed']}")
 
-    def __enter__(self) -> "_Progress":
+    def __enter__(self) -> Self:
         if self.progress is not None:
             self.progress.start()
             self.task = self.progress.add_task(self._text(), total=self.total)
@@ -400,14 +418,14 @@ def _floats(text: str | None, option: str, low: float, high: float) -> list[floa
 
 
 def cli(
-    file: Path = typer.Argument(..., help="scenario YAML (e.g. scenarios/remove-ctb-paper.yaml)"),
+    file: Path = typer.Argument(..., help="scenario YAML (e.g. scenarios/remove-ctb-paper.yaml)"),  # noqa: B008 -- typer declares options as defaults
     latency: str | None = typer.Option(
         None, "--latency", help="one-way delays in s, comma-separated (replace the profile's delay)"),
     loss: str | None = typer.Option(
         None, "--loss", help="loss probabilities, comma-separated (replace the profile's loss)"),
     trials: int | None = typer.Option(None, "--trials", min=1, help="trials per condition"),
     workers: int = typer.Option(2, "--workers", min=1, help="trials run at once"),
-    out: Path | None = typer.Option(
+    out: Path | None = typer.Option(  # noqa: B008
         None, "--out", help="results folder (default runs/sweeps/<scenario name>); reuse it to resume"),
     mode: str | None = typer.Option(None, "--mode", help="supervisory, teleop or both, comma-separated"),
     trial_timeout: float | None = typer.Option(
@@ -425,9 +443,8 @@ def cli(
         if modes is not None and (not modes or any(m not in MODES for m in modes)):
             raise ValueError(f"--mode: each of {mode!r} must be one of {', '.join(MODES)}")
         out_dir = out or ROOT / "runs" / "sweeps" / scenario.name
-        conditions, rows = run_sweep(scenario, out_dir, latencies=latencies, losses=losses,
-                                     modes=modes, trials=trials, workers=workers,
-                                     timeout_s=trial_timeout)
+        _, rows = run_sweep(scenario, out_dir, latencies=latencies, losses=losses, modes=modes,
+                            trials=trials, workers=workers, timeout_s=trial_timeout)
     except (ScenarioError, ProfileError, ValueError) as exc:
         typer.echo(f"scenarios sweep: {exc}", err=True)
         raise typer.Exit(2) from None

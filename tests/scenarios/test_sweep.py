@@ -22,7 +22,7 @@ from typer.testing import CliRunner
 from scenarios.__main__ import app
 from scenarios.mission import added_time
 from scenarios.results import condition_stats, markdown
-from scenarios.scenario_file import parse_scenario
+from scenarios.scenario_file import format_fault_arg, parse_scenario, trial_faults
 from scenarios.sweep import (
     SUMMARY_KEYS,
     derive_profile,
@@ -106,6 +106,15 @@ def test_failed_and_hung_trials_are_recorded_not_dropped(tmp_path: Path) -> None
     assert all("timed out after 1 s" in r["failure_reason"] for r in rows)
     book = json.loads(Path(rows[0]["trial_dir"] + ".sweep.json").read_text())
     assert "timed out" in book["error"] and book["argv"][0] == "ping"
+
+
+def test_chosen_seeds_replace_the_consecutive_ones(tmp_path: Path) -> None:
+    s = parse_scenario(SCENARIO)
+    _, rows = run_sweep(s, tmp_path, seeds=[31, 17], command=FAIL, show_progress=False)
+    assert [r["seed"] for r in rows] == [31, 17]
+    assert json.loads((tmp_path / "sweep.json").read_text())["seeds"] == [31, 17]
+    assert [r["planned_faults"] for r in rows] == [
+        [format_fault_arg(n, p) for n, p in trial_faults(s, seed)] for seed in (31, 17)]
 
 
 def test_resume_skips_complete_trials_and_reruns_the_rest(tmp_path: Path) -> None:
