@@ -26,10 +26,10 @@ from flight.planning.kinematics import Kinematics
 from flight.planning.motion import MotionPlanner
 from flight.planning.world import PlanningWorld, load_map
 from flight.recording import FlightRecorder
-from flight.robot.interface import HandPreset, RobotInterface
 from flight.robot.hands import preset_targets
+from flight.robot.interface import HandPreset, RobotFault, RobotInterface
 from flight.robot.sim.model import HAND_JOINTS, robot_mjcf
-from flight.taskforce import REGISTRY, BlockSpec, Engine, build, load_spec
+from flight.taskforce import REGISTRY, BlockSpec, Engine, Task, build, load_spec
 from flight.taskforce.help import HelpRequest as TaskHelp
 from flight.taskforce.operator import apply as apply_operator
 from flight.taskforce.render import graph
@@ -39,6 +39,7 @@ from flight.tasks.services import Services
 from flight.topics import TopicBus
 from shared.clock import Clock, SharedClock
 from shared.protocol import Command, Event, FinalReport, HelpRequest, OperatorAction
+from shared.states import ElementState
 
 __all__ = ["Autonomy", "TELEOP_STEPS", "load_stations"]
 
@@ -114,6 +115,9 @@ class Autonomy:
         self._final_sent = False
         self._help_count = 0
         self._started_at: float | None = None  # on board, when the running block started
+        self._estops = 0
+        self._estop_request: str | None = None  # the e-stop's help request while it is not reset
+        self._final_reason = ""
         # the scenario clock's idle rate (a restarted master may find the clock frozen mid-physics)
         self._warp = warp if isinstance(clock, SharedClock) and clock.master else None
         self._register()
@@ -184,15 +188,21 @@ class Autonomy:
         if self.engine is None:
             raise Rejected("unsupported", "no block is running")
         target = action.target or self.engine.root.path
-        if action.action == "adjust":
+        if self._estop_request is not None and action.action not in ("reset", "abort"):
+            raise Rejected("bad_args", f"the robot is e-stopped ({self._estop_request}): reset or abort first")
+        if action.action == "reset":
+            self._reset(action)
+            cmd: dict[str, Any] = {}
+        elif action.action == "adjust":
             self._adjust(action)
-            cmd: dict[str, Any] = {"op": "respond", "help_id": action.request, "response": "adjust",
-                                   "data": {"object": action.params.get("object")}} if action.request else {}
+            cmd = {"op": "respond", "help_id": action.request, "response": "adjust",
+                   "data": {"object": action.params.get("object")}} if action.request else {}
         elif action.action == "autonomy":
             cmd = {"op": "autonomy", "level": action.params.get("level")}
         elif action.action == "abort":
             # an abort ends the mission, whatever it answers: nothing half-done keeps running
-            if action.request:
+            estop = self._end_estop()
+            if action.request and action.request != estop:
                 apply_operator(self.engine, {"op": "respond", "help_id": action.request, "response": "abort"})
             cmd = {"op": "abort", "path": self.engine.root.path}
         elif action.request and action.action in ("retry", "skip"):
@@ -245,6 +255,9 @@ class Autonomy:
                                  {"state": self.engine.root.state.name}), PRIORITY_REPORT)
         for req in self.engine.pending_help():  # raised while replaying, before the hooks were on
             self._on_help(req)
+        fault = self.robot.fault_state()
+        if fault.estop and not self.engine.finished:  # stopped while e-stopped: ask again
+            self._estop(fault.faults)
         log.info("restored %s from %s: %s", root.path, journal, self.engine.root.state.name)
 
     def _attach(self, mode: str) -> None:
@@ -293,7 +306,7 @@ class Autonomy:
     def tick(self) -> bool:
         """One engine tick and ``tick_dt`` of robot time if anything runs; False when idle."""
         engine = self.engine
-        if engine is None or not engine.busy():
+        if engine is None or not engine.busy() or self._estop_request is not None:
             if engine is not None and engine.finished:
                 self._final()  # an operator's abort ends a block between ticks
             self._flush(force=True)
@@ -314,19 +327,59 @@ class Autonomy:
         return True
 
     def _estop(self, reasons: tuple[str, ...]) -> None:
-        """A software e-stop: nothing may keep moving; the mission ends and says why."""
-        assert self.engine is not None
+        """A software e-stop: nothing may keep moving. The block pauses where it is (a cut
+        motion is planned again from where the arm stopped once it resumes) and the operator is
+        asked to clear the faults and reset, or to abort."""
+        engine = self.engine
+        assert engine is not None
         self.robot.stop()
+        now = self.clock.now()
         log.error("e-stop during %s: %s", self.mode, reasons)
-        self.app.send_down(Event(self.engine.root.path, "estop", self.clock.now(), {"faults": list(reasons)}),
-                           PRIORITY_CONTROL)
-        apply_operator(self.engine, {"op": "abort", "path": self.engine.root.path})
-        self._final(reason="estop: " + "; ".join(reasons))
+        cut = [el.path for el in engine.root.walk() if isinstance(el, Task) and el.state is ElementState.RUNNING]
+        self.app.send_down(Event(engine.root.path, "estop", now, {"faults": list(reasons)}), PRIORITY_CONTROL)
+        if engine.root.state is ElementState.RUNNING:
+            engine.pause(engine.root.path)
+        self._estops += 1
+        self._estop_request = f"estop{self._estops}"
+        self._flush(force=True)
+        self._help_count += 1
+        context = {"faults": list(reasons), "interrupted": cut,
+                   "tried": "software e-stop: the arms hold where they stopped; clear the faults and "
+                            "reset to continue (interrupted motions are planned again), or abort"}
+        self.app.send_down(HelpRequest(self._estop_request, cut[-1] if cut else engine.root.path, "estop",
+                                       context, ["reset", "abort"], self._jpeg(), now), PRIORITY_CONTROL)
+        self.recorder.help_request(now, f"help {self._estop_request}: e-stop {', '.join(reasons)}", context)
+
+    def _reset(self, action: OperatorAction) -> None:
+        """The operator's answer to an e-stop: clear the faults, then the paused block goes on.
+        A fault whose cause persists refuses the reset; the request stays open."""
+        engine, pending = self.engine, self._estop_request
+        if pending is None or engine is None:
+            raise Rejected("bad_args", "no e-stop to reset")
+        if action.request not in ("", pending):
+            raise Rejected("bad_args", f"{action.request} is not the pending e-stop ({pending})")
+        try:
+            self.robot.reset()
+        except RobotFault as exc:
+            raise Rejected("failed", str(exc)) from None
+        self._estop_request = None
+        if engine.root.state is ElementState.PAUSED:
+            engine.resume(engine.root.path)
+        self.app.send_down(Event(engine.root.path, "estop_cleared", self.clock.now(), {}), PRIORITY_CONTROL)
+
+    def _end_estop(self) -> str | None:
+        """An abort answers a pending e-stop too (the mission ends saying why it stopped);
+        returns that e-stop's request id, if there was one."""
+        pending, self._estop_request = self._estop_request, None
+        if pending is not None:
+            self._final_reason = f"estop ({pending}), then aborted by the operator"
+        return pending
 
     def _final(self, reason: str = "") -> None:
         if self._final_sent or self.engine is None:
             return
         self._final_sent = True
+        reason = reason or self._final_reason
         self._flush(force=True)
         outcome = self.engine.outcome or ("aborted" if self.engine.root.state.name == "ABORTED" else "failed")
         figures = {"mode": self.mode, "help_requests": self._help_count, **self.services.counters}

@@ -22,7 +22,7 @@ import yaml
 from flight.control.outcome import Outcome, Reason
 from flight.planning.motion import MotionPlanner, Plan
 from flight.robot.sim.faults import (
-    BagFriction, BuckleStiff, CameraDropoutFault, JointFault, MarkerDisplaced, MarkerNoise,
+    BagFriction, BuckleStiff, CameraDropoutFault, DriveDropout, JointFault, MarkerDisplaced, MarkerNoise,
 )
 from flight.robot.sim.oracle import WorldOracle
 from flight.robot.sim.pacer import Pacer
@@ -89,6 +89,8 @@ def _world_faults(faults: Sequence[dict[str, Any]], seed: int, objects_yaml: Pat
             out.append(BuckleStiff(factor=float(p["force_n"]) / RELEASE_FORCE, seed=s))
         elif name == "bag_friction":
             out.append(BagFriction(friction=float(p["mu"]), seed=s))
+        elif name == "exec_failures":
+            out.append(DriveDropout(count=int(p["count"]), seed=s))
         elif name in (*_TIMED, *_HANDLED_ELSEWHERE, "plan_failures"):
             continue
         else:

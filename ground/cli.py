@@ -294,6 +294,14 @@ def abort(target: str = Target, request: str = Request, run_dir: Path = RunDir, 
 
 
 @app.command()
+def reset(request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait, timeout: float = Timeout,
+          keys_dir: Path = KeysDir) -> None:
+    """After an e-stop: clear the robot's faults and let the paused mission go on (refused while
+    the fault's cause persists; interrupted motions are planned again from where the arm stopped)."""
+    _act(run_dir, "reset", lambda c: c.reset(request=request), no_wait, timeout, keys_dir)
+
+
+@app.command()
 def pause(target: str = Target, run_dir: Path = RunDir, no_wait: bool = NoWait, timeout: float = Timeout,
           keys_dir: Path = KeysDir) -> None:
     """Pause the mission (or an element)."""

@@ -137,6 +137,10 @@ class Console:
     def abort(self, target: str = "", *, request: str = "") -> str:
         return self._answer("abort", target, request)
 
+    def reset(self, *, request: str = "") -> str:
+        """Clear the faults after an e-stop (answering its help request, if named)."""
+        return self._answer("reset", "", request)
+
     def pause(self, target: str = "") -> str:
         return self._answer("pause", target, "")
 

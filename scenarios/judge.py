@@ -1,9 +1,12 @@
 """The judge of a remove-ctb trial: the world's truth decides, never what the robot reports.
 
 Success (as the issue defines it): the strap released, the bag at least :data:`MIN_BAG_OUT_M`
-out of the rack and clear of it, no e-stop, all within the time limit counted from the start of
-the mission on board. The outcome is ``success`` without help requests, ``success_with_help``
-with some, else ``failed`` with the first reason that failed. Truth comes from the sim host's
+out of the rack and clear of it, no e-stop standing, all within the time limit counted from the
+start of the mission on board. The outcome is ``success`` without help requests,
+``success_with_help`` with some, else ``failed`` with the first reason that failed. An e-stop
+the operator cleared (it asked for help: the robot cannot reset itself) is therefore at best
+``success_with_help``; the paper counted its e-stop as a failed attempt because it had to
+start again, which an operator model with ``estop_response: abort`` reproduces. Truth comes from the sim host's
 ``DIR/truth.json`` (harness side); :class:`TruthWatch` follows that file during the run so the
 moment success first held, and any e-stop on the way, are known even if the world changes later.
 """
@@ -57,8 +60,8 @@ def judge(truth: dict[str, Any] | None, *, help_requests: int, time_limit_s: flo
     (from :class:`TruthWatch`; default: the final truth's time if it holds there)."""
     if truth is None:
         return Verdict("failed", "no truth file from the simulation", None)
-    if estop_seen and not truth.get("estop"):
-        return Verdict("failed", "e-stop during the run", None)
+    if estop_seen and help_requests == 0:  # a cleared e-stop went through the operator
+        return Verdict("failed", "e-stop during the run, cleared without a help request", None)
     missing = success_conditions(truth)
     if missing:
         return Verdict("failed", missing, None)

@@ -6,8 +6,12 @@ parameters). Where it must judge a correction -- the robot's template of an obje
 a person sees by comparing the snapshot with the template overlay -- it is given the object's
 true position only through a person's error (a few mm, seeded), and sends ``adjust`` with the
 offset that moves the template onto the object, answering the request. Planning or execution
-trouble without a visible template error gets ``retry`` (a few times); an e-stop or a fault gets
-``abort`` of the whole mission. Every answer goes through the same :class:`ground.console.Console` methods as the CLI.
+trouble without a visible template error gets ``retry`` (a few times); an e-stop gets the model's
+``estop_response`` (``reset``: the faults are cleared and the robot goes on; ``abort``: the
+paper's accounting, where an e-stop ended the attempt); another fault gets ``abort`` of the whole
+mission. An answer the robot refuses (a reset while the fault's cause persists) is answered
+again after another response time. Every answer goes through the same
+:class:`ground.console.Console` methods as the CLI.
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ _FAULT_WORDS = ("estop", "e-stop", "fault", "unexpected_force")
 
 @dataclass(frozen=True)
 class Decision:
-    action: str  # adjust | retry | abort
+    action: str  # adjust | retry | reset | abort
     params: dict[str, Any]
     why: str
 
@@ -65,16 +69,19 @@ def _is_fault(h: HelpInfo) -> bool:
 
 
 def decide(h: HelpInfo, truth: dict[str, Any] | None, *, offsets: dict[str, np.ndarray], retries: int,
-           error: np.ndarray, interactions: int, max_interactions: int) -> Decision:
+           error: np.ndarray, interactions: int, max_interactions: int, estop_response: str = "reset") -> Decision:
     """What the operator does about one help request.
 
     ``offsets`` are the template offsets this operator has set so far (the estimates the robot
     used already include them), ``error`` the person's error for this judgement (m, per axis),
     ``retries`` how often this step has been retried on the operator's word."""
-    if _is_fault(h):
-        return Decision("abort", {}, f"fault: {h.reason}")
     if interactions >= max_interactions:
         return Decision("abort", {}, f"{interactions} interactions already; the operator stops the mission")
+    if h.reason == "estop" and estop_response in h.responses:
+        faults = ", ".join(map(str, h.context.get("faults") or [])) or "e-stop"
+        return Decision(estop_response, {}, f"e-stop ({faults}): {estop_response}")
+    if _is_fault(h):
+        return Decision("abort", {}, f"fault: {h.reason}")
     judged = any(part in JUDGED_STEPS for part in h.element.split("."))
     correction = _correction(h, truth, offsets, error) if "adjust" in h.responses and judged else None
     if correction is not None:
@@ -139,12 +146,16 @@ class ScriptedOperator:
         for h in self.console.help_requests():
             if h.id in self._stopped:
                 continue
-            due = self._due.setdefault(h.id, h.received_at + draw_response_time(self.model.response_time_s, self.rng))
+            refused = [a for a in h.answers if a["status"] in ("rejected", "expired")]
+            since = h.received_at if not refused else now  # a refused answer: look again, answer again
+            due = self._due.setdefault(f"{h.id}/{len(refused)}",
+                                       since + draw_response_time(self.model.response_time_s, self.rng))
             if now < due:
                 continue
             error = self.rng.normal(0.0, self.model.correction_error_mm / 1000.0, 3)
             d = decide(h, self.truth(), offsets=self._offsets, retries=self._retries.get(h.element, 0), error=error,
-                       interactions=self.interactions, max_interactions=self.model.max_interactions)
+                       interactions=self.interactions, max_interactions=self.model.max_interactions,
+                       estop_response=self.model.estop_response)
             cid = self._send(h, d)
             self.interactions += 1
             self.decisions.append({"request": h.id, "element": h.element, "reason": h.reason, "action": d.action,
@@ -164,5 +175,7 @@ class ScriptedOperator:
         if d.action == "retry":
             self._retries[h.element] = self._retries.get(h.element, 0) + 1
             return self.console.retry(request=h.id)
+        if d.action == "reset":
+            return self.console.reset(request=h.id)
         self._stopped.add(h.id)
         return self.console.abort()  # the whole mission, not just the step that asked

@@ -24,10 +24,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from ground.console import Console
 from shared.auth import DEFAULT_KEYS_DIR, generate_key, load_keys
 from shared.clock import SharedClock
-from shared.link_profile import LinkProfile, load_profile
+from shared.link_profile import LINKS_DIR, LinkProfile, load_profile
 
 __all__ = ["Stack", "run_ping", "run_remove_ctb", "free_port", "clock_rate_for", "new_run_dir", "TARGET_RTT_WALL_S",
            "RunInterrupted"]
@@ -307,8 +309,11 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     wall0 = time.monotonic()
     run_id, run_dir = run_folder("remove-ctb", out)
     ensure_key(keys_dir, say)
+    outages = [p for n, p in fault_specs if n == "link_outage"]
+    if outages:  # the link emulator carries them: a profile of this run with the windows added
+        link = str(with_outages(link, outages, run_dir))
     stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, sim=True, run_id=run_id, rate=clock_rate,
-                  faults=[{"name": n, "params": p} for n, p in fault_specs])
+                  faults=[{"name": n, "params": p} for n, p in fault_specs if n != "link_outage"])
     summary = base_summary(run_id, "remove-ctb", mode, stack.link, seed, list(faults or []), run_dir, stack.rate)
     summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default")
     say(f"run {run_id}: remove-ctb ({mode}) over {stack.link.name} (RTT {stack.link.rtt_s:.2f} s), seed {seed}, "
@@ -334,6 +339,24 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return finish_summary(summary, stack, wall0, verify=True)
+
+
+def with_outages(link: str, outages: list[dict[str, Any]], run_dir: Path) -> Path:
+    """The profile ``link`` (a name in ops/links or a file) with loss-of-signal windows added in
+    both directions (``start_s`` from the link emulator's start, which is just before the
+    command goes up), written into the run folder under the profile's own name, validated."""
+    source = Path(link) if ("/" in link or link.endswith((".yaml", ".yml"))) else LINKS_DIR / f"{link}.yaml"
+    dest = Path(run_dir) / f"{source.stem}.yaml"
+    raw = yaml.safe_load(source.read_text()) or {}
+    windows = [{"start_s": float(o["start_s"]), "duration_s": float(o["duration_s"])} for o in outages]
+    for section in ("defaults", "up", "down"):
+        own = dict(raw.get(section) or {})
+        if section == "defaults" or "outages" in own:
+            own["outages"] = [*(own.get("outages") or []), *windows]
+        raw[section] = own
+    dest.write_text(f"# {source} with the trial's link outages added\n" + yaml.safe_dump(raw, sort_keys=False))
+    load_profile(dest)  # refuses a broken result (ProfileError) before anything starts
+    return dest
 
 
 def run_ping(*, link: str = "lunar", seed: int = 0, out: Path | None = None, time_limit: float | None = None,
@@ -393,8 +416,12 @@ def _ground_counts(run_dir: Path) -> dict[str, int]:
         return {}
     conn = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1.0)
     try:
-        return {"operator_commands": conn.execute("SELECT COUNT(*) FROM commands").fetchone()[0],
-                "help_requests": conn.execute("SELECT COUNT(*) FROM downlink WHERE type='HelpRequest'").fetchone()[0]}
+        count = lambda sql: conn.execute(sql).fetchone()[0]  # noqa: E731
+        return {"operator_commands": count("SELECT COUNT(*) FROM commands"),
+                "help_requests": count("SELECT COUNT(*) FROM downlink WHERE type='HelpRequest'"),
+                "estops": count("SELECT COUNT(*) FROM downlink WHERE type='Event' AND json_extract(body, '$.name')='estop'"),
+                "estops_cleared": count("SELECT COUNT(*) FROM downlink WHERE type='Event' "
+                                        "AND json_extract(body, '$.name')='estop_cleared'")}
     except sqlite3.Error:
         return {}
     finally:

@@ -17,6 +17,7 @@ reproduce it or vary it. Layout (``scenarios/remove-ctb-paper.yaml`` is a worked
       response_time_s: {distribution: lognormal, median: 20, sigma: 0.4}
       correction_error_mm: 3.0        # std of the operator's template correction, per axis
       max_interactions: 3
+      estop_response: reset           # or abort (the paper: an e-stop ended the attempt)
     faults:
       - name: marker_displaced
         probability: 0.1              # share of trials that get it (drawn from the trial seed)
@@ -69,6 +70,7 @@ __all__ = [
 
 MISSIONS = ("ping", "remove-ctb")
 MODES = ("supervisory", "teleop")
+ESTOP_RESPONSES = ("reset", "abort")
 RESPONSE_DISTRIBUTIONS = {
     "fixed": ("value",),
     "uniform": ("low", "high"),
@@ -85,12 +87,14 @@ class Param:
     low: float = -math.inf
     high: float = math.inf
     open_low: bool = False
+    optional: bool = False  # may be left out (the world's default applies)
 
 
 # The faults the world offers, with their parameters. Ranges are what is physically sensible for
 # the rack scene, so a typo (cm written as m, a share of 30 instead of 0.3) is refused early.
 FAULTS: dict[str, dict[str, Param]] = {
-    "marker_displaced": {"object": Param("str"), "offset_m": Param("vec3", -0.5, 0.5)},
+    "marker_displaced": {"object": Param("str"), "offset_m": Param("vec3", -0.5, 0.5),
+                         "rot_deg": Param("vec3", -45.0, 45.0, optional=True)},
     "marker_noise": {"std_m": Param("float", 0.0, 0.1), "std_deg": Param("float", 0.0, 30.0)},
     "errant_detections": {"share": Param("float", 0.0, 1.0)},
     "stiff_buckle": {"force_n": Param("float", 0.0, 500.0, open_low=True)},
@@ -152,6 +156,7 @@ class OperatorModel:
     )
     correction_error_mm: float = 3.0
     max_interactions: int = 3
+    estop_response: str = "reset"  # reset: clear the faults, the robot goes on; abort: the paper's way
 
 
 @dataclass(frozen=True)
@@ -310,6 +315,7 @@ def operator_to_dict(model: OperatorModel) -> dict[str, Any]:
                             **model.response_time_s.params},
         "correction_error_mm": model.correction_error_mm,
         "max_interactions": model.max_interactions,
+        "estop_response": model.estop_response,
     }
 
 
@@ -390,7 +396,7 @@ def _link_path(ref: str, index: int, key: str, base_dir: Path | None, err: _Erro
 def _operator(raw: Any, err: _Errors, prefix: str = "operator.") -> OperatorModel:
     raw = raw or {}
     err.mapping(raw, prefix.rstrip(".") or "(top level)")
-    err.unknown(raw, {"response_time_s", "correction_error_mm", "max_interactions"}, prefix)
+    err.unknown(raw, {"response_time_s", "correction_error_mm", "max_interactions", "estop_response"}, prefix)
     default = OperatorModel()
     response = default.response_time_s
     if "response_time_s" in raw:
@@ -415,7 +421,10 @@ def _operator(raw: Any, err: _Errors, prefix: str = "operator.") -> OperatorMode
                           f"{prefix}correction_error_mm", low=0.0, high=100.0)
     max_i = err.integer(raw.get("max_interactions", default.max_interactions),
                         f"{prefix}max_interactions", low=0, high=1000)
-    return OperatorModel(response, error_mm, max_i)
+    estop = raw.get("estop_response", default.estop_response)
+    if estop not in ESTOP_RESPONSES:
+        err.fail(f"{prefix}estop_response", f"must be one of {', '.join(ESTOP_RESPONSES)}, got {estop!r}")
+    return OperatorModel(response, error_mm, max_i, estop)
 
 
 def _fault(item: Any, where: str, err: _Errors) -> FaultSpec:
@@ -433,6 +442,8 @@ def _fault(item: Any, where: str, err: _Errors) -> FaultSpec:
     for key, spec in table.items():
         here = f"{where}.params.{key}"
         if key not in params_raw:
+            if spec.optional:
+                continue
             err.fail(here, f"required by {name} ({spec.kind})")
         params[key] = _param(params_raw[key], spec, here, err)
     return FaultSpec(name, probability, params)

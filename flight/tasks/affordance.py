@@ -8,8 +8,11 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from flight.control.executor import Execution
-from flight.robot.interface import Pose
+from flight.planning.trajectory import time_parameterize
+from flight.robot.interface import HandPreset, JointTrajectory, Pose
 from flight.taskforce import Event, Param, Task, register_task
 from shared.states import ElementState
 
@@ -54,6 +57,9 @@ class PlanStep(Task):
                                   first=self.p["first"], last=last, stamp=self.now)
         s.plans[self.p["step"]] = plan
         s.estimates[self.p["step"]] = estimates
+        began = self.parent.start_event.t if self.parent is not None and self.parent.start_event is not None else None
+        if s.references.get(self.p["step"], (object(),))[0] != began:
+            s.references[self.p["step"]] = (began, estimates)
         if s.recorder is not None and plan.ok:
             s.recorder.plan(self.p["step"], plan, s.planner.kin, s.robot.joint_state())
         used = {self.p["object"]: pose_dict(estimates[self.p["object"]])}
@@ -76,6 +82,7 @@ class ExecuteStep(Task):
     def on_start(self, event: Event) -> str | None:
         s = self.services
         plan = s.plans.get(self.p["step"])
+        self._backing = False
         if plan is None:
             self.finish("failed", reason="no_plan", detail="no plan for this step (replan)")
             return None
@@ -83,6 +90,13 @@ class ExecuteStep(Task):
         return None
 
     def update(self) -> str | None:
+        if self._backing:
+            status = self.services.robot.trajectory_status()
+            if status.active:
+                return None
+            how = f"backing out stopped ({status.aborted_reason})" if status.aborted_reason else "backed out along its path"
+            self.finish("failed", reason="interrupted", detail=f"paused mid-contact: {how}; replanning from there")
+            return None
         outcome = self._run.step()
         if outcome is None:
             return None
@@ -97,8 +111,30 @@ class ExecuteStep(Task):
         self.services.robot.stop()
 
     def on_resume(self) -> None:
-        # the arm stopped part-way: this plan no longer starts where the arm is; replan
-        self.finish("failed", reason="interrupted", detail="paused mid-motion; replanning from here")
+        """The arm stopped part-way: this plan no longer starts where the arm is, so the step
+        fails and the watcher replans. Stopped in a contact motion (a press), the hand may touch
+        the object, which no plan may start from: it first backs out along the line it came."""
+        back = self._back_out()
+        if back is None:
+            self.finish("failed", reason="interrupted", detail="paused mid-motion; replanning from here")
+            return
+        self._backing = True
+        self.services.robot.start_trajectory(back)
+
+    def _back_out(self) -> JointTrajectory | None:
+        """The executed part of a Cartesian segment, reversed from the arm's joints now to the
+        segment's start (collision-checked when it was planned). Not for a closed hand: it
+        would drag what it holds."""
+        seg = self._run.segment
+        if seg is None or not seg.waypoint.cartesian or seg.waypoint.hand is HandPreset.POWER:
+            return None
+        traj, state = seg.trajectory, self.services.robot.joint_state()
+        q = np.array([state.get(n) for n in traj.joint_names])
+        k = int(np.argmin(np.linalg.norm(traj.positions - q, axis=1)))
+        if k == 0:
+            return None
+        path = np.vstack([q, traj.positions[k::-1]])
+        return time_parameterize(traj.joint_names, path, self.services.planner.limits(seg.waypoint.side))
 
     def on_terminate(self, state: ElementState) -> None:
         if state is not ElementState.SUCCEEDED:

@@ -80,7 +80,9 @@ class Sightings:
 class VerifyMoved(Task):
     """Checks by looking that an object moved (e.g. the strap swung clear, the bag came out).
 
-    The reference is the estimate the step planned with (``Services.estimates[step]``); after
+    The reference is the estimate the step first planned with since its block began
+    (``Services.references[step]``: later replans, after an interrupted or partly done action,
+    do not move it); after
     ``settle_s`` (so the filter window holds only new samples) it compares the newest filtered
     pose. ``vanish_ok``: an object no longer seen while other markers still are counts as moved
     (a released strap swings out of view; a blind camera proves nothing)."""
@@ -101,7 +103,7 @@ class VerifyMoved(Task):
 
     def on_start(self, event: Event) -> str | None:
         self._since = self.now
-        ref = self.services.estimates.get(self.p["step"], {}).get(self.p["object"])
+        ref = self.services.references.get(self.p["step"], (None, {}))[1].get(self.p["object"])
         if ref is None:
             self.finish("failed", reason="no_reference", detail=f"step {self.p['step']!r} left no estimate")
             return None

@@ -30,6 +30,9 @@ class Services:
     tick_dt: float = 0.05  # s of mission time a robot Task lets pass per engine tick
     plans: dict[str, Plan] = field(default_factory=dict)  # latest plan per step, from plan to execute
     estimates: dict[str, dict[str, Pose]] = field(default_factory=dict)  # per step: object poses it planned with
+    # per step: (when its block began, the object poses of its first plan since): what a check
+    # compares with, so a replan after an interrupted or partly done action cannot move it
+    references: dict[str, tuple[float | None, dict[str, Pose]]] = field(default_factory=dict)
     recorder: Any = None  # flight.recording.FlightRecorder, or None
     counters: dict[str, int] = field(default_factory=dict)  # e.g. help requests saved by recovery
 

@@ -1,6 +1,6 @@
 """The whole remove-ctb mission in one process (sim host, autonomy, TaskForce engine) on a
 ManualClock, judged by the world oracle: strap released, bag >= 0.3 m out and clear of the
-rack (held in the hand, not dropped), no e-stop, the engine's outcome ``succeeded``."""
+rack (held in the hand, not dropped), no e-stop standing, the engine's outcome ``succeeded``."""
 
 from __future__ import annotations
 
@@ -8,14 +8,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from flight.app import FlightApp
 from flight.autonomy import Autonomy
+from flight.robot.sim.model import HAND_JOINTS
 from flight.simhost import SimHost
 from shared.clock import ManualClock
 from shared.delivery import Endpoint
-from shared.protocol import Command
+from shared.protocol import Command, OperatorAction
 from shared.store import Store
 
 NOMINAL_LIMIT_S = 180.0  # issue 7: nominal within 180 s of simulated time
@@ -35,9 +37,20 @@ class MissionRun:
     counters: dict[str, int]
     help_requests: int
     recovered: list[str]  # elements whose recovery (tactile search) ended done
+    estop_holds: list[float]  # per e-stop: how far an arm, waist, neck or carriage joint (rad, m) or the bag moved while it waited
+
+
+RESET_AFTER_S = 5.0  # the operator's reset comes this long after an e-stop
+FINGERS = {n for side in HAND_JOINTS.values() for n in side}  # compliant: they settle on what they touch
+
+
+def _body_joints(host: SimHost) -> np.ndarray:
+    state = host.robot.joint_state()
+    return np.array([q for n, q in zip(state.names, state.position) if n not in FINGERS])
 
 
 def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]]) -> MissionRun:
+    """The mission to its end; an e-stop is reset by the operator RESET_AFTER_S later."""
     clock = ManualClock()
     app = FlightApp(Endpoint("f", "g", Store(run_dir / "flight.db"), clock, lambda _b: None), clock, {})
     host = SimHost(run_dir, clock, seed=seed, faults=faults)
@@ -49,15 +62,24 @@ def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]]) -> Missi
         recovered: list[str] = []
         auto.engine.on_event(lambda ev: recovered.append(ev.source)
                              if ev.source.endswith(".recover") and ev.name == "done" else None)
+        holds: list[float] = []
         while not auto.engine.finished and clock.now() < MAX_SIM_S:
             if not auto.tick():
-                break  # idle: a help request waits for the operator
+                if auto._estop_request is None:
+                    break  # idle: a help request waits for the operator
+                before = (_body_joints(host), host.oracle.object_pose("ctb").position.copy())
+                clock.advance(RESET_AFTER_S)
+                host.robot.advance(0.5)  # the world goes on while the robot holds
+                bag = host.oracle.object_pose("ctb").position
+                holds.append(float(max(np.max(np.abs(_body_joints(host) - before[0])), np.max(np.abs(bag - before[1])))))
+                auto._on_action(OperatorAction("reset", request=auto._estop_request), app)
+                continue
             host.tick()
         sim_s = clock.now()
         truth = host.truth()
         host.robot.advance(3.0)  # still held 3 s later: carried, not balanced on a falling path
         return MissionRun(auto.engine.outcome, sim_s, truth, host.oracle.object_pose("ctb").position[2],
-                          dict(auto.services.counters), auto._help_count, recovered)
+                          dict(auto.services.counters), auto._help_count, recovered, holds)
     finally:
         auto.close()
         host.close()
@@ -99,3 +121,23 @@ def test_bag_estimate_off_5mm_and_2deg_still_hooks_and_carries(tmp_path: Path) -
     _assert_success(run)
     assert run.help_requests == 0
     assert run.sim_s <= NOMINAL_LIMIT_S, run.sim_s
+
+
+@pytest.mark.slow
+def test_an_estop_mid_press_holds_still_asks_once_and_goes_on_after_the_reset(tmp_path: Path) -> None:
+    # 9 s into the task the arm is pressing the buckle's button: the strap may let go while it is
+    # stopped; after the reset the cut motion is planned again and the check compares with the
+    # restraint as it was before the press, so a strap already released counts as released
+    run = run_mission(tmp_path, seed=3, faults=[{"name": "estop_fault", "params": {"at_s": 9.0}}])
+    _assert_success(run)
+    assert run.help_requests == 1  # the e-stop's, answered with the reset
+    assert len(run.estop_holds) == 1 and run.estop_holds[0] < 0.005, run.estop_holds
+
+
+@pytest.mark.slow
+def test_dropped_motions_are_tried_again_without_help(tmp_path: Path) -> None:
+    # the controller drops the first two trajectories part-way (a drive faulting out): the
+    # execute watcher plans again from where the robot stopped
+    run = run_mission(tmp_path, seed=3, faults=[{"name": "exec_failures", "params": {"count": 2}}])
+    _assert_success(run)
+    assert run.help_requests == 0

@@ -40,7 +40,15 @@ def test_time_limit_counts_from_the_mission_start_on_board():
     v = judge(truth(t=400.0), help_requests=0, time_limit_s=140, success_at=100.0)
     assert v.outcome == "success" and v.task_time_s == 96.0
     assert judge(None, help_requests=0, time_limit_s=10).failure_reason == "no truth file from the simulation"
-    assert judge(truth(), help_requests=0, time_limit_s=180, estop_seen=True).failure_reason == "e-stop during the run"
+
+
+def test_an_estop_the_operator_cleared_is_at_best_success_with_help():
+    assert judge(truth(), help_requests=1, time_limit_s=180, estop_seen=True).outcome == "success_with_help"
+    assert judge(truth(), help_requests=0, time_limit_s=180, estop_seen=True).failure_reason.startswith(
+        "e-stop during the run")
+    standing = judge(truth(estop=True, estop_reasons=["joint_fault:r_joint3"]), help_requests=1, time_limit_s=180,
+                     estop_seen=True)
+    assert standing.outcome == "failed" and standing.failure_reason == "e-stop: joint_fault:r_joint3"
 
 
 def test_truth_watch_follows_the_file(tmp_path):

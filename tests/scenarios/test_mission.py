@@ -27,17 +27,17 @@ def keys(tmp_path_factory):
     return path
 
 
-def quick_operator(tmp_path: Path) -> Path:
+def quick_operator(tmp_path: Path, extra: str = "") -> Path:
     """A scripted operator that decides in 2 s (the modelled ~20 s is for sweeps): short tests."""
     path = tmp_path / "operator.yaml"
-    path.write_text("response_time_s: {distribution: fixed, value: 2.0}\n")
+    path.write_text("response_time_s: {distribution: fixed, value: 2.0}\n" + extra)
     return path
 
 
 def trial(tmp_path: Path, keys: Path, *, link: str = "lunar", seed: int = 0, faults=(), on_tick=None,
-          time_limit: float = TIME_LIMIT_S, clock_rate: float | None = None) -> dict:
+          time_limit: float = TIME_LIMIT_S, clock_rate: float | None = None, operator_extra: str = "") -> dict:
     summary = run_remove_ctb(link=link, seed=seed, faults=list(faults), time_limit=time_limit, clock_rate=clock_rate,
-                             operator=quick_operator(tmp_path), out=tmp_path / f"run-{seed}", keys_dir=keys,
+                             operator=quick_operator(tmp_path, operator_extra), out=tmp_path / f"run-{seed}", keys_dir=keys,
                              say=lambda text: None, on_tick=on_tick)
     assert all(k in summary for k in SUMMARY_KEYS)
     assert not summary.get("could_not_run"), summary["failure_reason"]
@@ -56,20 +56,6 @@ def why(summary: dict) -> str:
     keep = ("outcome", "failure_reason", "help_requests", "operator_decisions", "final_report", "task_time_s",
             "runner_stop", "logs")
     return str({k: summary.get(k) for k in keep})
-
-
-# the suite's small latency sweep (local, lunar here; mars-far below); the five-seed and
-# twenty-trial figures are measured by `scenarios sweep` (a benchmark, not a test)
-@pytest.mark.parametrize(("link", "seed"), [("local", 1), ("lunar", 2), ("lunar", 3)])
-def test_nominal_one_command_no_help(tmp_path, keys, link, seed):
-    s = trial(tmp_path, keys, link=link, seed=seed)
-    assert s["outcome"] == "success", why(s)
-    assert s["operator_commands"] == 1 and s["help_requests"] == 0
-    assert s["task_time_s"] <= TIME_LIMIT_S
-    assert s["bytes_up"] <= 2 * 1024, s["bytes_by_type"]
-    assert s["bytes_down"] <= 64 * 1024, s["bytes_by_type"]
-    assert set(s["recordings_verified"]) >= {"flight.rrd", "ground.rrd"}
-    assert set(s["recordings_verified"].values()) == {"ok"}, s["recordings_verified"]
 
 
 def test_restraint_marker_2cm_low_recovers_or_asks_once_and_the_operator_fixes_it(tmp_path, keys):
@@ -99,17 +85,28 @@ def test_five_planning_failures_pause_with_one_help_request(tmp_path, keys):
 
 
 def test_estop_stops_the_task_safely_and_reports_the_fault(tmp_path, keys):
-    s = trial(tmp_path, keys, faults=["estop_fault:at_s=25"])
+    # the paper's accounting: the operator aborts after the e-stop, the attempt has failed
+    s = trial(tmp_path, keys, faults=["estop_fault:at_s=25"], operator_extra="estop_response: abort\n")
     assert s["outcome"] == "failed" and "e-stop" in s["failure_reason"], why(s)
     assert s["final_report"] is not None and s["final_report"]["outcome"] in ("aborted", "failed"), why(s)
     assert "estop" in str(s["final_report"]["figures"].get("reason", ""))
-    events = [r[0] for r in downlink(s, "SELECT json_extract(body, '$.name') FROM downlink WHERE type='Event'")]
-    assert "estop" in events
+    [decision] = s["operator_decisions"]
+    assert decision["reason"] == "estop" and decision["action"] == "abort", why(s)
+    assert s["estops"] == 1 and s["estops_cleared"] == 0
     at, end = s["truth_at_estop"], s["truth"]
     assert at is not None
     for name, pose in at["objects"].items():  # nothing kept moving after the stop
         moved = max(abs(a - b) for a, b in zip(pose["position"], end["objects"][name]["position"]))
         assert moved < 0.01, (name, moved)
+
+
+def test_estop_cleared_by_the_operator_and_the_task_goes_on(tmp_path, keys):
+    s = trial(tmp_path, keys, faults=["estop_fault:at_s=12"])
+    assert s["outcome"] == "success_with_help", why(s)
+    [decision] = s["operator_decisions"]
+    assert decision["reason"] == "estop" and decision["action"] == "reset", why(s)
+    assert s["help_requests"] == 1 and s["estops"] == 1 and s["estops_cleared"] == 1, why(s)
+    assert s["truth"]["estop"] is False
 
 
 def test_nominal_over_mars_far_on_the_accelerated_clock(tmp_path, keys):

@@ -9,7 +9,7 @@ import pytest
 from ground.help import HelpInfo
 from scenarios.operator_model import MAX_RETRIES, ScriptedOperator, decide, draw_response_time
 from scenarios.scenario_file import OperatorModel, ResponseTime
-from shared.protocol import HelpRequest, OperatorAction, decode
+from shared.protocol import HelpRequest, OperatorAction, Rejection, decode
 from tests.ground.helpers import GroundDB
 
 TRUE = {"restraint": {"position": [0.60, -0.10, 1.05], "quaternion": [1, 0, 0, 0]},
@@ -94,3 +94,33 @@ def test_the_operator_answers_after_its_response_time_through_the_console(tmp_pa
     assert (action.action, action.request, action.params["object"]) == ("adjust", "h1", "restraint")
     assert abs(action.params["dz"] - 0.02) < 0.008 and abs(action.params["dx"]) < 0.008  # a few mm of error
     assert op.decisions[0]["waited_s"] == pytest.approx(12.1)
+
+
+ESTOP = {"faults": ["joint_fault:r_joint3"], "interrupted": ["remove_ctb.press_buckle.execute"]}
+
+
+def test_an_estop_is_reset_or_aborted_as_the_model_says():
+    h = info("estop", {}, responses=("reset", "abort"), element="remove_ctb.press_buckle.execute", **ESTOP)
+    d = run(h)
+    assert d.action == "reset" and "joint_fault:r_joint3" in d.why
+    paper = decide(h, TRUTH, offsets={}, retries=0, error=np.zeros(3), interactions=0, max_interactions=3,
+                   estop_response="abort")
+    assert paper.action == "abort"
+    assert run(h, interactions=3).action == "abort"  # a spent operator stops, e-stop or not
+
+
+def test_a_refused_reset_is_answered_again_after_another_look(tmp_path):
+    db = GroundDB(tmp_path)
+    op = ScriptedOperator(db.console(), OperatorModel(ResponseTime("fixed", {"value": 5.0})), db.clock,
+                          truth=lambda: TRUTH, seed=1)
+    db.down(HelpRequest("estop1", "remove_ctb.press_buckle.execute", "estop", ESTOP, ["reset", "abort"], None, 99.0))
+    db.clock.advance(5.1)
+    [first] = op.poll()
+    assert op.poll() == []  # in flight: not answered twice
+    db.down(Rejection(first, "failed", "cannot reset: fault cause still present (joint_fault:r_joint3)", 106.0))
+    assert op.poll() == []  # looks again before answering again
+    db.clock.advance(5.1)
+    [second] = op.poll()
+    actions = [decode(p) for (p,) in db.store.conn.execute("SELECT payload FROM commands ORDER BY rowid")]
+    assert [(a.action, a.request) for a in actions] == [("reset", "estop1"), ("reset", "estop1")]
+    assert second != first and op.interactions == 2

@@ -72,6 +72,10 @@ def test_nominal_file_loads() -> None:
         ({"operator": {"response_time_s": {"distribution": "gamma"}}},
          "operator.response_time_s.distribution", "lognormal"),
         ({"reference": {"success": 0.8, "success_with_help": 0.1, "failed": 0.2}}, "reference", "add up"),
+        ({"operator": {"estop_response": "ignore"}}, "operator.estop_response", "reset, abort"),
+        ({"faults": [{"name": "marker_displaced",
+                      "params": {"object": "ctb", "offset_m": [0, 0, 0], "rot_deg": [0, 90, 0]}}]},
+         "faults[0].params.rot_deg[1]", "<= 45"),
     ],
 )
 def test_bad_files_name_file_and_field(tmp_path: Path, change: dict, where: str, words: str) -> None:
@@ -114,6 +118,8 @@ def test_fault_argument_round_trip_and_errors() -> None:
     assert text == "marker_displaced:object=restraint,offset_m=[0,0,-0.02]"
     assert parse_fault_arg(text) == ("marker_displaced", params)
     assert parse_fault_arg("plan_failures:count=5") == ("plan_failures", {"count": 5})
+    tilted = "marker_displaced:object=ctb,offset_m=[0,0,0],rot_deg=[0,0,2]"  # rot_deg may be left out, or given
+    assert parse_fault_arg(tilted)[1]["rot_deg"] == [0.0, 0.0, 2.0]
     with pytest.raises(ScenarioError, match="unknown fault"):
         parse_fault_arg("gremlins:count=5")
     with pytest.raises(ScenarioError, match="params.count"):

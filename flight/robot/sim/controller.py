@@ -184,6 +184,12 @@ class JointController:
         q = self.q(traj.joint_names)
         err = float(np.max(np.abs(q_cmd - q))) if len(q) else 0.0
         progress = 1.0 if duration <= 0 else min(1.0, t / duration)
+        dropped = self.sim.trajectory_fault(progress)
+        if dropped:  # the drive let go of the motion: stop and hold, no e-stop
+            self._last_status = TrajectoryStatus(False, progress, err, dropped)
+            self._traj = None
+            self._hold_here()
+            return
         if err > TRACKING_ABORT:
             self._over_since = t if self._over_since is None else self._over_since
             if t - self._over_since >= TRACKING_ABORT_TIME:

@@ -22,6 +22,7 @@ __all__ = [
     "BagFriction",
     "BuckleStiff",
     "CameraDropoutFault",
+    "DriveDropout",
     "JointFault",
     "MarkerDisplaced",
     "MarkerNoise",
@@ -151,6 +152,25 @@ class JointFault:
     def persisting_cause(self, t: float) -> str | None:
         if self.fired and t < self.at_time + self.persist_for:
             return f"joint_fault:{self.joint}"
+        return None
+
+
+@dataclass
+class DriveDropout:
+    """The next ``count`` trajectories are dropped part-way (at ``at_progress``) by a drive that
+    faults out and recovers at once: the controller stops the motion and holds, no e-stop. The
+    autonomy sees it as the controller's abort reason, as it would on a real robot."""
+
+    count: int = 1
+    at_progress: float = 0.4
+    joint: str = "r_joint2"
+    seed: int = 0
+    fired: int = field(default=0, init=False)
+
+    def on_trajectory(self, progress: float) -> str | None:
+        if self.fired < self.count and progress >= self.at_progress:
+            self.fired += 1
+            return f"drive_fault:{self.joint}"
         return None
 
 

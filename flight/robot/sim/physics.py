@@ -67,6 +67,15 @@ class Simulation:
         out, self._pending_faults = self._pending_faults, []
         return out
 
+    def trajectory_fault(self, progress: float) -> str | None:
+        """Why a hook drops the running trajectory now (a drive that faults out), if one does."""
+        for hook in self.hooks:
+            if hasattr(hook, "on_trajectory"):
+                reason = hook.on_trajectory(progress)
+                if reason:
+                    return reason
+        return None
+
     def persisting_causes(self, mission_time: float) -> list[str]:
         """Fault causes that are still present (a reset cannot clear them yet)."""
         out = []

@@ -9,7 +9,11 @@ outcomes: [succeeded, failed]
 params:
   side: {type: str, default: right}
 children:
-  move_to_rack: {type: move_to_station, params: {station: rack_front}}
+  # station moves are watched too: a motion the controller dropped is tried again from where
+  # the robot stopped (twice), then the operator is asked
+  move_to_rack:
+    type: supervised_step
+    params: {execute_type: move_to_station, execute_params: {station: rack_front}}
   look: {type: wait_for_templates, params: {objects: [restraint, ctb], timeout_s: 20.0}}
   press_buckle:
     type: recovering_step
@@ -40,15 +44,17 @@ children:
       execute_params: {station: pull_out, speed: 0.15}
       check_type: verify_moved
       check_params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [-1.0, 0.0, 0.0]}
-  carry_clear: {type: move_to_station, params: {station: carry_clear, speed: 0.15}}
+  carry_clear:
+    type: supervised_step
+    params: {execute_type: move_to_station, execute_params: {station: carry_clear, speed: 0.15}}
 subscriptions:
   - self.start -> move_to_rack.start
-  - move_to_rack.done -> look.start
+  - move_to_rack.succeeded -> look.start
   - look.done -> press_buckle.start
   - press_buckle.succeeded -> grasp_handle.start
   - grasp_handle.succeeded -> pull_bag.start
   - pull_bag.succeeded -> carry_clear.start
-  - carry_clear.done -> self.succeeded
+  - carry_clear.succeeded -> self.succeeded
   - move_to_rack.failed -> self.failed
   - look.failed -> self.failed
   - press_buckle.failed -> self.failed
