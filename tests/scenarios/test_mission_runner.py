@@ -14,7 +14,9 @@ import pytest
 from typer.testing import CliRunner
 
 from scenarios.__main__ import app
+from scenarios.run import with_outages
 from scenarios.sweep import SUMMARY_KEYS
+from shared.link_profile import load_profile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -61,3 +63,13 @@ def test_sigterm_stops_the_three_processes_and_writes_the_summary(tmp_path):
     assert summary["mode"] == "supervisory" and summary["outcome"] == "failed"
     assert summary["failure_reason"].startswith("interrupted")
     assert json.loads(out) == json.loads(json.dumps(summary))
+
+
+def test_a_trials_link_outages_become_windows_of_its_own_profile(tmp_path):
+    path = with_outages("lunar", [{"start_s": 10.0, "duration_s": 30.0}], tmp_path)
+    profile = load_profile(path)
+    assert path.parent == tmp_path and profile.name == "lunar"
+    for direction in (profile.up, profile.down):
+        assert (10.0, 30.0) in [(o.start_s, o.duration_s) for o in direction.outages]
+    base = load_profile("lunar")
+    assert profile.up.nominal_delay_s == base.up.nominal_delay_s  # nothing else changed
