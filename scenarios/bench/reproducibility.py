@@ -53,6 +53,8 @@ def compare(first: list[dict[str, Any]], second: list[dict[str, Any]]) -> dict[s
         "outcomes": {str(s): [a[s]["outcome"], b[s]["outcome"]] for s in seeds},
         "differing": {str(s): [key for key in COMPARED if s not in same[key]] for s in seeds
                       if any(s not in same[key] for key in COMPARED)},
+        "failure_reasons": {str(s): [a[s].get("failure_reason"), b[s].get("failure_reason")] for s in seeds
+                            if "failed" in (a[s]["outcome"], b[s]["outcome"])},
         "task_time_abs_diff_s": {"median": statistics.median(diffs) if diffs else None,
                                  "max": max(diffs) if diffs else None, "compared": len(diffs)},
     }
