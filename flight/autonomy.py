@@ -52,6 +52,7 @@ MISSION_FILE = LIBRARY_FOLDER / "remove_ctb.yaml"
 PERCEPTION = {"rate_hz": 2.5, "window": 8, "max_age": 2.5, "min_samples": 3, "stale_after": 3.0}
 SNAPSHOT_QUALITY = 55
 REPORT_PERIOD_S = 1.0  # state changes are batched into one StateReport about this often
+WORK_RATE = 1.0  # the scenario clock's rate while the robot works between physics chunks (the sim host's pacer's)
 
 # The teleoperation baseline's steps: the mission's pieces, commanded one at a time from the ground.
 _PRESS = {"step": "press", "object": "restraint", "waypoint_set": "press_button"}
@@ -235,6 +236,7 @@ class Autonomy:
     def _start(self, root: Any, mode: str, autonomy: str) -> None:
         journal = self.run_dir / "taskforce.jsonl"
         journal.unlink(missing_ok=True)
+        self._hold_clock()
         self.engine = Engine(root, self.clock, journal=journal, autonomy=autonomy, services=self.services)
         self._started_at = self.clock.now()
         self._attach(mode)
@@ -316,6 +318,7 @@ class Autonomy:
         if fault.estop and not engine.finished:
             self._estop(fault.faults)
             return False
+        self._hold_clock()
         engine.tick()
         self.robot.advance(self.services.tick_dt)
         self.services.perception.poll()
@@ -394,6 +397,13 @@ class Autonomy:
         else:
             self.app.send_down(FinalReport(outcome, self.clock.now(), figures), PRIORITY_CONTROL)
         log.info("%s ended: %s %s", self.mode, outcome, figures)
+
+    def _hold_clock(self) -> None:
+        """Work under way: the scenario clock stops warping at once. Physics then freezes it
+        chunk by chunk and in between it runs at real time, as the robot's own computing
+        would (planning before the first motion must not count x the warp rate)."""
+        if self._warp is not None and self.clock.rate == self._warp != WORK_RATE:  # type: ignore[union-attr]
+            self.clock.set_rate(WORK_RATE)  # type: ignore[union-attr]
 
     def _idle(self) -> None:
         """Nothing runs: let the scenario clock warp again (the robot holds still)."""

@@ -73,7 +73,7 @@ class IkSolver:
         max_step: float = 0.3,
         seeds: int = 4,
         max_attempts: int = 12,
-        budget_ms: float = 150.0,
+        budget_iterations: int = 600,
     ) -> None:
         self.world = world
         self.group = group
@@ -82,7 +82,9 @@ class IkSolver:
         self.min_distance = min_distance
         self.max_step = max_step  # rad per iteration
         self.max_attempts = max_attempts
-        self.budget_ms = budget_ms
+        # a budget in iterations, not milliseconds: a loaded machine must not change the answer
+        # (600 is about 150 ms of an unloaded 2-core machine)
+        self.budget_iterations = budget_iterations
         lo, hi = world.joint_limits(group)
         rng = np.random.default_rng(7)  # fixed: the same request gives the same answer
         self.seeds = [lo + (hi - lo) * rng.uniform(0.2, 0.8, len(group)) for _ in range(seeds)]
@@ -201,7 +203,7 @@ class IkSolver:
         best: IkResult | None = None
         iterations = 0
         # Nearest yaw first; for each yaw the start, then the fixed seeds (local minima at joint
-        # limits are the usual failure), within an attempt cap and a time budget.
+        # limits are the usual failure), within an attempt cap and an iteration budget.
         attempts = [(yaw, seed) for yaw in yaw_candidates(target, current, free_yaw) for seed in [start, *self.seeds]]
         attempts = attempts[:1] if local else attempts[: self.max_attempts]
         # With a checker to judge, each attempt first runs without mink's collision limit (a
@@ -210,7 +212,7 @@ class IkSolver:
         plain = limits[:2]
         tries = [t for y, s in attempts for t in (((y, s, plain), (y, s, limits)) if checker is not None else ((y, s, limits),))]
         for yaw, seed, use in tries:
-            if best is not None and (time.perf_counter() - t0) * 1e3 > self.budget_ms:
+            if best is not None and iterations > self.budget_iterations:
                 break
             goal = compose(target, rot_z(yaw))
             goal_mat = rotation_of(goal).as_matrix()

@@ -8,6 +8,7 @@ approximate solutions: only an exact solution path counts.
 from __future__ import annotations
 
 import time
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,14 +50,14 @@ class JointSpacePlanner:
         planner: str = "RRTConnect",
         *,
         time_limit: float = 1.0,
-        simplify_time: float = 0.05,
+        simplify_rounds: int = 3,
         check_step: float = 0.01,
     ) -> None:
         if planner not in PLANNERS:
             raise ValueError(f"unknown OMPL planner {planner!r}; known: {sorted(PLANNERS)}")
         self.planner = planner
         self.time_limit = time_limit
-        self.simplify_time = simplify_time
+        self.simplify_rounds = simplify_rounds
         self.check_step = check_step  # rad between OMPL's motion checks
 
     def plan(
@@ -64,6 +65,10 @@ class JointSpacePlanner:
     ) -> JointPath:
         t0 = time.perf_counter()
         n = len(start)
+        # the same query gives the same path, whatever ran before it and however loaded the
+        # machine is: OMPL's random streams are seeded from the query, and the simplification
+        # does a fixed amount of work instead of running for a time budget
+        ou.RNG.setSeed(_query_seed(start, goal))
         space = ob.RealVectorStateSpace(n)
         bounds = ob.RealVectorBounds(n)
         for i in range(n):
@@ -84,8 +89,18 @@ class JointSpacePlanner:
         name = status.asString()
         if not ss.haveExactSolutionPath():
             return JointPath(False, None, (time.perf_counter() - t0) * 1e3, name)
-        ss.simplifySolution(self.simplify_time)
         p = ss.getSolutionPath()
+        simplifier = og.PathSimplifier(si)
+        for _ in range(self.simplify_rounds):
+            simplifier.reduceVertices(p)
+            simplifier.collapseCloseVertices(p)
+        simplifier.smoothBSpline(p, 3)
         path = np.array([p.getState(i)[0:n] for i in range(p.getStateCount())])
         path[0], path[-1] = start, goal
         return JointPath(True, path, (time.perf_counter() - t0) * 1e3, name)
+
+
+def _query_seed(start: np.ndarray, goal: np.ndarray) -> int:
+    """A seed from the query's start and goal (to 1e-6 rad): equal queries plan equally."""
+    data = np.round(np.concatenate([start, goal]), 6).tobytes()
+    return zlib.crc32(data) or 1

@@ -82,7 +82,7 @@ class ExecuteStep(Task):
     def on_start(self, event: Event) -> str | None:
         s = self.services
         plan = s.plans.get(self.p["step"])
-        self._backing = False
+        self._failure: dict[str, Any] | None = None  # reported once the back-out has ended
         if plan is None:
             self.finish("failed", reason="no_plan", detail="no plan for this step (replan)")
             return None
@@ -90,12 +90,12 @@ class ExecuteStep(Task):
         return None
 
     def update(self) -> str | None:
-        if self._backing:
+        if self._failure is not None:
             status = self.services.robot.trajectory_status()
             if status.active:
                 return None
             how = f"backing out stopped ({status.aborted_reason})" if status.aborted_reason else "backed out along its path"
-            self.finish("failed", reason="interrupted", detail=f"paused mid-contact: {how}; replanning from there")
+            self.finish("failed", **{**self._failure, "detail": f"{self._failure['detail']}; {how}"})
             return None
         outcome = self._run.step()
         if outcome is None:
@@ -103,22 +103,26 @@ class ExecuteStep(Task):
         if outcome.ok:
             self.finish("done", **_figures(outcome.figures))
         else:
-            self.finish("failed", reason=outcome.reason.value, detail=outcome.detail, waypoint=outcome.waypoint,
-                        **_figures(outcome.figures))
+            self._fail(reason=outcome.reason.value, detail=outcome.detail, waypoint=outcome.waypoint,
+                       **_figures(outcome.figures))
         return None
 
     def on_pause(self) -> None:
         self.services.robot.stop()
 
     def on_resume(self) -> None:
-        """The arm stopped part-way: this plan no longer starts where the arm is, so the step
-        fails and the watcher replans. Stopped in a contact motion (a press), the hand may touch
-        the object, which no plan may start from: it first backs out along the line it came."""
-        back = self._back_out()
+        # the arm stopped part-way: this plan no longer starts where the arm is; replan
+        self._fail(reason="interrupted", detail="paused mid-motion; replanning from here")
+
+    def _fail(self, **payload: Any) -> None:
+        """End failed, so the watcher replans. Stopped in a contact motion (a press that felt
+        too little, a pause mid-press) the hand may still touch the object, and no plan may
+        start there: it first backs out along the line it came, then reports."""
+        back = None if self.services.robot.fault_state().estop else self._back_out()
         if back is None:
-            self.finish("failed", reason="interrupted", detail="paused mid-motion; replanning from here")
+            self.finish("failed", **payload)
             return
-        self._backing = True
+        self._failure = payload
         self.services.robot.start_trajectory(back)
 
     def _back_out(self) -> JointTrajectory | None:

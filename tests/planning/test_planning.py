@@ -112,3 +112,12 @@ def test_another_ompl_planner_by_name(planning: Planning) -> None:
     planner = MotionPlanner(planning.world, planning.kin, PlannerConfig(planner="RRT"))
     plan = planner.plan_set("restraint", "press_button", planning.state(), last=0)
     assert plan.ok and len(plan.segments) == 1, plan.outcome.detail
+
+
+def test_the_same_query_plans_the_same_path_whatever_ran_before(planning: Planning) -> None:
+    first = planning.planner.plan_set("ctb", "front_handle_right", planning.state())
+    planning.planner.plan_set("restraint", "press_button", planning.state())  # other random draws between
+    again = planning.planner.plan_set("ctb", "front_handle_right", planning.state())
+    assert first.ok and again.ok, (first.outcome.detail, again.outcome.detail)
+    for a, b in zip(first.segments, again.segments, strict=True):
+        np.testing.assert_array_equal(a.trajectory.positions, b.trajectory.positions)
