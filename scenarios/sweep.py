@@ -182,8 +182,9 @@ def plan_trials(
 
 
 def summary_complete(trial: Trial) -> dict[str, Any] | None:
-    """The trial's summary if it exists, has every contract key, a known outcome, and was made
-    by this same command (else None: the trial is to be run again)."""
+    """The trial's summary if it exists, has every contract key, a known outcome, was made by
+    this same command and judged a trial that ran to its end (else None: the trial is to be run
+    again; an interrupted one, or one that could not start, says nothing of the mission)."""
     try:
         summary = json.loads((trial.run_dir / "summary.json").read_text())
         book = json.loads(trial.bookkeeping.read_text())
@@ -192,6 +193,8 @@ def summary_complete(trial: Trial) -> dict[str, Any] | None:
     if not isinstance(summary, dict) or any(k not in summary for k in SUMMARY_KEYS):
         return None
     if summary["outcome"] not in OUTCOMES or book.get("argv") != list(trial.argv):
+        return None
+    if summary.get("interrupted") or summary.get("could_not_run"):
         return None
     return summary
 

@@ -29,6 +29,7 @@ from scenarios.sweep import (
     plan_conditions,
     plan_trials,
     run_sweep,
+    summary_complete,
     write_report,
 )
 from shared.link_profile import load_profile
@@ -141,6 +142,16 @@ def test_resume_skips_complete_trials_and_reruns_the_rest(tmp_path: Path) -> Non
         _complete(t, _summary(t, "failed"))
     _, rows = run_sweep(s, out, latencies=[1.0, 2.0], command=FAIL, show_progress=False)
     assert not any(r["sweep_error"] for r in rows) and [r["seed"] for r in rows] == [10, 10, 11, 11, 12, 12]
+
+
+def test_a_trial_that_was_interrupted_or_could_not_start_is_run_again(tmp_path: Path) -> None:
+    s = parse_scenario(SCENARIO)
+    out = tmp_path / "sweep"
+    trials = plan_trials(s, plan_conditions(s, out, latencies=[1.0]), out, (out / "op.yaml").resolve(), s.seeds)
+    _complete(trials[0], _summary(trials[0], "failed", interrupted=True, failure_reason="interrupted: signal 15"))
+    _complete(trials[1], _summary(trials[1], "failed", could_not_run=True, failure_reason="could not run: x"))
+    _complete(trials[2], _summary(trials[2], "failed", failure_reason="the strap was not released"))
+    assert [summary_complete(t) is not None for t in trials] == [False, False, True]
 
 
 def _synthetic_rows(tmp_path: Path, modes: list[str]) -> list[dict]:
