@@ -59,16 +59,20 @@ class JointSpacePlanner:
         self.time_limit = time_limit
         self.simplify_rounds = simplify_rounds
         self.check_step = check_step  # rad between OMPL's motion checks
+        self._asked: dict[int, int] = {}  # query seed -> times planned
 
     def plan(
         self, checker: CollisionChecker, lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: np.ndarray
     ) -> JointPath:
         t0 = time.perf_counter()
         n = len(start)
-        # the same query gives the same path, whatever ran before it and however loaded the
-        # machine is: OMPL's random streams are seeded from the query, and the simplification
-        # does a fixed amount of work instead of running for a time budget
-        ou.RNG.setSeed(_query_seed(start, goal))
+        # the same query gives the same path, however loaded the machine is: OMPL's random
+        # streams are seeded from the query and how often it was asked before (a replan of a
+        # failed query draws anew), and the simplification does a fixed amount of work
+        # instead of running for a time budget
+        key = _query_seed(start, goal)
+        self._asked[key] = self._asked.get(key, 0) + 1
+        ou.RNG.setSeed((key + 7919 * (self._asked[key] - 1)) % 2**32 or 1)
         space = ob.RealVectorStateSpace(n)
         bounds = ob.RealVectorBounds(n)
         for i in range(n):

@@ -114,10 +114,14 @@ def test_another_ompl_planner_by_name(planning: Planning) -> None:
     assert plan.ok and len(plan.segments) == 1, plan.outcome.detail
 
 
-def test_the_same_query_plans_the_same_path_whatever_ran_before(planning: Planning) -> None:
-    first = planning.planner.plan_set("ctb", "front_handle_right", planning.state())
-    planning.planner.plan_set("restraint", "press_button", planning.state())  # other random draws between
-    again = planning.planner.plan_set("ctb", "front_handle_right", planning.state())
-    assert first.ok and again.ok, (first.outcome.detail, again.outcome.detail)
-    for a, b in zip(first.segments, again.segments, strict=True):
-        np.testing.assert_array_equal(a.trajectory.positions, b.trajectory.positions)
+def test_the_same_queries_plan_the_same_paths_on_a_fresh_planner(planning: Planning) -> None:
+    def queries(planner: MotionPlanner) -> list[np.ndarray]:
+        plans = [planner.plan_set(o, w, planning.state()) for o, w in
+                 (("ctb", "front_handle_right"), ("restraint", "press_button"), ("ctb", "front_handle_right"))]
+        assert all(p.ok for p in plans), [p.outcome.detail for p in plans]
+        return [s.trajectory.positions for p in plans for s in p.segments]
+
+    first = queries(MotionPlanner(planning.world, planning.kin, hand_pose=planning.planner.hand_pose))
+    again = queries(MotionPlanner(planning.world, planning.kin, hand_pose=planning.planner.hand_pose))
+    for a, b in zip(first, again, strict=True):
+        np.testing.assert_array_equal(a, b)
