@@ -48,7 +48,7 @@ class StateReporter:
     """Turns the engine's state changes into downlink messages.
 
     ``send(bytes)`` gets one encoded StateReport per change; with ``batch=True`` changes wait in a list
-    until :meth:`flush` (the flight app flushes once per downlink bundle)."""
+    until :meth:`flush` (the flight app flushes about once a mission second)."""
 
     def __init__(self, engine: Engine, send: Callable[[bytes], None] | None = None, *, batch: bool = False) -> None:
         self.engine = engine
@@ -70,10 +70,17 @@ class StateReporter:
             self.outbox.append(msg)
 
     def flush(self) -> bytes | None:
-        """The batched changes as one message (None if there were none)."""
+        """The batched changes as one message (None if there were none): each element's last
+        change only. The ground mirrors states, not their history (the flight journal keeps every
+        change, and failures come down as Events with their reasons), so an element that
+        started and ended within one batch costs one change on the link, not three."""
         if not self._pending:
             return None
-        msg = encode_changes(self._pending, self.engine.epoch)
+        latest: dict[int, tuple[int, int, float, int]] = {}
+        for change in self._pending:
+            latest.pop(change[0], None)  # re-inserted: the batch stays in the order of the last changes
+            latest[change[0]] = change
+        msg = encode_changes(list(latest.values()), self.engine.epoch)
         self._pending = []
         if self.send is not None:
             self.send(msg)

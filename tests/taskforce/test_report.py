@@ -52,13 +52,17 @@ def test_batched_changes_and_late_ones_do_not_undo_newer_states():
     mirror.apply(snapshot(eng))
     eng.start()
     eng.run_until_idle(50)
+    changes = len(rep._pending)
     batch = rep.flush()
     assert rep.flush() is None
     mirror.apply(batch)
     assert mirror.state("affordance_task") is S.SUCCEEDED
-    first = decode(batch).changes[0]
-    assert first.element_id == element_id("affordance_task") and first.state is S.RUNNING
-    mirror.apply(encode_change(first.element_id, S.RUNNING, 0.0, eng.epoch, first.seq))  # the first change again, late
+    sent = decode(batch).changes
+    assert len({c.element_id for c in sent}) == len(sent) < changes  # each element's last change only
+    last = next(c for c in sent if c.element_id == element_id("affordance_task"))
+    assert last.state is S.SUCCEEDED
+    late = (last.seq - 1) % 65536  # an older change of it, arriving late
+    mirror.apply(encode_change(last.element_id, S.RUNNING, 0.0, eng.epoch, late))
     assert mirror.state("affordance_task") is S.SUCCEEDED
     stale = TreeMirror()
     stale.apply(snapshot(eng))
