@@ -29,6 +29,7 @@ from flight.recording import FlightRecorder
 from flight.robot.hands import preset_targets
 from flight.robot.interface import HandPreset, RobotFault, RobotInterface
 from flight.robot.sim.model import HAND_JOINTS, robot_mjcf
+from flight.robot.sim.pacer import WORK_RATE
 from flight.taskforce import REGISTRY, BlockSpec, Engine, Task, build, load_spec
 from flight.taskforce.help import HelpRequest as TaskHelp
 from flight.taskforce.operator import apply as apply_operator
@@ -52,7 +53,6 @@ MISSION_FILE = LIBRARY_FOLDER / "remove_ctb.yaml"
 PERCEPTION = {"rate_hz": 2.5, "window": 8, "max_age": 2.5, "min_samples": 3, "stale_after": 3.0}
 SNAPSHOT_QUALITY = 55
 REPORT_PERIOD_S = 1.0  # state changes are batched into one StateReport about this often
-WORK_RATE = 1.0  # the scenario clock's rate while the robot works between physics chunks (the sim host's pacer's)
 
 # The teleoperation baseline's steps: the mission's pieces, commanded one at a time from the ground.
 _PRESS = {"step": "press", "object": "restraint", "waypoint_set": "press_button"}
@@ -399,9 +399,8 @@ class Autonomy:
         log.info("%s ended: %s %s", self.mode, outcome, figures)
 
     def _hold_clock(self) -> None:
-        """Work under way: the scenario clock stops warping at once. Physics then freezes it
-        chunk by chunk and in between it runs at real time, as the robot's own computing
-        would (planning before the first motion must not count x the warp rate)."""
+        """Work under way: the scenario clock stops warping at once (planning before the first
+        motion must not count x the warp rate); from here it moves with the physics."""
         if self._warp is not None and self.clock.rate == self._warp != WORK_RATE:  # type: ignore[union-attr]
             self.clock.set_rate(WORK_RATE)  # type: ignore[union-attr]
 

@@ -25,7 +25,7 @@ from flight.robot.sim.faults import (
     BagFriction, BuckleStiff, CameraDropoutFault, DriveDropout, JointFault, MarkerDisplaced, MarkerNoise,
 )
 from flight.robot.sim.oracle import WorldOracle
-from flight.robot.sim.pacer import Pacer
+from flight.robot.sim.pacer import WORK_RATE, Pacer
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot
 from flight.robot.sim.world import OPS_DIR, RELEASE_FORCE, build_world
@@ -110,7 +110,7 @@ class SimHost:
         self.sim = Simulation(build_world(objects_yaml, map_yaml, faults=_world_faults(self.faults, seed, objects_yaml)))
         self._state_path = self.run_dir / "world_state.npz"
         self.restored = self._restore()
-        idle_rate = 1.0 if isinstance(clock, SharedClock) and clock.master else None
+        idle_rate = WORK_RATE if isinstance(clock, SharedClock) and clock.master else None
         self.robot = MujocoRobot(self.sim, clock, pacer=Pacer(clock, idle_rate=idle_rate))
         self.oracle = WorldOracle(self.sim, self.robot)
         self._rack_front = min(b["pose"]["position"][0] - b["size"][0] / 2

@@ -6,8 +6,10 @@ Three ways, chosen from the clock the robot is given:
   exactly the simulated time (tests).
 * ``master`` (:class:`SharedClock` opened as master): while physics runs the clock is frozen
   (rate 0) and advanced by each simulated chunk, so every process of the run sees mission time
-  move exactly with the physics; when the robot goes idle the clock runs again at the warp rate
-  it had when the pacer was made.
+  move exactly with the physics; between chunks it runs at ``idle_rate`` (the sim host gives
+  :data:`WORK_RATE`, 0: while the robot works, mission time is the physics' alone, so the
+  machine's speed and load never shift what the robot sees when, and a seed reproduces a trial);
+  the autonomy lets it warp again once nothing runs.
 * ``paced`` (:class:`WallClock`, or a shared clock this process does not own): physics is paced
   to the clock: after each chunk the pacer sleeps until the clock catches up (real time for a
   person watching; if physics is slower than the clock it simply runs behind).
@@ -19,7 +21,9 @@ from typing import Callable, Literal
 
 from shared.clock import Clock, ManualClock, SharedClock
 
-__all__ = ["Pacer"]
+__all__ = ["WORK_RATE", "Pacer"]
+
+WORK_RATE = 0.0  # the scenario clock's rate between physics chunks while the robot works
 
 Mode = Literal["fast", "master", "paced"]
 
