@@ -281,12 +281,15 @@ class Autonomy:
             self._next_flush = self.clock.now() + REPORT_PERIOD_S
 
     def _on_help(self, req: TaskHelp) -> None:
+        self._ask(req.id, req.element, req.reason, req.context, list(req.responses))
+
+    def _ask(self, help_id: str, element: str, reason: str, context: dict[str, Any], responses: list[str]) -> None:
+        """One help request down, with a snapshot, after the state changes that led to it."""
         self._flush(force=True)
         self._help_count += 1
-        msg = HelpRequest(req.id, req.element, req.reason, _small(req.context), list(req.responses),
-                          self._jpeg(), self.clock.now())
-        self.app.send_down(msg, PRIORITY_CONTROL)
-        self.recorder.help_request(self.clock.now(), f"help {req.id} {req.element}: {req.reason}", _small(req.context))
+        now, small = self.clock.now(), _small(context)
+        self.app.send_down(HelpRequest(help_id, element, reason, small, responses, self._jpeg(), now), PRIORITY_CONTROL)
+        self.recorder.help_request(now, f"help {help_id} {element}: {reason}", small)
 
     def _on_event(self, ev: Any) -> None:
         """Failures (with their reasons) go down as events; the states travel as StateReports."""
@@ -344,14 +347,10 @@ class Autonomy:
             engine.pause(engine.root.path)
         self._estops += 1
         self._estop_request = f"estop{self._estops}"
-        self._flush(force=True)
-        self._help_count += 1
         context = {"faults": list(reasons), "interrupted": cut,
                    "tried": "software e-stop: the arms hold where they stopped; clear the faults and "
                             "reset to continue (interrupted motions are planned again), or abort"}
-        self.app.send_down(HelpRequest(self._estop_request, cut[-1] if cut else engine.root.path, "estop",
-                                       context, ["reset", "abort"], self._jpeg(), now), PRIORITY_CONTROL)
-        self.recorder.help_request(now, f"help {self._estop_request}: e-stop {', '.join(reasons)}", context)
+        self._ask(self._estop_request, cut[-1] if cut else engine.root.path, "estop", context, ["reset", "abort"])
 
     def _reset(self, action: OperatorAction) -> None:
         """The operator's answer to an e-stop: clear the faults, then the paused block goes on.
@@ -378,11 +377,11 @@ class Autonomy:
             self._final_reason = f"estop ({pending}), then aborted by the operator"
         return pending
 
-    def _final(self, reason: str = "") -> None:
+    def _final(self) -> None:
         if self._final_sent or self.engine is None:
             return
         self._final_sent = True
-        reason = reason or self._final_reason
+        reason = self._final_reason
         self._flush(force=True)
         outcome = self.engine.outcome or ("aborted" if self.engine.root.state.name == "ABORTED" else "failed")
         figures = {"mode": self.mode, "help_requests": self._help_count, **self.services.counters}
@@ -401,7 +400,8 @@ class Autonomy:
     def _hold_clock(self) -> None:
         """Work under way: the scenario clock stops warping at once (planning before the first
         motion must not count x the warp rate); from here it moves with the physics."""
-        if self._warp is not None and self.clock.rate == self._warp != WORK_RATE:  # type: ignore[union-attr]
+        warping = self._warp is not None and self._warp != WORK_RATE and self.clock.rate == self._warp  # type: ignore[union-attr]
+        if warping:
             self.clock.set_rate(WORK_RATE)  # type: ignore[union-attr]
 
     def _idle(self) -> None:

@@ -6,6 +6,7 @@ or a process that died); the judge then decides on the world's truth."""
 
 from __future__ import annotations
 
+import sqlite3
 import time
 from collections.abc import Callable
 from typing import Any
@@ -15,7 +16,7 @@ from scenarios.judge import TruthWatch, judge
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 
-__all__ = ["ClockStall", "added_time", "after_abort", "mission_figures", "supervise", "wait_limits"]
+__all__ = ["ClockStall", "added_time", "after_abort", "ground_counts", "mission_figures", "supervise", "wait_limits"]
 
 _POLL_WALL_S = 0.05
 STALL_WALL_S = 60.0  # the mission clock standing still this long (wall) means the flight is stuck
@@ -131,14 +132,12 @@ def after_abort(operator: ScriptedOperator, clock: Any, grace: float) -> str | N
 def mission_figures(console: Console, t0: float, final: dict[str, Any] | None) -> dict[str, Any]:
     """What the ground's records say about the trial."""
     conn = console.conn
-    help_requests = conn.execute("SELECT COUNT(*) FROM downlink WHERE type='HelpRequest'").fetchone()[0]
-    operator_commands = conn.execute("SELECT COUNT(*) FROM commands").fetchone()[0]
     by_name = dict(conn.execute("SELECT name, COUNT(*) FROM commands GROUP BY name").fetchall())
     rejected = [dict(zip(("id", "name", "code", "detail"), r)) for r in conn.execute(
         "SELECT id, name, code, detail FROM commands WHERE status IN ('rejected', 'expired')")]
     now = console.clock.now()
     out: dict[str, Any] = {
-        "help_requests": help_requests, "operator_commands": operator_commands, "commands_by_name": by_name,
+        **ground_counts(conn), "commands_by_name": by_name,
         "commands_refused": rejected, "sim_time_s": (final["received_at"] if final else now) - t0,
         "final_report": None, "final_delay_s": None, "recoveries": 0,
     }
@@ -150,3 +149,14 @@ def mission_figures(console: Console, t0: float, final: dict[str, Any] | None) -
         out["final_delay_s"] = final["received_at"] - body["t"]
         out["recoveries"] = int(figures.get("recoveries_tactile", 0) or 0)
     return out
+
+
+def ground_counts(conn: sqlite3.Connection) -> dict[str, int]:
+    """Operator commands sent, help requests and e-stops received, from the station's records."""
+    def count(sql: str) -> int:
+        return conn.execute(sql).fetchone()[0]
+
+    event = "SELECT COUNT(*) FROM downlink WHERE type='Event' AND json_extract(body, '$.name')="
+    return {"operator_commands": count("SELECT COUNT(*) FROM commands"),
+            "help_requests": count("SELECT COUNT(*) FROM downlink WHERE type='HelpRequest'"),
+            "estops": count(event + "'estop'"), "estops_cleared": count(event + "'estop_cleared'")}

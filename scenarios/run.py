@@ -409,19 +409,16 @@ def _ping_figures(console: Console, cid: str, status, pong, profile: LinkProfile
 
 
 def _ground_counts(run_dir: Path) -> dict[str, int]:
-    """Operator commands sent and help requests received, from the station's records (also
-    when the trial was interrupted)."""
+    """:func:`scenarios.mission.ground_counts` from the station's database (also when the trial
+    was interrupted)."""
     db = run_dir / "ground.db"
     if not db.exists():
         return {}
+    from scenarios.mission import ground_counts
+
     conn = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1.0)
     try:
-        count = lambda sql: conn.execute(sql).fetchone()[0]  # noqa: E731
-        return {"operator_commands": count("SELECT COUNT(*) FROM commands"),
-                "help_requests": count("SELECT COUNT(*) FROM downlink WHERE type='HelpRequest'"),
-                "estops": count("SELECT COUNT(*) FROM downlink WHERE type='Event' AND json_extract(body, '$.name')='estop'"),
-                "estops_cleared": count("SELECT COUNT(*) FROM downlink WHERE type='Event' "
-                                        "AND json_extract(body, '$.name')='estop_cleared'")}
+        return ground_counts(conn)
     except sqlite3.Error:
         return {}
     finally:

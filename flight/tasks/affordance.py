@@ -58,7 +58,8 @@ class PlanStep(Task):
         s.plans[self.p["step"]] = plan
         s.estimates[self.p["step"]] = estimates
         began = self.parent.start_event.t if self.parent is not None and self.parent.start_event is not None else None
-        if s.references.get(self.p["step"], (object(),))[0] != began:
+        reference = s.references.get(self.p["step"])
+        if reference is None or reference[0] != began:  # the first plan since the block began
             s.references[self.p["step"]] = (began, estimates)
         if s.recorder is not None and plan.ok:
             s.recorder.plan(self.p["step"], plan, s.planner.kin, s.robot.joint_state())
