@@ -211,10 +211,14 @@ class Stack:
 
 
 def ensure_key(keys_dir: Path = DEFAULT_KEYS_DIR, say=print) -> None:
-    """The demo's development key: made once, and the operator is told."""
+    """The demo's development key: made once, and the operator is told (trials of a sweep may
+    race to make it: the one that loses uses the winner's)."""
     if keys_dir.is_dir() and load_keys(keys_dir):
         return
-    key, path = generate_key(keys_dir, "dev")
+    try:
+        key, path = generate_key(keys_dir, "dev")
+    except FileExistsError:
+        return
     say(f"no operator key found: generated a DEVELOPMENT key {key.key_id!r} at {path} "
         "(use `ground keys generate` for a real one)")
 

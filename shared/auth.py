@@ -62,17 +62,27 @@ class Key:
 
 
 def generate_key(directory: str | Path = DEFAULT_KEYS_DIR, key_id: str | None = None) -> tuple[Key, Path]:
-    """Create a new 256-bit key file ``<dir>/<key_id>.key`` (mode 0600)."""
+    """Create a new 256-bit key file ``<dir>/<key_id>.key`` (mode 0600).
+
+    The key is written whole to a hidden temporary file and then linked into place, which fails
+    if the name exists: a process reading the folder at the same time (trials of a sweep start
+    together) never sees a half-written key, and an existing key is never replaced."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     key = Key(key_id or f"k{secrets.token_hex(3)}", secrets.token_bytes(32))
     path = directory / f"{key.key_id}.key"
-    if path.exists():
-        raise FileExistsError(f"{path} exists; choose another key id")
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-    with os.fdopen(fd, "w") as f:
-        json.dump({"key_id": key.key_id, "secret": key.secret.hex()}, f)
-        f.write("\n")
+    tmp = directory / f".{key.key_id}.{secrets.token_hex(4)}.tmp"
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump({"key_id": key.key_id, "secret": key.secret.hex()}, f)
+            f.write("\n")
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            raise FileExistsError(f"{path} exists; choose another key id") from None
+    finally:
+        tmp.unlink(missing_ok=True)
     return key, path
 
 

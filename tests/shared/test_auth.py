@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import threading
 
 import pytest
 
@@ -25,6 +26,39 @@ def test_key_files(tmp_path, key):
     assert "secret" not in repr(key) and key.secret.hex() not in repr(key)
     with pytest.raises(FileExistsError):
         generate_key(tmp_path, "k1")
+
+
+def test_racing_generators_make_one_key_and_readers_never_see_half_of_it(tmp_path):
+    folder = tmp_path / "keys"
+    made, errors, stop = [], [], threading.Event()
+
+    def make() -> None:
+        try:
+            made.append(generate_key(folder, "dev")[0])
+        except FileExistsError:
+            pass
+
+    def read() -> None:
+        while not stop.is_set():
+            try:
+                load_keys(folder)
+            except ValueError as exc:  # a half-written file
+                errors.append(exc)
+
+    readers = [threading.Thread(target=read) for _ in range(2)]
+    for t in readers:
+        t.start()
+    makers = [threading.Thread(target=make) for _ in range(8)]
+    for t in makers:
+        t.start()
+    for t in makers:
+        t.join()
+    stop.set()
+    for t in readers:
+        t.join()
+    assert errors == []
+    assert len(made) == 1 and load_keys(folder)["dev"].secret == made[0].secret
+    assert [p.name for p in folder.iterdir()] == ["dev.key"]  # no temporary file left
 
 
 def test_signed_survives_the_wire_and_verifies(key):
