@@ -22,7 +22,11 @@ from shared.clock import SharedClock
 from shared.link_profile import load_profile
 
 ROOT = Path(__file__).resolve().parents[2]
-RATE = 200.0  # mars-near's 180 s one way takes 0.9 s of wall time
+RATE = 50.0  # mars-near's 180 s one way takes ~2 s of wall time (the rate doubles mid-flight)
+# Lateness allowed for scheduling and Zenoh hops on a loaded 2-core machine (typically 1-4 ms;
+# one CI run saw 66 ms). The emulator's precision is measured by `scenarios bench link`; here
+# it only has to follow the rate change, which a stale deadline would miss by ~165 s.
+LATE_WALL_S = 0.25
 
 
 def free_port() -> int:
@@ -100,11 +104,10 @@ def test_emulator_bridges_with_profile_delay_and_counters(tmp_path):
         wait_for(lambda: at_flight.items and at_ground.items, 10, "both payloads to cross")
         (t_up, up), (t_down, down) = at_flight.items[0], at_ground.items[0]
         assert (up, down) == (b"command-1", b"report-1")
-        # never early (beyond the profile's +-50 ms jitter); late by at most 10 ms of wall time
-        # of scheduling and Zenoh hops at the final rate (measured here: 1-4 ms)
+        # never early (beyond the profile's +-50 ms jitter), and late only by scheduling
         for measured, d in ((t_up - sent_at, profile.up), (t_down - sent_at, profile.down)):
             assert d.delay_s - d.jitter.scale - 1e-3 <= measured
-            assert measured <= d.delay_s + d.jitter.scale + 0.010 * clock.rate
+            assert measured <= d.delay_s + d.jitter.scale + LATE_WALL_S * clock.rate
         # nothing crosses early, nothing crosses twice, and nothing echoes back
         time.sleep(0.2)
         assert at_flight.payloads() == [b"command-1"] and at_ground.payloads() == [b"report-1"]
@@ -123,6 +126,7 @@ def test_emulator_bridges_with_profile_delay_and_counters(tmp_path):
 
         # with the emulator stopped, nothing crosses (not even after the profile's delay)
         wait_for(lambda: not list(flight.info.peers_zid()), 10, "the emulator to disconnect")
+        clock.set_rate(8 * RATE)  # only absence is checked from here on: no need to be slow
         up_pub.put(b"command-2")
         down_pub.put(b"report-2")
         time.sleep(2 * profile.up.delay_s / clock.rate)

@@ -111,12 +111,13 @@ def test_estop_cleared_by_the_operator_and_the_task_goes_on(tmp_path, keys):
 
 def test_nominal_over_mars_far_on_the_accelerated_clock(tmp_path, keys):
     one_way = load_profile("mars-far").down.nominal_delay_s
-    # the round trip lasts 60 s of wall time (x45): the ~0.1 s of wall time a loaded machine
-    # takes to carry a report from the emulator into the ground's database is then ~5 s of
-    # mission time, well inside the 1 % (13.4 s) this checks (at x1338 it would be 130 s)
-    s = trial(tmp_path, keys, link="mars-far", clock_rate=load_profile("mars-far").rtt_s / 60.0)
+    # the round trip lasts 30 s of wall time (x89): the ~0.1 s of wall time a loaded machine
+    # takes to carry a report from the emulator into the ground's database is then ~9 s of
+    # mission time, well inside the 2 % (27 s) this checks (at x1338 it would be 130 s); the
+    # link's own precision is measured by `scenarios bench link`
+    s = trial(tmp_path, keys, link="mars-far", clock_rate=load_profile("mars-far").rtt_s / 30.0)
     assert s["outcome"] == "success", why(s)
-    assert s["final_delay_s"] == pytest.approx(one_way, rel=0.01)  # the ground sees it one one-way delay later
+    assert s["final_delay_s"] == pytest.approx(one_way, rel=0.02)  # the ground sees it one one-way delay later
     assert s["wall_time_s"] < 900
 
 
