@@ -49,10 +49,10 @@ def run(
         d = link.direction(name)
         log.info(
             "%s: delay %.3f s, jitter %s/%g, loss %s (nominal %.3f), dup %.3f, reorder %.3f, "
-            "bandwidth %s bit/s, queue %d B, outages %s",
+            "bandwidth %s bit/s, queue %d B, outages %s from the %s",
             name, d.delay_s, d.jitter.distribution, d.jitter.scale, d.loss.model, d.nominal_loss,
             d.duplicate_p, d.reorder_p, d.bandwidth_bps or "unlimited", d.queue_bytes,
-            [(o.start_s, o.duration_s) for o in d.outages],
+            [(o.start_s, o.duration_s) for o in d.outages], link.outages_from.replace("_", " "),
         )
 
     stop = threading.Event()

@@ -9,7 +9,8 @@ changes at any time, so the scheduler never waits longer than a short poll.
 
 Counters message (msgpack map on ``r2/link/counters``; the same dict as one JSON line in the
 log): ``profile``, ``seed``, ``mission_time``, ``elapsed_s`` (mission s since the emulator
-started: the outage windows' origin), ``wall_time`` (for logs), ``final`` (True on the last
+started), ``outage_origin`` (mission time the outage windows count from: the start, or the
+first uplink message with ``outages_from: first_uplink``; None before that), ``wall_time`` (for logs), ``final`` (True on the last
 line at shutdown), and ``up``/``down`` maps with ``sent``, ``bytes_sent``, ``delivered``,
 ``bytes_delivered``, ``dropped``, ``bytes_dropped``, ``dropped_{loss,outage,queue_full}`` and
 their ``bytes_dropped_*``, ``duplicated``, ``reordered``, ``queued``/``bytes_queued`` (in the
@@ -61,9 +62,10 @@ class LinkBridge:
         self.clock = clock
         self.seed = seed
         self.start_time = clock.now()
+        at_start = profile.outages_from == "start"  # else placed when the first message goes up
         self.channels = {
-            "up": Channel(profile.up, clock, f"{seed}:up", start=self.start_time),
-            "down": Channel(profile.down, clock, f"{seed}:down", start=self.start_time),
+            d: Channel(profile.direction(d), clock, f"{seed}:{d}", start=self.start_time, place_outages=at_start)
+            for d in ("up", "down")
         }
         self._connect = {"ground": list(ground_connect), "flight": list(flight_connect)}
         self._counters_path = Path(log_dir) / COUNTERS_FILE
@@ -129,7 +131,7 @@ class LinkBridge:
                 direction, t, payload = self._inbox.get(timeout=self._wait_wall_s(next_publish))
             except queue.Empty:
                 continue
-            self.channels[direction].offer(payload, now=t)
+            self._offer(direction, t, payload)
             self._drain_inbox()
 
     def _drain_inbox(self) -> None:
@@ -138,7 +140,14 @@ class LinkBridge:
                 direction, t, payload = self._inbox.get_nowait()
             except queue.Empty:
                 return
-            self.channels[direction].offer(payload, now=t)
+            self._offer(direction, t, payload)
+
+    def _offer(self, direction: str, t: float, payload: bytes) -> None:
+        if direction == "up" and self.channels["up"].outage_origin is None:
+            for channel in self.channels.values():  # outages_from: first_uplink
+                channel.place_outages(t)
+            log.info("outage windows placed from the first uplink message at mission time %.3f", t)
+        self.channels[direction].offer(payload, now=t)
 
     def _release_due(self) -> None:
         now = self.clock.now()
@@ -162,6 +171,7 @@ class LinkBridge:
             "seed": self.seed,
             "mission_time": now,
             "elapsed_s": now - self.start_time,
+            "outage_origin": self.channels["up"].outage_origin,  # None until placed
             "wall_time": time.time(),  # for reading logs only, never mission time
             "final": final,
             "up": self.channels["up"].snapshot(now),

@@ -11,6 +11,7 @@ What happens to a message, in this order:
    ``bandwidth_bps``; if the bytes still waiting plus its own exceed ``queue_bytes`` it is
    dropped (``queue_full``).
 2. Outage: if its transmission starts inside a loss-of-signal window it is dropped (``outage``).
+   The windows are placed from the channel's start, or later by ``place_outages``.
 3. Loss model (independent or Gilbert-Elliott, stepped per message on the air): ``loss``.
 4. It arrives ``delay_s + jitter`` (clamped at >= 0) after its last bit left. The link stays
    FIFO: a message never overtakes an earlier one through jitter alone...
@@ -78,6 +79,7 @@ class Channel:
         rng_seed: int | str,
         *,
         start: float | None = None,
+        place_outages: bool = True,
     ) -> None:
         self.profile = profile
         self.clock = clock
@@ -89,7 +91,6 @@ class Channel:
         }
         self._rng = streams
         self._loss = make_loss(profile.loss, streams["loss"])
-        self._windows = [(self.start + o.start_s, self.start + o.end_s) for o in profile.outages]
         self._in_flight: list[tuple[float, int, bytes]] = []  # heap of (due, seq, payload)
         self._bytes_in_flight = 0
         self._seq = itertools.count()
@@ -99,6 +100,10 @@ class Channel:
         self._fifo_due = -math.inf
         self._last_offer = -math.inf
         self._lock = threading.Lock()
+        self.outage_origin: float | None = None
+        self._windows: list[tuple[float, float]] = []
+        if place_outages:
+            self.place_outages(self.start)
 
     # -- the model -------------------------------------------------------------------------
 
@@ -141,6 +146,15 @@ class Channel:
                 self._schedule(due, payload)
                 c.duplicated += 1
             return "accepted"
+
+    def place_outages(self, origin: float) -> None:
+        """Put the profile's loss-of-signal windows at ``origin`` + their ``start_s`` (once:
+        a channel made with ``place_outages=False`` has no outage until this is called)."""
+        with self._lock:
+            if self.outage_origin is not None:
+                raise RuntimeError(f"outages already placed at {self.outage_origin}")
+            self.outage_origin = float(origin)
+            self._windows = [(origin + o.start_s, origin + o.end_s) for o in self.profile.outages]
 
     def due(self, now: float | None = None) -> list[bytes]:
         """Payloads whose arrival time is <= ``now``, in arrival order; counted as delivered."""

@@ -347,8 +347,12 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
 
 def with_outages(link: str, outages: list[dict[str, Any]], run_dir: Path) -> Path:
     """The profile ``link`` (a name in ops/links or a file) with loss-of-signal windows added in
-    both directions (``start_s`` from the link emulator's start, which is just before the
-    command goes up), written into the run folder under the profile's own name, validated."""
+    both directions, written into the run folder under the profile's own name, validated.
+
+    ``start_s`` counts from the first message going up, the command, so a fault lands at the
+    same point of the mission at any clock rate (from the emulator's start it would fall hours
+    before the command at x1338, while the processes start). The profile's own windows, if it
+    has any, then count from there too."""
     source = Path(link) if ("/" in link or link.endswith((".yaml", ".yml"))) else LINKS_DIR / f"{link}.yaml"
     dest = Path(run_dir) / f"{source.stem}.yaml"
     raw = yaml.safe_load(source.read_text()) or {}
@@ -358,6 +362,7 @@ def with_outages(link: str, outages: list[dict[str, Any]], run_dir: Path) -> Pat
         if section == "defaults" or "outages" in own:
             own["outages"] = [*(own.get("outages") or []), *windows]
         raw[section] = own
+    raw["outages_from"] = "first_uplink"
     dest.write_text(f"# {source} with the trial's link outages added\n" + yaml.safe_dump(raw, sort_keys=False))
     load_profile(dest)  # refuses a broken result (ProfileError) before anything starts
     return dest

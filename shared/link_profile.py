@@ -19,8 +19,11 @@ direction replaces the default's value as a whole)::
       reorder_delay_s: 0.1              # extra delay of a reordered message
       bandwidth_bps: 2000000            # null/absent: no cap
       queue_bytes: 1048576              # bounded transmit queue (only with a bandwidth cap)
-      outages:                          # loss-of-signal windows, from the emulator's start
+      outages:                          # loss-of-signal windows, from the origin below
         - {start_s: 60, duration_s: 60}
+    outages_from: start                 # the windows' origin: the emulator's start (a contact
+                                        # plan), or first_uplink: the first message going up
+                                        # (a fault timed from the command, at any clock rate)
     up: {}                              # ground -> flight
     down: {}                            # flight -> ground
 
@@ -50,6 +53,7 @@ __all__ = [
     "parse_profile",
     "profile_names",
     "LINKS_DIR",
+    "OUTAGE_ORIGINS",
 ]
 
 LINKS_DIR = Path(__file__).resolve().parents[1] / "ops" / "links"
@@ -67,7 +71,8 @@ _DIRECTION_KEYS = {
     "queue_bytes",
     "outages",
 }
-_TOP_KEYS = {"description", "defaults", "up", "down"}
+_TOP_KEYS = {"description", "defaults", "up", "down", "outages_from"}
+OUTAGE_ORIGINS = ("start", "first_uplink")
 
 
 class ProfileError(FileFieldError):
@@ -166,6 +171,7 @@ class LinkProfile:
     up: DirectionProfile
     down: DirectionProfile
     description: str = ""
+    outages_from: str = "start"  # one of OUTAGE_ORIGINS
 
     @property
     def rtt_s(self) -> float:
@@ -227,6 +233,9 @@ def parse_profile(data: Any, *, name: str, source: str = "<memory>") -> LinkProf
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ProfileError(source, "description", "must be text")
+    outages_from = data.get("outages_from", "start")
+    if outages_from not in OUTAGE_ORIGINS:
+        raise ProfileError(source, "outages_from", f"must be one of {OUTAGE_ORIGINS}, got {outages_from!r}")
     defaults = data.get("defaults", {}) or {}
     _require_map(defaults, source, "defaults")
     _refuse_unknown(defaults, _DIRECTION_KEYS, source, "defaults.")
@@ -241,7 +250,7 @@ def parse_profile(data: Any, *, name: str, source: str = "<memory>") -> LinkProf
         directions[direction] = _direction(merged, origin, source)
     return LinkProfile(
         name=name, source=source, up=directions["up"], down=directions["down"],
-        description=description.strip(),
+        description=description.strip(), outages_from=outages_from,
     )
 
 

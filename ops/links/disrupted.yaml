@@ -15,7 +15,7 @@ defaults:
     p_bad_to_good: 0.10
     loss_in_good: 0.0
     loss_in_bad: 0.9
-  outages:                                       # from the emulator's start, mission seconds
+  outages:                                       # from the emulator's start (outages_from: start), mission seconds
     - {start_s: 60, duration_s: 60}
     - {start_s: 240, duration_s: 60}
 up:

@@ -205,3 +205,48 @@ def test_emulator_loss_statistics_and_reconnect_after_ground_restart(tmp_path):
         stop_pid(proc)
         ground.close()
         flight.close()
+
+
+@pytest.mark.slow
+def test_outages_from_the_first_uplink_message_hit_the_command_at_any_clock_rate(tmp_path):
+    """With ``outages_from: first_uplink`` a window at 0-20 s drops the first command (sent
+    100 mission s after the emulator started, when a window from the start would be long
+    over) and the flight's report going down meanwhile, and lets the next command through."""
+    profile = tmp_path / "window.yaml"
+    profile.write_text("outages_from: first_uplink\n"
+                       "defaults: {delay_s: 1.0, outages: [{start_s: 0, duration_s: 20}]}\n")
+    clock = SharedClock.create(tmp_path / "clock", rate=100.0)
+    p, q = free_port(), free_port()
+    ground = open_session(listen=[f"tcp/127.0.0.1:{p}"])
+    flight = open_session(listen=[f"tcp/127.0.0.1:{q}"])
+    at_flight = Recorder(flight, keys.UPLINK, clock)
+    at_ground = Recorder(ground, keys.DOWNLINK, clock)
+    proc = start_emulator([
+        "--profile", str(profile), "--ground-connect", f"tcp/127.0.0.1:{p}",
+        "--flight-connect", f"tcp/127.0.0.1:{q}", "--clock", str(tmp_path / "clock"),
+        "--log-dir", str(tmp_path / "logs"),
+    ])
+    try:
+        up_pub = ground.declare_publisher(keys.UPLINK)
+        down_pub = flight.declare_publisher(keys.DOWNLINK)
+        wait_for(lambda: up_pub.matching_status.matching and down_pub.matching_status.matching,
+                 10, "the emulator's subscribers on both networks")
+        started = clock.now()
+        clock.sleep_until(started + 100.0)
+        up_pub.put(b"command-1")  # places the window: dropped
+        time.sleep(0.05)
+        down_pub.put(b"report-1")  # inside the window too: dropped
+        clock.sleep(25.0)  # the window is over
+        up_pub.put(b"command-2")
+        wait_for(lambda: at_flight.items, 5, "the second command to cross")
+        assert at_flight.payloads() == [b"command-2"] and at_ground.payloads() == []
+        os.kill(proc.pid, signal.SIGTERM)
+        assert proc.wait(timeout=10) == 0
+        final = json.loads((tmp_path / "logs" / "link-counters.jsonl").read_text().splitlines()[-1])
+        assert final["up"]["dropped_outage"] == 1 and final["down"]["dropped_outage"] == 1
+        assert final["outage_origin"] - started >= 100.0
+        assert "from the first uplink" in proc.stderr.read()
+    finally:
+        stop_pid(proc)
+        ground.close()
+        flight.close()

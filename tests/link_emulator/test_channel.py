@@ -182,3 +182,17 @@ def test_deterministic_from_seed():
 
     assert run(42) == run(42)
     assert run(42) != run(43)
+
+
+def test_outages_placed_later_count_from_their_origin_and_only_once():
+    profile = DirectionProfile(delay_s=2.0, outages=(Outage(10.0, 5.0),))
+    clock = ManualClock(500.0)
+    channel = Channel(profile, clock, 7, place_outages=False)
+    assert channel.offer(b"m", now=512.0) == "accepted"  # no window before it is placed
+    assert channel.outage_origin is None and not channel.in_outage(512.0)
+    channel.place_outages(600.0)  # e.g. the first message going up
+    assert channel.outage_origin == 600.0
+    assert [channel.offer(b"m", now=t) for t in (609.9, 610.0, 614.9, 615.0)] == [
+        "accepted", "outage", "outage", "accepted"]
+    with pytest.raises(RuntimeError, match="already placed"):
+        channel.place_outages(700.0)

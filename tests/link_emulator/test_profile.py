@@ -97,6 +97,7 @@ def test_gilbert_elliott_nominal_loss_from_stationary_distribution(tmp_path):
         ("defaults: {outages: [{start_s: 10}]}", "defaults.outages[0].duration_s"),
         ("defaults: {outages: [{start_s: 10, duration_s: 0}]}", "defaults.outages[0].duration_s"),
         ("defaults: {outages: {start_s: 1}}", "defaults.outages"),
+        ("outages_from: command", "outages_from"),
         ("defaults: {delai_s: 1}", "defaults.delai_s"),
         ("sideways: {}", "sideways"),
         ("up: [1, 2]", "up"),

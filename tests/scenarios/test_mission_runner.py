@@ -69,6 +69,8 @@ def test_a_trials_link_outages_become_windows_of_its_own_profile(tmp_path):
     path = with_outages("lunar", [{"start_s": 10.0, "duration_s": 30.0}], tmp_path)
     profile = load_profile(path)
     assert path.parent == tmp_path and profile.name == "lunar"
+    assert profile.outages_from == "first_uplink"  # timed from the command, at any clock rate
+    assert load_profile("lunar").outages_from == "start"
     for direction in (profile.up, profile.down):
         assert (10.0, 30.0) in [(o.start_s, o.duration_s) for o in direction.outages]
     base = load_profile("lunar")
