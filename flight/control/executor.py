@@ -25,7 +25,7 @@ from flight.control.checks import effort_residual, force_magnitude, reach_error,
 from flight.control.outcome import Outcome, Reason
 from flight.planning.kinematics import Kinematics
 from flight.planning.motion import Plan, Segment
-from flight.planning.trajectory import sample
+from flight.planning.trajectory import JointLimits, sample, time_parameterize
 from flight.robot.interface import HandPreset, JointTrajectory, RobotInterface
 from shared.clock import Clock
 
@@ -96,6 +96,22 @@ class Execution:
             self._finish(reason, detail)
         assert self.outcome is not None
         return self.outcome
+
+    def back_out(self, limits: JointLimits) -> JointTrajectory | None:
+        """The executed part of the current Cartesian segment, reversed from the arm's joints now
+        to the segment's start (collision-checked when it was planned): a contact motion cut
+        short (a press that felt too little or too much, a pause) may leave the hand touching
+        the object, and no plan may start there. None when there is nothing to undo or the hand
+        is closed (it would drag what it holds)."""
+        seg = self.segment
+        if seg is None or not seg.waypoint.cartesian or seg.waypoint.hand is HandPreset.POWER:
+            return None
+        traj, state = seg.trajectory, self.robot.joint_state()
+        q = np.array([state.get(n) for n in traj.joint_names])
+        k = int(np.argmin(np.linalg.norm(traj.positions - q, axis=1)))
+        if k == 0:
+            return None
+        return time_parameterize(traj.joint_names, np.vstack([q, traj.positions[k::-1]]), limits)
 
     def step(self, dt: float | None = None) -> Outcome | None:
         """Advance the robot by ``dt`` (if given), then look once; the outcome when done."""

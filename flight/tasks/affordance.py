@@ -8,11 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from flight.control.executor import Execution
-from flight.planning.trajectory import time_parameterize
-from flight.robot.interface import HandPreset, JointTrajectory, Pose
+from flight.robot.interface import Pose
 from flight.taskforce import Event, Param, Task, register_task
 from shared.states import ElementState
 
@@ -119,27 +116,15 @@ class ExecuteStep(Task):
         """End failed, so the watcher replans. Stopped in a contact motion (a press that felt
         too little, a pause mid-press) the hand may still touch the object, and no plan may
         start there: it first backs out along the line it came, then reports."""
-        back = None if self.services.robot.fault_state().estop else self._back_out()
+        s = self.services
+        back = None
+        if not s.robot.fault_state().estop and self._run.segment is not None:
+            back = self._run.back_out(s.planner.limits(self._run.segment.waypoint.side))
         if back is None:
             self.finish("failed", **payload)
             return
         self._failure = payload
-        self.services.robot.start_trajectory(back)
-
-    def _back_out(self) -> JointTrajectory | None:
-        """The executed part of a Cartesian segment, reversed from the arm's joints now to the
-        segment's start (collision-checked when it was planned). Not for a closed hand: it
-        would drag what it holds."""
-        seg = self._run.segment
-        if seg is None or not seg.waypoint.cartesian or seg.waypoint.hand is HandPreset.POWER:
-            return None
-        traj, state = seg.trajectory, self.services.robot.joint_state()
-        q = np.array([state.get(n) for n in traj.joint_names])
-        k = int(np.argmin(np.linalg.norm(traj.positions - q, axis=1)))
-        if k == 0:
-            return None
-        path = np.vstack([q, traj.positions[k::-1]])
-        return time_parameterize(traj.joint_names, path, self.services.planner.limits(seg.waypoint.side))
+        s.robot.start_trajectory(back)
 
     def on_terminate(self, state: ElementState) -> None:
         if state is not ElementState.SUCCEEDED:

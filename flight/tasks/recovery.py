@@ -83,6 +83,7 @@ class TactileSearch(Task):
         self._tried: list[dict[str, float | str]] = []
         self._deadline = self.now + self.p["time_budget_s"]
         self._run: Execution | None = None
+        self._backing_out = False
         self._observe_from = 0.0
         self._next()
         return None
@@ -104,6 +105,10 @@ class TactileSearch(Task):
             self._tried.append({**self._probe, "result": plan.outcome.reason.value})
         self._give_up()
 
+    def _fail_on_fault(self, detail: str) -> None:
+        self.services.scene.set_offset(self.p["object"], self._base_t, self._base_rpy)
+        self.finish("failed", reason="fault", detail=detail)
+
     def _give_up(self) -> None:
         self.services.scene.set_offset(self.p["object"], self._base_t, self._base_rpy)
         self._run = None
@@ -113,17 +118,32 @@ class TactileSearch(Task):
                     estimates={self.p["object"]: {"position": [round(float(v), 4) for v in self._ref]}})
 
     def update(self) -> str | None:
+        s = self.services
+        if self._backing_out:
+            if s.robot.trajectory_status().active:
+                return None
+            self._backing_out = False
+            self._observe_from = self.now
+            fault = s.robot.fault_state()
+            if fault.estop or fault.faults:
+                self._fail_on_fault(f"robot fault while backing out: {', '.join(fault.faults) or 'e-stop'}")
+                return None
         if self._run is not None:
             outcome = self._run.step()
             if outcome is None:
                 return None
-            self._run = None
+            run, self._run = self._run, None
             if outcome.reason.value == "fault":
-                self.services.scene.set_offset(self.p["object"], self._base_t, self._base_rpy)
-                self.finish("failed", reason="fault", detail=outcome.detail)
+                self._fail_on_fault(outcome.detail)
                 return None
             self._probe["result"] = outcome.reason.value
             self._observe_from = self.now
+            # a press cut short (too much force, too little) may leave the finger on the housing,
+            # and no next probe can start there: back out along the line it came first
+            back = None if outcome.ok or run.segment is None else run.back_out(s.planner.limits(run.segment.waypoint.side))
+            if back is not None:
+                s.robot.start_trajectory(back)
+                self._backing_out = True
             return None
         moved = self._seen.move(self._observe_from + 0.5, self._ref)
         if (moved is not None and moved >= self.p["min_move_m"]) or self._seen.vanished(self._observe_from + 0.5):

@@ -22,7 +22,9 @@ from shared.store import Store
 
 NOMINAL_LIMIT_S = 180.0  # issue 7: nominal within 180 s of simulated time
 MAX_SIM_S = 300.0  # a run still going after this has hung
-DISPLACED = [{"name": "marker_displaced", "params": {"object": "restraint", "offset_m": [0, 0, -0.02]}}]
+# the restraint marker 2.9 cm low: near the top of the paper scenario's 1-3 cm range, found on the
+# search's third ring; on the way a probe 4.9 cm off hits the strap and must back out first
+DISPLACED = [{"name": "marker_displaced", "params": {"object": "restraint", "offset_m": [0, 0, -0.029]}}]
 # the bag's markers 5 mm off in x/y/z and turned 2 deg: its estimate is off by as much
 CTB_OFF = [{"name": "marker_displaced",
             "params": {"object": "ctb", "offset_m": [0.005, -0.005, -0.005], "rot_deg": [0, 0, 2]}}]
@@ -105,8 +107,9 @@ def test_nominal_mission_succeeds_without_help(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_displaced_marker_is_saved_by_the_tactile_search(tmp_path: Path) -> None:
-    # the restraint marker 2 cm low: the press misses, the check fails, the step is redone once,
-    # then the tactile search finds the button; no help request is needed
+    # the press misses, the check fails, the step is redone once, then the tactile search finds
+    # the button (before its probes backed out, the one that hit the strap left the finger on
+    # the housing and every later probe was refused as starting in collision); no help needed
     run = run_mission(tmp_path, seed=1, faults=DISPLACED)
     _assert_success(run)
     assert run.recovered == ["remove_ctb.press_buckle.recover"], run.recovered

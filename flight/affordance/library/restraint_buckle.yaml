@@ -44,3 +44,33 @@ waypoint_sets:
         free_yaw: any
         tolerance: {position: 0.01, angle_deg: 3}
         wrench: {force_max: 40}
+  probe_button:
+    description: the same push from a 24 mm standoff, for feeling around the button (a tactile search's probes)
+    waypoints:
+      - name: prepress
+        site: r_point
+        position: [0.045, 0, -0.03]
+        rpy_deg: [180, 90, 0]
+        hand: point
+        motion: free
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 15}
+      - name: press
+        site: r_point
+        position: [0.010, 0, -0.03]
+        rpy_deg: [180, 90, 0]
+        hand: point
+        motion: approach
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_min: 8, force_max: 60}
+      - name: retreat
+        site: r_point
+        position: [0.045, 0, -0.03]
+        rpy_deg: [180, 90, 0]
+        hand: point
+        motion: retreat
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 40}

@@ -25,7 +25,7 @@ children:
       check_type: verify_moved
       check_params: {object: restraint, step: press, min_move_m: 0.05, vanish_ok: true}
       recover_type: tactile_search
-      recover_params: {step: press}
+      recover_params: {step: press, waypoint_set: probe_button, rings: 3, max_probes: 24, time_budget_s: 150}
   grasp_handle:
     type: supervised_step
     params:
