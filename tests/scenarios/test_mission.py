@@ -58,18 +58,18 @@ def why(summary: dict) -> str:
     return str({k: summary.get(k) for k in keep})
 
 
-def test_restraint_marker_2cm_low_recovers_or_asks_once_and_the_operator_fixes_it(tmp_path, keys):
-    s = trial(tmp_path, keys, faults=["marker_displaced:object=restraint,offset_m=[0,0,-0.02]"])
-    assert s["outcome"] in ("success", "success_with_help"), why(s)
+def test_restraint_marker_beyond_the_search_asks_once_and_the_operators_adjust_finishes_it(tmp_path, keys):
+    # the marker 3.5 cm to the side and 2.5 cm low (4.3 cm): past the tactile search's 3 cm ring
+    # (which finds a marker up to 2.9 cm low on its own: tests/flight/test_mission_inprocess.py)
+    s = trial(tmp_path, keys, faults=["marker_displaced:object=restraint,offset_m=[0,0.035,-0.025]"])
+    assert s["outcome"] == "success_with_help", why(s)
     events = [r[0] for r in downlink(s, "SELECT json_extract(body, '$.name') FROM downlink WHERE type='Event'")]
     assert "recover" in events  # the press missed, the check caught it, the robot tried on its own first
-    if s["outcome"] == "success_with_help":
-        assert s["help_requests"] == 1, why(s)
-        [decision] = s["operator_decisions"]
-        assert decision["action"] == "adjust" and decision["params"]["object"] == "restraint", why(s)
-        assert s["operator_commands"] == 2
-    else:
-        assert s["recoveries"] >= 1, why(s)
+    assert s["help_requests"] == 1, why(s)
+    [decision] = s["operator_decisions"]
+    assert "search_exhausted" in decision["reason"], why(s)
+    assert decision["action"] == "adjust" and decision["params"]["object"] == "restraint", why(s)
+    assert s["operator_commands"] == 2 and s["truth"]["strap_released"], why(s)
 
 
 def test_five_planning_failures_pause_with_one_help_request(tmp_path, keys):
