@@ -52,7 +52,7 @@ MISSION_FILE = LIBRARY_FOLDER / "remove_ctb.yaml"
 # bag), and a template whose markers are gone for stale_after (the strap swung away) leaves the scene.
 PERCEPTION = {"rate_hz": 2.5, "window": 8, "max_age": 2.5, "min_samples": 3, "stale_after": 3.0}
 SNAPSHOT_QUALITY = 55
-REPORT_PERIOD_S = 1.0  # state changes are batched into one StateReport about this often
+REPORT_PERIOD_S = 2.0  # a batch of state changes goes down this long after its first change
 
 # The teleoperation baseline's steps: the mission's pieces, commanded one at a time from the ground.
 _PRESS = {"step": "press", "object": "restraint", "waypoint_set": "press_button"}
@@ -268,17 +268,24 @@ class Autonomy:
         self._final_sent = self.engine.finished
         self.reporter = StateReporter(self.engine, send=lambda b: self.app.endpoint.send(
             b, stream=PRIORITY_REPORT, priority=PRIORITY_REPORT), batch=True)
-        self._next_flush = self.clock.now()
+        self._batch_opened: float | None = None  # mission time of the oldest change not yet sent
         self.engine.on_help_request(self._on_help)
         self.engine.on_event(self._on_event)
         self.engine.on_state_change(self._on_state)
 
     def _flush(self, *, force: bool = False) -> None:
-        """State changes go down batched, at most about once a mission second (or at once before
-        a help request or the final report): one small bundle instead of one per change."""
-        if self.reporter is not None and (force or self.clock.now() >= self._next_flush):
+        """State changes go down batched: a batch opens with its first change and goes down
+        REPORT_PERIOD_S later (at once before a help request or the final report). A step's end
+        and the next step's start, a second or two apart, then share one small bundle, and an
+        element that started and ended inside the window costs one change, not two."""
+        if self.reporter is None or not self.reporter.pending:
+            return
+        now = self.clock.now()
+        if self._batch_opened is None:
+            self._batch_opened = now
+        if force or now >= self._batch_opened + REPORT_PERIOD_S:
             self.reporter.flush()
-            self._next_flush = self.clock.now() + REPORT_PERIOD_S
+            self._batch_opened = None
 
     def _on_help(self, req: TaskHelp) -> None:
         self._ask(req.id, req.element, req.reason, req.context, list(req.responses))

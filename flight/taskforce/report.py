@@ -48,7 +48,7 @@ class StateReporter:
     """Turns the engine's state changes into downlink messages.
 
     ``send(bytes)`` gets one encoded StateReport per change; with ``batch=True`` changes wait in a list
-    until :meth:`flush` (the flight app flushes about once a mission second)."""
+    until :meth:`flush` (the flight app flushes a batch two mission seconds after its first change)."""
 
     def __init__(self, engine: Engine, send: Callable[[bytes], None] | None = None, *, batch: bool = False) -> None:
         self.engine = engine
@@ -68,6 +68,11 @@ class StateReporter:
             self.send(msg)
         else:
             self.outbox.append(msg)
+
+    @property
+    def pending(self) -> int:
+        """Changes waiting for the next :meth:`flush` (batch mode)."""
+        return len(self._pending)
 
     def flush(self) -> bytes | None:
         """The batched changes as one message (None if there were none): each element's last

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from flight.app import FlightApp
-from flight.autonomy import Autonomy
+from flight.autonomy import REPORT_PERIOD_S, Autonomy
 from flight.robot.sim.model import HAND_JOINTS
 from flight.simhost import SimHost
 from shared.clock import ManualClock
 from shared.delivery import Endpoint
-from shared.protocol import Command, OperatorAction
+from shared.protocol import TIME_UNIT_S, Command, OperatorAction, StateReport, decode
 from shared.store import Store
 
 NOMINAL_LIMIT_S = 180.0  # issue 7: nominal within 180 s of simulated time
@@ -40,6 +40,7 @@ class MissionRun:
     help_requests: int
     recovered: list[str]  # elements whose recovery (tactile search) ended done
     estop_holds: list[float]  # per e-stop: how far an arm, waist, neck or carriage joint (rad, m) or the bag moved while it waited
+    reports: list[tuple[float, StateReport]]  # the StateReports sent down, with when (s since the tree's epoch)
 
 
 RESET_AFTER_S = 5.0  # the operator's reset comes this long after an e-stop
@@ -58,6 +59,16 @@ def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]]) -> Missi
     host = SimHost(run_dir, clock, seed=seed, faults=faults)
     auto = Autonomy(app, host.robot, clock, run_dir, "test", planner_wrapper=host.planner,
                     on_mission_start=host.on_mission_start)
+    reports: list[tuple[float, StateReport]] = []
+    send = app.endpoint.send
+
+    def record(payload: bytes, **kw: Any) -> Any:
+        message = decode(payload)
+        if isinstance(message, StateReport):
+            reports.append((clock.now() - auto.engine.epoch, message))  # type: ignore[union-attr]
+        return send(payload, **kw)
+
+    app.endpoint.send = record  # type: ignore[method-assign]
     try:
         auto._cmd_mission(Command("remove-ctb", {}), app)
         assert auto.engine is not None
@@ -81,7 +92,7 @@ def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]]) -> Missi
         truth = host.truth()
         host.robot.advance(3.0)  # still held 3 s later: carried, not balanced on a falling path
         return MissionRun(auto.engine.outcome, sim_s, truth, host.oracle.object_pose("ctb").position[2],
-                          dict(auto.services.counters), auto._help_count, recovered, holds)
+                          dict(auto.services.counters), auto._help_count, recovered, holds, reports)
     finally:
         auto.close()
         host.close()
@@ -103,6 +114,13 @@ def test_nominal_mission_succeeds_without_help(tmp_path: Path) -> None:
     _assert_success(run)
     assert run.help_requests == 0
     assert run.sim_s <= NOMINAL_LIMIT_S, run.sim_s
+    # state changes wait REPORT_PERIOD_S after the first of their batch (only the last batch, sent
+    # with the final report, goes early), so a step's end and the next one's start share a bundle
+    *batches, _ = run.reports
+    assert batches and len(run.reports) <= 8, [(round(t, 1), len(r.changes)) for t, r in run.reports]
+    for sent, report in batches:
+        oldest = min(c.dt for c in report.changes) * TIME_UNIT_S
+        assert sent - oldest >= REPORT_PERIOD_S - 0.2, (sent, oldest)
 
 
 @pytest.mark.slow
