@@ -15,7 +15,7 @@ import cv2
 import mujoco
 import yaml
 
-from flight.affordance.scene import OffsetRejected, PlanningScene
+from flight.affordance.scene import OffsetRejected, PlacementRejected, PlanningScene
 from flight.affordance.template import TemplateLibrary
 from flight.app import PRIORITY_BULK, PRIORITY_CONTROL, PRIORITY_REPORT, FlightApp
 from flight.dispatcher import Rejected
@@ -97,7 +97,7 @@ class Autonomy:
                  warp: float | None = None) -> None:
         self.app, self.robot, self.clock, self.run_dir = app, robot, clock, Path(run_dir)
         self.bus = TopicBus()
-        dictionary = load_dictionary(OPS / "objects.yaml")
+        dictionary = self.dictionary = load_dictionary(OPS / "objects.yaml")
         perception = PerceptionChain(self.bus, robot, clock, dictionary, PERCEPTION)
         scene = PlanningScene(TemplateLibrary(), self.bus)
         xml = robot_mjcf()
@@ -195,8 +195,14 @@ class Autonomy:
             self._reset(action)
             cmd: dict[str, Any] = {}
         elif action.action == "adjust":
+            self._check_answerable(action, "adjust")
             self._adjust(action)
             cmd = {"op": "respond", "help_id": action.request, "response": "adjust",
+                   "data": {"object": action.params.get("object")}} if action.request else {}
+        elif action.action == "place":
+            self._check_answerable(action, "place")
+            self._place(action)
+            cmd = {"op": "respond", "help_id": action.request, "response": "place",
                    "data": {"object": action.params.get("object")}} if action.request else {}
         elif action.action == "autonomy":
             cmd = {"op": "autonomy", "level": action.params.get("level")}
@@ -231,6 +237,36 @@ class Autonomy:
             self.services.scene.set_offset(obj, values[:3], values[3:])
         except (OffsetRejected, KeyError) as exc:
             raise Rejected("bad_args", str(exc).strip("'\"")) from None
+
+    def _place(self, action: OperatorAction) -> None:
+        p = action.params
+        obj = p.get("object")
+        spec = self.dictionary.objects.get(obj) if isinstance(obj, str) else None
+        if spec is None:
+            known = ", ".join(sorted(self.dictionary.objects))
+            raise Rejected("bad_args", f"place needs params.object, one of {known}")
+        try:
+            position = [float(v) for v in p.get("position")]
+            rpy = [float(v) for v in p.get("rpy_deg", (0.0, 0.0, 0.0))]
+        except (TypeError, ValueError):
+            raise Rejected("bad_args",
+                           "place needs params.position [x, y, z] (m, odom) and rpy_deg [3] (deg)") from None
+        try:
+            self.services.scene.place(obj, spec.template, position, rpy, self.clock.now())
+        except PlacementRejected as exc:
+            raise Rejected("bad_args", str(exc)) from None
+
+    def _check_answerable(self, action: OperatorAction, response: str) -> None:
+        """A correction that names a help request must be one it accepts: checked before the
+        scene changes, so a refused answer leaves nothing half-applied."""
+        if not action.request:
+            return
+        req = self.engine.help.get(action.request) if self.engine is not None else None
+        if req is None:
+            raise Rejected("bad_args", f"no pending help request {action.request!r}")
+        if response not in req.responses:
+            accepted = list(req.responses)
+            raise Rejected("bad_args", f"help request {action.request} accepts {accepted}, not {response!r}")
 
     # ------------------------------------------------------------------ running
     def _start(self, root: Any, mode: str, autonomy: str) -> None:

@@ -10,10 +10,12 @@ from __future__ import annotations
 import math
 from typing import Any
 
-__all__ = ["ActionError", "MAX_OFFSET_M", "MAX_ROTATION_DEG", "AUTONOMY_LEVELS", "adjust_params", "autonomy_params"]
+__all__ = ["ActionError", "MAX_OFFSET_M", "MAX_ROTATION_DEG", "MAX_PLACE_M", "AUTONOMY_LEVELS", "adjust_params",
+           "place_params", "autonomy_params"]
 
 MAX_OFFSET_M = 0.10
 MAX_ROTATION_DEG = 20.0
+MAX_PLACE_M = 3.0  # the work site: a placement farther from odom's origin is a typo (mm for m)
 AUTONOMY_LEVELS = ("full", "high", "low", "off")
 _LINEAR = ("dx", "dy", "dz")
 _ANGULAR = ("droll", "dpitch", "dyaw")
@@ -47,6 +49,27 @@ def adjust_params(obj: str, **offsets: float) -> dict[str, Any]:
             raise ActionError(f"{key}={value:g} {unit} is beyond the {limit:g} {unit} an adjust may move a template{hint}")
         params[key] = float(value)
     return params
+
+
+def _numbers(name: str, values: object, n: int) -> list[float]:
+    if not isinstance(values, (list, tuple)) or len(values) != n or any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in values):
+        raise ActionError(f"{name} must be {n} finite numbers, got {values!r}")
+    return [float(v) for v in values]
+
+
+def place_params(obj: str, position: object, rpy_deg: object = (0.0, 0.0, 0.0)) -> dict[str, Any]:
+    """The ``params`` of a ``place`` action: where the operator sees an object that has no
+    template (perception never found its marker), in odom (metres) with roll, pitch, yaw
+    (degrees, extrinsic x-y-z), within :data:`MAX_PLACE_M` of odom's origin."""
+    pos = _numbers("position", position, 3)
+    rpy = _numbers("rpy_deg", rpy_deg, 3)
+    if math.hypot(*pos) > MAX_PLACE_M:
+        raise ActionError(f"position {pos} is {math.hypot(*pos):.2f} m from odom's origin, beyond the "
+                          f"{MAX_PLACE_M:g} m of the work site (metres, not millimetres)")
+    if any(abs(a) > 360.0 for a in rpy):
+        raise ActionError(f"rpy_deg {rpy} must be within +-360 degrees (degrees, not radians)")
+    return {"object": _name(obj), "position": pos, "rpy_deg": rpy}
 
 
 def autonomy_params(level: str) -> dict[str, Any]:

@@ -1,5 +1,5 @@
 """``ground``: the operator's command line (station, send, watch, status, keys; during a
-mission: help, adjust, resume, abort, pause, retry, skip, autonomy, tree; after it: review)."""
+mission: help, adjust, place, resume, abort, pause, retry, skip, autonomy, tree; after it: review)."""
 
 from __future__ import annotations
 
@@ -238,8 +238,10 @@ def help_(
         if h.jpeg_path:
             out.print(f"snapshot of {h.id}: {h.jpeg_path}", soft_wrap=True)
         if h.pending:
+            example = (f"`ground place OBJECT --at X,Y,Z --rpy R,P,Y --request {h.id}`" if "place" in h.responses
+                       else f"`ground adjust OBJECT --dz 0.01 --request {h.id}`")
             out.print(f"answer {h.id} with one of {', '.join(h.responses)}, e.g. "
-                      f"`ground adjust OBJECT --dz 0.01 --request {h.id}` or `ground retry --request {h.id}`")
+                      f"{example} or `ground retry --request {h.id}`")
 
 
 def _fmt_tried(item) -> str:  # noqa: ANN001 - one entry of the context's "tried" list
@@ -277,6 +279,32 @@ def adjust(
     With --request it answers that help request and the robot resumes from the failed step."""
     _act(run_dir, "adjust", lambda c: c.adjust(obj, request=request, dx=dx, dy=dy, dz=dz, droll=droll,
                                                 dpitch=dpitch, dyaw=dyaw), no_wait, timeout, keys_dir)
+
+
+def _triple(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise typer.BadParameter(f"{text!r}: three numbers separated by commas, e.g. 0,0,180") from None
+    if len(values) != 3:
+        raise typer.BadParameter(f"{text!r}: three numbers separated by commas, e.g. 0,0,180")
+    return values
+
+
+@app.command()
+def place(
+    obj: str = typer.Argument(..., metavar="OBJECT", help="object with no template, e.g. restraint"),
+    at: str = typer.Option(..., "--at", metavar="X,Y,Z", help="metres, odom, e.g. 2.03,-0.20,1.16"),
+    rpy: str = typer.Option("0,0,0", "--rpy", help="roll,pitch,yaw in degrees (odom axes, extrinsic x-y-z)"),
+    request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait, timeout: float = Timeout,
+    keys_dir: Path = KeysDir,
+) -> None:
+    """Put in the template of an object perception has not found (its marker hidden), where the
+    snapshot shows it. Refused while perception has a template of it (use adjust).
+
+    With --request it answers that help request and the robot looks again, then goes on."""
+    position, angles = _triple(at), _triple(rpy)
+    _act(run_dir, "place", lambda c: c.place(obj, position, angles, request=request), no_wait, timeout, keys_dir)
 
 
 @app.command()

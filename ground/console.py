@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ground.actions import ActionError, adjust_params, autonomy_params
+from ground.actions import ActionError, adjust_params, autonomy_params, place_params
 from ground.help import HelpInfo, help_requests
 from ground.records import FINAL_STATUSES, PENDING_STATUSES
 from shared.auth import DEFAULT_KEYS_DIR, Key, load_keys, sign
@@ -130,6 +130,13 @@ class Console:
         also answers that help request (the robot resumes from the failed step)."""
         params = self._checked(lambda: adjust_params(obj, **offsets))
         return self._answer("adjust", "", request, params)
+
+    def place(self, obj: str, position: list[float], rpy_deg: list[float] | tuple[float, ...] = (0.0, 0.0, 0.0), *,
+              request: str = "") -> str:
+        """Put in the template of ``obj`` where the operator sees it (odom, metres/degrees) when
+        perception has none; with ``request`` it also answers that help request."""
+        params = self._checked(lambda: place_params(obj, position, rpy_deg))
+        return self._answer("place", "", request, params)
 
     def resume(self, target: str = "", *, request: str = "") -> str:
         return self._answer("resume", target, request)

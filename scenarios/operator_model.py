@@ -5,7 +5,10 @@ used, the snapshot) and answers after a modelled response time (the scenario's o
 parameters). Where it must judge a correction -- the robot's template of an object is off, as
 a person sees by comparing the snapshot with the template overlay -- it is given the object's
 true position only through a person's error (a few mm, seeded), and sends ``adjust`` with the
-offset that moves the template onto the object, answering the request. Planning or execution
+offset that moves the template onto the object, answering the request. An object perception
+found no template for (its marker hidden) that the snapshot shows gets ``place``: the template
+put where the person sees the object (the true pose through the same error; its orientation
+read to the nearest degree). Planning or execution
 trouble without a visible template error gets ``retry`` (a few times); an e-stop gets the model's
 ``estop_response`` (``reset``: the faults are cleared and the robot goes on; ``abort``: the
 paper's accounting, where an e-stop ended the attempt); another fault gets ``abort`` of the whole
@@ -22,8 +25,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
-from ground.actions import MAX_OFFSET_M
+from ground.actions import MAX_OFFSET_M, MAX_PLACE_M
 from ground.console import Console
 from ground.help import HelpInfo
 from scenarios.scenario_file import OperatorModel, ResponseTime
@@ -42,7 +46,7 @@ _FAULT_WORDS = ("estop", "e-stop", "fault", "unexpected_force")
 
 @dataclass(frozen=True)
 class Decision:
-    action: str  # adjust | retry | reset | abort
+    action: str  # adjust | place | retry | reset | abort
     params: dict[str, Any]
     why: str
 
@@ -82,6 +86,9 @@ def decide(h: HelpInfo, truth: dict[str, Any] | None, *, offsets: dict[str, np.n
         return Decision(estop_response, {}, f"e-stop ({faults}): {estop_response}")
     if _is_fault(h):
         return Decision("abort", {}, f"fault: {h.reason}")
+    placement = _placement(h, truth, error) if "place" in h.responses and h.jpeg_path is not None else None
+    if placement is not None:
+        return Decision("place", placement, f"{placement['object']} in the snapshot with no template: placed")
     judged = any(part in JUDGED_STEPS for part in h.element.split("."))
     correction = _correction(h, truth, offsets, error) if "adjust" in h.responses and judged else None
     if correction is not None:
@@ -93,6 +100,24 @@ def decide(h: HelpInfo, truth: dict[str, Any] | None, *, offsets: dict[str, np.n
     if "retry" in h.responses and retries < MAX_RETRIES:
         return Decision("retry", {}, f"{h.reason}: retry {retries + 1} of {MAX_RETRIES}")
     return Decision("abort", {}, f"{h.reason}: nothing left to try")
+
+
+def _placement(h: HelpInfo, truth: dict[str, Any] | None, error: np.ndarray) -> dict[str, Any] | None:
+    """The ``place`` params for the first missing object the person can see, or None."""
+    missing = h.context.get("missing")
+    for obj in missing if isinstance(missing, list) else []:
+        true = ((truth or {}).get("objects") or {}).get(obj)
+        try:
+            position = np.asarray(true["position"], dtype=float) + error
+            w, x, y, z = (float(v) for v in true["quaternion"])
+        except (KeyError, TypeError, ValueError):
+            continue
+        if position.shape != (3,) or float(np.linalg.norm(position)) > MAX_PLACE_M:
+            continue
+        rpy = Rotation.from_quat([x, y, z, w]).as_euler("xyz", degrees=True)
+        return {"object": obj, "position": [round(float(v), 4) for v in position],
+                "rpy_deg": [float(round(v)) for v in rpy]}
+    return None
 
 
 def _correction(h: HelpInfo, truth: dict[str, Any] | None, offsets: dict[str, np.ndarray],
@@ -172,6 +197,8 @@ class ScriptedOperator:
             cid = self.console.adjust(obj, request=h.id, **p)
             self._offsets[obj] = np.array([p["dx"], p["dy"], p["dz"]])
             return cid
+        if d.action == "place":
+            return self.console.place(d.params["object"], d.params["position"], d.params["rpy_deg"], request=h.id)
         if d.action == "retry":
             self._retries[h.element] = self._retries.get(h.element, 0) + 1
             return self.console.retry(request=h.id)

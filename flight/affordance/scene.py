@@ -16,11 +16,11 @@ from typing import Any, Callable, Protocol, Sequence
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from flight.geometry import pose_from, rotation_of
+from flight.geometry import pose_from, pose_from_rpy_deg, rotation_of
 from flight.affordance.template import Template, TemplateLibrary
 from flight.robot.interface import Pose
 
-__all__ = ["Offset", "OffsetRejected", "TemplateInstance", "PlanningScene", "UPSERT", "REMOVE"]
+__all__ = ["Offset", "OffsetRejected", "PlacementRejected", "TemplateInstance", "PlanningScene", "UPSERT", "REMOVE"]
 
 UPSERT = "scene/upsert"
 REMOVE = "scene/remove"
@@ -32,6 +32,11 @@ class _Bus(Protocol):
 
 class OffsetRejected(ValueError):
     """An operator offset outside the sane range; the scene is left unchanged."""
+
+
+class PlacementRejected(ValueError):
+    """An operator placement refused (bad pose, out of reach, or perception has the object);
+    the scene is left unchanged."""
 
 
 @dataclass(frozen=True)
@@ -83,10 +88,12 @@ class PlanningScene:
         *,
         max_offset_m: float = 0.10,
         max_offset_deg: float = 20.0,
+        max_place_m: float = 3.0,
     ) -> None:
         self.library = library
         self.max_offset_m = max_offset_m
         self.max_offset_deg = max_offset_deg
+        self.max_place_m = max_place_m  # a placement farther than this from odom's origin is a typo
         self._lock = threading.Lock()
         self._instances: dict[str, TemplateInstance] = {}
         self._offsets: dict[str, Offset] = {}
@@ -142,6 +149,33 @@ class PlanningScene:
                 raise KeyError(f"no template instance {object!r} in the planning scene; have {sorted(self._instances)}")
             self._offsets[object] = offset
             self._instances[object] = replace(self._instances[object], offset=offset)
+            self._version += 1
+            return self._instances[object]
+
+    def place(
+        self, object: str, template: str, position: Sequence[float], rpy_deg: Sequence[float], stamp: float
+    ) -> TemplateInstance:
+        """Put a template where the operator sees the object (odom; rpy extrinsic x-y-z, degrees),
+        exactly there (no offset). Refused (nothing changed) while perception has a template of the object:
+        that one is corrected with an offset instead."""
+        pos = np.asarray(position, dtype=float)
+        rpy = np.asarray(rpy_deg, dtype=float)
+        if pos.shape != (3,) or rpy.shape != (3,):
+            raise PlacementRejected(f"placement of {object!r}: need a position (3) and roll, pitch, yaw (3)")
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(rpy))):
+            raise PlacementRejected(f"placement of {object!r}: values must be finite")
+        if float(np.linalg.norm(pos)) > self.max_place_m:
+            raise PlacementRejected(f"placement of {object!r} refused: {np.linalg.norm(pos):.2f} m from odom's origin "
+                                    f"is beyond the {self.max_place_m:g} m of the work site (metres, odom frame)")
+        try:
+            tpl = self.library.get(template)
+        except KeyError as exc:
+            raise PlacementRejected(str(exc).strip("'\"")) from None
+        pose = pose_from_rpy_deg(pos, rpy)
+        with self._lock:
+            if object in self._instances:
+                raise PlacementRejected(f"{object!r} has a template from perception: correct it with adjust")
+            self._instances[object] = TemplateInstance(object, tpl, pose, Offset.zero(), float(stamp))
             self._version += 1
             return self._instances[object]
 

@@ -202,7 +202,7 @@ class Task(Element):
     def on_help_response(self, request: HelpRequest, response: str, data: dict[str, Any]) -> None:
         """The operator answered this Task's help request. The default handles the generic cases."""
         eng = self._eng()
-        if response == "retry" or response == "adjust":
+        if response in ("retry", "adjust", "place"):
             eng.retry(self.path, data=data)
         elif response == "skip":
             eng.skip(self.path)

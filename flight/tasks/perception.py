@@ -19,7 +19,8 @@ __all__ = ["WaitForTemplates", "VerifyMoved", "Sightings"]
 @register_task("wait_for_templates")
 class WaitForTemplates(Task):
     """Done when every named object has a template in the planning scene; after ``timeout_s``
-    it asks the operator (retry waits again)."""
+    it asks the operator: ``place`` (the operator put in the missing template) or ``retry``
+    waits again."""
 
     outcomes = ("done", "failed")
     params = (
@@ -38,9 +39,11 @@ class WaitForTemplates(Task):
             self.remember(estimates={o: pose_dict(scene.get(o).pose) for o in self.p["objects"]})
             return "done"
         if self.now - self._since > self.p["timeout_s"]:
-            seen = sorted(scene.instances())
+            seen = scene.instances()  # their poses help the operator place the missing ones
             self.request_help(f"no template for {', '.join(missing)} after {self.p['timeout_s']:.0f} s",
-                              context={"missing": missing, "seen": seen}, responses=("retry", "skip", "abort"))
+                              context={"missing": missing, "seen": sorted(seen),
+                                       "estimates": {o: pose_dict(i.pose) for o, i in sorted(seen.items())}},
+                              responses=("place", "retry", "skip", "abort"))
         return None
 
 
@@ -72,8 +75,12 @@ class Sightings:
         return float(np.linalg.norm(delta))
 
     def vanished(self, since: float) -> bool:
-        """Not seen after ``since`` although other markers were."""
-        return (self.latest is None or self.latest.stamp < since) and self.last_sight >= since
+        """Seen once, not after ``since`` although other markers were."""
+        return self.latest is not None and self.latest.stamp < since and self.last_sight >= since
+
+    def never_seen(self) -> bool:
+        """Perception never saw the object (its template, if any, was placed by the operator)."""
+        return self.latest is None
 
 
 @register_task("verify_moved")
@@ -85,7 +92,10 @@ class VerifyMoved(Task):
     do not move it); after
     ``settle_s`` (so the filter window holds only new samples) it compares the newest filtered
     pose. ``vanish_ok``: an object no longer seen while other markers still are counts as moved
-    (a released strap swings out of view; a blind camera proves nothing)."""
+    (a released strap swings out of view; a blind camera proves nothing); one perception never
+    saw (its marker hidden, the operator placed its template) cannot be judged by looking: the
+    check lets the step go on, saying so (``unverified``), and the next step's check is the
+    evidence (a strap still latched holds the bag in)."""
 
     outcomes = ("done", "failed")
     params = (
@@ -123,6 +133,9 @@ class VerifyMoved(Task):
             return None
         if moved is None and self.p["vanish_ok"] and self._seen.vanished(fresh_after):
             self.finish("done", moved_m=None, vanished=True)
+            return None
+        if self.p["vanish_ok"] and self._seen.never_seen():
+            self.finish("done", moved_m=None, unverified=f"{self.p['object']} never seen by perception")
             return None
         self.finish("failed", reason="not_moved",
                     detail=(f"{self.p['object']} moved {moved * 100:.1f} cm, expected {self.p['min_move_m'] * 100:.0f} cm"

@@ -4,17 +4,21 @@ rack (held in the hand, not dropped), no e-stop standing, the engine's outcome `
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from flight.app import FlightApp
 from flight.autonomy import REPORT_PERIOD_S, Autonomy
+from flight.dispatcher import Rejected
 from flight.robot.sim.model import HAND_JOINTS
 from flight.simhost import SimHost
+from flight.taskforce import HelpRequest
 from shared.clock import ManualClock
 from shared.delivery import Endpoint
 from shared.protocol import TIME_UNIT_S, Command, OperatorAction, StateReport, decode
@@ -25,6 +29,8 @@ MAX_SIM_S = 300.0  # a run still going after this has hung
 # the restraint marker 2.9 cm low: near the top of the paper scenario's 1-3 cm range, found on the
 # search's third ring; on the way a probe 4.9 cm off hits the strap and must back out first
 DISPLACED = [{"name": "marker_displaced", "params": {"object": "restraint", "offset_m": [0, 0, -0.029]}}]
+# the restraint marker 3 cm low: behind the button's housing, never seen from the look posture
+HIDDEN = [{"name": "marker_displaced", "params": {"object": "restraint", "offset_m": [0, 0, -0.030]}}]
 # the bag's markers 5 mm off in x/y/z and turned 2 deg: its estimate is off by as much
 CTB_OFF = [{"name": "marker_displaced",
             "params": {"object": "ctb", "offset_m": [0.005, -0.005, -0.005], "rot_deg": [0, 0, 2]}}]
@@ -52,8 +58,12 @@ def _body_joints(host: SimHost) -> np.ndarray:
     return np.array([q for n, q in zip(state.names, state.position) if n not in FINGERS])
 
 
-def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]]) -> MissionRun:
-    """The mission to its end; an e-stop is reset by the operator RESET_AFTER_S later."""
+Answer = Callable[[Autonomy, SimHost, HelpRequest], OperatorAction]
+
+
+def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]], answer: Answer | None = None) -> MissionRun:
+    """The mission to its end; an e-stop is reset by the operator RESET_AFTER_S later, another
+    help request is answered by ``answer`` (if given) RESET_AFTER_S later."""
     clock = ManualClock()
     app = FlightApp(Endpoint("f", "g", Store(run_dir / "flight.db"), clock, lambda _b: None), clock, {})
     host = SimHost(run_dir, clock, seed=seed, faults=faults)
@@ -79,7 +89,11 @@ def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]]) -> Missi
         while not auto.engine.finished and clock.now() < MAX_SIM_S:
             if not auto.tick():
                 if auto._estop_request is None:
-                    break  # idle: a help request waits for the operator
+                    if answer is None or not auto.engine.pending_help():
+                        break  # idle: a help request waits for the operator
+                    clock.advance(RESET_AFTER_S)
+                    auto._on_action(answer(auto, host, auto.engine.pending_help()[0]), app)
+                    continue
                 before = (_body_joints(host), host.oracle.object_pose("ctb").position.copy())
                 clock.advance(RESET_AFTER_S)
                 host.robot.advance(0.5)  # the world goes on while the robot holds
@@ -133,6 +147,40 @@ def test_displaced_marker_is_saved_by_the_tactile_search(tmp_path: Path) -> None
     assert run.recovered == ["remove_ctb.press_buckle.recover"], run.recovered
     assert run.counters.get("recoveries_tactile") == 1, run.counters
     assert run.help_requests == 0
+
+
+@pytest.mark.slow
+def test_a_hidden_marker_asks_once_and_the_operators_placement_finishes_it(tmp_path: Path) -> None:
+    asked: list[HelpRequest] = []
+
+    def place(auto: Autonomy, host: SimHost, req: HelpRequest) -> OperatorAction:
+        asked.append(req)
+        scene = auto.services.scene
+        # a correction the request does not accept is refused whole: the bag's template keeps no offset
+        with pytest.raises(Rejected, match="accepts"):
+            auto._on_action(OperatorAction("adjust", request=req.id, params={"object": "ctb", "dz": 0.01}), auto.app)
+        assert float(np.linalg.norm(scene.offset("ctb").translation)) == 0.0
+        with pytest.raises(Rejected, match="from perception"):  # the bag has perception's template
+            bag = {"object": "ctb", "position": [2.0, 0.0, 1.2]}
+            auto._on_action(OperatorAction("place", request=req.id, params=bag), auto.app)
+        for params, words in (({"object": "drill", "position": [2.0, 0, 1.2]}, "one of ctb, restraint"),
+                              ({"object": "restraint", "position": "2,0,1.2"}, "params.position"),
+                              ({"object": "restraint", "position": [2000.0, 0, 1200.0]}, "beyond the 3 m")):
+            with pytest.raises(Rejected, match=words):
+                auto._on_action(OperatorAction("place", request=req.id, params=params), auto.app)
+        assert "restraint" not in scene and req.id in auto.engine.help  # still asking
+        true = host.truth()["objects"]["restraint"]
+        w, x, y, z = true["quaternion"]
+        position = np.asarray(true["position"]) + [0.003, -0.002, 0.003]  # a person's few mm
+        return OperatorAction("place", request=req.id, params={
+            "object": "restraint", "position": position.tolist(),
+            "rpy_deg": Rotation.from_quat([x, y, z, w]).as_euler("xyz", degrees=True).round().tolist()})
+
+    run = run_mission(tmp_path, seed=1, faults=HIDDEN, answer=place)
+    _assert_success(run)
+    assert [r.reason for r in asked] == ["no template for restraint after 20 s"], [r.reason for r in asked]
+    assert asked[0].responses[0] == "place" and "ctb" in asked[0].context["estimates"]
+    assert run.help_requests == 1
 
 
 @pytest.mark.slow

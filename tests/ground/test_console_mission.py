@@ -50,12 +50,26 @@ def test_out_of_range_adjust_is_refused_locally_and_nothing_is_sent(tmp_path, of
     assert _sent(db) == []
 
 
+@pytest.mark.parametrize("position, rpy, words", [
+    ([2030.0, -200.0, 1160.0], [0, 0, 180], "metres, not millimetres"),
+    ([2.0, 0.0], [0, 0, 0], "3 finite numbers"),
+    ([2.0, float("inf"), 1.1], [0, 0, 0], "3 finite numbers"),
+    ([2.0, 0.0, 1.1], [0, 0, 3.14e3], "degrees, not radians"),
+])
+def test_out_of_range_place_is_refused_locally_and_nothing_is_sent(tmp_path, position, rpy, words):
+    db = GroundDB(tmp_path)
+    with pytest.raises(ConsoleError, match=words):
+        db.console().place("restraint", position, rpy)
+    assert _sent(db) == []
+
+
 def test_actions_are_signed_like_commands_with_their_params(tmp_path):
     db = GroundDB(tmp_path)
     db.down(_help())
     c = db.console()
     ids = [c.adjust("restraint", dz=0.021, dyaw=-3.0, request="h1"), c.pause("remove_ctb.pull_bag"),
-           c.resume("remove_ctb.pull_bag"), c.autonomy("low"), c.abort()]
+           c.resume("remove_ctb.pull_bag"), c.autonomy("low"), c.abort(),
+           c.place("restraint", [2.03, -0.2, 1.16], (0, 0, 180))]
     rows = _sent(db)
     assert [r[0] for r in rows] == ids and all(r[1] == "action" for r in rows)
     verifier = Verifier(load_keys(db.keys))
@@ -69,6 +83,8 @@ def test_actions_are_signed_like_commands_with_their_params(tmp_path):
                              "dyaw": -3.0}
     assert (msgs[1].action, msgs[1].target) == ("pause", "remove_ctb.pull_bag")
     assert msgs[3].params == {"level": "low"} and (msgs[4].action, msgs[4].target) == ("abort", "")
+    assert (msgs[5].action, msgs[5].request) == ("place", "")
+    assert msgs[5].params == {"object": "restraint", "position": [2.03, -0.2, 1.16], "rpy_deg": [0.0, 0.0, 180.0]}
 
 
 def test_help_requests_save_the_snapshot_and_close_when_answered(tmp_path):
@@ -154,6 +170,19 @@ def test_cli_help_adjust_and_review(tmp_path, monkeypatch):
     [(cid, kind, name, args, _)] = _sent(db)
     assert (kind, name, json.loads(args)["dz"], json.loads(args)["request"]) == ("action", "adjust", 0.02, "h1")
     assert run(app, ["help", "--run-dir", str(tmp_path)]).output.strip() == "no pending help requests"
+    # a missing template: the help says how to place it; a negative coordinate parses
+    missing = HelpRequest("h2", "remove_ctb.look", "no template for restraint after 20 s",
+                          {"missing": ["restraint"], "seen": ["ctb"], "estimates": EST},
+                          ["place", "retry", "skip", "abort"], JPEG, 95.0)
+    db.down(missing)
+    assert "ground place OBJECT --at X,Y,Z" in run(app, ["help", "--run-dir", str(tmp_path)]).output.replace("\n", "")
+    bad = run(app, ["place", "restraint", "--at", "2.03,-0.2", "--run-dir", str(tmp_path), "--no-wait"])
+    assert bad.exit_code == 2 and "three numbers" in bad.output
+    ok = run(app, ["place", "restraint", "--at", "-2.03,-0.2,1.16", "--rpy", "0,0,-90", "--request", "h2",
+                   "--run-dir", str(tmp_path), "--no-wait", "--keys", str(db.keys)])
+    assert ok.exit_code == 0, ok.output
+    placed = json.loads(_sent(db)[-1][3])
+    assert (placed["position"], placed["rpy_deg"], placed["request"]) == ([-2.03, -0.2, 1.16], [0.0, 0.0, -90.0], "h2")
     # review: no display here, so it prints the exact command
     (tmp_path / "flight.rrd").write_bytes(b"")
     (tmp_path / "ground.rrd").write_bytes(b"")

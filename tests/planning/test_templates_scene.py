@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from flight.geometry import pose_from_rpy_deg
-from flight.affordance.scene import OffsetRejected, PlanningScene
+from flight.affordance.scene import OffsetRejected, PlacementRejected, PlanningScene
 from flight.affordance.template import LIBRARY_DIR, TemplateError, TemplateLibrary, load_template, parse_template
 from flight.perception.messages import TemplatePlacement
 from flight.robot.interface import HandPreset
@@ -133,3 +133,32 @@ def test_unknown_template_or_instance_is_a_clear_error() -> None:
         scene.on_upsert(drill)
     with pytest.raises(KeyError, match="no template instance"):
         scene.set_offset("ctb", (0, 0, 0.01))
+
+
+def test_the_operator_places_a_template_perception_has_not_found() -> None:
+    scene, bus = _scene_on_bus()
+    inst = scene.place("restraint", "restraint_buckle", [2.03, -0.20, 1.16], [0, 0, 180], 5.0)
+    assert "restraint" in scene and inst.template.name == "restraint_buckle"
+    np.testing.assert_allclose(scene.get("restraint").pose.position, [2.03, -0.20, 1.16])
+    np.testing.assert_allclose(scene.get("restraint").pose.quaternion,
+                               pose_from_rpy_deg([0, 0, 0], [0, 0, 180]).quaternion, atol=1e-12)
+    # the marker comes into view: perception's placement replaces the operator's
+    seen = pose_from_rpy_deg([2.03, -0.20, 1.13], [0, 0, 180])
+    bus.publish("scene/upsert", TemplatePlacement("restraint", "restraint_buckle", seen, 6.0))
+    np.testing.assert_allclose(scene.get("restraint").pose.position, seen.position)
+
+
+@pytest.mark.parametrize("obj, template, position, rpy, what", [
+    ("ctb", "ctb", [2.0, 0.0, 1.2], [0, 0, 0], "from perception: correct it with adjust"),
+    ("restraint", "restraint_buckle", [2030.0, -200.0, 1160.0], [0, 0, 0], "beyond the 3 m"),
+    ("restraint", "restraint_buckle", [2.0, float("nan"), 1.2], [0, 0, 0], "finite"),
+    ("restraint", "restraint_buckle", [2.0, 0.0], [0, 0, 0], "need a position"),
+    ("restraint", "drill", [2.0, 0.0, 1.2], [0, 0, 0], "known"),
+])
+def test_bad_placements_are_refused_and_change_nothing(obj, template, position, rpy, what: str) -> None:
+    scene, bus = _scene_on_bus()
+    bus.publish("scene/upsert", TemplatePlacement("ctb", "ctb", pose_from_rpy_deg([2.175, 0, 1.21], [0, 0, 180]), 1.0))
+    before, version = scene.instances(), scene.version
+    with pytest.raises(PlacementRejected, match=what):
+        scene.place(obj, template, position, rpy, 2.0)
+    assert scene.version == version and scene.instances() == before

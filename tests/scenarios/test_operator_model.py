@@ -56,6 +56,25 @@ def test_planning_trouble_without_a_visible_error_is_retried_then_aborted():
     assert run(moved).action == "retry"
 
 
+def test_an_object_without_a_template_is_placed_where_the_snapshot_shows_it(tmp_path):
+    turned = {"objects": {**TRUE, "restraint": {**TRUE["restraint"], "quaternion": [0.0, 0.0, 0.0, 1.0]}}}
+    h = info("no template for restraint after 20 s", {}, responses=("place", "retry", "skip", "abort"),
+             element="remove_ctb.look", missing=["restraint"], seen=["ctb"])
+    h.jpeg_path = tmp_path / "h1.jpg"
+    d = decide(h, turned, offsets={}, retries=0, error=np.array([0.002, -0.001, 0.003]), interactions=0,
+               max_interactions=3)
+    assert d.action == "place" and d.params["object"] == "restraint"
+    assert d.params["position"] == pytest.approx([0.602, -0.101, 1.053])
+    assert d.params["rpy_deg"] == pytest.approx([0.0, 0.0, 180.0])  # read to the nearest degree
+    # no snapshot (a blind camera): nothing to place it by, so look again
+    h.jpeg_path = None
+    assert run(h).action == "retry"
+    # not offered: never placed
+    h.jpeg_path = tmp_path / "h1.jpg"
+    h.responses = ["retry", "skip", "abort"]
+    assert run(h).action == "retry"
+
+
 def test_faults_abort_and_so_does_a_spent_operator():
     assert run(info("execution fault: e-stop", {})).action == "abort"
     assert run(info("3 failed executions", {}, tried=[{"reason": "unexpected_force"}])).action == "abort"
