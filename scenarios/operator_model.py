@@ -8,7 +8,9 @@ true position only through a person's error (a few mm, seeded), and sends ``adju
 offset that moves the template onto the object, answering the request. An object perception
 found no template for (its marker hidden) that the snapshot shows gets ``place``: the template
 put where the person sees the object (the true pose through the same error; its orientation
-read to the nearest degree). Planning or execution
+read to the nearest degree). A check whose object has the operator's template (perception
+never saw it) asks whether it moved: the person compares the snapshot with the reference and
+answers ``skip`` (it moved) or ``retry`` (it did not: the step is tried again). Planning or execution
 trouble without a visible template error gets ``retry`` (a few times); an e-stop gets the model's
 ``estop_response`` (``reset``: the faults are cleared and the robot goes on; ``abort``: the
 paper's accounting, where an e-stop ended the attempt); another fault gets ``abort`` of the whole
@@ -46,7 +48,7 @@ _FAULT_WORDS = ("estop", "e-stop", "fault", "unexpected_force")
 
 @dataclass(frozen=True)
 class Decision:
-    action: str  # adjust | place | retry | reset | abort
+    action: str  # adjust | place | skip | retry | reset | abort
     params: dict[str, Any]
     why: str
 
@@ -86,6 +88,12 @@ def decide(h: HelpInfo, truth: dict[str, Any] | None, *, offsets: dict[str, np.n
         return Decision(estop_response, {}, f"e-stop ({faults}): {estop_response}")
     if _is_fault(h):
         return Decision("abort", {}, f"fault: {h.reason}")
+    if isinstance(h.context.get("unobserved"), str) and "skip" in h.responses and h.jpeg_path is not None:
+        moved = _moved(h, truth)
+        if moved is not None and moved >= float(h.context.get("min_move_m") or 0.0):
+            return Decision("skip", {}, f"{h.context['unobserved']} moved {moved * 100:.1f} cm in the snapshot: go on")
+        if moved is not None and "retry" in h.responses and retries < MAX_RETRIES:
+            return Decision("retry", {}, f"{h.context['unobserved']} still in place: retry {retries + 1} of {MAX_RETRIES}")
     placement = _placement(h, truth, error) if "place" in h.responses and h.jpeg_path is not None else None
     if placement is not None:
         return Decision("place", placement, f"{placement['object']} in the snapshot with no template: placed")
@@ -100,6 +108,17 @@ def decide(h: HelpInfo, truth: dict[str, Any] | None, *, offsets: dict[str, np.n
     if "retry" in h.responses and retries < MAX_RETRIES:
         return Decision("retry", {}, f"{h.reason}: retry {retries + 1} of {MAX_RETRIES}")
     return Decision("abort", {}, f"{h.reason}: nothing left to try")
+
+
+def _moved(h: HelpInfo, truth: dict[str, Any] | None) -> float | None:
+    """How far the unobserved object is from the check's reference, as the snapshot shows it."""
+    obj = h.context.get("unobserved")
+    ref = h.estimates.get(obj) if isinstance(obj, str) else None
+    true = ((truth or {}).get("objects") or {}).get(obj)
+    try:
+        return float(np.linalg.norm(np.asarray(true["position"], dtype=float) - np.asarray(ref["position"], dtype=float)))
+    except (KeyError, TypeError, ValueError):
+        return None
 
 
 def _placement(h: HelpInfo, truth: dict[str, Any] | None, error: np.ndarray) -> dict[str, Any] | None:
@@ -199,6 +218,8 @@ class ScriptedOperator:
             return cid
         if d.action == "place":
             return self.console.place(d.params["object"], d.params["position"], d.params["rpy_deg"], request=h.id)
+        if d.action == "skip":
+            return self.console.skip(request=h.id)
         if d.action == "retry":
             self._retries[h.element] = self._retries.get(h.element, 0) + 1
             return self.console.retry(request=h.id)

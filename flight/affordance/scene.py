@@ -68,6 +68,7 @@ class TemplateInstance:
     placed_pose: Pose  # as perception placed it, odom
     offset: Offset
     stamp: float
+    source: str = "perception"  # or "operator": placed by hand where perception saw nothing
 
     @property
     def pose(self) -> Pose:
@@ -175,7 +176,7 @@ class PlanningScene:
         with self._lock:
             if object in self._instances:
                 raise PlacementRejected(f"{object!r} has a template from perception: correct it with adjust")
-            self._instances[object] = TemplateInstance(object, tpl, pose, Offset.zero(), float(stamp))
+            self._instances[object] = TemplateInstance(object, tpl, pose, Offset.zero(), float(stamp), "operator")
             self._version += 1
             return self._instances[object]
 

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from flight.perception.messages import MARKERS_TOPIC, MarkerDetections, ObjectPose, object_pose_topic
-from flight.taskforce import Event, Param, Task, register_task
+from flight.taskforce import Event, HelpRequest, Param, Task, register_task
 from flight.tasks.affordance import pose_dict
 
 __all__ = ["WaitForTemplates", "VerifyMoved", "Sightings"]
@@ -75,12 +75,8 @@ class Sightings:
         return float(np.linalg.norm(delta))
 
     def vanished(self, since: float) -> bool:
-        """Seen once, not after ``since`` although other markers were."""
-        return self.latest is not None and self.latest.stamp < since and self.last_sight >= since
-
-    def never_seen(self) -> bool:
-        """Perception never saw the object (its template, if any, was placed by the operator)."""
-        return self.latest is None
+        """Not seen after ``since`` although other markers were."""
+        return (self.latest is None or self.latest.stamp < since) and self.last_sight >= since
 
 
 @register_task("verify_moved")
@@ -92,10 +88,11 @@ class VerifyMoved(Task):
     do not move it); after
     ``settle_s`` (so the filter window holds only new samples) it compares the newest filtered
     pose. ``vanish_ok``: an object no longer seen while other markers still are counts as moved
-    (a released strap swings out of view; a blind camera proves nothing); one perception never
-    saw (its marker hidden, the operator placed its template) cannot be judged by looking: the
-    check lets the step go on, saying so (``unverified``), and the next step's check is the
-    evidence (a strap still latched holds the bag in)."""
+    (a released strap swings out of view; a blind camera proves nothing). An object whose
+    template the operator placed (perception never saw its marker) cannot be judged by the
+    robot's looking, and the next step cannot tell either (a bag can be dragged out under a
+    latched strap): the check asks the operator, who sees the snapshot. ``skip``: it moved, go
+    on; ``retry``: it did not, the check fails and its watcher tries the step again."""
 
     outcomes = ("done", "failed")
     params = (
@@ -131,14 +128,38 @@ class VerifyMoved(Task):
             return None
         if elapsed < self.p["settle_s"] + self.p["observe_s"]:
             return None
+        if moved is None and self._placed_by_operator():
+            ref = {"position": [round(float(v), 4) for v in self._ref]}
+            self.request_help(f"{self.p['object']} not seen by perception (its template is the operator's): "
+                              "did it move?",
+                              context={"unobserved": self.p["object"], "min_move_m": self.p["min_move_m"],
+                                       "estimates": {self.p["object"]: ref}},
+                              responses=("skip", "retry", "abort"))
+            return None
         if moved is None and self.p["vanish_ok"] and self._seen.vanished(fresh_after):
             self.finish("done", moved_m=None, vanished=True)
             return None
-        if self.p["vanish_ok"] and self._seen.never_seen():
-            self.finish("done", moved_m=None, unverified=f"{self.p['object']} never seen by perception")
-            return None
-        self.finish("failed", reason="not_moved",
-                    detail=(f"{self.p['object']} moved {moved * 100:.1f} cm, expected {self.p['min_move_m'] * 100:.0f} cm"
-                            if moved is not None else f"{self.p['object']} not seen since the action"),
-                    estimates={self.p["object"]: {"position": [round(float(v), 4) for v in self._ref]}})
+        self._not_moved(moved)
         return None
+
+    def _placed_by_operator(self) -> bool:
+        """The object's template is the operator's: perception has not seen it, so not seeing it
+        now proves nothing."""
+        scene = self.services.scene
+        return self.p["object"] in scene and scene.get(self.p["object"]).source == "operator"
+
+    def on_help_response(self, request: HelpRequest, response: str, data: dict[str, Any]) -> None:
+        if response == "skip":  # the operator saw it move
+            self.finish("done", moved_m=None, seen_by="operator")
+        elif response == "retry":  # the operator saw it where it was
+            self._not_moved(None, detail=f"the operator saw {self.p['object']} still in place")
+        else:
+            super().on_help_response(request, response, data)
+
+    def _not_moved(self, moved: float | None, detail: str | None = None) -> None:
+        obj = self.p["object"]
+        if detail is None:
+            detail = (f"{obj} moved {moved * 100:.1f} cm, expected {self.p['min_move_m'] * 100:.0f} cm"
+                      if moved is not None else f"{obj} not seen since the action")
+        self.finish("failed", reason="not_moved", detail=detail,
+                    estimates={obj: {"position": [round(float(v), 4) for v in self._ref]}})

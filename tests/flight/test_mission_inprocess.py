@@ -150,11 +150,15 @@ def test_displaced_marker_is_saved_by_the_tactile_search(tmp_path: Path) -> None
 
 
 @pytest.mark.slow
-def test_a_hidden_marker_asks_once_and_the_operators_placement_finishes_it(tmp_path: Path) -> None:
+def test_a_hidden_marker_is_placed_by_the_operator_who_also_judges_the_press(tmp_path: Path) -> None:
     asked: list[HelpRequest] = []
 
     def place(auto: Autonomy, host: SimHost, req: HelpRequest) -> OperatorAction:
         asked.append(req)
+        if "place" not in req.responses:  # the press's check cannot see the strap: the person can
+            ref = np.asarray(req.context["estimates"]["restraint"]["position"])
+            moved = np.linalg.norm(np.asarray(host.truth()["objects"]["restraint"]["position"]) - ref)
+            return OperatorAction("skip" if moved >= 0.05 else "retry", request=req.id)
         scene = auto.services.scene
         # a correction the request does not accept is refused whole: the bag's template keeps no offset
         with pytest.raises(Rejected, match="accepts"):
@@ -178,9 +182,12 @@ def test_a_hidden_marker_asks_once_and_the_operators_placement_finishes_it(tmp_p
 
     run = run_mission(tmp_path, seed=1, faults=HIDDEN, answer=place)
     _assert_success(run)
-    assert [r.reason for r in asked] == ["no template for restraint after 20 s"], [r.reason for r in asked]
-    assert asked[0].responses[0] == "place" and "ctb" in asked[0].context["estimates"]
-    assert run.help_requests == 1
+    reasons = [r.reason for r in asked]
+    assert reasons[0] == "no template for restraint after 20 s" and asked[0].responses[0] == "place", reasons
+    assert "ctb" in asked[0].context["estimates"]
+    # then the press's check, which cannot see the strap, asks whether it moved (once per press)
+    assert reasons[1:] and set(reasons[1:]) == {"restraint not seen by perception (its template is the operator's): did it move?"}, reasons
+    assert run.help_requests == len(asked) <= 3
 
 
 @pytest.mark.slow

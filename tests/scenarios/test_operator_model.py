@@ -75,6 +75,19 @@ def test_an_object_without_a_template_is_placed_where_the_snapshot_shows_it(tmp_
     assert run(h).action == "retry"
 
 
+def test_a_check_that_cannot_see_its_object_is_answered_from_the_snapshot(tmp_path):
+    # the reference: where the restraint was; 6 cm away now (released), or still there
+    h = info("restraint not seen by perception (its template is the operator's): did it move?", est("restraint", dy=0.06),
+             responses=("skip", "retry", "abort"), unobserved="restraint", min_move_m=0.05)
+    h.jpeg_path = tmp_path / "h1.jpg"
+    assert run(h).action == "skip"
+    still = info("restraint not seen by perception (its template is the operator's): did it move?", est("restraint", dy=0.01),
+                 responses=("skip", "retry", "abort"), unobserved="restraint", min_move_m=0.05)
+    still.jpeg_path = tmp_path / "h2.jpg"
+    assert run(still).action == "retry"
+    assert run(still, retries=MAX_RETRIES).action == "abort"
+
+
 def test_faults_abort_and_so_does_a_spent_operator():
     assert run(info("execution fault: e-stop", {})).action == "abort"
     assert run(info("3 failed executions", {}, tried=[{"reason": "unexpected_force"}])).action == "abort"

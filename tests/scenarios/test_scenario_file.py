@@ -135,3 +135,11 @@ def test_operator_file_round_trip_and_errors(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError) as info:
         load_operator(path)
     assert info.value.where == "correction_error_mm" and str(path) in str(info.value)
+
+
+def test_every_scenario_file_of_the_project_loads() -> None:
+    files = sorted((ROOT / "scenarios").glob("*.yaml"))
+    assert len(files) >= 6
+    for path in files:
+        s = load_scenario(path)
+        assert s.trials >= 1 and all(isinstance(trial_faults(s, seed), list) for seed in s.seeds), path
