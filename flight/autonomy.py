@@ -252,9 +252,10 @@ class Autonomy:
             raise Rejected("bad_args",
                            "place needs params.position [x, y, z] (m, odom) and rpy_deg [3] (deg)") from None
         try:
-            self.services.scene.place(obj, spec.template, position, rpy, self.clock.now())
+            placed = self.services.scene.place(obj, spec.template, position, rpy, self.clock.now())
         except PlacementRejected as exc:
             raise Rejected("bad_args", str(exc)) from None
+        self.recorder.template(obj, placed.pose, (), placed.stamp)  # in flight.rrd like perception's
 
     def _check_answerable(self, action: OperatorAction, response: str) -> None:
         """A correction that names a help request must be one it accepts: checked before the

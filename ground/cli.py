@@ -238,10 +238,14 @@ def help_(
         if h.jpeg_path:
             out.print(f"snapshot of {h.id}: {h.jpeg_path}", soft_wrap=True)
         if h.pending:
-            example = (f"`ground place OBJECT --at X,Y,Z --rpy R,P,Y --request {h.id}`" if "place" in h.responses
-                       else f"`ground adjust OBJECT --dz 0.01 --request {h.id}`")
-            out.print(f"answer {h.id} with one of {', '.join(h.responses)}, e.g. "
-                      f"{example} or `ground retry --request {h.id}`")
+            examples = [text for action, text in (
+                ("place", f"`ground place OBJECT --at X,Y,Z --rpy R,P,Y --request {h.id}`"),
+                ("adjust", f"`ground adjust OBJECT --dz 0.01 --request {h.id}`"),
+                ("reset", f"`ground reset --request {h.id}`"),
+                ("skip", f"`ground skip --request {h.id}`"),
+                ("retry", f"`ground retry --request {h.id}`")) if action in h.responses]
+            out.print(f"answer {h.id} with one of {', '.join(h.responses)}"
+                      + (f", e.g. {' or '.join(examples[:2])}" if examples else ""))
 
 
 def _fmt_tried(item) -> str:  # noqa: ANN001 - one entry of the context's "tried" list
