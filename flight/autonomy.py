@@ -30,7 +30,7 @@ from flight.robot.hands import preset_targets
 from flight.robot.interface import HandPreset, RobotFault, RobotInterface
 from flight.robot.sim.model import HAND_JOINTS, robot_mjcf
 from flight.robot.sim.pacer import WORK_RATE
-from flight.taskforce import REGISTRY, BlockSpec, Engine, Task, build, load_spec
+from flight.taskforce import REGISTRY, BlockSpec, Engine, OperatorError, Task, build, load_spec
 from flight.taskforce.help import HelpRequest as TaskHelp
 from flight.taskforce.operator import apply as apply_operator
 from flight.taskforce.render import graph
@@ -260,14 +260,12 @@ class Autonomy:
     def _check_answerable(self, action: OperatorAction, response: str) -> None:
         """A correction that names a help request must be one it accepts: checked before the
         scene changes, so a refused answer leaves nothing half-applied."""
-        if not action.request:
+        if not action.request or self.engine is None:
             return
-        req = self.engine.help.get(action.request) if self.engine is not None else None
-        if req is None:
-            raise Rejected("bad_args", f"no pending help request {action.request!r}")
-        if response not in req.responses:
-            accepted = list(req.responses)
-            raise Rejected("bad_args", f"help request {action.request} accepts {accepted}, not {response!r}")
+        try:
+            self.engine.answerable(action.request, response)
+        except OperatorError as exc:
+            raise Rejected("bad_args", str(exc)) from None
 
     # ------------------------------------------------------------------ running
     def _start(self, root: Any, mode: str, autonomy: str) -> None:

@@ -110,11 +110,16 @@ def decide(h: HelpInfo, truth: dict[str, Any] | None, *, offsets: dict[str, np.n
     return Decision("abort", {}, f"{h.reason}: nothing left to try")
 
 
+def _true(truth: dict[str, Any] | None, obj: Any) -> Any:
+    """The harness's true pose of ``obj`` (what the person sees in the snapshot), or None."""
+    return ((truth or {}).get("objects") or {}).get(obj)
+
+
 def _moved(h: HelpInfo, truth: dict[str, Any] | None) -> float | None:
     """How far the unobserved object is from the check's reference, as the snapshot shows it."""
     obj = h.context.get("unobserved")
     ref = h.estimates.get(obj) if isinstance(obj, str) else None
-    true = ((truth or {}).get("objects") or {}).get(obj)
+    true = _true(truth, obj)
     try:
         return float(np.linalg.norm(np.asarray(true["position"], dtype=float) - np.asarray(ref["position"], dtype=float)))
     except (KeyError, TypeError, ValueError):
@@ -125,7 +130,7 @@ def _placement(h: HelpInfo, truth: dict[str, Any] | None, error: np.ndarray) -> 
     """The ``place`` params for the first missing object the person can see, or None."""
     missing = h.context.get("missing")
     for obj in missing if isinstance(missing, list) else []:
-        true = ((truth or {}).get("objects") or {}).get(obj)
+        true = _true(truth, obj)
         try:
             position = np.asarray(true["position"], dtype=float) + error
             w, x, y, z = (float(v) for v in true["quaternion"])
@@ -147,7 +152,7 @@ def _correction(h: HelpInfo, truth: dict[str, Any] | None, offsets: dict[str, np
         return None
     best = None
     for obj, est in h.estimates.items():
-        true = (truth.get("objects") or {}).get(obj)
+        true = _true(truth, obj)
         if not isinstance(est, dict) or not isinstance(true, dict):
             continue
         try:

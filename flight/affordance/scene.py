@@ -157,8 +157,8 @@ class PlanningScene:
         self, object: str, template: str, position: Sequence[float], rpy_deg: Sequence[float], stamp: float
     ) -> TemplateInstance:
         """Put a template where the operator sees the object (odom; rpy extrinsic x-y-z, degrees),
-        exactly there (no offset). Refused (nothing changed) while perception has a template of the object:
-        that one is corrected with an offset instead."""
+        exactly there (no offset). Refused (nothing changed) while perception has a template of
+        the object: that one is corrected with an offset instead."""
         pos = np.asarray(position, dtype=float)
         rpy = np.asarray(rpy_deg, dtype=float)
         if pos.shape != (3,) or rpy.shape != (3,):

@@ -516,13 +516,19 @@ class Engine:
     def pending_help(self) -> list[HelpRequest]:
         return list(self.help.values())
 
-    def respond(self, help_id: str, response: str, data: dict[str, Any] | None = None) -> None:
-        """The operator's answer to a help request: retry, skip, adjust (with ``data``) or abort."""
+    def answerable(self, help_id: str, response: str) -> HelpRequest:
+        """The pending request ``help_id`` if it accepts ``response`` (else OperatorError), so a
+        caller can check before it applies a correction the answer stands for."""
         req = self.help.get(help_id)
         if req is None:
             raise OperatorError(f"no pending help request {help_id!r}")
         if response not in req.responses:
             raise OperatorError(f"help request {help_id} accepts {list(req.responses)}, not {response!r}")
+        return req
+
+    def respond(self, help_id: str, response: str, data: dict[str, Any] | None = None) -> None:
+        """The operator's answer to a help request: retry, skip, adjust (with ``data``) or abort."""
+        req = self.answerable(help_id, response)
         self._resolve(req, response, data or {})
         asker = self.by_path[req.asker]
         if asker.state is S.WAITING_OPERATOR:

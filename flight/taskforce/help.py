@@ -5,13 +5,13 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-__all__ = ["HelpRequest", "RESPONSES"]
+__all__ = ["HelpRequest", "RESPONSES", "DEFAULT_RESPONSES"]
 
 # retry: try the failed step again; skip: go on as if it succeeded; adjust: apply the
 # operator's corrections (e.g. a template offset, in ``data``) and resume; place: the operator
 # put in a template perception could not (``data`` names the object), try again; abort: end the block.
 RESPONSES = ("retry", "skip", "adjust", "place", "abort")
-_OFFERED = ("retry", "skip", "adjust", "abort")  # what a request offers unless its asker says
+DEFAULT_RESPONSES = ("retry", "skip", "adjust", "abort")  # what a request offers unless its asker says
 
 
 @dataclass
@@ -24,7 +24,7 @@ class HelpRequest:
     asker: str
     reason: str
     context: dict[str, Any] = field(default_factory=dict)  # tried, estimates, image_ref, ...
-    responses: tuple[str, ...] = _OFFERED
+    responses: tuple[str, ...] = DEFAULT_RESPONSES
     t: float = 0.0
     paused: str | None = None
 
@@ -41,4 +41,4 @@ class HelpRequest:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> HelpRequest:
-        return cls(**{**d, "responses": tuple(d.get("responses", _OFFERED))})
+        return cls(**{**d, "responses": tuple(d.get("responses", DEFAULT_RESPONSES))})

@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, ClassVar
 
+from flight.taskforce.help import DEFAULT_RESPONSES
 from shared.states import ElementState
 
 if TYPE_CHECKING:
@@ -225,7 +226,7 @@ class Task(Element):
         reason: str,
         *,
         context: dict[str, Any] | None = None,
-        responses: tuple[str, ...] = ("retry", "skip", "adjust", "abort"),
+        responses: tuple[str, ...] = DEFAULT_RESPONSES,
         pause: str | None = None,
         about: str | None = None,
     ) -> HelpRequest:

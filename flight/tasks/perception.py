@@ -129,11 +129,10 @@ class VerifyMoved(Task):
         if elapsed < self.p["settle_s"] + self.p["observe_s"]:
             return None
         if moved is None and self._placed_by_operator():
-            ref = {"position": [round(float(v), 4) for v in self._ref]}
             self.request_help(f"{self.p['object']} not seen by perception (its template is the operator's): "
                               "did it move?",
                               context={"unobserved": self.p["object"], "min_move_m": self.p["min_move_m"],
-                                       "estimates": {self.p["object"]: ref}},
+                                       "estimates": self._reference()},
                               responses=("skip", "retry", "abort"))
             return None
         if moved is None and self.p["vanish_ok"] and self._seen.vanished(fresh_after):
@@ -161,5 +160,8 @@ class VerifyMoved(Task):
         if detail is None:
             detail = (f"{obj} moved {moved * 100:.1f} cm, expected {self.p['min_move_m'] * 100:.0f} cm"
                       if moved is not None else f"{obj} not seen since the action")
-        self.finish("failed", reason="not_moved", detail=detail,
-                    estimates={obj: {"position": [round(float(v), 4) for v in self._ref]}})
+        self.finish("failed", reason="not_moved", detail=detail, estimates=self._reference())
+
+    def _reference(self) -> dict[str, Any]:
+        """The reference position as help requests and failures report it (estimates)."""
+        return {self.p["object"]: {"position": [round(float(v), 4) for v in self._ref]}}
