@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import typer
 
 from flight.app import FlightApp
+from flight.compute import MAX_COMPUTE_SCALE
 from shared import keys as kx
 from shared.auth import DEFAULT_KEYS_DIR, load_keys
 from shared.bus import open_session
@@ -45,6 +46,9 @@ def run(
     seed: int = typer.Option(0, "--seed", help="Seed of the simulated world's faults."),
     faults: Path = typer.Option(None, "--faults", help='JSON list of faults [{"name", "params"}] (harness only).'),
     run_id: str = typer.Option("", "--run-id", help="Recording id shared by both sides' recordings."),
+    compute_scale: float = typer.Option(1.0, "--compute-scale", min=0.0, max=MAX_COMPUTE_SCALE,
+                                        help="Flight computer's slowness against this machine: its planning, IK "
+                                             "and perception cost this many times their CPU time in mission time."),
 ) -> None:
     """Run the flight side until SIGTERM/SIGINT."""
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -71,7 +75,8 @@ def run(
     host = autonomy = None
     if sim:
         try:
-            host, autonomy = _simulation(flight, mission_clock, run_dir, run_id or run_dir.name, seed, fault_list)
+            host, autonomy = _simulation(flight, mission_clock, run_dir, run_id or run_dir.name, seed, fault_list,
+                                         compute_scale)
         except ValueError as exc:  # a fault this world cannot make, a broken config file
             end.close()
             typer.echo(f"flight: {exc}", err=True)
@@ -101,7 +106,7 @@ def run(
 
 
 def _simulation(flight: FlightApp, clock: Clock, run_dir: Path, run_id: str, seed: int,
-                faults: list[dict]) -> tuple[SimHost, Autonomy]:
+                faults: list[dict], compute_scale: float) -> tuple[SimHost, Autonomy]:
     """The simulated world (harness side) and the autonomy that sees it only through the robot.
     Imported here: a flight process without ``--sim`` never loads MuJoCo, pinocchio or OMPL."""
     from flight.autonomy import Autonomy
@@ -116,7 +121,7 @@ def _simulation(flight: FlightApp, clock: Clock, run_dir: Path, run_id: str, see
             flight.store.put("clock.warp", warp)
     host = SimHost(run_dir, clock, seed=seed, faults=faults)
     autonomy = Autonomy(flight, host.robot, clock, run_dir, run_id, planner_wrapper=host.planner,
-                        on_mission_start=host.on_mission_start, warp=warp)
+                        on_mission_start=host.on_mission_start, warp=warp, compute_scale=compute_scale)
     return host, autonomy
 
 

@@ -17,6 +17,7 @@ import yaml
 
 from flight.affordance.scene import OffsetRejected, PlacementRejected, PlanningScene
 from flight.affordance.template import TemplateLibrary
+from flight.compute import ComputeMeter
 from flight.app import PRIORITY_BULK, PRIORITY_CONTROL, PRIORITY_REPORT, FlightApp
 from flight.dispatcher import Rejected
 from flight.perception.chain import PerceptionChain
@@ -94,11 +95,12 @@ class Autonomy:
 
     def __init__(self, app: FlightApp, robot: RobotInterface, clock: Clock, run_dir: Path, run_id: str,
                  *, planner_wrapper: Any = None, on_mission_start: Any = None, tick_dt: float = 0.05,
-                 warp: float | None = None) -> None:
+                 warp: float | None = None, compute_scale: float = 1.0) -> None:
         self.app, self.robot, self.clock, self.run_dir = app, robot, clock, Path(run_dir)
         self.bus = TopicBus()
         dictionary = self.dictionary = load_dictionary(OPS / "objects.yaml")
-        perception = PerceptionChain(self.bus, robot, clock, dictionary, PERCEPTION)
+        self.compute = ComputeMeter(compute_scale)
+        perception = PerceptionChain(self.bus, robot, clock, dictionary, PERCEPTION, work=self.compute.measure)
         scene = PlanningScene(TemplateLibrary(), self.bus)
         xml = robot_mjcf()
         planner: Any = MotionPlanner(PlanningWorld(xml, load_map(OPS / "map.yaml"), scene), Kinematics(xml),
@@ -116,6 +118,8 @@ class Autonomy:
         self._final_sent = False
         self._help_count = 0
         self._started_at: float | None = None  # on board, when the running block started
+        self.waiting_s = 0.0  # of the running block: paused for the operator (help, e-stop, pause)
+        self._wait_since: float | None = None
         self._estops = 0
         self._estop_request: str | None = None  # the e-stop's help request while it is not reset
         self._final_reason = ""
@@ -274,6 +278,8 @@ class Autonomy:
         self._hold_clock()
         self.engine = Engine(root, self.clock, journal=journal, autonomy=autonomy, services=self.services)
         self._started_at = self.clock.now()
+        self.waiting_s, self._wait_since = 0.0, None
+        self.compute.total_s = 0.0
         self._attach(mode)
         self.engine.start()
 
@@ -356,6 +362,8 @@ class Autonomy:
         if engine is None or not engine.busy() or self._estop_request is not None:
             if engine is not None and engine.finished:
                 self._final()  # an operator's abort ends a block between ticks
+            elif engine is not None:
+                self._waiting()
             self._flush(force=True)
             self._idle()
             return False
@@ -364,8 +372,11 @@ class Autonomy:
             self._estop(fault.faults)
             return False
         self._hold_clock()
-        engine.tick()
-        self.robot.advance(self.services.tick_dt)
+        self._waited()
+        with self.compute.measure():
+            engine.tick()
+        # the world goes on while the robot thinks: its computing is mission time too
+        self.robot.advance(self.services.tick_dt + self.compute.take_owed())
         self.services.perception.poll()
         state = self.robot.joint_state()
         self.recorder.robot_state(state)
@@ -424,9 +435,11 @@ class Autonomy:
             return
         self._final_sent = True
         reason = self._final_reason
+        self._waited()
         self._flush(force=True)
         outcome = self.engine.outcome or ("aborted" if self.engine.root.state.name == "ABORTED" else "failed")
-        figures = {"mode": self.mode, "help_requests": self._help_count, **self.services.counters}
+        figures = {"mode": self.mode, "help_requests": self._help_count, **self.services.counters,
+                   "compute_s": round(self.compute.total_s, 3), "waiting_s": round(self.waiting_s, 3)}
         if reason:
             figures["reason"] = reason
         if self.mode.startswith("step:"):
@@ -438,6 +451,17 @@ class Autonomy:
         else:
             self.app.send_down(FinalReport(outcome, self.clock.now(), figures), PRIORITY_CONTROL)
         log.info("%s ended: %s %s", self.mode, outcome, figures)
+
+    def _waiting(self) -> None:
+        """The block is paused or an e-stop awaits its reset: the robot waits for the operator."""
+        if self._wait_since is None:
+            self._wait_since = self.clock.now()
+
+    def _waited(self) -> None:
+        """The robot works again: the wait since :meth:`_waiting` is over."""
+        if self._wait_since is not None:
+            self.waiting_s += max(0.0, self.clock.now() - self._wait_since)
+            self._wait_since = None
 
     def _hold_clock(self) -> None:
         """Work under way: the scenario clock stops warping at once (planning before the first

@@ -10,6 +10,7 @@ from pathlib import Path
 import typer
 
 import scenarios.bench
+from flight.compute import MAX_COMPUTE_SCALE
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 
@@ -44,6 +45,9 @@ def run(
     operator: Path = typer.Option(None, "--operator", help="scripted operator file (remove-ctb)"),
     out: Path = typer.Option(None, "--out", help="run folder (default runs/<run-id>)"),
     as_json: bool = typer.Option(False, "--json", help="print the summary as one JSON object"),
+    compute_scale: float = typer.Option(1.0, "--compute-scale", min=0.0, max=MAX_COMPUTE_SCALE,
+                                        help="the flight computer's slowness: planning, IK and perception cost "
+                                             "this many times their CPU time here (remove-ctb)"),
 ) -> None:
     """Run one trial of a mission with the three processes, and summarise it."""
     from scenarios.run import print_summary, run_ping, run_remove_ctb
@@ -74,7 +78,7 @@ def run(
             typer.echo(f"scenarios run: {exc}", err=True)
             raise typer.Exit(2) from exc
         summary = run_remove_ctb(link=link, seed=seed, faults=list(fault or []), time_limit=time_limit, mode=mode,
-                                 operator=operator, out=out, say=say)
+                                 operator=operator, out=out, say=say, compute_scale=compute_scale)
     if as_json:
         typer.echo(json.dumps(summary, default=str))
     else:

@@ -16,7 +16,8 @@ from scenarios.judge import TruthWatch, judge
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 
-__all__ = ["ClockStall", "added_time", "after_abort", "ground_counts", "mission_figures", "supervise", "wait_limits"]
+__all__ = ["ClockStall", "added_time", "after_abort", "ground_counts", "mission_figures", "supervise", "time_split",
+           "wait_limits"]
 
 _POLL_WALL_S = 0.05
 STALL_WALL_S = 60.0  # the mission clock standing still this long (wall) means the flight is stuck
@@ -106,9 +107,28 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     started = (truth or {}).get("mission_started")
     if figures.get("task_time_s") is None and started is not None and final:
         figures["task_time_s"] = final["body"]["t"] - started
-    robot = final["body"]["t"] - started if final and started is not None else figures["task_time_s"]
-    figures.update(added_time(figures["sim_time_s"], robot, stack.link.rtt_s))
+    figures.update(time_split(final, started, figures["task_time_s"]))
+    figures.update(added_time(figures["sim_time_s"], figures["robot_time_s"], stack.link.rtt_s))
     return figures
+
+
+def time_split(final: dict[str, Any] | None, started: float | None, task_time_s: float | None) -> dict[str, Any]:
+    """The robot's own working time on board (start to final report, less its waits for the
+    operator: a paused block, a pending help request or e-stop), split into computing (its
+    planning, IK and perception, as the flight measured them) and moving (the rest: motions,
+    settling, looking)."""
+    body = (final or {}).get("body") or {}
+    flight = body.get("figures") or {}
+    compute = _figure(flight.get("compute_s"))
+    waiting = _figure(flight.get("waiting_s")) or 0.0
+    on_board = body["t"] - started if final and started is not None else task_time_s
+    robot = max(0.0, on_board - waiting) if on_board is not None else None
+    moving = max(0.0, robot - compute) if robot is not None and compute is not None else None
+    return {"robot_time_s": robot, "compute_s": compute, "moving_s": moving, "waiting_on_board_s": waiting}
+
+
+def _figure(value: Any) -> float | None:
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
 
 
 def added_time(sim_time_s: float | None, robot_time_s: float | None, rtt_s: float) -> dict[str, Any]:

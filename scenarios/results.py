@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 __all__ = ["FIRST_COLUMNS", "ConditionStats", "condition_stats", "markdown", "write_results", "write_rows"]
 
 OUTCOME_LABELS = {
@@ -45,6 +47,8 @@ class ConditionStats:
     robot_time_s: list[float] = field(default_factory=list)
     added_time_s: list[float] = field(default_factory=list)
     added_round_trips: list[float] = field(default_factory=list)
+    moving_s: list[float] = field(default_factory=list)  # the robot's working time less its computing
+    compute_s: list[float] = field(default_factory=list)  # its planning, IK and perception
     wall_time_s: list[float] = field(default_factory=list)  # successful trials, this machine
     clock_rate: list[float] = field(default_factory=list)
     rtt_s: list[float] = field(default_factory=list)  # the profile's round trip
@@ -100,7 +104,7 @@ def condition_stats(rows: Iterable[dict[str, Any]]) -> list[ConditionStats]:
 # when it stopped, not how long the task takes); counts and bytes from every trial
 _SUCCESS_FIGURES = (("task_time_s", "sim_time_s"), ("robot_time_s", "robot_time_s"),
                     ("added_time_s", "added_time_s"), ("added_round_trips", "added_round_trips"),
-                    ("wall_time_s", "wall_time_s"))
+                    ("wall_time_s", "wall_time_s"), ("moving_s", "moving_s"), ("compute_s", "compute_s"))
 _TRIAL_FIGURES = (("operator_commands", "operator_commands"), ("steps", "steps_sent"),
                   ("help_requests", "help_requests"), ("bytes_up", "bytes_up"), ("bytes_down", "bytes_down"),
                   ("clock_rate", "clock_rate"), ("rtt_s", "rtt_profile_s"))
@@ -186,6 +190,7 @@ def _condition_section(s: ConditionStats, reference: dict[str, Any] | None) -> l
               f"| Bytes up (ground to flight) | {_fmt(_median(s.bytes_up), 'B')} | {_spread(s.bytes_up, 'B')} |",
               f"| Bytes down (flight to ground) | {_fmt(_median(s.bytes_down), 'B')} | {_spread(s.bytes_down, 'B')} |",
               ""]
+    lines += _time_split(s)
     total_interactions = sum(s.operator_commands) + sum(s.help_requests)
     lines.append(f"Operator interactions in all: {sum(s.operator_commands):.0f} commands, "
                  f"{sum(s.help_requests):.0f} help requests ({total_interactions:.0f}).")
@@ -193,6 +198,25 @@ def _condition_section(s: ConditionStats, reference: dict[str, Any] | None) -> l
         reasons = ", ".join(f"{r} ({n})" for r, n in s.failure_reasons.most_common())
         lines.append(f"Failure reasons: {reasons}.")
     return lines + [""]
+
+
+def _percentiles(values: Sequence[float]) -> str:
+    if not values:
+        return "- | - | - | -"
+    p10, p50, p90 = (float(v) for v in np.percentile(values, [10, 50, 90]))
+    return f"{p10:.1f} s | {p50:.1f} s | {p90:.1f} s | {max(values):.1f} s"
+
+
+def _time_split(s: ConditionStats) -> list[str]:
+    """Where a successful trial's time went: the robot moving, the robot computing, and waiting
+    (for the link, the operator, a paused block)."""
+    if not s.task_time_s:
+        return []
+    return ["| Successful trials' time | p10 | median | p90 | max |", "|---|---:|---:|---:|---:|",
+            f"| Task time (command to result on the ground) | {_percentiles(s.task_time_s)} |",
+            f"| Moving (motions, settling, looking) | {_percentiles(s.moving_s)} |",
+            f"| Computing (planning, IK, perception) | {_percentiles(s.compute_s)} |",
+            f"| Waiting (link, operator, paused block) | {_percentiles(s.added_time_s)} |", ""]
 
 
 def _overview(stats: Sequence[ConditionStats]) -> list[str]:

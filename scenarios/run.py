@@ -108,6 +108,7 @@ class Stack:
     sim: bool = False  # flight runs the simulated robot and the autonomy
     faults: list[dict[str, Any]] = field(default_factory=list)  # [{"name", "params"}] for the sim host
     run_id: str | None = None  # both recordings' id (default: the run folder's name)
+    compute_scale: float = 1.0  # the flight computer's slowness (flight --compute-scale)
     ground_port: int = field(default_factory=free_port)
     flight_port: int = field(default_factory=free_port)
     procs: dict[str, subprocess.Popen] = field(default_factory=dict)
@@ -132,7 +133,8 @@ class Stack:
             argv = [py, "-m", "flight", "--listen", f"tcp/127.0.0.1:{self.flight_port}", "--run-dir", str(self.run_dir),
                     "--clock", clock, "--clock-master", "--profile", self.profile, "--keys", str(self.keys_dir)]
             if self.sim:
-                argv += ["--sim", "--seed", str(self.seed), "--faults", str(self.faults_path), "--run-id", self.run_id]
+                argv += ["--sim", "--seed", str(self.seed), "--faults", str(self.faults_path), "--run-id", self.run_id,
+                         "--compute-scale", repr(float(self.compute_scale))]
             return argv
         if name == "ground":
             return [py, "-m", "ground", "station", "--listen", f"tcp/127.0.0.1:{self.ground_port}",
@@ -291,12 +293,16 @@ def verify_recordings(paths: list[Path]) -> dict[str, str]:
 def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | None = None,
                    time_limit: float | None = None, mode: str = "supervisory", operator: Path | None = None,
                    out: Path | None = None, keys_dir: Path = DEFAULT_KEYS_DIR, say=print,
-                   wall_limit_s: float | None = None, on_tick=None, clock_rate: float | None = None) -> dict[str, Any]:
+                   wall_limit_s: float | None = None, on_tick=None, clock_rate: float | None = None,
+                   compute_scale: float = 1.0) -> dict[str, Any]:
     """The main job: one trial of remove-ctb; returns the summary (also in summary.json).
 
     ``clock_rate``: mission seconds per wall second (default: the link's round trip lasts
     TARGET_RTT_WALL_S of wall time). Every wall millisecond of scheduling noise is ``clock_rate``
     mission milliseconds, so timing checks choose a slower clock.
+
+    ``compute_scale``: how many times this machine's CPU time the flight computer's planning, IK
+    and perception take (mission time; 1 = this machine).
 
     ``time_limit`` is in mission seconds from the start of the task on board (default 300);
     ``on_tick(stack, console)`` is called on every turn of the runner's wait loop (tests use it to
@@ -317,9 +323,11 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     if outages:  # the link emulator carries them: a profile of this run with the windows added
         link = str(with_outages(link, outages, run_dir))
     stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, sim=True, run_id=run_id, rate=clock_rate,
+                  compute_scale=compute_scale,
                   faults=[{"name": n, "params": p} for n, p in fault_specs if n != "link_outage"])
     summary = base_summary(run_id, "remove-ctb", mode, stack.link, seed, list(faults or []), run_dir, stack.rate)
-    summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default")
+    summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default",
+                   compute_scale=compute_scale)
     say(f"run {run_id}: remove-ctb ({mode}) over {stack.link.name} (RTT {stack.link.rtt_s:.2f} s), seed {seed}, "
         f"faults {faults or 'none'}, clock x{stack.rate:.1f}, in {run_dir}")
     previous = {sig: signal.signal(sig, _raise_interrupted) for sig in (signal.SIGTERM, signal.SIGINT)}
@@ -466,6 +474,12 @@ def print_summary(summary: dict[str, Any], say=print) -> None:
         say(f"flight's final report: {final.get('outcome', 'none')}"
             + (f", task time on board {summary['task_time_s']:.1f} s" if summary.get("task_time_s") is not None else "")
             + (f", seen on the ground {summary['final_delay_s']:.2f} s after" if summary.get("final_delay_s") is not None else ""))
+        if summary.get("robot_time_s") is not None:
+            say(f"the robot's time: {summary['robot_time_s']:.1f} s working"
+                + (f" ({summary['moving_s']:.1f} s moving, {summary['compute_s']:.1f} s computing"
+                   f" at x{summary.get('compute_scale', 1):g})" if summary.get("compute_s") is not None else "")
+                + (f"; {summary['added_time_s']:.1f} s waiting for the link and the operator"
+                   if summary.get("added_time_s") is not None else ""))
         say(f"operator commands sent: {summary['operator_commands']}; help requests: {summary['help_requests']}"
             + (f"; self-recoveries: {summary['recoveries']}" if summary.get("recoveries") else ""))
         for d in summary.get("operator_decisions") or []:

@@ -12,6 +12,8 @@ reproduce it or vary it. Layout (``scenarios/remove-ctb-paper.yaml`` is a worked
     trials: 20
     seed: 1000                        # trial i uses seed + i, the same in every condition
     time_limit_s: 300                 # mission time limit (simulated seconds)
+    compute_scale: 1                  # optional: the flight computer's slowness (planning, IK and
+                                      # perception cost this many times their CPU time here)
     trial_timeout_s: 1200             # optional wall-clock limit per trial subprocess
     operator:
       response_time_s: {distribution: lognormal, median: 20, sigma: 0.4}
@@ -46,6 +48,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from flight.compute import MAX_COMPUTE_SCALE
 from shared.errors import FileFieldError
 from shared.link_profile import LINKS_DIR, ProfileError, load_profile
 
@@ -114,7 +117,7 @@ FAULTS: dict[str, dict[str, Param]] = {
 
 _TOP_KEYS = {
     "name", "description", "mission", "mode", "link", "links", "trials", "seed", "time_limit_s",
-    "trial_timeout_s", "operator", "faults", "reference",
+    "trial_timeout_s", "operator", "faults", "reference", "compute_scale",
 }
 
 
@@ -177,6 +180,7 @@ class Scenario:
     operator: OperatorModel
     faults: tuple[FaultSpec, ...]
     reference: dict[str, Any] | None = None
+    compute_scale: float = 1.0  # the flight computer's slowness against this machine
 
     @property
     def seeds(self) -> list[int]:
@@ -237,11 +241,12 @@ def parse_scenario(
         err.fail("faults", "must be a list of {name, probability, params}")
     faults = tuple(_fault(item, f"faults[{i}]", err) for i, item in enumerate(faults_raw))
     reference = _reference(data.get("reference"), err)
+    compute_scale = err.number(data.get("compute_scale", 1.0), "compute_scale", low=0.0, high=MAX_COMPUTE_SCALE)
     return Scenario(
         source=source, name=name, description=description.strip(), mission=mission,
         modes=tuple(modes), links=tuple(links), link_paths=link_paths, trials=trials, seed=seed,
         time_limit_s=time_limit, trial_timeout_s=trial_timeout, operator=operator, faults=faults,
-        reference=reference,
+        reference=reference, compute_scale=compute_scale,
     )
 
 

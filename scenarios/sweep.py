@@ -176,6 +176,7 @@ def plan_trials(
             for fault in faults:
                 argv += ["--fault", fault]
             argv += ["--time-limit", f"{scenario.time_limit_s:g}", "--mode", cond.mode,
+                     "--compute-scale", f"{scenario.compute_scale:g}",
                      "--operator", str(operator_path), "--out", str(run_dir), "--json"]
             trials.append(Trial(cond, seed, faults, run_dir, tuple(argv)))
     return trials

@@ -4,12 +4,16 @@ The flight loop calls :meth:`poll` as often as it likes; a capture happens only 
 on the mission clock, so the frame rate is set here, not by the loop, and stays the same at
 any clock warp. All cameras are captured at one instant, so stereo frames share a stamp. A
 camera that fails to deliver (the robot raises RuntimeError, e.g. a dropout) is skipped for
-that instant and counted; the others are still published.
+that instant and counted; the others are still published. ``work`` wraps the publishing, where
+the chain's subscribers detect and filter: that is the robot's perception compute (the capture
+is the camera's, not the computer's).
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
 
 from flight.perception.messages import camera_topic
 from flight.robot.interface import CameraFrame, RobotInterface
@@ -30,6 +34,7 @@ class CameraFeed:
         *,
         cameras: tuple[str, ...] | None = None,
         rate_hz: float = 10.0,
+        work: Callable[[], AbstractContextManager[None]] = nullcontext,
     ) -> None:
         if rate_hz <= 0:
             raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
@@ -44,6 +49,7 @@ class CameraFeed:
         self.period = 1.0 / rate_hz
         self._next = clock.now()
         self.failures = 0
+        self._work = work  # wraps what the robot computes on a frame (not the capture itself)
 
     def poll(self) -> list[CameraFrame]:
         """Capture and publish every camera if a frame is due; returns the frames published."""
@@ -57,8 +63,9 @@ class CameraFeed:
             except RuntimeError as exc:
                 self.failures += 1
                 _log.warning("camera %s gave no frame at %.3f: %s", camera, now, exc)
-        for frame in frames:
-            self.bus.publish(camera_topic(frame.camera), frame)
+        with self._work():
+            for frame in frames:
+                self.bus.publish(camera_topic(frame.camera), frame)
         # keep the cadence; after a long gap (the loop stalled) restart it from now
         self._next += self.period
         if self._next <= now:

@@ -3,13 +3,15 @@ Transform Supervisor -> AT Supervisor, all on one TopicBus.
 
 This module only constructs the pieces from one configuration mapping; they never call each
 other, so any one can be built differently (another detector, another filter) or left out and
-replaced by something that publishes the same topic.
+replaced by something that publishes the same topic. ``work`` wraps the chain's processing
+of each frame (the flight's :class:`~flight.compute.ComputeMeter` counts it as computing time).
 """
 
 from __future__ import annotations
 
 import importlib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from contextlib import AbstractContextManager, nullcontext
 from typing import Any
 
 from flight.perception.at_supervisor import ATSupervisor
@@ -56,6 +58,7 @@ class PerceptionChain:
         clock: Clock,
         dictionary: ObjectDictionary,
         config: Mapping[str, Any] | None = None,
+        work: Callable[[], AbstractContextManager[None]] = nullcontext,
     ) -> None:
         unknown = sorted(set(config or {}) - set(DEFAULTS))
         if unknown:
@@ -64,7 +67,8 @@ class PerceptionChain:
         cameras = tuple(cfg["cameras"])
         detector = make_detector(cfg["detector"], dictionary.marker_sizes(), dictionary.aruco_dictionary)
         pose_filter = _filter(cfg["filter"])
-        self.feed = CameraFeed(robot, bus, clock, cameras=cameras, rate_hz=float(cfg["rate_hz"]))
+        self.feed = CameraFeed(robot, bus, clock, cameras=cameras, rate_hz=float(cfg["rate_hz"]),
+                               work=work)
         self.detector_node = MarkerDetectorNode(bus, detector, cameras, stereo=bool(cfg["stereo"]))
         self.transform_supervisor = TransformSupervisor(
             bus, dictionary, pose_filter=pose_filter, window=int(cfg["window"]),

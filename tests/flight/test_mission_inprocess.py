@@ -47,6 +47,9 @@ class MissionRun:
     recovered: list[str]  # elements whose recovery (tactile search) ended done
     estop_holds: list[float]  # per e-stop: how far an arm, waist, neck or carriage joint (rad, m) or the bag moved while it waited
     reports: list[tuple[float, StateReport]]  # the StateReports sent down, with when (s since the tree's epoch)
+    compute_s: float  # the robot's computing, as the flight measured it
+    waiting_s: float  # the block's waits for the operator
+    busy_ticks: int  # flight loop turns in which the robot worked
 
 
 RESET_AFTER_S = 5.0  # the operator's reset comes this long after an e-stop
@@ -86,8 +89,11 @@ def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]], answer: 
         auto.engine.on_event(lambda ev: recovered.append(ev.source)
                              if ev.source.endswith(".recover") and ev.name == "done" else None)
         holds: list[float] = []
+        busy = 0
         while not auto.engine.finished and clock.now() < MAX_SIM_S:
-            if not auto.tick():
+            if auto.tick():
+                busy += 1
+            else:
                 if auto._estop_request is None:
                     if answer is None or not auto.engine.pending_help():
                         break  # idle: a help request waits for the operator
@@ -106,7 +112,8 @@ def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]], answer: 
         truth = host.truth()
         host.robot.advance(3.0)  # still held 3 s later: carried, not balanced on a falling path
         return MissionRun(auto.engine.outcome, sim_s, truth, host.oracle.object_pose("ctb").position[2],
-                          dict(auto.services.counters), auto._help_count, recovered, holds, reports)
+                          dict(auto.services.counters), auto._help_count, recovered, holds, reports,
+                          auto.compute.total_s, auto.waiting_s, busy)
     finally:
         auto.close()
         host.close()
@@ -128,6 +135,10 @@ def test_nominal_mission_succeeds_without_help(tmp_path: Path) -> None:
     _assert_success(run)
     assert run.help_requests == 0
     assert run.sim_s <= NOMINAL_LIMIT_S, run.sim_s
+    # the robot's thinking is mission time: every working turn let tick_dt pass, and its
+    # computing on top (planning, IK, perception: a few seconds of CPU)
+    assert run.compute_s > 0.5 and run.waiting_s == 0.0, (run.compute_s, run.waiting_s)
+    assert run.sim_s == pytest.approx(run.busy_ticks * 0.05 + run.compute_s, abs=0.1), (run.sim_s, run.busy_ticks)
     # state changes wait REPORT_PERIOD_S after the first of their batch (only the last batch, sent
     # with the final report, goes early), so a step's end and the next one's start share a bundle
     *batches, _ = run.reports
@@ -188,6 +199,8 @@ def test_a_hidden_marker_is_placed_by_the_operator_who_also_judges_the_press(tmp
     # then the press's check, which cannot see the strap, asks whether it moved (once per press)
     assert reasons[1:] and set(reasons[1:]) == {"restraint not seen by perception (its template is the operator's): did it move?"}, reasons
     assert run.help_requests == len(asked) <= 3
+    # each answer came RESET_AFTER_S after its request: the block waited, it did not work
+    assert run.waiting_s == pytest.approx(RESET_AFTER_S * len(asked), abs=0.2), run.waiting_s
 
 
 @pytest.mark.slow
