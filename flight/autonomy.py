@@ -68,14 +68,18 @@ def _act(plan: dict[str, Any], step: str) -> tuple[str, dict[str, Any]]:
 TELEOP_STEPS: dict[str, tuple[str, dict[str, Any]]] = {
     "move_to_rack": ("move_to_station", {"station": "rack_front"}),
     "look": ("wait_for_templates", {"objects": ["restraint", "ctb"], "timeout_s": 20.0}),
+    "approach": ("move_near_object", {"station": "rack_front", "object": "ctb", "stand_off": [0.825, -0.25, 180.0]}),
     "press_buckle": _act(_PRESS, "press"),
     "verify_release": ("verify_moved", {"object": "restraint", "step": "press", "min_move_m": 0.05, "vanish_ok": True}),
     "grasp_handle": _act(_GRASP, "grasp"),
     "verify_grasp": ("verify_touch", {"side": "right", "pads": ["index", "middle", "ring", "little", "palm"],
                                       "min_n": 1.0, "min_pads": 2}),
-    "pull_bag": ("move_to_station", {"station": "pull_out", "speed": 0.15}),
-    "verify_bag_moved": ("verify_moved", {"object": "ctb", "step": "grasp", "min_move_m": 0.3, "axis": [-1.0, 0.0, 0.0]}),
-    "carry_clear": ("move_to_station", {"station": "carry_clear", "speed": 0.15}),
+    "pull_bag": ("move_near_object", {"station": "pull_out", "object": "ctb", "reference_step": "grasp",
+                                      "stand_off": [1.275, -0.25, 180.0], "speed": 0.15}),
+    "verify_bag_moved": ("verify_moved", {"object": "ctb", "step": "grasp", "min_move_m": 0.3, "axis": [1.0, 0.0, 0.0],
+                                          "axis_frame": "object"}),
+    "carry_clear": ("move_near_object", {"station": "carry_clear", "object": "ctb", "reference_step": "grasp",
+                                         "stand_off": [1.625, -0.25, 180.0], "speed": 0.15}),
 }
 
 

@@ -4,7 +4,7 @@ Affordance Task steps (plan, execute, verify), recovery. Importing this package 
 from pathlib import Path
 
 from flight.taskforce import REGISTRY
-from flight.tasks import affordance, motion, perception, recovery  # noqa: F401  (register the Tasks)
+from flight.tasks import affordance, motion, perception, recovery, standing  # noqa: F401  (register the Tasks)
 
 LIBRARY_FOLDER = Path(__file__).resolve().parent / "library"
 REGISTRY.add_folder(LIBRARY_FOLDER)

@@ -37,15 +37,22 @@ class MoveToStation(Task):
     repeat_safe = True  # going to a posture again from wherever the robot is does no harm
 
     def on_start(self, event: Event) -> str | None:
+        goal = self.goal_joints()
+        if goal is None:
+            return None
+        self._names = tuple(goal)
+        self._goal = np.array([goal[n] for n in self._names], dtype=float)
+        self._begin()
+        return None
+
+    def goal_joints(self) -> dict[str, float] | None:
+        """The joint targets of this move; None after finishing the Task as failed."""
         station = self.services.stations.get(self.p["station"])
         if station is None:
             known = ", ".join(sorted(self.services.stations))
             self.finish("failed", reason="bad_station", detail=f"no station {self.p['station']!r} (known: {known})")
             return None
-        self._names = tuple(station)
-        self._goal = np.array([station[n] for n in self._names], dtype=float)
-        self._begin()
-        return None
+        return dict(station)
 
     def _begin(self) -> None:
         robot = self.services.robot

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from flight.geometry import rotation_of
 from flight.perception.messages import MARKERS_TOPIC, MarkerDetections, ObjectPose, object_pose_topic
 from flight.taskforce import Event, HelpRequest, Param, Task, register_task
 from flight.tasks.affordance import pose_dict
@@ -99,7 +100,9 @@ class VerifyMoved(Task):
         Param("object", str, required=True),
         Param("step", str, required=True, doc="the step whose planning estimate is the reference"),
         Param("min_move_m", float, 0.05, (0.001, 2.0)),
-        Param("axis", list, [], doc="optional unit vector (odom): measure the move along it"),
+        Param("axis", list, [], doc="optional vector: measure the move along it"),
+        Param("axis_frame", str, "odom", doc="odom, or object: the axis is in the reference pose's frame "
+                                             "([1, 0, 0]: out of the object's front face, wherever it faces)"),
         Param("settle_s", float, 1.5, (0.0, 60.0)),
         Param("observe_s", float, 4.0, (0.1, 120.0)),
         Param("vanish_ok", bool, False),
@@ -115,6 +118,11 @@ class VerifyMoved(Task):
             self.finish("failed", reason="no_reference", detail=f"step {self.p['step']!r} left no estimate")
             return None
         self._ref = np.asarray(ref.position, dtype=float)
+        axis = self.p["axis"]
+        if self.p["axis_frame"] not in ("odom", "object"):
+            self.finish("failed", reason="bad_params", detail=f"axis_frame must be odom or object, not {self.p['axis_frame']!r}")
+            return None
+        self._axis = list(rotation_of(ref).apply(axis)) if axis and self.p["axis_frame"] == "object" else axis
         return None
 
     def update(self) -> str | None:
@@ -122,7 +130,7 @@ class VerifyMoved(Task):
         if elapsed < self.p["settle_s"]:
             return None
         fresh_after = self._since + self.p["settle_s"]
-        moved = self._seen.move(fresh_after, self._ref, self.p["axis"])
+        moved = self._seen.move(fresh_after, self._ref, self._axis)
         if moved is not None and moved >= self.p["min_move_m"]:
             self.finish("done", moved_m=round(moved, 3))
             return None

@@ -1,6 +1,7 @@
 doc: >
   "Remove the CTB from the rack" (the paper's experiment), from one operator command: move in
-  front of the rack, wait for perception to place the restraint's and the bag's templates, then
+  front of the rack, wait for perception to place the restraint's and the bag's templates, stand
+  where the bag's template says (every standing place after the first look is relative to it), then
   the Affordance Task: press the buckle's button and check by looking that the strap let go,
   hook the bag's front handle and check the grasp by touch, pull the bag out and check by
   looking that it moved, carry it clear. Every step is watched (Plan, Execute and Verify
@@ -15,6 +16,13 @@ children:
     type: supervised_step
     params: {execute_type: move_to_station, execute_params: {station: rack_front}}
   look: {type: wait_for_templates, params: {objects: [restraint, ctb], timeout_s: 20.0}}
+  # where the robot works is a relation to the bag it sees, not a point of the map: the base
+  # stands 0.825 m out from the bag's centre, 0.25 m to the bag's left, facing it
+  approach:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0]}
   press_buckle:
     type: recovering_step
     params:
@@ -38,25 +46,32 @@ children:
   pull_bag:
     type: supervised_step
     params:
-      # the arm alone draws the bag ~3 cm: the carriage backs off with the hand closed and the arm
-      # held, and the check looks that the bag came out (reference: the grasp's estimate)
-      execute_type: move_to_station
-      execute_params: {station: pull_out, speed: 0.15}
+      # the arm alone draws the bag ~3 cm: the carriage backs off along the bag's outward axis
+      # (as the grasp saw the bag) with the hand closed and the arm held, and the check looks
+      # that the bag came out along that axis (reference: the grasp's estimate)
+      execute_type: move_near_object
+      execute_params: {station: pull_out, object: ctb, reference_step: grasp, stand_off: [1.275, -0.25, 180.0],
+                       speed: 0.15}
       check_type: verify_moved
-      check_params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [-1.0, 0.0, 0.0]}
+      check_params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [1.0, 0.0, 0.0], axis_frame: object}
   carry_clear:
     type: supervised_step
-    params: {execute_type: move_to_station, execute_params: {station: carry_clear, speed: 0.15}}
+    params:
+      execute_type: move_near_object
+      execute_params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0],
+                       speed: 0.15}
 subscriptions:
   - self.start -> move_to_rack.start
   - move_to_rack.succeeded -> look.start
-  - look.done -> press_buckle.start
+  - look.done -> approach.start
+  - approach.succeeded -> press_buckle.start
   - press_buckle.succeeded -> grasp_handle.start
   - grasp_handle.succeeded -> pull_bag.start
   - pull_bag.succeeded -> carry_clear.start
   - carry_clear.succeeded -> self.succeeded
   - move_to_rack.failed -> self.failed
   - look.failed -> self.failed
+  - approach.failed -> self.failed
   - press_buckle.failed -> self.failed
   - grasp_handle.failed -> self.failed
   - pull_bag.failed -> self.failed

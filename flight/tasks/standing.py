@@ -1,0 +1,97 @@
+"""Standing places found from what the robot sees: the base posed relative to an object.
+
+Where the robot stands to work on a bag, and where it backs off to when it pulls the bag out
+and carries it clear, are fixed relations to the bag's template (its pose as perception
+placed it, or as a step planned with it), never fixed points in the map: a bag shifted,
+turned or in another slot moves the standing places with it. The map only says where the
+rack's bays are, so the robot knows where to look first.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from flight.geometry import rotation_of
+from flight.robot.interface import Pose
+from flight.robot.sim.model import CARRIAGE_JOINTS
+from flight.taskforce import Param, register_task
+from flight.tasks.motion import MoveToStation
+
+__all__ = ["MoveNearObject", "base_pose_near", "heading_of"]
+
+MAX_BASE_TILT_DEG = 20.0  # an object tilted more than this has no floor heading to stand by
+
+
+def heading_of(pose: Pose) -> float:
+    """The yaw of the object's +x axis on the floor (rad)."""
+    x_axis = rotation_of(pose).apply([1.0, 0.0, 0.0])
+    if math.degrees(math.asin(min(1.0, abs(float(x_axis[2]))))) > MAX_BASE_TILT_DEG:
+        raise ValueError(f"the object's front points {math.degrees(math.asin(min(1.0, abs(x_axis[2])))):.0f} deg "
+                         f"off the floor plane (> {MAX_BASE_TILT_DEG:g}): no standing place by it")
+    return math.atan2(float(x_axis[1]), float(x_axis[0]))
+
+
+def base_pose_near(object_pose: Pose, stand_off: Sequence[float]) -> dict[str, float]:
+    """Carriage joint targets (odom x, y, yaw) that put the base at ``stand_off`` = (x, y,
+    yaw_deg) in the object's floor frame (its heading, origin under its centre)."""
+    dx, dy, dyaw_deg = (float(v) for v in stand_off)
+    psi = heading_of(object_pose)
+    c, s = math.cos(psi), math.sin(psi)
+    px, py = float(object_pose.position[0]), float(object_pose.position[1])
+    yaw = math.remainder(psi + math.radians(dyaw_deg), 2 * math.pi)
+    x_name, y_name, yaw_name = CARRIAGE_JOINTS
+    return {x_name: px + c * dx - s * dy, y_name: py + s * dx + c * dy, yaw_name: yaw}
+
+
+@register_task("move_near_object")
+class MoveNearObject(MoveToStation):
+    """A station's posture (neck, waist, arms) with the base placed relative to an object: the
+    live template, or the pose a step planned with (``reference_step``: a bag that is being
+    pulled moves with the hand, so the standing places of the pull are the bag's as it was
+    before the grasp)."""
+
+    params = MoveToStation.params + (
+        Param("object", str, required=True, doc="the template the base is placed by"),
+        Param("stand_off", list, required=True, doc="[x, y, yaw_deg]: the base in the object's floor frame"),
+        Param("reference_step", str, "", doc="use the object's pose of this step's first plan, not the live template"),
+        Param("max_move_m", float, 1.5, (0.05, 5.0), doc="refuse a standing place farther than this from the base"),
+    )
+
+    def goal_joints(self) -> dict[str, float] | None:
+        joints = super().goal_joints()
+        if joints is None:
+            return None
+        pose = self._object_pose()
+        if pose is None:
+            return None
+        offset = self.p["stand_off"]
+        if len(offset) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in offset):
+            self.finish("failed", reason="bad_params", detail=f"stand_off must be [x, y, yaw_deg], got {offset!r}")
+            return None
+        try:
+            base = base_pose_near(pose, offset)
+        except ValueError as exc:
+            self.finish("failed", reason="no_standing_place", detail=str(exc))
+            return None
+        here = self.services.robot.base_in_odom().position
+        move = float(np.hypot(base[CARRIAGE_JOINTS[0]] - here[0], base[CARRIAGE_JOINTS[1]] - here[1]))
+        if move > self.p["max_move_m"]:
+            self.finish("failed", reason="no_standing_place",
+                        detail=f"the place by {self.p['object']} is {move:.2f} m away (> {self.p['max_move_m']:g} m)")
+            return None
+        return {**joints, **base}
+
+    def _object_pose(self) -> Pose | None:
+        s, obj, step = self.services, self.p["object"], self.p["reference_step"]
+        if step:
+            pose = s.references.get(step, (None, {}))[1].get(obj)
+            if pose is None:
+                self.finish("failed", reason="no_reference", detail=f"step {step!r} left no estimate of {obj}")
+            return pose
+        if obj not in s.scene:
+            self.finish("failed", reason="no_template", detail=f"no template for {obj} in the scene")
+            return None
+        return s.scene.get(obj).pose
