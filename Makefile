@@ -13,5 +13,8 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	MUJOCO_GL=egl .venv/bin/scenarios run remove-ctb $(ARGS)
 
+# The suite in two parts: everything else on both cores (pytest-xdist), then the timing checks
+# alone, so another test's load cannot shift their clocks (exit 5: ARGS selected none of them).
 test: $(STAMP)
-	MUJOCO_GL=egl $(PY) -m pytest -q $(ARGS)
+	MUJOCO_GL=egl $(PY) -m pytest -q -n 2 -m "not serial" $(ARGS)
+	MUJOCO_GL=egl $(PY) -m pytest -q -m serial $(ARGS) || [ $$? -eq 5 ]

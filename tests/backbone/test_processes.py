@@ -45,6 +45,7 @@ def _wait(predicate, wall_s: float, what: str) -> None:
     raise AssertionError(f"timed out waiting for {what}")
 
 
+@pytest.mark.serial
 def test_ping_over_mars_far_matches_the_profile_rtt(tmp_path, keys):
     # the 44.6-minute round trip over 20 s of wall time (x134): tens of milliseconds of wall-clock
     # latency on a loaded machine are then a few mission seconds, well inside the 1 % checked

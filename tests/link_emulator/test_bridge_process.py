@@ -77,6 +77,7 @@ class Recorder:
 
 
 @pytest.mark.slow
+@pytest.mark.serial
 def test_emulator_bridges_with_profile_delay_and_counters(tmp_path):
     profile = load_profile("mars-near")
     clock = SharedClock.create(tmp_path / "clock", rate=RATE, start=1000.0)
@@ -208,6 +209,7 @@ def test_emulator_loss_statistics_and_reconnect_after_ground_restart(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.serial
 def test_outages_from_the_first_uplink_message_hit_the_command_at_any_clock_rate(tmp_path):
     """With ``outages_from: first_uplink`` a window at 0-20 s drops the first command (sent
     100 mission s after the emulator started, when a window from the start would be long

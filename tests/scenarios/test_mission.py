@@ -109,6 +109,7 @@ def test_estop_cleared_by_the_operator_and_the_task_goes_on(tmp_path, keys):
     assert s["truth"]["estop"] is False
 
 
+@pytest.mark.serial
 def test_nominal_over_mars_far_on_the_accelerated_clock(tmp_path, keys):
     one_way = load_profile("mars-far").down.nominal_delay_s
     # the round trip lasts 30 s of wall time (x89): the ~0.1 s of wall time a loaded machine
