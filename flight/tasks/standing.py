@@ -17,7 +17,7 @@ import numpy as np
 from flight.geometry import rotation_of
 from flight.robot.interface import Pose
 from flight.robot.sim.model import CARRIAGE_JOINTS
-from flight.taskforce import Param, register_task
+from flight.taskforce import Event, Param, register_task
 from flight.tasks.motion import MoveToStation
 
 __all__ = ["MoveNearObject", "base_pose_near", "heading_of"]
@@ -58,7 +58,26 @@ class MoveNearObject(MoveToStation):
         Param("stand_off", list, required=True, doc="[x, y, yaw_deg]: the base in the object's floor frame"),
         Param("reference_step", str, "", doc="use the object's pose of this step's first plan, not the live template"),
         Param("max_move_m", float, 1.5, (0.05, 5.0), doc="refuse a standing place farther than this from the base"),
+        Param("wait_s", float, 5.0, (0.0, 120.0), doc="how long to wait for the object's template"),
     )
+
+    def on_start(self, event: Event) -> str | None:
+        self._since, self._started, self._event = self.now, False, event
+        return self.update()
+
+    def on_resume(self) -> None:
+        if self._started:
+            super().on_resume()
+
+    def update(self) -> str | None:
+        if self._started:
+            return super().update()
+        live = not self.p["reference_step"]
+        if live and self.p["object"] not in self.services.scene and self.now - self._since < self.p["wait_s"]:
+            return None  # the template went stale while the robot was not looking: give perception a moment
+        self._started = True
+        super().on_start(self._event)
+        return None
 
     def goal_joints(self) -> dict[str, float] | None:
         joints = super().goal_joints()

@@ -9,6 +9,7 @@ import json
 import pytest
 from typer.testing import CliRunner
 
+from ground import cli as ground_cli
 from ground.cli import app
 from ground.console import ConsoleError
 from shared.auth import Verifier, load_keys
@@ -156,6 +157,8 @@ def test_cli_help_adjust_and_review(tmp_path, monkeypatch):
     db = GroundDB(tmp_path)
     db.down(_help("h1"))
     monkeypatch.setenv("COLUMNS", "250")
+    # the CLI's console read its width when the module was first imported (by any earlier test)
+    monkeypatch.setattr(ground_cli.out, "_width", 250)
     run = CliRunner().invoke
     shown = run(app, ["help", "--run-dir", str(tmp_path)])
     assert shown.exit_code == 0, shown.output
