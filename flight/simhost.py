@@ -28,7 +28,8 @@ from flight.robot.sim.oracle import WorldOracle
 from flight.robot.sim.pacer import WORK_RATE, Pacer
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot
-from flight.robot.sim.world import OPS_DIR, RELEASE_FORCE, build_world
+from flight.robot.sim.restraint import RELEASE_FORCE
+from flight.robot.sim.world import OPS_DIR, build_world
 from shared.clock import Clock, SharedClock
 
 __all__ = ["SimHost", "FaultError", "FaultyPlanner"]

@@ -11,9 +11,6 @@ boxes:
   - {name: rack_upper_shelf, size: [0.86, 0.99, 0.03], pose: {position: [2.28, 0.0, 1.815],  rpy_deg: [0, 0, 0]}}
   - {name: rack_top,         size: [0.86, 0.99, 0.02], pose: {position: [2.28, 0.0, 1.99],   rpy_deg: [0, 0, 0]}}
   - {name: rack_lower_panel, size: [0.02, 0.99, 0.97], pose: {position: [1.86, 0.0, 0.485],  rpy_deg: [0, 0, 0]}}
-  # restraint hardware fixed to the rack: the strap's retractor (left wall) and the buckle's catch
-  - {name: strap_retractor,  size: [0.05, 0.07, 0.08], pose: {position: [2.035, 0.46, 1.125],  rpy_deg: [0, 0, 0]}}
-  - {name: buckle_catch,     size: [0.03, 0.036, 0.20], pose: {position: [2.031, -0.29, 1.10],  rpy_deg: [0, 0, 0]}}
 
 # Standing poses for the mission's joint moves (joint values in rad / m). At rack_front the
 # bag's front face is 0.70 m in front of the shoulders, both CTB markers and the buckle marker

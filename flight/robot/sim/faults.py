@@ -16,7 +16,8 @@ from scipy.spatial.transform import Rotation
 
 from flight.robot.interface import CameraDropout
 from flight.robot.sim.physics import Simulation
-from flight.robot.sim.world import RELEASE_FORCE, World
+from flight.robot.sim.restraint import RELEASE_FORCE
+from flight.robot.sim.world import World
 
 __all__ = [
     "BagFriction",

@@ -11,12 +11,12 @@ import numpy as np
 
 from flight.robot.interface import FaultState, Pose, RobotInterface
 from flight.robot.sim.physics import Simulation
+from flight.robot.sim.restraint import RETRACT_EXTRA
 from flight.robot.sim.world import BAG_POSE
 
 __all__ = ["WorldOracle"]
 
 _OBJECT_BODIES = {"ctb": "ctb", "restraint": "restraint"}
-_CLEAR_TRAVEL = 0.47  # m: beyond this the buckle housing is out of the bag's way
 
 
 def _quat(mat: np.ndarray) -> np.ndarray:
@@ -33,7 +33,10 @@ class WorldOracle:
         self.robot = robot
         w = sim.world
         self._bodies = {name: w.body(body) for name, body in _OBJECT_BODIES.items()}
-        self._strap_adr = int(sim.model.jnt_qposadr[w.joint("restraint_strap_slide")])
+        strap = w.joint("restraint_strap_slide")
+        self._strap_adr = int(sim.model.jnt_qposadr[strap])
+        # beyond this travel the buckle housing is out of the bag's way (the world built it so)
+        self._clear_travel = float(sim.model.jnt_range[strap][1]) - RETRACT_EXTRA
         self._bag_start = BAG_POSE[0].copy()
         self._outward = np.array([-1.0, 0.0, 0.0])  # out of the rack, towards the robot
 
@@ -71,7 +74,7 @@ class WorldOracle:
 
     def strap_released(self) -> bool:
         """Unlatched and retracted clear of the bag."""
-        return not self.sim.latched and self.strap_travel() > _CLEAR_TRAVEL
+        return not self.sim.latched and self.strap_travel() > self._clear_travel
 
     def button_travel(self) -> float:
         return self.sim.button_travel()

@@ -12,7 +12,8 @@ import mujoco
 import numpy as np
 
 from flight.robot.sim import model as robot_model
-from flight.robot.sim.world import RELEASE_TRAVEL, World, build_world
+from flight.robot.sim.restraint import RELEASE_TRAVEL
+from flight.robot.sim.world import World, build_world
 
 __all__ = ["Simulation"]
 

@@ -4,13 +4,7 @@ The rack is built from the same boxes the planner reads (``ops/map.yaml``); the 
 markers are placed from the object dictionary (``ops/objects.yaml``) so that a fault can move a
 marker away from where the dictionary says it is. The bag is a free body: only contact moves it.
 
-The restraint is a strap across the bag's front, 4 mm off its face, with a buckle housing at
-its free end (the robot's right) and a spring retractor in the rack's left wall (the band runs
-through a slot in the wall). A latch (an equality constraint on the strap's slide) holds it
-shut; a spring-loaded push button in the housing unlatches it when pushed in by
-``RELEASE_TRAVEL`` (which takes ``RELEASE_FORCE`` newtons), and the retractor pulls the strap
-sideways until the housing is clear of the bag. The latch logic runs in
-:mod:`flight.robot.sim.physics`.
+The restraint (:mod:`flight.robot.sim.restraint`) is fitted to the bag's pose in its bay.
 """
 
 from __future__ import annotations
@@ -28,14 +22,14 @@ import yaml
 from scipy.spatial.transform import Rotation
 
 from flight.robot.sim import model as robot_model
+from flight.robot.sim.restraint import Bay, RestraintSpec, build_restraint
 
 __all__ = [
+    "BAG_HALF",
     "BAG_POSE",
-    "BUTTON_STIFFNESS",
+    "BAY",
     "MarkerSpec",
     "OPS_DIR",
-    "RELEASE_FORCE",
-    "RELEASE_TRAVEL",
     "World",
     "build_world",
     "load_markers",
@@ -55,19 +49,8 @@ HANDLE_R = 0.012
 FRONT_HANDLE = (BAG_HALF[0] + 0.045, BAG_HALF[2] + 0.02)  # (x, z) of the bar's axis, bag frame
 HANDLE_Z = 0.12  # side handles
 
-# Restraint, in odom: the buckle housing's centre (the "restraint" object's origin); the band
-# runs from it to the retractor in the rack's left wall (inner face at y = 0.495).
-HOUSING_CENTRE = np.array([2.031, -0.20, 1.155])
-HOUSING_HALF = (0.015, 0.045, 0.075)
-STRAP_BAND_END_Y = 0.51  # inside the wall's slot
-STRAP_TRAVEL = 0.52  # the retractor pulls the housing this far (+y): clear of the bag (y <= 0.25)
-BUTTON_R = 0.009
-BUTTON_PROUD = 0.006  # the button stands this far out of the housing face
-BUTTON_Z = -0.03  # in the housing frame
-BUTTON_STIFFNESS = 2500.0  # N/m
-BUTTON_PRELOAD = 0.003  # m of spring compression at rest
-RELEASE_TRAVEL = 0.003  # m of button travel that unlatches the strap
-RELEASE_FORCE = BUTTON_STIFFNESS * (RELEASE_TRAVEL + BUTTON_PRELOAD)  # 15 N
+# The bag's bay: front centre on the shelf top, yaw, inner width between the walls
+BAY = Bay(front_centre=(1.85, 0.0, 1.0), yaw=0.0, inner_width=0.99)
 
 _WORLD_CONTACT = {"contype": "1", "conaffinity": "3"}
 _RACK_RGBA = "0.72 0.74 0.78 1"
@@ -206,33 +189,6 @@ def _bag(world: ET.Element, markers: Sequence[MarkerSpec]) -> None:
         _marker_geom(bag, spec)
 
 
-def _restraint(world: ET.Element, markers: Sequence[MarkerSpec]) -> None:
-    """The strap (a slide along +y odom), its buckle housing and the push button."""
-    strap = ET.SubElement(world, "body", name="restraint_strap", pos=_f(*HOUSING_CENTRE))
-    ET.SubElement(strap, "joint", name="restraint_strap_slide", type="slide", axis="0 1 0",
-                  range=_f(0.0, STRAP_TRAVEL), stiffness="15", springref="0.8", damping="25", armature="0.2")
-    col = "0.2 0.45 0.25 1"
-    y0 = HOUSING_HALF[1]
-    length = STRAP_BAND_END_Y - HOUSING_CENTRE[1] - y0
-    ET.SubElement(strap, "geom", name="strap_band", type="box", size=_f(0.004, length / 2, 0.02),
-                  pos=_f(HOUSING_HALF[0] - 0.004, y0 + length / 2, -0.03), mass="0.15", rgba=col, **_WORLD_CONTACT)
-    # the housing is the "restraint" object: its frame has +x towards the robot (yaw pi)
-    housing = ET.SubElement(strap, "body", name="restraint", pos="0 0 0", quat="0 0 0 1")
-    ET.SubElement(housing, "geom", name="buckle_housing", type="box", size=_f(*HOUSING_HALF), mass="0.25",
-                  rgba="0.15 0.15 0.17 1", friction="0.8 0.01 0.001", **_WORLD_CONTACT)
-    for spec in markers:
-        _marker_geom(housing, spec)
-    button = ET.SubElement(housing, "body", name="buckle_button", pos=_f(HOUSING_HALF[0] + BUTTON_PROUD, 0, BUTTON_Z))
-    # +x of the housing points out of its face: pressing moves the button along -x
-    ET.SubElement(button, "joint", name="buckle_button_slide", type="slide", axis="-1 0 0",
-                  range=_f(0.0, BUTTON_PROUD + 0.002), stiffness=_f(BUTTON_STIFFNESS), springref=_f(-BUTTON_PRELOAD),
-                  damping="25", armature="0.05", solreflimit="0.004 1")  # about critically damped
-    # the body's origin is the button's front face; the cap reaches 8 mm into the housing
-    ET.SubElement(button, "geom", name="buckle_button", type="cylinder", size=_f(BUTTON_R, 0.007),
-                  pos="-0.007 0 0", quat=_f(*_quat_wxyz(Rotation.from_euler("y", 90, degrees=True))), mass="0.005",
-                  rgba="0.85 0.1 0.1 1", friction="0.8 0.01 0.001", **_WORLD_CONTACT)
-
-
 def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: Path | str = OPS_DIR / "map.yaml",
                 faults: Sequence[Any] = ()) -> World:
     """Compile robot + rack + bag + restraint; faults with ``on_build(world)`` edit the model."""
@@ -270,14 +226,10 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
                   contype="1", conaffinity="1")
     _rack(world, Path(map_yaml))
     _bag(world, by_object.get("ctb", []))
-    _restraint(world, by_object.get("restraint", []))
     root.extend(sections)
-    equality = ET.SubElement(root, "equality")
-    ET.SubElement(equality, "joint", name="restraint_latch", joint1="restraint_strap_slide", polycoef="0 0 0 0 0",
-                  solref="0.005 1")
-    # the band runs through the retractor and a slot in the rack's wall
-    contact = ET.SubElement(root, "contact")
-    ET.SubElement(contact, "exclude", body1="world", body2="restraint_strap")
+    build_restraint(world, ET.SubElement(root, "equality"), ET.SubElement(root, "contact"),
+                    ET.SubElement(root, "tendon"), bag_pose=BAG_POSE, bag_half=BAG_HALF, bay=BAY,
+                    spec=RestraintSpec(), markers=by_object.get("restraint", []), marker_geom=_marker_geom)
     keyframe = ET.SubElement(root, "keyframe")
     home = [robot_model.HOME_POSTURE[name] for name in _tree_joint_order()]
     pos, quat = BAG_POSE
