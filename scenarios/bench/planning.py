@@ -21,7 +21,8 @@ from flight.planning.world import PlanningWorld, load_map
 from flight.robot.interface import JointState
 from flight.robot.sim import model as robot_model
 from flight.robot.hands import preset_targets
-from flight.robot.sim.world import BAG_POSE, HOUSING_CENTRE
+from flight.robot.sim.restraint import housing_pose
+from flight.robot.sim.world import BAG_HALF, BAG_POSE
 
 OPS = Path(__file__).resolve().parents[2] / "ops"
 TASK = (("restraint", "restraint_buckle", "press_button"), ("ctb", "ctb", "front_handle_right"))
@@ -44,7 +45,7 @@ def run(quiet: bool) -> dict:
     scene = PlanningScene(TemplateLibrary())
     world = PlanningWorld(xml, load_map(OPS / "map.yaml"), scene)
     planner = MotionPlanner(world, kin, hand_pose=lambda side, preset: preset_targets(preset, robot_model.HAND_JOINTS[side]))
-    nominal = {"restraint": pose_from_rpy_deg(HOUSING_CENTRE, [0, 0, 180]), "ctb": pose_from_rpy_deg(BAG_POSE[0], [0, 0, 180])}
+    nominal = {"restraint": pose_from_rpy_deg(housing_pose(BAG_POSE, BAG_HALF)[0], [0, 0, 180]), "ctb": pose_from_rpy_deg(BAG_POSE[0], [0, 0, 180])}
     rng = np.random.default_rng(0)
     ik_ms: list[float] = []
     plan_ms: list[float] = []

@@ -15,12 +15,13 @@ from flight.planning.motion import MotionPlanner
 from flight.planning.world import PlanningWorld, load_map
 from flight.robot.interface import JointState
 from flight.robot.sim import model as robot_model
-from flight.robot.sim.world import BAG_POSE, HOUSING_CENTRE
+from flight.robot.sim.restraint import housing_pose
+from flight.robot.sim.world import BAG_HALF, BAG_POSE
 from tests.planning.flight_world import OPS, hand_pose, station_joints
 
 # Nominal object poses in odom, from the world's build constants (what perception would place).
 CTB_POSE = pose_from_rpy_deg(BAG_POSE[0], [0, 0, 180])
-RESTRAINT_POSE = pose_from_rpy_deg(HOUSING_CENTRE, [0, 0, 180])
+RESTRAINT_POSE = pose_from_rpy_deg(housing_pose(BAG_POSE, BAG_HALF)[0], [0, 0, 180])
 
 
 def place(scene: PlanningScene, obj: str, template: str, pose) -> None:

@@ -82,10 +82,10 @@ PALM_DOWN = {2: np.array([0.0, 0.0, -1.0]), 0: np.array([1.0, 0.0, 0.0])}  # pal
 
 def button_front(oracle) -> np.ndarray:
     """The true button's front centre in odom (ground truth: tests only)."""
-    from flight.robot.sim import world as W
+    from flight.robot.sim import restraint as R
 
     rest = oracle.object_pose("restraint")
-    return rest.position + _YAW_PI @ np.array([W.HOUSING_HALF[0] + W.BUTTON_PROUD, 0.0, W.BUTTON_Z])
+    return rest.position + _YAW_PI @ np.array([R.HOUSING_HALF[0] + R.BUTTON_PROUD, 0.0, R.BUTTON_Z])
 
 
 def press(robot: MujocoRobot, sim: Simulation, target: np.ndarray, depth: float = 0.010) -> float:

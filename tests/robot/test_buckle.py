@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 
 from flight.robot.sim.faults import BuckleStiff
-from flight.robot.sim.world import RELEASE_FORCE
+from flight.robot.sim.restraint import RELEASE_FORCE
 from tests.robot.conftest import make_rig
 from tests.robot.scripting import button_front, go_to_station, press
 
