@@ -11,7 +11,7 @@ import numpy as np
 
 from flight.robot.interface import FaultState, Pose, RobotInterface
 from flight.robot.sim.physics import Simulation
-from flight.robot.sim.restraint import RETRACT_EXTRA
+from flight.robot.sim.restraint import WOUND_SLACK
 from flight.robot.sim.world import BAG_POSE
 
 __all__ = ["WorldOracle"]
@@ -35,8 +35,8 @@ class WorldOracle:
         self._bodies = {name: w.body(body) for name, body in _OBJECT_BODIES.items()}
         strap = w.joint("restraint_strap_slide")
         self._strap_adr = int(sim.model.jnt_qposadr[strap])
-        # beyond this travel the buckle housing is out of the bag's way (the world built it so)
-        self._clear_travel = float(sim.model.jnt_range[strap][1]) - RETRACT_EXTRA
+        # wound in to its stop, the buckle housing is out of the bag's way (the world is built so)
+        self._clear_travel = float(sim.model.jnt_range[strap][1]) - WOUND_SLACK
         self._bag_start = BAG_POSE[0].copy()
         self._outward = np.array([-1.0, 0.0, 0.0])  # out of the rack, towards the robot
 

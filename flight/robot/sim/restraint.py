@@ -40,6 +40,7 @@ __all__ = [
     "RELEASE_FORCE",
     "RELEASE_TRAVEL",
     "RestraintSpec",
+    "WOUND_SLACK",
     "build_restraint",
     "cross_z_range",
     "housing_pose",
@@ -65,9 +66,11 @@ HANDLE_CLEAR_TOP = 0.035  # the housing stays this far below the top edge (the f
 WRAP_HALF_T = 0.006  # the wrap and the catch: plates along the bag's sides, from the bottom to
 WRAP_TOP = 0.0  # this height (bag frame), below the side handles
 INTO_WALL = 0.015  # the band runs this far into the wall's slot
-CLEAR_MARGIN = 0.01  # the retracted housing's clearance from the bag's way
-RETRACT_EXTRA = 0.03  # the retractor pulls the housing this much further than just clear
-RETRACTOR_HALF = (0.025, 0.035, 0.04)  # the retractor's box on the left wall (bag frame axes)
+CLEAR_MARGIN = 0.004  # the retracted housing's least clearance from the bag's way
+RETRACT_EXTRA = 0.03  # the retractor pulls the housing this much further than just clear, room allowing
+WOUND_SLACK = 0.003  # a strap within this of its stop is wound in (and its housing clear)
+RETRACTOR_HALF = (0.025, 0.01, 0.04)  # the retractor, set into the left wall (bag frame axes)
+RETRACTOR_PROUD = 0.001  # it stands this far out of the wall's face
 RETRACTOR_DAMPING = 25.0  # N s/m: the strap winds in at about half a metre a second
 RETAINED_TENSION = 0.3  # share of the tension the retractor's spring still pulls with when fully in
 BAND_FRICTION = 0.8  # webbing on Nomex
@@ -159,7 +162,8 @@ def _to_wall(origin: np.ndarray, direction: np.ndarray, wall: tuple[np.ndarray, 
 def strap_clear_travel(bag_pose: tuple[np.ndarray, np.ndarray], bag_half: Sequence[float], bay: Bay,
                        spec: RestraintSpec = RestraintSpec()) -> tuple[float, float]:
     """(clear, full): the strap's travel beyond which the housing is out of the bag's way (straight
-    out of the bay), and the full travel (``RETRACT_EXTRA`` more), where it stops short of the retractor."""
+    out of the bay), and the full travel, where the retractor stops it (``RETRACT_EXTRA`` more, room
+    allowing: the housing stops short of the left wall)."""
     pos, quat = bag_pose
     rot = _rot(quat)
     n = bay.lateral()
@@ -171,12 +175,11 @@ def strap_clear_travel(bag_pose: tuple[np.ndarray, np.ndarray], bag_half: Sequen
     across = float(u @ n)
     hw = HOUSING_HALF[1] * abs(float(rot.apply([0, 1, 0]) @ n)) + HOUSING_HALF[0] * abs(float(rot.apply([1, 0, 0]) @ n))
     clear = (bag_left + CLEAR_MARGIN + hw - float(h_pos @ n)) / across
-    full = clear + RETRACT_EXTRA
-    room = _to_wall(h_pos, u, bay.left_wall()) - hw / across - 2 * RETRACTOR_HALF[1]
-    if room < full:
+    room = _to_wall(h_pos, u, bay.left_wall()) - (hw + RETRACTOR_PROUD) / across
+    if room < clear + WOUND_SLACK:
         raise ValueError(f"the bag sits too close to the bay's left wall for the retracted buckle to clear it "
-                         f"({(full - room) * 100:.1f} cm short)")
-    return clear, full
+                         f"({(clear + WOUND_SLACK - room) * 100:.1f} cm short)")
+    return clear, min(clear + RETRACT_EXTRA, room)
 
 
 def build_restraint(worldbody: ET.Element, equality: ET.Element, contact: ET.Element, tendon: ET.Element, *,
@@ -216,7 +219,7 @@ def build_restraint(worldbody: ET.Element, equality: ET.Element, contact: ET.Ele
     for name, (p, size) in bands.items():
         ET.SubElement(strap, "geom", name=name, type="box", pos=_f(*p), size=_f(*size), mass="0.05", **hidden)
     # the retractor on the left wall, where the face band winds in
-    retractor = np.array([hx, -to_wall + INTO_WALL + RETRACTOR_HALF[1], spec.cross_z])
+    retractor = np.array([hx, -to_wall + INTO_WALL - RETRACTOR_HALF[1] + RETRACTOR_PROUD, spec.cross_z])
     ET.SubElement(worldbody, "geom", name="strap_retractor", type="box", pos=_f(*(pos + rot.apply(retractor))),
                   quat=_f(*quat), size=_f(*RETRACTOR_HALF), rgba="0.3 0.3 0.32 1", contype="0", conaffinity="2")
     # the buckle's catch on the shelf beside the bag's right edge
