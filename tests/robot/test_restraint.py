@@ -6,10 +6,12 @@ read from the oracle."""
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+import yaml
 from scipy.spatial.transform import Rotation
 
 from flight.robot.sim import model as robot_model
@@ -170,3 +172,21 @@ def test_the_latch_state_survives_a_saved_and_restored_state() -> None:
     assert not restored.strap_latched() and restored.strap_travel() == pytest.approx(oracle.strap_travel())
     fresh.step(int(2.0 / fresh.model.opt.timestep), 0.0)
     assert restored.strap_released()
+
+
+def test_the_buckle_template_matches_the_built_housing_and_face_band() -> None:
+    """The planner avoids the template's shapes: they must be where the world put the geoms."""
+    template = yaml.safe_load((Path(__file__).resolve().parents[2] / "flight/affordance/library/restraint_buckle.yaml")
+                              .read_text())
+    shapes = {c["name"]: c for c in template["collision"]}
+    sim, _ = _rig(build_world())
+    m, d = sim.model, sim.data
+    sim.sync_kinematics()
+    h = m.body("restraint").id
+    r_h = d.xmat[h].reshape(3, 3)
+    for shape, geom in (("housing", "buckle_housing"), ("strap", "strap_band")):
+        g = m.geom(geom).id
+        assert np.allclose(2 * m.geom_size[g], shapes[shape]["extents"], atol=1e-3), shape
+        local = r_h.T @ (d.geom_xpos[g] - d.xpos[h])
+        assert np.allclose(local, shapes[shape].get("position", [0, 0, 0]), atol=1e-3), (shape, local)
+    sim.close()

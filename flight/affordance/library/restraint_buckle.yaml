@@ -1,9 +1,13 @@
 # The restraint's buckle housing at the strap's free end (0.03 deep x 0.09 wide x 0.15 high).
 # Object frame: origin at the housing centre, +x out of its front face (x = 0.015), +z up. The
 # push button stands 6 mm proud, front centre (0.021, 0, -0.03), r 0.009, pressed along -x; it
-# releases at 3 mm of travel (15 N); then the strap's retractor pulls the housing away along
-# -y. The strap band runs from the housing's side at x = -0.011, z = -0.03 to the rack wall. The press aims 12 mm past the button's face: the arm's servo
-# stiffness turns the last millimetres into the push force.
+# releases at 3 mm of travel (the world's buckle force, 15 N nominal); then the strap's
+# retractor pulls the housing away along -y until it is clear of the bag. The face band runs on
+# the bag's face (x = -0.0185 .. -0.0105) from the housing's side at z = -0.03 to the rack wall,
+# 0.665 m for the nominal bag (flight/robot/sim/restraint.py). The harness's top band and left
+# wrap lie within 9 mm of the bag's top and left faces and leave with the housing; the catch is
+# beside the bag's right face, behind its front. The press aims 12 mm past the button's face:
+# the arm's servo stiffness turns the last millimetres into the push force.
 #
 # Point frame (docs/contracts.md): +z along the push, out of the index fingertip. The push is
 # along -x of the buckle, so +z = -x; any turn about the push axis will do (free_yaw: any).
@@ -12,7 +16,7 @@ description: strap buckle with a push button that releases the restraint
 collision:
   - {name: housing, shape: box, extents: [0.03, 0.09, 0.15]}
   - {name: button, shape: cylinder, radius: 0.009, length: 0.006, position: [0.018, 0, -0.03], rpy_deg: [0, 90, 0]}
-  - {name: strap, shape: box, extents: [0.008, 0.665, 0.04], position: [-0.011, -0.3775, -0.03]}
+  - {name: strap, shape: box, extents: [0.008, 0.665, 0.04], position: [-0.0145, -0.3775, -0.03]}
 waypoint_sets:
   press_button:
     description: right index finger (POINT preset) pushes the button in along its axis, then backs off
