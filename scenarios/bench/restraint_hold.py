@@ -27,7 +27,7 @@ __all__ = ["DIRECTIONS", "MAX_MOVE_M", "MAX_TURN_DEG", "handles", "hold_figures"
 
 MAX_MOVE_M = 0.01
 MAX_TURN_DEG = 3.0
-MAX_PULL_N = 400.0
+MAX_PULL_N = 1000.0
 RAMP_S = 0.3
 HOLD_S = 1.5
 START_MOVE_M = 0.002  # the released bag counts as moving once it has slid this far
