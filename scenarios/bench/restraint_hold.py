@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -169,21 +168,17 @@ def released_hold(world_factory=build_world) -> float:
     released = start_force(sim, oracle)
     sim.close()
     sim, oracle = _fresh(world_factory)
-    _free(sim)
+    _free(sim, oracle)
     free = start_force(sim, oracle)
     sim.close()
     return released - free
 
 
-def _free(sim: Simulation) -> None:
-    """No restraint at all: its contact pairs off, the latch off, the harness wound in."""
-    m, d = sim.model, sim.data
-    m.pair_gap[:] = 10.0  # a pair's contact counts only within margin - gap: never
-    d.eq_active[m.equality("restraint_latch").id] = 0
-    strap = sim.world.joint("restraint_strap_slide")
-    d.qpos[m.jnt_qposadr[strap]] = m.jnt_range[strap][1]
-    mujoco.mj_forward(m, d)
-    sim.step(int(0.5 / m.opt.timestep), 0.0)
+def _free(sim: Simulation, oracle: WorldOracle) -> None:
+    """No restraint at all: its contact pairs off, the harness wound in."""
+    sim.model.pair_gap[:] = 10.0  # a pair's contact counts only within margin - gap: never
+    oracle.wind_in_strap()
+    sim.step(int(0.5 / sim.model.opt.timestep), 0.0)
 
 
 def hold_figures(world_factory=build_world) -> dict[str, float]:

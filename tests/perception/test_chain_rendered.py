@@ -139,7 +139,8 @@ def test_template_appears_follows_and_goes_stale():
     assert seen_at, "the markers never came into view"
     first = next(u for u in rec.upserts if u.object == "ctb")
     assert first.template == "ctb" and first.stamp - seen_at[0] <= 1.0
-    # the bag is moved 3 cm along the shelf (test-side teleport of its free joint)
+    # the strap let go and the bag moved 3 cm along the shelf (test-side teleports)
+    w.oracle.wind_in_strap()
     before = w.oracle.object_pose("ctb")
     adr = w.sim.model.jnt_qposadr[w.sim.world.joint("ctb_free")]
     w.sim.data.qpos[adr + 1] += 0.03

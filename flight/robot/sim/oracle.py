@@ -76,6 +76,13 @@ class WorldOracle:
         """Unlatched and retracted clear of the bag."""
         return not self.sim.latched and self.strap_travel() > self._clear_travel
 
+    def wind_in_strap(self) -> None:
+        """Unlatch the strap and put it at its stop at once (a test's set-up, not a release)."""
+        m, d = self.sim.model, self.sim.data
+        d.eq_active[m.equality("restraint_latch").id] = 0
+        d.qpos[self._strap_adr] = self._clear_travel + WOUND_SLACK
+        mujoco.mj_forward(m, d)
+
     def button_travel(self) -> float:
         return self.sim.button_travel()
 
