@@ -118,10 +118,6 @@ class Bay:
         n = self.lateral()
         return np.asarray(self.front_centre, float) + n * self.inner_width / 2, -n
 
-    def right_wall(self) -> tuple[np.ndarray, np.ndarray]:
-        n = self.lateral()
-        return np.asarray(self.front_centre, float) - n * self.inner_width / 2, n
-
 
 def cross_z_range(bag_half: Sequence[float]) -> tuple[float, float]:
     """Heights (bag frame) where the face band may cross: its housing stays on the face, below the handle."""
@@ -251,13 +247,13 @@ def build_restraint(worldbody: ET.Element, equality: ET.Element, contact: ET.Ele
                   solref="0.005 1")
 
     # the visible straps: from the retractor in the wall to the harness's free end
-    for name, (p, size) in list(bands.items())[:2]:
+    for name, width in (("strap_band", 0.6 * BAND_HALF_H), ("strap_top_band", BAND_HALF_T)):
+        p, size = bands[name]
         end = np.array([p[0], p[1] + size[1], p[2]])
         ET.SubElement(strap, "site", name=f"{name}_end", pos=_f(*end), size="0.002", group="4")
         wall = pos + rot.apply(end) + u * (end[1] + to_wall - INTO_WALL)
         ET.SubElement(worldbody, "site", name=f"{name}_retractor", pos=_f(*wall), size="0.002", group="4")
-        t = ET.SubElement(tendon, "spatial", name=f"{name}_visual", width=_f(0.6 * BAND_HALF_H if name == "strap_band"
-                                                                              else BAND_HALF_T), rgba=_STRAP_RGBA)
+        t = ET.SubElement(tendon, "spatial", name=f"{name}_visual", width=_f(width), rgba=_STRAP_RGBA)
         ET.SubElement(t, "site", site=f"{name}_retractor")
         ET.SubElement(t, "site", site=f"{name}_end")
 
