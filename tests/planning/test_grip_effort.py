@@ -6,10 +6,12 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from flight.control.executor import ExecutorConfig
 from flight.robot.sim.model import HAND_JOINTS, joint_specs
 from tests.planning.flight_world import PlanningWorldFixture
 
 FINGERS = [n for n in HAND_JOINTS["right"] if "thumb" not in n]
+GRIP_FORCE_MAX_N = 250.0
 
 
 def _close_on_handle(effort: float) -> tuple[float, float]:
@@ -22,7 +24,9 @@ def _close_on_handle(effort: float) -> tuple[float, float]:
     assert plan.ok, plan.outcome.detail
     grasp = plan.segments[-1]
     plan.segments[-1] = replace(grasp, waypoint=replace(grasp.waypoint, effort=effort, touch=None))
-    outcome, _ = w.execute(plan)
+    # the latched strap holds the bag against the hook, so the squeeze loads the wrist more
+    # than on a released bag: the wrist's limit is not what this test is about
+    outcome, _ = w.execute(plan, ExecutorConfig(grip_force_max=GRIP_FORCE_MAX_N))
     assert outcome.ok, outcome.detail
     state = w.robot.joint_state()
     specs = joint_specs()
