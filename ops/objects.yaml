@@ -17,7 +17,7 @@
 #     front face x = +0.015; push button: front centre (0.021, 0, -0.03), radius 0.009, 6 mm proud,
 #     pressed along -x (into the face), releases at 3 mm of travel (the world's buckle force, 15 N
 #     nominal); once released a retractor pulls the strap to the robot's left (-y of this frame)
-#     until the housing is clear of the bag (0.535 m for the nominal bag). The strap's face band
+#     until the housing is clear of the bag (0.53 m for the nominal bag). The strap's face band
 #     runs on the bag's face from the housing's side (x -0.0185..-0.0105, z -0.03 +- 0.02) to the wall.
 aruco_dictionary: DICT_4X4_50
 objects:

@@ -13,6 +13,7 @@ torque the point's lever adds), ramped up and held; the bag's motion is read fro
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,7 +23,12 @@ from flight.robot.sim.oracle import WorldOracle
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.world import World, build_world
 
-__all__ = ["DIRECTIONS", "MAX_MOVE_M", "MAX_TURN_DEG", "handles", "hold_figures", "pull", "release", "start_force"]
+__all__ = [
+    "DIRECTIONS", "HoldCase", "MAX_MOVE_M", "MAX_TURN_DEG", "handles", "hold_figures", "latched_cases", "pull",
+    "release", "released_hold", "start_force",
+]
+
+WorldFactory = Callable[[], World]
 
 MAX_MOVE_M = 0.01
 MAX_TURN_DEG = 3.0
@@ -120,13 +126,13 @@ def start_force(sim: Simulation, oracle: WorldOracle, limit_n: float = 60.0) -> 
     return f
 
 
-def _fresh(world_factory) -> tuple[Simulation, WorldOracle]:
+def _fresh(world_factory: WorldFactory) -> tuple[Simulation, WorldOracle]:
     sim = Simulation(world_factory())
     sim.step(int(0.5 / sim.model.opt.timestep), 0.0)  # settle
     return sim, WorldOracle(sim)
 
 
-def _holds(world_factory, point: np.ndarray, direction: tuple[float, ...], force: float) -> bool:
+def _holds(world_factory: WorldFactory, point: np.ndarray, direction: tuple[float, ...], force: float) -> bool:
     sim, oracle = _fresh(world_factory)
     try:
         moved, turned = pull(sim, oracle, point, np.asarray(direction), force)
@@ -142,7 +148,7 @@ class HoldCase:
     hold_n: float
 
 
-def latched_cases(world_factory=build_world, tolerance_n: float = 10.0) -> list[HoldCase]:
+def latched_cases(world_factory: WorldFactory = build_world, tolerance_n: float = 10.0) -> list[HoldCase]:
     """Per handle and direction: the largest pull held (bisection between 0 and ``MAX_PULL_N``)."""
     sim, _ = _fresh(world_factory)
     points = handles(sim.world)
@@ -161,7 +167,7 @@ def latched_cases(world_factory=build_world, tolerance_n: float = 10.0) -> list[
     return out
 
 
-def released_hold(world_factory=build_world) -> float:
+def released_hold(world_factory: WorldFactory = build_world) -> float:
     """The released restraint's added hold: start force released minus start force free (N)."""
     sim, oracle = _fresh(world_factory)
     release(sim)
@@ -181,7 +187,7 @@ def _free(sim: Simulation, oracle: WorldOracle) -> None:
     sim.step(int(0.5 / sim.model.opt.timestep), 0.0)
 
 
-def hold_figures(world_factory=build_world) -> dict[str, float]:
+def hold_figures(world_factory: WorldFactory = build_world) -> dict[str, float]:
     """``{"latched_hold_n", "released_hold_n"}`` for ``scenarios bench dynamics``."""
     cases = latched_cases(world_factory)
     return {"latched_hold_n": min(c.hold_n for c in cases), "released_hold_n": released_hold(world_factory)}
