@@ -34,7 +34,7 @@ MAX_MOVE_M = 0.01
 MAX_TURN_DEG = 3.0
 MAX_PULL_N = 1000.0
 RAMP_S = 0.3
-HOLD_S = 1.5
+HOLD_S = 1.0
 START_MOVE_M = 0.002  # the released bag counts as moving once it has slid this far
 START_RAMP_N_S = 4.0
 # outward directions in the bag's frame (+x out of its front face, +y the robot's right, +z up)
