@@ -31,6 +31,7 @@ from flight.robot.hands import preset_targets
 from flight.robot.interface import HandPreset, RobotFault, RobotInterface
 from flight.robot.sim.model import HAND_JOINTS, robot_mjcf
 from flight.robot.sim.pacer import WORK_RATE
+from flight.slots import load_slots
 from flight.taskforce import REGISTRY, BlockSpec, Engine, OperatorError, Task, build, load_spec
 from flight.taskforce.help import HelpRequest as TaskHelp
 from flight.taskforce.operator import apply as apply_operator
@@ -49,6 +50,7 @@ log = logging.getLogger("flight.autonomy")
 ROOT = Path(__file__).resolve().parents[1]
 OPS = ROOT / "ops"
 MISSION_FILE = LIBRARY_FOLDER / "remove_ctb.yaml"
+DEFAULT_SLOT = "lower-middle"  # remove-ctb without a slot: the paper's bag
 # The chain runs all through the mission: templates follow what moves (the released strap, the
 # bag), and a template whose markers are gone for stale_after (the strap swung away) leaves the scene.
 PERCEPTION = {"rate_hz": 2.5, "window": 8, "max_age": 2.5, "min_samples": 3, "stale_after": 3.0}
@@ -113,7 +115,7 @@ class Autonomy:
             planner = planner_wrapper(planner)
         self.recorder = FlightRecorder(self.run_dir, run_id, mujoco.MjModel.from_xml_string(xml))
         self.services = Services(robot, clock, self.bus, scene, planner, perception, load_stations(),
-                                 tick_dt=tick_dt, recorder=self.recorder)
+                                 slots=load_slots(OPS / "map.yaml"), tick_dt=tick_dt, recorder=self.recorder)
         self._record_perception()
         self.engine: Engine | None = None
         self.reporter: StateReporter | None = None
@@ -137,7 +139,8 @@ class Autonomy:
     # ------------------------------------------------------------------ commands
     def _register(self) -> None:
         d = self.app.dispatcher
-        d.register("remove-ctb", self._cmd_mission, args={"autonomy": str}, check=self._check_idle)
+        d.register("remove-ctb", self._cmd_mission, args={"autonomy": str, "slot": str},
+                   check=lambda a: self._check_idle(a) or self._check_slot(a))
         d.register("tree", self._cmd_tree)
         d.register("snapshot", self._cmd_snapshot, args={"camera": str},
                    check=lambda a: None if a.get("camera", "head_left") in self.robot.camera_names()
@@ -155,9 +158,18 @@ class Autonomy:
             return f"autonomy must be full, high, low or off, not {level!r}"
         return None
 
+    def _check_slot(self, args: dict[str, Any]) -> str | None:
+        slot = args.get("slot", DEFAULT_SLOT)
+        if slot not in self.services.slots:
+            return f"no slot {slot!r} in the map; slots: {', '.join(sorted(self.services.slots))}"
+        return None
+
     def _cmd_mission(self, command: Command, app: FlightApp) -> None:
-        root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY)
+        params = {"slot": command.args.get("slot", DEFAULT_SLOT)}
+        root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY, params)
         self._start(root, "mission", command.args.get("autonomy", "high"))
+        with self.app.store.transaction():  # a restarted flight rebuilds the same mission
+            self.app.store.put("mission.params", params)
         if self._on_mission_start is not None:
             self._on_mission_start(self.clock.now())
 
@@ -290,7 +302,8 @@ class Autonomy:
     def _restore(self, journal: Path) -> None:
         """After a crash: rebuild the mission from its journal and carry on (or ask, for an
         interrupted Task that is not safe to repeat)."""
-        root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY)
+        params = self.app.store.get("mission.params") or {}
+        root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY, params)
         try:
             self.engine = Engine.restore(root, self.clock, journal, services=self.services)
         except Exception as exc:  # a journal from another block, or unreadable: say so, start clean

@@ -37,3 +37,9 @@ stations:
   carry_clear:
     joints: {carriage_x: 0.55, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
              neck_0: -0.262, neck_1: -0.305, neck_2: -0.262}
+
+# The rack's slots: each bay's open front, centred, on its shelf's top; +x out of the rack (the
+# way a bag in it faces). The robot stands and looks by them first (flight/slots.py); what it
+# works on is what it sees there.
+slots:
+  lower-middle: {position: [1.85, 0.0, 1.0], yaw_deg: 180}

@@ -197,11 +197,17 @@ class _Unbound:
 
 
 def _resolve(value: Any, values: dict[str, Any], where: str) -> Any:
+    """``"$name"`` anywhere in a value (in nested mappings and lists too: a step's
+    ``execute_params: {slot: $slot}``) becomes the enclosing block's parameter."""
     if isinstance(value, str) and value.startswith("$"):
         key = value[1:]
         if key not in values:
             raise DefinitionError(f"{value!r} names no parameter of the enclosing block (known: {', '.join(values) or 'none'})", where)
         return values[key]
+    if isinstance(value, dict):
+        return {k: _resolve(v, values, where) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_resolve(v, values, where) for v in value]
     return value
 
 

@@ -27,6 +27,7 @@ class Services:
     planner: MotionPlanner
     perception: PerceptionChain
     stations: dict[str, dict[str, float]]  # named joint postures (ops/map.yaml `stations`)
+    slots: dict[str, Pose] = field(default_factory=dict)  # the rack's slot frames (ops/map.yaml `slots`)
     tick_dt: float = 0.05  # s of mission time a robot Task lets pass per engine tick
     plans: dict[str, Plan] = field(default_factory=dict)  # latest plan per step, from plan to execute
     estimates: dict[str, dict[str, Pose]] = field(default_factory=dict)  # per step: object poses it planned with

@@ -51,10 +51,11 @@ class MoveNearObject(MoveToStation):
     """A station's posture (neck, waist, arms) with the base placed relative to an object: the
     live template, or the pose a step planned with (``reference_step``: a bag that is being
     pulled moves with the hand, so the standing places of the pull are the bag's as it was
-    before the grasp)."""
+    before the grasp); or relative to a slot of the map, to look before anything is seen."""
 
     params = MoveToStation.params + (
-        Param("object", str, required=True, doc="the template the base is placed by"),
+        Param("object", str, "", doc="the template the base is placed by"),
+        Param("slot", str, "", doc="or a slot of the map (where to stand and look before anything is seen)"),
         Param("stand_off", list, required=True, doc="[x, y, yaw_deg]: the base in the object's floor frame"),
         Param("reference_step", str, "", doc="use the object's pose of this step's first plan, not the live template"),
         Param("max_move_m", float, 1.5, (0.05, 5.0), doc="refuse a standing place farther than this from the base"),
@@ -72,7 +73,7 @@ class MoveNearObject(MoveToStation):
     def update(self) -> str | None:
         if self._started:
             return super().update()
-        live = not self.p["reference_step"]
+        live = self.p["object"] and not self.p["reference_step"]
         if live and self.p["object"] not in self.services.scene and self.now - self._since < self.p["wait_s"]:
             return None  # the template went stale while the robot was not looking: give perception a moment
         self._started = True
@@ -105,6 +106,15 @@ class MoveNearObject(MoveToStation):
 
     def _object_pose(self) -> Pose | None:
         s, obj, step = self.services, self.p["object"], self.p["reference_step"]
+        if bool(obj) == bool(self.p["slot"]):
+            self.finish("failed", reason="bad_params", detail="give one of object and slot")
+            return None
+        if self.p["slot"]:
+            pose = s.slots.get(self.p["slot"])
+            if pose is None:
+                self.finish("failed", reason="bad_params",
+                            detail=f"no slot {self.p['slot']!r} in the map (slots: {', '.join(sorted(s.slots))})")
+            return pose
         if step:
             pose = s.references.get(step, (None, {}))[1].get(obj)
             if pose is None:

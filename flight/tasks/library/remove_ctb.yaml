@@ -9,12 +9,16 @@ doc: >
 outcomes: [succeeded, failed]
 params:
   side: {type: str, default: right}
+  slot: {type: str, default: lower-middle}
 children:
   # station moves are watched too: a motion the controller dropped is tried again from where
   # the robot stopped (twice), then the operator is asked
   move_to_rack:
     type: supervised_step
-    params: {execute_type: move_to_station, execute_params: {station: rack_front}}
+    params:
+      # in front of the slot the command names (the map's), looking into it
+      execute_type: move_near_object
+      execute_params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0]}
   look: {type: wait_for_templates, params: {objects: [restraint, ctb], timeout_s: 20.0}}
   # where the robot works is a relation to the bag it sees, not a point of the map: the base
   # stands 0.825 m out from the bag's centre, 0.25 m to the bag's left, facing it

@@ -1,0 +1,50 @@
+"""The rack's slots as the robot believes them: the ``slots`` of ``ops/map.yaml``.
+
+A slot's frame sits at its bay's open front, centred, on the shelf's top, with +x pointing out
+of the rack (the objects' convention: the way a bag in it faces). The robot uses it only to
+know where to stand and look first; what it works on is what it then sees there.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from scipy.spatial.transform import Rotation
+
+from flight.geometry import pose_from
+from flight.robot.interface import Pose
+from shared.errors import FileFieldError
+
+__all__ = ["SlotError", "load_slots", "parse_slots"]
+
+
+class SlotError(FileFieldError):
+    """A slot of the map that is not a name with a position and a yaw."""
+
+
+def parse_slots(doc: Any, source: str) -> dict[str, Pose]:
+    """Slot frames in odom from a parsed map file; a bad entry names the file and the field."""
+    raw = doc.get("slots") if isinstance(doc, dict) else None
+    if not isinstance(raw, dict) or not raw:
+        raise SlotError(source, "slots", "must map slot names to {position: [x, y, z], yaw_deg}")
+    out: dict[str, Pose] = {}
+    for name, entry in raw.items():
+        where = f"slots.{name}"
+        if not isinstance(entry, dict) or set(entry) != {"position", "yaw_deg"}:
+            raise SlotError(source, where, "must be {position: [x, y, z], yaw_deg: angle}")
+        pos, yaw = entry["position"], entry["yaw_deg"]
+        if (not isinstance(pos, list) or len(pos) != 3
+                or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in pos)):
+            raise SlotError(source, f"{where}.position", f"must be 3 finite numbers (m), got {pos!r}")
+        if isinstance(yaw, bool) or not isinstance(yaw, (int, float)) or not -360.0 <= yaw <= 360.0:
+            raise SlotError(source, f"{where}.yaw_deg", f"must be a number in [-360, 360], got {yaw!r}")
+        out[str(name)] = pose_from(np.asarray(pos, float), Rotation.from_euler("z", float(yaw), degrees=True))
+    return out
+
+
+def load_slots(path: str | Path) -> dict[str, Pose]:
+    return parse_slots(yaml.safe_load(Path(path).read_text()), str(path))

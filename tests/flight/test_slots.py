@@ -1,0 +1,50 @@
+"""The rack's slots as the map says: where the robot stands and looks first."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import flight.tasks  # noqa: F401  (registers the robot Tasks)
+from flight.slots import SlotError, load_slots, parse_slots
+from flight.taskforce import REGISTRY, BlockSpec, Param, build
+from flight.taskforce.block import DefinitionError
+
+MAP = Path(__file__).resolve().parents[2] / "ops" / "map.yaml"
+
+
+def test_the_map_names_the_slots_with_frames_facing_out_of_the_rack() -> None:
+    slots = load_slots(MAP)
+    middle = slots["lower-middle"]
+    assert middle.position == pytest.approx([1.85, 0.0, 1.0])
+    # +x of a slot points out of the rack, towards the robot (-x of odom)
+    w, x, y, z = middle.quaternion
+    assert abs(w) == pytest.approx(0.0, abs=1e-9) and abs(z) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("doc,where", [
+    ({}, "slots"),
+    ({"slots": {"a": {"position": [1, 2], "yaw_deg": 0}}}, "slots.a.position"),
+    ({"slots": {"a": {"position": [1, 2, float("nan")], "yaw_deg": 0}}}, "slots.a.position"),
+    ({"slots": {"a": {"position": [1, 2, 3], "yaw_deg": "left"}}}, "slots.a.yaw_deg"),
+    ({"slots": {"a": {"position": [1, 2, 3]}}}, "slots.a"),
+])
+def test_a_bad_slot_names_the_file_and_field(doc: dict, where: str) -> None:
+    with pytest.raises(SlotError) as info:
+        parse_slots(doc, "map.yaml")
+    assert info.value.source == "map.yaml" and info.value.where == where, str(info.value)
+
+
+def test_a_block_parameter_reaches_into_a_steps_nested_params() -> None:
+    spec = BlockSpec("outer", params=(Param("slot", str, "lower-middle"),))
+    spec.add("go", "supervised_step", execute_type="move_near_object",
+             execute_params={"station": "rack_front", "slot": "$slot", "stand_off": [0.5, "$slot", 180.0]})
+    block = build(spec, "outer", REGISTRY, {"slot": "upper-left"})
+    step = block.children["go"].children["execute"]
+    assert step.p["slot"] == "upper-left" and step.p["stand_off"][1] == "upper-left"
+    bad = BlockSpec("outer")
+    bad.add("go", "supervised_step", execute_type="move_near_object", execute_params={"slot": "$nothing"})
+    with pytest.raises(DefinitionError, match="names no parameter"):
+        build(bad, "outer", REGISTRY)
