@@ -44,6 +44,7 @@ def run(
     sim: bool = typer.Option(False, "--sim", help="Run the autonomy on the simulated robot (MuJoCo world)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the simulated world's faults."),
     faults: Path = typer.Option(None, "--faults", help='JSON list of faults [{"name", "params"}] (harness only).'),
+    world: Path = typer.Option(None, "--world", help="JSON of the drawn world (harness only; default: the nominal world)."),
     run_id: str = typer.Option("", "--run-id", help="Recording id shared by both sides' recordings."),
 ) -> None:
     """Run the flight side until SIGTERM/SIGINT."""
@@ -54,6 +55,7 @@ def run(
         mission_clock = SharedClock(clock, master=True) if clock_master and clock != "wall" else clock_from_spec(clock)
         keys = load_keys(keys_dir)
         fault_list = json.loads(faults.read_text()) if faults else []
+        world_data = json.loads(world.read_text()) if world else None
     except (ProfileError, OSError, ValueError) as exc:
         typer.echo(f"flight: {exc}", err=True)
         raise typer.Exit(2) from exc
@@ -71,8 +73,9 @@ def run(
     host = autonomy = None
     if sim:
         try:
-            host, autonomy = _simulation(flight, mission_clock, run_dir, run_id or run_dir.name, seed, fault_list)
-        except ValueError as exc:  # a fault this world cannot make, a broken config file
+            host, autonomy = _simulation(flight, mission_clock, run_dir, run_id or run_dir.name, seed, fault_list,
+                                         world_data, str(world))
+        except ValueError as exc:  # a fault or world this simulation cannot make, a broken config file
             end.close()
             typer.echo(f"flight: {exc}", err=True)
             raise typer.Exit(2) from exc
@@ -101,10 +104,11 @@ def run(
 
 
 def _simulation(flight: FlightApp, clock: Clock, run_dir: Path, run_id: str, seed: int,
-                faults: list[dict]) -> tuple[SimHost, Autonomy]:
+                faults: list[dict], world: dict | None, world_source: str) -> tuple[SimHost, Autonomy]:
     """The simulated world (harness side) and the autonomy that sees it only through the robot.
     Imported here: a flight process without ``--sim`` never loads MuJoCo, pinocchio or OMPL."""
     from flight.autonomy import Autonomy
+    from flight.robot.sim.world_spec import world_from_dict
     from flight.simhost import SimHost
 
     warp = None
@@ -114,7 +118,7 @@ def _simulation(flight: FlightApp, clock: Clock, run_dir: Path, run_id: str, see
         warp = flight.store.get("clock.warp") or clock.rate
         with flight.store.transaction():
             flight.store.put("clock.warp", warp)
-    host = SimHost(run_dir, clock, seed=seed, faults=faults)
+    host = SimHost(run_dir, clock, seed=seed, faults=faults, world=world_from_dict(world, world_source, ""))
     autonomy = Autonomy(flight, host.robot, clock, run_dir, run_id, planner_wrapper=host.planner,
                         on_mission_start=host.on_mission_start, warp=warp)
     return host, autonomy

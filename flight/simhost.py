@@ -1,6 +1,6 @@
 """The simulation host: the world the flight process lives in during scenarios.
 
-It builds the MuJoCo world with the harness's faults, hands the autonomy nothing but the
+It builds the MuJoCo world the trial drew (a :class:`WorldSpec`) with the harness's faults, hands the autonomy nothing but the
 :class:`MujocoRobot` (the robot interface), and on the harness's side of the fence writes the
 world oracle's truth to ``truth.json`` for the judge. It also keeps the world's physical state
 on disk, because the world of a real robot does not vanish when its flight software crashes:
@@ -28,7 +28,8 @@ from flight.robot.sim.oracle import WorldOracle
 from flight.robot.sim.pacer import WORK_RATE, Pacer
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot
-from flight.robot.sim.world import OPS_DIR, RELEASE_FORCE, build_world
+from flight.robot.sim.world import OPS_DIR, build_world
+from flight.robot.sim.world_spec import WorldSpec
 from shared.clock import Clock, SharedClock
 
 __all__ = ["SimHost", "FaultError", "FaultyPlanner"]
@@ -70,8 +71,9 @@ def _markers_of(obj: str, objects_yaml: Path) -> list[int]:
         raise FaultError(f"marker_displaced: no object {obj!r} in {objects_yaml}") from exc
 
 
-def _world_faults(faults: Sequence[dict[str, Any]], seed: int, objects_yaml: Path) -> list[Any]:
-    """Faults that shape the world from the start (markers, buckle, friction, camera noise)."""
+def _world_faults(faults: Sequence[dict[str, Any]], seed: int, objects_yaml: Path, world: WorldSpec) -> list[Any]:
+    """Faults that shape the world from the start (markers, buckle, friction, camera noise); a
+    stiff buckle's force replaces the world's."""
     out: list[Any] = []
     for i, f in enumerate(faults):
         name, p, s = f["name"], f.get("params", {}), seed * 100 + i
@@ -86,7 +88,7 @@ def _world_faults(faults: Sequence[dict[str, Any]], seed: int, objects_yaml: Pat
         elif name == "errant_detections":
             out.append(MarkerNoise(sigma_pos=0.0, sigma_rot_deg=0.0, errant_prob=float(p["share"]), seed=s))
         elif name == "stiff_buckle":
-            out.append(BuckleStiff(factor=float(p["force_n"]) / RELEASE_FORCE, seed=s))
+            out.append(BuckleStiff(factor=float(p["force_n"]) / world.restraint.buckle_force_n, seed=s))
         elif name == "bag_friction":
             out.append(BagFriction(friction=float(p["mu"]), seed=s))
         elif name == "exec_failures":
@@ -102,19 +104,21 @@ class SimHost:
     """The simulated world of one run: robot, oracle, faults, truth file, persisted state."""
 
     def __init__(self, run_dir: Path, clock: Clock, *, seed: int = 0, faults: Sequence[dict[str, Any]] = (),
-                 objects_yaml: Path = OPS_DIR / "objects.yaml", map_yaml: Path = OPS_DIR / "map.yaml") -> None:
+                 world: WorldSpec | None = None, objects_yaml: Path = OPS_DIR / "objects.yaml",
+                 map_yaml: Path = OPS_DIR / "map.yaml") -> None:
         self.run_dir = Path(run_dir)
         self.clock = clock
         self.faults = [dict(f) for f in faults]
         self.seed = seed
-        self.sim = Simulation(build_world(objects_yaml, map_yaml, faults=_world_faults(self.faults, seed, objects_yaml)))
+        world = world if world is not None else WorldSpec()
+        self.sim = Simulation(build_world(objects_yaml, map_yaml, faults=_world_faults(self.faults, seed, objects_yaml, world),
+                                          spec=world))
         self._state_path = self.run_dir / "world_state.npz"
         self.restored = self._restore()
         idle_rate = WORK_RATE if isinstance(clock, SharedClock) and clock.master else None
         self.robot = MujocoRobot(self.sim, clock, pacer=Pacer(clock, idle_rate=idle_rate))
         self.oracle = WorldOracle(self.sim, self.robot)
-        self._rack_front = min(b["pose"]["position"][0] - b["size"][0] / 2
-                               for b in yaml.safe_load(map_yaml.read_text())["boxes"] if b["name"].startswith("rack_"))
+        self._dropped = False
         self._truth_path = self.run_dir / "truth.json"
         self._last_truth: tuple[Any, ...] | None = None
         self._next_save = 0.0
@@ -145,7 +149,8 @@ class SimHost:
     def truth(self) -> dict[str, Any]:
         o = self.oracle
         bag_out = o.bag_displacement()
-        bag_rear = float(o.object_pose("ctb").position[0]) + 0.125
+        in_hand, on_floor = o.bag_in_hand(), o.bag_on_floor()
+        self._dropped = self._dropped or on_floor
         fault = self.robot.fault_state()
         return {
             "t": round(self.clock.now(), 3),
@@ -154,7 +159,11 @@ class SimHost:
                         for n in o.object_names()},
             "strap_released": bool(o.strap_released()),
             "bag_out_m": round(bag_out, 4),
-            "bag_clear": bool(bag_rear < self._rack_front - 0.01),
+            "bag_clear": o.bag_clear(),
+            "bag_in_hand": in_hand,
+            "bag_on_floor": on_floor,
+            "bag_dropped": self._dropped,
+            "bag_held": in_hand and not self._dropped,
             "estop": bool(fault.estop),
             "estop_reasons": list(fault.faults),
             "faults": self.faults,
@@ -164,7 +173,7 @@ class SimHost:
     def write_truth(self, *, force: bool = False) -> None:
         truth = self.truth()
         key = (truth["strap_released"], round(truth["bag_out_m"], 2), truth["bag_clear"], truth["estop"],
-               truth["mission_started"])
+               truth["mission_started"], truth["bag_held"], truth["bag_dropped"])
         if not force and key == self._last_truth:
             return
         self._last_truth = key

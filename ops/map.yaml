@@ -1,18 +1,22 @@
 # Known static structure in odom (the frame where the carriage stands at zero carriage joints).
-# The planner's validity checker uses these boxes; the simulator builds its rack from this file.
+# The planner's validity checker uses these boxes; the simulator builds its rack from this file at
+# this pose plus the world's drawn offset (flight/robot/sim/world_spec.py: the rack as built).
 # Box `size` is the full edge lengths (m); `pose.rpy_deg` is extrinsic x-y-z (scipy "xyz").
 frame: odom
 boxes:
-  - {name: rack_left_wall,   size: [0.86, 0.03, 2.0],  pose: {position: [2.28, 0.51, 1.0],   rpy_deg: [0, 0, 0]}}
-  - {name: rack_right_wall,  size: [0.86, 0.03, 2.0],  pose: {position: [2.28, -0.51, 1.0],  rpy_deg: [0, 0, 0]}}
-  - {name: rack_back,        size: [0.02, 0.99, 2.0],  pose: {position: [2.70, 0.0, 1.0],    rpy_deg: [0, 0, 0]}}
-  # the shelf runs 0.15 m out of the rack as a ledge, so a bag drawn out stays supported
-  - {name: rack_shelf,       size: [1.01, 0.99, 0.03], pose: {position: [2.205, 0.0, 0.985], rpy_deg: [0, 0, 0]}}
-  - {name: rack_upper_shelf, size: [0.86, 0.99, 0.03], pose: {position: [2.28, 0.0, 1.815],  rpy_deg: [0, 0, 0]}}
-  - {name: rack_top,         size: [0.86, 0.99, 0.02], pose: {position: [2.28, 0.0, 1.99],   rpy_deg: [0, 0, 0]}}
-  - {name: rack_lower_panel, size: [0.02, 0.99, 0.97], pose: {position: [1.86, 0.0, 0.485],  rpy_deg: [0, 0, 0]}}
-  # restraint hardware fixed to the rack: the strap's retractor (left wall) and the buckle's catch
-  - {name: strap_retractor,  size: [0.05, 0.07, 0.08], pose: {position: [2.035, 0.46, 1.125],  rpy_deg: [0, 0, 0]}}
+  # two shelves of three bays (0.84 m inner width, 0.03 m dividers; bay centres y = +0.87, 0, -0.87)
+  - {name: rack_left_wall,   size: [0.86, 0.03, 2.3],  pose: {position: [2.28, 1.305, 1.15],  rpy_deg: [0, 0, 0]}}
+  - {name: rack_right_wall,  size: [0.86, 0.03, 2.3],  pose: {position: [2.28, -1.305, 1.15], rpy_deg: [0, 0, 0]}}
+  - {name: rack_left_divider,  size: [0.86, 0.03, 1.28], pose: {position: [2.28, 0.435, 1.64],  rpy_deg: [0, 0, 0]}}
+  - {name: rack_right_divider, size: [0.86, 0.03, 1.28], pose: {position: [2.28, -0.435, 1.64], rpy_deg: [0, 0, 0]}}
+  - {name: rack_back,        size: [0.02, 2.64, 2.3],  pose: {position: [2.70, 0.0, 1.15],    rpy_deg: [0, 0, 0]}}
+  # the lower shelf runs 0.15 m out of the rack as a ledge, so a bag drawn out stays supported
+  - {name: rack_shelf,       size: [1.01, 2.64, 0.03], pose: {position: [2.205, 0.0, 0.985], rpy_deg: [0, 0, 0]}}
+  - {name: rack_upper_shelf, size: [0.86, 2.64, 0.03], pose: {position: [2.28, 0.0, 1.815],  rpy_deg: [0, 0, 0]}}
+  - {name: rack_top,         size: [0.86, 2.64, 0.02], pose: {position: [2.28, 0.0, 2.29],   rpy_deg: [0, 0, 0]}}
+  - {name: rack_lower_panel, size: [0.02, 2.64, 0.97], pose: {position: [1.86, 0.0, 0.485],  rpy_deg: [0, 0, 0]}}
+  # restraint hardware of the lower middle bay: the strap's retractor (left divider) and the buckle's catch
+  - {name: strap_retractor,  size: [0.05, 0.04, 0.08], pose: {position: [2.035, 0.40, 1.125],  rpy_deg: [0, 0, 0]}}
   - {name: buckle_catch,     size: [0.03, 0.036, 0.20], pose: {position: [2.031, -0.29, 1.10],  rpy_deg: [0, 0, 0]}}
 
 # Standing poses for the mission's joint moves (joint values in rad / m). At rack_front the

@@ -39,6 +39,8 @@ def run(
     link: str = typer.Option("lunar", "--link", help="link profile name or file"),
     seed: int = typer.Option(0, "--seed", help="seed of the link emulator, the world and the operator model"),
     fault: list[str] = typer.Option(None, "--fault", help="NAME[:key=value,...] (remove-ctb; repeatable)"),
+    world: Path = typer.Option(None, "--world", help="world file, YAML or JSON, a scenario's world: section "
+                               "(remove-ctb; drawn with --seed; default: the nominal world)"),
     time_limit: float = typer.Option(None, "--time-limit", help="mission seconds the task may take (default 300)"),
     mode: str = typer.Option("supervisory", "--mode", help="supervisory | teleop"),
     operator: Path = typer.Option(None, "--operator", help="scripted operator file (remove-ctb)"),
@@ -47,7 +49,9 @@ def run(
 ) -> None:
     """Run one trial of a mission with the three processes, and summarise it."""
     from scenarios.run import print_summary, run_ping, run_remove_ctb
+    from flight.robot.sim.world_spec import WorldError
     from scenarios.scenario_file import ScenarioError, load_operator, parse_fault_arg
+    from scenarios.world_draw import load_world_file
 
     if mission not in ("ping", "remove-ctb"):
         typer.echo(f"unknown mission {mission!r}; known: ping, remove-ctb", err=True)
@@ -60,8 +64,8 @@ def run(
         raise typer.Exit(2)
     say = (lambda text: typer.echo(text, err=True)) if as_json else typer.echo
     if mission == "ping":
-        if fault or mode != "supervisory":
-            typer.echo("the ping mission takes no --fault and runs only in supervisory mode", err=True)
+        if fault or world or mode != "supervisory":
+            typer.echo("the ping mission takes no --fault or --world and runs only in supervisory mode", err=True)
             raise typer.Exit(2)
         summary = run_ping(link=link, seed=seed, out=out, time_limit=time_limit, say=say)
     else:
@@ -70,10 +74,12 @@ def run(
                 parse_fault_arg(f)
             if operator is not None:
                 load_operator(operator)
-        except ScenarioError as exc:
+            if world is not None:
+                load_world_file(world, seed)
+        except (ScenarioError, WorldError) as exc:
             typer.echo(f"scenarios run: {exc}", err=True)
             raise typer.Exit(2) from exc
-        summary = run_remove_ctb(link=link, seed=seed, faults=list(fault or []), time_limit=time_limit, mode=mode,
+        summary = run_remove_ctb(link=link, seed=seed, faults=list(fault or []), world=world, time_limit=time_limit, mode=mode,
                                  operator=operator, out=out, say=say)
     if as_json:
         typer.echo(json.dumps(summary, default=str))

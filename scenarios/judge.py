@@ -1,7 +1,8 @@
 """The judge of a remove-ctb trial: the world's truth decides, never what the robot reports.
 
 Success (as the issue defines it): the strap released, the bag at least :data:`MIN_BAG_OUT_M`
-out of the rack and clear of it, no e-stop standing, all within the time limit counted from the
+out of its bay and clear of the rack, held in the robot's hand and never on the floor, no
+e-stop standing, all within the time limit counted from the
 start of the mission on board. The outcome is ``success`` without help requests,
 ``success_with_help`` with some, else ``failed`` with the first reason that failed. An e-stop
 the operator cleared (it asked for help: the robot cannot reset itself) is therefore at best
@@ -18,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-__all__ = ["MIN_BAG_OUT_M", "Verdict", "success_conditions", "judge", "TruthWatch", "read_truth"]
+__all__ = ["MIN_BAG_OUT_M", "Verdict", "bag_held", "success_conditions", "judge", "TruthWatch", "read_truth"]
 
 MIN_BAG_OUT_M = 0.3
 
@@ -39,11 +40,18 @@ def read_truth(path: Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) else None
 
 
+def bag_held(truth: dict[str, Any] | None) -> bool:
+    """The summary's ``bag_held``: in the robot's hand at the end and never on the floor."""
+    return bool((truth or {}).get("bag_held")) and not (truth or {}).get("bag_dropped")
+
+
 def success_conditions(truth: dict[str, Any]) -> str | None:
     """None when the world is in the success state, else what is missing."""
     if truth.get("estop"):
         reasons = truth.get("estop_reasons") or []
         return "e-stop" + (f": {'; '.join(map(str, reasons))}" if reasons else "")
+    if truth.get("bag_dropped") or truth.get("bag_on_floor"):
+        return "the bag was dropped: it is on the floor"
     if not truth.get("strap_released"):
         return "the strap was not released"
     out = float(truth.get("bag_out_m") or 0.0)
@@ -51,6 +59,8 @@ def success_conditions(truth: dict[str, Any]) -> str | None:
         return f"the bag is {out:.3f} m out of the rack (needs {MIN_BAG_OUT_M} m)"
     if not truth.get("bag_clear"):
         return "the bag is not clear of the rack"
+    if not truth.get("bag_held"):
+        return "the bag was dropped: it is not in the robot's hand"
     return None
 
 

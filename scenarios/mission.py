@@ -12,7 +12,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ground.console import Console
-from scenarios.judge import TruthWatch, judge
+from scenarios.judge import TruthWatch, bag_held, judge
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 
@@ -101,7 +101,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     figures.update(
         outcome=verdict.outcome, failure_reason=reason, task_time_s=verdict.task_time_s, runner_stop=stopped,
         operator_interactions=operator.interactions, operator_decisions=operator.decisions, command_id=cid,
-        truth=truth, truth_at_estop=watch.estop_truth,
+        truth=truth, truth_at_estop=watch.estop_truth, bag_held=bag_held(truth),
     )
     started = (truth or {}).get("mission_started")
     if figures.get("task_time_s") is None and started is not None and final:

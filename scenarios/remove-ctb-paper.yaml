@@ -32,3 +32,28 @@ reference:
   success: 0.85
   success_with_help: 0.10
   failed: 0.05
+# The world each trial draws from its seed (scenarios/world_draw.py; ranges: world_spec.py FIELDS).
+# The bag stays in the lower middle slot while the robot's standing places are fixed points; once
+# they follow the perceived templates, draw it: slot: {choice: [lower-left, lower-middle, lower-right]}.
+world:
+  rack: {dx_m: {uniform: [-0.02, 0.02]}, dy_m: {uniform: [-0.02, 0.02]}, yaw_deg: {uniform: [-1, 1]}}
+  bag:
+    slot: lower-middle
+    size: {choice: [single, single, half]}
+    sideways_m: {uniform: [-0.05, 0.05]}
+    depth_m: {uniform: [-0.03, 0.03]}
+    yaw_deg: {uniform: [-8, 8]}
+    mass_kg: {lognormal: [5.0, 0.45]}      # most bags ~5 kg packed; clipped to 1.8..15
+    friction: {uniform: [0.15, 0.4]}       # Nomex on an aluminium shelf
+  others: {choice: [empty, empty, box, single, half]}
+  restraint: {buckle_force_n: {uniform: [10, 25]}, strap_tension_n: {uniform: [8, 20]}, cross_z_m: 0.125}
+  markers: {dx_m: {uniform: [-0.003, 0.003]}, dy_m: {uniform: [-0.003, 0.003]}, rot_deg: {uniform: [-2, 2]}}
+  sensing:
+    light_intensity: {uniform: [0.7, 1.3]}
+    light_tilt_deg: {uniform: [5, 35]}
+    light_azimuth_deg: {uniform: [-180, 180]}
+    exposure_gain: {uniform: [0.85, 1.15]}
+    pixel_noise: {uniform: [0, 3]}
+    blur_px: {uniform: [0, 0.7]}
+    encoder_noise_rad: 0.0003
+    odometry_noise_m: 0.0005

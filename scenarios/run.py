@@ -107,6 +107,7 @@ class Stack:
     keys_dir: Path = DEFAULT_KEYS_DIR
     sim: bool = False  # flight runs the simulated robot and the autonomy
     faults: list[dict[str, Any]] = field(default_factory=list)  # [{"name", "params"}] for the sim host
+    world: dict[str, Any] | None = None  # the drawn world for the sim host (None: the nominal world)
     run_id: str | None = None  # both recordings' id (default: the run folder's name)
     ground_port: int = field(default_factory=free_port)
     flight_port: int = field(default_factory=free_port)
@@ -122,8 +123,11 @@ class Stack:
         self.clock = SharedClock(self.clock_path)
         self.run_id = self.run_id or self.run_dir.resolve().name
         self.faults_path = self.run_dir / "faults.json"
+        self.world_path = self.run_dir / "world.json"
         if self.sim:
             self.faults_path.write_text(json.dumps(self.faults))
+            if self.world is not None:
+                self.world_path.write_text(json.dumps(self.world, indent=1))
 
     # ------------------------------------------------------------ processes
     def argv(self, name: str) -> list[str]:
@@ -133,6 +137,8 @@ class Stack:
                     "--clock", clock, "--clock-master", "--profile", self.profile, "--keys", str(self.keys_dir)]
             if self.sim:
                 argv += ["--sim", "--seed", str(self.seed), "--faults", str(self.faults_path), "--run-id", self.run_id]
+                if self.world is not None:
+                    argv += ["--world", str(self.world_path)]
             return argv
         if name == "ground":
             return [py, "-m", "ground", "station", "--listen", f"tcp/127.0.0.1:{self.ground_port}",
@@ -288,7 +294,7 @@ def verify_recordings(paths: list[Path]) -> dict[str, str]:
     return out
 
 
-def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | None = None,
+def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | None = None, world: Path | None = None,
                    time_limit: float | None = None, mode: str = "supervisory", operator: Path | None = None,
                    out: Path | None = None, keys_dir: Path = DEFAULT_KEYS_DIR, say=print,
                    wall_limit_s: float | None = None, on_tick=None, clock_rate: float | None = None) -> dict[str, Any]:
@@ -298,17 +304,21 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     TARGET_RTT_WALL_S of wall time). Every wall millisecond of scheduling noise is ``clock_rate``
     mission milliseconds, so timing checks choose a slower clock.
 
-    ``time_limit`` is in mission seconds from the start of the task on board (default 300);
+    ``world``: a world file (:mod:`scenarios.world_draw`), drawn with ``seed``; default: the
+    nominal world. ``time_limit`` is in mission seconds from the start of the task on board (default 300);
     ``on_tick(stack, console)`` is called on every turn of the runner's wait loop (tests use it to
     kill and restart flight mid-task)."""
     from scenarios.mission import supervise
+    from flight.robot.sim.world_spec import WorldSpec
     from scenarios.scenario_file import OperatorModel, load_operator, parse_fault_arg
     from scenarios.teleop import teleoperate
+    from scenarios.world_draw import load_world_file
 
     if mode not in ("supervisory", "teleop"):
         raise ValueError(f"mode must be supervisory or teleop, not {mode!r}")
     fault_specs = [parse_fault_arg(f) for f in faults or []]  # ScenarioError before anything starts
     model = load_operator(operator) if operator else OperatorModel()
+    drawn = load_world_file(world, seed) if world else None  # WorldError before anything starts
     limit = float(time_limit) if time_limit else 300.0
     wall0 = time.monotonic()
     run_id, run_dir = run_folder("remove-ctb", out)
@@ -317,9 +327,10 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     if outages:  # the link emulator carries them: a profile of this run with the windows added
         link = str(with_outages(link, outages, run_dir))
     stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, sim=True, run_id=run_id, rate=clock_rate,
-                  faults=[{"name": n, "params": p} for n, p in fault_specs if n != "link_outage"])
+                  faults=[{"name": n, "params": p} for n, p in fault_specs if n != "link_outage"], world=drawn)
     summary = base_summary(run_id, "remove-ctb", mode, stack.link, seed, list(faults or []), run_dir, stack.rate)
-    summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default")
+    summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default",
+                   world=drawn if drawn is not None else WorldSpec().to_dict(), world_file=str(world) if world else None)
     say(f"run {run_id}: remove-ctb ({mode}) over {stack.link.name} (RTT {stack.link.rtt_s:.2f} s), seed {seed}, "
         f"faults {faults or 'none'}, clock x{stack.rate:.1f}, in {run_dir}")
     previous = {sig: signal.signal(sig, _raise_interrupted) for sig in (signal.SIGTERM, signal.SIGINT)}

@@ -22,6 +22,8 @@ reproduce it or vary it. Layout (``scenarios/remove-ctb-paper.yaml`` is a worked
       - name: marker_displaced
         probability: 0.1              # share of trials that get it (drawn from the trial seed)
         params: {object: restraint, offset_m: [0, 0, {uniform: [-0.03, -0.01]}]}
+    world:                            # optional: the world each trial draws (scenarios/world_draw.py)
+      bag: {sideways_m: {uniform: [-0.05, 0.05]}, size: {choice: [single, half]}}
     reference:                        # optional: figures to compare with (e.g. the paper's)
       source: Seed paper, section V
       success: 0.85
@@ -32,7 +34,8 @@ A numeric fault parameter is a number or ``{uniform: [low, high]}``, drawn per t
 in a file is checked against :data:`FAULTS` (names, parameter types and ranges); a bad file
 raises :class:`ScenarioError` naming the file and the field. ``format_fault_arg`` and
 ``parse_fault_arg`` are the one encoding of a fault on the ``scenarios run --fault`` command line
-(``name:key=value,key=[x,y,z]``).
+(``name:key=value,key=[x,y,z]``). Without a ``world:`` section every trial runs in the nominal
+world; with one, :func:`trial_world` draws each trial's from its seed.
 """
 
 from __future__ import annotations
@@ -46,6 +49,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from flight.robot.sim.world_spec import WorldError
+from scenarios.world_draw import WorldSection, draw_world, parse_world
 from shared.errors import FileFieldError
 from shared.link_profile import LINKS_DIR, ProfileError, load_profile
 
@@ -62,6 +67,7 @@ __all__ = [
     "load_scenario",
     "parse_scenario",
     "trial_faults",
+    "trial_world",
     "format_fault_arg",
     "parse_fault_arg",
     "operator_to_dict",
@@ -114,7 +120,7 @@ FAULTS: dict[str, dict[str, Param]] = {
 
 _TOP_KEYS = {
     "name", "description", "mission", "mode", "link", "links", "trials", "seed", "time_limit_s",
-    "trial_timeout_s", "operator", "faults", "reference",
+    "trial_timeout_s", "operator", "faults", "reference", "world",
 }
 
 
@@ -177,6 +183,7 @@ class Scenario:
     operator: OperatorModel
     faults: tuple[FaultSpec, ...]
     reference: dict[str, Any] | None = None
+    world: WorldSection | None = None  # None: the nominal world
 
     @property
     def seeds(self) -> list[int]:
@@ -237,11 +244,15 @@ def parse_scenario(
         err.fail("faults", "must be a list of {name, probability, params}")
     faults = tuple(_fault(item, f"faults[{i}]", err) for i, item in enumerate(faults_raw))
     reference = _reference(data.get("reference"), err)
+    try:
+        world = parse_world(data["world"], source) if "world" in data else None
+    except WorldError as exc:
+        raise ScenarioError(exc.source, exc.where, exc.problem) from None
     return Scenario(
         source=source, name=name, description=description.strip(), mission=mission,
         modes=tuple(modes), links=tuple(links), link_paths=link_paths, trials=trials, seed=seed,
         time_limit_s=time_limit, trial_timeout_s=trial_timeout, operator=operator, faults=faults,
-        reference=reference,
+        reference=reference, world=world,
     )
 
 
@@ -263,6 +274,18 @@ def trial_faults(scenario: Scenario, seed: int) -> list[tuple[str, dict[str, Any
         }
         chosen.append((spec.name, params))
     return chosen
+
+
+def trial_world(scenario: Scenario, seed: int) -> dict[str, Any] | None:
+    """The concrete world one trial gets (None: the nominal world); deterministic in the seed.
+    A draw that cannot stand in the rack (a bag through its bay's wall) is refused naming the
+    file and the field."""
+    if scenario.world is None:
+        return None
+    try:
+        return draw_world(scenario.world, seed, scenario.source)
+    except WorldError as exc:
+        raise ScenarioError(exc.source, exc.where, f"{exc.problem} (drawn for seed {seed})") from None
 
 
 def format_fault_arg(name: str, params: dict[str, Any]) -> str:

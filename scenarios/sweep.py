@@ -21,7 +21,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Self
 
@@ -33,6 +33,7 @@ from scenarios.scenario_file import (
     format_fault_arg,
     operator_to_dict,
     trial_faults,
+    trial_world,
 )
 from shared.link_profile import load_profile, parse_profile
 
@@ -166,15 +167,25 @@ def plan_trials(
     scenario: Scenario, conditions: Sequence[Condition], out: Path, operator_path: Path,
     seeds: Sequence[int],
 ) -> list[Trial]:
-    """Trials ordered seed-major, so an interrupted sweep has covered every condition evenly."""
+    """Trials ordered seed-major, so an interrupted sweep has covered every condition evenly.
+    Each seed's world is drawn here (a draw that cannot be built refuses the sweep before any
+    trial starts) and written to ``OUT/worlds/<seed>.json`` for the trials to take."""
     trials = []
     for seed in seeds:
         faults = tuple(format_fault_arg(n, p) for n, p in trial_faults(scenario, seed))
+        world = trial_world(scenario, seed)
+        world_path = None
+        if world is not None:
+            world_path = (out / "worlds" / f"{seed}.json").resolve()
+            world_path.parent.mkdir(parents=True, exist_ok=True)
+            world_path.write_text(json.dumps(world, indent=1))
         for cond in conditions:
             run_dir = (out / "trials" / cond.name / str(seed)).resolve()
             argv = [scenario.mission, "--link", str(cond.profile_path), "--seed", str(seed)]
             for fault in faults:
                 argv += ["--fault", fault]
+            if world_path is not None:
+                argv += ["--world", str(world_path)]
             argv += ["--time-limit", f"{scenario.time_limit_s:g}", "--mode", cond.mode,
                      "--operator", str(operator_path), "--out", str(run_dir), "--json"]
             trials.append(Trial(cond, seed, faults, run_dir, tuple(argv)))
@@ -427,6 +438,7 @@ def cli(
     loss: str | None = typer.Option(
         None, "--loss", help="loss probabilities, comma-separated (replace the profile's loss)"),
     trials: int | None = typer.Option(None, "--trials", min=1, help="trials per condition"),
+    seed: int | None = typer.Option(None, "--seed", min=0, help="base seed (trial i uses BASE + i; default: the file's)"),
     workers: int = typer.Option(2, "--workers", min=1, help="trials run at once"),
     out: Path | None = typer.Option(  # noqa: B008
         None, "--out", help="results folder (default runs/sweeps/<scenario name>); reuse it to resume"),
@@ -445,6 +457,8 @@ def cli(
         modes = None if mode is None else [m.strip() for m in mode.split(",")]
         if modes is not None and (not modes or any(m not in MODES for m in modes)):
             raise ValueError(f"--mode: each of {mode!r} must be one of {', '.join(MODES)}")
+        if seed is not None:
+            scenario = replace(scenario, seed=seed)
         out_dir = out or ROOT / "runs" / "sweeps" / scenario.name
         _, rows = run_sweep(scenario, out_dir, latencies=latencies, losses=losses, modes=modes,
                             trials=trials, workers=workers, timeout_s=trial_timeout)

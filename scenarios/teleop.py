@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ground.console import Console
-from scenarios.judge import TruthWatch, judge
+from scenarios.judge import TruthWatch, bag_held, judge
 from scenarios.mission import (
     ClockStall,
     added_time,
@@ -145,7 +145,7 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
     figures.update(outcome=verdict.outcome, failure_reason=reason, task_time_s=verdict.task_time_s,
                    runner_stop=stopped, steps=steps, steps_sent=len(steps),
                    operator_interactions=helper.interactions + len(steps), operator_decisions=helper.decisions,
-                   truth=truth, truth_at_estop=watch.estop_truth)
+                   truth=truth, truth_at_estop=watch.estop_truth, bag_held=bag_held(truth))
     return figures
 
 

@@ -13,7 +13,8 @@ from scenarios.judge import TruthWatch, judge, read_truth
 
 def truth(**kw):
     base = {"t": 150.0, "objects": {}, "strap_released": True, "bag_out_m": 0.42, "bag_clear": True, "estop": False,
-            "estop_reasons": [], "faults": [], "mission_started": 4.0}
+            "estop_reasons": [], "faults": [], "mission_started": 4.0, "bag_in_hand": True, "bag_on_floor": False,
+            "bag_dropped": False, "bag_held": True}
     return {**base, **kw}
 
 
@@ -28,10 +29,18 @@ def test_success_and_success_with_help():
     ({"bag_out_m": 0.29}, "0.290 m out"),
     ({"bag_clear": False}, "not clear of the rack"),
     ({"estop": True, "estop_reasons": ["joint fault r_joint2"]}, "e-stop: joint fault r_joint2"),
+    ({"bag_held": False, "bag_in_hand": False}, "the bag was dropped: it is not in the robot's hand"),
 ])
 def test_each_condition_fails_with_its_reason(changes, words):
     v = judge(truth(**changes), help_requests=0, time_limit_s=180)
     assert v.outcome == "failed" and words in v.failure_reason
+
+
+def test_a_bag_on_the_floor_fails_with_its_own_reason_whatever_else_holds():
+    for changes in ({"bag_on_floor": True, "bag_held": False, "bag_dropped": True},
+                    {"bag_dropped": True, "bag_held": False, "bag_out_m": 0.1, "bag_clear": False}):
+        v = judge(truth(**changes), help_requests=0, time_limit_s=180)
+        assert (v.outcome, v.failure_reason) == ("failed", "the bag was dropped: it is on the floor")
 
 
 def test_time_limit_counts_from_the_mission_start_on_board():

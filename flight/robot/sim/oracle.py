@@ -1,7 +1,8 @@
 """Ground truth of the simulated world, for the scenario harness and tests only.
 
 The autonomy never sees this (tests/robot/test_ground_truth_guard.py enforces it): it judges
-success (is the strap released? how far did the bag come out?) and injects faults.
+success (is the strap released? how far did the bag come out? is it in the robot's hand?) and
+injects faults. The bag's displacement counts from where the world built it, out of its bay.
 """
 
 from __future__ import annotations
@@ -11,18 +12,28 @@ import numpy as np
 
 from flight.robot.interface import FaultState, Pose, RobotInterface
 from flight.robot.sim.physics import Simulation
-from flight.robot.sim.world import BAG_POSE
 
 __all__ = ["WorldOracle"]
 
 _OBJECT_BODIES = {"ctb": "ctb", "restraint": "restraint"}
 _CLEAR_TRAVEL = 0.47  # m: beyond this the buckle housing is out of the bag's way
+_CLEAR_MARGIN = 0.01  # m: the bag's rearmost point this far in front of the rack's front
+_FLOOR_Z = 0.05  # m: a bag whose lowest point is below this is on the floor
+_HANDS = ("r_hand", "l_hand")
 
 
 def _quat(mat: np.ndarray) -> np.ndarray:
     q = np.empty(4)
     mujoco.mju_mat2Quat(q, np.ascontiguousarray(mat).reshape(9))
     return q
+
+
+def _under(model: mujoco.MjModel, body: int, ancestors: set[int]) -> bool:
+    while body > 0:
+        if body in ancestors:
+            return True
+        body = int(model.body_parentid[body])
+    return False
 
 
 class WorldOracle:
@@ -34,8 +45,16 @@ class WorldOracle:
         w = sim.world
         self._bodies = {name: w.body(body) for name, body in _OBJECT_BODIES.items()}
         self._strap_adr = int(sim.model.jnt_qposadr[w.joint("restraint_strap_slide")])
-        self._bag_start = BAG_POSE[0].copy()
-        self._outward = np.array([-1.0, 0.0, 0.0])  # out of the rack, towards the robot
+        self._bag_start = w.bag_start[0].copy()
+        self._rack_rot, self._rack_shift = w.rack
+        self._outward = self._rack_rot @ np.array([-1.0, 0.0, 0.0])  # out of the bay, towards the robot
+        m = sim.model
+        bag = self._bodies["ctb"]
+        self._bag_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == bag and m.geom_contype[g]}
+        self._bag_box = w.geom("ctb_box")
+        hands = {w.body(h) for h in _HANDS}
+        self._hand_geoms = {g for g in range(m.ngeom) if _under(m, int(m.geom_bodyid[g]), hands)}
+        self._floor = w.geom("floor")
 
     # ------------------------------------------------------------------ poses
     def object_names(self) -> tuple[str, ...]:
@@ -77,8 +96,41 @@ class WorldOracle:
         return self.sim.button_travel()
 
     def bag_displacement(self) -> float:
-        """How far the bag's centre has come out of the rack (m, along -x odom)."""
+        """How far the bag's centre has come out of its bay since the start (m, along the true
+        rack's outward direction)."""
         return float((self.object_pose("ctb").position - self._bag_start) @ self._outward)
+
+    def bag_corners(self) -> np.ndarray:
+        """The bag body's eight corners in odom (handles left out)."""
+        self.sim.sync_kinematics()
+        g = self._bag_box
+        r = self.sim.data.geom_xmat[g].reshape(3, 3)
+        half = self.sim.model.geom_size[g]
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        return self.sim.data.geom_xpos[g] + (signs * half) @ r.T
+
+    def bag_clear(self) -> bool:
+        """The whole bag is in front of the true rack's front (its ledge)."""
+        in_rack = (self.bag_corners() - self._rack_shift) @ self._rack_rot  # the map's frame
+        return bool(in_rack[:, 0].max() < self.sim.world.rack_front_x - _CLEAR_MARGIN)
+
+    def bag_in_hand(self) -> bool:
+        """A hand's geom touches the bag."""
+        return bool(self._touching(self._hand_geoms))
+
+    def bag_on_floor(self) -> bool:
+        return self._touching({self._floor}) or float(self.bag_corners()[:, 2].min()) < _FLOOR_Z
+
+    def bag_held(self) -> bool:
+        """In the robot's hand and off the floor."""
+        return self.bag_in_hand() and not self.bag_on_floor()
+
+    def _touching(self, geoms: set[int]) -> bool:
+        d = self.sim.data
+        for g1, g2 in zip(d.contact.geom1[: d.ncon], d.contact.geom2[: d.ncon]):
+            if (g1 in self._bag_geoms and g2 in geoms) or (g2 in self._bag_geoms and g1 in geoms):
+                return True
+        return False
 
     def bag_offset(self) -> np.ndarray:
         return self.object_pose("ctb").position - self._bag_start

@@ -29,6 +29,7 @@ from flight.robot.sim import model as robot_model
 from flight.robot.sim.controller import CONTROL_DT, JointController
 from flight.robot.sim.pacer import Pacer
 from flight.robot.sim.physics import Simulation
+from flight.robot.sim.sensing import EncoderNoise
 from shared.clock import Clock
 
 __all__ = ["MujocoRobot"]
@@ -67,6 +68,7 @@ class MujocoRobot:
         self._ft_site = {side: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{p}wrist_ft")
                          for side, p in _PREFIX.items()}
         self._hand_body = {side: sim.world.body(f"{p}hand") for side, p in _PREFIX.items()}
+        self._encoders = EncoderNoise(sim.world.spec.sensing, self._names, robot_model.CARRIAGE_JOINTS[:2])
         self._sim_offset = 0.0
         self._debt = 0.0
 
@@ -86,10 +88,12 @@ class MujocoRobot:
 
     def joint_state(self) -> JointState:
         c = self._ctl
-        return JointState(self._names, c.q(self._names), c.qd(self._names), c.effort(self._names), self.now())
+        q = self._encoders.read(self._names, c.q(self._names))
+        return JointState(self._names, q, c.qd(self._names), c.effort(self._names), self.now())
 
     def base_in_odom(self) -> Pose:
-        x, y, yaw = self._ctl.q(robot_model.CARRIAGE_JOINTS)
+        joints = robot_model.CARRIAGE_JOINTS
+        x, y, yaw = self._encoders.read(joints, self._ctl.q(joints))
         return Pose(np.array([x, y, 0.0]), np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]))
 
     # ------------------------------------------------------------------ cameras

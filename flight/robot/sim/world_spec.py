@@ -1,0 +1,327 @@
+"""What the simulated world is made of: one typed description, each field's physical range once.
+
+The world builder (:mod:`flight.robot.sim.world`) takes a :class:`WorldSpec`; the scenario
+file's ``world:`` section draws one per trial and is validated against :data:`FIELDS`. The
+spec is the simulator's truth and the harness's: the autonomy believes ``ops/map.yaml`` and
+its own sensors, never this.
+
+The rack (``ops/map.yaml``) has two shelves of three bays; a slot is ``<shelf>-<bay>`` with
+left/right as the robot facing the rack sees them (left = +y). The true rack stands at the
+map's pose plus the spec's offset (the rack as built against the rack as surveyed).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from shared.errors import FileFieldError
+
+__all__ = [
+    "BAG_SIZES",
+    "BAY_HALF_WIDTH",
+    "FIELDS",
+    "Field",
+    "MARKER_FIELDS",
+    "OTHER_KINDS",
+    "RACK_FRONT_X",
+    "SLOTS",
+    "SLOT_X",
+    "BagSpec",
+    "MarkerError",
+    "RackSpec",
+    "RestraintSpec",
+    "SensingSpec",
+    "Slot",
+    "WorldError",
+    "WorldSpec",
+    "bag_footprint_y",
+    "check_known",
+    "check_mapping",
+    "bag_front_x",
+    "bag_half",
+    "rack_transform",
+    "world_from_dict",
+]
+
+
+@dataclass(frozen=True)
+class Slot:
+    """One bay of one shelf, in the map's (odom) frame."""
+
+    y: float  # bay centre
+    shelf_top: float  # z of the shelf surface the contents stand on
+    headroom: float  # clear height above the shelf
+
+
+BAY_HALF_WIDTH = 0.42  # inner half width of every bay (0.84 m between dividers)
+RACK_CENTRE = (2.28, 0.0)  # the rack's offset turns about this point (x, y of the map)
+RACK_FRONT_X = 1.85  # the bays' open front; the lower shelf's ledge runs 0.15 m further out
+RACK_BACK_X = 2.69  # inner face of the back panel
+SLOT_X = 2.175  # a bag's nominal centre, 0.2 m of bay in front of it
+SLOTS: dict[str, Slot] = {
+    f"{shelf}-{bay}": Slot(y, top, room)
+    for shelf, top, room in (("lower", 1.0, 0.80), ("upper", 1.83, 0.45))
+    for bay, y in (("left", 0.87), ("middle", 0.0), ("right", -0.87))
+}
+BAG_SIZES = {"single": (0.125, 0.25, 0.21), "half": (0.125, 0.215, 0.12)}  # half extents (deep, wide, high)
+OTHER_KINDS = ("empty", "single", "half", "box")
+_HANDLE_REACH = (0.057, 0.052)  # front handle and side handles stick out this far (x, y), m
+_WALL_CLEARANCE = 0.005
+
+
+class WorldError(FileFieldError):
+    """A world value outside its physical range, or a world that cannot stand in the rack."""
+
+
+@dataclass(frozen=True)
+class Field:
+    """One world value: a number in [low, high] (``unit``) or one of ``choices``."""
+
+    low: float = -math.inf
+    high: float = math.inf
+    unit: str = ""
+    choices: tuple[str, ...] = ()
+
+    def describe(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        return f"in [{self.low:g}, {self.high:g}]" + (f" {self.unit}" if self.unit else "")
+
+    def check(self, value: Any, source: str, where: str) -> Any:
+        if self.choices:
+            if value not in self.choices:
+                raise WorldError(source, where, f"must be {self.describe()}, got {value!r}")
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise WorldError(source, where, f"must be a number {self.describe()}, got {value!r}")
+        if not self.low <= value <= self.high:
+            raise WorldError(source, where, f"must be {self.describe()}, got {value!r}")
+        return float(value)
+
+
+# Every world value, by its path in the scenario file's ``world:`` section (``others.<slot>`` and
+# ``markers.<id>.<key>`` are per slot and per marker). Ranges are what the rig can physically be.
+FIELDS: dict[str, Field] = {
+    "rack.dx_m": Field(-0.05, 0.05, "m"),
+    "rack.dy_m": Field(-0.05, 0.05, "m"),
+    "rack.yaw_deg": Field(-3.0, 3.0, "deg"),
+    "bag.slot": Field(choices=tuple(SLOTS)),
+    "bag.size": Field(choices=tuple(BAG_SIZES)),
+    "bag.sideways_m": Field(-0.2, 0.2, "m (+ = left)"),
+    "bag.depth_m": Field(-0.15, 0.3, "m (+ = deeper)"),
+    "bag.yaw_deg": Field(-20.0, 20.0, "deg"),
+    "bag.mass_kg": Field(1.8, 15.0, "kg"),
+    "bag.friction": Field(0.05, 2.0),
+    "others": Field(choices=OTHER_KINDS),
+    "restraint.buckle_force_n": Field(5.0, 100.0, "N"),
+    "restraint.strap_tension_n": Field(0.0, 200.0, "N"),
+    "restraint.cross_z_m": Field(0.03, 0.40, "m above the shelf"),
+    "markers.dx_m": Field(-0.01, 0.01, "m"),
+    "markers.dy_m": Field(-0.01, 0.01, "m"),
+    "markers.rot_deg": Field(-5.0, 5.0, "deg"),
+    "sensing.light_intensity": Field(0.2, 2.0),
+    "sensing.light_tilt_deg": Field(0.0, 60.0, "deg from straight down"),
+    "sensing.light_azimuth_deg": Field(-180.0, 180.0, "deg"),
+    "sensing.pixel_noise": Field(0.0, 20.0, "grey levels (std)"),
+    "sensing.exposure_gain": Field(0.5, 2.0),
+    "sensing.blur_px": Field(0.0, 3.0, "px (Gaussian sigma)"),
+    "sensing.encoder_noise_rad": Field(0.0, 0.005, "rad (std)"),
+    "sensing.odometry_noise_m": Field(0.0, 0.01, "m (std)"),
+}
+MARKER_FIELDS = ("dx_m", "dy_m", "rot_deg")
+
+
+@dataclass(frozen=True)
+class RackSpec:
+    """The true rack against the map: shifted in x/y and turned about the rack's centre."""
+
+    dx_m: float = 0.0
+    dy_m: float = 0.0
+    yaw_deg: float = 0.0
+
+
+@dataclass(frozen=True)
+class BagSpec:
+    """The target bag: its slot, its pose in the slot (bay frame), size, mass, friction."""
+
+    slot: str = "lower-middle"
+    size: str = "single"
+    sideways_m: float = 0.0
+    depth_m: float = 0.0
+    yaw_deg: float = 0.0
+    mass_kg: float = 1.8
+    friction: float = 0.2
+
+
+@dataclass(frozen=True)
+class RestraintSpec:
+    """The restraint across the bag (``cross_z`` m above the shelf: where the band crosses)."""
+
+    buckle_force_n: float = 15.0
+    strap_tension_n: float = 12.0
+    cross_z: float = 0.125
+
+
+@dataclass(frozen=True)
+class MarkerError:
+    """A marker printed/stuck off its place, in its own face's plane (marker frame)."""
+
+    dx_m: float = 0.0
+    dy_m: float = 0.0
+    rot_deg: float = 0.0  # about the face's normal
+
+
+@dataclass(frozen=True)
+class SensingSpec:
+    """Light, camera and encoder imperfections (``seed``: of the per-frame noise)."""
+
+    light_intensity: float = 1.0
+    light_tilt_deg: float = 16.7
+    light_azimuth_deg: float = 0.0
+    pixel_noise: float = 0.0
+    exposure_gain: float = 1.0
+    blur_px: float = 0.0
+    encoder_noise_rad: float = 0.0
+    odometry_noise_m: float = 0.0
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """One whole world; the defaults are the nominal world."""
+
+    rack: RackSpec = field(default_factory=RackSpec)
+    bag: BagSpec = field(default_factory=BagSpec)
+    others: dict[str, str] = field(default_factory=dict)  # slot -> kind, for slots other than the bag's
+    restraint: RestraintSpec = field(default_factory=RestraintSpec)
+    markers: dict[int, MarkerError] = field(default_factory=dict)  # marker id -> error
+    sensing: SensingSpec = field(default_factory=SensingSpec)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The concrete world as :func:`world_from_dict` reads it (JSON-ready)."""
+        out = asdict(self)
+        out["markers"] = {str(k): asdict(v) for k, v in self.markers.items()}
+        out["restraint"]["cross_z_m"] = out["restraint"].pop("cross_z")
+        return out
+
+
+def bag_half(size: str) -> tuple[float, float, float]:
+    return BAG_SIZES[size]
+
+
+def world_from_dict(data: Any, source: str = "<world>", prefix: str = "world.") -> WorldSpec:
+    """Validate a concrete world (missing values take the nominal world's); refuses a value out
+    of :data:`FIELDS` or a bag that does not fit its bay, naming ``source`` and the field."""
+    data = {} if data is None else data
+    check_mapping(data, source, prefix.rstrip(".") or "world")
+    check_known(data, {"rack", "bag", "others", "restraint", "markers", "sensing"}, source, prefix)
+    rack = _section(RackSpec, data.get("rack"), "rack", source, prefix)
+    bag = _section(BagSpec, data.get("bag"), "bag", source, prefix)
+    restraint = _section(RestraintSpec, data.get("restraint"), "restraint", source, prefix, rename={"cross_z": "cross_z_m"})
+    sensing = _section(SensingSpec, data.get("sensing"), "sensing", source, prefix, extra={"seed"})
+    others_raw = data.get("others") or {}
+    check_mapping(others_raw, source, f"{prefix}others")
+    others = {}
+    for slot, kind in others_raw.items():
+        if slot not in SLOTS:
+            raise WorldError(source, f"{prefix}others.{slot}", f"no such slot; slots: {', '.join(SLOTS)}")
+        if slot == bag.slot and kind != "empty":
+            raise WorldError(source, f"{prefix}others.{slot}", f"is the bag's slot ({bag.slot})")
+        others[slot] = FIELDS["others"].check(kind, source, f"{prefix}others.{slot}")
+    markers_raw = data.get("markers") or {}
+    check_mapping(markers_raw, source, f"{prefix}markers")
+    markers = {}
+    for key, err in markers_raw.items():
+        try:
+            mid = int(key)
+        except (TypeError, ValueError):
+            raise WorldError(source, f"{prefix}markers.{key}", "must be a marker id (an integer)") from None
+        markers[mid] = _section(MarkerError, err, f"markers.{key}", source, prefix, table="markers")
+    spec = WorldSpec(rack, bag, others, restraint, markers, sensing)
+    _check_fit(spec, source, prefix)
+    return spec
+
+
+def bag_footprint_y(size: str, yaw_deg: float) -> float:
+    """Half the bag's extent across its bay (side handles included) when turned ``yaw_deg``."""
+    hx, hy, _ = BAG_SIZES[size]
+    yaw = math.radians(abs(yaw_deg))
+    return (hy + _HANDLE_REACH[1]) * math.cos(yaw) + (hx + _HANDLE_REACH[0]) * math.sin(yaw)
+
+
+def bag_front_x(bag: BagSpec) -> float:
+    """The bag body's most forward point (bay frame x, map coordinates; handles excluded)."""
+    hx, hy, _ = BAG_SIZES[bag.size]
+    yaw = math.radians(abs(bag.yaw_deg))
+    return SLOT_X + bag.depth_m - hx * math.cos(yaw) - hy * math.sin(yaw)
+
+
+def _check_fit(spec: WorldSpec, source: str, prefix: str) -> None:
+    bag = spec.bag
+    slot = SLOTS[bag.slot]
+    reach = bag_footprint_y(bag.size, bag.yaw_deg)
+    room = BAY_HALF_WIDTH - _WALL_CLEARANCE - reach
+    if abs(bag.sideways_m) > room:
+        raise WorldError(source, f"{prefix}bag.sideways_m",
+                         f"{bag.sideways_m:+.3f} m puts the {bag.size} bag (yaw {bag.yaw_deg:g} deg) through its bay's "
+                         f"wall: must be in [{-room:.3f}, {room:.3f}] m")
+    hx, hy, hz = BAG_SIZES[bag.size]
+    yaw = math.radians(abs(bag.yaw_deg))
+    back = SLOT_X + bag.depth_m + hx * math.cos(yaw) + hy * math.sin(yaw)
+    front = bag_front_x(bag) - 0.02  # the strap and its housing stand in front of the bag
+    if back > RACK_BACK_X - _WALL_CLEARANCE or front < RACK_FRONT_X:
+        lo = RACK_FRONT_X + 0.02 - (bag_front_x(bag) - bag.depth_m)
+        hi = RACK_BACK_X - _WALL_CLEARANCE - (back - bag.depth_m)
+        raise WorldError(source, f"{prefix}bag.depth_m",
+                         f"{bag.depth_m:+.3f} m puts the bag (or its strap) outside its bay: must be in "
+                         f"[{lo:.3f}, {hi:.3f}] m")
+    if 2 * hz > slot.headroom - 0.02:
+        raise WorldError(source, f"{prefix}bag.size", f"a {bag.size} bag does not fit under the shelf above {bag.slot}")
+    if spec.restraint.cross_z > 2 * hz - 0.03:
+        raise WorldError(source, f"{prefix}restraint.cross_z_m",
+                         f"{spec.restraint.cross_z:g} m is above the {bag.size} bag's top: must be in "
+                         f"[{FIELDS['restraint.cross_z_m'].low:g}, {2 * hz - 0.03:.3f}] m")
+
+
+def _section(cls: type, raw: Any, name: str, source: str, prefix: str, *, rename: dict[str, str] | None = None,
+             extra: set[str] = frozenset(), table: str | None = None) -> Any:
+    raw = {} if raw is None else raw
+    check_mapping(raw, source, f"{prefix}{name}")
+    rename = rename or {}
+    keys = {rename.get(f, f): f for f in cls.__dataclass_fields__ if f not in extra}
+    check_known(raw, set(keys) | extra, source, f"{prefix}{name}.")
+    values: dict[str, Any] = {}
+    for key, attr in keys.items():
+        if key in raw:
+            values[attr] = FIELDS[f"{table or name}.{key}"].check(raw[key], source, f"{prefix}{name}.{key}")
+    for key in extra & set(raw):
+        if isinstance(raw[key], bool) or not isinstance(raw[key], int):
+            raise WorldError(source, f"{prefix}{name}.{key}", f"must be an integer, got {raw[key]!r}")
+        values[key] = int(raw[key])
+    return cls(**values)
+
+
+def check_mapping(value: Any, source: str, where: str) -> None:
+    """Refuse a non-mapping where a section belongs."""
+    if not isinstance(value, dict):
+        raise WorldError(source, where, f"must be a mapping, got {type(value).__name__}")
+
+
+def check_known(value: dict, allowed: set[str], source: str, prefix: str) -> None:
+    """Refuse a key the section does not have (a typo would otherwise leave the default)."""
+    for key in value:
+        if key not in allowed:
+            raise WorldError(source, f"{prefix}{key}", f"unknown field (allowed: {', '.join(sorted(allowed))})")
+
+
+def rack_transform(rack: RackSpec) -> tuple[np.ndarray, np.ndarray]:
+    """(R, t) with p_true = R @ p_map + t: the true rack against the map."""
+    yaw = math.radians(rack.yaw_deg)
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    centre = np.array([*RACK_CENTRE, 0.0])
+    return rot, centre - rot @ centre + np.array([rack.dx_m, rack.dy_m, 0.0])

@@ -1,0 +1,194 @@
+"""The ``world:`` section of a scenario file (or a ``scenarios run --world`` file): every world
+value fixed or drawn per trial, validated against the ranges of :mod:`flight.robot.sim.world_spec`.
+
+Layout (each leaf a value or ``{uniform: [lo, hi]}``, ``{normal: [mean, std]}``,
+``{lognormal: [median, sigma]}``, ``{choice: [a, b, ...]}``; normal and lognormal draws are
+clipped to the field's range)::
+
+    world:
+      rack: {dx_m: .., dy_m: .., yaw_deg: ..}
+      bag: {slot: .., size: .., sideways_m: .., depth_m: .., yaw_deg: .., mass_kg: .., friction: ..}
+      others: {choice: [empty, box, single, half]}   # every slot but the bag's; or {slot: ..}
+      restraint: {buckle_force_n: .., strap_tension_n: .., cross_z_m: ..}
+      markers: {dx_m: .., dy_m: .., rot_deg: ..}      # each marker its own draw; or {id: {..}}
+      sensing: {light_intensity: .., ..., encoder_noise_rad: .., odometry_noise_m: ..}
+
+One seed gives one world: each value has its own random stream (seed, field path), so adding a
+field leaves the others' draws alone. The drawn world is concrete (:meth:`WorldSpec.to_dict`
+layout), and a concrete world is itself a valid section (it draws to itself).
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from flight.robot.sim.world_spec import (
+    FIELDS, MARKER_FIELDS, SLOTS, Field, WorldError, check_known as _unknown, check_mapping as _mapping, world_from_dict,
+)
+
+__all__ = ["Draw", "WorldSection", "draw_world", "load_world_file", "marker_ids", "parse_world"]
+
+DISTRIBUTIONS = ("uniform", "normal", "lognormal", "choice")
+_SECTIONS = ("rack", "bag", "restraint", "sensing")
+OBJECTS_YAML = Path(__file__).resolve().parents[1] / "ops" / "objects.yaml"
+
+
+@dataclass(frozen=True)
+class Draw:
+    """A value drawn per trial: ``kind`` one of :data:`DISTRIBUTIONS`, its ``args``."""
+
+    kind: str
+    args: tuple[Any, ...]
+
+
+WorldSection = dict[str, Any]  # field path -> value or Draw; "others"/"markers" may be templates
+
+
+def marker_ids(objects_yaml: Path = OBJECTS_YAML) -> tuple[int, ...]:
+    """The printed markers' ids (the object dictionary's)."""
+    doc = yaml.safe_load(Path(objects_yaml).read_text()) or {}
+    return tuple(sorted(int(m["id"]) for o in (doc.get("objects") or {}).values() for m in o.get("markers") or []))
+
+
+def parse_world(raw: Any, source: str, prefix: str = "world.") -> WorldSection:
+    """Validate a world section; raises :class:`WorldError` naming ``source``, the field and its range."""
+    raw = {} if raw is None else raw
+    where = prefix.rstrip(".") or "(top level)"
+    _mapping(raw, source, where)
+    _unknown(raw, {*_SECTIONS, "others", "markers"}, source, prefix)
+    out: WorldSection = {}
+    for section in _SECTIONS:
+        body = raw.get(section) or {}
+        _mapping(body, source, f"{prefix}{section}")
+        allowed = {p.split(".", 1)[1] for p in FIELDS if p.startswith(f"{section}.")}
+        _unknown(body, allowed | ({"seed"} if section == "sensing" else set()), source, f"{prefix}{section}.")
+        for key, value in body.items():
+            here = f"{prefix}{section}.{key}"
+            if key == "seed":
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise WorldError(source, here, f"must be an integer, got {value!r}")
+                out["sensing.seed"] = value
+            else:
+                out[f"{section}.{key}"] = _leaf(value, FIELDS[f"{section}.{key}"], source, here)
+    if "others" in raw:
+        out["others"] = _others(raw["others"], source, f"{prefix}others")
+    if "markers" in raw:
+        out["markers"] = _markers(raw["markers"], source, f"{prefix}markers")
+    return out
+
+
+def draw_world(section: WorldSection, seed: int, source: str, prefix: str = "world.",
+               ids: tuple[int, ...] | None = None) -> dict[str, Any]:
+    """The concrete world of one trial (validated, fit in its bay checked)."""
+    world: dict[str, Any] = {}
+    for path, value in section.items():
+        if path in ("others", "markers"):
+            continue
+        head, key = path.split(".", 1)
+        world.setdefault(head, {})[key] = value if path == "sensing.seed" else _draw(value, FIELDS[path], seed, path)
+    world.setdefault("sensing", {}).setdefault("seed", seed)
+    slot = world.get("bag", {}).get("slot", "lower-middle")
+    others = section.get("others")
+    if others is not None:
+        per_slot = others if isinstance(others, dict) else {s: others for s in SLOTS if s != slot}
+        world["others"] = {s: _draw(v, FIELDS["others"], seed, f"others.{s}") for s, v in per_slot.items()}
+    markers = section.get("markers")
+    if markers is not None:
+        per_id = markers if all(isinstance(k, int) for k in markers) else {i: markers for i in (ids or marker_ids())}
+        world["markers"] = {str(i): {k: _draw(v, FIELDS[f"markers.{k}"], seed, f"markers.{i}.{k}") for k, v in m.items()}
+                            for i, m in per_id.items()}
+    world_from_dict(world, source, prefix)
+    return world
+
+
+def load_world_file(path: Path, seed: int) -> dict[str, Any]:
+    """A ``scenarios run --world FILE`` (YAML or JSON, the section's layout), drawn with ``seed``."""
+    source = str(path)
+    try:
+        raw = yaml.safe_load(Path(path).read_text())
+    except OSError as exc:
+        raise WorldError(source, "file", f"cannot read: {exc.strerror or exc}") from exc
+    except yaml.YAMLError as exc:
+        raise WorldError(source, "file", f"not valid YAML or JSON: {exc}") from exc
+    return draw_world(parse_world(raw, source, ""), seed, source, "")
+
+
+def _leaf(value: Any, spec: Field, source: str, where: str) -> Any:
+    if not isinstance(value, dict):
+        return spec.check(value, source, where)
+    if len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
+        raise WorldError(source, where, f"a drawn value has one key of {', '.join(DISTRIBUTIONS)}, got {value!r}")
+    kind, args = next(iter(value.items()))
+    here = f"{where}.{kind}"
+    if not isinstance(args, list) or not args:
+        raise WorldError(source, here, f"must be a non-empty list, got {args!r}")
+    if kind == "choice":
+        return Draw(kind, tuple(spec.check(a, source, f"{here}[{i}]") for i, a in enumerate(args)))
+    if spec.choices:
+        raise WorldError(source, here, f"a named value is fixed or drawn with choice ({spec.describe()})")
+    if len(args) != 2:
+        raise WorldError(source, here, f"must be a list of two numbers, got {args!r}")
+    first = spec.check(args[0], source, f"{here}[0]")
+    if kind == "uniform":
+        second = spec.check(args[1], source, f"{here}[1]")
+        if first > second:
+            raise WorldError(source, here, f"low must be <= high, got {args!r}")
+    else:
+        second = Field(0.0, math.inf).check(args[1], source, f"{here}[1]")
+        if kind == "lognormal" and first <= 0:
+            raise WorldError(source, f"{here}[0]", f"the median must be > 0, got {first!r}")
+    return Draw(kind, (first, second))
+
+
+def _others(raw: Any, source: str, where: str) -> Any:
+    if isinstance(raw, dict) and not (len(raw) == 1 and next(iter(raw)) in DISTRIBUTIONS):
+        for slot in raw:
+            if slot not in SLOTS:
+                raise WorldError(source, f"{where}.{slot}", f"no such slot; slots: {', '.join(SLOTS)}")
+        return {slot: _leaf(v, FIELDS["others"], source, f"{where}.{slot}") for slot, v in raw.items()}
+    return _leaf(raw, FIELDS["others"], source, where)
+
+
+def _markers(raw: Any, source: str, where: str) -> dict[Any, Any]:
+    _mapping(raw, source, where)
+    if all(k in MARKER_FIELDS for k in raw):
+        return {k: _leaf(v, FIELDS[f"markers.{k}"], source, f"{where}.{k}") for k, v in raw.items()}
+    known = marker_ids()
+    out: dict[Any, Any] = {}
+    for key, body in raw.items():
+        try:
+            mid = int(key)
+        except (TypeError, ValueError):
+            raise WorldError(source, f"{where}.{key}", f"must be one of {', '.join(MARKER_FIELDS)} "
+                             "(every marker) or a marker id") from None
+        if mid not in known:
+            raise WorldError(source, f"{where}.{key}", f"no marker {mid} in {OBJECTS_YAML.name} (ids: {list(known)})")
+        _mapping(body, source, f"{where}.{key}")
+        _unknown(body, set(MARKER_FIELDS), source, f"{where}.{key}.")
+        out[mid] = {k: _leaf(v, FIELDS[f"markers.{k}"], source, f"{where}.{key}.{k}") for k, v in body.items()}
+    return out
+
+
+def _draw(value: Any, spec: Field, seed: int, path: str) -> Any:
+    if not isinstance(value, Draw):
+        return value
+    rng = np.random.default_rng([seed, zlib.crc32(b"world"), zlib.crc32(path.encode())])
+    a, b = value.args[0], value.args[-1]
+    if value.kind == "choice":
+        return value.args[int(rng.integers(len(value.args)))]
+    if value.kind == "uniform":
+        x = rng.uniform(a, b)
+    elif value.kind == "normal":
+        x = rng.normal(a, b)
+    else:
+        x = a * math.exp(rng.normal(0.0, b))
+    return round(float(np.clip(x, spec.low, spec.high)), 6)
+
+
