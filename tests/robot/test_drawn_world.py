@@ -1,0 +1,137 @@
+"""The world as a spec draws it, measured in the built world through the oracle: the bag where
+its slot and shift say, the paper file's worlds varied, markers on their faces, the rack moved
+against the map, the restraint's forces, sensor noise, and the judge's truth of a dropped bag."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from scipy.spatial.transform import Rotation
+
+from flight.robot.sim.oracle import WorldOracle
+from flight.robot.sim.physics import Simulation
+from flight.robot.sim.robot import MujocoRobot
+from flight.robot.sim.world import BAG_POSE, HOUSING_CENTRE, OPS_DIR, RELEASE_FORCE, build_world
+from flight.robot.sim.world_spec import BAG_SIZES, SLOTS, WorldSpec, world_from_dict
+from flight.simhost import SimHost
+from scenarios.judge import success_conditions
+from scenarios.scenario_file import load_scenario, trial_world
+from shared.clock import ManualClock
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _rig(world: dict | WorldSpec) -> tuple[Simulation, WorldOracle]:
+    spec = world if isinstance(world, WorldSpec) else world_from_dict(world)
+    sim = Simulation(build_world(spec=spec))
+    return sim, WorldOracle(sim)
+
+
+def _yaw(quat: np.ndarray) -> float:
+    return float(Rotation.from_quat(np.roll(quat, -1)).as_euler("xyz")[2])
+
+
+def test_the_default_world_is_the_nominal_one() -> None:
+    sim, oracle = _rig(WorldSpec())
+    bag = oracle.object_pose("ctb")
+    assert np.allclose(bag.position, BAG_POSE[0]) and abs(abs(_yaw(bag.quaternion)) - math.pi) < 1e-9
+    assert np.allclose(oracle.object_pose("restraint").position, HOUSING_CENTRE)
+    for box in yaml.safe_load((OPS_DIR / "map.yaml").read_text())["boxes"]:
+        assert np.allclose(sim.model.geom_pos[sim.world.geom(box["name"])], box["pose"]["position"]), box["name"]
+    m = sim.model
+    assert m.jnt_stiffness[sim.world.joint("buckle_button_slide")] * 0.006 == pytest.approx(RELEASE_FORCE)
+    assert m.body_mass[sim.world.body("ctb")] == pytest.approx(1.8, abs=0.1)
+    assert not any(hasattr(h, "after_capture") for h in sim.hooks)
+
+
+@pytest.mark.parametrize("slot", list(SLOTS))
+def test_a_bag_in_each_slot_is_built_where_the_spec_says(slot: str) -> None:
+    size = "single" if slot.startswith("lower") else "half"
+    spec = {"bag": {"slot": slot, "size": size, "sideways_m": 0.03, "depth_m": -0.02, "yaw_deg": 6},
+            "rack": {"dx_m": 0.01, "dy_m": -0.015, "yaw_deg": 0.8}}
+    sim, oracle = _rig(spec)
+    sim.step(500, 0.0)  # settles on its shelf, does not fall through
+    bag = oracle.object_pose("ctb")
+    s = SLOTS[slot]
+    yaw = math.radians(0.8)
+    r = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    centre = np.array([2.28, 0.0])
+    xy = r @ (np.array([2.175 - 0.02, s.y + 0.03]) - centre) + centre + [0.01, -0.015]
+    assert np.allclose(bag.position[:2], xy, atol=2e-3), (bag.position, xy)
+    assert bag.position[2] == pytest.approx(s.shelf_top + BAG_SIZES[size][2], abs=3e-3)
+    assert math.degrees(_yaw(bag.quaternion)) % 360 == pytest.approx(180 + 6 + 0.8, abs=0.3)
+    assert abs(oracle.bag_displacement()) < 3e-3 and not oracle.bag_clear() and not oracle.bag_on_floor()
+    # the restraint goes with the bag's bay, in front of the bag
+    housing = oracle.object_pose("restraint").position
+    assert abs(housing[1] - (HOUSING_CENTRE[1] + s.y)) < 0.02 and housing[2] > s.shelf_top
+
+
+def test_over_six_seeds_of_the_paper_file_the_bag_moves_sideways() -> None:
+    scenario = load_scenario(ROOT / "scenarios" / "remove-ctb-paper.yaml")
+    ys = []
+    for seed in scenario.seeds[:6]:
+        sim, oracle = _rig(trial_world(scenario, seed))
+        sim.step(200, 0.0)
+        ys.append(float(oracle.object_pose("ctb").position[1]))
+    assert float(np.std(ys)) >= 0.01, ys
+
+
+def test_marker_errors_stay_in_the_face() -> None:
+    nominal = _rig(WorldSpec())[1]
+    sim, oracle = _rig({"markers": {"7": {"dx_m": 0.003, "dy_m": -0.002, "rot_deg": 2.0}}})
+    before, after = nominal.marker_pose(7), oracle.marker_pose(7)
+    r0 = Rotation.from_quat(np.roll(before.quaternion, -1))
+    moved = r0.inv().apply(after.position - before.position)  # in the marker's own frame
+    assert np.allclose(moved, [0.003, -0.002, 0.0], atol=1e-6)
+    turn = r0.inv() * Rotation.from_quat(np.roll(after.quaternion, -1))
+    assert np.allclose(turn.as_rotvec(), [0, 0, math.radians(2.0)], atol=1e-5)
+    assert np.allclose(oracle.marker_pose(8).position, nominal.marker_pose(8).position)
+
+
+def test_half_bag_markers_keep_their_place_relative_to_the_front_handle() -> None:
+    sims = [_rig({"bag": {"size": size}}) for size in ("single", "half")]
+    for sim, oracle in sims:
+        handle = sim.data.geom_xpos[sim.world.geom("ctb_front_handle")]
+        for mid in (7, 8):
+            assert np.allclose(oracle.marker_pose(mid).position - handle,
+                               sims[0][1].marker_pose(mid).position
+                               - sims[0][0].data.geom_xpos[sims[0][0].world.geom("ctb_front_handle")], atol=1e-6)
+
+
+def test_buckle_force_strap_tension_and_sensor_noise() -> None:
+    sim, _ = _rig({"restraint": {"buckle_force_n": 22.0, "strap_tension_n": 18.0},
+                   "sensing": {"pixel_noise": 4.0, "exposure_gain": 1.1, "blur_px": 1.0,
+                               "encoder_noise_rad": 0.002, "odometry_noise_m": 0.004}})
+    m = sim.model
+    assert m.jnt_stiffness[sim.world.joint("buckle_button_slide")] * 0.006 == pytest.approx(22.0)
+    strap = sim.world.joint("restraint_strap_slide")
+    assert m.jnt_stiffness[strap] * m.qpos_spring[m.jnt_qposadr[strap]] == pytest.approx(18.0)
+    clock = ManualClock()
+    noisy, clean = MujocoRobot(sim, clock), MujocoRobot(Simulation(build_world()), clock)
+    q = np.array([noisy.joint_state().position for _ in range(200)])
+    std = q.std(axis=0)
+    names = noisy.joint_names()
+    assert 0.0015 < float(np.median(std[3:])) < 0.0025 and 0.003 < std[names.index("carriage_x")] < 0.005
+    assert np.allclose(q.mean(axis=0), clean.joint_state().position, atol=1e-3)
+    a, b = noisy.capture("head_left").image, clean.capture("head_left").image
+    assert a.shape == b.shape and 2.0 < float(np.abs(a.astype(float) - b).mean()) < 40.0
+
+
+def test_a_dropped_bag_is_in_the_truth_and_fails_the_judge(tmp_path: Path) -> None:
+    host = SimHost(tmp_path, ManualClock())
+    try:
+        truth = host.truth()
+        assert not truth["bag_held"] and not truth["bag_dropped"] and not truth["bag_clear"]
+        adr = host.sim.model.jnt_qposadr[host.sim.world.joint("ctb_free")]
+        host.sim.data.qpos[adr:adr + 3] = [1.2, 0.0, 0.3]  # out of the rack, falling to the floor
+        host.sim.step(1500, 0.0)
+        truth = host.truth()
+        assert truth["bag_on_floor"] and truth["bag_dropped"] and truth["bag_clear"] and not truth["bag_held"]
+        released = {**truth, "strap_released": True}
+        assert success_conditions(released) == "the bag was dropped: it is on the floor"
+    finally:
+        host.close()
