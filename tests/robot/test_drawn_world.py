@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 import yaml
@@ -135,3 +136,12 @@ def test_a_dropped_bag_is_in_the_truth_and_fails_the_judge(tmp_path: Path) -> No
         assert success_conditions(released) == "the bag was dropped: it is on the floor"
     finally:
         host.close()
+
+
+@pytest.mark.parametrize("kind", ["single", "box"])
+def test_a_released_strap_retracts_past_whatever_stands_in_the_neighbour_bay(kind: str) -> None:
+    sim, oracle = _rig({"others": {"lower-left": kind, "lower-right": kind, "upper-middle": kind},
+                        "bag": {"yaw_deg": 2, "depth_m": 0.03}})  # the band behind the neighbours' fronts
+    sim.data.eq_active[mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_EQUALITY, "restraint_latch")] = 0
+    sim.step(3000, 0.0)
+    assert oracle.strap_released(), oracle.strap_travel()

@@ -269,10 +269,11 @@ def _handles(bag: ET.Element, half: tuple[float, float, float], prefix: str) -> 
 _CLUTTER_BOX = (0.14, 0.17, 0.14)  # half extents of a clutter box
 
 
-def _others(world: ET.Element, spec: WorldSpec, rack: tuple[np.ndarray, np.ndarray]) -> None:
-    """What stands in the other slots: bags without markers, or boxes; fixed to the rack (the
-    robot does not handle them, and the strap's band runs behind a neighbour's front)."""
+def _others(world: ET.Element, spec: WorldSpec, rack: tuple[np.ndarray, np.ndarray]) -> list[str]:
+    """What stands in the other slots: bags without markers, or boxes, fixed to the rack (the
+    robot does not handle them); returns their bodies' names."""
     rot, shift = rack
+    names = []
     r_quat = _f(*_quat_wxyz(Rotation.from_matrix(rot) * Rotation.from_euler("z", 180, degrees=True)))
     for slot_name, kind in sorted(spec.others.items()):
         if kind == "empty":
@@ -284,11 +285,13 @@ def _others(world: ET.Element, spec: WorldSpec, rack: tuple[np.ndarray, np.ndarr
         pos = rot @ np.array([x, slot.y, slot.shelf_top + half[2]]) + shift
         name = f"slot_{slot_name.replace('-', '_')}"
         body = ET.SubElement(world, "body", name=name, pos=_f(*pos), quat=r_quat)
+        names.append(name)
         rgba = "0.55 0.45 0.35 1" if kind == "box" else "0.82 0.80 0.72 1"
         ET.SubElement(body, "geom", name=f"{name}_{kind}", type="box", size=_f(*half), rgba=rgba,
                       friction="0.3 0.01 0.001", **_WORLD_CONTACT)
         if kind != "box":
             _handles(body, half, f"{name}_")
+    return names
 
 
 def _restraint(world: ET.Element, markers: Sequence[MarkerSpec]) -> None:
@@ -384,7 +387,7 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     assert strap is not None
     strap.set("pos", _f(*(rack[0] @ housing + rack[1])))
     strap.set("quat", _f(*_quat_wxyz(Rotation.from_matrix(rack[0]))))
-    _others(world, spec, rack)
+    clutter = _others(world, spec, rack)
     root.extend(sections)
     equality = ET.SubElement(root, "equality")
     ET.SubElement(equality, "joint", name="restraint_latch", joint1="restraint_strap_slide", polycoef="0 0 0 0 0",
@@ -392,6 +395,8 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     # the band runs through the retractor and a slot in the rack's wall
     contact = ET.SubElement(root, "contact")
     ET.SubElement(contact, "exclude", body1="world", body2="restraint_strap")
+    for name in clutter:  # its band runs on in front of a neighbour bay's contents, as through the wall
+        ET.SubElement(contact, "exclude", body1=name, body2="restraint_strap")
     keyframe = ET.SubElement(root, "keyframe")
     home = [robot_model.HOME_POSTURE[name] for name in _tree_joint_order()]
     pos, quat = bag_pose
