@@ -64,16 +64,29 @@ def new_run_dir(mission: str, base: Path = ROOT / "runs") -> tuple[str, Path]:
     return run_id, path
 
 
-def _wait(predicate, wall_s: float, what: str, procs: dict[str, subprocess.Popen] | None = None) -> None:
+def _wait(predicate, wall_s: float, what: str, procs: dict[str, subprocess.Popen] | None = None,
+          log_dir: Path | None = None) -> None:
+    """Until ``predicate()``; a process that exits meanwhile fails it with the last line it
+    printed (``log_dir/<name>.out``: e.g. the world it could not build)."""
     end = time.monotonic() + wall_s
     while time.monotonic() < end:
         if predicate():
             return
         for name, p in (procs or {}).items():
             if p.poll() is not None:
-                raise RuntimeError(f"{name} exited with code {p.returncode} while waiting for {what}")
+                said = _last_line(log_dir / f"{name}.out") if log_dir is not None else ""
+                raise RuntimeError(f"{name} exited with code {p.returncode} while waiting for {what}"
+                                   + (f": {said}" if said else ""))
         time.sleep(0.02)
     raise RuntimeError(f"timed out after {wall_s:g} s waiting for {what}")
+
+
+def _last_line(path: Path) -> str:
+    try:
+        lines = path.read_text(errors="replace").strip().splitlines()
+    except OSError:
+        return ""
+    return lines[-1][-300:] if lines else ""
 
 
 def _port_open(port: int) -> bool:
@@ -163,14 +176,16 @@ class Stack:
         """Flight and ground station, listening."""
         self.start("flight")
         self.start("ground")
-        _wait(lambda: _port_open(self.flight_port) and _port_open(self.ground_port), wall_s, "flight and ground to listen", self.procs)
-        _wait(lambda: _kv(self.run_dir / "ground.db", "station") is not None, wall_s, "the ground station", self.procs)
+        _wait(lambda: _port_open(self.flight_port) and _port_open(self.ground_port), wall_s, "flight and ground to listen", self.procs,
+              self.run_dir)
+        _wait(lambda: _kv(self.run_dir / "ground.db", "station") is not None, wall_s, "the ground station", self.procs, self.run_dir)
 
     def start_link(self, wall_s: float = 30.0) -> None:
         """The emulator, and wait until both ends see its subscribers (nothing sent is lost
         to a half-open bridge)."""
         self.start("link-emulator")
-        _wait(self.link_present, wall_s, "the link emulator to join both networks", self.procs)
+        _wait(self.link_present, wall_s, "the link emulator to join both networks", self.procs,
+              self.run_dir)
 
     def link_present(self) -> bool:
         g = _kv(self.run_dir / "ground.db", "delivery") or {}
