@@ -145,3 +145,11 @@ def test_a_released_strap_retracts_past_whatever_stands_in_the_neighbour_bay(kin
     sim.data.eq_active[mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_EQUALITY, "restraint_latch")] = 0
     sim.step(3000, 0.0)
     assert oracle.strap_released(), oracle.strap_travel()
+
+
+def test_clear_of_the_rack_is_judged_against_the_true_rack() -> None:
+    sim, oracle = _rig({"rack": {"dx_m": 0.05}})  # the true rack 5 cm deeper than the map says
+    adr = sim.model.jnt_qposadr[sim.world.joint("ctb_free")]
+    for rear, clear in ((1.72, True), (1.745, False)):  # the true ledge ends at 1.75, the map's at 1.70
+        sim.data.qpos[adr:adr + 3] = [rear - 0.125, 0.0, 1.3]
+        assert oracle.bag_clear() is clear, rear
