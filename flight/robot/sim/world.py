@@ -65,8 +65,9 @@ FRONT_HANDLE = (BAG_HALF[0] + 0.045, BAG_HALF[2] + 0.02)  # (x, z) of the bar's 
 HANDLE_Z_SHARE = 0.12 / 0.21  # side handles, as a share of the half height
 _STRAP_OFF_FACE = 0.004 + 0.015  # housing centre in front of the bag's face (band gap + half depth)
 
-# Restraint, in odom: the buckle housing's centre (the "restraint" object's origin); the band
-# runs from it to the retractor in the rack's left wall (inner face at y = 0.495).
+# Restraint of the nominal world, in odom: the buckle housing's centre (the "restraint" object's
+# origin); the band runs from it to the retractor at the bay's left divider (inner face y = 0.42).
+# In a drawn world it goes with the bag's bay and stands in front of the bag's most forward point.
 HOUSING_CENTRE = np.array([2.031, -0.20, 1.155])
 HOUSING_HALF = (0.015, 0.045, 0.075)
 STRAP_BAND_END_Y = 0.51  # inside the wall's slot
@@ -192,18 +193,18 @@ def _rack(world: ET.Element, map_yaml: Path, rack: tuple[np.ndarray, np.ndarray]
     return front
 
 
-def _printed(spec: MarkerSpec, spec_world: WorldSpec, lift: np.ndarray) -> MarkerSpec:
+def _printed(marker: MarkerSpec, spec: WorldSpec, lift: np.ndarray) -> MarkerSpec:
     """The marker as printed and stuck on: its error in its own face's plane, plus ``lift``
     (object frame) for a half CTB, whose markers keep their place relative to the front handle."""
-    err = spec_world.markers.get(spec.id)
-    pos, quat = spec.marker_in_object
+    err = spec.markers.get(marker.id)
+    pos, quat = marker.marker_in_object
     if err is None and not lift.any():
-        return spec
+        return marker
     r_m = Rotation.from_quat([quat[1], quat[2], quat[3], quat[0]])
     if err is not None:
         pos = pos + r_m.apply([err.dx_m, err.dy_m, 0.0])
         r_m = r_m * Rotation.from_euler("z", err.rot_deg, degrees=True)
-    return MarkerSpec(spec.object, spec.id, spec.size, spec.quiet_zone, (pos + lift, _quat_wxyz(r_m)))
+    return MarkerSpec(marker.object, marker.id, marker.size, marker.quiet_zone, (pos + lift, _quat_wxyz(r_m)))
 
 
 def _marker_geom(body: ET.Element, spec: MarkerSpec) -> None:
@@ -232,12 +233,11 @@ def _bag(world: ET.Element, markers: Sequence[MarkerSpec], spec: WorldSpec,
     bag = ET.SubElement(world, "body", name="ctb", pos=_f(*pos), quat=_f(*quat))
     ET.SubElement(bag, "freejoint", name="ctb_free")
     half = BAG_SIZES[spec.bag.size]
-    hx, hy, hz = half
     fr = _f(spec.bag.friction, 0.01, 0.001)
     ET.SubElement(bag, "geom", name="ctb_box", type="box", size=_f(*half), mass=_f(spec.bag.mass_kg - 0.1),
                   rgba="0.86 0.84 0.76 1", friction=fr, **_WORLD_CONTACT)
     _handles(bag, half, "ctb_")
-    lift = np.array([0.0, 0.0, hz - BAG_HALF[2]])
+    lift = np.array([0.0, 0.0, half[2] - BAG_HALF[2]])
     for marker in markers:
         _marker_geom(bag, _printed(marker, spec, lift))
 
