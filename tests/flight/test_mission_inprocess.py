@@ -120,6 +120,7 @@ def _assert_success(run: MissionRun) -> None:
     assert t["bag_clear"], t
     assert not t["estop"], t
     assert run.bag_z_after_hold > 0.9, run.bag_z_after_hold  # in the hand, not on the floor (~0.2 m)
+    assert t["bag_held"] and not t["bag_dropped"], t
 
 
 @pytest.mark.slow
