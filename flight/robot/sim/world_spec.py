@@ -42,7 +42,6 @@ __all__ = [
     "check_known",
     "check_mapping",
     "bag_front_x",
-    "bag_half",
     "rack_transform",
     "world_from_dict",
 ]
@@ -207,10 +206,6 @@ class WorldSpec:
         out["markers"] = {str(k): asdict(v) for k, v in self.markers.items()}
         out["restraint"]["cross_z_m"] = out["restraint"].pop("cross_z")
         return out
-
-
-def bag_half(size: str) -> tuple[float, float, float]:
-    return BAG_SIZES[size]
 
 
 def world_from_dict(data: Any, source: str = "<world>", prefix: str = "world.") -> WorldSpec:
