@@ -86,7 +86,7 @@ def parse_world(raw: Any, source: str, prefix: str = "world.") -> WorldSection:
 
 def draw_world(section: WorldSection, seed: int, source: str, prefix: str = "world.",
                ids: tuple[int, ...] | None = None) -> dict[str, Any]:
-    """The concrete world of one trial (validated, fit in its bay checked)."""
+    """The concrete world of one trial, every field given (validated, fit in its bay checked)."""
     world: dict[str, Any] = {}
     for path, value in section.items():
         if path in ("others", "markers"):
@@ -104,8 +104,7 @@ def draw_world(section: WorldSection, seed: int, source: str, prefix: str = "wor
         per_id = markers if all(isinstance(k, int) for k in markers) else {i: markers for i in (ids or marker_ids())}
         world["markers"] = {str(i): {k: _draw(v, FIELDS[f"markers.{k}"], seed, f"markers.{i}.{k}") for k, v in m.items()}
                             for i, m in per_id.items()}
-    world_from_dict(world, source, prefix)
-    return world
+    return world_from_dict(world, source, prefix).to_dict()
 
 
 def load_world_file(path: Path, seed: int) -> dict[str, Any]:
