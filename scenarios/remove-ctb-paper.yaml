@@ -46,7 +46,7 @@ world:
     mass_kg: {lognormal: [5.0, 0.45]}      # most bags ~5 kg packed; clipped to 1.8..15
     friction: {uniform: [0.15, 0.4]}       # Nomex on an aluminium shelf
   others: {choice: [empty, empty, box, single, half]}
-  restraint: {buckle_force_n: {uniform: [10, 25]}, strap_tension_n: {uniform: [8, 20]}}   # crossing: scaled to the bag
+  restraint: {buckle_force_n: {uniform: [10, 25]}, strap_tension_n: {uniform: [8, 20]}, cross_z_m: 0.125}
   markers: {dx_m: {uniform: [-0.003, 0.003]}, dy_m: {uniform: [-0.003, 0.003]}, rot_deg: {uniform: [-2, 2]}}
   sensing:
     light_intensity: {uniform: [0.7, 1.3]}

@@ -154,12 +154,3 @@ def test_clear_of_the_rack_is_judged_against_the_true_rack() -> None:
         sim.data.qpos[adr:adr + 3] = [rear - 0.125, 0.0, 1.3]
         assert oracle.bag_clear() is clear, rear
 
-
-def test_the_band_crosses_a_half_bag_below_its_markers() -> None:
-    for size in ("single", "half"):
-        sim, oracle = _rig({"bag": {"size": size}})
-        band = sim.world.geom("strap_band")
-        top = sim.data.geom_xpos[band][2] + sim.model.geom_size[band][2]
-        for mid in (7, 8):
-            quiet = sim.model.geom_size[sim.world.marker_geom[mid]][0]
-            assert top < oracle.marker_pose(mid).position[2] - quiet, (size, mid)

@@ -13,7 +13,7 @@ map's pose plus the spec's offset (the rack as built against the rack as surveye
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
@@ -68,7 +68,7 @@ SLOTS: dict[str, Slot] = {
 }
 BAG_SIZES = {"single": (0.125, 0.25, 0.21), "half": (0.125, 0.215, 0.12)}  # half extents (deep, wide, high)
 OTHER_KINDS = ("empty", "single", "half", "box")
-NOMINAL_CROSS_Z = 0.125  # m above the shelf: the band across a single CTB, below its markers
+NOMINAL_CROSS_Z = 0.125  # m above the shelf: the band across the bag, below a single CTB's markers
 _HANDLE_REACH = (0.057, 0.052)  # front handle and side handles stick out this far (x, y), m
 _WALL_CLEARANCE = 0.005
 
@@ -159,9 +159,7 @@ class BagSpec:
 
 @dataclass(frozen=True)
 class RestraintSpec:
-    """The restraint across the bag (``cross_z`` m above the shelf: where the band crosses).
-    Left out of a world, the crossing is the nominal one scaled to the bag's height (a half
-    CTB's band passes below its markers, as the single's does)."""
+    """The restraint across the bag (``cross_z`` m above the shelf: where the band crosses)."""
 
     buckle_force_n: float = 15.0
     strap_tension_n: float = 12.0
@@ -220,9 +218,6 @@ def world_from_dict(data: Any, source: str = "<world>", prefix: str = "world.") 
     rack = _section(RackSpec, data.get("rack"), "rack", source, prefix)
     bag = _section(BagSpec, data.get("bag"), "bag", source, prefix)
     restraint = _section(RestraintSpec, data.get("restraint"), "restraint", source, prefix, rename={"cross_z": "cross_z_m"})
-    if "cross_z_m" not in (data.get("restraint") or {}):
-        scaled = round(NOMINAL_CROSS_Z * BAG_SIZES[bag.size][2] / BAG_SIZES["single"][2], 6)
-        restraint = replace(restraint, cross_z=scaled)
     sensing = _section(SensingSpec, data.get("sensing"), "sensing", source, prefix, extra={"seed"})
     others_raw = data.get("others") or {}
     check_mapping(others_raw, source, f"{prefix}others")
