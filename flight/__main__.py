@@ -45,6 +45,7 @@ def run(
     sim: bool = typer.Option(False, "--sim", help="Run the autonomy on the simulated robot (MuJoCo world)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the simulated world's faults."),
     faults: Path = typer.Option(None, "--faults", help='JSON list of faults [{"name", "params"}] (harness only).'),
+    world: Path = typer.Option(None, "--world", help="JSON of the drawn world (harness only; default: the nominal world)."),
     run_id: str = typer.Option("", "--run-id", help="Recording id shared by both sides' recordings."),
     compute_scale: float = typer.Option(1.0, "--compute-scale", min=0.0, max=MAX_COMPUTE_SCALE,
                                         help="Flight computer's slowness against this machine: its planning, IK "
@@ -58,6 +59,7 @@ def run(
         mission_clock = SharedClock(clock, master=True) if clock_master and clock != "wall" else clock_from_spec(clock)
         keys = load_keys(keys_dir)
         fault_list = json.loads(faults.read_text()) if faults else []
+        world_data = json.loads(world.read_text()) if world else None
     except (ProfileError, OSError, ValueError) as exc:
         typer.echo(f"flight: {exc}", err=True)
         raise typer.Exit(2) from exc
@@ -76,8 +78,8 @@ def run(
     if sim:
         try:
             host, autonomy = _simulation(flight, mission_clock, run_dir, run_id or run_dir.name, seed, fault_list,
-                                         compute_scale)
-        except ValueError as exc:  # a fault this world cannot make, a broken config file
+                                         compute_scale, world_data, str(world))
+        except ValueError as exc:  # a fault or world this simulation cannot make, a broken config file
             end.close()
             typer.echo(f"flight: {exc}", err=True)
             raise typer.Exit(2) from exc
@@ -106,10 +108,12 @@ def run(
 
 
 def _simulation(flight: FlightApp, clock: Clock, run_dir: Path, run_id: str, seed: int,
-                faults: list[dict], compute_scale: float) -> tuple[SimHost, Autonomy]:
+                faults: list[dict], compute_scale: float, world: dict | None,
+                world_source: str) -> tuple[SimHost, Autonomy]:
     """The simulated world (harness side) and the autonomy that sees it only through the robot.
     Imported here: a flight process without ``--sim`` never loads MuJoCo, pinocchio or OMPL."""
     from flight.autonomy import Autonomy
+    from flight.robot.sim.world_spec import world_from_dict
     from flight.simhost import SimHost
 
     warp = None
@@ -119,7 +123,7 @@ def _simulation(flight: FlightApp, clock: Clock, run_dir: Path, run_id: str, see
         warp = flight.store.get("clock.warp") or clock.rate
         with flight.store.transaction():
             flight.store.put("clock.warp", warp)
-    host = SimHost(run_dir, clock, seed=seed, faults=faults)
+    host = SimHost(run_dir, clock, seed=seed, faults=faults, world=world_from_dict(world, world_source, ""))
     autonomy = Autonomy(flight, host.robot, clock, run_dir, run_id, planner_wrapper=host.planner,
                         on_mission_start=host.on_mission_start, warp=warp, compute_scale=compute_scale)
     return host, autonomy

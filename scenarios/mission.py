@@ -12,7 +12,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ground.console import Console
-from scenarios.judge import TruthWatch, judge
+from scenarios.judge import TruthWatch, bag_held, judge
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 
@@ -56,8 +56,10 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     operator = ScriptedOperator(console, model, clock, truth=watch.poll, seed=seed, say=say)
     mission_wait, wall_wait = wait_limits(stack, time_limit, wall_limit_s)
     t0 = clock.now()
-    cid = console.send("remove-ctb")
-    say(f"sent {cid} remove-ctb at t={t0:.2f}")
+    # the operator names the slot the bag is in (the manifest says so); the robot finds it there
+    slot = ((stack.world or {}).get("bag") or {}).get("slot")
+    cid = console.send("remove-ctb", {"slot": slot} if slot else {})
+    say(f"sent {cid} remove-ctb{f' slot={slot}' if slot else ''} at t={t0:.2f}")
     wall_end = time.monotonic() + wall_wait
     stopped: str | None = None
     final = None
@@ -102,7 +104,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     figures.update(
         outcome=verdict.outcome, failure_reason=reason, task_time_s=verdict.task_time_s, runner_stop=stopped,
         operator_interactions=operator.interactions, operator_decisions=operator.decisions, command_id=cid,
-        truth=truth, truth_at_estop=watch.estop_truth,
+        truth=truth, truth_at_estop=watch.estop_truth, bag_held=bag_held(truth),
     )
     started = (truth or {}).get("mission_started")
     if figures.get("task_time_s") is None and started is not None and final:

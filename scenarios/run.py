@@ -64,16 +64,29 @@ def new_run_dir(mission: str, base: Path = ROOT / "runs") -> tuple[str, Path]:
     return run_id, path
 
 
-def _wait(predicate, wall_s: float, what: str, procs: dict[str, subprocess.Popen] | None = None) -> None:
+def _wait(predicate, wall_s: float, what: str, procs: dict[str, subprocess.Popen] | None = None,
+          log_dir: Path | None = None) -> None:
+    """Until ``predicate()``; a process that exits meanwhile fails it with the last line it
+    printed (``log_dir/<name>.out``: e.g. the world it could not build)."""
     end = time.monotonic() + wall_s
     while time.monotonic() < end:
         if predicate():
             return
         for name, p in (procs or {}).items():
             if p.poll() is not None:
-                raise RuntimeError(f"{name} exited with code {p.returncode} while waiting for {what}")
+                said = _last_line(log_dir / f"{name}.out") if log_dir is not None else ""
+                raise RuntimeError(f"{name} exited with code {p.returncode} while waiting for {what}"
+                                   + (f": {said}" if said else ""))
         time.sleep(0.02)
     raise RuntimeError(f"timed out after {wall_s:g} s waiting for {what}")
+
+
+def _last_line(path: Path) -> str:
+    try:
+        lines = path.read_text(errors="replace").strip().splitlines()
+    except OSError:
+        return ""
+    return lines[-1][-300:] if lines else ""
 
 
 def _port_open(port: int) -> bool:
@@ -107,6 +120,7 @@ class Stack:
     keys_dir: Path = DEFAULT_KEYS_DIR
     sim: bool = False  # flight runs the simulated robot and the autonomy
     faults: list[dict[str, Any]] = field(default_factory=list)  # [{"name", "params"}] for the sim host
+    world: dict[str, Any] | None = None  # the drawn world for the sim host (None: the nominal world)
     run_id: str | None = None  # both recordings' id (default: the run folder's name)
     compute_scale: float = 1.0  # the flight computer's slowness (flight --compute-scale)
     ground_port: int = field(default_factory=free_port)
@@ -123,8 +137,11 @@ class Stack:
         self.clock = SharedClock(self.clock_path)
         self.run_id = self.run_id or self.run_dir.resolve().name
         self.faults_path = self.run_dir / "faults.json"
+        self.world_path = self.run_dir / "world.json"
         if self.sim:
             self.faults_path.write_text(json.dumps(self.faults))
+            if self.world is not None:
+                self.world_path.write_text(json.dumps(self.world, indent=1))
 
     # ------------------------------------------------------------ processes
     def argv(self, name: str) -> list[str]:
@@ -135,6 +152,8 @@ class Stack:
             if self.sim:
                 argv += ["--sim", "--seed", str(self.seed), "--faults", str(self.faults_path), "--run-id", self.run_id,
                          "--compute-scale", repr(float(self.compute_scale))]
+                if self.world is not None:
+                    argv += ["--world", str(self.world_path)]
             return argv
         if name == "ground":
             return [py, "-m", "ground", "station", "--listen", f"tcp/127.0.0.1:{self.ground_port}",
@@ -159,14 +178,16 @@ class Stack:
         """Flight and ground station, listening."""
         self.start("flight")
         self.start("ground")
-        _wait(lambda: _port_open(self.flight_port) and _port_open(self.ground_port), wall_s, "flight and ground to listen", self.procs)
-        _wait(lambda: _kv(self.run_dir / "ground.db", "station") is not None, wall_s, "the ground station", self.procs)
+        _wait(lambda: _port_open(self.flight_port) and _port_open(self.ground_port), wall_s, "flight and ground to listen", self.procs,
+              self.run_dir)
+        _wait(lambda: _kv(self.run_dir / "ground.db", "station") is not None, wall_s, "the ground station", self.procs, self.run_dir)
 
     def start_link(self, wall_s: float = 30.0) -> None:
         """The emulator, and wait until both ends see its subscribers (nothing sent is lost
         to a half-open bridge)."""
         self.start("link-emulator")
-        _wait(self.link_present, wall_s, "the link emulator to join both networks", self.procs)
+        _wait(self.link_present, wall_s, "the link emulator to join both networks", self.procs,
+              self.run_dir)
 
     def link_present(self) -> bool:
         g = _kv(self.run_dir / "ground.db", "delivery") or {}
@@ -290,7 +311,7 @@ def verify_recordings(paths: list[Path]) -> dict[str, str]:
     return out
 
 
-def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | None = None,
+def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | None = None, world: Path | None = None,
                    time_limit: float | None = None, mode: str = "supervisory", operator: Path | None = None,
                    out: Path | None = None, keys_dir: Path = DEFAULT_KEYS_DIR, say=print,
                    wall_limit_s: float | None = None, on_tick=None, clock_rate: float | None = None,
@@ -304,17 +325,21 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     ``compute_scale``: how many times this machine's CPU time the flight computer's planning, IK
     and perception take (mission time; 1 = this machine).
 
-    ``time_limit`` is in mission seconds from the start of the task on board (default 300);
+    ``world``: a world file (:mod:`scenarios.world_draw`), drawn with ``seed``; default: the
+    nominal world. ``time_limit`` is in mission seconds from the start of the task on board (default 300);
     ``on_tick(stack, console)`` is called on every turn of the runner's wait loop (tests use it to
     kill and restart flight mid-task)."""
     from scenarios.mission import supervise
+    from flight.robot.sim.world_spec import WorldSpec
     from scenarios.scenario_file import OperatorModel, load_operator, parse_fault_arg
     from scenarios.teleop import teleoperate
+    from scenarios.world_draw import load_world_file
 
     if mode not in ("supervisory", "teleop"):
         raise ValueError(f"mode must be supervisory or teleop, not {mode!r}")
     fault_specs = [parse_fault_arg(f) for f in faults or []]  # ScenarioError before anything starts
     model = load_operator(operator) if operator else OperatorModel()
+    drawn = load_world_file(world, seed) if world else None  # WorldError before anything starts
     limit = float(time_limit) if time_limit else 300.0
     wall0 = time.monotonic()
     run_id, run_dir = run_folder("remove-ctb", out)
@@ -324,10 +349,11 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
         link = str(with_outages(link, outages, run_dir))
     stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, sim=True, run_id=run_id, rate=clock_rate,
                   compute_scale=compute_scale,
-                  faults=[{"name": n, "params": p} for n, p in fault_specs if n != "link_outage"])
+                  faults=[{"name": n, "params": p} for n, p in fault_specs if n != "link_outage"], world=drawn)
     summary = base_summary(run_id, "remove-ctb", mode, stack.link, seed, list(faults or []), run_dir, stack.rate)
     summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default",
-                   compute_scale=compute_scale)
+                   compute_scale=compute_scale,
+                   world=drawn if drawn is not None else WorldSpec().to_dict(), world_file=str(world) if world else None)
     say(f"run {run_id}: remove-ctb ({mode}) over {stack.link.name} (RTT {stack.link.rtt_s:.2f} s), seed {seed}, "
         f"faults {faults or 'none'}, clock x{stack.rate:.1f}, in {run_dir}")
     previous = {sig: signal.signal(sig, _raise_interrupted) for sig in (signal.SIGTERM, signal.SIGINT)}

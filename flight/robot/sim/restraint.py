@@ -43,6 +43,9 @@ __all__ = [
     "WOUND_SLACK",
     "build_restraint",
     "cross_z_range",
+    "BUCKLE_FORCE_RANGE",
+    "STRAP_TENSION_RANGE",
+    "nominal_cross_z",
     "housing_pose",
     "strap_clear_travel",
 ]
@@ -88,10 +91,9 @@ class RestraintSpec:
 
     def validate(self, bag_half: Sequence[float]) -> None:
         """Refuse a spec the harness cannot be built from, naming the field and its range."""
-        if not 1.0 <= self.buckle_force_n <= 100.0:
-            raise ValueError(f"RestraintSpec.buckle_force_n must be in [1, 100] N, got {self.buckle_force_n}")
-        if not 1.0 <= self.strap_tension_n <= 100.0:
-            raise ValueError(f"RestraintSpec.strap_tension_n must be in [1, 100] N, got {self.strap_tension_n}")
+        for name, (lo, hi) in (("buckle_force_n", BUCKLE_FORCE_RANGE), ("strap_tension_n", STRAP_TENSION_RANGE)):
+            if not lo <= getattr(self, name) <= hi:
+                raise ValueError(f"RestraintSpec.{name} must be in [{lo:g}, {hi:g}] N, got {getattr(self, name)}")
         lo, hi = cross_z_range(bag_half)
         if not lo <= self.cross_z <= hi:
             raise ValueError(f"RestraintSpec.cross_z must be in [{lo:.3f}, {hi:.3f}] m (on the bag's face, the "
@@ -99,6 +101,9 @@ class RestraintSpec:
 
 
 RELEASE_FORCE = RestraintSpec.buckle_force_n  # the nominal buckle
+NOMINAL_CROSS_SHARE = -0.085 / 0.21  # the nominal crossing, in half heights from the bag's centre
+BUCKLE_FORCE_RANGE = (1.0, 100.0)  # N: what a button spring can be
+STRAP_TENSION_RANGE = (1.0, 100.0)  # N: a retractor that still winds the strap in
 
 
 @dataclass(frozen=True)
@@ -117,6 +122,12 @@ class Bay:
         """A point on the left wall's inner face and the face's normal (into the bay)."""
         n = self.lateral()
         return np.asarray(self.front_centre, float) + n * self.inner_width / 2, -n
+
+
+def nominal_cross_z(bag_half: Sequence[float]) -> float:
+    """Where a crew member straps a bag: across its face at 30 % of its height (bag frame: from
+    its centre), clear of its markers and below its front handle (a single CTB: the default)."""
+    return NOMINAL_CROSS_SHARE * float(bag_half[2])
 
 
 def cross_z_range(bag_half: Sequence[float]) -> tuple[float, float]:
