@@ -70,7 +70,8 @@ def _act(plan: dict[str, Any], step: str) -> tuple[str, dict[str, Any]]:
 TELEOP_STEPS: dict[str, tuple[str, dict[str, Any]]] = {
     "move_to_rack": ("move_to_station", {"station": "rack_front"}),
     "look": ("wait_for_templates", {"objects": ["restraint", "ctb"], "timeout_s": 20.0}),
-    "approach": ("move_near_object", {"station": "rack_front", "object": "ctb", "stand_off": [0.825, -0.25, 180.0]}),
+    "approach": ("move_near_object", {"station": "rack_front", "object": "ctb", "stand_off": [0.825, -0.25, 180.0],
+                                      "max_move_m": 0.5}),
     "press_buckle": _act(_PRESS, "press"),
     "verify_release": ("verify_moved", {"object": "restraint", "step": "press", "min_move_m": 0.05, "vanish_ok": True}),
     "grasp_handle": _act(_GRASP, "grasp"),

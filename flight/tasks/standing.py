@@ -58,7 +58,7 @@ class MoveNearObject(MoveToStation):
         Param("slot", str, "", doc="or a slot of the map (where to stand and look before anything is seen)"),
         Param("stand_off", list, required=True, doc="[x, y, yaw_deg]: the base in the object's floor frame"),
         Param("reference_step", str, "", doc="use the object's pose of this step's first plan, not the live template"),
-        Param("max_move_m", float, 1.5, (0.05, 5.0), doc="refuse a standing place farther than this from the base"),
+        Param("max_move_m", float, 3.0, (0.05, 5.0), doc="refuse a standing place farther than this from the base"),
         Param("wait_s", float, 5.0, (0.0, 120.0), doc="how long to wait for the object's template"),
     )
 

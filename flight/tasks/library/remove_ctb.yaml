@@ -26,7 +26,8 @@ children:
     type: supervised_step
     params:
       execute_type: move_near_object
-      execute_params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0]}
+      # a bag seen more than 0.5 m from where the slot put the robot is not the bag of that slot
+      execute_params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0], max_move_m: 0.5}
   press_buckle:
     type: recovering_step
     params:
