@@ -45,16 +45,14 @@ def effort_residual(
     state: JointState,
     joints: tuple[str, ...],
     acceleration: np.ndarray,
-    *,
-    with_gravity: bool,
 ) -> np.ndarray:
     """|measured - expected| effort per joint of ``joints``; expected = RNEA at the measured
-    position and velocity with the commanded acceleration (gravity left out where the robot
-    compensates it outside its servos, as the simulator's gravcomp links do)."""
+    position and velocity with the commanded acceleration, gravity included (the joints carry
+    their links' weight: the drives' torque holds it)."""
     q, v = kin.q_of(state), kin.v_of(state)
     a = np.zeros(kin.model.nv)
     idx = kin.v_indices(joints)
     a[idx] = acceleration
-    tau = kin.rnea(q, v, a, gravity=with_gravity)
+    tau = kin.rnea(q, v, a)
     measured = np.array([state.effort[state.names.index(n)] for n in joints])
     return np.abs(measured - tau[idx])

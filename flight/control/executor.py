@@ -34,7 +34,7 @@ __all__ = ["ExecutorConfig", "Execution", "run"]
 
 @dataclass(frozen=True)
 class ExecutorConfig:
-    hand_settle_s: float = 0.6  # wait after a preset change
+    hand_settle_s: float = 1.2  # wait after a preset change (the fingers close in about a second)
     free_force_max: float = 15.0  # N at the wrist on free motions without an explicit range
     # N while an on_arrival preset closes the hand: the fingers squeezing what they wrap load the
     # wrist too (a power grasp of the CTB's bar reads ~50 N), so the approach's own range would
@@ -43,8 +43,10 @@ class ExecutorConfig:
     force_debounce_s: float = 0.05  # a force must stay out of range this long to count
     tracking_max: float = 0.1  # rad, free motions
     contact_tracking_max: float = 0.3  # rad, approach/pull/retreat (contact slows the arm)
-    effort_residual_max: float = 40.0  # N m over the RNEA expectation, free motions
-    effort_includes_gravity: bool = False  # the simulator's links are gravity-compensated
+    effort_residual_max: float = 40.0  # N m over the RNEA expectation (gravity included), free motions
+    # of the arm's nominal joint stiffness on contact motions (approach, pull, retreat): a soft
+    # arm meets the object like a spring, so a misplaced hand presses, not crushes
+    contact_stiffness: float = 0.5
     start_tolerance: float = 0.05  # rad: the arm must be this close to a segment's start
     timeout_factor: float = 2.0
     timeout_margin_s: float = 3.0
@@ -166,6 +168,8 @@ class Execution:
         positions = traj.positions.copy()
         positions[0] = q  # start exactly where the arm is (the gap is small)
         self._traj = JointTrajectory(traj.joint_names, traj.times, positions)
+        stiffness = self.config.contact_stiffness if seg.waypoint.cartesian else 1.0
+        self.robot.set_arm_stiffness(seg.waypoint.side, stiffness)
         self.robot.start_trajectory(self._traj)
         self._phase, self._t_start = "move", now
         return None
@@ -190,10 +194,7 @@ class Execution:
             t = now - self._t_start
             _, v0 = sample(self._traj, t - 0.01)
             _, v1 = sample(self._traj, t + 0.01)
-            residual = effort_residual(
-                self.kin, self.robot.joint_state(), self._traj.joint_names, (v1 - v0) / 0.02,
-                with_gravity=cfg.effort_includes_gravity,
-            )
+            residual = effort_residual(self.kin, self.robot.joint_state(), self._traj.joint_names, (v1 - v0) / 0.02)
             if float(np.max(residual)) > cfg.effort_residual_max:
                 self.robot.stop()
                 return self._finish(
@@ -263,6 +264,8 @@ class Execution:
 
     def _finish(self, reason: Reason, detail: str, **figures: float) -> Outcome:
         seg = self.segment
+        if seg is not None and not self.robot.fault_state().estop:
+            self.robot.set_arm_stiffness(seg.waypoint.side, 1.0)  # what comes next is not this contact
         self.outcome = Outcome(
             "execute",
             reason,

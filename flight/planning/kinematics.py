@@ -103,18 +103,11 @@ class Kinematics:
         )
 
     # -- dynamics -----------------------------------------------------------------------
-    def rnea(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, gravity: bool = True) -> np.ndarray:
-        """Inverse dynamics: the joint torques that produce ``a`` at (q, v), with or without
-        gravity; pinocchio's RNEA includes the rotor inertia (armature), the joints' viscous
-        damping is added here (the servos work against it too)."""
-        g = self.model.gravity.linear.copy()
-        if not gravity:
-            self.model.gravity.linear = np.zeros(3)
-        try:
-            tau = np.array(pin.rnea(self.model, self.data, q, v, a))
-        finally:
-            self.model.gravity.linear = g
-        return tau + self.damping * v
+    def rnea(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Inverse dynamics: the joint torques that produce ``a`` at (q, v) under gravity;
+        pinocchio's RNEA includes the rotor inertia (armature), the joints' viscous damping is
+        added here (the servos work against it too)."""
+        return np.array(pin.rnea(self.model, self.data, q, v, a)) + self.damping * v
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         return np.array(pin.computeGeneralizedGravity(self.model, self.data, q))

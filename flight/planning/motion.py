@@ -26,6 +26,7 @@ from flight.planning.kinematics import Kinematics
 from flight.planning.planner import JointSpacePlanner
 from flight.planning.trajectory import JointLimits, time_parameterize
 from flight.planning.world import PlanningWorld
+from flight.robot.description import command_speeds
 from flight.robot.interface import HandPreset, JointState, JointTrajectory, Pose, Side
 
 __all__ = ["ARM_JOINTS", "PlannerConfig", "Segment", "Plan", "MotionPlanner", "HandPose"]
@@ -47,9 +48,8 @@ class PlannerConfig:
     recheck_clearance: float = 0.005  # m, dense re-check of free paths
     recheck_step: float = 0.005  # rad between re-checked configurations
     cartesian_step: float = 0.01  # m between IK solutions on a line
-    cartesian_speed: float = 0.05  # m/s cap of the site's speed on lines
-    velocity: float = 0.8  # rad/s per arm joint
-    acceleration: float = 1.5  # rad/s^2 per arm joint
+    cartesian_speed: float = 0.03  # m/s cap of the site's speed on lines (contact steps go slow)
+    acceleration: float = 1.5  # rad/s^2 per arm joint (speeds: the robot description's)
     attempts: int = 2  # OMPL runs per free segment when a dense re-check fails
 
 
@@ -110,8 +110,10 @@ class MotionPlanner:
         return self._ik[side]
 
     def limits(self, side: Side) -> JointLimits:
-        n = len(ARM_JOINTS[side])
-        return JointLimits(np.full(n, self.config.velocity), np.full(n, self.config.acceleration))
+        """The arm's joint limits for timing: each joint's command speed from the robot
+        description (what the controller lets it do), the configured acceleration."""
+        group = ARM_JOINTS[side]
+        return JointLimits(np.array(command_speeds(group)), np.full(len(group), self.config.acceleration))
 
     def targets(self, object: str, waypoint_set: str) -> list[Pose]:
         """The site targets (odom, before any yaw choice) the next plan of this set would use."""

@@ -138,7 +138,8 @@ class RobotInterface(Protocol):
     def capture(self, camera: str) -> CameraFrame: ...
 
     def command_positions(self, names: tuple[str, ...], positions: np.ndarray) -> None:
-        """Set position targets the controller holds (joint limits enforced)."""
+        """Set position targets the controller goes to and holds (joint range, speed and torque
+        limits enforced: a jump is followed at the joints' speed limits)."""
         ...
 
     def start_trajectory(self, trajectory: JointTrajectory) -> None:
@@ -153,6 +154,12 @@ class RobotInterface(Protocol):
 
     def set_hand(self, side: Side, preset: HandPreset, effort: float = 1.0) -> None:
         """Drive a hand to a preset with a grip effort in 0..1."""
+        ...
+
+    def set_arm_stiffness(self, side: Side, stiffness: float) -> None:
+        """Scale one arm's joint stiffness to ``stiffness`` (0.05..1) of its nominal: contact
+        motions run soft (impedance control), so a misplaced press or a snagged pull meets a
+        spring, not a rigid arm; 1 for free motions. Gravity stays compensated either way."""
         ...
 
     def touch(self, side: Side) -> dict[str, float]:

@@ -1,4 +1,6 @@
-"""Joint moves of the mission: going to a named station (carriage, waist, neck, arm postures).
+"""Joint moves of the mission: going to a named station (carriage, waist, neck, arm postures),
+each joint within its speed limit (the robot description's), and the pull, a station move
+watched on the wrist force/torque sensor.
 
 Time is not advanced here: the flight loop lets ``Services.tick_dt`` pass after every engine
 tick while a Task runs, so two Tasks running at once never double the physics."""
@@ -7,11 +9,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from flight.robot.interface import JointTrajectory
+from flight.control.checks import force_magnitude
+from flight.robot.description import command_speeds
+from flight.robot.interface import JointTrajectory, Side
 from flight.taskforce import Event, Param, Task, register_task
 from shared.states import ElementState
 
-__all__ = ["MoveToStation", "min_jerk_trajectory"]
+__all__ = ["MIN_JERK_PEAK", "MoveToStation", "PullToStation", "min_jerk_trajectory"]
+
+MIN_JERK_PEAK = 1.875  # a minimum-jerk move's peak speed, in multiples of its mean speed
+FORCE_DEBOUNCE_S = 0.05  # a wrist force must stay above its limit this long to count
 
 
 def min_jerk_trajectory(names: tuple[str, ...], q0: np.ndarray, q1: np.ndarray, duration: float,
@@ -31,7 +38,7 @@ class MoveToStation(Task):
     outcomes = ("done", "failed")
     params = (
         Param("station", str, required=True, doc="a key of ops/map.yaml `stations`"),
-        Param("speed", float, 0.4, (0.02, 2.0), doc="rad/s (m/s for the carriage) of the largest joint move"),
+        Param("speed", float, 1.0, (0.05, 1.0), doc="share of each joint's command speed the move may use"),
         Param("tolerance", float, 0.02, (0.001, 0.5), doc="final joint error allowed (rad or m)"),
     )
     repeat_safe = True  # going to a posture again from wherever the robot is does no harm
@@ -51,7 +58,8 @@ class MoveToStation(Task):
         robot = self.services.robot
         state = robot.joint_state()
         q0 = np.array([state.get(n) for n in self._names])
-        duration = max(1.0, float(np.max(np.abs(self._goal - q0))) / self.p["speed"] + 0.5)
+        speeds = self.p["speed"] * np.array(command_speeds(self._names))
+        duration = max(1.0, MIN_JERK_PEAK * float(np.max(np.abs(self._goal - q0) / speeds)))
         robot.start_trajectory(min_jerk_trajectory(self._names, q0, self._goal, duration))
         self._deadline = self.now + 2 * duration + 5.0
 
@@ -88,3 +96,58 @@ class MoveToStation(Task):
     def on_terminate(self, state: ElementState) -> None:
         if state is not ElementState.SUCCEEDED:
             self.services.robot.stop()
+
+
+@register_task("pull_to_station")
+class PullToStation(MoveToStation):
+    """Draws what a hand holds out by a station move (the carriage backing off within its
+    limits, the arm held), watching the wrist force: more than the template's expected wrench
+    for its pull waypoint (a strap still latched, a snag) stops the move and ends
+    ``unexpected_force`` instead of dragging the rack."""
+
+    params = (
+        *MoveToStation.params,
+        Param("object", str, required=True, doc="the object held (its template gives the expected wrench)"),
+        Param("waypoint_set", str, required=True),
+        Param("waypoint", str, "pull", doc="the waypoint whose wrench.force_max bounds the pull"),
+    )
+
+    def on_start(self, event: Event) -> str | None:
+        scene = self.services.scene
+        if self.p["object"] not in scene:
+            self.finish("failed", reason="no_plan", detail=f"no template for {self.p['object']} in the scene")
+            return None
+        try:
+            wset = scene.get(self.p["object"]).template.waypoint_set(self.p["waypoint_set"])
+            wp = next(w for w in wset.waypoints if w.name == self.p["waypoint"])
+        except (KeyError, StopIteration):
+            self.finish("failed", reason="bad_template",
+                        detail=f"no waypoint {self.p['waypoint']!r} in {self.p['object']}/{self.p['waypoint_set']}")
+            return None
+        if wp.wrench is None or not np.isfinite(wp.wrench.force_max):
+            self.finish("failed", reason="bad_template", detail=f"{self.p['object']}/{wp.name} gives no force_max")
+            return None
+        self._side: Side = wp.side
+        self._force_max = wp.wrench.force_max
+        self._over_since: float | None = None
+        self._peak = 0.0
+        return super().on_start(event)
+
+    def update(self) -> str | None:
+        force = force_magnitude(self.services.robot.wrist_wrench(self._side))
+        self._peak = max(self._peak, force)
+        if force <= self._force_max:
+            self._over_since = None
+        else:
+            self._over_since = self.now if self._over_since is None else self._over_since
+            if self.now - self._over_since >= FORCE_DEBOUNCE_S:
+                self.services.robot.stop()
+                self.finish("failed", reason="unexpected_force",
+                            detail=f"pull: wrist force {force:.1f} N above the expected {self._force_max:.1f} N",
+                            force_n=round(force, 1))
+                return None
+        outcome = super().update()
+        if outcome == "done":
+            self.finish("done", peak_force_n=round(self._peak, 1))
+            return None
+        return outcome

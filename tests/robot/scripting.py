@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from flight.robot.description import command_speeds
 from flight.robot.interface import JointTrajectory
 from flight.robot.sim import model as robot_model
 from flight.robot.sim.physics import Simulation
@@ -24,12 +25,21 @@ def station(name: str = "rack_front") -> dict[str, float]:
     return joints
 
 
+def within_limits(names: tuple[str, ...], path: np.ndarray, duration: float, peak: float = 1.0) -> float:
+    """``duration``, or longer if a path evenly timed over it (its fastest stretch ``peak`` times
+    the mean speed) would ask a joint for more than its command speed."""
+    step = np.max(np.abs(np.diff(path, axis=0)), axis=0) * (len(path) - 1)
+    return max(duration, float(np.max(peak * step / np.array(command_speeds(names)))))
+
+
 def move(robot: MujocoRobot, targets: dict[str, float], duration: float, *, settle: float = 0.3) -> None:
-    """Straight joint-space move to ``targets`` over ``duration`` s, then wait ``settle`` s."""
+    """Straight joint-space move to ``targets`` over ``duration`` s (longer if the joints' speed
+    limits need it), then wait ``settle`` s."""
     names = tuple(targets)
     state = robot.joint_state()
     q0 = np.array([state.get(n) for n in names])
     q1 = np.array([targets[n] for n in names])
+    duration = within_limits(names, np.vstack([q0, q1]), duration, peak=1.5)
     s = np.linspace(0.0, 1.0, 21)
     smooth = 3 * s**2 - 2 * s**3
     robot.start_trajectory(JointTrajectory(names, s * duration, q0 + np.outer(smooth, q1 - q0)))
@@ -61,7 +71,7 @@ def cartesian_move(robot: MujocoRobot, sim: Simulation, site: str, side: str, ta
         assert perr < 3e-3 and aerr < 3e-2, f"IK failed for {site} on the way to {target}: {perr:.4f} m, {aerr:.3f} rad"
         qpos[adr] = q
         rows.append(q)
-    times = np.linspace(0.0, duration, steps + 1)
+    times = np.linspace(0.0, within_limits(joints, np.array(rows), duration), steps + 1)
     robot.start_trajectory(JointTrajectory(joints, times, np.array(rows)))
     run_until_done(robot, duration + 5.0)
     robot.advance(settle)
@@ -124,7 +134,7 @@ def grasp_handle(robot: MujocoRobot, sim: Simulation, bar: np.ndarray) -> None:
     cartesian_move(robot, sim, "r_palm", "right", palm + np.array([0, 0, 0.08]), PALM_DOWN, 1.0)
     cartesian_move(robot, sim, "r_palm", "right", palm, PALM_DOWN, 1.0)
     robot.set_hand("right", HandPreset.POWER, 1.0)
-    robot.advance(1.0)
+    robot.advance(1.5)  # the fingers take about a second to close
 
 
 def back_carriage(robot: MujocoRobot, distance: float, duration: float) -> None:

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from flight.robot import description
+
 __all__ = [
     "ARM_JOINTS",
     "CAMERAS",
@@ -85,72 +87,79 @@ _ROBOT_CONTACT = {"contype": "2", "conaffinity": "0"}
 
 @dataclass(frozen=True)
 class JointSpec:
-    """What the controller needs per actuated joint: limits, gains and torque limit."""
+    """What the controller needs per actuated joint: position limits, servo stiffness, and the
+    drive's torque and speed limits (from the robot description)."""
 
     name: str
     lower: float
     upper: float
     kp: float
-    force: float
+    force: float  # N m (N): the drive's torque limit
+    speed: float  # rad/s (m/s): the joint's speed limit
 
 
 def _deg(lo: float, hi: float) -> tuple[float, float]:
     return math.radians(lo), math.radians(hi)
 
 
-# name suffix -> (limits rad, kp, force limit, armature, damping)
+# name suffix -> (limits rad, kp, armature, damping); speed and torque limits are the robot
+# description's (flight/robot/description.py)
 _ARM_DYN = {
-    "joint0": (_deg(-162, 162), 1500.0, 200.0, 0.3, 2.0),
-    "joint1": (_deg(-96, 25), 1500.0, 200.0, 0.3, 2.0),
-    "joint2": (_deg(-258, -19), 800.0, 120.0, 0.2, 1.0),
-    "joint3": (_deg(-160, 0), 800.0, 120.0, 0.2, 1.0),
-    "joint4": (_deg(-88, 268), 300.0, 60.0, 0.08, 0.5),
-    "wrist_pitch": (_deg(-46, 46), 150.0, 30.0, 0.04, 0.3),
-    "wrist_yaw": (_deg(-43, 9), 150.0, 30.0, 0.04, 0.3),
+    "joint0": (_deg(-162, 162), 1500.0, 0.3, 2.0),
+    "joint1": (_deg(-96, 25), 1500.0, 0.3, 2.0),
+    "joint2": (_deg(-258, -19), 800.0, 0.2, 1.0),
+    "joint3": (_deg(-160, 0), 800.0, 0.2, 1.0),
+    "joint4": (_deg(-88, 268), 300.0, 0.08, 0.5),
+    "wrist_pitch": (_deg(-46, 46), 150.0, 0.04, 0.3),
+    "wrist_yaw": (_deg(-43, 9), 150.0, 0.04, 0.3),
 }
 _NECK_DYN = {
-    "neck_0": (_deg(-40, 10), 200.0, 40.0, 0.05, 0.5),
-    "neck_1": (_deg(-70, 70), 200.0, 40.0, 0.05, 0.5),
-    "neck_2": (_deg(-40, 10), 200.0, 40.0, 0.05, 0.5),
+    "neck_0": (_deg(-40, 10), 200.0, 0.05, 0.5),
+    "neck_1": (_deg(-70, 70), 200.0, 0.05, 0.5),
+    "neck_2": (_deg(-40, 10), 200.0, 0.05, 0.5),
 }
-_WAIST_DYN = (_deg(-160, 160), 4000.0, 400.0, 1.0, 10.0)
+_WAIST_DYN = (_deg(-160, 160), 4000.0, 1.0, 10.0)
 _CARRIAGE_DYN = {
-    "carriage_x": ((-3.0, 3.0), 40000.0, 3000.0, 0.0, 500.0),
-    "carriage_y": ((-3.0, 3.0), 40000.0, 3000.0, 0.0, 500.0),
-    "carriage_yaw": (_deg(-180, 180), 20000.0, 2000.0, 0.0, 300.0),
+    "carriage_x": ((-3.0, 3.0), 40000.0, 0.0, 500.0),
+    "carriage_y": ((-3.0, 3.0), 40000.0, 0.0, 500.0),
+    "carriage_yaw": (_deg(-180, 180), 20000.0, 0.0, 300.0),
 }
-# Hand joints: limits and a small stiff-enough servo; grip effort scales the force limit.
+# Hand joints: limits and a small stiff-enough servo; grip effort scales the torque limit.
 _HAND_FLEX = (-0.1, 1.6)
 _HAND_DYN = {
-    "thumb_0": ((0.0, 1.6), 3.0, 4.0),
-    "thumb_1": ((-0.3, 0.7), 3.0, 4.0),
-    "thumb_2": ((-0.1, 1.3), 2.0, 3.0),
-    "thumb_3": ((-0.1, 1.3), 2.0, 3.0),
-    "index_0": (_HAND_FLEX, 6.0, 5.0),
-    "index_1": (_HAND_FLEX, 4.0, 4.0),
-    "index_2": ((-0.1, 1.3), 3.0, 3.0),
-    "middle_0": (_HAND_FLEX, 3.0, 4.0),
-    "middle_1": (_HAND_FLEX, 2.0, 3.0),
-    "middle_2": ((-0.1, 1.3), 1.5, 2.0),
-    "ring_0": (_HAND_FLEX, 3.0, 4.0),
-    "little_0": (_HAND_FLEX, 3.0, 4.0),
+    "thumb_0": ((0.0, 1.6), 3.0),
+    "thumb_1": ((-0.3, 0.7), 3.0),
+    "thumb_2": ((-0.1, 1.3), 2.0),
+    "thumb_3": ((-0.1, 1.3), 2.0),
+    "index_0": (_HAND_FLEX, 6.0),
+    "index_1": (_HAND_FLEX, 4.0),
+    "index_2": ((-0.1, 1.3), 3.0),
+    "middle_0": (_HAND_FLEX, 3.0),
+    "middle_1": (_HAND_FLEX, 2.0),
+    "middle_2": ((-0.1, 1.3), 1.5),
+    "ring_0": (_HAND_FLEX, 3.0),
+    "little_0": (_HAND_FLEX, 3.0),
 }
 
 
 def joint_specs() -> dict[str, JointSpec]:
-    """Limits, gains and torque limits of every actuated joint, by joint name."""
+    """Limits, gains, speed and torque limits of every actuated joint, by joint name."""
     out: dict[str, JointSpec] = {}
-    for name, (lim, kp, force, _, _) in _CARRIAGE_DYN.items():
-        out[name] = JointSpec(name, lim[0], lim[1], kp, force)
-    lim, kp, force, _, _ = _WAIST_DYN
-    out[WAIST_JOINT] = JointSpec(WAIST_JOINT, lim[0], lim[1], kp, force)
-    for name, (lim, kp, force, _, _) in _NECK_DYN.items():
-        out[name] = JointSpec(name, lim[0], lim[1], kp, force)
+
+    def add(name: str, lim: tuple[float, float], kp: float) -> None:
+        drive = description.limit(name)
+        out[name] = JointSpec(name, lim[0], lim[1], kp, drive.torque, drive.speed)
+
+    for name, (lim, kp, _, _) in _CARRIAGE_DYN.items():
+        add(name, lim, kp)
+    add(WAIST_JOINT, _WAIST_DYN[0], _WAIST_DYN[1])
+    for name, (lim, kp, _, _) in _NECK_DYN.items():
+        add(name, lim, kp)
     for p in ("r_", "l_"):
-        for s, (lim, kp, force, _, _) in _ARM_DYN.items():
-            out[p + s] = JointSpec(p + s, lim[0], lim[1], kp, force)
-        for s, (lim, kp, force) in _HAND_DYN.items():
-            out[p + s] = JointSpec(p + s, lim[0], lim[1], kp, force)
+        for s, (lim, kp, _, _) in _ARM_DYN.items():
+            add(p + s, lim, kp)
+        for s, (lim, kp) in _HAND_DYN.items():
+            add(p + s, lim, kp)
     return out
 
 
@@ -223,7 +232,7 @@ _HAND_ARMATURE, _HAND_DAMPING = 0.002, 0.02
 
 
 def _hand_joint(parent: ET.Element, s: _Side, suffix: str, axis: tuple[float, float, float]) -> None:
-    lim, _, _ = _HAND_DYN[suffix]
+    lim, _ = _HAND_DYN[suffix]
     _joint(parent, s.prefix + suffix, s.axis(*axis), lim, _HAND_ARMATURE, _HAND_DAMPING)
 
 
@@ -234,7 +243,7 @@ def _touch_site(parent: ET.Element, s: _Side, pad: str, pos: tuple[float, float,
 
 def _hand(parent: ET.Element, s: _Side) -> None:
     p = s.prefix
-    hand = _body(parent, f"{p}hand", s.p(0, 0, -0.02), quat=s.quat(_HAND_QUAT), gravcomp="1")
+    hand = _body(parent, f"{p}hand", s.p(0, 0, -0.02), quat=s.quat(_HAND_QUAT))
     ET.SubElement(hand, "site", name=f"{p}wrist_ft", pos="0 0 0", size="0.01", group="4")
     _geom(hand, name=f"{p}palm_geom", type="box", pos=s.p(0.055, 0, 0), size=_f(0.045, 0.043, 0.014),
           mass="0.6", rgba="0.85 0.85 0.8 1", friction="1.0 0.02 0.001")
@@ -247,7 +256,7 @@ def _hand(parent: ET.Element, s: _Side) -> None:
         body = hand
         x0 = _PALM_X
         for i, length in enumerate(lengths):
-            body = _body(body, f"{p}{finger}{i}", s.p(x0, y if i == 0 else 0, 0), gravcomp="1")
+            body = _body(body, f"{p}{finger}{i}", s.p(x0, y if i == 0 else 0, 0))
             _hand_joint(body, s, f"{finger}_{i}", _FLEX_AXIS)
             _geom(body, name=f"{p}{finger}{i}_geom", type="capsule", size=_f(_FINGER_R),
                   fromto=s.fromto((0, 0, 0), (length, 0, 0)), mass="0.02", rgba="0.8 0.8 0.75 1",
@@ -259,32 +268,30 @@ def _hand(parent: ET.Element, s: _Side) -> None:
             ET.SubElement(body, "site", name=f"{p}point", pos=s.p(lengths[-1] + _FINGER_R, 0, 0),
                           quat=s.quat(_quat_axis_angle((0, 1, 0), math.pi / 2)), size="0.005", group="4")
     for finger, (y, l1, l2) in _SINGLE_FINGERS.items():
-        b1 = _body(hand, f"{p}{finger}0", s.p(_PALM_X, y, 0), gravcomp="1")
+        b1 = _body(hand, f"{p}{finger}0", s.p(_PALM_X, y, 0))
         _hand_joint(b1, s, f"{finger}_0", _FLEX_AXIS)
         _geom(b1, name=f"{p}{finger}0_geom", type="capsule", size=_f(_FINGER_R),
               fromto=s.fromto((0, 0, 0), (l1, 0, 0)), mass="0.02", rgba="0.8 0.8 0.75 1",
               friction="1.0 0.02 0.001")
         # the distal part is one rigid, pre-curled segment (R2's ring and little have 1 DoF)
-        b2 = _body(b1, f"{p}{finger}1", s.p(l1, 0, 0), quat=s.quat(_quat_axis_angle(_FLEX_AXIS, 0.7)),
-                   gravcomp="1")
+        b2 = _body(b1, f"{p}{finger}1", s.p(l1, 0, 0), quat=s.quat(_quat_axis_angle(_FLEX_AXIS, 0.7)))
         _geom(b2, name=f"{p}{finger}1_geom", type="capsule", size=_f(_FINGER_R),
               fromto=s.fromto((0, 0, 0), (l2, 0, 0)), mass="0.02", rgba="0.8 0.8 0.75 1",
               friction="1.0 0.02 0.001")
         _touch_site(b2, s, finger, (l2, 0, 0), 0.013)
     # thumb: roll (opposition) about the palm's long axis, abduction, two flexions
-    t0 = _body(hand, f"{p}thumb0", s.p(0.03, -0.04, 0.0), gravcomp="1")
+    t0 = _body(hand, f"{p}thumb0", s.p(0.03, -0.04, 0.0))
     _hand_joint(t0, s, "thumb_0", (-1.0, 0.0, 0.0))
     _geom(t0, name=f"{p}thumb0_geom", type="sphere", size=_f(0.012), mass="0.03", rgba="0.8 0.8 0.75 1")
-    t1 = _body(t0, f"{p}thumb1", "0 0 0", quat=s.quat(_quat_axis_angle((0, 0, 1), math.atan2(-0.8, 0.6))),
-               gravcomp="1")
+    t1 = _body(t0, f"{p}thumb1", "0 0 0", quat=s.quat(_quat_axis_angle((0, 0, 1), math.atan2(-0.8, 0.6))))
     _hand_joint(t1, s, "thumb_1", (0.0, 0.0, 1.0))
     _geom(t1, name=f"{p}thumb1_geom", type="capsule", size=_f(0.0095), fromto=s.fromto((0, 0, 0), (0.04, 0, 0)),
           mass="0.025", rgba="0.8 0.8 0.75 1", friction="1.0 0.02 0.001")
-    t2 = _body(t1, f"{p}thumb2", s.p(0.04, 0, 0), gravcomp="1")
+    t2 = _body(t1, f"{p}thumb2", s.p(0.04, 0, 0))
     _hand_joint(t2, s, "thumb_2", _FLEX_AXIS)
     _geom(t2, name=f"{p}thumb2_geom", type="capsule", size=_f(0.009), fromto=s.fromto((0, 0, 0), (0.032, 0, 0)),
           mass="0.02", rgba="0.8 0.8 0.75 1", friction="1.0 0.02 0.001")
-    t3 = _body(t2, f"{p}thumb3", s.p(0.032, 0, 0), gravcomp="1")
+    t3 = _body(t2, f"{p}thumb3", s.p(0.032, 0, 0))
     _hand_joint(t3, s, "thumb_3", _FLEX_AXIS)
     _geom(t3, name=f"{p}thumb3_geom", type="capsule", size=_f(0.0085), fromto=s.fromto((0, 0, 0), (0.028, 0, 0)),
           mass="0.015", rgba="0.8 0.8 0.75 1", friction="1.0 0.02 0.001")
@@ -299,32 +306,32 @@ def _arm(torso: ET.Element, side: str) -> None:
     col = "0.92 0.92 0.9 1"
 
     def dyn(suffix: str) -> tuple[tuple[float, float], float, float]:
-        lim, _, _, arm, damp = _ARM_DYN[suffix]
+        lim, _, arm, damp = _ARM_DYN[suffix]
         return lim, arm, damp
 
-    b0 = _body(torso, f"{p}link0", s.p(0, -SHOULDER_Y, SHOULDER_Z), gravcomp="1")
+    b0 = _body(torso, f"{p}link0", s.p(0, -SHOULDER_Y, SHOULDER_Z))
     _joint(b0, f"{p}joint0", s.axis(0, -1, 0), *dyn("joint0"))
     _geom(b0, name=f"{p}shoulder_geom", type="cylinder", fromto=s.fromto((0, 0.02, 0), (0, -0.05, 0)),
           size="0.06", mass="2.0", rgba=col)
-    b1 = _body(b0, f"{p}link1", s.p(0, -0.06, 0), gravcomp="1")
+    b1 = _body(b0, f"{p}link1", s.p(0, -0.06, 0))
     _joint(b1, f"{p}joint1", s.axis(1, 0, 0), *dyn("joint1"))
     _geom(b1, name=f"{p}link1_geom", type="sphere", size="0.055", mass="1.5", rgba=col)
-    b2 = _body(b1, f"{p}link2", "0 0 0", gravcomp="1")
+    b2 = _body(b1, f"{p}link2", "0 0 0")
     _joint(b2, f"{p}joint2", s.axis(0, 0, -1), *dyn("joint2"))
     _geom(b2, name=f"{p}upper_arm_geom", type="capsule", fromto=s.fromto((0, 0, -0.07), (0, 0, -0.30)),
           size="0.045", mass="3.5", rgba=col)
-    b3 = _body(b2, f"{p}link3", s.p(0, 0, -UPPER_ARM), gravcomp="1")
+    b3 = _body(b2, f"{p}link3", s.p(0, 0, -UPPER_ARM))
     _joint(b3, f"{p}joint3", s.axis(1, 0, 0), *dyn("joint3"))
     _geom(b3, name=f"{p}elbow_geom", type="cylinder", fromto=s.fromto((-0.045, 0, 0), (0.045, 0, 0)),
           size="0.045", mass="1.0", rgba="0.6 0.6 0.62 1")
-    b4 = _body(b3, f"{p}link4", s.p(0, 0, -0.06), gravcomp="1")
+    b4 = _body(b3, f"{p}link4", s.p(0, 0, -0.06))
     _joint(b4, f"{p}joint4", s.axis(0, 0, -1), *dyn("joint4"))
     _geom(b4, name=f"{p}forearm_geom", type="capsule", fromto=s.fromto((0, 0, -0.02), (0, 0, -0.25)),
           size="0.04", mass="2.5", rgba=col)
-    b5 = _body(b4, f"{p}link5", s.p(0, 0, -(FOREARM - 0.06)), gravcomp="1")
+    b5 = _body(b4, f"{p}link5", s.p(0, 0, -(FOREARM - 0.06)))
     _joint(b5, f"{p}wrist_pitch", s.axis(1, 0, 0), *dyn("wrist_pitch"))
     _geom(b5, name=f"{p}wrist_geom", type="sphere", size="0.03", mass="0.3", rgba="0.6 0.6 0.62 1")
-    b6 = _body(b5, f"{p}link6", "0 0 0", gravcomp="1")
+    b6 = _body(b5, f"{p}link6", "0 0 0")
     _joint(b6, f"{p}wrist_yaw", s.axis(0, -1, 0), *dyn("wrist_yaw"))
     ET.SubElement(b6, "inertial", pos="0 0 0", mass="0.2", diaginertia="0.0002 0.0002 0.0002")
     _hand(b6, s)
@@ -347,14 +354,14 @@ def robot_element() -> ET.Element:
     carriage = ET.Element("body", name="carriage", pos="0 0 0")
     for name, axis, jtype in (("carriage_x", "1 0 0", "slide"), ("carriage_y", "0 1 0", "slide"),
                               ("carriage_yaw", "0 0 1", "hinge")):
-        lim, _, _, arm, damp = _CARRIAGE_DYN[name]
+        lim, _, arm, damp = _CARRIAGE_DYN[name]
         _joint(carriage, name, axis, lim, arm, damp, jtype)
     _geom(carriage, name="carriage_platform", type="box", pos="0 0 0.07", size="0.35 0.3 0.05",
           mass="120", rgba="0.3 0.32 0.35 1")
     _geom(carriage, name="carriage_column", type="cylinder", fromto="-0.05 0 0.12 -0.05 0 0.92", size="0.09",
           mass="30", rgba="0.35 0.37 0.4 1")
-    torso = _body(carriage, "torso", _f(0, 0, WAIST_Z), gravcomp="1")
-    lim, _, _, arm, damp = _WAIST_DYN
+    torso = _body(carriage, "torso", _f(0, 0, WAIST_Z))
+    lim, _, arm, damp = _WAIST_DYN
     _joint(torso, WAIST_JOINT, "0 0 1", lim, arm, damp)
     _geom(torso, name="waist_geom", type="cylinder", fromto="-0.03 0 0 -0.03 0 0.12", size="0.12", mass="10",
           rgba="0.5 0.5 0.52 1")
@@ -362,17 +369,17 @@ def robot_element() -> ET.Element:
           rgba="0.95 0.85 0.55 1")
     _geom(torso, name="backpack_geom", type="box", pos="-0.2 0 0.33", size="0.05 0.15 0.2", mass="15",
           rgba="0.9 0.9 0.88 1")
-    n0 = _body(torso, "neck_link0", "0 0 0.62", gravcomp="1")
+    n0 = _body(torso, "neck_link0", "0 0 0.62")
     for body, name, axis in ((n0, "neck_0", "0 -1 0"),):
-        lim, _, _, arm, damp = _NECK_DYN[name]
+        lim, _, arm, damp = _NECK_DYN[name]
         _joint(body, name, axis, lim, arm, damp)
     _geom(n0, name="neck_geom", type="cylinder", fromto="0 0 -0.04 0 0 0.05", size="0.04", mass="1", rgba="0.4 0.4 0.42 1")
-    n1 = _body(n0, "neck_link1", "0 0 0.05", gravcomp="1")
-    lim, _, _, arm, damp = _NECK_DYN["neck_1"]
+    n1 = _body(n0, "neck_link1", "0 0 0.05")
+    lim, _, arm, damp = _NECK_DYN["neck_1"]
     _joint(n1, "neck_1", "0 0 1", lim, arm, damp)
     ET.SubElement(n1, "inertial", pos="0 0 0", mass="0.3", diaginertia="0.0003 0.0003 0.0003")
-    n2 = _body(n1, "head", "0 0 0.04", gravcomp="1")
-    lim, _, _, arm, damp = _NECK_DYN["neck_2"]
+    n2 = _body(n1, "head", "0 0 0.04")
+    lim, _, arm, damp = _NECK_DYN["neck_2"]
     _joint(n2, "neck_2", "0 -1 0", lim, arm, damp)
     _geom(n2, name="head_geom", type="box", pos="0.02 0 0.07", size="0.08 0.11 0.08", mass="3",
           rgba="0.95 0.85 0.55 1")

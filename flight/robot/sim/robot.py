@@ -126,6 +126,9 @@ class MujocoRobot:
     def set_hand(self, side: Side, preset: HandPreset, effort: float = 1.0) -> None:
         self._ctl.set_hand(side, preset, effort)
 
+    def set_arm_stiffness(self, side: Side, stiffness: float) -> None:
+        self._ctl.set_arm_stiffness(side, stiffness)
+
     # ------------------------------------------------------------------ touch and force
     def touch(self, side: Side) -> dict[str, float]:
         self._check_side(side)
@@ -190,4 +193,4 @@ class MujocoRobot:
                 self._sim_offset += self._tick_dt
 
         self._pacer.run(dt, step, idle_after=not self._ctl.trajectory_active)
-        self._ctl.tick()  # faults raised in the last step trip now, not at the next call
+        self._ctl.check_faults()  # faults raised in the last step trip now, not at the next call

@@ -39,14 +39,15 @@ children:
     type: supervised_step
     params:
       # the arm alone draws the bag ~3 cm: the carriage backs off with the hand closed and the arm
-      # held, and the check looks that the bag came out (reference: the grasp's estimate)
-      execute_type: move_to_station
-      execute_params: {station: pull_out, speed: 0.15}
+      # held, watched on the wrist force against the template's pull wrench, and the check looks
+      # that the bag came out (reference: the grasp's estimate)
+      execute_type: pull_to_station
+      execute_params: {station: pull_out, object: ctb, waypoint_set: front_handle_right}
       check_type: verify_moved
       check_params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [-1.0, 0.0, 0.0]}
   carry_clear:
     type: supervised_step
-    params: {execute_type: move_to_station, execute_params: {station: carry_clear, speed: 0.15}}
+    params: {execute_type: move_to_station, execute_params: {station: carry_clear}}
 subscriptions:
   - self.start -> move_to_rack.start
   - move_to_rack.succeeded -> look.start
