@@ -18,6 +18,7 @@ from flight.planning.kinematics import Kinematics
 from flight.planning.motion import MotionPlanner, Plan, PlannerConfig
 from flight.planning.trajectory import JointLimits, time_parameterize
 from flight.planning.world import PlanningWorld, load_map
+from flight.robot.description import command_speeds
 from flight.robot.sim import model as robot_model
 from flight.robot.hands import preset_targets
 from flight.robot.sim.oracle import WorldOracle
@@ -55,7 +56,7 @@ class PlanningWorldFixture:
         names = tuple(target)
         state = self.robot.joint_state()
         q0 = np.array([state.get(n) for n in names])
-        limits = JointLimits(np.full(len(names), 0.8), np.full(len(names), 1.0))
+        limits = JointLimits(np.array(command_speeds(names)), np.full(len(names), 1.0))
         traj = time_parameterize(names, np.array([q0, [target[n] for n in names]]), limits)
         self.robot.start_trajectory(traj)
         t = 0.0

@@ -1,6 +1,7 @@
 """The executor closes the hand at the waypoint's grip effort: the finger servos' torques stay
-within that share of their limits (read from the joint state), and a full effort closes the
-fingers further around the CTB's handle than a soft one."""
+within that share of their limits (read from the joint state), and a full effort squeezes the
+CTB's handle with most of the fingers' torque. (The fingers close at their speed limit, so a soft
+grip wraps the bar as far as a full one: the effort sets how hard, not how far.)"""
 
 from __future__ import annotations
 
@@ -34,5 +35,6 @@ def test_soft_grip_keeps_the_finger_torques_within_its_effort() -> None:
     soft_share, soft_flex = _close_on_handle(0.3)
     assert soft_share <= 0.3 + 1e-6, soft_share
     assert soft_share > 0.15  # the servos push on the bar as hard as the effort allows
-    _, full_flex = _close_on_handle(1.0)
-    assert full_flex > soft_flex + 0.3, (full_flex, soft_flex)
+    full_share, full_flex = _close_on_handle(1.0)
+    assert full_share > 0.8, full_share
+    assert min(soft_flex, full_flex) > 6.0, (soft_flex, full_flex)  # both wrap the bar

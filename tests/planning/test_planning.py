@@ -35,7 +35,7 @@ def _dense_recheck(p: Planning, plan: Plan, state) -> None:
         ok, bad = checker.check_path(seg.trajectory.positions, max_step=0.002, clearance=0.0)
         assert ok, f"{seg.waypoint.name}: {checker.contacts(bad, 0.0)}"
         vel, acc = finite_difference_peaks(seg.trajectory.times, seg.trajectory.positions)
-        assert np.all(vel <= p.planner.config.velocity * (1 + 1e-6))
+        assert np.all(vel <= p.planner.limits(plan.side).velocity * (1 + 1e-6))
         assert np.all(acc <= p.planner.config.acceleration * (1 + 1e-6))
 
 
