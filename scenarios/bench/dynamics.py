@@ -1,0 +1,170 @@
+"""``scenarios bench dynamics``: does the robot move like R2 (issue 12)?
+
+Figures come in groups, each one function returning a dict of measured figures (``GROUPS``);
+``TARGETS`` gives each figure's target for the table. To add figures, add a function to
+``GROUPS`` and its targets to ``TARGETS``.
+
+* ``model_figures``: ``gravcomp_arm_links``, the arm and hand bodies of the compiled flight world
+  with gravity compensation (the arms must carry their own weight: 0).
+* ``motion_figures``: a nominal remove-ctb mission in one process (sim host, autonomy, TaskForce
+  engine on a ManualClock, seed ``SEED``), every servo tick watched from the physics: the peak
+  joint speeds (``max_arm_joint_deg_s`` joint0..joint4, ``max_wrist_joint_deg_s``,
+  ``max_neck_joint_deg_s``, ``max_waist_deg_s``, ``max_base_m_s`` the carriage's planar speed,
+  ``max_base_yaw_deg_s``), and ``finger_close_s``, the shortest time any POWER close took from
+  the command until the fingers stopped (on the handle or at the preset); plus the mission's
+  ``mission_outcome`` and on-board ``task_time_s``.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from flight.app import FlightApp
+from flight.autonomy import Autonomy
+from flight.robot.interface import HandPreset
+from flight.robot.sim import model as robot_model
+from flight.robot.sim.physics import Simulation
+from flight.simhost import SimHost
+from shared.clock import ManualClock
+from shared.delivery import Endpoint
+from shared.protocol import Command
+from shared.store import Store
+
+SEED = 3
+MAX_SIM_S = 400.0  # a mission still going after this has hung
+FINGERS_STILL = 0.05  # rad/s: every finger joint slower than this and the hand has closed
+MIN_CLOSE_S = 0.02  # a close is judged only after the fingers have had a moment to start
+
+FigureGroup = Callable[[], dict[str, Any]]
+# figure -> (comparison, target), for the table
+TARGETS: dict[str, tuple[str, float]] = {
+    "max_arm_joint_deg_s": ("<=", 25.0),
+    "max_wrist_joint_deg_s": ("<=", 40.0),
+    "max_neck_joint_deg_s": ("<=", 30.0),
+    "max_waist_deg_s": ("<=", 10.0),
+    "max_base_m_s": ("<=", 0.1),
+    "max_base_yaw_deg_s": ("<=", 10.0),
+    "finger_close_s": (">=", 0.5),
+    "gravcomp_arm_links": ("<=", 0),
+    "task_time_s": ("<=", 180.0),
+}
+_ARM = tuple(f"{p}joint{i}" for p in ("r_", "l_") for i in range(5))
+_WRIST = tuple(f"{p}{j}" for p in ("r_", "l_") for j in ("wrist_pitch", "wrist_yaw"))
+
+
+def model_figures() -> dict[str, Any]:
+    sim = Simulation()
+    try:
+        m = sim.model
+        arm_roots = [sim.world.body(f"{p}link0") for p in ("r_", "l_")]
+        arm_bodies = [b for b in range(m.nbody) if _under(m, b, arm_roots)]
+        return {"gravcomp_arm_links": int(sum(1 for b in arm_bodies if m.body_gravcomp[b] != 0))}
+    finally:
+        sim.close()
+
+
+def _under(m: Any, body: int, roots: list[int]) -> bool:
+    while body > 0:
+        if body in roots:
+            return True
+        body = int(m.body_parentid[body])
+    return False
+
+
+class SpeedProbe:
+    """A physics hook: peak joint speeds per group and the POWER closes of the hands."""
+
+    def __init__(self, sim: Simulation) -> None:
+        m = sim.model
+        self._dof = {n: int(m.jnt_dofadr[m.joint(n).id]) for n in robot_model.JOINT_NAMES}
+        self.peak: dict[str, float] = {n: 0.0 for n in robot_model.JOINT_NAMES}
+        self.base_peak = 0.0
+        self.closes: list[float] = []
+        self._closing: dict[str, float] = {}  # side -> physics time of its POWER command
+        self._hand = {side: [self._dof[n] for n in joints] for side, joints in robot_model.HAND_JOINTS.items()}
+
+    def power_commanded(self, side: str, t: float) -> None:
+        self._closing[side] = t
+
+    def on_tick(self, sim: Simulation, mission_time: float) -> None:
+        v = sim.data.qvel
+        for n, adr in self._dof.items():
+            self.peak[n] = max(self.peak[n], abs(float(v[adr])))
+        self.base_peak = max(self.base_peak, math.hypot(v[self._dof["carriage_x"]], v[self._dof["carriage_y"]]))
+        t = float(sim.data.time)
+        for side, t0 in list(self._closing.items()):
+            if t - t0 >= MIN_CLOSE_S and float(np.max(np.abs(v[self._hand[side]]))) < FINGERS_STILL:
+                self.closes.append(t - t0)
+                del self._closing[side]
+
+    def deg_s(self, names: tuple[str, ...]) -> float:
+        return round(math.degrees(max(self.peak[n] for n in names)), 2)
+
+
+def motion_figures() -> dict[str, Any]:
+    run_dir = Path(tempfile.mkdtemp(prefix="bench-dynamics-"))
+    clock = ManualClock()
+    app = FlightApp(Endpoint("f", "g", Store(run_dir / "flight.db"), clock, lambda _b: None), clock, {})
+    host = SimHost(run_dir, clock, seed=SEED, faults=[])
+    probe = SpeedProbe(host.sim)
+    host.sim.world.hooks.append(probe)
+    set_hand = host.robot.set_hand
+
+    def watched_set_hand(side: Any, preset: HandPreset, effort: float = 1.0) -> None:
+        set_hand(side, preset, effort)
+        if HandPreset(preset) is HandPreset.POWER:
+            probe.power_commanded(side, float(host.sim.data.time))
+
+    host.robot.set_hand = watched_set_hand  # type: ignore[method-assign]
+    auto = Autonomy(app, host.robot, clock, run_dir, "bench", planner_wrapper=host.planner,
+                    on_mission_start=host.on_mission_start)
+    try:
+        auto._cmd_mission(Command("remove-ctb", {}), app)
+        assert auto.engine is not None
+        while not auto.engine.finished and clock.now() < MAX_SIM_S and auto.tick():
+            host.tick()
+        return {
+            "max_arm_joint_deg_s": probe.deg_s(_ARM),
+            "max_wrist_joint_deg_s": probe.deg_s(_WRIST),
+            "max_neck_joint_deg_s": probe.deg_s(robot_model.NECK_JOINTS),
+            "max_waist_deg_s": probe.deg_s((robot_model.WAIST_JOINT,)),
+            "max_base_m_s": round(probe.base_peak, 4),
+            "max_base_yaw_deg_s": probe.deg_s(("carriage_yaw",)),
+            "finger_close_s": round(min(probe.closes), 3) if probe.closes else None,
+            "finger_closes": len(probe.closes),
+            "mission_outcome": auto.engine.outcome,
+            "task_time_s": round(clock.now(), 1),
+            "seed": SEED,
+        }
+    finally:
+        auto.close()
+        host.close()
+
+
+GROUPS: list[FigureGroup] = [model_figures, motion_figures]
+
+
+def _meets(value: Any, target: tuple[str, float]) -> str:
+    if not isinstance(value, (int, float)):
+        return "?"
+    op, limit = target
+    return "ok" if (value <= limit if op == "<=" else value >= limit) else "MISSED"
+
+
+def run(quiet: bool) -> dict[str, Any]:
+    figures: dict[str, Any] = {}
+    for group in GROUPS:
+        figures.update(group())
+    if not quiet:
+        print("R2-like dynamics (issue 12): measured in the simulation")
+        for key, value in figures.items():
+            target = TARGETS.get(key)
+            goal = f"{target[0]} {target[1]:g}" if target else ""
+            verdict = _meets(value, target) if target else ""
+            print(f"  {key:24s} {value!s:>12}   {goal:>8} {verdict}")
+    return figures
