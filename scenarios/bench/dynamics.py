@@ -37,8 +37,11 @@ from shared.store import Store
 
 SEED = 3
 MAX_SIM_S = 400.0  # a mission still going after this has hung
-FINGERS_STILL = 0.05  # rad/s: every finger joint slower than this and the hand has closed
-MIN_CLOSE_S = 0.02  # a close is judged only after the fingers have had a moment to start
+# A hand has closed when every finger joint is slower than FINGERS_STILL (a quarter of the
+# fingers' speed: fingers creeping around what they squeeze have closed) once one of them has
+# moved FINGERS_MOVED since the command.
+FINGERS_STILL = 0.35  # rad/s
+FINGERS_MOVED = 0.3  # rad
 
 FigureGroup = Callable[[], dict[str, Any]]
 # figure -> (comparison, target), for the table
@@ -85,11 +88,13 @@ class SpeedProbe:
         self.peak: dict[str, float] = {n: 0.0 for n in robot_model.JOINT_NAMES}
         self.base_peak = 0.0
         self.closes: list[float] = []
-        self._closing: dict[str, float] = {}  # side -> physics time of its POWER command
+        self._closing: dict[str, tuple[float, np.ndarray]] = {}  # side -> (time, fingers) of its POWER command
         self._hand = {side: [self._dof[n] for n in joints] for side, joints in robot_model.HAND_JOINTS.items()}
+        self._hand_q = {side: [int(m.jnt_qposadr[m.joint(n).id]) for n in joints]
+                        for side, joints in robot_model.HAND_JOINTS.items()}
 
-    def power_commanded(self, side: str, t: float) -> None:
-        self._closing[side] = t
+    def power_commanded(self, sim: Simulation, side: str) -> None:
+        self._closing[side] = (float(sim.data.time), sim.data.qpos[self._hand_q[side]].copy())
 
     def on_tick(self, sim: Simulation, mission_time: float) -> None:
         v = sim.data.qvel
@@ -97,8 +102,9 @@ class SpeedProbe:
             self.peak[n] = max(self.peak[n], abs(float(v[adr])))
         self.base_peak = max(self.base_peak, math.hypot(v[self._dof["carriage_x"]], v[self._dof["carriage_y"]]))
         t = float(sim.data.time)
-        for side, t0 in list(self._closing.items()):
-            if t - t0 >= MIN_CLOSE_S and float(np.max(np.abs(v[self._hand[side]]))) < FINGERS_STILL:
+        for side, (t0, q0) in list(self._closing.items()):
+            moved = float(np.max(np.abs(sim.data.qpos[self._hand_q[side]] - q0)))
+            if moved >= FINGERS_MOVED and float(np.max(np.abs(v[self._hand[side]]))) < FINGERS_STILL:
                 self.closes.append(t - t0)
                 del self._closing[side]
 
@@ -118,7 +124,7 @@ def motion_figures() -> dict[str, Any]:
     def watched_set_hand(side: Any, preset: HandPreset, effort: float = 1.0) -> None:
         set_hand(side, preset, effort)
         if HandPreset(preset) is HandPreset.POWER:
-            probe.power_commanded(side, float(host.sim.data.time))
+            probe.power_commanded(host.sim, side)
 
     host.robot.set_hand = watched_set_hand  # type: ignore[method-assign]
     auto = Autonomy(app, host.robot, clock, run_dir, "bench", planner_wrapper=host.planner,
