@@ -112,6 +112,9 @@ class PullToStation(MoveToStation):
         Param("waypoint", str, "pull", doc="the waypoint whose wrench.force_max bounds the pull"),
     )
 
+    def setup(self) -> None:
+        self._side: Side | None = None  # the pulling hand, once the template named it
+
     def on_start(self, event: Event) -> str | None:
         scene = self.services.scene
         if self.p["object"] not in scene:
@@ -127,13 +130,14 @@ class PullToStation(MoveToStation):
         if wp.wrench is None or not np.isfinite(wp.wrench.force_max):
             self.finish("failed", reason="bad_template", detail=f"{self.p['object']}/{wp.name} gives no force_max")
             return None
-        self._side: Side = wp.side
+        self._side = wp.side
         self._force_max = wp.wrench.force_max
         self._over_since: float | None = None
         self._peak = 0.0
         return super().on_start(event)
 
     def update(self) -> str | None:
+        assert self._side is not None
         force = force_magnitude(self.services.robot.wrist_wrench(self._side))
         self._peak = max(self._peak, force)
         if force <= self._force_max:

@@ -58,8 +58,7 @@ class FlightWorld:
         returns the distance reached (from the true camera pose: a scripted set-up)."""
         q = {"carriage_x": 0.0, "carriage_y": lateral, "carriage_yaw": math.radians(yaw_deg), "neck_0": 0.0, "neck_2": 0.0}
         for _ in range(3):  # fixed-point rounds on the true camera pose
-            self.robot.command_positions(tuple(q), np.array(list(q.values())))
-            self.robot.advance(settle)
+            self.go(q, settle)
             cam = self.camera_in_odom(self.robot.capture("head_left"))
             to = LOOK_AT - cam.position
             want = math.atan2(-to[2], math.hypot(to[0], to[1]))  # downward pitch of the view
@@ -67,9 +66,19 @@ class FlightWorld:
             q["neck_0"] -= (want - have) / 2
             q["neck_2"] -= (want - have) / 2
             q["carriage_x"] += float(np.linalg.norm(to)) - distance
-        self.robot.command_positions(tuple(q), np.array(list(q.values())))
-        self.robot.advance(settle)
+        self.go(q, settle)
         return float(np.linalg.norm(LOOK_AT - self.camera_in_odom(self.robot.capture("head_left")).position))
+
+    def go(self, q: dict[str, float], settle: float, max_s: float = 60.0) -> None:
+        """Command ``q``, wait until the joints are there (they move at their speed limits), then
+        ``settle`` s more."""
+        self.robot.command_positions(tuple(q), np.array(list(q.values())))
+        target = np.array(list(q.values()))
+        waited = 0.0
+        while waited < max_s and np.max(np.abs([self.robot.joint_state().get(n) for n in q] - target)) > 1e-3:
+            self.robot.advance(0.1)
+            waited += 0.1
+        self.robot.advance(settle)
 
     def look_away(self) -> None:
         self.robot.command_positions(("neck_1",), np.array([math.radians(70)]))
@@ -124,7 +133,7 @@ def _time_to_pose(trials: int) -> list[float]:
         w = FlightWorld()
         w.aim(0.6 + 0.4 * trial / max(1, trials - 1))
         w.look_away()
-        w.robot.advance(1.5)
+        w.robot.advance(3.0)  # the neck turns 70 deg at its 30 deg/s
         bus = TopicBus()
         chain = PerceptionChain(bus, w.robot, w.clock, w.dictionary)
         in_view: dict[str, float] = {}
@@ -139,7 +148,7 @@ def _time_to_pose(trials: int) -> list[float]:
         bus.subscribe("object_pose/*", lambda m: first_pose.setdefault(m.object, w.clock.now()))
         _run(w, chain.poll, 0.3 + 0.01 * trial)  # a different camera phase each trial
         w.look_back()
-        _run(w, chain.poll, 2.0)
+        _run(w, chain.poll, 4.0)
         for name in w.dictionary.objects:
             if name not in in_view or name not in first_pose:
                 raise RuntimeError(f"trial {trial}: {name} never {'seen' if name not in in_view else 'posed'}")

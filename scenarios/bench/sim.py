@@ -50,7 +50,7 @@ def _render_fps(robot: MujocoRobot) -> float:
     for posture in station["arms"].values():
         targets.update(posture)
     robot.command_positions(tuple(targets), np.array(list(targets.values())))
-    robot.advance(3.0)
+    robot.advance(20.0)  # the carriage drives 1.4 m at its 0.1 m/s
     robot.capture("head_left")  # the first frame builds the GL context
     t0 = time.perf_counter()
     for i in range(FRAMES):

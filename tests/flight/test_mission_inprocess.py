@@ -201,10 +201,11 @@ def test_bag_estimate_off_5mm_and_2deg_still_hooks_and_carries(tmp_path: Path) -
 
 @pytest.mark.slow
 def test_an_estop_mid_press_holds_still_asks_once_and_goes_on_after_the_reset(tmp_path: Path) -> None:
-    # 9 s into the task the arm is pressing the buckle's button: the strap may let go while it is
-    # stopped; after the reset the cut motion is planned again and the check compares with the
-    # restraint as it was before the press, so a strap already released counts as released
-    run = run_mission(tmp_path, seed=3, faults=[{"name": "estop_fault", "params": {"at_s": 9.0}}])
+    # 34 s into the task the arm is pressing the buckle's button (the press line runs from ~32 to
+    # ~36 s): the strap may let go while it is stopped; after the reset the cut motion is planned
+    # again and the check compares with the restraint as it was before the press, so a strap
+    # already released counts as released
+    run = run_mission(tmp_path, seed=3, faults=[{"name": "estop_fault", "params": {"at_s": 34.0}}])
     _assert_success(run)
     assert run.help_requests == 1  # the e-stop's, answered with the reset
     assert len(run.estop_holds) == 1 and run.estop_holds[0] < 0.005, run.estop_holds

@@ -92,8 +92,9 @@ def test_estop_during_a_motion_ends_with_fault(world: PlanningWorldFixture) -> N
 
 
 def test_template_too_deep_gives_unexpected_force(world: PlanningWorldFixture) -> None:
-    # the template 3 cm high and 2 cm deep: the finger misses the button and rams the housing
-    world.scene.set_offset("restraint", (0.02, 0.0, 0.03))
+    # the template 3 cm high and 1 cm deep: the finger misses the button and rams the housing,
+    # soft arm and all (deeper, the press line would run into the bag and is not planned)
+    world.scene.set_offset("restraint", (0.01, 0.0, 0.03))
     outcome, _ = world.execute(_one(world, "restraint", "press_button", 0))
     assert outcome.ok, outcome.detail
     outcome, _ = world.execute(_one(world, "restraint", "press_button", 1))

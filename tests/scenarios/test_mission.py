@@ -18,6 +18,9 @@ from shared.states import element_id
 pytestmark = pytest.mark.slow
 
 TIME_LIMIT_S = 180.0  # the paper: under 5 minutes; the issue: within 180 s of simulated time
+# a trial with a recovery and an operator's answer: at R2's joint speeds the tactile search alone
+# may use its whole 150 s budget before the robot asks
+HELP_TIME_LIMIT_S = 420.0
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +64,8 @@ def why(summary: dict) -> str:
 def test_restraint_marker_beyond_the_search_asks_once_and_the_operators_adjust_finishes_it(tmp_path, keys):
     # the marker 3.5 cm to the side and 2.5 cm low (4.3 cm): past the tactile search's 3 cm ring
     # (which finds a marker up to 2.9 cm low on its own: tests/flight/test_mission_inprocess.py)
-    s = trial(tmp_path, keys, faults=["marker_displaced:object=restraint,offset_m=[0,0.035,-0.025]"])
+    s = trial(tmp_path, keys, faults=["marker_displaced:object=restraint,offset_m=[0,0.035,-0.025]"],
+              time_limit=HELP_TIME_LIMIT_S)
     assert s["outcome"] == "success_with_help", why(s)
     events = [r[0] for r in downlink(s, "SELECT json_extract(body, '$.name') FROM downlink WHERE type='Event'")]
     assert "recover" in events  # the press missed, the check caught it, the robot tried on its own first

@@ -2,8 +2,11 @@
 # Object frame: origin at the housing centre, +x out of its front face (x = 0.015), +z up. The
 # push button stands 6 mm proud, front centre (0.021, 0, -0.03), r 0.009, pressed along -x; it
 # releases at 3 mm of travel (15 N); then the strap's retractor pulls the housing away along
-# -y. The strap band runs from the housing's side at x = -0.011, z = -0.03 to the rack wall. The press aims 12 mm past the button's face: the arm's servo
-# stiffness turns the last millimetres into the push force.
+# -y. The strap band runs from the housing's side at x = -0.011, z = -0.03 to the rack wall.
+# The press aims 17 mm past the button's face: the arm presses soft (the executor's contact
+# stiffness), so those millimetres become the push force (~35 N on the housing, under the 60 N
+# the watch allows); the 15 N button lets go on the way. (A 25 N buckle needs a deeper aim, and
+# at 22 mm a press on the strap below a low marker knocked the bag so it was later dropped.)
 #
 # Point frame (docs/contracts.md): +z along the push, out of the index fingertip. The push is
 # along -x of the buckle, so +z = -x; any turn about the push axis will do (free_yaw: any).
@@ -28,7 +31,7 @@ waypoint_sets:
         wrench: {force_max: 15}
       - name: press
         site: r_point
-        position: [0.010, 0, -0.03]
+        position: [0.005, 0, -0.03]
         rpy_deg: [180, 90, 0]
         hand: point
         motion: approach
@@ -58,7 +61,7 @@ waypoint_sets:
         wrench: {force_max: 15}
       - name: press
         site: r_point
-        position: [0.010, 0, -0.03]
+        position: [0.005, 0, -0.03]
         rpy_deg: [180, 90, 0]
         hand: point
         motion: approach
