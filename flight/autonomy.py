@@ -72,7 +72,7 @@ TELEOP_STEPS: dict[str, tuple[str, dict[str, Any]]] = {
     "grasp_handle": _act(_GRASP, "grasp"),
     "verify_grasp": ("verify_touch", {"side": "right", "pads": ["index", "middle", "ring", "little", "palm"],
                                       "min_n": 1.0, "min_pads": 2}),
-    "pull_bag": ("pull_to_station", {"station": "pull_out", "object": "ctb", "waypoint_set": "front_handle_right"}),
+    "pull_bag": ("pull_to_station", {"station": "pull_out", "template": "ctb", "waypoint_set": "front_handle_right"}),
     "verify_bag_moved": ("verify_moved", {"object": "ctb", "step": "grasp", "min_move_m": 0.3, "axis": [-1.0, 0.0, 0.0]}),
     "carry_clear": ("move_to_station", {"station": "carry_clear"}),
 }

@@ -107,7 +107,8 @@ class PullToStation(MoveToStation):
 
     params = (
         *MoveToStation.params,
-        Param("object", str, required=True, doc="the object held (its template gives the expected wrench)"),
+        Param("template", str, required=True, doc="the template of what the hand holds (not its instance: the"
+              " hand on the handle may hide the marker, and the template does not change)"),
         Param("waypoint_set", str, required=True),
         Param("waypoint", str, "pull", doc="the waypoint whose wrench.force_max bounds the pull"),
     )
@@ -116,19 +117,15 @@ class PullToStation(MoveToStation):
         self._side: Side | None = None  # the pulling hand, once the template named it
 
     def on_start(self, event: Event) -> str | None:
-        scene = self.services.scene
-        if self.p["object"] not in scene:
-            self.finish("failed", reason="no_plan", detail=f"no template for {self.p['object']} in the scene")
-            return None
         try:
-            wset = scene.get(self.p["object"]).template.waypoint_set(self.p["waypoint_set"])
+            wset = self.services.scene.library.get(self.p["template"]).waypoint_set(self.p["waypoint_set"])
             wp = next(w for w in wset.waypoints if w.name == self.p["waypoint"])
         except (KeyError, StopIteration):
             self.finish("failed", reason="bad_template",
-                        detail=f"no waypoint {self.p['waypoint']!r} in {self.p['object']}/{self.p['waypoint_set']}")
+                        detail=f"no waypoint {self.p['waypoint']!r} in {self.p['template']}/{self.p['waypoint_set']}")
             return None
         if wp.wrench is None or not np.isfinite(wp.wrench.force_max):
-            self.finish("failed", reason="bad_template", detail=f"{self.p['object']}/{wp.name} gives no force_max")
+            self.finish("failed", reason="bad_template", detail=f"{self.p['template']}/{wp.name} gives no force_max")
             return None
         self._side = wp.side
         self._force_max = wp.wrench.force_max

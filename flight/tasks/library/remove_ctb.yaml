@@ -42,7 +42,7 @@ children:
       # held, watched on the wrist force against the template's pull wrench, and the check looks
       # that the bag came out (reference: the grasp's estimate)
       execute_type: pull_to_station
-      execute_params: {station: pull_out, object: ctb, waypoint_set: front_handle_right}
+      execute_params: {station: pull_out, template: ctb, waypoint_set: front_handle_right}
       check_type: verify_moved
       check_params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [-1.0, 0.0, 0.0]}
   carry_clear:
