@@ -77,12 +77,13 @@ TELEOP_STEPS: dict[str, tuple[str, dict[str, Any]]] = {
     "grasp_handle": _act(_GRASP, "grasp"),
     "verify_grasp": ("verify_touch", {"side": "right", "pads": ["index", "middle", "ring", "little", "palm"],
                                       "min_n": 1.0, "min_pads": 2}),
-    "pull_bag": ("move_near_object", {"station": "pull_out", "object": "ctb", "reference_step": "grasp",
-                                      "stand_off": [1.275, -0.25, 180.0], "speed": 0.15}),
+    "pull_bag": ("pull_near_object", {"station": "pull_out", "object": "ctb", "reference_step": "grasp",
+                                      "stand_off": [1.275, -0.25, 180.0], "template": "ctb",
+                                      "waypoint_set": "front_handle_right"}),
     "verify_bag_moved": ("verify_moved", {"object": "ctb", "step": "grasp", "min_move_m": 0.3, "axis": [1.0, 0.0, 0.0],
                                           "axis_frame": "object"}),
     "carry_clear": ("move_near_object", {"station": "carry_clear", "object": "ctb", "reference_step": "grasp",
-                                         "stand_off": [1.625, -0.25, 180.0], "speed": 0.15}),
+                                         "stand_off": [1.625, -0.25, 180.0]}),
 }
 
 

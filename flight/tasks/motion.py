@@ -1,4 +1,5 @@
-"""Joint moves of the mission: going to a named station (carriage, waist, neck, arm postures).
+"""Joint moves of the mission: going to a named station (carriage, waist, neck, arm postures),
+each joint within its speed limit (the robot description's).
 
 Time is not advanced here: the flight loop lets ``Services.tick_dt`` pass after every engine
 tick while a Task runs, so two Tasks running at once never double the physics."""
@@ -7,11 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from flight.robot.description import command_speeds
 from flight.robot.interface import JointTrajectory
 from flight.taskforce import Event, Param, Task, register_task
 from shared.states import ElementState
 
-__all__ = ["MoveToStation", "min_jerk_trajectory"]
+__all__ = ["MIN_JERK_PEAK", "MoveToStation", "min_jerk_trajectory"]
+
+MIN_JERK_PEAK = 1.875  # a minimum-jerk move's peak speed, in multiples of its mean speed
 
 
 def min_jerk_trajectory(names: tuple[str, ...], q0: np.ndarray, q1: np.ndarray, duration: float,
@@ -31,7 +35,7 @@ class MoveToStation(Task):
     outcomes = ("done", "failed")
     params = (
         Param("station", str, required=True, doc="a key of ops/map.yaml `stations`"),
-        Param("speed", float, 0.4, (0.02, 2.0), doc="rad/s (m/s for the carriage) of the largest joint move"),
+        Param("speed", float, 1.0, (0.05, 1.0), doc="share of each joint's command speed the move may use"),
         Param("tolerance", float, 0.02, (0.001, 0.5), doc="final joint error allowed (rad or m)"),
     )
     repeat_safe = True  # going to a posture again from wherever the robot is does no harm
@@ -58,7 +62,8 @@ class MoveToStation(Task):
         robot = self.services.robot
         state = robot.joint_state()
         q0 = np.array([state.get(n) for n in self._names])
-        duration = max(1.0, float(np.max(np.abs(self._goal - q0))) / self.p["speed"] + 0.5)
+        speeds = self.p["speed"] * np.array(command_speeds(self._names))
+        duration = max(1.0, MIN_JERK_PEAK * float(np.max(np.abs(self._goal - q0) / speeds)))
         robot.start_trajectory(min_jerk_trajectory(self._names, q0, self._goal, duration))
         self._deadline = self.now + 2 * duration + 5.0
 

@@ -14,14 +14,16 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from flight.control.checks import force_magnitude
 from flight.geometry import rotation_of
-from flight.robot.interface import Pose
+from flight.robot.interface import Pose, Side
 from flight.robot.sim.model import CARRIAGE_JOINTS
 from flight.taskforce import Event, Param, register_task
 from flight.tasks.motion import MoveToStation
 
-__all__ = ["MoveNearObject", "base_pose_near", "heading_of"]
+__all__ = ["FORCE_DEBOUNCE_S", "MoveNearObject", "PullNearObject", "base_pose_near", "heading_of"]
 
+FORCE_DEBOUNCE_S = 0.05  # a wrist force must stay above its limit this long to count
 MAX_BASE_TILT_DEG = 20.0  # an object tilted more than this has no floor heading to stand by
 
 
@@ -124,3 +126,58 @@ class MoveNearObject(MoveToStation):
             self.finish("failed", reason="no_template", detail=f"no template for {obj} in the scene")
             return None
         return s.scene.get(obj).pose
+
+
+@register_task("pull_near_object")
+class PullNearObject(MoveNearObject):
+    """Draws what a hand holds out by backing the base off to a standing place relative to it
+    (the carriage within its limits, the arm held), watching the wrist force: more than the
+    template's expected wrench for its pull waypoint (a strap still latched, a snag) stops the
+    move and ends ``unexpected_force`` instead of dragging the rack."""
+
+    params = MoveNearObject.params + (
+        Param("template", str, required=True, doc="the template of what the hand holds (not its instance: the"
+              " hand on the handle may hide the marker, and the template does not change)"),
+        Param("waypoint_set", str, required=True),
+        Param("waypoint", str, "pull", doc="the waypoint whose wrench.force_max bounds the pull"),
+    )
+
+    def setup(self) -> None:
+        self._side: Side | None = None  # the pulling hand, once the template named it
+
+    def on_start(self, event: Event) -> str | None:
+        try:
+            wset = self.services.scene.library.get(self.p["template"]).waypoint_set(self.p["waypoint_set"])
+            wp = next(w for w in wset.waypoints if w.name == self.p["waypoint"])
+        except (KeyError, StopIteration):
+            self.finish("failed", reason="bad_template",
+                        detail=f"no waypoint {self.p['waypoint']!r} in {self.p['template']}/{self.p['waypoint_set']}")
+            return None
+        if wp.wrench is None or not np.isfinite(wp.wrench.force_max):
+            self.finish("failed", reason="bad_template", detail=f"{self.p['template']}/{wp.name} gives no force_max")
+            return None
+        self._side = wp.side
+        self._force_max = wp.wrench.force_max
+        self._over_since: float | None = None
+        self._peak = 0.0
+        return super().on_start(event)
+
+    def update(self) -> str | None:
+        assert self._side is not None
+        force = force_magnitude(self.services.robot.wrist_wrench(self._side))
+        self._peak = max(self._peak, force)
+        if force <= self._force_max:
+            self._over_since = None
+        else:
+            self._over_since = self.now if self._over_since is None else self._over_since
+            if self.now - self._over_since >= FORCE_DEBOUNCE_S:
+                self.services.robot.stop()
+                self.finish("failed", reason="unexpected_force",
+                            detail=f"pull: wrist force {force:.1f} N above the expected {self._force_max:.1f} N",
+                            force_n=round(force, 1))
+                return None
+        outcome = super().update()
+        if outcome == "done":
+            self.finish("done", peak_force_n=round(self._peak, 1))
+            return None
+        return outcome

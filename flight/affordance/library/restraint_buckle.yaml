@@ -6,8 +6,11 @@
 # the bag's face (x = -0.0185 .. -0.0105) from the housing's side at z = -0.03 to the rack wall,
 # 0.59 m for the nominal bag (flight/robot/sim/restraint.py). The harness's top band and left
 # wrap lie within 9 mm of the bag's top and left faces and leave with the housing; the catch is
-# beside the bag's right face, behind its front. The press aims 12 mm past the button's face:
-# the arm's servo stiffness turns the last millimetres into the push force.
+# beside the bag's right face, behind its front. The press aims 17 mm past the button's face:
+# the arm presses soft (the executor's contact stiffness), so those millimetres become the push
+# force (~35 N on the housing, under the 60 N the watch allows); the 15 N button lets go on the
+# way. (A 25 N buckle needs a deeper aim, and at 22 mm a press on the strap below a low marker
+# knocked the bag so it was later dropped.)
 #
 # Point frame (docs/contracts.md): +z along the push, out of the index fingertip. The push is
 # along -x of the buckle, so +z = -x; any turn about the push axis will do (free_yaw: any).
@@ -32,7 +35,7 @@ waypoint_sets:
         wrench: {force_max: 15}
       - name: press
         site: r_point
-        position: [0.010, 0, -0.03]
+        position: [0.005, 0, -0.03]
         rpy_deg: [180, 90, 0]
         hand: point
         motion: approach
@@ -62,7 +65,7 @@ waypoint_sets:
         wrench: {force_max: 15}
       - name: press
         site: r_point
-        position: [0.010, 0, -0.03]
+        position: [0.005, 0, -0.03]
         rpy_deg: [180, 90, 0]
         hand: point
         motion: approach

@@ -52,19 +52,19 @@ children:
     type: supervised_step
     params:
       # the arm alone draws the bag ~3 cm: the carriage backs off along the bag's outward axis
-      # (as the grasp saw the bag) with the hand closed and the arm held, and the check looks
-      # that the bag came out along that axis (reference: the grasp's estimate)
-      execute_type: move_near_object
+      # (as the grasp saw the bag) with the hand closed and the arm held, watched on the wrist
+      # force against the template's pull wrench, and the check looks that the bag came out
+      # along that axis (reference: the grasp's estimate)
+      execute_type: pull_near_object
       execute_params: {station: pull_out, object: ctb, reference_step: grasp, stand_off: [1.275, -0.25, 180.0],
-                       speed: 0.15}
+                       template: ctb, waypoint_set: front_handle_right}
       check_type: verify_moved
       check_params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [1.0, 0.0, 0.0], axis_frame: object}
   carry_clear:
     type: supervised_step
     params:
       execute_type: move_near_object
-      execute_params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0],
-                       speed: 0.15}
+      execute_params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0]}
 subscriptions:
   - self.start -> move_to_rack.start
   - move_to_rack.succeeded -> look.start
