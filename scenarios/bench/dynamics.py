@@ -13,6 +13,10 @@ Figures come in groups, each one function returning a dict of measured figures (
   ``max_base_yaw_deg_s``), and ``finger_close_s``, the shortest time any POWER close took from
   the command until the fingers stopped (on the handle or at the preset); plus the mission's
   ``mission_outcome`` and on-board ``task_time_s``.
+* ``hold_figures`` (:mod:`scenarios.bench._restraint_hold`): ``latched_hold_n``, the worst case
+  over handles and outward directions of the largest pull the latched strap holds (no hand:
+  a force applied at the handle), and ``released_hold_n``, what the released restraint adds to
+  the force that starts the bag sliding.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from flight.robot.interface import HandPreset
 from flight.robot.sim import model as robot_model
 from flight.robot.sim.physics import Simulation
 from flight.simhost import SimHost
+from scenarios.bench._restraint_hold import hold_figures
 from shared.clock import ManualClock
 from shared.delivery import Endpoint
 from shared.protocol import Command
@@ -55,6 +60,8 @@ TARGETS: dict[str, tuple[str, float]] = {
     "finger_close_s": (">=", 0.5),
     "gravcomp_arm_links": ("<=", 0),
     "task_time_s": ("<=", 180.0),
+    "latched_hold_n": (">=", 150.0),
+    "released_hold_n": ("<=", 5.0),
 }
 _ARM = tuple(f"{p}joint{i}" for p in ("r_", "l_") for i in range(5))
 _WRIST = tuple(f"{p}{j}" for p in ("r_", "l_") for j in ("wrist_pitch", "wrist_yaw"))
@@ -152,7 +159,7 @@ def motion_figures() -> dict[str, Any]:
         host.close()
 
 
-GROUPS: list[FigureGroup] = [model_figures, motion_figures]
+GROUPS: list[FigureGroup] = [model_figures, motion_figures, hold_figures]
 
 
 def _meets(value: Any, target: tuple[str, float]) -> str:

@@ -20,7 +20,7 @@ from flight.robot.sim.physics import Simulation
 from flight.robot.sim.restraint import Bay, RestraintSpec, build_restraint, housing_pose
 from flight.robot.sim.world import BAG_HALF, BAG_POSE, World, build_world
 from flight.simhost import _STATE_SPEC as STATE_SPEC
-from scenarios.bench.restraint_hold import (
+from scenarios.bench._restraint_hold import (
     DIRECTIONS,
     MAX_MOVE_M,
     MAX_TURN_DEG,

@@ -191,9 +191,3 @@ def hold_figures(world_factory: WorldFactory = build_world) -> dict[str, float]:
     """``{"latched_hold_n", "released_hold_n"}`` for ``scenarios bench dynamics``."""
     cases = latched_cases(world_factory)
     return {"latched_hold_n": min(c.hold_n for c in cases), "released_hold_n": released_hold(world_factory)}
-
-
-if __name__ == "__main__":
-    import json
-
-    print(json.dumps(hold_figures()))
