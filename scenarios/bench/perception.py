@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import cv2
+import mujoco
 import numpy as np
 
 from flight.perception.chain import PerceptionChain
@@ -69,22 +70,25 @@ class FlightWorld:
         self.go(q, settle)
         return float(np.linalg.norm(LOOK_AT - self.camera_in_odom(self.robot.capture("head_left")).position))
 
-    def go(self, q: dict[str, float], settle: float, max_s: float = 60.0) -> None:
-        """Command ``q``, wait until the joints are there (they move at their speed limits), then
-        ``settle`` s more."""
-        self.robot.command_positions(tuple(q), np.array(list(q.values())))
-        target = np.array(list(q.values()))
-        waited = 0.0
-        while waited < max_s and np.max(np.abs([self.robot.joint_state().get(n) for n in q] - target)) > 1e-3:
-            self.robot.advance(0.1)
-            waited += 0.1
+    def go(self, q: dict[str, float], settle: float) -> None:
+        """Put the joints at ``q`` at once (a scripted set-up: the chain, not the robot's motion,
+        is measured), held there by the controller, then let ``settle`` s pass."""
+        m, d = self.sim.model, self.sim.data
+        ctl = self.robot._ctl  # the harness's set-up reaches past the robot interface
+        for name, value in q.items():
+            d.qpos[m.jnt_qposadr[m.joint(name).id]] = value
+            d.qvel[m.jnt_dofadr[m.joint(name).id]] = 0.0
+            i = ctl.index[name]
+            ctl.goal[i] = ctl.setpoint[i] = value
+            ctl._rate[i] = 0.0
+        mujoco.mj_forward(m, d)
         self.robot.advance(settle)
 
     def look_away(self) -> None:
-        self.robot.command_positions(("neck_1",), np.array([math.radians(70)]))
+        self.go({"neck_1": math.radians(70)}, 0.0)
 
     def look_back(self) -> None:
-        self.robot.command_positions(("neck_1",), np.array([0.0]))
+        self.go({"neck_1": 0.0}, 0.0)
 
     def marker_in_view(self, frame: CameraFrame, marker_id: int, margin_px: float = 2.0) -> bool:
         """Truth: are all four corners of the marker inside the image, in front of the camera?"""

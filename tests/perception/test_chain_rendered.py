@@ -103,7 +103,8 @@ def test_twenty_percent_errant_poses(mode, pose_filter):
 
     bus.subscribe("markers/raw", corrupt)
     run(w, feed.poll, 4.0)
-    assert count["all"] >= 100 and 0.15 < count["errant"] / count["all"] < 0.25
+    # the corruption's own rate: 20 % of >= 100 detections, within two binomial deviations
+    assert count["all"] >= 100 and 0.12 < count["errant"] / count["all"] < 0.28
     for name in ("ctb", "restraint"):
         truth = w.oracle.object_pose(name)
         errors = [position_error(p.pose, truth) for p in rec.poses[name] if p.samples >= 12]

@@ -119,24 +119,3 @@ def handle_bar(oracle) -> np.ndarray:
 
     ctb = oracle.object_pose("ctb")
     return ctb.position + _YAW_PI @ np.array([W.FRONT_HANDLE[0], 0.0, W.FRONT_HANDLE[1]])
-
-
-def grasp_handle(robot: MujocoRobot, sim: Simulation, bar: np.ndarray) -> None:
-    """Palm-down power grasp of the front handle: over it, down onto it, close the hand."""
-    from flight.robot.interface import HandPreset
-    from flight.robot.sim import world as W
-
-    down = {2: PALM_DOWN[2]}
-    palm = bar + np.array([-0.02, 0.0, W.HANDLE_R + 0.003])  # the bar under the palm's front half
-    robot.set_hand("right", HandPreset.OPEN)
-    move(robot, site_targets(sim, "r_palm", "right", np.array([bar[0] - 0.25, bar[1] - 0.05, bar[2] - 0.09]), down), 1.5)
-    cartesian_move(robot, sim, "r_palm", "right", np.array([bar[0] - 0.145, bar[1] - 0.03, bar[2] + 0.08]), down, 1.0)
-    cartesian_move(robot, sim, "r_palm", "right", palm + np.array([0, 0, 0.08]), PALM_DOWN, 1.0)
-    cartesian_move(robot, sim, "r_palm", "right", palm, PALM_DOWN, 1.0)
-    robot.set_hand("right", HandPreset.POWER, 1.0)
-    robot.advance(1.5)  # the fingers take about a second to close
-
-
-def back_carriage(robot: MujocoRobot, distance: float, duration: float) -> None:
-    x = robot.joint_state().get("carriage_x")
-    move(robot, {"carriage_x": x - distance}, duration, settle=0.5)
