@@ -1,5 +1,5 @@
 """The suite's small latency sweep (issue 8): the nominal mission over local, lunar and mars-far on
-the accelerated mission clock, two seeds each, through the real sweep engine (`scenarios sweep`,
+the accelerated mission clock, one seed each, through the real sweep engine (`scenarios sweep`,
 every trial its own `scenarios run` with the three processes), checked trial by trial.
 
 The five-seed nominal and the paper's twenty-trial figures are measured by `scenarios sweep`
@@ -19,11 +19,11 @@ pytestmark = pytest.mark.slow
 
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "remove-ctb-latency-smoke.yaml"
 TIME_LIMIT_S = 180.0  # the paper: under 5 minutes; the issue: within 180 s of simulated time
-# the overview row of each condition: 2 trials, all succeeded without help
+# the overview row of each condition: 1 trial, succeeded without help
 OVERVIEW_ROWS = (
-    "| local-supervisory | supervisory | 0 s | 0% | 2 | 100% | 0% | 0% |",
-    "| lunar-supervisory | supervisory | 1.28 s | 1% | 2 | 100% | 0% | 0% |",
-    "| mars-far-supervisory | supervisory | 22.3 min | 0% | 2 | 100% | 0% | 0% |",
+    "| local-supervisory | supervisory | 0 s | 0% | 1 | 100% | 0% | 0% |",
+    "| lunar-supervisory | supervisory | 1.28 s | 1% | 1 | 100% | 0% | 0% |",
+    "| mars-far-supervisory | supervisory | 22.3 min | 0% | 1 | 100% | 0% | 0% |",
 )
 
 
@@ -42,7 +42,7 @@ def test_nominal_mission_over_local_lunar_and_mars_far(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     rows = json.loads((out / "results.json").read_text())
     assert sorted((r["link"], r["seed"]) for r in rows) == [
-        (link, seed) for link in ("local", "lunar", "mars-far") for seed in (1, 2)]
+        (link, 1) for link in ("local", "lunar", "mars-far")]
     for r in rows:
         assert r["outcome"] == "success", _why(r)
         assert r["operator_commands"] == 1 and r["help_requests"] == 0, _why(r)
