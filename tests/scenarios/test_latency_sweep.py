@@ -1,5 +1,5 @@
-"""The suite's small latency sweep (issue 8): the nominal mission over local, lunar and mars-far on
-the accelerated mission clock, one seed each, through the real sweep engine (`scenarios sweep`,
+"""The suite's small latency sweep (issue 8): the nominal mission over local and lunar on the
+accelerated mission clock, one seed each (mars-far: tests/scenarios/test_mission.py, alone), through the real sweep engine (`scenarios sweep`,
 every trial its own `scenarios run` with the three processes), checked trial by trial.
 
 The five-seed nominal and the paper's twenty-trial figures are measured by `scenarios sweep`
@@ -23,7 +23,6 @@ TIME_LIMIT_S = 180.0  # the paper: under 5 minutes; the issue: within 180 s of s
 OVERVIEW_ROWS = (
     "| local-supervisory | supervisory | 0 s | 0% | 1 | 100% | 0% | 0% |",
     "| lunar-supervisory | supervisory | 1.28 s | 1% | 1 | 100% | 0% | 0% |",
-    "| mars-far-supervisory | supervisory | 22.3 min | 0% | 1 | 100% | 0% | 0% |",
 )
 
 
@@ -34,15 +33,15 @@ def _why(row: dict) -> str:
 
 
 @pytest.mark.timeout(900)
-def test_nominal_mission_over_local_lunar_and_mars_far(tmp_path: Path) -> None:
-    """One command, no help, a few KB on the link, verified recordings, at every delay; over
-    mars-far the operator waits the robot's time plus about one round trip (not one per step)."""
+def test_nominal_mission_over_local_and_lunar(tmp_path: Path) -> None:
+    """One command, no help, a few KB on the link, verified recordings, at both delays; over
+    lunar the operator waits the robot's time plus about one round trip (not one per step)."""
     out = tmp_path / "sweep"
     result = CliRunner().invoke(app, ["sweep", str(SCENARIO), "--workers", "2", "--out", str(out)])
     assert result.exit_code == 0, result.output
     rows = json.loads((out / "results.json").read_text())
     assert sorted((r["link"], r["seed"]) for r in rows) == [
-        (link, 1) for link in ("local", "lunar", "mars-far")]
+        (link, 1) for link in ("local", "lunar")]
     for r in rows:
         assert r["outcome"] == "success", _why(r)
         assert r["operator_commands"] == 1 and r["help_requests"] == 0, _why(r)
@@ -54,6 +53,6 @@ def test_nominal_mission_over_local_lunar_and_mars_far(tmp_path: Path) -> None:
     md = (out / "results.md").read_text()
     for line in OVERVIEW_ROWS:
         assert line in md, md
-    for r in (r for r in rows if r["link"] == "mars-far"):
+    for r in (r for r in rows if r["link"] == "lunar"):
         assert r["sim_time_s"] > r["rtt_profile_s"], _why(r)  # the command goes up, the result comes down
         assert 0.9 <= r["added_round_trips"] <= 1.5, _why(r)
