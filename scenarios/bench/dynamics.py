@@ -32,6 +32,7 @@ from flight.app import FlightApp
 from flight.autonomy import Autonomy
 from flight.robot.interface import HandPreset
 from flight.robot.sim import model as robot_model
+from flight.robot.sim.oracle import descends_from
 from flight.robot.sim.physics import Simulation
 from flight.simhost import SimHost
 from scenarios.bench._restraint_hold import hold_figures
@@ -72,18 +73,10 @@ def model_figures() -> dict[str, Any]:
     try:
         m = sim.model
         arm_roots = [sim.world.body(f"{p}link0") for p in ("r_", "l_")]
-        arm_bodies = [b for b in range(m.nbody) if _under(m, b, arm_roots)]
+        arm_bodies = [b for b in range(m.nbody) if descends_from(m, b, arm_roots)]
         return {"gravcomp_arm_links": int(sum(1 for b in arm_bodies if m.body_gravcomp[b] != 0))}
     finally:
         sim.close()
-
-
-def _under(m: Any, body: int, roots: list[int]) -> bool:
-    while body > 0:
-        if body in roots:
-            return True
-        body = int(m.body_parentid[body])
-    return False
 
 
 class SpeedProbe:

@@ -7,6 +7,8 @@ injects faults. The bag's displacement counts from where the world built it, out
 
 from __future__ import annotations
 
+from collections.abc import Collection
+
 import mujoco
 import numpy as np
 
@@ -14,7 +16,7 @@ from flight.robot.interface import FaultState, Pose, RobotInterface
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.restraint import WOUND_SLACK
 
-__all__ = ["WorldOracle"]
+__all__ = ["WorldOracle", "descends_from"]
 
 _OBJECT_BODIES = {"ctb": "ctb", "restraint": "restraint"}
 _CLEAR_MARGIN = 0.01  # m: the bag's rearmost point this far in front of the rack's front
@@ -28,7 +30,8 @@ def _quat(mat: np.ndarray) -> np.ndarray:
     return q
 
 
-def _under(model: mujoco.MjModel, body: int, ancestors: set[int]) -> bool:
+def descends_from(model: mujoco.MjModel, body: int, ancestors: Collection[int]) -> bool:
+    """Whether ``body`` is one of ``ancestors`` or hangs below one of them."""
     while body > 0:
         if body in ancestors:
             return True
@@ -56,7 +59,7 @@ class WorldOracle:
         self._bag_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == bag and m.geom_contype[g]}
         self._bag_box = w.geom("ctb_box")
         hands = {w.body(h) for h in _HANDS}
-        self._hand_geoms = {g for g in range(m.ngeom) if _under(m, int(m.geom_bodyid[g]), hands)}
+        self._hand_geoms = {g for g in range(m.ngeom) if descends_from(m, int(m.geom_bodyid[g]), hands)}
         self._floor = w.geom("floor")
 
     # ------------------------------------------------------------------ poses
