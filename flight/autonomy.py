@@ -297,7 +297,7 @@ class Autonomy:
         self.engine = Engine(root, self.clock, journal=journal, autonomy=autonomy, services=self.services)
         self._started_at = self.clock.now()
         self.waiting_s, self._wait_since = 0.0, None
-        self.compute.total_s = 0.0
+        self.compute.restart()
         self._attach(mode)
         self.engine.start()
 

@@ -45,6 +45,10 @@ class ComputeMeter:
                 self.total_s += spent
                 self._owed += spent
 
+    def restart(self) -> None:
+        """A new block starts: its computing counts from zero (what is owed still passes)."""
+        self.total_s = 0.0
+
     def take_owed(self) -> float:
         """Mission seconds of computing not yet let pass on the robot; resets to zero."""
         owed, self._owed = self._owed, 0.0

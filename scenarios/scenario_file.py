@@ -49,12 +49,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from flight.compute import MAX_COMPUTE_SCALE
 from flight.robot.sim.world_spec import WorldError
 from scenarios.world_draw import WorldSection, draw_world, parse_world
-from shared.errors import FileFieldError
+from shared.errors import FileFieldError, read_yaml
 from shared.link_profile import LINKS_DIR, ProfileError, load_profile
 
 __all__ = [
@@ -197,16 +196,8 @@ class Scenario:
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     path = Path(path)
-    source = str(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ScenarioError(source, "file", f"cannot read: {exc.strerror or exc}") from exc
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ScenarioError(source, "file", f"not valid YAML: {exc}") from exc
-    return parse_scenario(data, source=source, default_name=path.stem, base_dir=path.parent)
+    data = read_yaml(path, ScenarioError)
+    return parse_scenario(data, source=str(path), default_name=path.stem, base_dir=path.parent)
 
 
 def parse_scenario(
@@ -325,12 +316,7 @@ def load_operator(path: str | Path) -> OperatorModel:
     """Read an operator model file (what ``scenarios run --operator PATH`` takes; the sweep
     writes one per sweep with :func:`operator_to_dict`)."""
     source = str(path)
-    try:
-        data = yaml.safe_load(Path(path).read_text())
-    except OSError as exc:
-        raise ScenarioError(source, "file", f"cannot read: {exc.strerror or exc}") from exc
-    except yaml.YAMLError as exc:
-        raise ScenarioError(source, "file", f"not valid YAML: {exc}") from exc
+    data = read_yaml(path, ScenarioError)
     errors = _Errors(source)
     errors.mapping(data, "(top level)")
     return _operator(data, errors, prefix="")

@@ -32,6 +32,7 @@ import yaml
 from flight.robot.sim.world_spec import (
     FIELDS, MARKER_FIELDS, SLOTS, Field, WorldError, check_known as _unknown, check_mapping as _mapping, world_from_dict,
 )
+from shared.errors import read_yaml
 
 __all__ = ["Draw", "WorldSection", "draw_world", "load_world_file", "marker_ids", "parse_world"]
 
@@ -110,12 +111,7 @@ def draw_world(section: WorldSection, seed: int, source: str, prefix: str = "wor
 def load_world_file(path: Path, seed: int) -> dict[str, Any]:
     """A ``scenarios run --world FILE`` (YAML or JSON, the section's layout), drawn with ``seed``."""
     source = str(path)
-    try:
-        raw = yaml.safe_load(Path(path).read_text())
-    except OSError as exc:
-        raise WorldError(source, "file", f"cannot read: {exc.strerror or exc}") from exc
-    except yaml.YAMLError as exc:
-        raise WorldError(source, "file", f"not valid YAML or JSON: {exc}") from exc
+    raw = read_yaml(path, WorldError, "YAML or JSON")
     return draw_world(parse_world(raw, source, ""), seed, source, "")
 
 

@@ -38,9 +38,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 
-from shared.errors import FileFieldError
+from shared.errors import FileFieldError, read_yaml
 
 __all__ = [
     "ProfileError",
@@ -212,16 +211,7 @@ def _resolve(name_or_path: str | Path) -> Path:
 def load_profile(name_or_path: str | Path) -> LinkProfile:
     """A shipped profile by name (``ops/links/<name>.yaml``) or any profile file by path."""
     path = _resolve(name_or_path)
-    source = str(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ProfileError(source, "file", f"cannot read: {exc.strerror or exc}") from exc
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ProfileError(source, "file", f"not valid YAML: {exc}") from exc
-    return parse_profile(data, name=path.stem, source=source)
+    return parse_profile(read_yaml(path, ProfileError), name=path.stem, source=str(path))
 
 
 def parse_profile(data: Any, *, name: str, source: str = "<memory>") -> LinkProfile:
