@@ -9,7 +9,7 @@ import signal
 import threading
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import typer
 
@@ -58,8 +58,8 @@ def run(
         link = load_profile(profile) if profile else None
         mission_clock = SharedClock(clock, master=True) if clock_master and clock != "wall" else clock_from_spec(clock)
         keys = load_keys(keys_dir)
-        fault_list = json.loads(faults.read_text()) if faults else []
-        world_data = json.loads(world.read_text()) if world else None
+        fault_list = _read_json(faults, "--faults") if faults else []
+        world_data = _read_json(world, "--world") if world else None
     except (ProfileError, OSError, ValueError) as exc:
         typer.echo(f"flight: {exc}", err=True)
         raise typer.Exit(2) from exc
@@ -127,6 +127,16 @@ def _simulation(flight: FlightApp, clock: Clock, run_dir: Path, run_id: str, see
     autonomy = Autonomy(flight, host.robot, clock, run_dir, run_id, planner_wrapper=host.planner,
                         on_mission_start=host.on_mission_start, warp=warp, compute_scale=compute_scale)
     return host, autonomy
+
+
+def _read_json(path: Path, option: str) -> Any:
+    """A harness file, or a ValueError naming the option and the file."""
+    try:
+        return json.loads(path.read_text())
+    except OSError as exc:
+        raise ValueError(f"{option} {path}: cannot read: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise ValueError(f"{option} {path}: not valid JSON: {exc}") from None
 
 
 def _write_status(flight: FlightApp, end: LinkEnd) -> None:

@@ -17,9 +17,9 @@ from typing import Any
 
 import mujoco
 import numpy as np
-import yaml
 
 from flight.control.outcome import Outcome, Reason
+from flight.perception.dictionary import load_dictionary
 from flight.planning.motion import MotionPlanner, Plan
 from flight.robot.sim.faults import (
     BagFriction, BuckleStiff, CameraDropoutFault, DriveDropout, JointFault, MarkerDisplaced, MarkerNoise,
@@ -65,11 +65,10 @@ class FaultyPlanner:
 
 
 def _markers_of(obj: str, objects_yaml: Path) -> list[int]:
-    data = yaml.safe_load(objects_yaml.read_text())
-    try:
-        return [int(m["id"]) for m in data["objects"][obj]["markers"]]
-    except KeyError as exc:
-        raise FaultError(f"marker_displaced: no object {obj!r} in {objects_yaml}") from exc
+    spec = load_dictionary(objects_yaml).objects.get(obj)
+    if spec is None:
+        raise FaultError(f"marker_displaced: no object {obj!r} in {objects_yaml}")
+    return [m.id for m in spec.markers]
 
 
 def _world_faults(faults: Sequence[dict[str, Any]], seed: int, objects_yaml: Path, world: WorldSpec) -> list[Any]:

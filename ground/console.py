@@ -12,6 +12,7 @@ is mirrored from the TreeSnapshot and StateReports that came down.
 from __future__ import annotations
 
 import json
+import math
 import sqlite3
 import time
 from collections.abc import Callable
@@ -73,6 +74,16 @@ def default_lifetime(profile: LinkProfile | None) -> float:
     """Long enough to cross the link a few times and survive an outage."""
     rtt = profile.rtt_s if profile else 0.0
     return max(600.0, 4 * rtt + 600.0)
+
+
+def _wire_checked(message: Command | OperatorAction) -> Command | OperatorAction:
+    """The board's own decoding of the message, run before it is signed: what it would refuse
+    (a name with spaces, a NaN argument) is refused here, and no sequence number is spent."""
+    try:
+        decode(encode(message))
+    except DecodeError as exc:
+        raise ConsoleError(f"the board would refuse this message: {exc}") from None
+    return message
 
 
 class Console:
@@ -228,13 +239,15 @@ class Console:
     def _submit(self, build: Callable[[int, Key, float, float], Any], lifetime: float | None) -> str:
         key = self.key()
         life = float(lifetime if lifetime is not None else default_lifetime(self.profile))
+        if not math.isfinite(life) or life <= 0:
+            raise ConsoleError(f"lifetime must be a positive number of seconds, got {lifetime!r}")
         slot = f"{key.key_id}/{self.sender}"
         self.conn.execute("BEGIN IMMEDIATE")
         try:
             row = self.conn.execute("SELECT next FROM auth_seq WHERE slot=?", (slot,)).fetchone()
             seq = row[0] if row else 1
             self.conn.execute("INSERT OR REPLACE INTO auth_seq(slot, next) VALUES(?, ?)", (slot, seq + 1))
-            message = sign(build(seq, key, self.clock.now(), life), key)
+            message = sign(_wire_checked(build(seq, key, self.clock.now(), life)), key)
             payload = encode(message)
             if len(payload) > MAX_COMMAND_BYTES:
                 raise ConsoleError(f"command of {len(payload)} bytes exceeds {MAX_COMMAND_BYTES}")

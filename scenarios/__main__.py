@@ -56,6 +56,7 @@ def run(
     from flight.robot.sim.world_spec import WorldError
     from scenarios.scenario_file import ScenarioError, load_operator, parse_fault_arg
     from scenarios.world_draw import load_world_file
+    from shared.link_profile import ProfileError, load_profile
 
     if mission not in ("ping", "remove-ctb"):
         typer.echo(f"unknown mission {mission!r}; known: ping, remove-ctb", err=True)
@@ -66,6 +67,11 @@ def run(
     if time_limit is not None and time_limit <= 0:
         typer.echo("--time-limit must be positive (mission seconds)", err=True)
         raise typer.Exit(2)
+    try:
+        load_profile(link)
+    except ProfileError as exc:
+        typer.echo(f"scenarios run: {exc}", err=True)
+        raise typer.Exit(2) from exc
     say = (lambda text: typer.echo(text, err=True)) if as_json else typer.echo
     if mission == "ping":
         if fault or world or mode != "supervisory":

@@ -4,7 +4,7 @@ A profile is a YAML file in ``ops/links/<name>.yaml`` that a user can copy and e
 emulator turns it into channel models; the two ends read it only for the nominal one-way delay
 and loss (expected arrival times, first RTT and loss estimates) and measure the rest.
 
-Layout (every field optional; ``defaults`` is merged into ``up`` and ``down``, a key given in a
+Layout (every field optional but each direction's ``delay_s``; ``defaults`` is merged into ``up`` and ``down``, a key given in a
 direction replaces the default's value as a whole)::
 
     description: free text
@@ -217,7 +217,7 @@ def load_profile(name_or_path: str | Path) -> LinkProfile:
 def parse_profile(data: Any, *, name: str, source: str = "<memory>") -> LinkProfile:
     """Validate a profile's parsed YAML; raises :class:`ProfileError` on the first fault."""
     if data is None:
-        data = {}
+        raise ProfileError(source, "(top level)", "the file is empty; a profile gives at least each direction's delay_s")
     _require_map(data, source, "(top level)")
     _refuse_unknown(data, _TOP_KEYS, source, "")
     description = data.get("description", "")
@@ -238,6 +238,9 @@ def parse_profile(data: Any, *, name: str, source: str = "<memory>") -> LinkProf
         # Name a fault by where the user wrote it: the direction, or the defaults section.
         origin = {key: (direction if key in own else "defaults") for key in merged}
         directions[direction] = _direction(merged, origin, source)
+    for direction in ("up", "down"):  # after the fields that are there: a fault written is named first
+        if "delay_s" not in {**defaults, **(data.get(direction) or {})}:
+            raise ProfileError(source, f"{direction}.delay_s", "missing (give it under defaults or under the direction)")
     return LinkProfile(
         name=name, source=source, up=directions["up"], down=directions["down"],
         description=description.strip(), outages_from=outages_from,

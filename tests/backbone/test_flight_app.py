@@ -93,3 +93,16 @@ def test_ping_pong_and_replay_window_survives_restart(rig):
     sim.run_until(tick2, 60.0)
     last = decode(sim.received["g"][-1].payload)
     assert isinstance(last, Rejection) and last.code == "replay"
+
+
+def test_a_harness_file_that_is_not_json_is_named_and_nothing_starts(tmp_path):
+    from typer.testing import CliRunner
+
+    from flight.__main__ import app as flight_cli
+
+    bad = tmp_path / "faults.txt"
+    bad.write_text("marker_displaced, please")
+    result = CliRunner().invoke(flight_cli, ["--run-dir", str(tmp_path / "run"), "--faults", str(bad)])
+    assert result.exit_code == 2
+    assert f"--faults {bad}: not valid JSON" in result.output
+    assert not (tmp_path / "run" / "flight.db").exists()

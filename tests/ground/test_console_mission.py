@@ -51,6 +51,23 @@ def test_out_of_range_adjust_is_refused_locally_and_nothing_is_sent(tmp_path, of
     assert _sent(db) == []
 
 
+@pytest.mark.parametrize("name, args, lifetime, words", [
+    ("ping", {}, float("nan"), "lifetime must be a positive"),
+    ("ping", {}, float("inf"), "lifetime must be a positive"),
+    ("ping", {}, -5.0, "lifetime must be a positive"),
+    ("pi ng", {}, None, "not a name"),
+    ("ping", {"x": float("nan")}, None, "non-finite"),
+    ("ping", {"p": [1.0, float("-inf")]}, None, "non-finite"),
+])
+def test_a_command_the_board_would_refuse_is_refused_before_signing(tmp_path, name, args, lifetime, words):
+    db = GroundDB(tmp_path)
+    with pytest.raises(ConsoleError, match=words):
+        db.console().send(name, args, lifetime=lifetime)
+    assert _sent(db) == []
+    first = db.console().send("ping", {"x": 1.5})  # no sequence number was spent on the refusal
+    assert first.endswith(".1")
+
+
 @pytest.mark.parametrize("position, rpy, words", [
     ([2030.0, -200.0, 1160.0], [0, 0, 180], "metres, not millimetres"),
     ([2.0, 0.0], [0, 0, 0], "3 finite numbers"),

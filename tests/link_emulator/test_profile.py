@@ -72,7 +72,7 @@ def test_load_by_path_and_defaults_merge(tmp_path):
 def test_gilbert_elliott_nominal_loss_from_stationary_distribution(tmp_path):
     path = tmp_path / "ge.yaml"
     path.write_text(
-        "defaults:\n  loss: {model: gilbert_elliott, p_good_to_bad: 0.1, p_bad_to_good: 0.3,"
+        "defaults:\n  delay_s: 1.0\n  loss: {model: gilbert_elliott, p_good_to_bad: 0.1, p_bad_to_good: 0.3,"
         " loss_in_good: 0.02, loss_in_bad: 0.8}\n"
     )
     # stationary bad share 0.1 / 0.4 = 0.25 -> 0.75 * 0.02 + 0.25 * 0.8
@@ -101,6 +101,9 @@ def test_gilbert_elliott_nominal_loss_from_stationary_distribution(tmp_path):
         ("defaults: {delai_s: 1}", "defaults.delai_s"),
         ("sideways: {}", "sideways"),
         ("up: [1, 2]", "up"),
+        ("", "(top level)"),
+        ("description: a link with no delay given", "up.delay_s"),
+        ("up: {delay_s: 1.0}", "down.delay_s"),
     ],
 )
 def test_broken_profile_names_file_and_field(tmp_path, text, field):

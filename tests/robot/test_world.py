@@ -12,6 +12,7 @@ import pytest
 import yaml
 from scipy.spatial.transform import Rotation
 
+from flight.perception.dictionary import DictionaryError
 from flight.robot.sim import model as robot_model
 from flight.robot.sim.world import OPS_DIR, build_world
 
@@ -100,9 +101,13 @@ def test_rack_is_built_from_the_map(rig) -> None:
 def test_bad_object_dictionary_is_rejected(tmp_path: Path) -> None:
     bad = tmp_path / "objects.yaml"
     bad.write_text("aruco_dictionary: DICT_4X4_50\nobjects:\n  ctb:\n    markers:\n      - {id: 7, size: 0.06}\n")
-    with pytest.raises(ValueError, match="bad marker entry"):
+    with pytest.raises(DictionaryError, match="objects.ctb.template: missing") as err:  # the file's own parser names the field
         build_world(objects_yaml=bad)
-    bad.write_text("aruco_dictionary: DICT_6X6_250\nobjects: {}\n")
+    assert err.value.source == str(bad)
+    bad.write_text("aruco_dictionary: DICT_4X4_50\nobjects:\n  ctb: null\n")
+    with pytest.raises(DictionaryError, match="objects.ctb: must be a mapping"):
+        build_world(objects_yaml=bad)
+    bad.write_text((OPS_DIR / "objects.yaml").read_text().replace("DICT_4X4_50", "DICT_6X6_250"))
     with pytest.raises(ValueError, match="DICT_4X4_50"):
         build_world(objects_yaml=bad)
 

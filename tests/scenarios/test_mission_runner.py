@@ -28,11 +28,18 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
     (["remove-ctb", "--time-limit", "-5"], "positive"),
     (["fly-to-mars"], "unknown mission"),
     (["ping", "--fault", "estop_fault:at_s=1"], "takes no --fault"),
+    (["remove-ctb", "--link", "venus"], "no profile named 'venus'"),
+    (["ping", "--link", "EMPTY"], "the file is empty"),
+    (["remove-ctb", "--link", "BROKEN"], "name: unknown field"),
 ])
 def test_bad_arguments_are_refused_before_anything_starts(tmp_path, argv, words):
     out = tmp_path / "run"
+    (tmp_path / "EMPTY.yaml").write_text("")
+    (tmp_path / "BROKEN.yaml").write_text("name: x\ndefaults: {delay_s: 1}\n")
+    argv = [str(tmp_path / f"{a}.yaml") if a in ("EMPTY", "BROKEN") else a for a in argv]
     result = CliRunner().invoke(app, ["run", *argv, "--out", str(out)])
     assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
     assert words in result.output
     assert not (out / "clock.bin").exists()
 

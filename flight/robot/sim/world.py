@@ -26,6 +26,8 @@ import numpy as np
 import yaml
 from scipy.spatial.transform import Rotation
 
+from flight.geometry import rotation_of
+from flight.perception.dictionary import DictionaryError, load_dictionary
 from flight.robot.sim import model as robot_model
 from flight.robot.sim.restraint import Bay, build_restraint
 from flight.robot.sim.sensing import CameraEffects
@@ -109,25 +111,17 @@ def _quat_wxyz(rot: Rotation) -> np.ndarray:
 
 
 def load_markers(objects_yaml: Path) -> dict[int, MarkerSpec]:
-    """Parse the object dictionary's markers; a malformed entry raises ValueError naming it."""
-    doc = yaml.safe_load(Path(objects_yaml).read_text())
-    if not isinstance(doc, dict) or doc.get("aruco_dictionary") != "DICT_4X4_50":
-        raise ValueError(f"{objects_yaml}: expected aruco_dictionary: DICT_4X4_50")
+    """The dictionary's markers as the world prints them (read by the one dictionary parser, so
+    a malformed file is refused naming its file and field: :class:`DictionaryError`)."""
+    dictionary = load_dictionary(objects_yaml)
+    if dictionary.aruco_dictionary != "DICT_4X4_50":
+        raise DictionaryError(str(objects_yaml), "aruco_dictionary", "the simulated world prints DICT_4X4_50 markers only")
     out: dict[int, MarkerSpec] = {}
-    for obj, entry in (doc.get("objects") or {}).items():
-        for m in entry.get("markers") or []:
-            try:
-                oim = m["object_in_marker"]
-                rot = Rotation.from_euler("xyz", oim["rpy_deg"], degrees=True)
-                pos = np.asarray(oim["position"], float)
-                inv = rot.inv()
-                spec = MarkerSpec(obj, int(m["id"]), float(m["size"]), float(m.get("quiet_zone", 0.2 * m["size"])),
-                                  (-inv.apply(pos), _quat_wxyz(inv)))
-            except (KeyError, TypeError, ValueError) as exc:
-                raise ValueError(f"{objects_yaml}: bad marker entry under {obj!r}: {m!r} ({exc})") from exc
-            if spec.id in out:
-                raise ValueError(f"{objects_yaml}: marker id {spec.id} used twice")
-            out[spec.id] = spec
+    for obj in dictionary.objects.values():
+        for m in obj.markers:
+            inv = rotation_of(m.object_in_marker).inv()
+            quiet = m.quiet_zone if m.quiet_zone is not None else 0.2 * m.size
+            out[m.id] = MarkerSpec(obj.name, m.id, m.size, quiet, (-inv.apply(m.object_in_marker.position), _quat_wxyz(inv)))
     return out
 
 
