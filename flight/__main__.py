@@ -12,16 +12,18 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import typer
+import zenoh
 
 from flight.app import FlightApp
 from flight.compute import MAX_COMPUTE_SCALE
 from shared import keys as kx
 from shared.auth import DEFAULT_KEYS_DIR, load_keys
-from shared.bus import open_session
+from shared.bus import BusError, router_config, transport_of
 from shared.clock import Clock, SharedClock, clock_from_spec
 from shared.link import LinkEnd, open_link_end, store_path
 from shared.link_profile import ProfileError, load_profile
 from shared.store import Store
+from shared.tls import DEFAULT_TLS_DIR, TlsError, load_identity
 
 if TYPE_CHECKING:
     from flight.autonomy import Autonomy
@@ -42,6 +44,7 @@ def run(
     profile: str = typer.Option(None, "--profile", help="Link profile (seeds RTT and loss estimates)."),
     keys_dir: Path = typer.Option(DEFAULT_KEYS_DIR, "--keys", help="Folder of operator key files."),
     config: Path = typer.Option(ROOT / "ops" / "zenoh" / "flight.json5", "--config", help="Zenoh config."),
+    tls_dir: Path = typer.Option(DEFAULT_TLS_DIR, "--tls", help="Folder of the CA's certificate and flight.pem/.key."),
     sim: bool = typer.Option(False, "--sim", help="Run the autonomy on the simulated robot (MuJoCo world)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the simulated world's faults."),
     faults: Path = typer.Option(None, "--faults", help='JSON list of faults [{"name", "params"}] (harness only).'),
@@ -60,7 +63,9 @@ def run(
         keys = load_keys(keys_dir)
         fault_list = json.loads(faults.read_text()) if faults else []
         world_data = json.loads(world.read_text()) if world else None
-    except (ProfileError, OSError, ValueError) as exc:
+        zenoh_config = router_config(config, network="flight", tls=load_identity(tls_dir, "flight"),
+                                     listen=listen or (), connect=connect or ())
+    except (ProfileError, OSError, ValueError, TlsError, BusError) as exc:
         typer.echo(f"flight: {exc}", err=True)
         raise typer.Exit(2) from exc
     if not keys:
@@ -68,12 +73,19 @@ def run(
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
-    session = open_session(config, listen=listen or (), connect=connect or ())
+    try:
+        session = zenoh.open(zenoh_config)
+    except zenoh.ZError as exc:  # e.g. the port is taken
+        typer.echo(f"flight: cannot open the flight network's router: {exc}", err=True)
+        raise typer.Exit(2) from exc
     end = open_link_end(
         session, name="f", peer="g", out_key=kx.DOWNLINK, in_key=kx.UPLINK,
         store=Store(store_path(run_dir, "flight")), clock=mission_clock, profile=link, outbound="down",
     )
     flight = FlightApp(end.endpoint, mission_clock, keys)
+    transport = transport_of(zenoh_config)
+    with flight.store.transaction():
+        flight.store.put("transport", transport)
     host = autonomy = None
     if sim:
         try:
@@ -83,7 +95,8 @@ def run(
             end.close()
             typer.echo(f"flight: {exc}", err=True)
             raise typer.Exit(2) from exc
-    log.info("flight up: listen %s, keys %s, profile %s, clock %s%s, sim %s", listen, sorted(keys),
+    log.info("flight up: %s router on %s (tls %s, access control %s), keys %s, profile %s, clock %s%s, sim %s",
+             transport["mode"], transport["listen"], transport["tls"], transport["access_control"], sorted(keys),
              link.name if link else None, clock, " (master)" if clock_master else "", sim)
     next_status = 0.0
     try:

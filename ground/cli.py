@@ -14,15 +14,17 @@ from collections.abc import Callable
 from pathlib import Path
 
 import typer
+import zenoh
 from rich.console import Console as RichConsole
 from rich.progress import BarColumn, Progress, TextColumn
 from rich.table import Table
 
 from ground.console import Console, ConsoleError, CommandStatus, parse_args
 from shared.auth import DEFAULT_KEYS_DIR, generate_key
-from shared.bus import open_session
+from shared.bus import BusError, router_config, transport_of
 from shared.clock import clock_from_spec
 from shared.link_profile import ProfileError, load_profile
+from shared.tls import DEFAULT_TLS_DIR, PROCESSES, TlsError, load_identity, make_pki
 
 ROOT = Path(__file__).resolve().parents[1]
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -52,6 +54,7 @@ def station(
     clock: str = typer.Option("wall", "--clock", help="'wall' or a SharedClock file."),
     profile: str = typer.Option(None, "--profile", help="Link profile (expected arrival times, seeds)."),
     config: Path = typer.Option(ROOT / "ops" / "zenoh" / "ground.json5", "--config", help="Zenoh config."),
+    tls_dir: Path = typer.Option(DEFAULT_TLS_DIR, "--tls", help="Folder of the CA's certificate and ground.pem/.key."),
     run_id: str = typer.Option(None, "--run-id", help="Recording id of ground.rrd (default: the run folder's name)."),
     record: bool = typer.Option(True, "--record/--no-record", help="Write the rerun recording ground.rrd."),
 ) -> None:
@@ -66,15 +69,25 @@ def station(
     try:
         link = load_profile(profile) if profile else None
         mission_clock = clock_from_spec(clock)
-    except (ProfileError, OSError, ValueError) as exc:
+        zenoh_config = router_config(config, network="ground", tls=load_identity(tls_dir, "ground"),
+                                     listen=listen or (), connect=connect or ())
+    except (ProfileError, OSError, ValueError, TlsError, BusError) as exc:
         err.print(f"[red]ground station:[/] {exc}")
         raise typer.Exit(2) from exc
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
-    session = open_session(config, listen=listen or (), connect=connect or ())
-    st = Station(session, run_dir, mission_clock, clock_spec=clock, profile=link, run_id=run_id, record=record)
-    logging.getLogger("ground.station").info("station up: listen %s, profile %s", listen, link and link.name)
+    try:
+        session = zenoh.open(zenoh_config)
+    except zenoh.ZError as exc:  # e.g. the port is taken
+        err.print(f"[red]ground station:[/] cannot open the ground network's router: {exc}")
+        raise typer.Exit(2) from exc
+    transport = transport_of(zenoh_config)
+    st = Station(session, run_dir, mission_clock, clock_spec=clock, profile=link, run_id=run_id, record=record,
+                 transport=transport)
+    logging.getLogger("ground.station").info("station up: %s router on %s (tls %s, access control %s), profile %s",
+                                             transport["mode"], transport["listen"], transport["tls"],
+                                             transport["access_control"], link and link.name)
     st.run(stop)
 
 
@@ -436,3 +449,22 @@ def keys_generate(
         err.print(f"[red]ground keys:[/] {exc}")
         raise typer.Exit(2) from exc
     out.print(f"key [bold]{key.key_id}[/] written to {path} (keep it secret)")
+
+
+@keys_app.command("tls")
+def keys_tls(
+    tls_dir: Path = typer.Option(DEFAULT_TLS_DIR, "--dir", help="Folder to write the CA and the certificates to."),
+    flight_host: list[str] = typer.Option(None, "--flight-host", help="Name or address the flight router is at."),
+    ground_host: list[str] = typer.Option(None, "--ground-host", help="Name or address the ground router is at."),
+    force: bool = typer.Option(False, "--force", help="Replace an existing folder (a new CA: copy every file again)."),
+) -> None:
+    """Make the mission's CA and a certificate for each of flight, ground station and link
+    emulator (TLS with client certificates on both Zenoh networks)."""
+    hosts = {"flight": flight_host or [], "ground": ground_host or []}
+    try:
+        make_pki(tls_dir, hosts, replace=force)
+    except (FileExistsError, OSError, ValueError) as exc:
+        err.print(f"[red]ground keys tls:[/] {exc}")
+        raise typer.Exit(2) from exc
+    out.print(f"CA and certificates written to {tls_dir}: " + ", ".join(f"{p}.pem/.key" for p in PROCESSES)
+              + "; ca.key stays here. Copy ca.pem and each process's pair to its host (see README, Deployment).")

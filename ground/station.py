@@ -53,6 +53,7 @@ class Station:
         profile: LinkProfile | None,
         run_id: str | None = None,
         record: bool = True,
+        transport: dict[str, Any] | None = None,
     ) -> None:
         self.run_dir = Path(run_dir)
         self.run_id = run_id or self.run_dir.resolve().name
@@ -64,6 +65,7 @@ class Station:
                 "pid": os.getpid(), "clock": clock_spec, "profile": profile.source if profile else None,
                 "profile_name": profile.name if profile else None, "started": clock.now(), "run_id": self.run_id,
             })
+            self.store.put("transport", transport)  # what the ground network's session was opened with
         self.recorder = GroundRecorder(self.run_dir, self.run_id) if record else None
         self._counters: queue.SimpleQueue[bytes] = queue.SimpleQueue()
         self.end: LinkEnd = open_link_end(

@@ -13,6 +13,7 @@ import typer
 from link_emulator.bridge import COUNTERS_FILE, LinkBridge
 from shared.clock import clock_from_spec
 from shared.link_profile import ProfileError, load_profile
+from shared.tls import BRIDGE, DEFAULT_TLS_DIR, TlsError, load_identity
 
 app = typer.Typer(add_completion=False, help=__doc__)
 
@@ -21,11 +22,12 @@ app = typer.Typer(add_completion=False, help=__doc__)
 def run(
     profile: str = typer.Option(..., "--profile", help="Profile name (ops/links/NAME.yaml) or path."),
     ground_connect: list[str] = typer.Option(
-        ..., "--ground-connect", help="Ground station's listen endpoint, e.g. tcp/127.0.0.1:7447."
+        ..., "--ground-connect", help="Ground station's listen endpoint, e.g. tls/127.0.0.1:7447."
     ),
     flight_connect: list[str] = typer.Option(
-        ..., "--flight-connect", help="Flight process's listen endpoint, e.g. tcp/127.0.0.1:7448."
+        ..., "--flight-connect", help="Flight process's listen endpoint, e.g. tls/127.0.0.1:7448."
     ),
+    tls_dir: Path = typer.Option(DEFAULT_TLS_DIR, "--tls", help=f"Folder of ca.pem and {BRIDGE}.pem/.key."),
     clock: str = typer.Option("wall", "--clock", help="'wall' or a SharedClock file."),
     seed: int = typer.Option(0, "--seed", help="Seed of every random decision of the link."),
     log_dir: Path = typer.Option(Path("."), "--log-dir", help=f"Where {COUNTERS_FILE} goes."),
@@ -40,6 +42,12 @@ def run(
         mission_clock = clock_from_spec(clock)
     except (OSError, ValueError) as exc:
         typer.echo(f"link-emulator: cannot open clock {clock!r}: {exc}", err=True)
+        raise typer.Exit(2) from exc
+    over_tls = any(e.startswith("tls/") for e in [*ground_connect, *flight_connect])
+    try:  # the bridge's certificate, presented to both routers
+        tls = load_identity(tls_dir, BRIDGE) if over_tls else None
+    except TlsError as exc:
+        typer.echo(f"link-emulator: {exc}", err=True)
         raise typer.Exit(2) from exc
     log_dir.mkdir(parents=True, exist_ok=True)
     _setup_logging(log_dir)
@@ -60,10 +68,11 @@ def run(
         signal.signal(sig, lambda *_: stop.set())
     bridge = LinkBridge(
         link, mission_clock, seed=seed, ground_connect=ground_connect,
-        flight_connect=flight_connect, log_dir=log_dir,
+        flight_connect=flight_connect, log_dir=log_dir, tls=tls,
     )
     bridge.start()
-    log.info("bridging ground %s <-> flight %s", ground_connect, flight_connect)
+    log.info("bridging ground %s <-> flight %s%s", ground_connect, flight_connect,
+             f" as {tls.common_name} ({tls.certificate})" if tls else "")
     while not stop.wait(0.5):
         pass
     final = bridge.stop()

@@ -37,6 +37,7 @@ from shared import keys
 from shared.bus import session_config
 from shared.clock import Clock
 from shared.link_profile import LinkProfile
+from shared.tls import Identity
 
 log = logging.getLogger("link_emulator")
 
@@ -57,6 +58,7 @@ class LinkBridge:
         flight_connect: Sequence[str],
         log_dir: Path,
         counters_period_s: float = 1.0,
+        tls: Identity | None = None,
     ) -> None:
         self.profile = profile
         self.clock = clock
@@ -68,6 +70,7 @@ class LinkBridge:
             for d in ("up", "down")
         }
         self._connect = {"ground": list(ground_connect), "flight": list(flight_connect)}
+        self._tls = tls  # the bridge's certificate on tls/ links (each router lets only it touch the link keys)
         self._counters_path = Path(log_dir) / COUNTERS_FILE
         self._period = counters_period_s
         self._inbox: queue.SimpleQueue[tuple[str, float, bytes]] = queue.SimpleQueue()
@@ -80,7 +83,7 @@ class LinkBridge:
 
     def start(self) -> None:
         for network in ("ground", "flight"):
-            config = session_config(connect=self._connect[network])
+            config = session_config(connect=self._connect[network], tls=self._tls)
             config.insert_json5("listen/endpoints", "[]")  # the emulator only connects
             self._sessions[network] = zenoh.open(config)
         ground, flight = self._sessions["ground"], self._sessions["flight"]

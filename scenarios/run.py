@@ -30,6 +30,7 @@ from ground.console import Console
 from shared.auth import DEFAULT_KEYS_DIR, generate_key, load_keys
 from shared.clock import SharedClock
 from shared.link_profile import LINKS_DIR, LinkProfile, load_profile
+from shared.tls import ensure_pki
 
 __all__ = ["Stack", "run_ping", "run_remove_ctb", "free_port", "clock_rate_for", "new_run_dir", "TARGET_RTT_WALL_S",
            "RunInterrupted"]
@@ -89,12 +90,6 @@ def _last_line(path: Path) -> str:
     return lines[-1][-300:] if lines else ""
 
 
-def _port_open(port: int) -> bool:
-    with socket.socket() as s:
-        s.settimeout(0.2)
-        return s.connect_ex(("127.0.0.1", port)) == 0
-
-
 def _kv(db: Path, key: str) -> Any:
     if not db.exists():
         return None
@@ -123,6 +118,7 @@ class Stack:
     world: dict[str, Any] | None = None  # the drawn world for the sim host (None: the nominal world)
     run_id: str | None = None  # both recordings' id (default: the run folder's name)
     compute_scale: float = 1.0  # the flight computer's slowness (flight --compute-scale)
+    tls_dir: Path | None = None  # the CA and the three certificates (default: keys_dir/tls, made on first use)
     ground_port: int = field(default_factory=free_port)
     flight_port: int = field(default_factory=free_port)
     procs: dict[str, subprocess.Popen] = field(default_factory=dict)
@@ -136,6 +132,8 @@ class Stack:
             SharedClock.create(self.clock_path, rate=self.rate, start=0.0)
         self.clock = SharedClock(self.clock_path)
         self.run_id = self.run_id or self.run_dir.resolve().name
+        self.tls_dir = Path(self.tls_dir or Path(self.keys_dir) / "tls")
+        self.made_tls = ensure_pki(self.tls_dir)
         self.faults_path = self.run_dir / "faults.json"
         self.world_path = self.run_dir / "world.json"
         if self.sim:
@@ -145,10 +143,11 @@ class Stack:
 
     # ------------------------------------------------------------ processes
     def argv(self, name: str) -> list[str]:
-        py, clock = sys.executable, str(self.clock_path)
+        py, clock, tls = sys.executable, str(self.clock_path), str(self.tls_dir)
         if name == "flight":
-            argv = [py, "-m", "flight", "--listen", f"tcp/127.0.0.1:{self.flight_port}", "--run-dir", str(self.run_dir),
-                    "--clock", clock, "--clock-master", "--profile", self.profile, "--keys", str(self.keys_dir)]
+            argv = [py, "-m", "flight", "--listen", f"tls/127.0.0.1:{self.flight_port}", "--run-dir", str(self.run_dir),
+                    "--clock", clock, "--clock-master", "--profile", self.profile, "--keys", str(self.keys_dir),
+                    "--tls", tls]
             if self.sim:
                 argv += ["--sim", "--seed", str(self.seed), "--faults", str(self.faults_path), "--run-id", self.run_id,
                          "--compute-scale", repr(float(self.compute_scale))]
@@ -156,13 +155,13 @@ class Stack:
                     argv += ["--world", str(self.world_path)]
             return argv
         if name == "ground":
-            return [py, "-m", "ground", "station", "--listen", f"tcp/127.0.0.1:{self.ground_port}",
+            return [py, "-m", "ground", "station", "--listen", f"tls/127.0.0.1:{self.ground_port}",
                     "--run-dir", str(self.run_dir), "--clock", clock, "--profile", self.profile,
-                    "--run-id", str(self.run_id)]
+                    "--run-id", str(self.run_id), "--tls", tls]
         if name == "link-emulator":
             return [py, "-m", "link_emulator", "--profile", self.profile,
-                    "--ground-connect", f"tcp/127.0.0.1:{self.ground_port}",
-                    "--flight-connect", f"tcp/127.0.0.1:{self.flight_port}",
+                    "--ground-connect", f"tls/127.0.0.1:{self.ground_port}",
+                    "--flight-connect", f"tls/127.0.0.1:{self.flight_port}", "--tls", tls,
                     "--clock", clock, "--seed", str(self.seed), "--log-dir", str(self.run_dir)]
         raise KeyError(name)
 
@@ -178,9 +177,10 @@ class Stack:
         """Flight and ground station, listening."""
         self.start("flight")
         self.start("ground")
-        _wait(lambda: _port_open(self.flight_port) and _port_open(self.ground_port), wall_s, "flight and ground to listen", self.procs,
-              self.run_dir)
-        _wait(lambda: _kv(self.run_dir / "ground.db", "station") is not None, wall_s, "the ground station", self.procs, self.run_dir)
+        # each records its transport once its router listens (never probe a TLS port with a bare
+        # connect: zenoh's TLS listener stalls 100 ms after each failed handshake)
+        _wait(lambda: all(_kv(self.run_dir / f"{side}.db", "transport") is not None for side in ("flight", "ground")),
+              wall_s, "flight and ground to listen", self.procs, self.run_dir)
 
     def start_link(self, wall_s: float = 30.0) -> None:
         """The emulator, and wait until both ends see its subscribers (nothing sent is lost
@@ -232,6 +232,13 @@ class Stack:
         lines = path.read_text().strip().splitlines()
         return json.loads(lines[-1]) if lines else None
 
+    def transport(self) -> dict[str, Any]:
+        """What the two networks' sessions were opened with (each router records its own)."""
+        sides = [_kv(self.run_dir / f"{side}.db", "transport") or {} for side in ("flight", "ground")]
+        return {"tls": all(s.get("tls") and s.get("mtls") for s in sides),
+                "access_control": all(s.get("access_control") for s in sides),
+                "routers": sum(s.get("mode") == "router" for s in sides)}
+
 
 def ensure_key(keys_dir: Path = DEFAULT_KEYS_DIR, say=print) -> None:
     """The demo's development key: made once, and the operator is told (trials of a sweep may
@@ -244,6 +251,13 @@ def ensure_key(keys_dir: Path = DEFAULT_KEYS_DIR, say=print) -> None:
         return
     say(f"no operator key found: generated a DEVELOPMENT key {key.key_id!r} at {path} "
         "(use `ground keys generate` for a real one)")
+
+
+def say_tls(stack: Stack, say=print) -> None:
+    """Tell the operator when the trial made the TLS certificates, as for the development key."""
+    if stack.made_tls:
+        say(f"no TLS certificates found: made a DEVELOPMENT CA and certificates for flight, ground and the link "
+            f"emulator in {stack.tls_dir} (use `ground keys tls` for a deployment)")
 
 
 class RunInterrupted(Exception):
@@ -289,6 +303,7 @@ def finish_summary(summary: dict[str, Any], stack: "Stack", wall0: float, *, ver
         summary["link_overhead_bytes"] = {
             d: summary[f"bytes_{d}"] - sum(summary["bytes_by_type"][d].values()) for d in ("up", "down")}
     summary.update(_ground_counts(run_dir))
+    summary["transport"] = stack.transport()
     recordings = sorted(str(p) for p in run_dir.glob("*.rrd"))
     summary["recordings"] = recordings
     if verify and recordings:
@@ -351,6 +366,7 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
                   compute_scale=compute_scale,
                   faults=[{"name": n, "params": p} for n, p in fault_specs if n != "link_outage"], world=drawn)
     summary = base_summary(run_id, "remove-ctb", mode, stack.link, seed, list(faults or []), run_dir, stack.rate)
+    say_tls(stack, say)
     summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default",
                    compute_scale=compute_scale,
                    world=drawn if drawn is not None else WorldSpec().to_dict(), world_file=str(world) if world else None)
@@ -410,6 +426,7 @@ def run_ping(*, link: str = "lunar", seed: int = 0, out: Path | None = None, tim
     ensure_key(keys_dir, say)
     stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, run_id=run_id)
     profile = stack.link
+    say_tls(stack, say)
     wait_wall = 30.0 + 10 * profile.rtt_s / stack.rate + (time_limit or 0.0) / stack.rate
     say(f"run {run_id}: ping over {profile.name} (RTT {profile.rtt_s:.2f} s), clock x{stack.rate:.1f}, in {run_dir}")
     summary = base_summary(run_id, "ping", "supervisory", profile, seed, [], run_dir, stack.rate)

@@ -13,6 +13,7 @@ from shared.auth import Verifier, load_keys
 from shared.clock import ManualClock
 from shared.protocol import decode
 from shared.store import Store
+from shared.tls import load_identity, make_pki
 
 
 def test_parse_args():
@@ -28,6 +29,30 @@ def test_keys_generate_cli(tmp_path):
     assert "ops1" in load_keys(tmp_path)
     again = CliRunner().invoke(app, ["keys", "generate", "--keys", str(tmp_path), "--key-id", "ops1"])
     assert again.exit_code == 2
+
+
+def test_keys_tls_cli_makes_the_ca_and_the_three_certificates(tmp_path):
+    tls = tmp_path / "tls"
+    result = CliRunner().invoke(app, ["keys", "tls", "--dir", str(tls), "--flight-host", "10.0.0.2"])
+    assert result.exit_code == 0, result.output
+    assert {p.name for p in tls.iterdir()} == {"ca.pem", "ca.key", "ground.pem", "ground.key", "flight.pem",
+                                               "flight.key", "link-bridge.pem", "link-bridge.key"}
+    assert load_identity(tls, "flight").common_name == "r2-flight"
+    again = CliRunner().invoke(app, ["keys", "tls", "--dir", str(tls)])
+    assert again.exit_code == 2 and "exists" in again.output and "--force" in again.output
+    bad = CliRunner().invoke(app, ["keys", "tls", "--dir", str(tmp_path / "b"), "--ground-host", "a b"])
+    assert bad.exit_code == 2 and "'a b'" in bad.output and not (tmp_path / "b").exists()
+
+
+def test_station_refuses_missing_certificates_and_clear_listeners_naming_them(tmp_path):
+    result = CliRunner().invoke(app, ["station", "--run-dir", str(tmp_path / "run"), "--tls", str(tmp_path / "none")])
+    said = " ".join(result.output.split())  # rich wraps long lines
+    assert result.exit_code == 2 and "none/ca.pem: file: missing" in said and "ground keys tls" in said
+    make_pki(tmp_path / "tls")
+    result = CliRunner().invoke(app, ["station", "--run-dir", str(tmp_path / "run"), "--tls", str(tmp_path / "tls"),
+                                      "--listen", "tcp/127.0.0.1:7447"])
+    assert result.exit_code == 2 and "listens on TLS only" in " ".join(result.output.split())
+    assert isinstance(result.exception, SystemExit)  # a clean exit, no traceback
 
 
 def test_console_needs_a_station(tmp_path):

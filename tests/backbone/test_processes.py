@@ -1,18 +1,25 @@
 """The three real processes: ping over mars-far on the accelerated clock, nothing crosses
-without the emulator, and SIGKILL of either end mid-stream loses and duplicates nothing."""
+without the emulator (nor through another process holding a certificate of the mission's CA, nor
+from a client in clear: each network is a TLS router with access control), and SIGKILL of either
+end mid-stream loses and duplicates nothing."""
 
 from __future__ import annotations
 
+import json
 import sqlite3
 import time
 from collections import Counter
 
 import pytest
+import zenoh
 
 from ground.console import Console
 from scenarios.run import Stack
+from shared import keys as kx
 from shared.auth import generate_key
+from shared.bus import session_config
 from shared.link_profile import load_profile
+from shared.tls import issue
 
 pytestmark = pytest.mark.slow
 
@@ -34,6 +41,25 @@ defaults:
 def keys(tmp_path):
     generate_key(tmp_path / "keys", "test")
     return tmp_path / "keys"
+
+
+def _client(endpoint: str, identity=None, timeout_ms: int = 5000) -> zenoh.Session:
+    config = session_config(connect=[endpoint], tls=identity)
+    config.insert_json5("mode", '"client"')
+    config.insert_json5("listen/endpoints", "[]")
+    config.insert_json5("connect/timeout_ms", str(timeout_ms))
+    return zenoh.open(config)
+
+
+def _received(db, key: str) -> int:
+    """Every bundle copy a side's delivery endpoint has taken in, well-formed or not (its status
+    in its database, rewritten every half second)."""
+    conn = sqlite3.connect(db)
+    try:
+        stats = json.loads(conn.execute("SELECT value FROM kv WHERE key=?", (key,)).fetchone()[0])
+    finally:
+        conn.close()
+    return sum(stats.get(k, 0) for k in ("received_copies", "malformed", "foreign"))
 
 
 def _wait(predicate, wall_s: float, what: str) -> None:
@@ -70,7 +96,26 @@ def test_without_the_emulator_nothing_crosses(tmp_path, keys):
         stack.start_ends()
         console = Console(run, keys_dir=keys, clock=stack.clock)
         cid = console.send("ping")
-        time.sleep(2.0)  # many retransmission timeouts on a link with no delay
+        with pytest.raises(zenoh.ZError):  # a client in clear cannot even join
+            _client(f"tcp/127.0.0.1:{stack.flight_port}", timeout_ms=300).close()
+        intruder = issue(stack.tls_dir, "intruder", "r2-intruder")  # the mission's CA, not the bridge's name
+        overheard: list[bytes] = []
+        subscribers = []  # kept: a subscriber dropped is undeclared
+        sessions = [_client(f"tls/127.0.0.1:{port}", intruder) for port in (stack.ground_port, stack.flight_port)]
+        try:
+            for session in sessions:
+                for key in (kx.UPLINK, kx.DOWNLINK, kx.LINK_COUNTERS):
+                    assert not session.declare_publisher(key).matching_status.matching  # no one to tell
+                    session.put(key, b"forged")
+                subscribers += [session.declare_subscriber(k, lambda s: overheard.append(s.payload.to_bytes()))
+                                for k in (kx.UPLINK, kx.DOWNLINK)]
+            time.sleep(2.0)  # many retransmission timeouts on a link with no delay
+            assert overheard == []  # the ground sent its ping again and again: nobody else heard it
+        finally:
+            for session in sessions:
+                session.close()
+        assert _received(run / "flight.db", "flight") == 0  # the forgeries went nowhere
+        assert _received(run / "ground.db", "delivery") == 0
         assert console.command(cid).status == "queued"
         assert console.downlink() == []
         flight = sqlite3.connect(run / "flight.db")
@@ -79,6 +124,7 @@ def test_without_the_emulator_nothing_crosses(tmp_path, keys):
         flight.close()
         stack.start_link()  # the bridge appears: the queued command goes through
         assert console.wait(cid, wall_timeout=20).status == "accepted"
+        assert stack.transport() == {"tls": True, "access_control": True, "routers": 2}
         stack.stop("link-emulator")  # and when it goes away, nothing crosses again
         cid2 = console.send("ping")
         time.sleep(1.5)

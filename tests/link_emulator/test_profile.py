@@ -123,11 +123,25 @@ def test_unknown_name_and_bad_yaml(tmp_path):
         load_profile(tmp_path / "missing.yaml")
 
 
-def test_zenoh_configs_load_with_explicit_endpoints_and_no_scouting():
+def test_zenoh_configs_are_tls_routers_with_explicit_endpoints_and_no_scouting():
     for name, port in (("ground", 7447), ("flight", 7448)):
         config = zenoh.Config.from_file(str(ROOT / "ops" / "zenoh" / f"{name}.json5"))
-        assert config.get_json("mode") == '"peer"'
-        assert config.get_json("listen/endpoints") == f'["tcp/127.0.0.1:{port}"]'
+        assert config.get_json("mode") == '"router"'
+        assert config.get_json("listen/endpoints") == f'["tls/127.0.0.1:{port}"]'
         assert config.get_json("scouting/multicast/enabled") == "false"
         assert config.get_json("scouting/gossip/enabled") == "false"
+        assert config.get_json("scouting/delay") == "0"
     assert LINKS_DIR == ROOT / "ops" / "links"
+
+
+def test_the_emulator_refuses_missing_certificates_naming_the_file(tmp_path):
+    from typer.testing import CliRunner
+
+    from link_emulator.__main__ import app
+
+    result = CliRunner().invoke(app, ["--profile", "local", "--ground-connect", "tls/127.0.0.1:1",
+                                      "--flight-connect", "tls/127.0.0.1:2", "--tls", str(tmp_path / "none"),
+                                      "--log-dir", str(tmp_path / "logs")])
+    assert result.exit_code == 2 and isinstance(result.exception, SystemExit)
+    assert f"{tmp_path / 'none' / 'ca.pem'}: file: missing: make the certificates with `ground keys tls`" in result.output
+    assert not (tmp_path / "logs").exists()  # nothing started

@@ -44,6 +44,7 @@ def trial(tmp_path: Path, keys: Path, *, link: str = "lunar", seed: int = 0, fau
                              say=lambda text: None, on_tick=on_tick)
     assert all(k in summary for k in SUMMARY_KEYS)
     assert not summary.get("could_not_run"), summary["failure_reason"]
+    assert summary["transport"] == {"tls": True, "access_control": True, "routers": 2}  # secure by default
     return summary
 
 
