@@ -95,7 +95,7 @@ def run(
             end.close()
             typer.echo(f"flight: {exc}", err=True)
             raise typer.Exit(2) from exc
-    log.info("flight up: %s router on %s (tls %s, access control %s), keys %s, profile %s, clock %s%s, sim %s",
+    log.info("flight up: zenoh %s on %s (tls %s, access control %s), keys %s, profile %s, clock %s%s, sim %s",
              transport["mode"], transport["listen"], transport["tls"], transport["access_control"], sorted(keys),
              link.name if link else None, clock, " (master)" if clock_master else "", sim)
     next_status = 0.0

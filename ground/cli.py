@@ -85,7 +85,7 @@ def station(
     transport = transport_of(zenoh_config)
     st = Station(session, run_dir, mission_clock, clock_spec=clock, profile=link, run_id=run_id, record=record,
                  transport=transport)
-    logging.getLogger("ground.station").info("station up: %s router on %s (tls %s, access control %s), profile %s",
+    logging.getLogger("ground.station").info("station up: zenoh %s on %s (tls %s, access control %s), profile %s",
                                              transport["mode"], transport["listen"], transport["tls"],
                                              transport["access_control"], link and link.name)
     st.run(stop)
