@@ -532,6 +532,9 @@ def print_summary(summary: dict[str, Any], say=print) -> None:
     say(f"simulated (mission) time {sim:.1f} s, wall time {summary['wall_time_s']:.1f} s" if sim is not None
         else f"simulated time unknown, wall time {summary['wall_time_s']:.1f} s")
     overhead = summary.get("link_overhead_bytes") or {}
+    transport = summary.get("transport") or {}
+    say(f"zenoh networks: {transport.get('routers', 0)} routers, TLS with client certificates "
+        f"{'on' if transport.get('tls') else 'OFF'}, access control {'on' if transport.get('access_control') else 'OFF'}")
     say(f"bytes on the link (emulator): up {summary['bytes_up']}, down {summary['bytes_down']}"
         + (f" (of which link overhead: up {overhead['up']}, down {overhead['down']})" if overhead else ""))
     for direction in ("up", "down"):
