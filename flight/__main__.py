@@ -21,6 +21,7 @@ from shared.bus import open_session
 from shared.clock import Clock, SharedClock, clock_from_spec
 from shared.link import LinkEnd, open_link_end, store_path
 from shared.link_profile import ProfileError, load_profile
+from shared.seal import LinkSeal, SealSetupError
 from shared.store import Store
 
 if TYPE_CHECKING:
@@ -40,7 +41,8 @@ def run(
     clock: str = typer.Option("wall", "--clock", help="'wall' or a SharedClock file."),
     clock_master: bool = typer.Option(False, "--clock-master", help="Open the SharedClock as its master."),
     profile: str = typer.Option(None, "--profile", help="Link profile (seeds RTT and loss estimates)."),
-    keys_dir: Path = typer.Option(DEFAULT_KEYS_DIR, "--keys", help="Folder of operator key files."),
+    keys_dir: Path = typer.Option(DEFAULT_KEYS_DIR, "--keys", help="Folder of operator key files (and the link's state)."),
+    link_key: str = typer.Option(None, "--link-key", help="Key id the link is sealed with (default: the first key)."),
     config: Path = typer.Option(ROOT / "ops" / "zenoh" / "flight.json5", "--config", help="Zenoh config."),
     sim: bool = typer.Option(False, "--sim", help="Run the autonomy on the simulated robot (MuJoCo world)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the simulated world's faults."),
@@ -60,18 +62,17 @@ def run(
         keys = load_keys(keys_dir)
         fault_list = json.loads(faults.read_text()) if faults else []
         world_data = json.loads(world.read_text()) if world else None
-    except (ProfileError, OSError, ValueError) as exc:
+        seal = LinkSeal.load(keys_dir, "f", link_key)
+    except (ProfileError, OSError, ValueError, SealSetupError) as exc:
         typer.echo(f"flight: {exc}", err=True)
         raise typer.Exit(2) from exc
-    if not keys:
-        log.warning("no operator keys in %s: every command will be rejected as unknown_key", keys_dir)
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
     session = open_session(config, listen=listen or (), connect=connect or ())
     end = open_link_end(
         session, name="f", peer="g", out_key=kx.DOWNLINK, in_key=kx.UPLINK,
-        store=Store(store_path(run_dir, "flight")), clock=mission_clock, profile=link, outbound="down",
+        store=Store(store_path(run_dir, "flight")), seal=seal, clock=mission_clock, profile=link, outbound="down",
     )
     flight = FlightApp(end.endpoint, mission_clock, keys)
     host = autonomy = None
@@ -83,8 +84,9 @@ def run(
             end.close()
             typer.echo(f"flight: {exc}", err=True)
             raise typer.Exit(2) from exc
-    log.info("flight up: listen %s, keys %s, profile %s, clock %s%s, sim %s", listen, sorted(keys),
-             link.name if link else None, clock, " (master)" if clock_master else "", sim)
+    log.info("flight up: listen %s, keys %s, link sealed with %s epoch %d, profile %s, clock %s%s, sim %s", listen,
+             sorted(keys), seal.key_id, seal.epoch, link.name if link else None, clock,
+             " (master)" if clock_master else "", sim)
     next_status = 0.0
     try:
         while not stop.is_set():
@@ -133,7 +135,8 @@ def _write_status(flight: FlightApp, end: LinkEnd) -> None:
     """Figures for the scenario runner and the logs (flight.db, key ``flight``)."""
     with flight.store.transaction():
         flight.store.put("flight", {"t": flight.clock.now(), "link_present": end.peer_present(),
-                                    "executed": flight.executed, **end.endpoint.stats()})
+                                    "executed": flight.executed,
+                                    "rejections_suppressed": flight.rejections_suppressed, **end.endpoint.stats()})
 
 
 def _setup_logging(path: Path) -> None:

@@ -9,6 +9,11 @@ transaction, with the delivery endpoint waiting: they must be quick (start work,
 
 Downlink streams are priority classes (order holds within one): 2 control (acks,
 rejections), 1 reports and events, 0 bulk (snapshots, images).
+
+Rejections cost downlink, so they are rate-limited per source (key and sender; undecodable input
+is one source): a token bucket of :data:`REJECTIONS_BURST`, refilled at
+:data:`REJECTIONS_PER_S` per mission second. One beyond it is not sent, only counted
+(``rejections_suppressed``); their log lines are rate-limited too.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from shared.auth import AuthError, Key, Verifier
 from shared.clock import Clock
 from shared.codec import DecodeError
 from shared.delivery import Delivery, Endpoint
+from shared.ratelimit import LimitedLog, TokenBuckets
 from shared.protocol import (
     MAX_COMMAND_BYTES, Ack, Command, Event, Message, OperatorAction, Rejection, Signed, decode, encode,
 )
@@ -30,6 +36,8 @@ __all__ = ["FlightApp", "PRIORITY_CONTROL", "PRIORITY_REPORT", "PRIORITY_BULK"]
 log = logging.getLogger("flight")
 
 PRIORITY_BULK, PRIORITY_REPORT, PRIORITY_CONTROL = 0, 1, 2
+REJECTIONS_BURST = 20
+REJECTIONS_PER_S = 0.5
 _WINDOWS_KEY = "auth.windows"
 
 
@@ -42,6 +50,9 @@ class FlightApp:
         self.dispatcher = Dispatcher()
         self.on_action: Callable[[OperatorAction, "FlightApp"], None] | None = None
         self.executed = 0
+        self.rejections_suppressed = 0
+        self._rejections = TokenBuckets(REJECTIONS_PER_S, REJECTIONS_BURST)
+        self._log = LimitedLog(log)
         self.dispatcher.register("ping", _ping)
 
     # ------------------------------------------------------------ the loop's two calls
@@ -63,18 +74,18 @@ class FlightApp:
         try:
             message = decode(delivery.payload)
         except DecodeError as exc:
-            self._reject("", "malformed", str(exc), now)
+            self._reject(None, "malformed", str(exc), now)
             return
         if not isinstance(message, Signed):
-            self._reject("", "unsupported", f"{type(message).__name__} is not an uplink message", now)
+            self._reject(None, "unsupported", f"{type(message).__name__} is not an uplink message", now)
             return
         if len(delivery.payload) > MAX_COMMAND_BYTES:
-            self._reject(message.id, "oversized", f"{len(delivery.payload)} bytes > {MAX_COMMAND_BYTES}", now)
+            self._reject(message, "oversized", f"{len(delivery.payload)} bytes > {MAX_COMMAND_BYTES}", now)
             return
         try:
             self.verifier.verify(message, now)
         except AuthError as exc:
-            self._reject(message.id, exc.code, exc.detail, now)
+            self._reject(message, exc.code, exc.detail, now)
             return
         self.store.put(_WINDOWS_KEY, self.verifier.windows)  # same transaction as the effects
         if isinstance(message, Command):
@@ -86,35 +97,41 @@ class FlightApp:
         try:
             handler = self.dispatcher.resolve(command)
         except Rejected as exc:
-            self._reject(command.id, exc.code, exc.detail, now)
+            self._reject(command, exc.code, exc.detail, now)
             return
-        if self._run(command.id, lambda: handler(command, self), now):
+        if self._run(command, lambda: handler(command, self), now):
             self.executed += 1
             log.info("command %s %s(%s) accepted", command.id, command.name, command.args)
 
     def _run_action(self, action: OperatorAction, now: float) -> None:
         if self.on_action is None:
-            self._reject(action.id, "unsupported", "no behaviour is running to take operator actions", now)
+            self._reject(action, "unsupported", "no behaviour is running to take operator actions", now)
             return
-        self._run(action.id, lambda: self.on_action(action, self), now)  # type: ignore[misc]
+        self._run(action, lambda: self.on_action(action, self), now)  # type: ignore[misc]
 
-    def _run(self, message_id: str, handle: Callable[[], None], now: float) -> bool:
+    def _run(self, message: Signed, handle: Callable[[], None], now: float) -> bool:
         """Run a handler; acknowledge it, or answer the handler's refusal (``Rejected``, raised
         before it changed anything) or its failure with one Rejection, never both."""
         try:
             handle()
         except Rejected as exc:
-            self._reject(message_id, exc.code, exc.detail, now)
+            self._reject(message, exc.code, exc.detail, now)
             return False
         except Exception as exc:  # a failing handler is reported, never fatal to the link
-            log.exception("%s failed", message_id)
-            self._reject(message_id, "failed", f"{type(exc).__name__}: {exc}", self.clock.now())
+            log.exception("%s failed", message.id)
+            self._reject(message, "failed", f"{type(exc).__name__}: {exc}", self.clock.now())
             return False
-        self.send_down(Ack(message_id, now), PRIORITY_CONTROL)
+        self.send_down(Ack(message.id, now), PRIORITY_CONTROL)
         return True
 
-    def _reject(self, command_id: str, code: str, detail: str, now: float) -> None:
-        log.warning("rejected %s: %s (%s)", command_id or "<undecodable>", code, detail)
+    def _reject(self, message: Signed | None, code: str, detail: str, now: float) -> None:
+        """Answer a refused message with a Rejection, unless its source used up its share."""
+        command_id = message.id if message is not None else ""
+        source = f"{message.key_id}/{message.sender}" if message is not None else ""
+        self._log.warning(code, "rejected %s: %s (%s)", command_id or "<undecodable>", code, detail[:200])
+        if not self._rejections.allow(source, now):
+            self.rejections_suppressed += 1
+            return
         self.send_down(Rejection(command_id, code, detail[:512], now), PRIORITY_CONTROL)
 
 

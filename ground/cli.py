@@ -19,7 +19,7 @@ from rich.progress import BarColumn, Progress, TextColumn
 from rich.table import Table
 
 from ground.console import Console, ConsoleError, CommandStatus, parse_args
-from shared.auth import DEFAULT_KEYS_DIR, generate_key
+from shared.auth import DEFAULT_KEYS_DIR, generate_key, rotate_key
 from shared.bus import open_session
 from shared.clock import clock_from_spec
 from shared.link_profile import ProfileError, load_profile
@@ -54,9 +54,12 @@ def station(
     config: Path = typer.Option(ROOT / "ops" / "zenoh" / "ground.json5", "--config", help="Zenoh config."),
     run_id: str = typer.Option(None, "--run-id", help="Recording id of ground.rrd (default: the run folder's name)."),
     record: bool = typer.Option(True, "--record/--no-record", help="Write the rerun recording ground.rrd."),
+    keys_dir: Path = KeysDir,
+    link_key: str = typer.Option(None, "--link-key", help="Key id the link is sealed with (default: the first key)."),
 ) -> None:
     """Run the ground station until SIGTERM/SIGINT."""
     from ground.station import Station
+    from shared.seal import LinkSeal, SealSetupError
 
     run_dir.mkdir(parents=True, exist_ok=True)
     handler = logging.FileHandler(run_dir / "ground.log")
@@ -66,15 +69,17 @@ def station(
     try:
         link = load_profile(profile) if profile else None
         mission_clock = clock_from_spec(clock)
-    except (ProfileError, OSError, ValueError) as exc:
+        seal = LinkSeal.load(keys_dir, "g", link_key)
+    except (ProfileError, OSError, ValueError, SealSetupError) as exc:
         err.print(f"[red]ground station:[/] {exc}")
         raise typer.Exit(2) from exc
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
     session = open_session(config, listen=listen or (), connect=connect or ())
-    st = Station(session, run_dir, mission_clock, clock_spec=clock, profile=link, run_id=run_id, record=record)
-    logging.getLogger("ground.station").info("station up: listen %s, profile %s", listen, link and link.name)
+    st = Station(session, run_dir, mission_clock, seal, clock_spec=clock, profile=link, run_id=run_id, record=record)
+    logging.getLogger("ground.station").info("station up: listen %s, profile %s, link sealed with %s epoch %d",
+                                             listen, link and link.name, seal.key_id, seal.epoch)
     st.run(stop)
 
 
@@ -168,6 +173,9 @@ def status(run_dir: Path = RunDir) -> None:
         out.print(f"delivery: srtt {d['srtt']:.2f} s, loss up {d['loss_out']:.1%}, loss down {d['loss_in']:.1%}, "
                   f"{d['copies_out']} copies, {d['pending']} bundles unacknowledged, "
                   f"{d['retransmissions']} retransmissions")
+        refused = {k.removeprefix("refused_"): v for k, v in d.items() if k.startswith("refused_") and v}
+        out.print(f"link sealed with key {d.get('link_key')} epoch {d.get('link_epoch')}; refused from the link: "
+                  + (", ".join(f"{k} {v}" for k, v in sorted(refused.items())) or "nothing"))
     out.print(f"commands: {s['commands'] or 'none'}")
     for p in s["pending"]:
         out.print(f"  pending {p['id']} {p['name']}: {p['status']}, age {s['now'] - p['issued_at']:.2f} s")
@@ -435,4 +443,22 @@ def keys_generate(
     except (FileExistsError, OSError) as exc:
         err.print(f"[red]ground keys:[/] {exc}")
         raise typer.Exit(2) from exc
-    out.print(f"key [bold]{key.key_id}[/] written to {path} (keep it secret)")
+    out.print(f"key [bold]{key.key_id}[/] written to {path} (keep it secret), link epoch {key.epoch}")
+
+
+@keys_app.command("rotate")
+def keys_rotate(
+    key_id: str = typer.Option(..., "--key-id", help="the key whose next link epoch to set up"),
+    keys_dir: Path = KeysDir,
+) -> None:
+    """Set up the key's next link epoch (with the ground and flight stopped): new link keys, and
+    everything sealed under earlier epochs refused. Copy the key file to the flight's folder."""
+    from shared.seal import SealSetupError
+
+    try:
+        key = rotate_key(keys_dir, key_id)
+    except (SealSetupError, OSError, ValueError) as exc:
+        err.print(f"[red]ground keys rotate:[/] {exc}")
+        raise typer.Exit(2) from exc
+    out.print(f"key [bold]{key.key_id}[/] is at link epoch {key.epoch}; both sides' link states in {keys_dir} "
+              "start it fresh")

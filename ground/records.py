@@ -4,6 +4,8 @@ process and the short CLI commands that talk to it through the database.
 * ``commands``: every command/action the operator sent, its payload, and how it fared:
   ``new`` (written by the CLI) -> ``queued`` (in the delivery outbox) -> ``delivered`` (the
   bundle was acknowledged) -> ``accepted`` | ``rejected`` (the flight's answer), or ``expired``.
+  The first answer is final, and a Rejection with code ``replay`` (the flight refused a copy of
+  the command, and names the genuine one's id) changes nothing: it is only recorded.
 * ``downlink``: every message that came down, decoded (``body``, JSON) and as it came
   (``payload``: the message bytes, so images and tree reports can be read back exactly), with
   its bundle's creation time.

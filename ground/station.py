@@ -1,8 +1,9 @@
 """The ground station: the long-lived ground process.
 
-It owns the ground end of the link (Zenoh session, delivery endpoint, ``ground.db``), moves
-commands the CLI wrote into the database onto the link, writes everything that comes down into
-the database, and keeps the link emulator's latest counters and its own delivery figures there
+It owns the ground end of the link (Zenoh session, delivery endpoint, ``ground.db``, the link's
+seal), moves commands the CLI wrote into the database onto the link, writes everything that comes
+down into the database (each bundle opened by the seal first: what is not authentic and fresh is
+refused, counted and never stored or shown), and keeps the link emulator's latest counters and its own delivery figures there
 for ``ground status``. Messages and their effects on the tables commit together with the
 delivery state, so a SIGKILL loses or duplicates nothing. It also writes the ground's rerun
 recording (``ground.rrd``, :mod:`ground.recording`) as things go up and come down.
@@ -30,6 +31,7 @@ from shared.delivery import Delivery, Outcome
 from shared.link import LinkEnd, open_link_end, store_path
 from shared.link_profile import LinkProfile
 from shared.protocol import Ack, Message, Rejection, decode
+from shared.seal import LinkSeal
 from shared.store import Store
 
 __all__ = ["Station", "COMMAND_STREAM", "record_downlink"]
@@ -48,6 +50,7 @@ class Station:
         session: zenoh.Session,
         run_dir: Path,
         clock: Clock,
+        seal: LinkSeal,
         *,
         clock_spec: str,
         profile: LinkProfile | None,
@@ -67,7 +70,7 @@ class Station:
         self.recorder = GroundRecorder(self.run_dir, self.run_id) if record else None
         self._counters: queue.SimpleQueue[bytes] = queue.SimpleQueue()
         self.end: LinkEnd = open_link_end(
-            session, name="g", peer="f", out_key=kx.UPLINK, in_key=kx.DOWNLINK, store=self.store,
+            session, name="g", peer="f", out_key=kx.UPLINK, in_key=kx.DOWNLINK, store=self.store, seal=seal,
             clock=clock, profile=profile, outbound="up", on_outcome=self._on_outcome,
         )
         self.end.keep.append(session.declare_subscriber(kx.LINK_COUNTERS, lambda s: self._counters.put(s.payload.to_bytes())))
@@ -179,8 +182,9 @@ def record_downlink(conn, d: Delivery) -> tuple[Message | None, str]:  # noqa: A
     if isinstance(message, Ack):
         conn.execute("UPDATE commands SET status='accepted', answered_at=? WHERE id=? AND status IN "
                      "('new', 'queued', 'delivered')", (d.received_at, message.command_id))
-    elif isinstance(message, Rejection):
+    elif isinstance(message, Rejection) and message.code != "replay":
+        # a refused replay names the genuine command's id but is about a copy of it
         conn.execute("UPDATE commands SET status='rejected', answered_at=?, code=?, detail=? WHERE id=? AND "
-                     "status IN ('new', 'queued', 'delivered', 'accepted')",
+                     "status IN ('new', 'queued', 'delivered')",
                      (d.received_at, message.code, message.detail, message.command_id))
     return message, kind

@@ -11,6 +11,7 @@ import typer
 
 import scenarios.bench
 from flight.compute import MAX_COMPUTE_SCALE
+from shared.auth import DEFAULT_KEYS_DIR
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 
@@ -50,6 +51,8 @@ def run(
     compute_scale: float = typer.Option(1.0, "--compute-scale", min=0.0, max=MAX_COMPUTE_SCALE,
                                         help="the flight computer's slowness: planning, IK and perception cost "
                                              "this many times their CPU time here (remove-ctb)"),
+    keys_dir: Path = typer.Option(DEFAULT_KEYS_DIR, "--keys", help="key folder of both ends (a development key "
+                                  "and its link epoch are set up there on first use)"),
 ) -> None:
     """Run one trial of a mission with the three processes, and summarise it."""
     from scenarios.run import print_summary, run_ping, run_remove_ctb
@@ -71,7 +74,7 @@ def run(
         if fault or world or mode != "supervisory":
             typer.echo("the ping mission takes no --fault or --world and runs only in supervisory mode", err=True)
             raise typer.Exit(2)
-        summary = run_ping(link=link, seed=seed, out=out, time_limit=time_limit, say=say)
+        summary = run_ping(link=link, seed=seed, out=out, time_limit=time_limit, keys_dir=keys_dir, say=say)
     else:
         try:
             for f in fault or []:
@@ -84,7 +87,8 @@ def run(
             typer.echo(f"scenarios run: {exc}", err=True)
             raise typer.Exit(2) from exc
         summary = run_remove_ctb(link=link, seed=seed, faults=list(fault or []), world=world, time_limit=time_limit,
-                                 mode=mode, operator=operator, out=out, say=say, compute_scale=compute_scale)
+                                 mode=mode, operator=operator, out=out, say=say, compute_scale=compute_scale,
+                                 keys_dir=keys_dir)
     if as_json:
         typer.echo(json.dumps(summary, default=str))
     else:

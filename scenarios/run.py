@@ -27,9 +27,11 @@ from typing import Any
 import yaml
 
 from ground.console import Console
-from shared.auth import DEFAULT_KEYS_DIR, generate_key, load_keys
+from shared.auth import DEFAULT_KEYS_DIR, generate_key, load_keys, rotate_key
 from shared.clock import SharedClock
 from shared.link_profile import LINKS_DIR, LinkProfile, load_profile
+from shared.seal import SealSetupError, link_key
+from shared.seal_state import SIDES, state_problem
 
 __all__ = ["Stack", "run_ping", "run_remove_ctb", "free_port", "clock_rate_for", "new_run_dir", "TARGET_RTT_WALL_S",
            "RunInterrupted"]
@@ -158,7 +160,7 @@ class Stack:
         if name == "ground":
             return [py, "-m", "ground", "station", "--listen", f"tcp/127.0.0.1:{self.ground_port}",
                     "--run-dir", str(self.run_dir), "--clock", clock, "--profile", self.profile,
-                    "--run-id", str(self.run_id)]
+                    "--run-id", str(self.run_id), "--keys", str(self.keys_dir)]
         if name == "link-emulator":
             return [py, "-m", "link_emulator", "--profile", self.profile,
                     "--ground-connect", f"tcp/127.0.0.1:{self.ground_port}",
@@ -234,16 +236,27 @@ class Stack:
 
 
 def ensure_key(keys_dir: Path = DEFAULT_KEYS_DIR, say=print) -> None:
-    """The demo's development key: made once, and the operator is told (trials of a sweep may
-    race to make it: the one that loses uses the winner's)."""
-    if keys_dir.is_dir() and load_keys(keys_dir):
-        return
+    """The demo's development key: made once, and the operator is told (two runs may race to
+    make it: the one that loses uses the winner's). Then the link's key must be usable by both
+    sides: when a side's link state is missing or lost (or the key predates epochs), a new
+    epoch is set up (``ground keys rotate``), and whatever was sealed before is refused. Where
+    that cannot be done (the key is in use), the flight or the station says why as it starts."""
+    if not (keys_dir.is_dir() and load_keys(keys_dir)):
+        try:
+            key, path = generate_key(keys_dir, "dev")
+            say(f"no operator key found: generated a DEVELOPMENT key {key.key_id!r} at {path} "
+                "(use `ground keys generate` for a real one)")
+        except FileExistsError:
+            pass
     try:
-        key, path = generate_key(keys_dir, "dev")
-    except FileExistsError:
-        return
-    say(f"no operator key found: generated a DEVELOPMENT key {key.key_id!r} at {path} "
-        "(use `ground keys generate` for a real one)")
+        key = link_key(keys_dir)
+        problems = [p for p in (state_problem(keys_dir, key, side) for side in SIDES) if p]
+        if problems:
+            new = rotate_key(keys_dir, key.key_id)
+            say(f"{problems[0]}\nset up epoch {new.epoch} of the link key {key.key_id!r}: "
+                "everything sealed under an earlier epoch is refused")
+    except (SealSetupError, ValueError) as exc:
+        say(f"the link's key: {exc}")
 
 
 class RunInterrupted(Exception):
@@ -289,6 +302,7 @@ def finish_summary(summary: dict[str, Any], stack: "Stack", wall0: float, *, ver
         summary["link_overhead_bytes"] = {
             d: summary[f"bytes_{d}"] - sum(summary["bytes_by_type"][d].values()) for d in ("up", "down")}
     summary.update(_ground_counts(run_dir))
+    summary["link_refusals"] = link_refusals(run_dir)
     recordings = sorted(str(p) for p in run_dir.glob("*.rrd"))
     summary["recordings"] = recordings
     if verify and recordings:
@@ -296,6 +310,18 @@ def finish_summary(summary: dict[str, Any], stack: "Stack", wall0: float, *, ver
     summary["wall_time_s"] = time.monotonic() - wall0
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     return summary
+
+
+def link_refusals(run_dir: Path) -> dict[str, dict[str, int]]:
+    """What each end refused from the link (its delivery figures' ``refused_*``; the flight's
+    also ``rejections_suppressed``): ``{"flight": {reason: n}, "ground": {...}}``."""
+    out: dict[str, dict[str, int]] = {}
+    for side, db, key in (("flight", "flight.db", "flight"), ("ground", "ground.db", "delivery")):
+        stats = _kv(run_dir / db, key) or {}
+        out[side] = {k.removeprefix("refused_"): v for k, v in stats.items() if k.startswith("refused_")}
+        if "rejections_suppressed" in stats:
+            out[side]["rejections_suppressed"] = stats["rejections_suppressed"]
+    return out
 
 
 def verify_recordings(paths: list[Path]) -> dict[str, str]:

@@ -4,7 +4,9 @@ A condition is one (link profile, mode, one-way delay, loss); a latency or loss 
 written as a derived profile file in the out folder, so every trial's link is a file a person
 can read and re-run by hand. Trials run in a pool of worker subprocesses; each one's folder is
 ``OUT/trials/<condition>/<seed>`` (the `run`'s own) and the sweep's bookkeeping sits beside it
-(``<seed>.sweep.json`` with the command and, if it failed to run, why; ``<seed>.log``).
+(``<seed>.sweep.json`` with the command and, if it failed to run, why; ``<seed>.log``). Each
+worker has its own key folder ``OUT/keys/worker-N`` (a link key serves one flight and one
+ground at a time), its development key and link state made on first use and kept across trials.
 Re-running with the same out folder skips trials whose summary.json is complete and was made by
 the same command; a trial whose subprocess fails or times out is recorded as failed, never dropped.
 """
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import queue
 import re
 import shutil
 import signal
@@ -253,8 +256,23 @@ def _stop(proc: subprocess.Popen) -> None:
 def run_trial(
     trial: Trial, scenario: Scenario, *, command: Sequence[str] = RUN_COMMAND,
     timeout_s: float | None = None, live: set[subprocess.Popen] | None = None,
+    keys: "queue.Queue[Path] | None" = None,
 ) -> dict[str, Any]:
-    """Run one trial as a subprocess; always returns a row (failed with the reason if need be)."""
+    """Run one trial as a subprocess; always returns a row (failed with the reason if need be).
+
+    ``keys``: key folders, one per worker (a link key serves one flight and one ground at a
+    time): the trial takes one for its run (``--keys``) and gives it back."""
+    keys_dir = keys.get() if keys is not None else None
+    try:
+        return _run_trial(trial, scenario, command=command, timeout_s=timeout_s, live=live,
+                          extra=("--keys", str(keys_dir)) if keys_dir is not None else ())
+    finally:
+        if keys is not None:
+            keys.put(keys_dir)
+
+
+def _run_trial(trial: Trial, scenario: Scenario, *, command: Sequence[str], timeout_s: float | None,
+               live: set[subprocess.Popen] | None, extra: Sequence[str]) -> dict[str, Any]:
     timeout_s = scenario.trial_timeout_s if timeout_s is None else timeout_s
     trial.run_dir.parent.mkdir(parents=True, exist_ok=True)
     if trial.run_dir.exists():  # an earlier, incomplete attempt: keep the last one for a look
@@ -266,7 +284,7 @@ def run_trial(
     trial.bookkeeping.write_text(json.dumps(book, indent=1))
     started = time.monotonic()
     with trial.log.open("w") as log:
-        proc = subprocess.Popen([*command, *trial.argv], cwd=ROOT, stdout=log,
+        proc = subprocess.Popen([*command, *trial.argv, *extra], cwd=ROOT, stdout=log,
                                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                 start_new_session=True)
         if live is not None:
@@ -338,11 +356,14 @@ def run_sweep(
         else:
             todo.append(i)
     live: set[subprocess.Popen] = set()
+    keys: queue.Queue[Path] = queue.Queue()
+    for slot in range(max(1, workers)):
+        keys.put((out / "keys" / f"worker-{slot}").resolve())
     pool = ThreadPoolExecutor(max_workers=max(1, workers))
     try:
         with _Progress(len(todo), len(plan) - len(todo), show_progress) as bar:
             futures = {pool.submit(run_trial, plan[i], scenario, command=command,
-                                   timeout_s=timeout_s, live=live): i for i in todo}
+                                   timeout_s=timeout_s, live=live, keys=keys): i for i in todo}
             for future in as_completed(futures):
                 i = futures[future]
                 try:

@@ -7,8 +7,9 @@
   (or a number that fell out of the window) is refused while out-of-order arrival within the
   window is accepted.
 * Keys live in files (``ground keys generate``), one JSON object per key:
-  ``{"key_id": ..., "secret": hex, "created": ...}``. Files are secrets: created 0600 and
-  git-ignored.
+  ``{"key_id": ..., "secret": hex, "epoch": N}``. Files are secrets: created 0600 and
+  git-ignored. The epoch is the link's (:mod:`shared.seal`): a new key starts at epoch 1 with a
+  fresh link state for both sides beside it, and :func:`rotate_key` sets up the next epoch.
 """
 
 from __future__ import annotations
@@ -17,12 +18,14 @@ import dataclasses
 import hashlib
 import hmac
 import json
-import os
 import secrets
 from dataclasses import dataclass
 from pathlib import Path
 
+from shared import seal_state
+from shared.atomic import write_atomic
 from shared.protocol import Signed, encode
+from shared.replay import WINDOW, ReplayWindow
 
 __all__ = [
     "AuthError",
@@ -30,6 +33,7 @@ __all__ = [
     "generate_key",
     "load_key",
     "load_keys",
+    "rotate_key",
     "sign",
     "ReplayWindow",
     "Verifier",
@@ -38,7 +42,6 @@ __all__ = [
 ]
 
 DEFAULT_KEYS_DIR = Path(__file__).resolve().parents[1] / "ops" / "keys"
-WINDOW = 64
 MAX_CLOCK_AHEAD_S = 30.0  # a command "issued" further in the board's future is refused
 _DOMAIN = b"r2-uplink-v1\x00"
 
@@ -56,34 +59,54 @@ class AuthError(Exception):
 class Key:
     key_id: str
     secret: bytes
+    epoch: int = 0  # the link's key epoch (shared.seal); 0: none set up yet
 
     def __repr__(self) -> str:  # never print the secret
-        return f"Key({self.key_id!r})"
+        return f"Key({self.key_id!r}, epoch {self.epoch})"
+
+
+def _key_bytes(key: Key) -> bytes:
+    return (json.dumps({"key_id": key.key_id, "secret": key.secret.hex(), "epoch": key.epoch}) + "\n").encode()
 
 
 def generate_key(directory: str | Path = DEFAULT_KEYS_DIR, key_id: str | None = None) -> tuple[Key, Path]:
-    """Create a new 256-bit key file ``<dir>/<key_id>.key`` (mode 0600).
+    """Create a new 256-bit key file ``<dir>/<key_id>.key`` (mode 0600) at epoch 1, with a
+    fresh link state for the ground and the flight beside it.
 
     The key is written whole to a hidden temporary file and then linked into place, which fails
     if the name exists: a process reading the folder at the same time (trials of a sweep start
     together) never sees a half-written key, and an existing key is never replaced."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    key = Key(key_id or f"k{secrets.token_hex(3)}", secrets.token_bytes(32))
+    key = Key(key_id or f"k{secrets.token_hex(3)}", secrets.token_bytes(32), epoch=1)
     path = directory / f"{key.key_id}.key"
-    tmp = directory / f".{key.key_id}.{secrets.token_hex(4)}.tmp"
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
     try:
-        with os.fdopen(fd, "w") as f:
-            json.dump({"key_id": key.key_id, "secret": key.secret.hex()}, f)
-            f.write("\n")
-        try:
-            os.link(tmp, path)
-        except FileExistsError:
-            raise FileExistsError(f"{path} exists; choose another key id") from None
-    finally:
-        tmp.unlink(missing_ok=True)
+        write_atomic(path, _key_bytes(key), durable=True, exclusive=True)
+    except FileExistsError:
+        raise FileExistsError(f"{path} exists; choose another key id") from None
+    with seal_state.locked(directory, key.key_id):
+        for side in seal_state.SIDES:
+            seal_state.write_fresh(directory, key, side)
     return key, path
+
+
+def rotate_key(directory: str | Path, key_id: str) -> Key:
+    """Set up the next epoch of a key: the key file's epoch goes up by one and both sides'
+    link states in this folder start it fresh (new link keys, counters from 1). Refused while
+    a ground or flight process holds the key. Copy the key file to the flight's key folder
+    (and its ``<id>.f.state`` if the flight's was lost)."""
+    directory = Path(directory)
+    path = directory / f"{key_id}.key"
+    load_key(path)  # a missing or broken key file is refused before anything is made beside it
+    with seal_state.locked(directory, key_id):
+        key = load_key(path)
+        if key.epoch >= seal_state.MAX_EPOCH:
+            raise ValueError(f"{path}: epoch: {key.epoch} is the last one; generate a new key")
+        key = dataclasses.replace(key, epoch=key.epoch + 1)
+        write_atomic(path, _key_bytes(key), durable=True)  # first: a state older than its key starts fresh
+        for side in seal_state.SIDES:
+            seal_state.write_fresh(directory, key, side)
+    return key
 
 
 def load_key(path: str | Path) -> Key:
@@ -91,11 +114,13 @@ def load_key(path: str | Path) -> Key:
     path = Path(path)
     try:
         data = json.loads(path.read_text())
-        key = Key(str(data["key_id"]), bytes.fromhex(data["secret"]))
+        key = Key(str(data["key_id"]), bytes.fromhex(data["secret"]), data.get("epoch", 0))
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ValueError(f"{path}: not a key file ({exc})") from exc
     if len(key.secret) < 16:
         raise ValueError(f"{path}: secret shorter than 128 bits")
+    if isinstance(key.epoch, bool) or not isinstance(key.epoch, int) or not 0 <= key.epoch <= seal_state.MAX_EPOCH:
+        raise ValueError(f"{path}: epoch: expected an integer in [0, {seal_state.MAX_EPOCH}], got {key.epoch!r}")
     return key
 
 
@@ -116,39 +141,6 @@ def sign(message: Signed, key: Key) -> Signed:
     """The message with its key id set and its MAC filled in."""
     with_key = dataclasses.replace(message, key_id=key.key_id, mac=b"")  # type: ignore[type-var]
     return dataclasses.replace(with_key, mac=_mac(key, with_key))
-
-
-class ReplayWindow:
-    """Highest sequence number seen and a bitmap of the ``size`` below it (bit i: top - i)."""
-
-    def __init__(self, top: int = -1, bits: int = 0, size: int = WINDOW) -> None:
-        self.top, self.bits, self.size = top, bits, size
-
-    def check(self, seq: int) -> str | None:
-        """None if ``seq`` is fresh, else why not."""
-        if seq > self.top:
-            return None
-        offset = self.top - seq
-        if offset >= self.size:
-            return f"sequence {seq} is older than the window (highest {self.top})"
-        if self.bits >> offset & 1:
-            return f"sequence {seq} already used"
-        return None
-
-    def accept(self, seq: int) -> None:
-        if seq > self.top:
-            shift = seq - self.top
-            self.bits = ((self.bits << shift) | 1) & ((1 << self.size) - 1) if shift < self.size else 1
-            self.top = seq
-        else:
-            self.bits |= 1 << (self.top - seq)
-
-    def to_state(self) -> list[int]:
-        return [self.top, self.bits]
-
-    @classmethod
-    def from_state(cls, state: list[int] | None) -> "ReplayWindow":
-        return cls(*state) if state else cls()
 
 
 class Verifier:

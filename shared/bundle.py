@@ -13,10 +13,14 @@ Three kinds share one head byte ``version << 4 | kind``:
   of the copies it received, which sizes the sender's redundancy.
 
 A lifetime is whole seconds (varint-small on the wire); times are float64 mission seconds.
+Every integer is range-checked when decoded: sequence numbers, cumulative acks and ranges fit
+SQLite's INTEGER (at most 2**63 - 1), times are finite, so nothing from the wire can fail later
+where it is stored or computed with.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,6 +35,7 @@ __all__ = [
     "decode_bundle",
     "MAX_BUNDLE_BYTES",
     "MAX_RANGES",
+    "MAX_SEQ",
 ]
 
 BUNDLE_VERSION = 1
@@ -39,7 +44,8 @@ MAX_BUNDLE_BYTES = 200 * 1024
 MAX_RANGES = 64
 MAX_COPIES = 16
 _LIMITS = Limits(max_bytes=MAX_BUNDLE_BYTES, max_bin=MAX_BUNDLE_BYTES, max_str=64, max_array=256, max_map=0, max_depth=6)
-_U64 = 2**64 - 1
+MAX_SEQ = 2**63 - 1  # SQLite's largest INTEGER: sequence numbers are stored
+MAX_TIME_S = 1e12  # mission seconds (~31,700 years)
 
 
 @dataclass(frozen=True)
@@ -95,7 +101,7 @@ def encode_bundle(bundle: DataBundle | AckBundle) -> bytes:
                  int(bundle.lifetime), bundle.priority, bundle.tx, bundle.copy, bundle.copies, bundle.payload])
 
 
-def _int(v: Any, where: str, lo: int = 0, hi: int = _U64) -> int:
+def _int(v: Any, where: str, lo: int = 0, hi: int = MAX_SEQ) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
         raise DecodeError(f"bundle {where}: expected an integer in [{lo}, {hi}], got {v!r}")
     return v
@@ -123,8 +129,9 @@ def decode_bundle(raw: bytes) -> DataBundle | AckBundle:
     if len(v) != 11:
         raise DecodeError(f"bundle: a data bundle has 11 fields, got {len(v)}")
     created = v[4]
-    if isinstance(created, bool) or not isinstance(created, (int, float)):
-        raise DecodeError("bundle created: expected a number")
+    if isinstance(created, bool) or not isinstance(created, (int, float)) or not (
+            math.isfinite(created) and abs(created) <= MAX_TIME_S):
+        raise DecodeError(f"bundle created: expected a finite time of at most {MAX_TIME_S:g} s, got {created!r}")
     payload = v[10]
     if not isinstance(payload, bytes):
         raise DecodeError("bundle payload: expected bytes")

@@ -9,6 +9,13 @@ tells the receiver to stop waiting for that sequence number; the receiver report
 too. Acks (cumulative + selective ranges, plus the receiver's measured loss of copies) are
 sent with redundancy as well.
 
+Every bundle is sealed (:mod:`shared.seal`) as it leaves and opened before anything of it is
+read: what fails is dropped and counted (``refused_*`` in :meth:`Endpoint.stats`), never acked,
+stored or logged with a traceback, and its log lines are rate-limited. The replay window the
+seal moved is on disk before the batch it let in commits. The reorder buffer is bounded per
+stream (:data:`MAX_REORDER_BUNDLES`, :data:`MAX_REORDER_BYTES`): a bundle beyond it is refused
+(``refused_reorder_full``), not acked, and comes again when the gap before it has filled.
+
 Everything runs on an injected :class:`shared.clock.Clock`. :meth:`Endpoint.service` does all
 the work and returns when it next needs to run; a test can call it directly with a
 ``ManualClock``, a process runs it in :meth:`Endpoint.start`'s thread.
@@ -29,15 +36,20 @@ from typing import Any
 from shared.bundle import AckBundle, DataBundle, StreamAck, MAX_RANGES, decode_bundle, encode_bundle
 from shared.clock import Clock
 from shared.codec import DecodeError
+from shared.ratelimit import LimitedLog
+from shared.seal import LinkSeal, SealRefused
 from shared.store import InboxRow, OutRow, Store
 
 __all__ = ["Endpoint", "LinkEstimate", "LossEstimator", "copies_for", "Delivery", "Outcome"]
 
 log = logging.getLogger(__name__)
+refusals_log = LimitedLog(log)
 
 TARGET_ALL_LOST = 0.01  # chance of losing every copy of a round we size redundancy for
 MAX_COPIES = 8
 DEFAULT_LIFETIME_S = 3600
+MAX_REORDER_BUNDLES = 256  # bundles held out of order, per stream
+MAX_REORDER_BYTES = 2 * 1024 * 1024  # their payload bytes, per stream
 Delivery = InboxRow
 
 
@@ -130,6 +142,23 @@ class _Out:
 class _Rx:
     cum: int = 0
     buffer: dict[int, tuple[float, bool, bytes]] = field(default_factory=dict)
+    buffered_bytes: int = -1  # payload bytes in ``buffer`` (-1: count them)
+
+    def __post_init__(self) -> None:
+        if self.buffered_bytes < 0:
+            self.buffered_bytes = sum(len(p) for _, _, p in self.buffer.values())
+
+    def has_room(self, size: int) -> bool:
+        return len(self.buffer) < MAX_REORDER_BUNDLES and self.buffered_bytes + size <= MAX_REORDER_BYTES
+
+    def hold(self, seq: int, created: float, expired: bool, payload: bytes) -> None:
+        self.buffer[seq] = (created, expired, payload)
+        self.buffered_bytes += len(payload)
+
+    def take(self, seq: int) -> tuple[float, bool, bytes]:
+        entry = self.buffer.pop(seq)
+        self.buffered_bytes -= len(entry[2])
+        return entry
 
 
 @dataclass
@@ -143,15 +172,17 @@ class Counters:
     redundancy_bytes: int = 0  # extra copies of every round
     retransmission_bytes: int = 0  # first copies of rounds after the first
     ack_bundles: int = 0
-    ack_bytes: int = 0  # every ack copy
+    ack_bytes: int = 0  # every ack copy, sealed
+    seal_overhead_bytes: int = 0  # what sealing added to every copy sent
     acked: int = 0
     expired_sent: int = 0
     received_copies: int = 0
     duplicates_dropped: int = 0
     delivered: int = 0
     expired_received: int = 0
-    malformed: int = 0
-    foreign: int = 0
+    refused_malformed: int = 0  # authentic, but not a valid bundle (an integer out of range, ...)
+    refused_foreign: int = 0  # authentic, but from another source than the peer
+    refused_reorder_full: int = 0  # beyond the reorder buffer's bounds
 
 
 class Endpoint:
@@ -165,6 +196,7 @@ class Endpoint:
         clock: Clock,
         transmit: Callable[[bytes], None],
         *,
+        seal: LinkSeal,
         rtt_seed: float = 1.0,
         loss_out_seed: float = 0.0,
         loss_in_seed: float = 0.0,
@@ -173,6 +205,7 @@ class Endpoint:
     ) -> None:
         self.name, self.peer = name, peer
         self.store, self.clock, self._transmit = store, clock, transmit
+        self.seal = seal
         self.estimate = LinkEstimate(
             srtt=rtt_seed, rttvar=rtt_seed * 0.05, rtt_seed=rtt_seed, loss_out=loss_out_seed,
             loss_in=LossEstimator(loss_in_seed),
@@ -281,6 +314,7 @@ class Endpoint:
     def stats(self) -> dict[str, Any]:
         with self._lock:
             out = dict(vars(self.counters))
+            out.update(self.seal.stats())
             out.update(
                 pending=sum(len(s) for s in self._out.values()),
                 srtt=self.estimate.srtt, rtt_samples=self.estimate.samples,
@@ -299,6 +333,7 @@ class Endpoint:
                 with self.store.transaction():
                     while self._inbound:
                         self._on_raw(*self._inbound.popleft())
+                    self.seal.persist()  # what the window let in is used before it commits
             self._expire(now)
             self._start_rounds(now)
             if self._ack_due is not None and self._ack_due <= now:
@@ -375,11 +410,13 @@ class Endpoint:
     def _flush_copies(self, now: float) -> None:
         while self._copies and self._copies[0][0] <= now:
             _, _, raw, kind = heapq.heappop(self._copies)
+            sealed = self.seal.seal(raw)
             self.counters.copies_sent += 1
+            self.counters.seal_overhead_bytes += len(sealed) - len(raw)
             if kind == "ack":
-                self.counters.ack_bytes += len(raw)
+                self.counters.ack_bytes += len(sealed)
             try:
-                self._transmit(raw)
+                self._transmit(sealed)
             except Exception:  # the link is allowed to fail; the timers recover
                 log.exception("transmit failed")
 
@@ -408,13 +445,22 @@ class Endpoint:
     # receiver
     def _on_raw(self, raw: bytes, now: float) -> None:
         try:
-            bundle = decode_bundle(raw)
+            plain = self.seal.unseal(raw)
+        except SealRefused as exc:  # counted by the seal
+            refusals_log.warning(exc.reason, "%s: refused %d bytes from the link (%s): %s",
+                                 self.name, len(raw), exc.reason, exc.detail)
+            return
+        try:
+            bundle = decode_bundle(plain)
         except DecodeError as exc:
-            self.counters.malformed += 1
-            log.warning("dropped a malformed bundle (%d bytes): %s", len(raw), exc)
+            self.counters.refused_malformed += 1
+            refusals_log.warning("malformed", "%s: dropped an authentic but malformed bundle (%d bytes): %s",
+                                 self.name, len(plain), exc)
             return
         if bundle.source != self.peer:
-            self.counters.foreign += 1
+            self.counters.refused_foreign += 1
+            refusals_log.warning("foreign", "%s: dropped a bundle from %r (the peer is %r)",
+                                 self.name, bundle.source, self.peer)
             return
         self.counters.received_copies += 1
         if isinstance(bundle, AckBundle):
@@ -462,21 +508,27 @@ class Endpoint:
             rx.cum = b.seq
             while rx.cum + 1 in rx.buffer:
                 seq = rx.cum + 1
-                created, was_expired, payload = rx.buffer.pop(seq)
+                created, was_expired, payload = rx.take(seq)
                 self.store.buffer_drop(b.stream, seq)
                 self._deliver(b.stream, seq, created, was_expired, payload, now)
                 rx.cum = seq
             self.store.set_cum(b.stream, rx.cum)
         else:
             payload = b"" if expired else b.payload
-            rx.buffer[b.seq] = (b.created, expired, payload)
+            if not rx.has_room(len(payload)):
+                self.counters.refused_reorder_full += 1
+                refusals_log.warning("reorder_full", "%s: refused bundle %s: %d bundles, %d bytes already held "
+                                     "out of order on stream %d", self.name, b.id, len(rx.buffer),
+                                     rx.buffered_bytes, b.stream)
+                return
+            rx.hold(b.seq, b.created, expired, payload)
             self.store.buffer_put(b.stream, b.seq, b.created, expired, payload)
 
     def _deliver(self, stream: int, seq: int, created: float, expired: bool, payload: bytes, now: float) -> None:
         self.store.inbox_put(stream, seq, created, now, expired, b"" if expired else payload)
         if expired:
             self.counters.expired_received += 1
-            log.warning("bundle %s/%d/%d expired before delivery", self.peer, stream, seq)
+            refusals_log.warning("expired", "bundle %s/%d/%d expired before delivery", self.peer, stream, seq)
         else:
             self.counters.delivered += 1
         self.store.after_commit(self._inbox_ready.set)

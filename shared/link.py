@@ -1,5 +1,6 @@
 """One end of the link on its Zenoh network: a delivery endpoint whose bundles go out on one
-key and come in on the other. Ground and flight both wire themselves through here."""
+key and come in on the other, sealed with the side's :class:`shared.seal.LinkSeal`. Ground and
+flight both wire themselves through here."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import zenoh
 from shared.clock import Clock
 from shared.delivery import Endpoint, Outcome
 from shared.link_profile import LinkProfile
+from shared.seal import LinkSeal
 from shared.store import Store
 
 __all__ = ["LinkEnd", "open_link_end", "DEFAULT_RTT_S"]
@@ -45,6 +47,7 @@ class LinkEnd:
                 pass
         self.session.close()
         self.endpoint.store.close()
+        self.endpoint.seal.close()
 
 
 def open_link_end(
@@ -55,6 +58,7 @@ def open_link_end(
     out_key: str,
     in_key: str,
     store: Store,
+    seal: LinkSeal,
     clock: Clock,
     profile: LinkProfile | None,
     outbound: str,
@@ -67,7 +71,7 @@ def open_link_end(
     )
     inbound = "down" if outbound == "up" else "up"
     endpoint = Endpoint(
-        name, peer, store, clock, lambda raw: publisher.put(raw),
+        name, peer, store, clock, lambda raw: publisher.put(raw), seal=seal,
         rtt_seed=profile.rtt_s if profile else DEFAULT_RTT_S,
         loss_out_seed=profile.direction(outbound).nominal_loss if profile else 0.0,
         loss_in_seed=profile.direction(inbound).nominal_loss if profile else 0.0,

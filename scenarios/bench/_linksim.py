@@ -1,5 +1,6 @@
 """In-process link harness (delivery tests and ``scenarios bench link``): two delivery
-endpoints joined by the link emulator's channel model, on a ManualClock.
+endpoints joined by the link emulator's channel model, on a ManualClock, each with its real
+seal under a key of ``<folder>/link-keys`` (made on first use, its state kept there).
 
 The loop jumps the clock from event to event (the next copy to send, the next arrival, the
 next timer), so minutes of mission time with thousands of bundles run in a fraction of a
@@ -11,14 +12,17 @@ from collections.abc import Callable
 from pathlib import Path
 
 from link_emulator.channel import Channel
-from shared.clock import ManualClock
+from shared.auth import generate_key, load_keys
+from shared.clock import Clock, ManualClock
 from shared.delivery import Delivery, Endpoint, Outcome
 from shared.link_profile import DirectionProfile, LinkProfile
+from shared.seal import LinkSeal
 from shared.store import Store
 
 
 class LinkSim:
-    def __init__(self, profile: LinkProfile, folder: Path, *, seed: int = 1, start: float = 1000.0) -> None:
+    def __init__(self, profile: LinkProfile, folder: Path, *, seed: int = 1, start: float = 1000.0,
+                 keys_dir: Path | None = None) -> None:
         self.clock = ManualClock(start)
         self.profile = profile
         self.folder = folder
@@ -28,6 +32,9 @@ class LinkSim:
         self.outcomes: dict[str, list[Outcome]] = {"g": [], "f": []}
         self.received: dict[str, list[Delivery]] = {"g": [], "f": []}
         self.auto_consume = {"g": True, "f": True}  # False: the test's own application consumes
+        self.keys_dir = keys_dir or folder / "link-keys"  # another run under the same key: the same folder
+        if not (self.keys_dir.is_dir() and load_keys(self.keys_dir)):
+            generate_key(self.keys_dir, "link")
         self.ground = self.make("g")
         self.flight = self.make("f")
 
@@ -38,7 +45,7 @@ class LinkSim:
         out_dir, in_dir = (self.profile.up, self.profile.down) if ground else (self.profile.down, self.profile.up)
         return Endpoint(
             name, "f" if ground else "g", Store(self.folder / f"{name}.db"), self.clock,
-            lambda raw: channel.offer(raw),
+            lambda raw: channel.offer(raw), seal=LinkSeal.load(self.keys_dir, name),
             rtt_seed=self.profile.rtt_s, loss_out_seed=out_dir.nominal_loss, loss_in_seed=in_dir.nominal_loss,
             on_outcome=self.outcomes[name].append,
         )
@@ -47,11 +54,18 @@ class LinkSim:
         """A SIGKILL: in-memory state gone, copies not yet sent gone; the database stays."""
         old = self.ground if name == "g" else self.flight
         old.store.close()
+        old.seal.close()
         new = self.make(name)
         if name == "g":
             self.ground = new
         else:
             self.flight = new
+
+    def close(self) -> None:
+        """Both sides stopped (their key locks released: another run may use the key)."""
+        for ep in (self.ground, self.flight):
+            ep.store.close()
+            ep.seal.close()
 
     def step(self, handler: dict[str, Callable[[Delivery], None]] | None = None, until: float | None = None) -> bool:
         """Process everything due now, then jump to the next event (never past ``until``);
@@ -91,3 +105,12 @@ def direction(delay: float = 1.28, loss: float = 0.0, dup: float = 0.0, reorder:
         delay_s=delay, jitter=Jitter("normal", 0.005) if delay else Jitter(), loss=Loss(p=loss),
         duplicate_p=dup, reorder_p=reorder, reorder_delay_s=0.2, outages=outages,
     )
+
+
+def offline_endpoint(run_dir: Path, clock: Clock) -> Endpoint:
+    """The flight's endpoint with no link at all (in-process missions that look only at what
+    it was asked to send), sealed like any other under a key of ``run_dir/link-keys``."""
+    keys = run_dir / "link-keys"
+    if not (keys.is_dir() and load_keys(keys)):
+        generate_key(keys, "link")
+    return Endpoint("f", "g", Store(run_dir / "flight.db"), clock, lambda _b: None, seal=LinkSeal.load(keys, "f"))

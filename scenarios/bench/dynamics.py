@@ -36,10 +36,9 @@ from flight.robot.sim.oracle import descends_from
 from flight.robot.sim.physics import Simulation
 from flight.simhost import SimHost
 from scenarios.bench._restraint_hold import hold_figures
+from scenarios.bench._linksim import offline_endpoint
 from shared.clock import ManualClock
-from shared.delivery import Endpoint
 from shared.protocol import Command
-from shared.store import Store
 
 SEED = 3
 MAX_SIM_S = 400.0  # a mission still going after this has hung
@@ -115,7 +114,7 @@ class SpeedProbe:
 def motion_figures() -> dict[str, Any]:
     run_dir = Path(tempfile.mkdtemp(prefix="bench-dynamics-"))
     clock = ManualClock()
-    app = FlightApp(Endpoint("f", "g", Store(run_dir / "flight.db"), clock, lambda _b: None), clock, {})
+    app = FlightApp(offline_endpoint(run_dir, clock), clock, {})
     host = SimHost(run_dir, clock, seed=SEED, faults=[])
     probe = SpeedProbe(host.sim)
     host.sim.world.hooks.append(probe)

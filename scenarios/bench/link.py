@@ -2,7 +2,9 @@
 
 Per profile, 200 signed commands go up (paced over the run, so the disrupted profile's outages
 fall in the middle) and the real :class:`flight.app.FlightApp` answers each with an Ack and a
-``pong`` down. Both ends are the real delivery endpoints with their SQLite stores; the link is
+``pong`` down. Both ends are the real delivery endpoints with their SQLite stores and their
+seals (every copy of every bundle authenticated and encrypted: ``seal_overhead_bytes`` is what
+that adds to each, measured over every copy both ways, and it is in ``overhead_bytes``); the link is
 the emulator's own channel model (delay, jitter, loss, duplication, reordering, bandwidth queue,
 outages) driven in-process on an event-driven clock, so a 44-minute round trip costs no wall
 time and adds no timing noise. Times are multiples of the profile's nominal RTT.
@@ -84,7 +86,8 @@ def _figures(name, profile, sim, executed, sent, wall0) -> dict[str, Any]:
     app_acks = [m.command_id for m in down if isinstance(m, Ack)]
     g, f = sim.ground.counters, sim.flight.counters
     cmd_payload = len(pack(COMMAND[0])) + len(pack(COMMAND[1]))
-    first_copy_bytes = (g.payload_bytes + g.overhead_bytes) / max(1, sent)
+    seal_overhead = (g.seal_overhead_bytes + f.seal_overhead_bytes) / max(1, g.copies_sent + f.copies_sent)
+    first_copy_bytes = (g.payload_bytes + g.overhead_bytes) / max(1, sent) + seal_overhead
     scale = (lambda x: x / rtt) if rtt > 0 else (lambda x: None)
     return {
         "profile": name,
@@ -102,6 +105,9 @@ def _figures(name, profile, sim, executed, sent, wall0) -> dict[str, Any]:
         "ack_median_s": statistics.median(times) if times else None,
         "payload_bytes": cmd_payload,
         "overhead_bytes": first_copy_bytes - cmd_payload,
+        "seal_overhead_bytes": seal_overhead,
+        "refused": {k: v for ep in (sim.ground, sim.flight) for k, v in ep.stats().items()
+                    if k.startswith("refused_") and v},
         "redundancy_bytes": g.redundancy_bytes / max(1, sent),
         "retransmission_bytes": g.retransmission_bytes / max(1, sent),
         "ack_bytes": f.ack_bytes / max(1, sent),
@@ -149,6 +155,8 @@ def _check(row: dict[str, Any]) -> list[str]:
         misses.append("duplicates")
     if row["overhead_bytes"] > 200:
         misses.append("overhead")
+    if row["seal_overhead_bytes"] > 64:
+        misses.append("seal overhead")
     median, p95 = row["ack_rtt_median"], row["ack_rtt_p95"]
     if median is not None and row["loss"] == 0 and median > 1.05:
         misses.append("median")
@@ -184,12 +192,13 @@ def _print(rows: list[dict[str, Any]]) -> None:
 
     table = Table(title="delivery over each link profile (times in RTTs; bytes per command)")
     for col in ("profile", "loss", "sent", "deliv", "dups", "retx/b", "ack med", "ack p95", "payload", "overhead",
-                "redund.", "retx B", "ack B", "copies", "ping (procs)", "wall s", "targets"):
+                "seal", "redund.", "retx B", "ack B", "copies", "ping (procs)", "wall s", "targets"):
         table.add_column(col, justify="right")
     for r in rows:
         table.add_row(r["profile"], f(r["loss"], "{:.0%}"), str(r["sent"]), str(r["delivered"]), str(r["duplicates"]),
                       f(r["retransmissions_per_bundle"], "{:.2f}"), f(r["ack_rtt_median"]), f(r["ack_rtt_p95"]),
-                      str(r["payload_bytes"]), f(r["overhead_bytes"], "{:.0f}"), f(r["redundancy_bytes"], "{:.0f}"),
+                      str(r["payload_bytes"]), f(r["overhead_bytes"], "{:.0f}"), f(r["seal_overhead_bytes"], "{:.0f}"),
+                      f(r["redundancy_bytes"], "{:.0f}"),
                       f(r["retransmission_bytes"], "{:.0f}"), f(r["ack_bytes"], "{:.0f}"), str(r["copies_final"]), f(r["ping_rtt_processes"]),
                       f(r["wall_time_s"], "{:.1f}"), ", ".join(r["targets_missed"]) or "met")
     Console().print(table)

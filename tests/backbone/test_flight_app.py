@@ -7,7 +7,7 @@ import dataclasses
 
 import pytest
 
-from flight.app import FlightApp
+from flight.app import REJECTIONS_BURST, REJECTIONS_PER_S, FlightApp
 from shared.auth import generate_key, sign
 from shared.link_profile import LinkProfile
 from shared.protocol import Ack, Command, Event, OperatorAction, Rejection, decode, encode
@@ -93,3 +93,64 @@ def test_ping_pong_and_replay_window_survives_restart(rig):
     sim.run_until(tick2, 60.0)
     last = decode(sim.received["g"][-1].payload)
     assert isinstance(last, Rejection) and last.code == "replay"
+
+
+def test_a_command_captured_in_one_run_is_refused_in_a_new_run_under_the_same_key(tmp_path):
+    """Run 1 sends a ping; an eavesdropper keeps every bundle it saw go up. Run 2 has fresh
+    databases on both sides (the mission clock back at its start) and the same key folder: the
+    captured bundles are refused by the seal before anything reads them (no handler, no
+    Rejection), and run 2's own first command, with the very same id op.1, runs."""
+    keys = tmp_path / "keys"
+    key = generate_key(keys, "k1")[0]
+    d = direction(0.5)
+    captured: list[bytes] = []
+
+    def one_run(folder, replay: list[bytes]) -> tuple[FlightApp, LinkSim, list[str]]:
+        folder.mkdir()
+        sim = LinkSim(LinkProfile("t", "<t>", d, d), folder, keys_dir=keys)
+        offer = sim.up.offer
+        sim.up.offer = lambda raw: (captured.append(raw), offer(raw))[1]
+        app = FlightApp(sim.flight, sim.clock, {"k1": key})
+        sim.auto_consume["f"] = False
+        ran: list[str] = []
+        app.dispatcher.register("move", lambda c, a: ran.append(c.id), args={"dx": float}, required=("dx",))
+        for raw in replay:
+            sim.flight.receive(raw)
+        sim.run_until(lambda: app.poll() > 100, 5.0)
+        cmd = sign(Command("move", {"dx": 0.1}, sim.clock.now(), 60.0, "op", "k1", 1), key)
+        sim.ground.send(encode(cmd))
+        sim.run_until(lambda: app.poll() >= 0 and len(sim.received["g"]) >= 1, 30.0)
+        return app, sim, ran
+
+    app1, sim1, ran1 = one_run(tmp_path / "run1", [])
+    assert ran1 == ["op.1"]
+    sim1.close()
+    replay = list(captured)
+    app2, sim2, ran2 = one_run(tmp_path / "run2", replay)
+    assert ran2 == ["op.1"] and app2.executed == 1  # run 2's own, once; the captured one never
+    got = [decode(x.payload) for x in sim2.received["g"]]
+    assert [type(m).__name__ for m in got] == ["Ack"]
+    refused = sim2.flight.stats()
+    assert refused["refused_replayed"] + refused["refused_too_old"] == len(replay) > 0
+
+
+def test_rejections_are_rate_limited_per_source(rig):
+    sim, app, key, calls = rig
+    now = sim.clock.now()
+    for i in range(1, 41):  # one source floods with unsigned commands
+        sim.ground.send(encode(Command("move", {"dx": 0.1}, now, 60.0, "op", "k1", i)))
+    sim.ground.send(encode(Command("move", {"dx": 0.1}, now, 60.0, "eve", "k1", 1)))  # another source
+
+    def flight_tick() -> bool:
+        app.poll()
+        return app.rejections_suppressed + REJECTIONS_BURST + 1 >= 41 and sim.flight.pending() == 0
+
+    sim.run_until(flight_tick, 60.0)
+    sim.run_until(lambda: False, 5.0)
+    rejections = [decode(x.payload) for x in sim.received["g"]]
+    by_source = [r.command_id.split(".")[0] for r in rejections if isinstance(r, Rejection)]
+    elapsed = sim.clock.now() - now
+    assert by_source.count("eve") == 1
+    assert REJECTIONS_BURST <= by_source.count("op") <= REJECTIONS_BURST + elapsed * REJECTIONS_PER_S + 1
+    assert app.rejections_suppressed == 40 - by_source.count("op") > 0
+    assert calls == []

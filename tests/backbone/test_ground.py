@@ -54,3 +54,14 @@ def test_console_signs_with_monotonic_sequences(tmp_path):
     with pytest.raises(ConsoleError, match="keys generate"):
         console.send("ping")
     assert [p.id for p in Console(tmp_path, clock=clock).pending()] == ids
+
+
+def test_keys_rotate_cli(tmp_path):
+    runner = CliRunner()
+    assert runner.invoke(app, ["keys", "generate", "--keys", str(tmp_path), "--key-id", "ops1"]).exit_code == 0
+    result = runner.invoke(app, ["keys", "rotate", "--keys", str(tmp_path), "--key-id", "ops1"])
+    assert result.exit_code == 0, result.output
+    assert "epoch 2" in result.output and load_keys(tmp_path)["ops1"].epoch == 2
+    missing = runner.invoke(app, ["keys", "rotate", "--keys", str(tmp_path), "--key-id", "nope"])
+    assert missing.exit_code == 2 and "nope.key" in missing.output and "Traceback" not in missing.output
+    assert not list(tmp_path.glob("nope*"))

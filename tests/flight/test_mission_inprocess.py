@@ -19,10 +19,9 @@ from flight.dispatcher import Rejected
 from flight.robot.sim.model import HAND_JOINTS
 from flight.simhost import SimHost
 from flight.taskforce import HelpRequest
+from scenarios.bench._linksim import offline_endpoint
 from shared.clock import ManualClock
-from shared.delivery import Endpoint
 from shared.protocol import TIME_UNIT_S, Command, OperatorAction, StateReport, decode
-from shared.store import Store
 
 NOMINAL_LIMIT_S = 180.0  # issue 7: nominal within 180 s of simulated time
 MAX_SIM_S = 300.0  # a run still going after this has hung
@@ -68,7 +67,7 @@ def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]], answer: 
     """The mission to its end; an e-stop is reset by the operator RESET_AFTER_S later, another
     help request is answered by ``answer`` (if given) RESET_AFTER_S later."""
     clock = ManualClock()
-    app = FlightApp(Endpoint("f", "g", Store(run_dir / "flight.db"), clock, lambda _b: None), clock, {})
+    app = FlightApp(offline_endpoint(run_dir, clock), clock, {})
     host = SimHost(run_dir, clock, seed=seed, faults=faults)
     auto = Autonomy(app, host.robot, clock, run_dir, "test", planner_wrapper=host.planner,
                     on_mission_start=host.on_mission_start)

@@ -18,10 +18,9 @@ from flight.app import FlightApp
 from flight.autonomy import Autonomy
 from flight.simhost import SimHost
 from flight.taskforce import Event
+from scenarios.bench._linksim import offline_endpoint
 from shared.clock import ManualClock
-from shared.delivery import Endpoint
 from shared.protocol import Command
-from shared.store import Store
 
 MAX_STEP_S = 120.0
 SNAG_HOLD_N = 300.0  # what the snag holds at most
@@ -69,7 +68,7 @@ def _step(auto: Autonomy, host: SimHost, clock: ManualClock, name: str) -> tuple
 @pytest.mark.slow
 def test_a_pull_against_a_latched_strap_stops_on_the_wrist_force(tmp_path: Path) -> None:
     clock = ManualClock()
-    app = FlightApp(Endpoint("f", "g", Store(tmp_path / "flight.db"), clock, lambda _b: None), clock, {})
+    app = FlightApp(offline_endpoint(tmp_path, clock), clock, {})
     host = SimHost(tmp_path, clock, seed=3, faults=[])
     auto = Autonomy(app, host.robot, clock, tmp_path, "test", planner_wrapper=host.planner,
                     on_mission_start=host.on_mission_start)

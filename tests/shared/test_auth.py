@@ -58,7 +58,8 @@ def test_racing_generators_make_one_key_and_readers_never_see_half_of_it(tmp_pat
         t.join()
     assert errors == []
     assert len(made) == 1 and load_keys(folder)["dev"].secret == made[0].secret
-    assert [p.name for p in folder.iterdir()] == ["dev.key"]  # no temporary file left
+    names = sorted(p.name for p in folder.iterdir())  # no temporary file left
+    assert names == ["dev.f.lock", "dev.f.state", "dev.g.lock", "dev.g.state", "dev.key"]
 
 
 def test_signed_survives_the_wire_and_verifies(key):

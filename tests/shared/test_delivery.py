@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from shared.delivery import LossEstimator, copies_for
+from shared.bundle import AckBundle, DataBundle, StreamAck, encode_bundle
+from shared.delivery import MAX_REORDER_BUNDLES, MAX_REORDER_BYTES, LossEstimator, copies_for
 from shared.link_profile import LinkProfile, Outage
 from scenarios.bench._linksim import LinkSim, direction
 
@@ -109,15 +110,80 @@ def test_ack_time_is_one_rtt_on_a_clean_link(tmp_path):
     assert sim.ground.stats()["retransmissions"] == 0
 
 
-def test_malformed_and_foreign_bundles_are_counted_not_fatal(tmp_path):
+def _genuine(sim: LinkSim, bundle: DataBundle | AckBundle, side: str = "g") -> bytes:
+    """What ``side`` itself would put on the link for ``bundle`` (sealed with its own seal)."""
+    return (sim.ground if side == "g" else sim.flight).seal.seal(encode_bundle(bundle))
+
+
+def test_unauthenticated_input_is_refused_counted_and_takes_nothing(tmp_path, caplog):
+    """Garbage, plaintext bundles taking the first sequence numbers, a forged ack claiming
+    everything: all refused and counted, none acked or stored, no traceback; the genuine
+    command that follows is delivered and acked as if they had never been."""
     d = direction(0.0)
     sim = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path)
+    intruder = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path / "intruder")  # its own key "link"
     sim.flight.receive(b"\xc1garbage")
     sim.flight.receive(b"")
+    for seq in (1, 2, 3):  # sequence hijack
+        sim.flight.receive(encode_bundle(DataBundle("g", 0, seq, 1000.0, 3600, 2, b"evil")))
+        sim.flight.receive(intruder.ground.seal.seal(encode_bundle(DataBundle("g", 0, seq, 1000.0, 3600, 2, b"evil"))))
+    sim.flight.service()
+    sim.flight.send(b"report")
+    sim.flight.service()
+    forged_ack = AckBundle("g", 1, 0, (StreamAck(0, 2**63 - 1),))
+    sim.flight.receive(encode_bundle(forged_ack))
+    sim.flight.receive(intruder.ground.seal.seal(encode_bundle(forged_ack)))
+    sim.flight.service()
+    assert sim.flight.pending() == 1  # the forged acks acknowledged nothing
     sim.ground.send(b"ok")
+    sim.run_until(lambda: len(sim.received["f"]) == 1 and len(sim.received["g"]) == 1, 10.0)
+    assert [d.payload for d in sim.received["f"]] == [b"ok"] and [d.payload for d in sim.received["g"]] == [b"report"]
+    stats = sim.flight.stats()
+    assert (stats["refused_not_sealed"], stats["refused_forged"]) == (6, 4), stats
+    assert sim.flight.store.conn.execute("SELECT COUNT(*) FROM rx_buffer").fetchone()[0] == 0
+    assert sim.flight.store.conn.execute("SELECT status FROM outbox").fetchall() == [("acked",)]
+    assert not any(r.exc_info for r in caplog.records)
+
+
+def test_integers_out_of_range_are_refused_and_the_batch_keeps_the_genuine_bundle(tmp_path, caplog):
+    """Even from the genuine peer: a sequence number beyond SQLite's INTEGER, a NaN time, an ack
+    beyond it; the genuine bundle that came in the same batch is delivered and acked."""
+    d = direction(0.0)
+    sim = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path)
+    for bad in (DataBundle("g", 0, 2**63, 1000.0, 3600, 2, b"x"), DataBundle("g", 0, 2**64 - 1, 1000.0, 3600, 2, b"x"),
+                DataBundle("g", 0, 1, float("nan"), 3600, 2, b"x"), DataBundle("g", 0, 1, 1e300, 3600, 2, b"x"),
+                AckBundle("g", 5, 0, (StreamAck(0, 2**63),))):
+        sim.flight.receive(_genuine(sim, bad))
+    sim.flight.receive(_genuine(sim, DataBundle("g", 0, 1, 1000.0, 3600, 2, b"genuine")))
+    sim.flight.service()
+    assert sim.flight.counters.refused_malformed == 5
+    sim.flight.consume(sim.received["f"].append)
+    assert [(d.seq, d.payload) for d in sim.received["f"]] == [(1, b"genuine")]
+    assert sim.flight.store.conn.execute("SELECT stream, cum FROM rx_cum").fetchall() == [(0, 1)]
+    assert not any(r.exc_info for r in caplog.records)
+
+
+def test_the_reorder_buffer_is_bounded_per_stream_in_bundles_and_bytes(tmp_path):
+    d = direction(0.0)
+    sim = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path)
+    def size() -> int:
+        return sum(p.stat().st_size for p in tmp_path.glob("f.db*"))
+
+    before = size()
+    payload = bytes(150 * 1024)
+    for seq in range(1000, 1060):  # far ahead of the expected 1, 150 KB each
+        sim.flight.receive(_genuine(sim, DataBundle("g", 0, seq, 1000.0, 3600, 0, payload)))
+        sim.flight.service()
+    for seq in range(2000, 2400):  # many small ones: the count bound
+        sim.flight.receive(_genuine(sim, DataBundle("g", 1, seq, 1000.0, 3600, 0, b"s")))
+    sim.flight.service()
+    held = dict(sim.flight.store.conn.execute("SELECT stream, COUNT(*) FROM rx_buffer GROUP BY stream").fetchall())
+    assert held == {0: MAX_REORDER_BYTES // len(payload), 1: MAX_REORDER_BUNDLES}
+    assert sim.flight.counters.refused_reorder_full == 60 - held[0] + 400 - held[1]
+    assert size() - before < 3 * 1024 * 1024, size() - before
+    sim.ground.send(b"first")  # the stream goes on: the next expected bundle is always taken
     sim.run_until(lambda: len(sim.received["f"]) == 1, 10.0)
-    assert sim.flight.counters.malformed == 2
-    assert [d.payload for d in sim.received["f"]] == [b"ok"]
+    assert [d.payload for d in sim.received["f"]] == [b"first"]
 
 
 def test_loss_estimator_and_copies():
