@@ -1,5 +1,6 @@
 """The three real processes: ping over mars-far on the accelerated clock, nothing crosses
-without the emulator, and SIGKILL of either end mid-stream loses and duplicates nothing."""
+without the emulator, and SIGKILL of either end mid-stream loses and duplicates nothing, while
+a passive listener on both Zenoh networks reads nothing of it."""
 
 from __future__ import annotations
 
@@ -11,7 +12,9 @@ import pytest
 
 from ground.console import Console
 from scenarios.run import Stack
+from shared import keys as kx
 from shared.auth import generate_key
+from shared.bus import open_session
 from shared.link_profile import load_profile
 
 pytestmark = pytest.mark.slow
@@ -94,6 +97,10 @@ def test_sigkill_mid_stream_loses_and_duplicates_nothing(tmp_path, keys, victim)
     profile.write_text(STRESS_PROFILE)
     with Stack(run, str(profile), keys_dir=keys, rate=1.0, seed=5) as stack:
         stack.start_all()
+        heard: list[bytes] = []
+        listeners = [open_session(connect=[f"tcp/127.0.0.1:{port}"]) for port in (stack.ground_port, stack.flight_port)]
+        subs = [s.declare_subscriber(f"{kx.PREFIX}/*/bundle", lambda sample: heard.append(sample.payload.to_bytes()))
+                for s in listeners]
         console = Console(run, keys_dir=keys, clock=stack.clock)
         ids: list[str] = []
 
@@ -119,3 +126,9 @@ def test_sigkill_mid_stream_loses_and_duplicates_nothing(tmp_path, keys, victim)
         assert all(console.command(i).status == "accepted" for i in ids)
         counters = stack.link_counters()
         assert counters["up"]["dropped"] > 0 and counters["up"]["duplicated"] > 0
+        for sub, session in zip(subs, listeners):
+            sub.undeclare()
+            session.close()
+        # every bundle both ways is sealed: the listener reads neither a command nor a report
+        assert len(heard) > 4 * N and all(raw[:6] == b"\xa1\x04test" for raw in heard)
+        assert not any(word in raw for raw in heard for word in (b"ping", b"pong", b"issued_at"))

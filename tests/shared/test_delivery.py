@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import struct
+
 import pytest
 
 from shared.bundle import AckBundle, DataBundle, StreamAck, encode_bundle
@@ -124,6 +126,8 @@ def test_unauthenticated_input_is_refused_counted_and_takes_nothing(tmp_path, ca
     intruder = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path / "intruder")  # its own key "link"
     sim.flight.receive(b"\xc1garbage")
     sim.flight.receive(b"")
+    for i in range(500):  # a flood with a plausible header: counted, its log lines bounded
+        sim.flight.receive(b"\xa1\x04link" + struct.pack(">IQ", 1, 10**6 + i) + bytes(40))
     for seq in (1, 2, 3):  # sequence hijack
         sim.flight.receive(encode_bundle(DataBundle("g", 0, seq, 1000.0, 3600, 2, b"evil")))
         sim.flight.receive(intruder.ground.seal.seal(encode_bundle(DataBundle("g", 0, seq, 1000.0, 3600, 2, b"evil"))))
@@ -139,7 +143,8 @@ def test_unauthenticated_input_is_refused_counted_and_takes_nothing(tmp_path, ca
     sim.run_until(lambda: len(sim.received["f"]) == 1 and len(sim.received["g"]) == 1, 10.0)
     assert [d.payload for d in sim.received["f"]] == [b"ok"] and [d.payload for d in sim.received["g"]] == [b"report"]
     stats = sim.flight.stats()
-    assert (stats["refused_not_sealed"], stats["refused_forged"]) == (6, 4), stats
+    assert (stats["refused_not_sealed"], stats["refused_forged"]) == (6, 504), stats
+    assert len([r for r in caplog.records if "forged" in r.getMessage()]) <= 10
     assert sim.flight.store.conn.execute("SELECT COUNT(*) FROM rx_buffer").fetchone()[0] == 0
     assert sim.flight.store.conn.execute("SELECT status FROM outbox").fetchall() == [("acked",)]
     assert not any(r.exc_info for r in caplog.records)
