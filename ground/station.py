@@ -31,12 +31,14 @@ from shared.delivery import Delivery, Outcome
 from shared.link import LinkEnd, open_link_end, store_path
 from shared.link_profile import LinkProfile
 from shared.protocol import Ack, Message, Rejection, decode
+from shared.ratelimit import LimitedLog
 from shared.seal import LinkSeal
 from shared.store import Store
 
 __all__ = ["Station", "COMMAND_STREAM", "record_downlink"]
 
 log = logging.getLogger("ground.station")
+refusals_log = LimitedLog(log)
 
 COMMAND_STREAM = 0
 _STATS_PERIOD_WALL_S = 0.5
@@ -146,7 +148,7 @@ class Station:
             try:
                 value = unpack(raw, _COUNTER_LIMITS)
             except DecodeError as exc:
-                log.warning("bad link counters: %s", exc)
+                refusals_log.warning("counters", "bad link counters: %s", exc)
                 continue
             if isinstance(value, dict):
                 latest = value

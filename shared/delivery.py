@@ -142,11 +142,10 @@ class _Out:
 class _Rx:
     cum: int = 0
     buffer: dict[int, tuple[float, bool, bytes]] = field(default_factory=dict)
-    buffered_bytes: int = -1  # payload bytes in ``buffer`` (-1: count them)
+    buffered_bytes: int = field(default=0, init=False)  # payload bytes in ``buffer``
 
     def __post_init__(self) -> None:
-        if self.buffered_bytes < 0:
-            self.buffered_bytes = sum(len(p) for _, _, p in self.buffer.values())
+        self.buffered_bytes = sum(len(p) for _, _, p in self.buffer.values())
 
     def has_room(self, size: int) -> bool:
         return len(self.buffer) < MAX_REORDER_BUNDLES and self.buffered_bytes + size <= MAX_REORDER_BYTES
@@ -528,7 +527,7 @@ class Endpoint:
         self.store.inbox_put(stream, seq, created, now, expired, b"" if expired else payload)
         if expired:
             self.counters.expired_received += 1
-            refusals_log.warning("expired", "bundle %s/%d/%d expired before delivery", self.peer, stream, seq)
+            log.warning("bundle %s/%d/%d expired before delivery", self.peer, stream, seq)
         else:
             self.counters.delivered += 1
         self.store.after_commit(self._inbox_ready.set)
