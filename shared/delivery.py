@@ -14,7 +14,9 @@ read: what fails is dropped and counted (``refused_*`` in :meth:`Endpoint.stats`
 stored or logged with a traceback, and its log lines are rate-limited. The replay window the
 seal moved is on disk before the batch it let in commits. The reorder buffer is bounded per
 stream (:data:`MAX_REORDER_BUNDLES`, :data:`MAX_REORDER_BYTES`): a bundle beyond it is refused
-(``refused_reorder_full``), not acked, and comes again when the gap before it has filled.
+(``refused_reorder_full``), not acked, and comes again when the gap before it has filled; what
+arrives while :data:`MAX_INBOUND_BYTES` wait for the service is dropped as the link would
+(``refused_inbound_full``).
 
 Everything runs on an injected :class:`shared.clock.Clock`. :meth:`Endpoint.service` does all
 the work and returns when it next needs to run; a test can call it directly with a
@@ -50,6 +52,7 @@ MAX_COPIES = 8
 DEFAULT_LIFETIME_S = 3600
 MAX_REORDER_BUNDLES = 256  # bundles held out of order, per stream
 MAX_REORDER_BYTES = 2 * 1024 * 1024  # their payload bytes, per stream
+MAX_INBOUND_BYTES = 16 * 1024 * 1024  # arrived, not yet serviced (a flood must not grow memory)
 Delivery = InboxRow
 
 
@@ -182,6 +185,7 @@ class Counters:
     refused_malformed: int = 0  # authentic, but not a valid bundle (an integer out of range, ...)
     refused_foreign: int = 0  # authentic, but from another source than the peer
     refused_reorder_full: int = 0  # beyond the reorder buffer's bounds
+    refused_inbound_full: int = 0  # arrived while MAX_INBOUND_BYTES waited for the service
 
 
 class Endpoint:
@@ -214,6 +218,8 @@ class Endpoint:
         self.counters = Counters()
         self._lock = store.lock
         self._inbound: deque[tuple[bytes, float]] = deque()  # (bytes, mission time they arrived)
+        self._inbound_bytes = 0
+        self._inbound_lock = threading.Lock()
         self._wake = threading.Event()
         self._inbox_ready = threading.Event()
         self._copies: list[tuple[float, int, bytes, str]] = []  # (due, tiebreak, raw, kind) heap
@@ -303,7 +309,12 @@ class Endpoint:
         """Thread-safe entry for bytes from the link (e.g. a Zenoh callback). They are stamped
         here, on arrival: the service may run a little later (on an accelerated clock a wall
         millisecond is many mission seconds) and what arrived when must not depend on it."""
-        self._inbound.append((bytes(raw), self.clock.now()))
+        with self._inbound_lock:
+            if self._inbound_bytes + len(raw) > MAX_INBOUND_BYTES:
+                self.counters.refused_inbound_full += 1  # as if the link had lost it
+                return
+            self._inbound_bytes += len(raw)
+            self._inbound.append((bytes(raw), self.clock.now()))
         self._wake.set()
 
     def pending(self) -> int:
@@ -331,7 +342,10 @@ class Endpoint:
             if self._inbound:
                 with self.store.transaction():
                     while self._inbound:
-                        self._on_raw(*self._inbound.popleft())
+                        raw, t = self._inbound.popleft()
+                        with self._inbound_lock:
+                            self._inbound_bytes -= len(raw)
+                        self._on_raw(raw, t)
                     self.seal.persist()  # what the window let in is used before it commits
             self._expire(now)
             self._start_rounds(now)

@@ -4,6 +4,10 @@ commands reach a handler; everything else comes back down as a Rejection with it
 from __future__ import annotations
 
 import dataclasses
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -11,7 +15,10 @@ from flight.app import REJECTIONS_BURST, REJECTIONS_PER_S, FlightApp
 from shared.auth import generate_key, sign
 from shared.link_profile import LinkProfile
 from shared.protocol import Ack, Command, Event, OperatorAction, Rejection, decode, encode
+from shared.seal_state import state_path
 from scenarios.bench._linksim import LinkSim, direction
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture
@@ -154,3 +161,17 @@ def test_rejections_are_rate_limited_per_source(rig):
     assert REJECTIONS_BURST <= by_source.count("op") <= REJECTIONS_BURST + elapsed * REJECTIONS_PER_S + 1
     assert app.rejections_suppressed == 40 - by_source.count("op") > 0
     assert calls == []
+
+
+def test_a_flight_that_lost_its_link_state_refuses_to_start_and_says_why(tmp_path):
+    """It refuses the key's epoch (what it received under it cannot be known) until a new one
+    is set up: a clean message naming the file and the way out, exit 2, no traceback."""
+    keys = tmp_path / "keys"
+    generate_key(keys, "k1")
+    state_path(keys, "k1", "f").unlink()
+    run = subprocess.run([sys.executable, "-m", "flight", "--run-dir", str(tmp_path / "f"), "--keys", str(keys)],
+                         cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True,
+                         timeout=60)
+    said = " ".join((run.stdout + run.stderr).split())
+    assert run.returncode == 2 and "Traceback" not in said, said
+    assert "k1.f.state: no link state" in said and "epoch 1 is refused" in said and "ground keys rotate" in said

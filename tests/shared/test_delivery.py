@@ -7,7 +7,7 @@ import struct
 import pytest
 
 from shared.bundle import AckBundle, DataBundle, StreamAck, encode_bundle
-from shared.delivery import MAX_REORDER_BUNDLES, MAX_REORDER_BYTES, LossEstimator, copies_for
+from shared.delivery import MAX_INBOUND_BYTES, MAX_REORDER_BUNDLES, MAX_REORDER_BYTES, LossEstimator, copies_for
 from shared.link_profile import LinkProfile, Outage
 from scenarios.bench._linksim import LinkSim, direction
 
@@ -148,6 +148,21 @@ def test_unauthenticated_input_is_refused_counted_and_takes_nothing(tmp_path, ca
     assert sim.flight.store.conn.execute("SELECT COUNT(*) FROM rx_buffer").fetchone()[0] == 0
     assert sim.flight.store.conn.execute("SELECT status FROM outbox").fetchall() == [("acked",)]
     assert not any(r.exc_info for r in caplog.records)
+
+
+def test_what_waits_for_the_service_is_bounded(tmp_path):
+    d = direction(0.0)
+    sim = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path)
+    blob = bytes(1024 * 1024)
+    for _ in range(40):  # 40 MB arriving faster than the service runs
+        sim.flight.receive(blob)
+    sim.flight.receive(_genuine(sim, DataBundle("g", 0, 1, 1000.0, 3600, 2, b"late")))  # as if lost
+    assert sim.flight.counters.refused_inbound_full == 40 - MAX_INBOUND_BYTES // len(blob) + 1
+    sim.flight.service()
+    assert sim.flight.stats()["refused_oversized"] == MAX_INBOUND_BYTES // len(blob)
+    sim.ground.send(b"first")
+    sim.run_until(lambda: len(sim.received["f"]) == 1, 10.0)
+    assert [d.payload for d in sim.received["f"]] == [b"first"]
 
 
 def test_integers_out_of_range_are_refused_and_the_batch_keeps_the_genuine_bundle(tmp_path, caplog):
