@@ -198,6 +198,7 @@ class SealState:
         self.key, self.side, self.epoch = key, side, key.epoch
         self._lock_fd: int | None = lock_fd
         self._conn = conn
+        self._sync = ""
         self._tx_next = tx_reserved + 1
         self._tx_reserved = tx_reserved
         self.window = window
@@ -251,7 +252,10 @@ class SealState:
         if self._lock_fd is None:
             raise RuntimeError(f"{self.path}: the state was closed")
         conn = self._conn
-        conn.execute(f"PRAGMA synchronous={'FULL' if durable else 'NORMAL'}")
+        sync = "FULL" if durable else "NORMAL"
+        if sync != self._sync:
+            conn.execute(f"PRAGMA synchronous={sync}")
+            self._sync = sync
         conn.execute("UPDATE state SET epoch=?, tx_reserved=?, rx_top=?, rx_bits=? WHERE one = 1",
                      (self.epoch, self._tx_reserved, self.window.top, _bits_blob(self.window)))
 
