@@ -1,7 +1,8 @@
 """The three real processes: ping over mars-far on the accelerated clock, nothing crosses
 without the emulator (nor through another process holding a certificate of the mission's CA, nor
 from a client in clear: each network is a TLS router with access control), and SIGKILL of either
-end mid-stream loses and duplicates nothing."""
+end mid-stream loses and duplicates nothing, while a listener in the link's own place on both
+networks (the bridge's certificate: what a receiver in view of the antenna hears) reads nothing."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from shared import keys as kx
 from shared.auth import generate_key
 from shared.bus import session_config
 from shared.link_profile import load_profile
-from shared.tls import issue
+from shared.tls import BRIDGE, issue, load_identity
 
 pytestmark = pytest.mark.slow
 
@@ -59,7 +60,7 @@ def _received(db, key: str) -> int:
         stats = json.loads(conn.execute("SELECT value FROM kv WHERE key=?", (key,)).fetchone()[0])
     finally:
         conn.close()
-    return sum(stats.get(k, 0) for k in ("received_copies", "malformed", "foreign"))
+    return stats["received_copies"] + sum(v for k, v in stats.items() if k.startswith("refused_"))
 
 
 def _wait(predicate, wall_s: float, what: str) -> None:
@@ -140,6 +141,11 @@ def test_sigkill_mid_stream_loses_and_duplicates_nothing(tmp_path, keys, victim)
     profile.write_text(STRESS_PROFILE)
     with Stack(run, str(profile), keys_dir=keys, rate=1.0, seed=5) as stack:
         stack.start_all()
+        heard: list[bytes] = []
+        bridge = load_identity(stack.tls_dir, BRIDGE)
+        listeners = [_client(f"tls/127.0.0.1:{port}", bridge) for port in (stack.ground_port, stack.flight_port)]
+        subs = [s.declare_subscriber(key, lambda sample: heard.append(sample.payload.to_bytes()))
+                for s, key in zip(listeners, (kx.UPLINK, kx.DOWNLINK))]
         console = Console(run, keys_dir=keys, clock=stack.clock)
         ids: list[str] = []
 
@@ -165,3 +171,9 @@ def test_sigkill_mid_stream_loses_and_duplicates_nothing(tmp_path, keys, victim)
         assert all(console.command(i).status == "accepted" for i in ids)
         counters = stack.link_counters()
         assert counters["up"]["dropped"] > 0 and counters["up"]["duplicated"] > 0
+        for sub, session in zip(subs, listeners):
+            sub.undeclare()
+            session.close()
+        # every bundle both ways is sealed: the listener reads neither a command nor a report
+        assert len(heard) > 4 * N and all(raw[:6] == b"\xa1\x04test" for raw in heard)
+        assert not any(word in raw for raw in heard for word in (b"ping", b"pong", b"issued_at"))
