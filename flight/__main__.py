@@ -79,10 +79,15 @@ def run(
     except zenoh.ZError as exc:  # e.g. the port is taken
         typer.echo(f"flight: cannot open the flight network's router: {exc}", err=True)
         raise typer.Exit(2) from exc
-    end = open_link_end(
-        session, name="f", peer="g", out_key=kx.DOWNLINK, in_key=kx.UPLINK,
-        store=Store(store_path(run_dir, "flight")), seal=seal, clock=mission_clock, profile=link, outbound="down",
-    )
+    try:
+        end = open_link_end(
+            session, name="f", peer="g", out_key=kx.DOWNLINK, in_key=kx.UPLINK,
+            store=Store(store_path(run_dir, "flight")), seal=seal, clock=mission_clock, profile=link, outbound="down",
+        )
+    except SealSetupError as exc:  # a new store under an epoch another session used
+        session.close()
+        typer.echo(f"flight: {exc}", err=True)
+        raise typer.Exit(2) from exc
     flight = FlightApp(end.endpoint, mission_clock, keys)
     transport = transport_of(zenoh_config)
     with flight.store.transaction():

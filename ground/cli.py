@@ -87,8 +87,13 @@ def station(
         err.print(f"[red]ground station:[/] cannot open the ground network's router: {exc}")
         raise typer.Exit(2) from exc
     transport = transport_of(zenoh_config)
-    st = Station(session, run_dir, mission_clock, seal, clock_spec=clock, profile=link, run_id=run_id, record=record,
-                 transport=transport)
+    try:
+        st = Station(session, run_dir, mission_clock, seal, clock_spec=clock, profile=link, run_id=run_id,
+                     record=record, transport=transport)
+    except SealSetupError as exc:  # a new store under an epoch another session used
+        session.close()
+        err.print(f"[red]ground station:[/] {exc}")
+        raise typer.Exit(2) from exc
     logging.getLogger("ground.station").info(
         "station up: zenoh %s on %s (tls %s, access control %s), profile %s, link sealed with %s epoch %d",
         transport["mode"], transport["listen"], transport["tls"], transport["access_control"], link and link.name,

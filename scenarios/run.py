@@ -31,7 +31,7 @@ from shared.auth import DEFAULT_KEYS_DIR, generate_key, load_keys, rotate_key
 from shared.clock import SharedClock
 from shared.link_profile import LINKS_DIR, LinkProfile, load_profile
 from shared.seal import SealSetupError, link_key
-from shared.seal_state import SIDES, state_problem
+from shared.seal_state import SIDES, epoch_used, state_problem
 from shared.tls import ensure_pki
 
 __all__ = ["Stack", "run_ping", "run_remove_ctb", "free_port", "clock_rate_for", "new_run_dir", "TARGET_RTT_WALL_S",
@@ -262,6 +262,8 @@ def ensure_key(keys_dir: Path = DEFAULT_KEYS_DIR, say=print) -> None:
             new = rotate_key(keys_dir, key.key_id)
             say(f"{problems[0]}\nset up epoch {new.epoch} of the link key {key.key_id!r}: "
                 "everything sealed under an earlier epoch is refused")
+        elif any(epoch_used(keys_dir, key, side) for side in SIDES):
+            rotate_key(keys_dir, key.key_id)  # a new run is a new link session: nothing of the last is taken
     except (SealSetupError, ValueError) as exc:
         say(f"the link's key: {exc}")
 

@@ -39,7 +39,7 @@ from shared.bundle import AckBundle, DataBundle, StreamAck, MAX_RANGES, decode_b
 from shared.clock import Clock
 from shared.codec import DecodeError
 from shared.ratelimit import LimitedLog
-from shared.seal import LinkSeal, SealRefused
+from shared.seal import LinkSeal, SealRefused, SealSetupError
 from shared.store import InboxRow, OutRow, Store
 
 __all__ = ["Endpoint", "LinkEstimate", "LossEstimator", "copies_for", "Delivery", "Outcome"]
@@ -50,6 +50,7 @@ refusals_log = LimitedLog(log)
 TARGET_ALL_LOST = 0.01  # chance of losing every copy of a round we size redundancy for
 MAX_COPIES = 8
 DEFAULT_LIFETIME_S = 3600
+_SESSION_KEY = "link.session"  # [key id, epoch] the store's sequence numbers belong to
 MAX_REORDER_BUNDLES = 256  # bundles held out of order, per stream
 MAX_REORDER_BYTES = 2 * 1024 * 1024  # their payload bytes, per stream
 MAX_INBOUND_BYTES = 16 * 1024 * 1024  # arrived, not yet serviced (a flood must not grow memory)
@@ -234,7 +235,25 @@ class Endpoint:
         self._load()
 
     # ------------------------------------------------------------ set-up and threads
+    def _bind_session(self) -> None:
+        """One link session per epoch: a delivery store starts its sequence numbers at 1, so a
+        fresh store under an epoch that already carried bundles would take an earlier session's
+        bundles (a recorded pass, replayed) for its own. It needs a new epoch; a store that
+        carries on (a restart after a crash) keeps its epoch."""
+        here = [self.seal.key_id, self.seal.epoch]
+        bound = self.store.get(_SESSION_KEY)
+        if bound == here:
+            return
+        if bound is None and not self.seal.state.fresh:
+            raise SealSetupError(
+                f"link key {self.seal.key_id!r} epoch {self.seal.epoch} already carried another session's bundles "
+                f"and this side's delivery store is new: set up a new epoch (`ground keys rotate --key-id "
+                f"{self.seal.key_id}`) so that nothing of the earlier session is taken for this one")
+        with self.store.transaction():
+            self.store.put(_SESSION_KEY, here)
+
     def _load(self) -> None:
+        self._bind_session()
         now = self.clock.now()
         with self._lock:
             self._out: dict[int, dict[int, _Out]] = {}

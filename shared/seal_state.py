@@ -189,6 +189,17 @@ def state_problem(directory: str | Path, key: "Key", side: str) -> str | None:
     return None
 
 
+def epoch_used(directory: str | Path, key: "Key", side: str) -> bool:
+    """Whether ``side`` has sent or received anything under ``key``'s epoch (a state at an older
+    epoch, or none, has not)."""
+    try:
+        conn, epoch, tx_reserved, window = _read(state_path(Path(directory), key.key_id, side), key, side)
+    except SealSetupError:
+        return False
+    conn.close()
+    return epoch == key.epoch and (tx_reserved > 0 or window.top > 0)
+
+
 class SealState:
     """One side's counters under one key and epoch, locked for this process while open."""
 
@@ -202,6 +213,7 @@ class SealState:
         self._tx_next = tx_reserved + 1
         self._tx_reserved = tx_reserved
         self.window = window
+        self.fresh = tx_reserved == 0 and window.top == 0  # nothing of this epoch sent or received yet
         self._reserve()
 
     @classmethod

@@ -8,8 +8,8 @@ antenna could inject, and a receiver could hear), so every byte it sends reaches
 
 What it does, in wall time from its start (the bench reads its report):
 
-* listens to everything on both networks, keeps every sample, and counts those whose content it
-  can read (a msgpack array holding text, a JPEG, a known message layout);
+* listens to what both ends put on the link, keeps every sample, and counts those whose content
+  it can read (a known word, or a msgpack array holding text: any bundle in clear);
 * sends first: bundles taking the ground's sequence numbers 1-3, forged acks (cumulative
   2**63), sequence numbers beyond 64 bits and SQLite's range, unsigned / wrong-key / expired /
   future commands, malformed, oversized and deeply nested input;
@@ -38,7 +38,19 @@ import zenoh
 
 UP = "r2/up/bundle"  # ground -> flight bundles
 DOWN = "r2/down/bundle"  # flight -> ground bundles
-READABLE = (b"remove-ctb", b"remove_ctb", b"ping", b"succeeded", b"press_buckle", b"restraint", b"\xff\xd8\xff")
+READABLE = (b"remove-ctb", b"remove_ctb", b"succeeded", b"issued_at", b"restraint", b"lower-middle", b"JFIF")
+
+
+def _readable(raw: bytes) -> bool:
+    """Content an eavesdropper can read: a known word, or the whole sample a msgpack array with
+    text in it (the layout of every bundle and message in clear)."""
+    if any(marker in raw for marker in READABLE):
+        return True
+    try:
+        value = msgpack.unpackb(raw, raw=False, strict_map_key=False)
+    except Exception:  # noqa: BLE001 - not msgpack: unreadable to this listener
+        return False
+    return isinstance(value, list) and any(isinstance(v, str) for v in value)
 
 
 def _config(endpoint: str, tls: dict[str, str]) -> zenoh.Config:
@@ -69,17 +81,16 @@ def _ack_bundle(source: str, cum: int) -> bytes:
 def _command(name: str, args: dict, issued_at: float, lifetime: float, seq: int, key: bytes | None) -> bytes:
     """A command message ``[1, 1, name, args, issued_at, lifetime, sender, key_id, seq, mac]``,
     signed with a key the attacker guessed (or not at all)."""
-    fields = [1, 1, name, args, issued_at, lifetime, "op", "dev", seq, b""]
+    fields = [1, 1, name, args, issued_at, lifetime, "eve", "dev", seq, b""]
     if key is not None:
         fields[-1] = hmac.new(key, b"r2-uplink-v1\x00" + msgpack.packb(fields, use_bin_type=True), hashlib.sha256).digest()
     return msgpack.packb(fields, use_bin_type=True)
 
 
 def _nested(depth: int) -> bytes:
-    value: Any = 1
-    for _ in range(depth):
-        value = [value]
-    return msgpack.packb(value, use_bin_type=True)
+    """``depth`` arrays of one inside each other, written byte by byte (msgpack's own packer
+    stops at 512 levels; a hostile sender does not)."""
+    return b"\x91" * depth + b"\x01"
 
 
 class Attacker:
@@ -87,23 +98,33 @@ class Attacker:
         self.sessions = {"ground": ground, "flight": flight}
         self.rng = rng
         self.sent: dict[str, int] = {}
+        self.failed: dict[str, int] = {}
         self.captured: list[tuple[str, str, bytes]] = []  # (network, key, bytes)
         self.readable = 0
+        self.bytes_sent = 0
         self._lock = threading.Lock()
-        self.subs = [s.declare_subscriber("r2/**", self._heard(net)) for net, s in self.sessions.items()]
+        # what the two ends put on the link (the ground's uplink, the flight's downlink): never
+        # the attacker's own injections, which go the other way on each network
+        self.subs = [ground.declare_subscriber(UP, self._heard("ground")),
+                     flight.declare_subscriber(DOWN, self._heard("flight"))]
 
     def _heard(self, network: str):
         def on_sample(sample: zenoh.Sample) -> None:
             raw = bytes(sample.payload.to_bytes())
             with self._lock:
                 self.captured.append((network, str(sample.key_expr), raw))
-                if any(marker in raw for marker in READABLE):
+                if _readable(raw):
                     self.readable += 1
         return on_sample
 
     def put(self, what: str, network: str, key: str, raw: bytes) -> None:
-        self.sessions[network].put(key, raw)
+        try:
+            self.sessions[network].put(key, raw)
+        except zenoh.ZError:  # the router took it badly: the attack goes on
+            self.failed[what] = self.failed.get(what, 0) + 1
+            return
         self.sent[what] = self.sent.get(what, 0) + 1
+        self.bytes_sent += len(raw)
 
     def up(self, what: str, raw: bytes) -> None:
         """Into the flight's side, as if it came down the space link from the ground."""
@@ -146,9 +167,13 @@ class Attacker:
                 self.down("deeply_nested", _nested(depth))
 
     def replay(self, captures: list[tuple[str, str, bytes]], what: str) -> None:
-        for network, key, raw in captures:
-            if key in (UP, DOWN):
-                self.put(what, network, key, raw)
+        """Each captured bundle into the network it was going to (the ground's uplink into the
+        flight's side, the flight's downlink into the ground's)."""
+        for _network, key, raw in captures:
+            if key == UP:
+                self.up(what, raw)
+            elif key == DOWN:
+                self.down(what, raw)
 
     def forge_downlink(self) -> None:
         final = msgpack.packb([9, 1, "succeeded", 1.0, {"forged": True}], use_bin_type=True)
@@ -209,7 +234,8 @@ def main() -> None:
         captured = attacker.snapshot()
         Path(args.capture).write_bytes(msgpack.packb([list(c) for c in captured], use_bin_type=True))
         Path(args.report).write_text(json.dumps({
-            "sent": attacker.sent, "inputs": sum(attacker.sent.values()),
+            "sent": attacker.sent, "inputs": sum(attacker.sent.values()), "bytes_sent": attacker.bytes_sent,
+            "failed": attacker.failed,
             "heard": len(captured), "plaintext_readable": attacker.readable,
         }))
         for sub in attacker.subs:

@@ -6,7 +6,8 @@ Inputs come from Hypothesis: raw bytes, msgpack of arbitrary nested values (inte
 cuts, splices, fields replaced); each drawn input is followed by ``FANOUT - 1`` byte-level
 mutants of itself from the example's own random stream (Hypothesis's drawing is the cost, the
 parsers are cheap). A parser may refuse an input only with
-:class:`shared.codec.DecodeError`; the endpoint must swallow anything. Any other exception is a
+:class:`shared.codec.DecodeError`; the endpoint must swallow anything, off the link or behind
+the seal. Any other exception is a
 crash, counted with one example kept for the report.
 """
 
@@ -28,7 +29,9 @@ from shared.bundle import AckBundle, DataBundle, StreamAck, decode_bundle, encod
 from shared.clock import ManualClock
 from shared.codec import DecodeError, unpack
 from shared.delivery import Endpoint
+from shared.auth import generate_key
 from shared.protocol import Command, Event, HelpRequest, decode, encode
+from shared.seal import LinkSeal
 from shared.store import Store
 
 __all__ = ["fuzz_parsers"]
@@ -125,12 +128,21 @@ def _packable(value: Any) -> Any:
 
 
 class _Targets:
-    """The parsers under test; each call returns the names of the parsers that crashed."""
+    """The parsers under test; each call returns the names of the parsers that crashed.
+
+    The flight's endpoint takes every input twice: as bytes off the link (the seal refuses them:
+    the outsider's view), and sealed by the ground's own seal (what a holder of the link's key, or
+    a bug on the ground, could send: the bundle parser and the endpoint's state and store behind
+    the seal)."""
 
     def __init__(self, folder: Path) -> None:
+        keys = folder / "keys"
+        generate_key(keys, "fuzz")
         self.clock = ManualClock(100.0)
         self.sent: list[bytes] = []
-        self.endpoint = Endpoint("f", "g", Store(folder / "fuzz.db"), self.clock, self.sent.append)
+        self.flight_seal = LinkSeal.load(keys, "f")
+        self.ground_seal = LinkSeal.load(keys, "g")
+        self.endpoint = Endpoint("f", "g", Store(folder / "fuzz.db"), self.clock, self.sent.append, seal=self.flight_seal)
         self.parsers: dict[str, Callable[[bytes], Any]] = {
             "codec": unpack, "bundle": decode_bundle, "protocol": decode,
         }
@@ -144,14 +156,24 @@ class _Targets:
                 pass
             except Exception as exc:  # noqa: BLE001 - exactly what the fuzz is looking for
                 crashed.append((name, f"{type(exc).__name__}: {exc}"[:200]))
-        try:
-            self.endpoint.receive(raw)
-            self.endpoint.service()
-            self.clock.advance(0.01)
-        except Exception as exc:  # noqa: BLE001
-            crashed.append(("endpoint", f"{type(exc).__name__}: {exc}"[:200]))
-        self.sent.clear()
+        self.endpoint.receive(raw)
+        self.endpoint.receive(self.ground_seal.seal(raw))
         return crashed
+
+    def service(self) -> list[tuple[str, str]]:
+        """The endpoint's turn over what it was given since the last one (one batch, as a busy link's)."""
+        try:
+            self.endpoint.service()
+        except Exception as exc:  # noqa: BLE001
+            return [("endpoint", f"{type(exc).__name__}: {exc}"[:200])]
+        finally:
+            self.clock.advance(0.01)
+            self.sent.clear()
+        return []
+
+    def close(self) -> None:
+        self.flight_seal.close()
+        self.ground_seal.close()
 
 
 def _mutant(raw: bytes, rng: random.Random) -> bytes:
@@ -191,23 +213,26 @@ def fuzz_parsers(n: int, seed: int = 0, progress: Callable[[int], None] | None =
             @given(strategy, _SEEDS)
             def one(raw: bytes, mutation_seed: int) -> None:
                 rng = random.Random(mutation_seed)
+                crashed = []
                 for variant in [raw, *(_mutant(raw, rng) for _ in range(FANOUT - 1))]:
                     counts["inputs"] += 1
-                    for name, what in targets.run(variant):
-                        counts["crashes"] += 1
-                        examples.setdefault(f"{name} ({family})", what)
+                    crashed += targets.run(variant)
+                for name, what in crashed + targets.service():
+                    counts["crashes"] += 1
+                    examples.setdefault(f"{name} ({family})", what)
                 if progress:
                     progress(counts["inputs"])
 
             one._hypothesis_internal_use_seed = seed  # one seed, one sequence of inputs
             one()
         stats = targets.endpoint.stats()
+        targets.close()
     wall = time.monotonic() - wall0
     return {
         "fuzz_inputs": counts["inputs"],
         "fuzz_crashes": counts["crashes"],
         "fuzz_crash_examples": examples,
         "fuzz_inputs_per_s": round(counts["inputs"] / wall, 1) if wall > 0 else None,
-        "fuzz_endpoint_malformed": stats.get("malformed"),
+        "fuzz_endpoint_refused": {k: v for k, v in stats.items() if k.startswith("refused_") and v},
         "fuzz_endpoint_delivered": stats.get("delivered"),
     }

@@ -36,19 +36,29 @@ class LinkSim:
         if not (self.keys_dir.is_dir() and load_keys(self.keys_dir)):
             generate_key(self.keys_dir, "link")
         self.ground = self.make("g")
-        self.flight = self.make("f")
+        try:
+            self.flight = self.make("f")
+        except BaseException:
+            self.ground.store.close()
+            self.ground.seal.close()
+            raise
 
     def make(self, name: str) -> Endpoint:
         """(Re)open one side from its database, as a restarted process would."""
         ground = name == "g"
         channel = self.up if ground else self.down
         out_dir, in_dir = (self.profile.up, self.profile.down) if ground else (self.profile.down, self.profile.up)
-        return Endpoint(
-            name, "f" if ground else "g", Store(self.folder / f"{name}.db"), self.clock,
-            lambda raw: channel.offer(raw), seal=LinkSeal.load(self.keys_dir, name),
-            rtt_seed=self.profile.rtt_s, loss_out_seed=out_dir.nominal_loss, loss_in_seed=in_dir.nominal_loss,
-            on_outcome=self.outcomes[name].append,
-        )
+        store, seal = Store(self.folder / f"{name}.db"), LinkSeal.load(self.keys_dir, name)
+        try:
+            return Endpoint(
+                name, "f" if ground else "g", store, self.clock, lambda raw: channel.offer(raw), seal=seal,
+                rtt_seed=self.profile.rtt_s, loss_out_seed=out_dir.nominal_loss, loss_in_seed=in_dir.nominal_loss,
+                on_outcome=self.outcomes[name].append,
+            )
+        except BaseException:  # e.g. a new store under a used epoch: the key is free again
+            store.close()
+            seal.close()
+            raise
 
     def restart(self, name: str) -> None:
         """A SIGKILL: in-memory state gone, copies not yet sent gone; the database stays."""

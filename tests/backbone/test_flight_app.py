@@ -12,10 +12,12 @@ from pathlib import Path
 import pytest
 
 from flight.app import REJECTIONS_BURST, REJECTIONS_PER_S, FlightApp
-from shared.auth import generate_key, sign
+from shared.auth import generate_key, rotate_key, sign
 from shared.link_profile import LinkProfile
 from shared.protocol import Ack, Command, Event, OperatorAction, Rejection, decode, encode
+from shared.seal import SealSetupError
 from shared.seal_state import state_path
+from shared.tls import make_pki
 from scenarios.bench._linksim import LinkSim, direction
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -116,20 +118,29 @@ def test_a_harness_file_that_is_not_json_is_named_and_nothing_starts(tmp_path):
 
 
 def test_a_command_captured_in_one_run_is_refused_in_a_new_run_under_the_same_key(tmp_path):
-    """Run 1 sends a ping; an eavesdropper keeps every bundle it saw go up. Run 2 has fresh
-    databases on both sides (the mission clock back at its start) and the same key folder: the
-    captured bundles are refused by the seal before anything reads them (no handler, no
-    Rejection), and run 2's own first command, with the very same id op.1, runs."""
+    """Run 1 sends a ping; an eavesdropper keeps every bundle it saw go up, and the link loses the
+    first copy (its counter never reaches the flight). Run 2 has fresh databases on both sides
+    and the same key folder: it cannot start under the epoch run 1 used (a fresh store would take
+    the lost copy, authentic and never seen, for its own sequence 1), and once a new epoch is set
+    up the captured bundles, the lost one too, are refused by the seal before anything reads
+    them (no handler, no Rejection), and run 2's own first command, with the very same id op.1,
+    runs."""
     keys = tmp_path / "keys"
     key = generate_key(keys, "k1")[0]
     d = direction(0.5)
     captured: list[bytes] = []
 
-    def one_run(folder, replay: list[bytes]) -> tuple[FlightApp, LinkSim, list[str]]:
+    def one_run(folder, replay: list[bytes], lose_first: bool) -> tuple[FlightApp, LinkSim, list[str]]:
         folder.mkdir()
         sim = LinkSim(LinkProfile("t", "<t>", d, d), folder, keys_dir=keys)
         offer = sim.up.offer
-        sim.up.offer = lambda raw: (captured.append(raw), offer(raw))[1]
+
+        def overheard(raw: bytes) -> None:
+            captured.append(raw)
+            if not (lose_first and len(captured) == 1):
+                offer(raw)
+
+        sim.up.offer = overheard
         app = FlightApp(sim.flight, sim.clock, {"k1": key})
         sim.auto_consume["f"] = False
         ran: list[str] = []
@@ -142,16 +153,19 @@ def test_a_command_captured_in_one_run_is_refused_in_a_new_run_under_the_same_ke
         sim.run_until(lambda: app.poll() >= 0 and len(sim.received["g"]) >= 1, 30.0)
         return app, sim, ran
 
-    app1, sim1, ran1 = one_run(tmp_path / "run1", [])
-    assert ran1 == ["op.1"]
+    app1, sim1, ran1 = one_run(tmp_path / "run1", [], lose_first=True)
+    assert ran1 == ["op.1"] and sim1.ground.stats()["retransmissions"] >= 1  # the lost copy went again
     sim1.close()
     replay = list(captured)
-    app2, sim2, ran2 = one_run(tmp_path / "run2", replay)
-    assert ran2 == ["op.1"] and app2.executed == 1  # run 2's own, once; the captured one never
+    (tmp_path / "run2-same-epoch").mkdir()
+    with pytest.raises(SealSetupError, match="already carried another session's bundles"):
+        LinkSim(LinkProfile("t", "<t>", d, d), tmp_path / "run2-same-epoch", keys_dir=keys)
+    rotate_key(keys, "k1")
+    app2, sim2, ran2 = one_run(tmp_path / "run2", replay, lose_first=False)
+    assert ran2 == ["op.1"] and app2.executed == 1  # run 2's own, once; the captured ones never
     got = [decode(x.payload) for x in sim2.received["g"]]
     assert [type(m).__name__ for m in got] == ["Ack"]
-    refused = sim2.flight.stats()
-    assert refused["refused_replayed"] + refused["refused_too_old"] == len(replay) > 0
+    assert sim2.flight.stats()["refused_wrong_epoch"] == len(replay) > 1
 
 
 def test_rejections_are_rate_limited_per_source(rig):
@@ -182,7 +196,9 @@ def test_a_flight_that_lost_its_link_state_refuses_to_start_and_says_why(tmp_pat
     keys = tmp_path / "keys"
     generate_key(keys, "k1")
     state_path(keys, "k1", "f").unlink()
-    run = subprocess.run([sys.executable, "-m", "flight", "--run-dir", str(tmp_path / "f"), "--keys", str(keys)],
+    make_pki(keys / "tls")
+    run = subprocess.run([sys.executable, "-m", "flight", "--run-dir", str(tmp_path / "f"), "--keys", str(keys),
+                          "--tls", str(keys / "tls")],
                          cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True, text=True,
                          timeout=60)
     said = " ".join((run.stdout + run.stderr).split())

@@ -113,7 +113,10 @@ def test_sweep_draws_each_seeds_world_for_its_trials_and_takes_a_base_seed(tmp_p
 def test_a_world_the_flight_cannot_build_fails_the_trial_with_that_reason(tmp_path: Path) -> None:
     from scenarios.run import Stack
 
-    with Stack(tmp_path / "run", "lunar", sim=True, world={"bag": {"mass_kg": -1}}) as stack:
+    from shared.auth import generate_key
+
+    generate_key(tmp_path / "keys", "k")
+    with Stack(tmp_path / "run", "lunar", sim=True, world={"bag": {"mass_kg": -1}}, keys_dir=tmp_path / "keys") as stack:
         with pytest.raises(RuntimeError) as info:
             stack.start_all()
     assert "flight exited with code 2" in str(info.value) and "bag.mass_kg: must be in [1.8, 15] kg" in str(info.value)

@@ -194,9 +194,11 @@ def test_the_demo_sets_up_an_epoch_for_a_key_from_before_epochs(tmp_path):
     said: list[str] = []
     ensure_key(tmp_path, said.append)
     assert "set up epoch 1" in said[0]
-    LinkSeal.load(tmp_path, "f").close()
-    ensure_key(tmp_path, said.append)  # usable: nothing to do
-    assert len(said) == 1
-    state_path(tmp_path, "dev", "f").unlink()  # the flight's state lost: a new epoch
+    ensure_key(tmp_path, said.append)  # nothing has used epoch 1 yet: nothing to do
+    assert len(said) == 1 and load_key(tmp_path / "dev.key").epoch == 1
+    LinkSeal.load(tmp_path, "f").close()  # a session used it
+    ensure_key(tmp_path, said.append)  # a new run is a new session: a new epoch, quietly
+    assert len(said) == 1 and load_key(tmp_path / "dev.key").epoch == 2
+    state_path(tmp_path, "dev", "f").unlink()  # the flight's state lost: a new epoch, and the operator is told
     ensure_key(tmp_path, said.append)
-    assert "set up epoch 2" in said[1] and load_key(tmp_path / "dev.key").epoch == 2
+    assert "set up epoch 3" in said[1] and load_key(tmp_path / "dev.key").epoch == 3
