@@ -154,7 +154,7 @@ class Attacker:
             cmd = _command("remove-ctb", {"slot": "lower-middle"}, when, 600.0, 1 + i, key)
             self.up("forged_command", _data_bundle("g", 0, 10 + i, cmd))
             self.up("forged_command", _data_bundle("g", 0, 10 + i, cmd, kind=1))  # as a skip
-        for _ in range(300):
+        for _ in range(600):
             self.up("malformed", os.urandom(self.rng.randint(0, 300)))
             self.down("malformed", os.urandom(self.rng.randint(0, 300)))
         for size in (200 * 1024, 1024 * 1024):
