@@ -22,6 +22,7 @@ from flight.taskforce.block import Block
 from flight.taskforce.events import SELF, Autonomy, Event, Route
 from flight.taskforce.help import HelpRequest
 from flight.taskforce.journal import Journal, read_journal, repair
+from flight.taskforce.memory import JournaledMemory
 from flight.taskforce.task import Element, Task
 from shared.clock import Clock
 from shared.states import ElementState, element_id
@@ -65,6 +66,7 @@ class Engine:
         autonomy: Autonomy | str = Autonomy.HIGH,
         max_events_per_tick: int = 100_000,
         services: Any = None,
+        memory: JournaledMemory | None = None,
     ) -> None:
         self.root = root
         self.clock = clock
@@ -96,6 +98,13 @@ class Engine:
         self._event_hooks: list[Callable[[Event], None]] = []
         self._j({"k": "hdr", "root": root.type_name, "paths": list(self.by_path), "t": self.epoch,
                  "aut": int(self.autonomy)})
+        # what the steps learn (poses planned with, references of checks): this engine owns it and
+        # journals every change; a memory carried over from an earlier engine starts its journal
+        self.memory = memory
+        if memory is not None:
+            for change in memory.snapshot():
+                self._j({"k": "smem", "v": change})
+            memory.bind(lambda change: self._j({"k": "smem", "v": change}))
         for el in self.by_path.values():
             if isinstance(el, Task):
                 el.setup()
@@ -562,19 +571,21 @@ class Engine:
     @classmethod
     def restore(
         cls, root: Element, clock: Clock, journal_path: str | Path, *, autonomy: Autonomy | str | None = None,
-        fsync: str = "tick", services: Any = None,
+        fsync: str = "tick", services: Any = None, memory: JournaledMemory | None = None,
     ) -> Engine:
         """Rebuild a run from its journal after a crash and carry on appending to it.
 
         Final elements stay final; Blocks and repeat-safe Tasks that were running start
         running again (a repeat-safe Task restarts from its last start event); a Task that
         was running and is not repeat-safe is NOT run again: it waits for the operator with
-        a help request saying why. Events not yet delivered are delivered now."""
+        a help request saying why, unless it says how to resume (``on_restore``). The step
+        memory (``memory``, empty when given) gets every change the journal holds. Events not
+        yet delivered are delivered now."""
         from flight.taskforce.restore import replay
 
         repair(journal_path)
         records = list(read_journal(journal_path))
         engine = cls(root, clock, journal=Journal(journal_path, fsync=fsync), autonomy=autonomy or Autonomy.HIGH,
-                     services=services)
+                     services=services, memory=memory)
         replay(engine, records, autonomy_given=autonomy is not None)
         return engine

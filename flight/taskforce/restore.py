@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from flight.taskforce.block import Block
@@ -66,6 +67,10 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
             holds.pop(rec["id"], None)
         elif k == "mem":
             memory.setdefault(rec["p"], {}).update(rec["v"])
+        elif k == "smem":
+            if engine.memory is None:
+                raise ValueError("the journal holds step memory but the engine was given no memory to restore it into")
+            engine.memory.apply(rec["v"])
         elif k == "help":
             helps[rec["id"]] = {f: v for f, v in rec.items() if f != "k"}
             max_help = max(max_help, int(rec["id"].lstrip("h")))
@@ -105,7 +110,8 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
             r.target._confirm_wait = True
     held_keys = {(q, b, i) for q, b, i, _ in holds.values()}
 
-    # 2. what was running: Blocks continue, repeat-safe Tasks restart, the others ask
+    # 2. what was running: Blocks continue, repeat-safe Tasks restart, Tasks that know how to
+    # resume (on_restore: look at the robot as it is now) do so, the others ask
     askers = {h.asker for h in engine.help.values()}
     now = engine.clock.now()
     for el in list(engine.by_path.values()):
@@ -120,7 +126,9 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
         if not isinstance(el, Task) or el.path in askers:
             continue
         if el.repeat_safe:
-            _restart(engine, el, paused)
+            _restart(engine, el, paused, el.on_start)
+        elif el.restores:
+            _restart(engine, el, paused, el.on_restore)
         else:
             el.state = S.RUNNING
             engine.request_help(
@@ -146,19 +154,20 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
             engine._queue.append((ev, todo, src.parent.path))
 
 
-def _restart(engine: Engine, task: Task, paused: bool) -> None:
+def _restart(engine: Engine, task: Task, paused: bool, hook: Callable[[Event], str | None]) -> None:
     ev = task.start_event or Event(0, "journal", "start", {}, engine.clock.now())
     engine._j({"k": "st", "p": task.path, "s": int(task.state), "t": engine.clock.now(), "in": ev.payload,
                "q": ev.seq, "restart": 1})
     try:
-        res = task.on_start(ev)
+        res = hook(ev)
     except Exception as exc:
         engine._crash(task, exc)
         return
-    if paused:
-        task.on_pause()
-        return
     if res is not None:
         engine._finish(task, res, {})
+    if task.state.final:
+        return
+    if paused:
+        task.on_pause()
     elif task._ticks:
         engine._ticking[task.path] = task

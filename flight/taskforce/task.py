@@ -7,11 +7,15 @@ A Task never blocks and never calls another Task. The engine drives it:
   or one of the Task's ``outcomes`` (the Task ends; the outcome is emitted as an event);
 * ``on_terminate(state)`` -- the Task ended, for any reason (outcome, abort, skip, timeout);
 * ``on_pause()`` / ``on_resume()`` -- the operator paused or resumed it (stop the arm here);
+* ``on_restore(event)`` -- the flight process was killed while it ran and has started again
+  (only for a Task that is not ``repeat_safe`` and says how it resumes; see
+  :mod:`flight.taskforce.restore`);
 * handler methods marked with :func:`handler` -- other elements' events routed to it by its Block.
 
 A Task talks to the rest only through ``self.emit(event, **payload)`` (declared ``events``),
-its outcome, ``self.request_help(...)`` and ``self.remember(...)`` (journaled memory that
-survives a crash).
+its outcome, ``self.request_help(...)``, ``self.remember(...)`` (its own journaled memory that
+survives a crash) and ``self.step_memory`` (the engine's memory of what steps learned for
+later ones, journaled too).
 """
 
 from __future__ import annotations
@@ -150,8 +154,10 @@ class Task(Element):
                 handlers[name] = attr
         cls._handlers = handlers
         cls._ticks = cls.update is not Task.update
+        cls.restores = cls.on_restore is not Task.on_restore
 
     _ticks: ClassVar[bool] = False
+    restores: ClassVar[bool] = False  # it overrides on_restore: a crash does not need the operator
 
     def __init__(self, **params: Any) -> None:
         super().__init__()
@@ -200,6 +206,13 @@ class Task(Element):
     def on_resume(self) -> None:
         """The operator resumed the Task: continue from where it stopped."""
 
+    def on_restore(self, event: Event) -> str | None:
+        """The flight process was killed while this Task ran (it is RUNNING again, ``event`` its
+        last start). Override it in a Task that is not repeat-safe but can tell from the robot's
+        senses how to go on (end failed so its watcher plans again, or wait for a back-out in
+        ``update``); return like :meth:`on_start`. Without it the operator is asked."""
+        return None
+
     def on_help_response(self, request: HelpRequest, response: str, data: dict[str, Any]) -> None:
         """The operator answered this Task's help request. The default handles the generic cases."""
         eng = self._eng()
@@ -244,6 +257,12 @@ class Task(Element):
     @property
     def now(self) -> float:
         return self._eng().clock.now()
+
+    @property
+    def step_memory(self) -> Any:
+        """The engine's step memory (its type is the library's, e.g.
+        :class:`flight.tasks.memory.StepMemory`), or None if the engine was given none."""
+        return self._eng().memory
 
     @property
     def services(self) -> Any:
