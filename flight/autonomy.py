@@ -37,7 +37,8 @@ from flight.taskforce.help import HelpRequest as TaskHelp
 from flight.taskforce.operator import apply as apply_operator
 from flight.taskforce.render import graph
 from flight.taskforce.report import StateReporter, snapshot_of
-from flight.tasks import LIBRARY_FOLDER
+from flight.tasks import MISSION_FILE
+from flight.tasks.memory import StepMemory
 from flight.tasks.services import Services
 from flight.topics import TopicBus
 from shared.clock import Clock, SharedClock
@@ -49,7 +50,6 @@ __all__ = ["Autonomy", "TELEOP_STEPS", "load_stations"]
 log = logging.getLogger("flight.autonomy")
 ROOT = Path(__file__).resolve().parents[1]
 OPS = ROOT / "ops"
-MISSION_FILE = LIBRARY_FOLDER / "remove_ctb.yaml"
 DEFAULT_SLOT = "lower-middle"  # remove-ctb without a slot: the paper's bag
 # The chain runs all through the mission: templates follow what moves (the released strap, the
 # bag), and a template whose markers are gone for stale_after (the strap swung away) leaves the scene.
@@ -294,7 +294,11 @@ class Autonomy:
         journal = self.run_dir / "taskforce.jsonl"
         journal.unlink(missing_ok=True)
         self._hold_clock()
-        self.engine = Engine(root, self.clock, journal=journal, autonomy=autonomy, services=self.services)
+        # a mission learns afresh; teleoperated steps of one task go on from what the last one learned
+        carried = self.engine.memory if self.engine is not None and mode.startswith("step:") else None
+        memory = carried if isinstance(carried, StepMemory) else StepMemory()
+        self.engine = Engine(root, self.clock, journal=journal, autonomy=autonomy, services=self.services,
+                             memory=memory)
         self._started_at = self.clock.now()
         self.waiting_s, self._wait_since = 0.0, None
         self.compute.restart()
@@ -307,7 +311,7 @@ class Autonomy:
         params = self.app.store.get("mission.params") or {}
         root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY, params)
         try:
-            self.engine = Engine.restore(root, self.clock, journal, services=self.services)
+            self.engine = Engine.restore(root, self.clock, journal, services=self.services, memory=StepMemory())
         except Exception as exc:  # a journal from another block, or unreadable: say so, start clean
             log.error("cannot restore from %s: %s", journal, exc)
             self.engine = None

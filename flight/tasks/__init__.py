@@ -7,4 +7,5 @@ from flight.taskforce import REGISTRY
 from flight.tasks import affordance, motion, perception, recovery, standing  # noqa: F401  (register the Tasks)
 
 LIBRARY_FOLDER = Path(__file__).resolve().parent / "library"
+MISSION_FILE = LIBRARY_FOLDER / "remove_ctb.yaml"  # the remove-ctb mission Block
 REGISTRY.add_folder(LIBRARY_FOLDER)

@@ -1,7 +1,7 @@
 """Affordance Task steps: plan a template's waypoint set, execute the plan, check touch.
 
-A step's plan goes from ``plan_step`` to ``execute_step`` through ``Services.plans[step]``
-(events carry only small data). Each ends with the outcome reasons the Plan and Execute
+A step's plan goes from ``plan_step`` to ``execute_step`` through the engine's step memory
+(:mod:`flight.tasks.memory`; events carry only small data). Each ends with the outcome reasons the Plan and Execute
 watchers count (docs/contracts.md, "Outcomes")."""
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from typing import Any
 from flight.control.executor import Execution
 from flight.robot.interface import Pose
 from flight.taskforce import Event, Param, Task, register_task
+from flight.tasks.memory import memory_of
 from shared.states import ElementState
 
 __all__ = ["PlanStep", "ExecuteStep", "VerifyTouch", "pose_dict"]
@@ -52,12 +53,8 @@ class PlanStep(Task):
         estimates = {name: inst.pose for name, inst in s.scene.instances().items()}
         plan = s.planner.plan_set(self.p["object"], self.p["waypoint_set"], s.robot.joint_state(),
                                   first=self.p["first"], last=last, stamp=self.now)
-        s.plans[self.p["step"]] = plan
-        s.estimates[self.p["step"]] = estimates
         began = self.parent.start_event.t if self.parent is not None and self.parent.start_event is not None else None
-        reference = s.references.get(self.p["step"])
-        if reference is None or reference[0] != began:  # the first plan since the block began
-            s.references[self.p["step"]] = (began, estimates)
+        memory_of(self).planned(self.p["step"], plan, estimates, began)
         if s.recorder is not None and plan.ok:
             s.recorder.plan(self.p["step"], plan, s.planner.kin, s.robot.joint_state())
         used = {self.p["object"]: pose_dict(estimates[self.p["object"]])}
@@ -75,16 +72,25 @@ class ExecuteStep(Task):
 
     outcomes = ("done", "failed")
     params = (Param("step", str, required=True),)
-    repeat_safe = False  # after a crash the arm is elsewhere: the operator decides
+    repeat_safe = False  # its plan starts where the arm was: run twice it would start elsewhere
 
     def on_start(self, event: Event) -> str | None:
         s = self.services
-        plan = s.plans.get(self.p["step"])
+        plan = memory_of(self).plan(self.p["step"])
         self._failure: dict[str, Any] | None = None  # reported once the back-out has ended
         if plan is None:
             self.finish("failed", reason="no_plan", detail="no plan for this step (replan)")
             return None
         self._run = Execution(s.robot, s.planner.kin, plan, s.clock)
+        return None
+
+    def on_restore(self, event: Event) -> str | None:
+        """The flight process stopped during this motion and started again: the arm stopped
+        where it was, and its plan (never journaled) is gone. The step fails ``interrupted``,
+        so its watcher plans again from where the arm is, with what perception sees now."""
+        self._failure = None
+        self.finish("failed", reason="interrupted",
+                    detail="the flight process restarted during this motion; replanning from here")
         return None
 
     def update(self) -> str | None:

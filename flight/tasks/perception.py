@@ -13,6 +13,7 @@ from flight.geometry import rotation_of
 from flight.perception.messages import MARKERS_TOPIC, MarkerDetections, ObjectPose, object_pose_topic
 from flight.taskforce import Event, HelpRequest, Param, Task, register_task
 from flight.tasks.affordance import pose_dict
+from flight.tasks.memory import memory_of
 
 __all__ = ["WaitForTemplates", "VerifyMoved", "Sightings"]
 
@@ -85,8 +86,8 @@ class VerifyMoved(Task):
     """Checks by looking that an object moved (e.g. the strap swung clear, the bag came out).
 
     The reference is the estimate the step first planned with since its block began
-    (``Services.references[step]``: later replans, after an interrupted or partly done action,
-    do not move it); after
+    (the step memory's reference: later replans, after an interrupted or partly done action, a
+    restart of the flight process, do not move it); after
     ``settle_s`` (so the filter window holds only new samples) it compares the newest filtered
     pose. ``vanish_ok``: an object no longer seen while other markers still are counts as moved
     (a released strap swings out of view; a blind camera proves nothing). An object whose
@@ -113,7 +114,7 @@ class VerifyMoved(Task):
 
     def on_start(self, event: Event) -> str | None:
         self._since = self.now
-        ref = self.services.references.get(self.p["step"], (None, {}))[1].get(self.p["object"])
+        ref = memory_of(self).reference(self.p["step"]).get(self.p["object"])
         if ref is None:
             self.finish("failed", reason="no_reference", detail=f"step {self.p['step']!r} left no estimate")
             return None

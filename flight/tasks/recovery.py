@@ -15,6 +15,7 @@ from scipy.spatial.transform import Rotation
 from flight.control.executor import Execution
 from flight.taskforce import Event, Param, Task, register_task
 from flight.taskforce.watchers import _COMMON, RetryWatcher
+from flight.tasks.memory import memory_of
 from flight.tasks.perception import Sightings
 
 __all__ = ["RecoverWatcher", "TactileSearch", "probe_offsets"]
@@ -71,7 +72,7 @@ class TactileSearch(Task):
 
     def on_start(self, event: Event) -> str | None:
         s = self.services
-        ref = s.estimates.get(self.p["step"], {}).get(self.p["object"])
+        ref = memory_of(self).estimates(self.p["step"]).get(self.p["object"])
         if ref is None or self.p["object"] not in s.scene:
             self.finish("failed", reason="no_reference", detail=f"nothing to search around for {self.p['object']}")
             return None

@@ -1,7 +1,8 @@
 """What the robot's library Tasks need, handed to the TaskForce engine as one opaque object.
 
 TaskForce knows nothing of robots; the flight wiring (``flight.autonomy``) builds this and
-gives it to the engine, and robot Tasks reach it as ``self.services``."""
+gives it to the engine, and robot Tasks reach it as ``self.services``. What the steps learn
+(poses planned with, references) is not here: the engine owns it (:mod:`flight.tasks.memory`)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from typing import Any
 
 from flight.affordance.scene import PlanningScene
 from flight.perception.chain import PerceptionChain
-from flight.planning.motion import MotionPlanner, Plan
+from flight.planning.motion import MotionPlanner
 from flight.robot.interface import Pose, RobotInterface
 from flight.topics import TopicBus
 from shared.clock import Clock
@@ -29,11 +30,6 @@ class Services:
     stations: dict[str, dict[str, float]]  # named joint postures (ops/map.yaml `stations`)
     slots: dict[str, Pose] = field(default_factory=dict)  # the rack's slot frames (ops/map.yaml `slots`)
     tick_dt: float = 0.05  # s of mission time a robot Task lets pass per engine tick
-    plans: dict[str, Plan] = field(default_factory=dict)  # latest plan per step, from plan to execute
-    estimates: dict[str, dict[str, Pose]] = field(default_factory=dict)  # per step: object poses it planned with
-    # per step: (when its block began, the object poses of its first plan since): what a check
-    # compares with, so a replan after an interrupted or partly done action cannot move it
-    references: dict[str, tuple[float | None, dict[str, Pose]]] = field(default_factory=dict)
     recorder: Any = None  # flight.recording.FlightRecorder, or None
     counters: dict[str, int] = field(default_factory=dict)  # e.g. help requests saved by recovery
 

@@ -19,6 +19,7 @@ from flight.geometry import rotation_of
 from flight.robot.interface import Pose, Side
 from flight.robot.sim.model import CARRIAGE_JOINTS
 from flight.taskforce import Event, Param, register_task
+from flight.tasks.memory import memory_of
 from flight.tasks.motion import MoveToStation
 
 __all__ = ["FORCE_DEBOUNCE_S", "MoveNearObject", "PullNearObject", "base_pose_near", "heading_of"]
@@ -118,7 +119,7 @@ class MoveNearObject(MoveToStation):
                             detail=f"no slot {self.p['slot']!r} in the map (slots: {', '.join(sorted(s.slots))})")
             return pose
         if step:
-            pose = s.references.get(step, (None, {}))[1].get(obj)
+            pose = memory_of(self).reference(step).get(obj)
             if pose is None:
                 self.finish("failed", reason="no_reference", detail=f"step {step!r} left no estimate of {obj}")
             return pose

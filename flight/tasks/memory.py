@@ -1,0 +1,131 @@
+"""The mission's step memory: what a step learned that a later step uses, owned by the TaskForce
+engine and journaled with its Block, so a flight process killed mid-mission finds it again.
+
+Per step (the name a step's Tasks share in their ``step`` parameter, e.g. ``grasp``):
+
+* ``estimates`` -- the object poses the step's latest plan was made with (a tactile search
+  centres on them);
+* ``reference`` -- the object poses of its first plan since its block began: what a check
+  compares with, and what the pull and the carry stand by (a bag being pulled moves with the
+  hand). A replan after an interrupted or partly done action does not move it;
+* ``plan`` -- its latest plan, from ``plan_step`` to ``execute_step``. It lives in this process
+  only and is never journaled: after a restart the arm is not where that plan starts, so the
+  step plans again from where the arm is, with what perception sees then.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from flight.planning.motion import Plan
+from flight.robot.interface import Pose
+from flight.taskforce.memory import Change, JournaledMemory
+
+__all__ = ["Reference", "StepRecord", "StepMemory", "memory_of"]
+
+
+@dataclass
+class Reference:
+    """A step's object poses as it first planned since its block began (``began``)."""
+
+    began: float | None
+    poses: dict[str, Pose]
+
+
+@dataclass
+class StepRecord:
+    estimates: dict[str, Pose] = field(default_factory=dict)
+    reference: Reference | None = None
+    plan: Plan | None = None
+
+
+class StepMemory(JournaledMemory):
+    """What the steps of a mission learned, by step name; every change journaled by its engine."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._steps: dict[str, StepRecord] = {}
+
+    # ---- what the Tasks record
+    def planned(self, step: str, plan: Plan, estimates: dict[str, Pose], began: float | None) -> None:
+        """``step`` planned ``plan`` with the objects at ``estimates``; its block began at
+        ``began``: the first plan since then is also the step's reference."""
+        self._record(step).plan = plan
+        change: Change = {"step": step, "estimates": {name: _pose_out(p) for name, p in estimates.items()}}
+        ref = self._record(step).reference
+        if ref is None or ref.began != began:
+            change["began"] = began
+        self.changed(change)
+
+    # ---- what the Tasks read
+    def plan(self, step: str) -> Plan | None:
+        rec = self._steps.get(step)
+        return rec.plan if rec is not None else None
+
+    def estimates(self, step: str) -> dict[str, Pose]:
+        rec = self._steps.get(step)
+        return dict(rec.estimates) if rec is not None else {}
+
+    def reference(self, step: str) -> dict[str, Pose]:
+        rec = self._steps.get(step)
+        return dict(rec.reference.poses) if rec is not None and rec.reference is not None else {}
+
+    def steps(self) -> list[str]:
+        return list(self._steps)
+
+    # ---- journal
+    def apply(self, change: Change) -> None:
+        rec = self._record(_str(change, "step"))
+        poses = change.get("estimates")
+        if not isinstance(poses, dict):
+            raise ValueError(f"step memory change of {change['step']!r} has no estimates mapping")
+        rec.estimates = {str(name): _pose_in(p, name) for name, p in poses.items()}
+        if "began" in change:
+            began = change["began"]
+            rec.reference = Reference(None if began is None else float(began), dict(rec.estimates))
+
+    def snapshot(self) -> Iterator[Change]:
+        for step, rec in self._steps.items():
+            if rec.reference is not None:
+                yield {"step": step, "estimates": {n: _pose_out(p) for n, p in rec.reference.poses.items()},
+                       "began": rec.reference.began}
+            if rec.estimates:
+                yield {"step": step, "estimates": {n: _pose_out(p) for n, p in rec.estimates.items()}}
+
+    def _record(self, step: str) -> StepRecord:
+        return self._steps.setdefault(step, StepRecord())
+
+
+def memory_of(task: Any) -> StepMemory:
+    """The step memory of the engine running ``task`` (the flight wiring gives every engine one)."""
+    memory = task.step_memory
+    if not isinstance(memory, StepMemory):
+        raise RuntimeError(f"{task.path}: its engine has no step memory (give Engine(memory=StepMemory()))")
+    return memory
+
+
+def _pose_out(pose: Pose) -> dict[str, list[float]]:
+    """A pose as journal data, at full precision (a restored reference is the one planned with)."""
+    return {"position": [float(v) for v in pose.position], "quaternion": [float(v) for v in pose.quaternion]}
+
+
+def _pose_in(data: Any, name: str) -> Pose:
+    try:
+        position = np.array(data["position"], dtype=float)
+        quaternion = np.array(data["quaternion"], dtype=float)
+    except (KeyError, TypeError, ValueError):
+        raise ValueError(f"step memory pose of {name!r} needs position [3] and quaternion [4], got {data!r}") from None
+    if position.shape != (3,) or quaternion.shape != (4,):
+        raise ValueError(f"step memory pose of {name!r} needs position [3] and quaternion [4], got {data!r}")
+    return Pose(position, quaternion)
+
+
+def _str(change: Change, key: str) -> str:
+    value = change.get(key)
+    if not isinstance(value, str):
+        raise ValueError(f"step memory change needs a string {key!r}, got {value!r}")
+    return value

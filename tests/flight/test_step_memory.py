@@ -1,0 +1,195 @@
+"""The step memory (flight/tasks/memory.py): owned by the engine, journaled with its Block, and
+found again by a flight restarted after a crash (the journal cut where a SIGKILL would cut it)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import flight.tasks  # noqa: F401  (registers the robot's library Tasks)
+from flight.control.outcome import Outcome, Reason
+from flight.perception.messages import ObjectPose, object_pose_topic
+from flight.planning.motion import Plan
+from flight.robot.interface import Pose
+from flight.robot.sim.physics import Simulation
+from flight.robot.sim.robot import MujocoRobot
+from flight.robot.sim.world import OPS_DIR, build_world
+from flight.taskforce import BlockSpec, Engine, Event, Param, Registry, Task, build, read_journal
+from flight.tasks.memory import StepMemory, memory_of
+from flight.topics import TopicBus
+from shared.clock import ManualClock
+from shared.states import ElementState as S
+from tests.taskforce.helpers import REG as TASKFORCE_REG  # its counter Task
+
+REG = Registry(parent=TASKFORCE_REG)
+# full-precision values, as perception gives them: a restored reference is the one planned with
+P1 = [2.174903367320818, 4.3781464764663935e-05, 1.2097273890248312]
+P2 = [2.175203547146536, -0.00031728961761762903, 1.2095532004667677]
+Q = [0.0001725877457733385, -0.0006243578609082152, -1.563512941335989e-05, -0.9999997900731151]  # facing -x
+
+
+@REG.register_task("record_plan")
+class RecordPlan(Task):
+    """What plan_step leaves in the step memory, without a planner: a plan of no motion made with
+    the object at ``position``."""
+
+    outcomes = ("done", "failed")
+    params = (Param("step", str, required=True), Param("object", str, "ctb"), Param("position", list, required=True))
+
+    def setup(self) -> None:
+        self.starts = 0
+
+    def on_start(self, event: Event) -> str | None:
+        self.starts += 1
+        plan = Plan(Outcome("plan", Reason.SUCCESS, "0 segments", self.p["object"], "front_handle_right"),
+                    self.p["object"], "front_handle_right", "right")
+        began = self.parent.start_event.t if self.parent is not None and self.parent.start_event is not None else None
+        memory_of(self).planned(self.p["step"], plan, {self.p["object"]: Pose(np.array(self.p["position"]), np.array(Q))},
+                                began)
+        return "done"
+
+
+def pull_block(check: str = "relay", **check_params) -> BlockSpec:
+    """Two plans of the grasp (the second a replan), then a long pull, then a check of the grasp's
+    reference."""
+    spec = BlockSpec("pull_like")
+    spec.add("grasp", "record_plan", step="grasp", position=P1)
+    spec.add("regrasp", "record_plan", step="grasp", position=P2)
+    spec.add("pull", "counter", ticks=40)
+    spec.add("check", check, **check_params)
+    spec.chain("grasp", "regrasp", "pull", "check")
+    spec.connect("check.done", "self.succeeded")
+    spec.connect("check.failed", "self.failed")
+    return spec
+
+
+def cut_after(journal: Path, path: str, state: S) -> None:
+    """The journal as a SIGKILL right after ``path`` entered ``state`` leaves it."""
+    lines = journal.read_bytes().splitlines(keepends=True)
+    for i, line in enumerate(lines):
+        rec = json.loads(line)
+        if rec["k"] == "st" and rec["p"] == path and rec["s"] == int(state):
+            journal.write_bytes(b"".join(lines[: i + 1]))
+            return
+    raise AssertionError(f"{path} never {state.name} in {journal}")
+
+
+@pytest.fixture
+def services() -> SimpleNamespace:
+    return SimpleNamespace(bus=TopicBus())
+
+
+def test_step_memory_round_trips_through_the_journal(tmp_path: Path, services):
+    journal = tmp_path / "taskforce.jsonl"
+    clock = ManualClock(10.0)
+    memory = StepMemory()
+    eng = Engine(build(pull_block(), "pull_like", REG), clock, journal=journal, services=services, memory=memory)
+    eng.start()
+    for _ in range(3):
+        eng.tick()
+        clock.advance(0.05)
+    assert eng.by_path["pull_like.pull"].state is S.RUNNING
+    kinds = [r["k"] for r in read_journal(journal)]
+    assert kinds.count("smem") == 2  # one record per plan
+
+    restored = StepMemory()
+    Engine.restore(build(pull_block(), "pull_like", REG), ManualClock(20.0), journal, services=services,
+                   memory=restored)
+    assert restored.steps() == ["grasp"]
+    assert list(restored.estimates("grasp")["ctb"].position) == P2  # the latest plan's, to the last bit
+    assert list(restored.reference("grasp")["ctb"].position) == P1  # the replan did not move it
+    assert list(restored.reference("grasp")["ctb"].quaternion) == Q
+    assert memory.plan("grasp") is not None and restored.plan("grasp") is None  # plans are never trusted again
+
+    # a memory handed to a new engine (the next teleoperated step) heads that engine's journal
+    again = tmp_path / "next.jsonl"
+    Engine(build(pull_block(), "pull_like", REG), clock, journal=again, memory=restored)
+    carried = StepMemory()
+    for rec in read_journal(again):
+        if rec["k"] == "smem":
+            carried.apply(rec["v"])
+    assert list(carried.reference("grasp")["ctb"].position) == P1
+    assert list(carried.estimates("grasp")["ctb"].position) == P2
+
+
+def test_a_new_block_start_takes_a_new_reference():
+    memory = StepMemory()
+    plan = Plan(Outcome("plan", Reason.SUCCESS, "", "ctb", "s"), "ctb", "s", "right")
+    memory.planned("grasp", plan, {"ctb": Pose(np.array(P1), np.array(Q))}, began=1.0)
+    memory.planned("grasp", plan, {"ctb": Pose(np.array(P2), np.array(Q))}, began=1.0)
+    assert list(memory.reference("grasp")["ctb"].position) == P1
+    memory.planned("grasp", plan, {"ctb": Pose(np.array(P2), np.array(Q))}, began=5.0)  # the step ran again
+    assert list(memory.reference("grasp")["ctb"].position) == P2
+
+
+def test_a_broken_step_memory_record_names_what_is_wrong():
+    memory = StepMemory()
+    with pytest.raises(ValueError, match="string 'step'"):
+        memory.apply({"estimates": {}})
+    with pytest.raises(ValueError, match="pose of 'ctb' needs position"):
+        memory.apply({"step": "grasp", "estimates": {"ctb": {"position": [1, 2], "quaternion": [1, 0, 0, 0]}}})
+    assert memory.steps() == ["grasp"] and memory.estimates("grasp") == {}
+
+
+def test_a_check_resumed_after_a_crash_finds_its_reference(tmp_path: Path, services):
+    journal = tmp_path / "taskforce.jsonl"
+    spec = pull_block("verify_moved", object="ctb", step="grasp", min_move_m=0.3, axis=[1.0, 0.0, 0.0],
+                      axis_frame="object", settle_s=0.2, observe_s=2.0)
+    clock = ManualClock(10.0)
+    eng = Engine(build(spec, "pull_like", REG), clock, journal=journal, services=services, memory=StepMemory())
+    eng.start()
+    for _ in range(3):
+        eng.tick()
+        clock.advance(0.05)
+    cut_after(journal, "pull_like.pull", S.RUNNING)  # SIGKILL in the pull
+
+    clock = ManualClock(30.0)  # the restarted flight, later
+    services = SimpleNamespace(bus=TopicBus())
+    eng = Engine.restore(build(spec, "pull_like", REG), clock, journal, services=services, memory=StepMemory())
+    assert eng.pending_help() == [] and eng.by_path["pull_like.pull"].state is S.RUNNING
+    for _ in range(100):  # the pull goes on, then the check starts
+        if eng.by_path["pull_like.check"].state is not S.IDLE:
+            break
+        eng.tick()
+        clock.advance(0.05)
+    # the bag seen 0.35 m out of the rack along its own +x (the object frame's: its quaternion
+    # turns it 180 deg about z, so out is -x in odom) from where the grasp first saw it
+    out = np.array(P1) + np.array([-0.35, 0.0, 0.0])
+    for _ in range(60):
+        services.bus.publish(object_pose_topic("ctb"), ObjectPose("ctb", Pose(out, np.array(Q)), clock.now(), 5))
+        eng.tick()
+        clock.advance(0.05)
+        if eng.finished:
+            break
+    assert eng.outcome == "succeeded", [(r["p"], r.get("ev")) for r in read_journal(journal) if r.get("o") == "failed"]
+
+
+def test_a_motion_cut_by_a_crash_is_planned_again_without_asking(tmp_path: Path):
+    """execute_step (not safe to repeat) restored after a SIGKILL mid-motion: it fails
+    ``interrupted`` and its watcher plans again from where the arm is; nobody is asked."""
+    clock = ManualClock()
+    robot = MujocoRobot(Simulation(build_world(OPS_DIR / "objects.yaml", OPS_DIR / "map.yaml")), clock)
+    services = SimpleNamespace(robot=robot, planner=SimpleNamespace(kin=None), clock=clock)
+    spec = BlockSpec("grasp_like")
+    spec.add("step", "supervised_step", plan_type="record_plan", plan_params={"step": "grasp", "position": P1},
+             execute_type="execute_step", execute_params={"step": "grasp"})
+    spec.connect("self.start", "step.start").connect("step.succeeded", "self.succeeded")
+    spec.connect("step.failed", "self.failed")
+    journal = tmp_path / "taskforce.jsonl"
+    eng = Engine(build(spec, "grasp_like", REG), clock, journal=journal, services=services, memory=StepMemory())
+    eng.start()
+    eng.run_until_idle(50)
+    assert eng.outcome == "succeeded"
+    cut_after(journal, "grasp_like.step.execute", S.RUNNING)  # SIGKILL while the arm moved
+
+    eng = Engine.restore(build(spec, "grasp_like", REG), clock, journal, services=services, memory=StepMemory())
+    eng.run_until_idle(50)
+    assert eng.pending_help() == [] and eng.outcome == "succeeded"
+    failed = [r["ev"]["p"] for r in read_journal(journal) if r["k"] == "st" and r["p"] == "grasp_like.step.execute"
+              and r.get("o") == "failed"]
+    assert [f["reason"] for f in failed] == ["interrupted"]
+    assert eng.by_path["grasp_like.step.plan"].starts == 1  # planned again after the restart, not resumed
