@@ -3,8 +3,11 @@
 It builds the MuJoCo world the trial drew (a :class:`WorldSpec`) with the harness's faults, hands the autonomy nothing but the
 :class:`MujocoRobot` (the robot interface), and on the harness's side of the fence writes the
 world oracle's truth to ``truth.json`` for the judge. It also keeps the world's physical state
-on disk, because the world of a real robot does not vanish when its flight software crashes:
-a restarted flight process finds the arm, the strap and the bag where they were."""
+on disk after every turn in which physics ran, because the world of a real robot does not
+vanish when its flight software crashes: a restarted flight process finds the arm, the strap
+and the bag where they were, the hands gripping and the e-stop latched as the robot's own
+controller kept them, and the world goes on for the time the flight was down (up to
+:data:`MAX_CATCH_UP_S`) with the robot holding where it stopped."""
 
 from __future__ import annotations
 
@@ -29,6 +32,7 @@ from flight.robot.sim.pacer import WORK_RATE, Pacer
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot
 from flight.robot.sim.restraint import RELEASE_FORCE
+from flight.robot.sim.state_file import StateFile
 from flight.robot.sim.world import OPS_DIR, build_world
 from flight.robot.sim.world_spec import WorldSpec
 from shared.clock import Clock, SharedClock
@@ -38,7 +42,10 @@ __all__ = ["SimHost", "FaultError", "FaultyPlanner"]
 log = logging.getLogger("flight.sim")
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 _TIMED = ("estop_fault", "camera_dropout")  # timed from the start of the mission, not of the process
-_HANDLED_ELSEWHERE = ("link_outage",)  # the link emulator's profile carries it
+_HANDLED_ELSEWHERE = ("link_outage", "flight_crash")  # the link emulator's profile, the runner
+# The world goes on while the flight is down, the robot holding still: it comes to rest within
+# seconds (a swinging bag, one sliding off a shelf), so a longer downtime adds only cost.
+MAX_CATCH_UP_S = 60.0
 
 
 class FaultError(ValueError):
@@ -113,16 +120,21 @@ class SimHost:
         world = world if world is not None else WorldSpec()
         self.sim = Simulation(build_world(objects_yaml, map_yaml, faults=_world_faults(self.faults, seed, objects_yaml, world),
                                           spec=world))
-        self._state_path = self.run_dir / "world_state.npz"
-        self.restored = self._restore()
+        self._state = StateFile(self.run_dir / "world_state.bin")
+        saved = self._state.read()
+        if saved is not None and not self._restore(saved):
+            saved = None
+        self.restored = saved is not None
         idle_rate = WORK_RATE if isinstance(clock, SharedClock) and clock.master else None
         self.robot = MujocoRobot(self.sim, clock, pacer=Pacer(clock, idle_rate=idle_rate))
         self.oracle = WorldOracle(self.sim, self.robot)
         self._dropped = False
         self._truth_path = self.run_dir / "truth.json"
         self._last_truth: tuple[Any, ...] | None = None
-        self._next_save = 0.0
+        self._saved_at = float(self.sim.data.time)  # physics time of the last save
         self.mission_started: float | None = None
+        if saved is not None:
+            self._resume(saved)
         self.write_truth(force=True)
 
     # ------------------------------------------------------------------ faults
@@ -136,14 +148,21 @@ class SimHost:
         if self.mission_started is not None:
             return
         self.mission_started = t
+        self._arm_timed_faults(t, before=None)
+        log.info("mission started at %.3f; faults %s", t, self.faults)
+
+    def _arm_timed_faults(self, t: float, before: float | None) -> None:
+        """The faults timed from the mission's start ``t``; a joint fault due before ``before``
+        (the world's time when a restarted flight process took it up) has fired already."""
         for i, f in enumerate(self.faults):
             p = f.get("params", {})
             if f["name"] == "estop_fault":
-                self.oracle.inject(JointFault(at_time=t + float(p["at_s"]), seed=self.seed * 100 + i))
+                fault = JointFault(at_time=t + float(p["at_s"]), seed=self.seed * 100 + i)
+                fault.fired = before is not None and fault.at_time <= before
+                self.oracle.inject(fault)
             elif f["name"] == "camera_dropout":
                 start = t + float(p["start_s"])
                 self.oracle.inject(CameraDropoutFault(start=start, end=start + float(p["duration_s"])))
-        log.info("mission started at %.3f; faults %s", t, self.faults)
 
     # ------------------------------------------------------------------ truth (harness only)
     def truth(self) -> dict[str, Any]:
@@ -182,38 +201,50 @@ class SimHost:
         os.replace(tmp, self._truth_path)
 
     # ------------------------------------------------------------------ persistence
-    def _restore(self) -> bool:
-        if not self._state_path.exists():
-            return False
-        saved = np.load(self._state_path)
-        state = saved["state"]
+    def _restore(self, saved: dict[str, Any]) -> bool:
+        """The physics as saved (before the robot is built on it)."""
+        state = np.frombuffer(saved["state"], dtype=np.float64)
         if state.size != mujoco.mj_stateSize(self.sim.model, _STATE_SPEC):
-            log.warning("world state in %s does not fit this world; starting fresh", self._state_path)
+            log.warning("world state in %s does not fit this world; starting fresh", self._state.path)
             return False
         mujoco.mj_setState(self.sim.model, self.sim.data, state, _STATE_SPEC)
         mujoco.mj_forward(self.sim.model, self.sim.data)
-        if float(saved["released_at"]) >= 0:
-            self.sim.released_at = float(saved["released_at"])
-        log.info("world state restored from %s (t=%.2f)", self._state_path, self.sim.data.time)
+        self.sim.released_at = saved["released_at"]
         return True
+
+    def _resume(self, saved: dict[str, Any]) -> None:
+        """A restarted flight process: the robot's controller takes up what it kept, the timed
+        faults are armed again, and the world goes on for the time the flight was down."""
+        self.robot.relatch(saved["controller"])
+        self._dropped = bool(saved["dropped"])
+        t_saved = float(saved["t"])
+        if saved["mission_started"] is not None:
+            self.mission_started = float(saved["mission_started"])
+            self._arm_timed_faults(self.mission_started, before=t_saved)
+        if isinstance(self.clock, SharedClock) and self.clock.master:
+            self.clock.set_rate(WORK_RATE)  # the harness ran it while the flight was down; physics runs it now
+        down = self.clock.now() - t_saved
+        self.robot.hold_for(min(max(0.0, down), MAX_CATCH_UP_S), t_saved)
+        self.save_state()
+        log.info("world state restored from %s (saved at t=%.2f; %.2f s later the world went on %.2f s, the robot "
+                 "holding)", self._state.path, t_saved, down, min(max(0.0, down), MAX_CATCH_UP_S))
 
     def save_state(self) -> None:
         state = np.empty(mujoco.mj_stateSize(self.sim.model, _STATE_SPEC))
         mujoco.mj_getState(self.sim.model, self.sim.data, state, _STATE_SPEC)
-        tmp = self.run_dir / "world_state.tmp.npz"
-        released = -1.0 if self.sim.released_at is None else float(self.sim.released_at)
-        np.savez(tmp, state=state, released_at=released)
-        os.replace(tmp, self._state_path)
+        self._state.write({"t": self.clock.now(), "state": state.tobytes(), "released_at": self.sim.released_at,
+                           "controller": self.robot.latched(), "mission_started": self.mission_started,
+                           "dropped": self._dropped})
+        self._saved_at = float(self.sim.data.time)
 
     def tick(self) -> None:
-        """Once per flight loop: truth on change; the world's state about once a mission second."""
+        """Once per flight loop: truth on change; the world's state whenever physics ran."""
         self.write_truth()
-        now = self.clock.now()
-        if now >= self._next_save:
-            self._next_save = now + 1.0
+        if float(self.sim.data.time) != self._saved_at:
             self.save_state()
 
     def close(self) -> None:
         self.write_truth(force=True)
         self.save_state()
+        self._state.close()
         self.sim.close()

@@ -17,6 +17,7 @@ and further commands are refused until reset.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -189,6 +190,28 @@ class JointController:
             raise RobotFault(f"cannot reset: fault cause still present ({', '.join(persisting)})")
         self.estop = False
         self.faults.clear()
+        self._hold_here()
+
+    # ------------------------------------------------------------------ outliving the flight software
+    def latched(self) -> dict[str, Any]:
+        """What this controller keeps when the flight software above it dies: each hand's grip
+        (goals, setpoints, torque limits) and the e-stop latch with its faults. A trajectory
+        does not outlive it (nothing streams it any more): body joints hold where they are."""
+        hand = ~self._body
+        return {"hand_goal": self.goal[hand].tolist(), "hand_setpoint": self.setpoint[hand].tolist(),
+                "hand_force": self.force[hand].tolist(), "estop": self.estop, "faults": list(self.faults)}
+
+    def relatch(self, latched: dict[str, Any]) -> None:
+        """Take up what :meth:`latched` gave (a restarted flight process over the same robot)."""
+        hand = ~self._body
+        for key in ("hand_goal", "hand_setpoint", "hand_force"):
+            if len(latched[key]) != int(hand.sum()):
+                raise ValueError(f"{key}: {len(latched[key])} hand joints saved, this robot has {int(hand.sum())}")
+        self.goal[hand] = latched["hand_goal"]
+        self.setpoint[hand] = latched["hand_setpoint"]
+        self.force[hand] = latched["hand_force"]
+        self.estop, self.faults = bool(latched["estop"]), [str(f) for f in latched["faults"]]
+        self._traj = None
         self._hold_here()
 
     def _hold_here(self) -> None:

@@ -9,6 +9,7 @@ paced against the mission clock by :class:`~flight.robot.sim.pacer.Pacer`.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -174,6 +175,22 @@ class MujocoRobot:
 
     def reset(self) -> None:
         self._ctl.reset(self._sim.persisting_causes(self.now()))
+
+    # ------------------------------------------------------------------ the harness's, across a restart
+    def latched(self) -> dict[str, Any]:
+        """What the robot's own controller keeps if the flight software dies (see the sim host)."""
+        return self._ctl.latched()
+
+    def relatch(self, latched: dict[str, Any]) -> None:
+        self._ctl.relatch(latched)
+
+    def hold_for(self, dt: float, t0: float) -> None:
+        """``dt`` s of physics from mission time ``t0`` with the robot holding where it is, the
+        mission clock left alone: the world going on while the flight software was down."""
+        for i in range(int(dt / self._tick_dt)):
+            self._ctl.tick()
+            self._sim.step(self._steps_per_tick, t0 + i * self._tick_dt)
+        self._ctl.check_faults()
 
     # ------------------------------------------------------------------ time
     def now(self) -> float:
