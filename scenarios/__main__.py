@@ -57,6 +57,7 @@ def run(
     """Run one trial of a mission with the three processes, and summarise it."""
     from scenarios.run import print_summary, run_ping, run_remove_ctb
     from flight.robot.sim.world_spec import WorldError
+    from scenarios.crash import refuse_in_teleop
     from scenarios.scenario_file import ScenarioError, load_operator, parse_fault_arg
     from scenarios.world_draw import load_world_file
     from shared.link_profile import ProfileError, load_profile
@@ -83,8 +84,7 @@ def run(
         summary = run_ping(link=link, seed=seed, out=out, time_limit=time_limit, keys_dir=keys_dir, say=say)
     else:
         try:
-            for f in fault or []:
-                parse_fault_arg(f)
+            refuse_in_teleop([parse_fault_arg(f) for f in fault or []], mode)
             if operator is not None:
                 load_operator(operator)
             if world is not None:

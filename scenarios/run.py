@@ -369,7 +369,8 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     ``world``: a world file (:mod:`scenarios.world_draw`), drawn with ``seed``; default: the
     nominal world. ``time_limit`` is in mission seconds from the start of the task on board (default 300);
     ``on_tick(stack, console)`` is called on every turn of the runner's wait loop (tests use it to
-    kill and restart flight mid-task)."""
+    kill and restart flight mid-task; a ``flight_crash`` fault does it from the same loop)."""
+    from scenarios.crash import FlightCrash, refuse_in_teleop
     from scenarios.mission import supervise
     from flight.robot.sim.world_spec import WorldSpec
     from scenarios.scenario_file import OperatorModel, load_operator, parse_fault_arg
@@ -379,6 +380,7 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     if mode not in ("supervisory", "teleop"):
         raise ValueError(f"mode must be supervisory or teleop, not {mode!r}")
     fault_specs = [parse_fault_arg(f) for f in faults or []]  # ScenarioError before anything starts
+    refuse_in_teleop(fault_specs, mode)
     model = load_operator(operator) if operator else OperatorModel()
     drawn = load_world_file(world, seed) if world else None  # WorldError before anything starts
     limit = float(time_limit) if time_limit else 300.0
@@ -389,8 +391,11 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     if outages:  # the link emulator carries them: a profile of this run with the windows added
         link = str(with_outages(link, outages, run_dir))
     stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, sim=True, run_id=run_id, rate=clock_rate,
-                  compute_scale=compute_scale,
-                  faults=[{"name": n, "params": p} for n, p in fault_specs if n != "link_outage"], world=drawn)
+                  compute_scale=compute_scale, world=drawn,
+                  faults=[{"name": n, "params": p} for n, p in fault_specs if n not in ("link_outage", "flight_crash")])
+    crashes = [FlightCrash(run_dir, say=say, **p) for n, p in fault_specs if n == "flight_crash"]
+    if crashes:
+        on_tick = _with_crashes(crashes, on_tick)
     summary = base_summary(run_id, "remove-ctb", mode, stack.link, seed, list(faults or []), run_dir, stack.rate)
     say_tls(stack, say)
     summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default",
@@ -418,7 +423,19 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+    if crashes:
+        summary["flight_crashes"] = [c.figures() for c in crashes]
     return finish_summary(summary, stack, wall0, verify=True)
+
+
+def _with_crashes(crashes: list, on_tick: Any) -> Any:
+    """The runner's per-turn hook with the trial's flight crashes polled first."""
+    def tick(stack: Stack, console: Console) -> None:
+        for crash in crashes:
+            crash.poll(stack)
+        if on_tick is not None:
+            on_tick(stack, console)
+    return tick
 
 
 def with_outages(link: str, outages: list[dict[str, Any]], run_dir: Path) -> Path:

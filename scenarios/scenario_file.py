@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -51,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from flight.compute import MAX_COMPUTE_SCALE
+from scenarios.crash import mission_steps
 from flight.robot.sim.world_spec import WorldError
 from scenarios.world_draw import WorldSection, draw_world, parse_world
 from shared.errors import FileFieldError, read_yaml
@@ -96,6 +98,7 @@ class Param:
     high: float = math.inf
     open_low: bool = False
     optional: bool = False  # may be left out (the world's default applies)
+    choices: Callable[[], tuple[str, ...]] | None = None  # a str's allowed values (read when checked)
 
 
 # The faults the world offers, with their parameters. Ranges are what is physically sensible for
@@ -117,6 +120,13 @@ FAULTS: dict[str, dict[str, Param]] = {
     "link_outage": {
         "start_s": Param("float", 0.0, 1e6),
         "duration_s": Param("float", 0.0, 1e6, open_low=True),
+    },
+    # the runner SIGKILLs the flight when the step's motion began (+ after_s) and restarts it
+    # restart_after_s later (mission seconds, scenarios/crash.py)
+    "flight_crash": {
+        "step": Param("str", choices=mission_steps),
+        "restart_after_s": Param("float", 0.0, 3600.0),
+        "after_s": Param("float", 0.0, 3600.0, optional=True),
     },
 }
 
@@ -238,6 +248,10 @@ def parse_scenario(
     if not isinstance(faults_raw, list):
         err.fail("faults", "must be a list of {name, probability, params}")
     faults = tuple(_fault(item, f"faults[{i}]", err) for i, item in enumerate(faults_raw))
+    for i, f in enumerate(faults):
+        if f.name == "flight_crash" and "teleop" in modes:
+            err.fail(f"faults[{i}]", "flight_crash needs supervisory mode only (a restarted flight resumes the "
+                                     "mission Block, not a teleoperated step)")
     reference = _reference(data.get("reference"), err)
     compute_scale = err.number(data.get("compute_scale", 1.0), "compute_scale", low=0.0, high=MAX_COMPUTE_SCALE)
     try:
@@ -467,6 +481,9 @@ def _param(value: Any, spec: Param, where: str, err: _Errors) -> Any:
     if spec.kind == "str":
         if not isinstance(value, str) or not value:
             err.fail(where, f"must be a non-empty string, got {value!r}")
+        known = spec.choices() if spec.choices is not None else None
+        if known is not None and value not in known:
+            err.fail(where, f"unknown {value!r}; one of {', '.join(known)}")
         return value
     if spec.kind == "vec3":
         if not isinstance(value, (list, tuple)) or len(value) != 3:

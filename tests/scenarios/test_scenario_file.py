@@ -76,6 +76,13 @@ def test_nominal_file_loads() -> None:
         ({"faults": [{"name": "marker_displaced",
                       "params": {"object": "ctb", "offset_m": [0, 0, 0], "rot_deg": [0, 90, 0]}}]},
          "faults[0].params.rot_deg[1]", "<= 45"),
+        ({"faults": [{"name": "flight_crash", "params": {"step": "pull", "restart_after_s": 10}}]},
+         "faults[0].params.step", "one of move_to_rack, look, approach, press_buckle, grasp_handle, pull_bag"),
+        ({"faults": [{"name": "flight_crash", "params": {"step": "pull_bag", "restart_after_s": -1}}]},
+         "faults[0].params.restart_after_s", ">= 0"),
+        ({"mode": ["supervisory", "teleop"],
+          "faults": [{"name": "flight_crash", "params": {"step": "pull_bag", "restart_after_s": 10}}]},
+         "faults[0]", "supervisory mode only"),
     ],
 )
 def test_bad_files_name_file_and_field(tmp_path: Path, change: dict, where: str, words: str) -> None:
@@ -124,6 +131,23 @@ def test_fault_argument_round_trip_and_errors() -> None:
         parse_fault_arg("gremlins:count=5")
     with pytest.raises(ScenarioError, match="params.count"):
         parse_fault_arg("plan_failures:count=lots")
+
+
+def test_flight_crash_argument_and_its_bad_input() -> None:
+    crash = "flight_crash:step=pull_bag,restart_after_s=10"
+    assert parse_fault_arg(crash) == ("flight_crash", {"step": "pull_bag", "restart_after_s": 10.0})
+    assert parse_fault_arg(crash + ",after_s=4.5")[1]["after_s"] == 4.5  # how far into the step's motion
+    for bad, where, words in [
+        ("flight_crash:step=pul_bag,restart_after_s=10", "params.step", "unknown 'pul_bag'; one of move_to_rack"),
+        ("flight_crash:step=pull_bag,restart_after_s=-10", "params.restart_after_s", "must be >= 0"),
+        ("flight_crash:step=pull_bag,restart_after_s=inf", "params.restart_after_s", "finite"),
+        ("flight_crash:step=pull_bag", "params.restart_after_s", "required"),
+        ("flight_crash:step=pull_bag,restart_after_s=10,after_s=-1", "params.after_s", "must be >= 0"),
+        ("flight_crash:step=pull_bag,restart_s=10", "params.restart_s", "unknown field"),
+    ]:
+        with pytest.raises(ScenarioError) as info:
+            parse_fault_arg(bad)
+        assert info.value.where.endswith(where) and words in info.value.problem, (bad, str(info.value))
 
 
 def test_operator_file_round_trip_and_errors(tmp_path: Path) -> None:
