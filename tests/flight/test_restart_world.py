@@ -1,6 +1,6 @@
 """A flight process restarted after a SIGKILL finds the world as the robot left it: the physics
-saved after every turn (a torn save leaves the one before), the hands gripping and the e-stop
-latched as the robot's own controller kept them, the mission's start for the judge, and the world
+saved after every turn (a torn save leaves the one before), the hands gripping, the arms as soft
+and the e-stop latched as the robot's own controller kept them, the mission's start for the judge, and the world
 gone on for the time the flight was down."""
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ def test_the_world_goes_on_after_a_restart_with_the_grip_and_the_latch_kept(tmp_
     host = SimHost(tmp_path, clock)
     host.on_mission_start(clock.now())
     host.robot.set_hand("right", HandPreset.POWER)
+    host.robot.set_arm_stiffness("right", 0.5)  # soft, as in a contact motion
     host.robot.advance(1.5)
     host.tick()
     closed, grip = _fingers(host), host.robot.latched()
@@ -56,6 +57,7 @@ def test_the_world_goes_on_after_a_restart_with_the_grip_and_the_latch_kept(tmp_
     assert again.truth()["mission_started"] == 5.0  # the judge still knows when the task began
     assert abs(float(again.sim.data.time) - physics_t - 10.0) < 0.01  # the world went on while it was down
     assert again.robot.latched()["hand_goal"] == grip["hand_goal"]  # still gripping
+    assert again.robot.latched()["arm_stiffness"] == {"right": 0.5, "left": 1.0}  # and as soft as it was
     assert np.max(np.abs(_fingers(again) - closed)) < 0.05
     assert again.robot.fault_state().estop  # the latch outlived the flight software
 

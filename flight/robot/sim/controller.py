@@ -165,12 +165,20 @@ class JointController:
         if not math.isfinite(stiffness) or not MIN_STIFFNESS <= stiffness <= 1.0:
             raise ValueError(f"arm stiffness must be in {MIN_STIFFNESS}..1 of the nominal, got {stiffness}")
         self._refuse_if_stopped()
+        self._stiffen(side, stiffness)
+
+    def _stiffen(self, side: Side, stiffness: float) -> None:
         i = self._ids(robot_model.ARM_JOINTS[side])
         a = self._act[i]
         m = self.sim.model
         m.actuator_gainprm[a, 0] = self._kp[i] * stiffness
         m.actuator_biasprm[a, 1] = -self._kp[i] * stiffness
         m.actuator_biasprm[a, 2] = -self._kv[i] * math.sqrt(stiffness)
+
+    def arm_stiffness(self, side: Side) -> float:
+        """One arm's servo stiffness as a share of its nominal."""
+        i = self._ids(robot_model.ARM_JOINTS[side])[0]
+        return float(self.sim.model.actuator_gainprm[self._act[i], 0] / self._kp[i])
 
     # ------------------------------------------------------------------ e-stop
     def trip(self, reason: str) -> None:
@@ -195,11 +203,14 @@ class JointController:
     # ------------------------------------------------------------------ outliving the flight software
     def latched(self) -> dict[str, Any]:
         """What this controller keeps when the flight software above it dies: each hand's grip
-        (goals, setpoints, torque limits) and the e-stop latch with its faults. A trajectory
-        does not outlive it (nothing streams it any more): body joints hold where they are."""
+        (goals, setpoints, torque limits), each arm's stiffness (a soft arm in contact stays
+        soft) and the e-stop latch with its faults. A trajectory does not outlive it (nothing
+        streams it any more): body joints hold where they are."""
         hand = ~self._body
         return {"hand_goal": self.goal[hand].tolist(), "hand_setpoint": self.setpoint[hand].tolist(),
-                "hand_force": self.force[hand].tolist(), "estop": self.estop, "faults": list(self.faults)}
+                "hand_force": self.force[hand].tolist(),
+                "arm_stiffness": {side: self.arm_stiffness(side) for side in _SIDES},
+                "estop": self.estop, "faults": list(self.faults)}
 
     def relatch(self, latched: dict[str, Any]) -> None:
         """Take up what :meth:`latched` gave (a restarted flight process over the same robot)."""
@@ -210,6 +221,11 @@ class JointController:
         self.goal[hand] = latched["hand_goal"]
         self.setpoint[hand] = latched["hand_setpoint"]
         self.force[hand] = latched["hand_force"]
+        for side in _SIDES:
+            stiffness = float(latched["arm_stiffness"][side])
+            if not math.isfinite(stiffness) or not MIN_STIFFNESS <= stiffness <= 1.0:
+                raise ValueError(f"arm_stiffness.{side}: {stiffness} is not in {MIN_STIFFNESS}..1")
+            self._stiffen(side, stiffness)
         self.estop, self.faults = bool(latched["estop"]), [str(f) for f in latched["faults"]]
         self._traj = None
         self._hold_here()
