@@ -110,8 +110,8 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
             r.target._confirm_wait = True
     held_keys = {(q, b, i) for q, b, i, _ in holds.values()}
 
-    # 2. what was running: Blocks continue, repeat-safe Tasks restart, Tasks that know how to
-    # resume (on_restore: look at the robot as it is now) do so, the others ask
+    # 2. what was running: Blocks continue, Tasks that know how to resume (on_restore: look at
+    # the robot as it is now, keep a count) do so, other repeat-safe Tasks restart, the rest ask
     askers = {h.asker for h in engine.help.values()}
     now = engine.clock.now()
     for el in list(engine.by_path.values()):
@@ -125,10 +125,10 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
                 engine._deadlines[el.path] = now + el.timeout
         if not isinstance(el, Task) or el.path in askers:
             continue
-        if el.repeat_safe:
-            _restart(engine, el, paused, el.on_start)
-        elif el.restores:
+        if el.restores:
             _restart(engine, el, paused, el.on_restore)
+        elif el.repeat_safe:
+            _restart(engine, el, paused, el.on_start)
         else:
             el.state = S.RUNNING
             engine.request_help(

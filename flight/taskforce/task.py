@@ -157,7 +157,7 @@ class Task(Element):
         cls.restores = cls.on_restore is not Task.on_restore
 
     _ticks: ClassVar[bool] = False
-    restores: ClassVar[bool] = False  # it overrides on_restore: a crash does not need the operator
+    restores: ClassVar[bool] = False  # it overrides on_restore
 
     def __init__(self, **params: Any) -> None:
         super().__init__()
@@ -208,9 +208,10 @@ class Task(Element):
 
     def on_restore(self, event: Event) -> str | None:
         """The flight process was killed while this Task ran (it is RUNNING again, ``event`` its
-        last start). Override it in a Task that is not repeat-safe but can tell from the robot's
-        senses how to go on (end failed so its watcher plans again, or wait for a back-out in
-        ``update``); return like :meth:`on_start`. Without it the operator is asked."""
+        last start, ``self.memory`` as journaled). Override it in a Task that can tell how to go
+        on better than by starting over (end failed so its watcher plans again; keep a count);
+        return like :meth:`on_start`. Without it a repeat-safe Task starts again and any other
+        asks the operator."""
         return None
 
     def on_help_response(self, request: HelpRequest, response: str, data: dict[str, Any]) -> None:

@@ -41,6 +41,10 @@ class RetryWatcher(Task):
         self.remember(failures=0, tried=[], asking=False)
         return None
 
+    def on_restore(self, event: Event) -> str | None:
+        """After a crash the count goes on from the journal: a restart is no fresh budget."""
+        return None
+
     def limit(self) -> int:
         """The failure count at which the watcher stops retrying and asks."""
         return self.p["max_retries"] + 1

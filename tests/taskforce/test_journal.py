@@ -148,3 +148,21 @@ def test_restore_keeps_autonomy_holds_and_operator_retry_reruns_an_interrupted_t
     eng4.respond(req.id, "retry")  # the operator decides it is safe after all
     eng4.run_until_idle(50)
     assert eng4.outcome == "succeeded" and log.read_text().count("crash_block.s3 start") == 2
+
+
+def test_a_watcher_restored_after_a_crash_keeps_counting(tmp_path: Path):
+    """Its failures are journaled and a restart is no fresh budget: two failures before the
+    crash and one after reach its limit of three and ask."""
+    from tests.taskforce.test_watchers import plan_block
+
+    journal = tmp_path / "j.jsonl"
+    eng, _, _ = engine_for(plan_block(fail_times=2, max_failures=3), journal=journal)
+    eng.start()
+    eng.run_until_idle(50)
+    lines = journal.read_bytes().splitlines(keepends=True)
+    cut = next(i for i, line in enumerate(lines) if b'"n":"replan"' in line and b'"attempt":3' in line)
+    journal.write_bytes(b"".join(lines[: cut + 1]))  # SIGKILL after the second failure's replan
+    eng2 = Engine.restore(build(plan_block(fail_times=1, max_failures=3), "affordance_task", REG), ManualClock(), journal)
+    eng2.run_until_idle(50)
+    (req,) = eng2.pending_help()
+    assert req.context["failures"] == 3 and len(req.context["tried"]) == 3
