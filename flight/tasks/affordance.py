@@ -8,10 +8,13 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from flight.control.executor import Execution
-from flight.robot.interface import Pose
+from flight.planning.trajectory import time_parameterize
+from flight.robot.interface import HandPreset, JointState, Pose
 from flight.taskforce import Event, Param, Task, register_task
-from flight.tasks.memory import memory_of
+from flight.tasks.memory import ContactPath, memory_of
 from shared.states import ElementState
 
 __all__ = ["PlanStep", "ExecuteStep", "VerifyTouch", "pose_dict"]
@@ -73,6 +76,7 @@ class ExecuteStep(Task):
     outcomes = ("done", "failed")
     params = (Param("step", str, required=True),)
     repeat_safe = False  # its plan starts where the arm was: run twice it would start elsewhere
+    _run: Execution | None = None  # none after a restart: the plan is gone
 
     def on_start(self, event: Event) -> str | None:
         s = self.services
@@ -86,11 +90,37 @@ class ExecuteStep(Task):
 
     def on_restore(self, event: Event) -> str | None:
         """The flight process stopped during this motion and started again: the arm stopped
-        where it was, and its plan (never journaled) is gone. The step fails ``interrupted``,
-        so its watcher plans again from where the arm is, with what perception sees now."""
+        where it was (the robot's controller held it), and the plan is gone. What to do is read
+        from the arm's joints and the hand's touch, against the plan's journaled contact paths:
+
+        * the arm at the end of a grasp and the hand holding what the waypoint expects: the
+          motion got there, so it is done (the step's check feels the grip again);
+        * the arm part-way along a contact motion with the hand not holding: it backs out the
+          way it came (no plan may start touching the object), then fails ``interrupted``;
+        * anywhere else (a free motion; an e-stop latched): it fails ``interrupted`` at once.
+
+        On ``interrupted`` the step's watcher plans again from where the arm is, with what
+        perception sees now."""
+        s = self.services
         self._failure = None
-        self.finish("failed", reason="interrupted",
-                    detail="the flight process restarted during this motion; replanning from here")
+        detail = "the flight process restarted during this motion; replanning from here"
+        found = _on_contact_path(memory_of(self).contact_paths(self.p["step"]), s.robot.joint_state())
+        if found is None or s.robot.fault_state().estop:  # e-stopped: nothing may move until the reset
+            self.finish("failed", reason="interrupted", detail=detail)
+            return None
+        path, k = found
+        holding = _holding(s.robot.touch(path.side), path)
+        if holding is not None and k == len(path.path) - 1:
+            self.finish("done", resumed=f"{path.waypoint} reached before the restart", touch_n=round(holding, 2))
+            return None
+        if holding is not None or path.hand is HandPreset.POWER or k == 0:
+            self.finish("failed", reason="interrupted", detail=detail)  # backing out would drag what it holds
+            return None
+        state = s.robot.joint_state()
+        q = np.array([state.get(n) for n in path.joints])
+        self._failure = {"reason": "interrupted", "detail": f"{detail} (stopped on the way to {path.waypoint})"}
+        s.robot.start_trajectory(time_parameterize(path.joints, np.vstack([q, path.path[k::-1]]),
+                                                   s.planner.limits(path.side)))
         return None
 
     def update(self) -> str | None:
@@ -101,6 +131,7 @@ class ExecuteStep(Task):
             how = f"backing out stopped ({status.aborted_reason})" if status.aborted_reason else "backed out along its path"
             self.finish("failed", **{**self._failure, "detail": f"{self._failure['detail']}; {how}"})
             return None
+        assert self._run is not None
         outcome = self._run.step()
         if outcome is None:
             return None
@@ -123,9 +154,9 @@ class ExecuteStep(Task):
         too little, a pause mid-press) the hand may still touch the object, and no plan may
         start there: it first backs out along the line it came, then reports."""
         s = self.services
-        back = None
-        if not s.robot.fault_state().estop and self._run.segment is not None:
-            back = self._run.back_out(s.planner.limits(self._run.segment.waypoint.side))
+        back, run = None, self._run
+        if run is not None and not s.robot.fault_state().estop and run.segment is not None:
+            back = run.back_out(s.planner.limits(run.segment.waypoint.side))
         if back is None:
             self.finish("failed", **payload)
             return
@@ -135,6 +166,30 @@ class ExecuteStep(Task):
     def on_terminate(self, state: ElementState) -> None:
         if state is not ElementState.SUCCEEDED:
             self.services.robot.stop()
+
+
+ON_PATH_RAD = 0.15  # an arm this close (every joint) to a point of a contact path is on it
+
+
+def _on_contact_path(paths: list[ContactPath], state: JointState) -> tuple[ContactPath, int] | None:
+    """The contact path the arm is on and the index of its nearest point, or None."""
+    best: tuple[float, ContactPath, int] | None = None
+    for path in paths:
+        q = np.array([state.get(n) for n in path.joints])
+        gaps = np.max(np.abs(path.path - q), axis=1)
+        k = int(np.argmin(gaps))
+        if gaps[k] <= ON_PATH_RAD and (best is None or gaps[k] < best[0]):
+            best = (float(gaps[k]), path, k)
+    return None if best is None else (best[1], best[2])
+
+
+def _holding(touch: dict[str, float], path: ContactPath) -> float | None:
+    """The grip the hand feels, if this path's waypoint closes it on arrival and its pads feel
+    what the waypoint expects; else None."""
+    if path.on_arrival is not HandPreset.POWER and path.hand is not HandPreset.POWER:
+        return None
+    felt = sum(float(touch.get(pad, 0.0)) for pad in path.touch_pads)
+    return felt if path.touch_pads and felt >= path.touch_min else None
 
 
 def _figures(figures: dict[str, Any]) -> dict[str, Any]:

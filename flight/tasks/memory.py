@@ -10,7 +10,11 @@ Per step (the name a step's Tasks share in their ``step`` parameter, e.g. ``gras
   hand). A replan after an interrupted or partly done action does not move it;
 * ``plan`` -- its latest plan, from ``plan_step`` to ``execute_step``. It lives in this process
   only and is never journaled: after a restart the arm is not where that plan starts, so the
-  step plans again from where the arm is, with what perception sees then.
+  step plans again from where the arm is, with what perception sees then;
+* ``contact_paths`` -- the joint paths of that plan's contact (Cartesian) segments, journaled:
+  the one thing of a plan a restarted flight uses, and only backwards (a press cut by a crash
+  leaves the finger on the housing, where no plan may start: it backs out the way it came,
+  which was free when it was planned and which the arm has just travelled).
 """
 
 from __future__ import annotations
@@ -22,10 +26,12 @@ from typing import Any
 import numpy as np
 
 from flight.planning.motion import Plan
-from flight.robot.interface import Pose
+from flight.robot.interface import HandPreset, Pose, Side
 from flight.taskforce.memory import Change, JournaledMemory
 
-__all__ = ["Reference", "StepRecord", "StepMemory", "memory_of"]
+__all__ = ["ContactPath", "Reference", "StepRecord", "StepMemory", "memory_of"]
+
+PATH_DECIMALS = 6  # rad: a journaled path point to a micro-radian
 
 
 @dataclass
@@ -36,11 +42,47 @@ class Reference:
     poses: dict[str, Pose]
 
 
+@dataclass(frozen=True)
+class ContactPath:
+    """One contact segment of a step's plan: the waypoint it reaches, what the hand does, and the
+    arm's joint path to it."""
+
+    waypoint: str
+    side: Side
+    hand: HandPreset  # during the motion
+    on_arrival: HandPreset | None  # commanded when it arrives (a grasp closing)
+    touch_pads: tuple[str, ...]  # what the executor feels on arrival ...
+    touch_min: float  # ... at least this (N, summed; 0: nothing expected)
+    joints: tuple[str, ...]
+    path: np.ndarray  # (points, joints)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"waypoint": self.waypoint, "side": self.side, "hand": self.hand.value,
+                "on_arrival": self.on_arrival.value if self.on_arrival is not None else None,
+                "touch_pads": list(self.touch_pads), "touch_min": self.touch_min, "joints": list(self.joints),
+                "path": np.round(self.path, PATH_DECIMALS).tolist()}
+
+    @staticmethod
+    def from_dict(data: Any) -> ContactPath:
+        try:
+            joints = tuple(str(j) for j in data["joints"])
+            path = np.array(data["path"], dtype=float)
+            if path.ndim != 2 or path.shape[1] != len(joints) or len(path) < 2:
+                raise ValueError(f"a path of {len(joints)} joints, got shape {path.shape}")
+            on_arrival = data["on_arrival"]
+            return ContactPath(str(data["waypoint"]), data["side"], HandPreset(data["hand"]),
+                               None if on_arrival is None else HandPreset(on_arrival),
+                               tuple(str(p) for p in data["touch_pads"]), float(data["touch_min"]), joints, path)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"step memory contact path: {exc}") from None
+
+
 @dataclass
 class StepRecord:
     estimates: dict[str, Pose] = field(default_factory=dict)
     reference: Reference | None = None
     plan: Plan | None = None
+    contact_paths: list[ContactPath] = field(default_factory=list)
 
 
 class StepMemory(JournaledMemory):
@@ -55,7 +97,8 @@ class StepMemory(JournaledMemory):
         """``step`` planned ``plan`` with the objects at ``estimates``; its block began at
         ``began``: the first plan since then is also the step's reference."""
         self._record(step).plan = plan
-        change: Change = {"step": step, "estimates": {name: _pose_out(p) for name, p in estimates.items()}}
+        change: Change = {"step": step, "estimates": {name: _pose_out(p) for name, p in estimates.items()},
+                          "contact_paths": [c.to_dict() for c in _contact_paths(plan)]}
         ref = self._record(step).reference
         if ref is None or ref.began != began:
             change["began"] = began
@@ -74,6 +117,10 @@ class StepMemory(JournaledMemory):
         rec = self._steps.get(step)
         return dict(rec.reference.poses) if rec is not None and rec.reference is not None else {}
 
+    def contact_paths(self, step: str) -> list[ContactPath]:
+        rec = self._steps.get(step)
+        return list(rec.contact_paths) if rec is not None else []
+
     def steps(self) -> list[str]:
         return list(self._steps)
 
@@ -84,6 +131,7 @@ class StepMemory(JournaledMemory):
         if not isinstance(poses, dict):
             raise ValueError(f"step memory change of {change['step']!r} has no estimates mapping")
         rec.estimates = {str(name): _pose_in(p, name) for name, p in poses.items()}
+        rec.contact_paths = [ContactPath.from_dict(c) for c in change.get("contact_paths", [])]
         if "began" in change:
             began = change["began"]
             rec.reference = Reference(None if began is None else float(began), dict(rec.estimates))
@@ -94,7 +142,8 @@ class StepMemory(JournaledMemory):
                 yield {"step": step, "estimates": {n: _pose_out(p) for n, p in rec.reference.poses.items()},
                        "began": rec.reference.began}
             if rec.estimates:
-                yield {"step": step, "estimates": {n: _pose_out(p) for n, p in rec.estimates.items()}}
+                yield {"step": step, "estimates": {n: _pose_out(p) for n, p in rec.estimates.items()},
+                       "contact_paths": [c.to_dict() for c in rec.contact_paths]}
 
     def _record(self, step: str) -> StepRecord:
         return self._steps.setdefault(step, StepRecord())
@@ -106,6 +155,18 @@ def memory_of(task: Any) -> StepMemory:
     if not isinstance(memory, StepMemory):
         raise RuntimeError(f"{task.path}: its engine has no step memory (give Engine(memory=StepMemory()))")
     return memory
+
+
+def _contact_paths(plan: Plan) -> list[ContactPath]:
+    out = []
+    for seg in plan.segments:
+        wp = seg.waypoint
+        if wp.cartesian:
+            touch = wp.touch
+            out.append(ContactPath(wp.name, wp.side, wp.hand, wp.on_arrival, touch.pads if touch else (),
+                                   float(touch.min) if touch else 0.0, tuple(seg.trajectory.joint_names),
+                                   np.asarray(seg.trajectory.positions, dtype=float)))
+    return out
 
 
 def _pose_out(pose: Pose) -> dict[str, list[float]]:

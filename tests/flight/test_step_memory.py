@@ -13,13 +13,16 @@ import pytest
 import flight.tasks  # noqa: F401  (registers the robot's library Tasks)
 from flight.control.outcome import Outcome, Reason
 from flight.perception.messages import ObjectPose, object_pose_topic
-from flight.planning.motion import Plan
-from flight.robot.interface import Pose
+from flight.affordance.template import TemplateLibrary
+from flight.planning.motion import Plan, Segment
+from flight.robot.interface import HandPreset, JointTrajectory, Pose
+from flight.robot.sim.model import ARM_JOINTS
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot
 from flight.robot.sim.world import OPS_DIR, build_world
 from flight.taskforce import BlockSpec, Engine, Event, Param, Registry, Task, build, read_journal
-from flight.tasks.memory import StepMemory, memory_of
+from flight.tasks.affordance import _holding
+from flight.tasks.memory import ContactPath, StepMemory, memory_of
 from flight.topics import TopicBus
 from shared.clock import ManualClock
 from shared.states import ElementState as S
@@ -32,21 +35,34 @@ P2 = [2.175203547146536, -0.00031728961761762903, 1.2095532004667677]
 Q = [0.0001725877457733385, -0.0006243578609082152, -1.563512941335989e-05, -0.9999997900731151]  # facing -x
 
 
+PRESS = TemplateLibrary().get("restraint_buckle").waypoint_set("press_button").waypoints[1]  # a contact motion
+ELBOW_TURN_RAD = 0.3
+
+
 @REG.register_task("record_plan")
 class RecordPlan(Task):
-    """What plan_step leaves in the step memory, without a planner: a plan of no motion made with
-    the object at ``position``."""
+    """What plan_step leaves in the step memory, without a planner: a plan made with the object
+    at ``position``, of no motion or (``press``) of one contact segment that turns the right
+    elbow from where it is."""
 
     outcomes = ("done", "failed")
-    params = (Param("step", str, required=True), Param("object", str, "ctb"), Param("position", list, required=True))
+    params = (Param("step", str, required=True), Param("object", str, "ctb"), Param("position", list, required=True),
+              Param("press", bool, False))
 
     def setup(self) -> None:
         self.starts = 0
 
     def on_start(self, event: Event) -> str | None:
         self.starts += 1
-        plan = Plan(Outcome("plan", Reason.SUCCESS, "0 segments", self.p["object"], "front_handle_right"),
+        plan = Plan(Outcome("plan", Reason.SUCCESS, "", self.p["object"], "front_handle_right"),
                     self.p["object"], "front_handle_right", "right")
+        if self.p["press"]:
+            names = ARM_JOINTS["right"]
+            state = self.services.robot.joint_state()
+            q0 = np.array([state.get(n) for n in names])
+            path = np.array([q0 + ELBOW_TURN_RAD * s * (np.arange(len(names)) == 3) for s in np.linspace(0, 1, 11)])
+            traj = JointTrajectory(names, np.linspace(0.0, 4.0, 11), path)
+            plan.segments.append(Segment(self.p["object"], PRESS, Pose.identity(), traj, path[-1], True, 0.0, 0.0))
         began = self.parent.start_event.t if self.parent is not None and self.parent.start_event is not None else None
         memory_of(self).planned(self.p["step"], plan, {self.p["object"]: Pose(np.array(self.p["position"]), np.array(Q))},
                                 began)
@@ -193,3 +209,60 @@ def test_a_motion_cut_by_a_crash_is_planned_again_without_asking(tmp_path: Path)
               and r.get("o") == "failed"]
     assert [f["reason"] for f in failed] == ["interrupted"]
     assert eng.by_path["grasp_like.step.plan"].starts == 1  # planned again after the restart, not resumed
+
+
+def test_a_press_cut_by_a_crash_backs_out_the_way_it_came_before_it_plans_again(tmp_path: Path):
+    clock = ManualClock()
+    robot = MujocoRobot(Simulation(build_world(OPS_DIR / "objects.yaml", OPS_DIR / "map.yaml")), clock)
+    services = SimpleNamespace(robot=robot, planner=SimpleNamespace(kin=None, limits=_limits), clock=clock)
+
+    def spec(press: bool) -> BlockSpec:
+        spec = BlockSpec("press_like")
+        spec.add("step", "supervised_step", plan_type="record_plan",
+                 plan_params={"step": "press", "object": "restraint", "position": P1, "press": press},
+                 execute_type="execute_step", execute_params={"step": "press"})
+        spec.connect("self.start", "step.start").connect("step.succeeded", "self.succeeded")
+        return spec.connect("step.failed", "self.failed")
+
+    journal = tmp_path / "taskforce.jsonl"
+    eng = Engine(build(spec(True), "press_like", REG), clock, journal=journal, services=services, memory=StepMemory())
+    names = ARM_JOINTS["right"]
+    start = np.array([robot.joint_state().get(n) for n in names])
+    eng.start()
+    for _ in range(60):  # the finger set, then half the motion
+        eng.tick()
+        robot.advance(0.05)
+    here = np.array([robot.joint_state().get(n) for n in names])
+    assert ELBOW_TURN_RAD * 0.3 < here[3] - start[3] < ELBOW_TURN_RAD * 0.9, here - start
+    robot.stop()  # SIGKILL: nothing streams the motion any more, the controller holds
+
+    backed: list[np.ndarray] = []
+    eng = Engine.restore(build(spec(False), "press_like", REG), clock, journal, services=services, memory=StepMemory())
+    eng.on_event(lambda ev: backed.append(np.array([robot.joint_state().get(n) for n in names]))
+                 if ev.source == "press_like.step.execute" and ev.name == "failed" else None)
+    for _ in range(200):
+        if eng.finished:
+            break
+        eng.tick()
+        robot.advance(0.05)
+    assert eng.outcome == "succeeded" and eng.pending_help() == []
+    (failed,) = [r["ev"]["p"] for r in read_journal(journal) if r.get("p") == "press_like.step.execute" and r.get("o") == "failed"]
+    assert failed["reason"] == "interrupted" and "backed out along its path" in failed["detail"], failed
+    assert np.max(np.abs(backed[0] - start)) < 0.02  # back where the contact motion began, then planned again
+
+
+def _limits(side: str):
+    from flight.planning.trajectory import JointLimits
+    from flight.robot.description import command_speeds
+
+    group = ARM_JOINTS[side]
+    return JointLimits(np.array(command_speeds(group)), np.full(len(group), 2.0))
+
+
+def test_a_grasp_counts_as_held_only_when_its_pads_feel_what_the_waypoint_expects():
+    grasp = ContactPath("grasp", "right", HandPreset.OPEN, HandPreset.POWER, ("index", "middle"), 0.3, ("a",),
+                        np.zeros((2, 1)))
+    assert _holding({"index": 0.2, "middle": 0.2}, grasp) == pytest.approx(0.4)
+    assert _holding({"index": 0.2, "palm": 5.0}, grasp) is None  # not on the pads it closes with
+    press = ContactPath("press", "right", HandPreset.POINT, None, (), 0.0, ("a",), np.zeros((2, 1)))
+    assert _holding({"index": 30.0}, press) is None  # a pressing finger holds nothing: it may back out
