@@ -3,7 +3,8 @@
 # stream, so the shares hold independently). The robot should recover on its own from most:
 # a low marker (tactile search), errant detections (the Transform Supervisor's filter), a few
 # failed plans and dropped motions (the watchers), a camera dropout and a link outage (it waits
-# and goes on); an e-stop needs the operator's reset.
+# and goes on), a flight process killed mid-step (restarted, it resumes from its journal); an
+# e-stop needs the operator's reset.
 name: remove-ctb-faults
 description: Every fault type, in a share of the trials each, over the lunar link.
 mission: remove-ctb
@@ -48,3 +49,6 @@ faults:
   - name: link_outage
     probability: 0.1
     params: {start_s: {uniform: [0, 20]}, duration_s: {uniform: [10, 60]}}
+  - name: flight_crash
+    probability: 0.1
+    params: {step: pull_bag, restart_after_s: {uniform: [5, 30]}, after_s: {uniform: [0, 5]}}

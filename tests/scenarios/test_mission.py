@@ -13,7 +13,6 @@ from scenarios.run import run_remove_ctb
 from scenarios.sweep import SUMMARY_KEYS
 from shared.auth import generate_key
 from shared.link_profile import load_profile
-from shared.states import element_id
 
 pytestmark = pytest.mark.slow
 
@@ -127,26 +126,16 @@ def test_nominal_over_mars_far_on_the_accelerated_clock(tmp_path, keys):
     assert s["wall_time_s"] < 900
 
 
-def test_flight_killed_mid_task_and_restarted_resumes_or_stops_saying_why(tmp_path, keys):
-    done = {}
-
-    grasp = element_id("remove_ctb.grasp_handle")  # the ground knows the ids of the paths it expects
-
-    def kill_in_the_grasp(stack, console):
-        if done:
-            return
-        changes = [c for r in console.downlink(kind="StateReport") for c in r["body"]["changes"]]
-        if any(c["element_id"] == grasp and c["state"] == "RUNNING" for c in changes):
-            stack.kill("flight")
-            stack.start("flight")
-            done["at"] = stack.clock.now()
-
-    s = trial(tmp_path, keys, on_tick=kill_in_the_grasp, time_limit=300.0)
-    assert done, "the grasp never ran: " + why(s)
+def test_flight_killed_mid_grasp_and_restarted_finishes_the_task_without_help(tmp_path, keys):
+    # issue 13 item 6: SIGKILL once the grasp's motion has run 2 s, back 5 s later; the world
+    # went on, the step memory came back from the journal, the cut motion was planned again
+    s = trial(tmp_path, keys, faults=["flight_crash:step=grasp_handle,restart_after_s=5,after_s=2"], time_limit=300.0)
+    (crash,) = s["flight_crashes"]
+    assert crash["killed_at"] >= crash["motion_began_at"] + 2.0, crash
+    assert crash["restarted_at"] >= crash["killed_at"] + 5.0, crash
     events = [r[0] for r in downlink(s, "SELECT json_extract(body, '$.name') FROM downlink WHERE type='Event'")]
     assert "restored" in events
-    if s["outcome"] == "failed":
-        assert s["final_report"] is not None and s["failure_reason"], why(s)  # stopped safely and said why
+    assert s["outcome"] == "success" and s["help_requests"] == 0, why(s)
     # nothing lost or duplicated on either side
     rows = downlink(s, "SELECT stream, seq, COUNT(*) FROM downlink GROUP BY stream, seq HAVING COUNT(*) > 1")
     assert rows == []
