@@ -27,6 +27,7 @@ from typing import Any
 import yaml
 
 from ground.console import Console
+from scenarios.crash import FlightCrash, refuse_in_teleop
 from shared.auth import DEFAULT_KEYS_DIR, generate_key, load_keys, rotate_key
 from shared.clock import SharedClock
 from shared.link_profile import LINKS_DIR, LinkProfile, load_profile
@@ -370,7 +371,6 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     nominal world. ``time_limit`` is in mission seconds from the start of the task on board (default 300);
     ``on_tick(stack, console)`` is called on every turn of the runner's wait loop (tests use it to
     kill and restart flight mid-task; a ``flight_crash`` fault does it from the same loop)."""
-    from scenarios.crash import FlightCrash, refuse_in_teleop
     from scenarios.mission import supervise
     from flight.robot.sim.world_spec import WorldSpec
     from scenarios.scenario_file import OperatorModel, load_operator, parse_fault_arg
@@ -428,7 +428,7 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     return finish_summary(summary, stack, wall0, verify=True)
 
 
-def _with_crashes(crashes: list, on_tick: Any) -> Any:
+def _with_crashes(crashes: list[FlightCrash], on_tick: Any) -> Any:
     """The runner's per-turn hook with the trial's flight crashes polled first."""
     def tick(stack: Stack, console: Console) -> None:
         for crash in crashes:

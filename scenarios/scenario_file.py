@@ -52,8 +52,8 @@ from typing import Any
 import numpy as np
 
 from flight.compute import MAX_COMPUTE_SCALE
-from scenarios.crash import mission_steps
 from flight.robot.sim.world_spec import WorldError
+from scenarios.crash import mission_steps
 from scenarios.world_draw import WorldSection, draw_world, parse_world
 from shared.errors import FileFieldError, read_yaml
 from shared.link_profile import LINKS_DIR, ProfileError, load_profile

@@ -575,12 +575,11 @@ class Engine:
     ) -> Engine:
         """Rebuild a run from its journal after a crash and carry on appending to it.
 
-        Final elements stay final; Blocks and repeat-safe Tasks that were running start
-        running again (a repeat-safe Task restarts from its last start event); a Task that
-        was running and is not repeat-safe is NOT run again: it waits for the operator with
-        a help request saying why, unless it says how to resume (``on_restore``). The step
-        memory (``memory``, empty when given) gets every change the journal holds. Events not
-        yet delivered are delivered now."""
+        Final elements stay final; Blocks that were running go on; a running Task that says
+        how to resume (``on_restore``) does so, a repeat-safe one restarts from its last start
+        event, and any other is NOT run again: it waits for the operator with a help request
+        saying why. The step memory (``memory``, empty when given) gets every change the
+        journal holds. Events not yet delivered are delivered now."""
         from flight.taskforce.restore import replay
 
         repair(journal_path)

@@ -12,8 +12,8 @@ Record kinds (``k``): ``hdr`` tree header, ``st`` state change (``p`` path, ``s`
 start payload, ``ev`` the outcome event it emits, ``prev`` state before a pause), ``ev`` event,
 ``dl`` delivery of route ``i`` of block ``b`` for event ``q``, ``hold``/``conf`` autonomy holds,
 ``mem`` a Task's own memory, ``smem`` a change of the engine's step memory (what steps learned
-for later ones: :mod:`flight.taskforce.memory`), ``help``/``resp`` help requests and answers, ``op`` operator commands,
-``aut`` autonomy level, ``restore`` a restart.
+for later ones: :mod:`flight.taskforce.memory`), ``help``/``resp`` help requests and answers,
+``op`` operator commands, ``aut`` autonomy level, ``restore`` a restart.
 """
 
 from __future__ import annotations

@@ -8,8 +8,7 @@ A Task never blocks and never calls another Task. The engine drives it:
 * ``on_terminate(state)`` -- the Task ended, for any reason (outcome, abort, skip, timeout);
 * ``on_pause()`` / ``on_resume()`` -- the operator paused or resumed it (stop the arm here);
 * ``on_restore(event)`` -- the flight process was killed while it ran and has started again
-  (only for a Task that is not ``repeat_safe`` and says how it resumes; see
-  :mod:`flight.taskforce.restore`);
+  (a Task that overrides it says how it resumes; see :mod:`flight.taskforce.restore`);
 * handler methods marked with :func:`handler` -- other elements' events routed to it by its Block.
 
 A Task talks to the rest only through ``self.emit(event, **payload)`` (declared ``events``),
