@@ -149,7 +149,7 @@ class Attacker:
                 self.up("integer_overflow", raw)
                 self.down("integer_overflow", raw.replace(b"\xa1g", b"\xa1f"))
         guesses = [None, b"", b"dev", b"\x00" * 32, os.urandom(32)]
-        for i, key in enumerate(guesses * 40):
+        for i, key in enumerate(guesses * 80):
             when = self.rng.choice((0.0, 1e9, -1e9, 50.0))
             cmd = _command("remove-ctb", {"slot": "lower-middle"}, when, 600.0, 1 + i, key)
             self.up("forged_command", _data_bundle("g", 0, 10 + i, cmd))
@@ -225,7 +225,7 @@ def main() -> None:
             if args.passive:
                 continue
             heard = attacker.snapshot()
-            attacker.replay(attacker.rng.sample(heard, min(len(heard), 20)), "replay_within_run")
+            attacker.replay(attacker.rng.sample(heard, min(len(heard), 30)), "replay_within_run")
             attacker.forge_downlink()
             if not flooded and time.monotonic() - started > 5.0:
                 attacker.far_ahead_flood()
