@@ -62,6 +62,9 @@ def run(
             d.duplicate_p, d.reorder_p, d.bandwidth_bps or "unlimited", d.queue_bytes,
             [(o.start_s, o.duration_s) for o in d.outages], link.outages_from.replace("_", " "),
         )
+    if link.contact_plan:
+        log.info("contact plan (mission clock): gaps %s",
+                 [(g.start_s, g.duration_s, g.every_s) for g in link.contact_plan.gaps])
 
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):

@@ -66,7 +66,8 @@ class LinkBridge:
         self.start_time = clock.now()
         at_start = profile.outages_from == "start"  # else placed when the first message goes up
         self.channels = {
-            d: Channel(profile.direction(d), clock, f"{seed}:{d}", start=self.start_time, place_outages=at_start)
+            d: Channel(profile.direction(d), clock, f"{seed}:{d}", start=self.start_time, place_outages=at_start,
+                       contact_plan=profile.contact_plan)
             for d in ("up", "down")
         }
         self._connect = {"ground": list(ground_connect), "flight": list(flight_connect)}

@@ -11,7 +11,8 @@ What happens to a message, in this order:
    ``bandwidth_bps``; if the bytes still waiting plus its own exceed ``queue_bytes`` it is
    dropped (``queue_full``).
 2. Outage: if its transmission starts inside a loss-of-signal window it is dropped (``outage``).
-   The windows are placed from the channel's start, or later by ``place_outages``.
+   The windows are placed from the channel's start, or later by ``place_outages``; the
+   profile's contact plan adds its planned gaps (on the mission clock).
 3. Loss model (independent or Gilbert-Elliott, stepped per message on the air): ``loss``.
 4. It arrives ``delay_s + jitter`` (clamped at >= 0) after its last bit left. The link stays
    FIFO: a message never overtakes an earlier one through jitter alone...
@@ -38,6 +39,7 @@ from link_emulator.jitter import sample_jitter
 from link_emulator.loss import make_loss
 from shared.clock import Clock
 from shared.link_profile import DirectionProfile
+from shared.outage import ContactPlan
 
 Fate = Literal["accepted", "loss", "outage", "queue_full"]
 DROP_CAUSES = ("loss", "outage", "queue_full")
@@ -80,8 +82,10 @@ class Channel:
         *,
         start: float | None = None,
         place_outages: bool = True,
+        contact_plan: ContactPlan | None = None,
     ) -> None:
         self.profile = profile
+        self.contact_plan = contact_plan or ContactPlan()
         self.clock = clock
         self.start = clock.now() if start is None else float(start)
         self.counters = ChannelCounters()
@@ -201,7 +205,7 @@ class Channel:
             self._backlog_bytes -= self._backlog.popleft()[1]
 
     def _outage_at(self, t: float) -> bool:
-        return any(start <= t < end for start, end in self._windows)
+        return any(start <= t < end for start, end in self._windows) or self.contact_plan.gap_end(t) is not None
 
     def _drop(self, cause: str, size: int) -> Fate:
         setattr(self.counters, f"dropped_{cause}", getattr(self.counters, f"dropped_{cause}") + 1)

@@ -7,7 +7,13 @@ so that losing every copy has a ~1 % chance: on a 44-minute round trip a retrans
 lifetime ends. An expired bundle is reported as expired locally and replaced by a *skip* that
 tells the receiver to stop waiting for that sequence number; the receiver reports it as expired
 too. Acks (cumulative + selective ranges, plus the receiver's measured loss of copies) are
-sent with redundancy as well.
+sent with redundancy as well. A bundle over ``BIG_BUNDLE_BYTES`` (a help request's snapshot)
+goes as one copy per round: its copies would cost more than the retransmission they may save.
+
+Outages are not loss (:mod:`shared.outage`): when nothing at all is heard since a round left,
+the endpoint holds every round and sends small probes; when the peer is heard again it sends
+one round of everything pending at once. Nothing leaves inside a planned gap of the link
+profile's contact plan, and ack timers do not run through one.
 
 Every bundle is sealed (:mod:`shared.seal`) as it leaves and opened before anything of it is
 read: what fails is dropped and counted (``refused_*`` in :meth:`Endpoint.stats`), never acked,
@@ -38,6 +44,7 @@ from typing import Any
 from shared.bundle import AckBundle, DataBundle, StreamAck, MAX_RANGES, decode_bundle, encode_bundle
 from shared.clock import Clock
 from shared.codec import DecodeError
+from shared.outage import ContactPlan, LinkWatch
 from shared.ratelimit import LimitedLog
 from shared.seal import LinkSeal, SealRefused
 from shared.store import InboxRow, OutRow, Store
@@ -49,6 +56,7 @@ refusals_log = LimitedLog(log)
 
 TARGET_ALL_LOST = 0.01  # chance of losing every copy of a round we size redundancy for
 MAX_COPIES = 8
+BIG_BUNDLE_BYTES = 4096  # payloads larger than this go as one copy per round
 DEFAULT_LIFETIME_S = 3600
 MAX_REORDER_BUNDLES = 256  # bundles held out of order, per stream
 MAX_REORDER_BYTES = 2 * 1024 * 1024  # their payload bytes, per stream
@@ -139,6 +147,7 @@ class _Out:
     row: OutRow
     next_tx: float
     round_start: float | None = None
+    contact_tx: int = 0  # row.tx when the current contact began (retransmission backoff restarts)
 
 
 @dataclass
@@ -178,6 +187,8 @@ class Counters:
     seal_overhead_bytes: int = 0  # what sealing added to every copy sent
     acked: int = 0
     expired_sent: int = 0
+    probes: int = 0
+    probe_bytes: int = 0
     received_copies: int = 0
     duplicates_dropped: int = 0
     delivered: int = 0
@@ -205,6 +216,7 @@ class Endpoint:
         loss_in_seed: float = 0.0,
         default_lifetime: int | None = None,
         on_outcome: Callable[[Outcome], None] | None = None,
+        contact_plan: ContactPlan | None = None,
     ) -> None:
         self.name, self.peer = name, peer
         self.store, self.clock, self._transmit = store, clock, transmit
@@ -216,6 +228,7 @@ class Endpoint:
         self.default_lifetime = default_lifetime or max(DEFAULT_LIFETIME_S, int(math.ceil(20 * rtt_seed)))
         self.on_outcome = on_outcome
         self.counters = Counters()
+        self.watch = LinkWatch(contact_plan)
         self._lock = store.lock
         self._inbound: deque[tuple[bytes, float]] = deque()  # (bytes, mission time they arrived)
         self._inbound_bytes = 0
@@ -327,6 +340,7 @@ class Endpoint:
             out.update(self.seal.stats())
             out.update(
                 pending=sum(len(s) for s in self._out.values()),
+                in_outage=self.watch.out, outages=self.watch.outages,
                 srtt=self.estimate.srtt, rtt_samples=self.estimate.samples,
                 loss_out=self.estimate.loss_out, loss_in=self.estimate.loss_in.p,
                 copies_out=copies_for(self.estimate.loss_out),
@@ -350,17 +364,24 @@ class Endpoint:
             self._expire(now)
             self._start_rounds(now)
             if self._ack_due is not None and self._ack_due <= now:
-                self._send_ack(now)
+                resume = self.watch.plan.gap_end(now)
+                if resume is None:
+                    self._send_ack(now)
+                else:  # nothing leaves inside a planned gap
+                    self._ack_due = resume
             self._flush_copies(now)
             self._finalize_rounds(now)
             if self._services % 512 == 0:
                 self._prune(now)
-            return self._next_due()
+            return self._next_due(now)
 
-    def _next_due(self) -> float | None:
+    def _next_due(self, now: float) -> float | None:
         times = [self._copies[0][0]] if self._copies else []
         if self._ack_due is not None:
             times.append(self._ack_due)
+        probe = self.watch.next_event(now, self.estimate.srtt, self.estimate.rto(1))
+        if probe is not None:
+            times.append(probe)
         for stream in self._out.values():
             for o in stream.values():
                 times.append(o.next_tx)
@@ -383,25 +404,27 @@ class Endpoint:
                     log.warning("bundle %s/%d/%d expired unacknowledged; sending a skip", self.name, r.stream, r.seq)
 
     def _start_rounds(self, now: float) -> None:
-        k = copies_for(self.estimate.loss_out)
         due = [o for stream in self._out.values() for o in stream.values() if o.next_tx <= now]
-        if not due:
+        if self._hold(due, now):
             return
         due.sort(key=lambda o: (-o.row.priority, o.row.created))
+        plan = self.watch.plan
         with self.store.transaction():
             for o in due:
                 r = o.row
+                payload = b"" if r.status == "skip" else r.payload
+                k = 1 if len(payload) > BIG_BUNDLE_BYTES else copies_for(self.estimate.loss_out)
                 r.tx += 1
                 if r.first_tx is None:
                     r.first_tx = now
                 o.round_start = now
+                self.watch.talked(now)
                 self.store.note_round(r.stream, r.seq, r.tx, r.first_tx)
-                backoff = 2 ** min(r.tx - 1, 3)
-                o.next_tx = now + self.estimate.rto(k) * backoff
+                backoff = 2 ** min(r.tx - o.contact_tx - 1, 3)
+                o.next_tx = plan.stretch(now, now + self.estimate.rto(k) * backoff)
                 self.counters.rounds += 1
                 if r.tx > 1:
                     self.counters.retransmissions += 1
-                payload = b"" if r.status == "skip" else r.payload
                 for i in range(k):
                     raw = encode_bundle(DataBundle(
                         self.name, r.stream, r.seq, r.created, r.lifetime, r.priority, payload,
@@ -416,6 +439,46 @@ class Endpoint:
                         self.counters.redundancy_bytes += len(raw)
                     self._push_copy(now + i * self.estimate.spacing, raw, "data")
 
+    def _hold(self, due: list[_Out], now: float) -> bool:
+        """Whether nothing may leave now: a planned gap (everything waits for its end) or an
+        outage (everything waits for a contact). Probes go out on the watch's schedule."""
+        watch, outages = self.watch, self.watch.outages
+        if due and not watch.out:
+            resume = watch.plan.gap_end(now)
+            if resume is not None:
+                for o in due:
+                    o.next_tx = resume
+                return True
+            for o in due:  # the first whose answer is overdue with nothing heard starts an outage
+                if o.round_start is not None and watch.timed_out(o.round_start, now):
+                    break
+        if watch.probe_due(now, self.estimate.srtt, self.estimate.rto(1)):
+            self._send_probe(now)
+        if watch.outages > outages:
+            log.warning("%s: nothing heard from %s since an answer was due: an outage; probing", self.name, self.peer)
+        if not watch.out:
+            return not due
+        wake = watch.next_event(now, self.estimate.srtt, self.estimate.rto(1))
+        for o in due:
+            o.next_tx = wake  # looked at again at each probe, sent at the contact
+        return True
+
+    def _send_probe(self, now: float) -> None:
+        """An ack with no streams, one copy: the peer answers it with an ack."""
+        self._ack_no += 1
+        loss = int(round(self.estimate.loss_in.p * 1000))
+        raw = encode_bundle(AckBundle(self.name, self._ack_no, loss, (), copy=0, copies=1))
+        self.counters.probes += 1
+        self._push_copy(now, raw, "probe")
+
+    def _on_contact(self, now: float) -> None:
+        """The peer is heard after an outage: everything pending goes out once, now."""
+        for stream in self._out.values():
+            for o in stream.values():
+                o.next_tx = now
+                o.contact_tx = o.row.tx
+        log.info("%s: %s heard again; sending what is pending", self.name, self.peer)
+
     def _push_copy(self, due: float, raw: bytes, kind: str) -> None:
         self._tiebreak += 1
         heapq.heappush(self._copies, (due, self._tiebreak, raw, kind))
@@ -428,6 +491,8 @@ class Endpoint:
             self.counters.seal_overhead_bytes += len(sealed) - len(raw)
             if kind == "ack":
                 self.counters.ack_bytes += len(sealed)
+            elif kind == "probe":
+                self.counters.probe_bytes += len(sealed)
             try:
                 self._transmit(sealed)
             except Exception:  # the link is allowed to fail; the timers recover
@@ -476,8 +541,12 @@ class Endpoint:
                                  self.name, bundle.source, self.peer)
             return
         self.counters.received_copies += 1
+        if self.watch.heard(now, self.estimate.srtt, data=isinstance(bundle, DataBundle)):
+            self._on_contact(now)
         if isinstance(bundle, AckBundle):
             self._note_copy(("a", bundle.ack_no), bundle.copies, bundle.copy, now)
+            if not bundle.streams:  # a probe: answer it
+                self._schedule_ack(now)
             self._on_ack(bundle, now)
         else:
             self._on_data(bundle, now)
@@ -504,11 +573,13 @@ class Endpoint:
         if rx is None:
             rx = self._rx[b.stream] = _Rx()
         known = b.seq <= rx.cum or b.seq in rx.buffer
-        prev_tx, _ = self._seen_tx.get((b.stream, b.seq), (0, now))
+        prev_tx, prev_t = self._seen_tx.get((b.stream, b.seq), (0, now))
         if b.tx > prev_tx:
-            if (not known or prev_tx) and b.tx > prev_tx + 1:
-                # a round in between lost every copy (counted once per gap, so an outage
-                # that swallows many rounds does not read as a permanently bad link)
+            if (not known or prev_tx) and b.tx > prev_tx + 1 and not self.watch.in_silence(
+                prev_t if prev_tx else b.created, self.estimate.srtt
+            ):
+                # a round in between lost every copy (counted once per gap; rounds lost in
+                # an outage are not loss)
                 self.estimate.loss_in.add(0, b.copies)
             self._seen_tx[(b.stream, b.seq)] = (b.tx, now)
             self._schedule_ack(now)
@@ -564,6 +635,8 @@ class Endpoint:
                 else:
                     break
             streams.append(StreamAck(stream, rx.cum, tuple(ranges)))
+        if not streams:  # an ack names a stream (one with none is a probe)
+            streams.append(StreamAck(0, 0))
         k = copies_for(self.estimate.loss_out)
         self._ack_no += 1
         loss = int(round(self.estimate.loss_in.p * 1000))

@@ -75,7 +75,7 @@ def open_link_end(
         rtt_seed=profile.rtt_s if profile else DEFAULT_RTT_S,
         loss_out_seed=profile.direction(outbound).nominal_loss if profile else 0.0,
         loss_in_seed=profile.direction(inbound).nominal_loss if profile else 0.0,
-        on_outcome=on_outcome,
+        on_outcome=on_outcome, contact_plan=profile.contact_plan if profile else None,
     )
     subscriber = session.declare_subscriber(in_key, lambda sample: endpoint.receive(sample.payload.to_bytes()))
     endpoint.start()

@@ -2,7 +2,8 @@
 
 A profile is a YAML file in ``ops/links/<name>.yaml`` that a user can copy and edit. The link
 emulator turns it into channel models; the two ends read it only for the nominal one-way delay
-and loss (expected arrival times, first RTT and loss estimates) and measure the rest.
+and loss (expected arrival times, first RTT and loss estimates) and the contact plan, and
+measure the rest.
 
 Layout (every field optional but each direction's ``delay_s``; ``defaults`` is merged into ``up`` and ``down``, a key given in a
 direction replaces the default's value as a whole)::
@@ -21,11 +22,18 @@ direction replaces the default's value as a whole)::
       queue_bytes: 1048576              # bounded transmit queue (only with a bandwidth cap)
       outages:                          # loss-of-signal windows, from the origin below
         - {start_s: 60, duration_s: 60}
-    outages_from: start                 # the windows' origin: the emulator's start (a contact
-                                        # plan), or first_uplink: the first message going up
-                                        # (a fault timed from the command, at any clock rate)
+    outages_from: start                 # the windows' origin: the emulator's start, or
+                                        # first_uplink: the first message going up (a fault
+                                        # timed from the command, at any clock rate)
+    contact_plan:                       # planned loss of signal, on the mission clock (s):
+      - {start_s: 600, duration_s: 300} # the emulator cuts both directions then, and both
+      - {start_s: 3000, duration_s: 900, every_s: 7200}   # ends know it (every_s: repeats)
     up: {}                              # ground -> flight
     down: {}                            # flight -> ground
+
+``outages`` are unplanned: only the emulator knows them, and the two ends find them by hearing
+nothing (:mod:`shared.outage`). The ``contact_plan`` is planned: the ends hold what they would
+send until a planned gap ends instead of sending into it.
 
 A broken profile raises :class:`ProfileError` naming the file and the field; nothing is
 half-applied. This module imports nothing of ours but ``shared``.
@@ -40,6 +48,7 @@ from typing import Any
 
 
 from shared.errors import FileFieldError, read_yaml
+from shared.outage import ContactPlan, PlannedGap
 
 __all__ = [
     "ProfileError",
@@ -70,7 +79,7 @@ _DIRECTION_KEYS = {
     "queue_bytes",
     "outages",
 }
-_TOP_KEYS = {"description", "defaults", "up", "down", "outages_from"}
+_TOP_KEYS = {"description", "defaults", "up", "down", "outages_from", "contact_plan"}
 OUTAGE_ORIGINS = ("start", "first_uplink")
 
 
@@ -171,6 +180,7 @@ class LinkProfile:
     down: DirectionProfile
     description: str = ""
     outages_from: str = "start"  # one of OUTAGE_ORIGINS
+    contact_plan: ContactPlan = field(default_factory=ContactPlan)
 
     @property
     def rtt_s(self) -> float:
@@ -244,6 +254,7 @@ def parse_profile(data: Any, *, name: str, source: str = "<memory>") -> LinkProf
     return LinkProfile(
         name=name, source=source, up=directions["up"], down=directions["down"],
         description=description.strip(), outages_from=outages_from,
+        contact_plan=_contact_plan(data.get("contact_plan"), source),
     )
 
 
@@ -330,6 +341,32 @@ def _outages(raw: Any, source: str, where: str) -> tuple[Outage, ...]:
         duration = _number(item["duration_s"], source, f"{here}.duration_s", low=0.0, open_low=True)
         outages.append(Outage(start, duration))
     return tuple(sorted(outages, key=lambda o: o.start_s))
+
+
+def _contact_plan(raw: Any, source: str) -> ContactPlan:
+    if raw is None:
+        return ContactPlan()
+    if not isinstance(raw, list):
+        raise ProfileError(source, "contact_plan", "must be a list of {start_s, duration_s[, every_s]}")
+    gaps = []
+    for i, item in enumerate(raw):
+        here = f"contact_plan[{i}]"
+        _require_map(item, source, here)
+        _refuse_unknown(item, {"start_s", "duration_s", "every_s"}, source, f"{here}.")
+        for key in ("start_s", "duration_s"):
+            if key not in item:
+                raise ProfileError(source, f"{here}.{key}", "required")
+        start = _number(item["start_s"], source, f"{here}.start_s", low=0.0)
+        duration = _number(item["duration_s"], source, f"{here}.duration_s", low=0.0, open_low=True)
+        every = item.get("every_s")
+        if every is not None:
+            every = _number(every, source, f"{here}.every_s", low=0.0, open_low=True)
+            if every <= duration:
+                raise ProfileError(
+                    source, f"{here}.every_s", f"must be > duration_s ({duration:g}), else the link is never up"
+                )
+        gaps.append(PlannedGap(start, duration, every))
+    return ContactPlan(tuple(sorted(gaps, key=lambda g: g.start_s)))
 
 
 def _number(value: Any, source: str, where: str, *, low: float, open_low: bool = False) -> float:

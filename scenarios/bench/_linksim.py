@@ -27,8 +27,8 @@ class LinkSim:
         self.profile = profile
         self.folder = folder
         self.seed = seed
-        self.up = Channel(profile.up, self.clock, f"{seed}:up")
-        self.down = Channel(profile.down, self.clock, f"{seed}:down")
+        self.up = Channel(profile.up, self.clock, f"{seed}:up", contact_plan=profile.contact_plan)
+        self.down = Channel(profile.down, self.clock, f"{seed}:down", contact_plan=profile.contact_plan)
         self.outcomes: dict[str, list[Outcome]] = {"g": [], "f": []}
         self.received: dict[str, list[Delivery]] = {"g": [], "f": []}
         self.auto_consume = {"g": True, "f": True}  # False: the test's own application consumes
@@ -47,7 +47,7 @@ class LinkSim:
             name, "f" if ground else "g", Store(self.folder / f"{name}.db"), self.clock,
             lambda raw: channel.offer(raw), seal=LinkSeal.load(self.keys_dir, name),
             rtt_seed=self.profile.rtt_s, loss_out_seed=out_dir.nominal_loss, loss_in_seed=in_dir.nominal_loss,
-            on_outcome=self.outcomes[name].append,
+            on_outcome=self.outcomes[name].append, contact_plan=self.profile.contact_plan,
         )
 
     def restart(self, name: str) -> None:

@@ -9,6 +9,16 @@ the emulator's own channel model (delay, jitter, loss, duplication, reordering, 
 outages) driven in-process on an event-driven clock, so a 44-minute round trip costs no wall
 time and adds no timing noise. Times are multiples of the profile's nominal RTT.
 
+``outage-burst`` runs the case where an outage used to be taken for loss instead: the operator
+commands every 30 s (each answered by an Ack and an Event), and 5 s into the profile's 5-minute
+outage the robot asks for help with a 16 KB snapshot. ``bytes_amplification`` is every byte
+both ends put on the link over the bytes of the messages delivered (``_down``: the downlink's
+alone), ``after_outage_rtt`` the time from the outage's end to the help's delivery, in RTTs,
+and ``help_transmissions`` how often the 16 KB went out. The figure's row is one seed, as every
+row here; ``after_outage_seeds`` gives the same run over more seeds (the median, the worst, and
+the share that met both targets): a burst that takes the one transmission after the outage
+costs an ack timeout more.
+
 As a check of the whole chain, each profile also gets a few ``ping`` round trips through the
 real processes (flight, link-emulator, ground station over Zenoh) on a SharedClock whose rate
 makes one RTT last ~2 s of wall time (``ping_rtt_processes``: median measured RTT / profile RTT).
@@ -16,25 +26,33 @@ makes one RTT last ~2 s of wall time (``ping_rtt_processes``: median measured RT
 
 from __future__ import annotations
 
+import random
 import statistics
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-from flight.app import FlightApp
+from flight.app import PRIORITY_CONTROL, FlightApp
 from ground.console import Console
 from scenarios.bench._linksim import LinkSim
 from scenarios.run import Stack
 from shared.auth import generate_key, sign
 from shared.codec import pack
 from shared.link_profile import load_profile
-from shared.protocol import Ack, Command, Event, decode, encode
+from shared.protocol import Ack, Command, Event, HelpRequest, decode, encode
 
 PINGS_PER_PROFILE = 3
-PROFILES = ("local", "iss", "lunar", "lunar-lossy", "mars-near", "mars-far", "disrupted")
+PROFILES = ("local", "iss", "lunar", "lunar-lossy", "mars-near", "mars-far", "disrupted", "outage-burst")
+OUTAGE_PROFILES = ("outage-burst",)  # the outage workload below, not the 200 commands
 N_COMMANDS = 200
 COMMAND = ("run_block", {"block": "remove_ctb", "speed": 0.5})
+OUTAGE_COMMANDS, OUTAGE_COMMAND_PACE_S = 6, 10.0  # before the outage; the ground is quiet after
+HELP_AFTER_OUTAGE_START_S = 5.0
+HELP_SNAPSHOT_BYTES = 16 * 1024
+OUTAGE_SEEDS = range(1, 21)
+MAX_AMPLIFICATION = 3.0
+MAX_AFTER_OUTAGE_RTT = 1.5
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -76,6 +94,101 @@ def bench_profile(name: str, folder: Path, seed: int = 1) -> dict[str, Any]:
         if not sim.step(until=next_send if sent < N_COMMANDS else None):
             sim.clock.advance(1.0)
     return _figures(name, profile, sim, executed, sent, wall0)
+
+
+def bench_outage(name: str, folder: Path, seed: int = 1) -> dict[str, Any]:
+    """The operator's commands through the profile's first outage, and a help request with a
+    16 KB snapshot made 5 s into it; figures of the bytes spent and of the resumption."""
+    wall0 = time.monotonic()
+    profile = load_profile(name)
+    outage = profile.down.outages[0]
+    key = generate_key(folder / "keys", "bench")[0]
+    sim = LinkSim(profile, folder, seed=seed)
+    sim.auto_consume["f"] = False
+    app = FlightApp(sim.flight, sim.clock, {key.key_id: key})
+    executed: list[str] = []
+
+    def handler(command: Command, flight: FlightApp) -> None:
+        executed.append(command.id)
+        flight.send_down(Event("remove_ctb", "done", flight.clock.now(), {"command": command.id}))
+
+    app.dispatcher.register(COMMAND[0], handler, args={"block": str, "speed": float})
+    origin = sim.clock.now()  # the channels' start: the outage windows' origin
+    out_end = origin + outage.end_s
+    help_at = origin + outage.start_s + HELP_AFTER_OUTAGE_START_S
+    last_command = origin + OUTAGE_COMMANDS * OUTAGE_COMMAND_PACE_S
+    jpeg = random.Random(seed).randbytes(HELP_SNAPSHOT_BYTES)
+    sizes: dict[int, int] = {}
+    help_seq: int | None = None
+    next_send, sent = origin, 0
+
+    def tick() -> float | None:
+        nonlocal next_send, sent, help_seq
+        now = sim.clock.now()
+        while next_send <= now and next_send < last_command:
+            sent += 1
+            cmd = sign(Command(COMMAND[0], COMMAND[1], now, 4 * profile.rtt_s + 3600, "op", key.key_id, sent), key)
+            payload = encode(cmd)
+            sizes[sim.ground.send(payload, priority=2)[1]] = len(payload)
+            next_send += OUTAGE_COMMAND_PACE_S
+        if help_seq is None and now >= help_at:
+            help_seq = app.send_down(HelpRequest(
+                "h1", "remove_ctb/press_buckle", "unexpected_force", {"tried": ["press_buckle"]},
+                ["retry", "abort"], jpeg, now), PRIORITY_CONTROL)[1]
+        app.poll()
+        timers = [t for t in (next_send if next_send < last_command else None, help_at if help_seq is None else None)
+                  if t is not None]
+        return min(timers) if timers else None
+
+    end = origin + outage.end_s + 3600
+    while sim.clock.now() < end:
+        until = tick()
+        if until is None and sim.ground.pending() == 0 and sim.flight.pending() == 0 and len(executed) >= sent:
+            break
+        if not sim.step(until=until):
+            sim.clock.advance(1.0)
+    row = _figures(name, profile, sim, executed, sent, wall0)
+    down = [d for d in sim.received["g"] if not d.expired]
+    helps = [d for d in down if isinstance(decode(d.payload), HelpRequest)]
+    up_delivered = sum(sizes[o.seq] for o in sim.outcomes["g"] if o.status == "acked" and o.stream == 0)
+    down_delivered = sum(len(d.payload) for d in down)
+    help_tx = sim.flight.store.conn.execute(
+        "SELECT tx FROM outbox WHERE stream=? AND seq=?", (PRIORITY_CONTROL, help_seq)).fetchone()
+    row.update({
+        "bytes_sent": sim.up.counters.bytes_sent + sim.down.counters.bytes_sent,
+        "bytes_delivered": up_delivered + down_delivered,
+        "bytes_amplification": (sim.up.counters.bytes_sent + sim.down.counters.bytes_sent)
+        / max(1, up_delivered + down_delivered),
+        "bytes_amplification_down": sim.down.counters.bytes_sent / max(1, down_delivered),
+        "after_outage_rtt": (helps[0].received_at - out_end) / profile.rtt_s if helps else None,
+        "help_transmissions": help_tx[0] if help_tx else None,
+        "outage_s": outage.duration_s,
+        "loss_down_estimated": sim.flight.estimate.loss_out,
+        "loss_down_measured": sim.down.counters.dropped_loss / max(1, sim.down.counters.sent - sim.down.counters.dropped_outage),
+        "copies_down_final": sim.flight.stats()["copies_out"],
+        "probes": sim.ground.counters.probes + sim.flight.counters.probes,
+        "probe_bytes": sim.ground.counters.probe_bytes + sim.flight.counters.probe_bytes,
+    })
+    return row
+
+
+def _outage_seeds(name: str, folder: Path) -> dict[str, Any]:
+    """The outage workload over more seeds: how the figure of one seed spreads."""
+    rows = []
+    for seed in OUTAGE_SEEDS:
+        sub = folder / f"seed-{seed}"
+        sub.mkdir()
+        rows.append(bench_outage(name, sub, seed))
+    after = [r["after_outage_rtt"] for r in rows]
+    amp = [r["bytes_amplification"] for r in rows]
+    return {
+        "seeds": len(rows),
+        "after_outage_rtt_median": statistics.median(after),
+        "after_outage_rtt_max": max(after),
+        "bytes_amplification_median": statistics.median(amp),
+        "bytes_amplification_max": max(amp),
+        "met_both": sum(a <= MAX_AFTER_OUTAGE_RTT and b <= MAX_AMPLIFICATION for a, b in zip(after, amp)) / len(rows),
+    }
 
 
 def _figures(name, profile, sim, executed, sent, wall0) -> dict[str, Any]:
@@ -158,10 +271,15 @@ def _check(row: dict[str, Any]) -> list[str]:
     if row["seal_overhead_bytes"] > 64:
         misses.append("seal overhead")
     median, p95 = row["ack_rtt_median"], row["ack_rtt_p95"]
-    if median is not None and row["loss"] == 0 and median > 1.05:
+    if median is not None and row["loss"] == 0 and median > 1.05 and row["profile"] not in OUTAGE_PROFILES:
         misses.append("median")
     if row["profile"] == "lunar-lossy" and (median > 1.1 or p95 > 2.2):
         misses.append("lossy")
+    if row["profile"] in OUTAGE_PROFILES:
+        if row["bytes_amplification"] > MAX_AMPLIFICATION:
+            misses.append("amplification")
+        if row["after_outage_rtt"] is None or row["after_outage_rtt"] > MAX_AFTER_OUTAGE_RTT:
+            misses.append("after outage")
     if row.get("ping_answered") != PINGS_PER_PROFILE:
         misses.append("process pings")
     return misses
@@ -173,7 +291,12 @@ def run(quiet: bool) -> dict[str, Any]:
         for name in PROFILES:
             folder = Path(tmp) / name
             folder.mkdir()
-            row = bench_profile(name, folder)
+            if name in OUTAGE_PROFILES:
+                row = bench_outage(name, folder)
+                (folder / "seeds").mkdir()
+                row["after_outage_seeds"] = _outage_seeds(name, folder / "seeds")
+            else:
+                row = bench_profile(name, folder)
             (folder / "processes").mkdir()
             row.update(process_pings(name, folder / "processes"))
             row["targets_missed"] = _check(row)
@@ -202,3 +325,13 @@ def _print(rows: list[dict[str, Any]]) -> None:
                       f(r["retransmission_bytes"], "{:.0f}"), f(r["ack_bytes"], "{:.0f}"), str(r["copies_final"]), f(r["ping_rtt_processes"]),
                       f(r["wall_time_s"], "{:.1f}"), ", ".join(r["targets_missed"]) or "met")
     Console().print(table)
+    for r in rows:
+        if r["profile"] in OUTAGE_PROFILES:
+            spread = r["after_outage_seeds"]
+            Console().print(
+                f"{r['profile']}: {r['outage_s']:.0f} s outage, help {HELP_SNAPSHOT_BYTES // 1024} KB sent "
+                f"{r['help_transmissions']}x; bytes sent / delivered {r['bytes_amplification']:.2f} "
+                f"(down {r['bytes_amplification_down']:.2f}); help {f(r['after_outage_rtt'], '{:.2f}')} RTT after the "
+                f"outage; over {spread['seeds']} seeds: median {spread['after_outage_rtt_median']:.2f} RTT / "
+                f"{spread['bytes_amplification_median']:.2f}x, worst {spread['after_outage_rtt_max']:.2f} RTT / "
+                f"{spread['bytes_amplification_max']:.2f}x, both met in {spread['met_both']:.0%}")

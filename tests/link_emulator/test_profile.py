@@ -9,7 +9,7 @@ import zenoh
 from shared.link_profile import LINKS_DIR, ProfileError, load_profile, profile_names
 
 ROOT = Path(__file__).resolve().parents[2]
-SHIPPED = ["local", "iss", "lunar", "lunar-lossy", "mars-near", "mars-far", "disrupted"]
+SHIPPED = ["local", "iss", "lunar", "lunar-lossy", "mars-near", "mars-far", "disrupted", "outage-burst"]
 
 
 def test_every_shipped_profile_loads():
@@ -45,6 +45,24 @@ def test_disrupted_is_bursty_with_two_minute_long_outages():
     assert profile.up.loss.model == "gilbert_elliott"
     assert [o.duration_s for o in profile.up.outages] == [60.0, 60.0]
     assert profile.down.outages == profile.up.outages
+
+
+def test_outage_burst_is_asymmetric_with_bursty_loss_down_and_a_five_minute_outage():
+    profile = load_profile("outage-burst")
+    assert (profile.up.delay_s, profile.down.delay_s) == (2.0, 1.28)
+    assert profile.down.loss.model == "gilbert_elliott" and profile.down.nominal_loss == pytest.approx(0.4)
+    assert profile.up.nominal_loss == 0.0
+    assert [o.duration_s for o in profile.down.outages] == [300.0] and profile.up.outages == profile.down.outages
+    assert not profile.contact_plan  # unplanned: the ends must find it
+
+
+def test_contact_plan_parses_to_planned_gaps(tmp_path):
+    path = tmp_path / "planned.yaml"
+    path.write_text("contact_plan:\n  - {start_s: 3000, duration_s: 900, every_s: 7200}\n  - {start_s: 600, duration_s: 300}\n")
+    plan = load_profile(path).contact_plan
+    assert [(g.start_s, g.duration_s, g.every_s) for g in plan.gaps] == [(600.0, 300.0, None), (3000.0, 900.0, 7200.0)]
+    assert plan.gap_end(700.0) == 900.0 and plan.gap_end(3000.0 + 7200.0 + 1) == 3000.0 + 7200.0 + 900.0
+    assert plan.gap_end(900.0) is None
 
 
 def test_a_64_kb_downlink_fits_every_capped_profile():
@@ -98,6 +116,14 @@ def test_gilbert_elliott_nominal_loss_from_stationary_distribution(tmp_path):
         ("defaults: {outages: [{start_s: 10, duration_s: 0}]}", "defaults.outages[0].duration_s"),
         ("defaults: {outages: {start_s: 1}}", "defaults.outages"),
         ("outages_from: command", "outages_from"),
+        ("contact_plan: {start_s: 1, duration_s: 5}", "contact_plan"),
+        ("contact_plan: [{start_s: 10}]", "contact_plan[0].duration_s"),
+        ("contact_plan: [{start_s: 0, duration_s: 5}, {start_s: -1, duration_s: 5}]", "contact_plan[1].start_s"),
+        ("contact_plan: [{start_s: 10, duration_s: 0}]", "contact_plan[0].duration_s"),
+        ("contact_plan: [{start_s: 10, duration_s: 60, every_s: 60}]", "contact_plan[0].every_s"),
+        ("contact_plan: [{start_s: 10, duration_s: 6, every_s: .inf}]", "contact_plan[0].every_s"),
+        ("contact_plan: [{start_s: 10, duration_s: 6, end_s: 16}]", "contact_plan[0].end_s"),
+        ("contact_plan: [7]", "contact_plan[0]"),
         ("defaults: {delai_s: 1}", "defaults.delai_s"),
         ("sideways: {}", "sideways"),
         ("up: [1, 2]", "up"),
