@@ -27,7 +27,10 @@ def _sim(tmp_path, *, loss: float = 0.0, outage: tuple[float, float] | None = No
 
 
 def _run(sim: LinkSim, until: float) -> None:
-    sim.run_until(lambda: False, until - sim.clock.now())
+    """Run the link to mission time ``until`` exactly (the event loop never jumps past it)."""
+    while sim.clock.now() < until:
+        if not sim.step(until=until):
+            sim.clock.advance(until - sim.clock.now())
 
 
 def _sizes_offered(channel: Channel, log: list[tuple[float, int, str]]):
@@ -141,6 +144,8 @@ def test_delivery_resumes_within_about_one_rtt_of_the_outage_end(tmp_path, extra
     probes bring the flight the news of the link's return."""
     duration = 300.0 + extra_s
     sim = _sim(tmp_path, outage=(60.0, duration), up=2.0, down=1.28)
+    up: list[tuple[float, int, str]] = []
+    _sizes_offered(sim.up, up)
     sim.ground.send(b"command")
     _run(sim, START + 65)
     sim.flight.send(b"help" * 100, stream=2)
@@ -148,6 +153,8 @@ def test_delivery_resumes_within_about_one_rtt_of_the_outage_end(tmp_path, extra
     sim.run_until(lambda: len(sim.received["g"]) == 1, end + 60 - sim.clock.now())
     (help_,) = sim.received["g"]
     assert (help_.received_at - end) / sim.profile.rtt_s <= 1.5
+    probe = min(t for t, size, fate in up if fate == "accepted" and t >= end)  # the first through
+    assert help_.received_at == pytest.approx(probe + 2.0 + 1.28, abs=0.1)  # the flight sent it at once
     assert sim.ground.stats()["outages"] == 1 and sim.flight.stats()["outages"] == 1
     tx = sim.flight.store.conn.execute("SELECT tx FROM outbox WHERE stream=2").fetchone()[0]
     assert tx == 2  # once before the outage was known, once at the contact
@@ -161,7 +168,7 @@ def test_a_contact_plan_is_honoured(tmp_path):
     _sizes_offered(sim.down, offers)
     _run(sim, START + 19.0)
     sim.ground.send(b"before the gap")  # its ack would come back inside the gap
-    _run(sim, START + 30)
+    _run(sim, START + 40)  # the flight has heard nothing for 4 RTTs: a keepalive would be due
     sim.ground.send(b"inside the gap")
     sim.flight.send(b"report inside the gap")
     sim.run_until(lambda: sim.ground.pending() == 0 and sim.flight.pending() == 0, 200)
