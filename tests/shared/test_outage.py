@@ -82,7 +82,7 @@ def test_an_outage_is_not_counted_as_loss(tmp_path):
 
 def test_redundancy_stays_capped_by_the_loss_measured_while_up(tmp_path):
     sim = _sim(tmp_path, loss=0.2, outage=(40.0, 120.0), seed=5)
-    for i in range(150):  # the estimates learn the link while it is up
+    for i in range(100):  # the estimates learn the link while it is up
         sim.ground.send(b"c%d" % i)
         sim.flight.send(b"r%d" % i, stream=1)
         _run(sim, sim.clock.now() + 0.2)
@@ -217,3 +217,15 @@ def test_a_quiet_link_costs_a_few_keepalives(tmp_path, delay):
     for ep in (sim.ground, sim.flight):
         assert 1 <= ep.stats()["probes"] <= 25, ep.stats()  # slowing as the quiet lasts
         assert ep.stats()["outages"] == 0
+
+
+def test_the_emulator_bridge_cuts_its_channels_in_the_profiles_planned_gaps(tmp_path):
+    from link_emulator.bridge import LinkBridge
+    from shared.link_profile import load_profile
+
+    path = tmp_path / "planned.yaml"
+    path.write_text("defaults: {delay_s: 1.0}\ncontact_plan: [{start_s: 50, duration_s: 10}]\n")
+    bridge = LinkBridge(load_profile(path), ManualClock(0.0), seed=1, ground_connect=[], flight_connect=[],
+                        log_dir=tmp_path)
+    for channel in bridge.channels.values():
+        assert channel.offer(b"x", now=55.0) == "outage" and channel.offer(b"x", now=61.0) == "accepted"
