@@ -10,14 +10,15 @@ outages) driven in-process on an event-driven clock, so a 44-minute round trip c
 time and adds no timing noise. Times are multiples of the profile's nominal RTT.
 
 ``outage-burst`` runs the case where an outage used to be taken for loss instead: the operator
-commands every 30 s (each answered by an Ack and an Event), and 5 s into the profile's 5-minute
-outage the robot asks for help with a 16 KB snapshot. ``bytes_amplification`` is every byte
+sends 6 commands in the first minute (each answered by an Ack and an Event) and then nothing,
+and 5 s into the profile's 5-minute outage the robot asks for help with a 16 KB snapshot. ``bytes_amplification`` is every byte
 both ends put on the link over the bytes of the messages delivered (``_down``: the downlink's
 alone), ``after_outage_rtt`` the time from the outage's end to the help's delivery, in RTTs,
 and ``help_transmissions`` how often the 16 KB went out. The figure's row is one seed, as every
 row here; ``after_outage_seeds`` gives the same run over more seeds (the median, the worst, and
 the share that met both targets): a burst that takes the one transmission after the outage
-costs an ack timeout more.
+costs an ack timeout more. ``planned`` is the same run with the outage in the profile's contact
+plan instead: both ends know it, and the help goes once, at its end.
 
 As a check of the whole chain, each profile also gets a few ``ping`` round trips through the
 real processes (flight, link-emulator, ground station over Zenoh) on a SharedClock whose rate
@@ -30,6 +31,7 @@ import random
 import statistics
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +42,7 @@ from scenarios.run import Stack
 from shared.auth import generate_key, sign
 from shared.codec import pack
 from shared.link_profile import load_profile
+from shared.outage import ContactPlan, PlannedGap
 from shared.protocol import Ack, Command, Event, HelpRequest, decode, encode
 
 PINGS_PER_PROFILE = 3
@@ -53,6 +56,7 @@ HELP_SNAPSHOT_BYTES = 16 * 1024
 OUTAGE_SEEDS = range(1, 21)
 MAX_AMPLIFICATION = 3.0
 MAX_AFTER_OUTAGE_RTT = 1.5
+LINKSIM_START = 1000.0  # mission time of the in-process link's start
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -96,14 +100,21 @@ def bench_profile(name: str, folder: Path, seed: int = 1) -> dict[str, Any]:
     return _figures(name, profile, sim, executed, sent, wall0)
 
 
-def bench_outage(name: str, folder: Path, seed: int = 1) -> dict[str, Any]:
-    """The operator's commands through the profile's first outage, and a help request with a
-    16 KB snapshot made 5 s into it; figures of the bytes spent and of the resumption."""
+def bench_outage(name: str, folder: Path, seed: int = 1, *, planned: bool = False) -> dict[str, Any]:
+    """The operator's commands before the profile's first outage, and a help request with a
+    16 KB snapshot made 5 s into it; figures of the bytes spent and of the resumption.
+    ``planned``: the same outage as the profile's contact plan instead (both ends know it)."""
     wall0 = time.monotonic()
     profile = load_profile(name)
     outage = profile.down.outages[0]
+    origin = LINKSIM_START  # the channels' start: the outage windows' origin
+    if planned:
+        profile = replace(
+            profile, up=replace(profile.up, outages=()), down=replace(profile.down, outages=()),
+            contact_plan=ContactPlan((PlannedGap(origin + outage.start_s, outage.duration_s),)),
+        )
     key = generate_key(folder / "keys", "bench")[0]
-    sim = LinkSim(profile, folder, seed=seed)
+    sim = LinkSim(profile, folder, seed=seed, start=origin)
     sim.auto_consume["f"] = False
     app = FlightApp(sim.flight, sim.clock, {key.key_id: key})
     executed: list[str] = []
@@ -113,7 +124,6 @@ def bench_outage(name: str, folder: Path, seed: int = 1) -> dict[str, Any]:
         flight.send_down(Event("remove_ctb", "done", flight.clock.now(), {"command": command.id}))
 
     app.dispatcher.register(COMMAND[0], handler, args={"block": str, "speed": float})
-    origin = sim.clock.now()  # the channels' start: the outage windows' origin
     out_end = origin + outage.end_s
     help_at = origin + outage.start_s + HELP_AFTER_OUTAGE_START_S
     last_command = origin + OUTAGE_COMMANDS * OUTAGE_COMMAND_PACE_S
@@ -295,6 +305,10 @@ def run(quiet: bool) -> dict[str, Any]:
                 row = bench_outage(name, folder)
                 (folder / "seeds").mkdir()
                 row["after_outage_seeds"] = _outage_seeds(name, folder / "seeds")
+                (folder / "planned").mkdir()
+                plan = bench_outage(name, folder / "planned", planned=True)
+                row["planned"] = {k: plan[k] for k in ("bytes_amplification", "after_outage_rtt", "help_transmissions",
+                                                       "probes", "delivered", "duplicates")}
             else:
                 row = bench_profile(name, folder)
             (folder / "processes").mkdir()
@@ -334,4 +348,6 @@ def _print(rows: list[dict[str, Any]]) -> None:
                 f"(down {r['bytes_amplification_down']:.2f}); help {f(r['after_outage_rtt'], '{:.2f}')} RTT after the "
                 f"outage; over {spread['seeds']} seeds: median {spread['after_outage_rtt_median']:.2f} RTT / "
                 f"{spread['bytes_amplification_median']:.2f}x, worst {spread['after_outage_rtt_max']:.2f} RTT / "
-                f"{spread['bytes_amplification_max']:.2f}x, both met in {spread['met_both']:.0%}")
+                f"{spread['bytes_amplification_max']:.2f}x, both met in {spread['met_both']:.0%}; the same outage "
+                f"planned: {r['planned']['bytes_amplification']:.2f}x, {r['planned']['after_outage_rtt']:.2f} RTT, "
+                f"help sent {r['planned']['help_transmissions']}x")
