@@ -101,7 +101,7 @@ class ContactPlan:
         pushed = due
         while True:
             down = _merged_length([iv for g in self.gaps for iv in g.occurrences(start, pushed)], start, pushed)
-            if start + (pushed - start) - down >= due - 1e-9:
+            if pushed - down >= due - 1e-9:
                 return pushed
             pushed = due + down
 

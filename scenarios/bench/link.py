@@ -11,14 +11,14 @@ time and adds no timing noise. Times are multiples of the profile's nominal RTT.
 
 ``outage-burst`` runs the case where an outage used to be taken for loss instead: the operator
 sends 6 commands in the first minute (each answered by an Ack and an Event) and then nothing,
-and 5 s into the profile's 5-minute outage the robot asks for help with a 16 KB snapshot. ``bytes_amplification`` is every byte
-both ends put on the link over the bytes of the messages delivered (``_down``: the downlink's
-alone), ``after_outage_rtt`` the time from the outage's end to the help's delivery, in RTTs,
-and ``help_transmissions`` how often the 16 KB went out. The figure's row is one seed, as every
-row here; ``after_outage_seeds`` gives the same run over more seeds (the median, the worst, and
-the share that met both targets): a burst that takes the one transmission after the outage
-costs an ack timeout more. ``planned`` is the same run with the outage in the profile's contact
-plan instead: both ends know it, and the help goes once, at its end.
+and 5 s into the profile's 5-minute outage the robot asks for help with a 16 KB snapshot.
+``bytes_amplification`` is every byte both ends put on the link over the bytes of the messages
+delivered (``_down``: the downlink's alone), ``after_outage_rtt`` the time from the outage's end
+to the help's delivery in RTTs, ``help_transmissions`` how often the 16 KB went out. The row is
+one seed, as every row here; ``after_outage_seeds`` is the same run over 20 seeds (median, worst,
+and the share that met both targets: a loss burst that takes the help's one transmission after
+the outage costs an ack timeout more). ``planned`` is the same run with the outage in the
+profile's contact plan instead: both ends know it, and the help goes once, at its end.
 
 As a check of the whole chain, each profile also gets a few ``ping`` round trips through the
 real processes (flight, link-emulator, ground station over Zenoh) on a SharedClock whose rate
