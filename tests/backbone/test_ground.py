@@ -90,3 +90,17 @@ def test_keys_rotate_cli(tmp_path):
     missing = runner.invoke(app, ["keys", "rotate", "--keys", str(tmp_path), "--key-id", "nope"])
     assert missing.exit_code == 2 and "nope.key" in missing.output and "Traceback" not in missing.output
     assert not list(tmp_path.glob("nope*"))
+
+
+def test_status_says_when_the_station_hears_nothing_from_the_flight(tmp_path):
+    store = Store(tmp_path / "ground.db")
+    with store.transaction() as conn:
+        create_tables(conn)
+        store.put("station", {"clock": "wall", "profile": None})
+    stats = {"srtt": 2.6, "loss_out": 0.0, "loss_in": 0.01, "copies_out": 1, "pending": 2, "retransmissions": 0}
+    for in_outage in (False, True):
+        with store.transaction():
+            store.put("delivery", {**stats, "in_outage": in_outage})
+        result = CliRunner().invoke(app, ["status", "--run-dir", str(tmp_path)])
+        assert result.exit_code == 0, result.output
+        assert ("an outage, probing" in " ".join(result.output.split())) == in_outage, result.output
