@@ -185,7 +185,8 @@ def status(run_dir: Path = RunDir) -> None:
     if d:
         out.print(f"delivery: srtt {d['srtt']:.2f} s, loss up {d['loss_out']:.1%}, loss down {d['loss_in']:.1%}, "
                   f"{d['copies_out']} copies, {d['pending']} bundles unacknowledged, "
-                  f"{d['retransmissions']} retransmissions")
+                  f"{d['retransmissions']} retransmissions"
+                  + (", nothing heard from the flight: an outage, probing" if d.get("in_outage") else ""))
         refused = {k.removeprefix("refused_"): v for k, v in d.items() if k.startswith("refused_") and v}
         out.print(f"link sealed with key {d.get('link_key')} epoch {d.get('link_epoch')}; refused from the link: "
                   + (", ".join(f"{k} {v}" for k, v in sorted(refused.items())) or "nothing"))
