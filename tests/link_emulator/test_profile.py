@@ -58,7 +58,7 @@ def test_outage_burst_is_asymmetric_with_bursty_loss_down_and_a_five_minute_outa
 
 def test_contact_plan_parses_to_planned_gaps(tmp_path):
     path = tmp_path / "planned.yaml"
-    path.write_text("contact_plan:\n  - {start_s: 3000, duration_s: 900, every_s: 7200}\n  - {start_s: 600, duration_s: 300}\n")
+    path.write_text("defaults: {delay_s: 1}\ncontact_plan:\n  - {start_s: 3000, duration_s: 900, every_s: 7200}\n  - {start_s: 600, duration_s: 300}\n")
     plan = load_profile(path).contact_plan
     assert [(g.start_s, g.duration_s, g.every_s) for g in plan.gaps] == [(600.0, 300.0, None), (3000.0, 900.0, 7200.0)]
     assert plan.gap_end(700.0) == 900.0 and plan.gap_end(3000.0 + 7200.0 + 1) == 3000.0 + 7200.0 + 900.0
@@ -116,14 +116,14 @@ def test_gilbert_elliott_nominal_loss_from_stationary_distribution(tmp_path):
         ("defaults: {outages: [{start_s: 10, duration_s: 0}]}", "defaults.outages[0].duration_s"),
         ("defaults: {outages: {start_s: 1}}", "defaults.outages"),
         ("outages_from: command", "outages_from"),
-        ("contact_plan: {start_s: 1, duration_s: 5}", "contact_plan"),
-        ("contact_plan: [{start_s: 10}]", "contact_plan[0].duration_s"),
-        ("contact_plan: [{start_s: 0, duration_s: 5}, {start_s: -1, duration_s: 5}]", "contact_plan[1].start_s"),
-        ("contact_plan: [{start_s: 10, duration_s: 0}]", "contact_plan[0].duration_s"),
-        ("contact_plan: [{start_s: 10, duration_s: 60, every_s: 60}]", "contact_plan[0].every_s"),
-        ("contact_plan: [{start_s: 10, duration_s: 6, every_s: .inf}]", "contact_plan[0].every_s"),
-        ("contact_plan: [{start_s: 10, duration_s: 6, end_s: 16}]", "contact_plan[0].end_s"),
-        ("contact_plan: [7]", "contact_plan[0]"),
+        ("defaults: {delay_s: 1}\ncontact_plan: {start_s: 1, duration_s: 5}", "contact_plan"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 10}]", "contact_plan[0].duration_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 0, duration_s: 5}, {start_s: -1, duration_s: 5}]", "contact_plan[1].start_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 10, duration_s: 0}]", "contact_plan[0].duration_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 10, duration_s: 60, every_s: 60}]", "contact_plan[0].every_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 10, duration_s: 6, every_s: .inf}]", "contact_plan[0].every_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 10, duration_s: 6, end_s: 16}]", "contact_plan[0].end_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [7]", "contact_plan[0]"),
         ("defaults: {delai_s: 1}", "defaults.delai_s"),
         ("sideways: {}", "sideways"),
         ("up: [1, 2]", "up"),
