@@ -205,6 +205,8 @@ def _figures(name, profile, sim, executed, sent, wall0) -> dict[str, Any]:
     rtt = profile.rtt_s
     acked = [o for o in sim.outcomes["g"] if o.status == "acked" and o.stream == 0]
     times = [o.t - o.first_tx for o in acked]
+    waits = [acked_at - created for created, acked_at in sim.ground.store.conn.execute(
+        "SELECT created, acked_at FROM outbox WHERE stream=0 AND acked_at IS NOT NULL")]
     down = [decode(d.payload) for d in sim.received["g"] if not d.expired]
     app_acks = [m.command_id for m in down if isinstance(m, Ack)]
     g, f = sim.ground.counters, sim.flight.counters
@@ -226,6 +228,8 @@ def _figures(name, profile, sim, executed, sent, wall0) -> dict[str, Any]:
         "ack_rtt_p95": scale(_percentile(times, 0.95)) if times else None,
         "ack_rtt_max": scale(max(times)) if times else None,
         "ack_median_s": statistics.median(times) if times else None,
+        # from the command's making, not its first transmission: a command made in an outage waits unsent
+        "ack_rtt_p95_from_made": scale(_percentile(waits, 0.95)) if waits else None,
         "payload_bytes": cmd_payload,
         "overhead_bytes": first_copy_bytes - cmd_payload,
         "seal_overhead_bytes": seal_overhead,
