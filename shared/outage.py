@@ -5,7 +5,8 @@ When nothing at all is heard while an answer is due, the link is out, and retran
 it wastes bytes (every round, copies of every pending bundle) while the estimator that sizes
 redundancy would read the silence as loss. So an end in an outage sends only small probes,
 and when anything is heard again (a contact begins) it sends one round of everything pending:
-delivery resumes about a round trip after the link does.
+delivery resumes about a round trip after the link does. The ground leads the probing; the
+flight's downlink, the scarce way, carries few probes.
 
 * :class:`ContactPlan` -- the link profile's planned loss of signal, on the mission clock and
   known to both ends: nothing is sent inside a planned gap, ack timers do not run through one,
@@ -31,13 +32,18 @@ __all__ = [
     "PlannedGap",
     "ContactPlan",
     "LinkWatch",
-    "PROBE_RTT_SHARE",
+    "PROBE_RTTS",
     "PROBE_OUTAGE_SHARE",
     "SILENCE_RTTS",
     "KEEPALIVE_RTTS",
 ]
 
-PROBE_RTT_SHARE = 0.5  # probe every half round trip: the peer's data follows ~1.5 RTT after the link
+# How often an end probes in an outage, in RTTs, by the direction it sends on. One end's probe
+# tells the other that the link is back, and the other's answer tells it, so one prober serves
+# both. The ground (up) leads: every half RTT, so the flight's data follows within ~1.5 RTT of
+# the link's return. The flight's downlink is the scarce way; its probes are the fallback for a
+# ground that is not probing.
+PROBE_RTTS = {"up": 0.5, "down": 4.0}
 PROBE_OUTAGE_SHARE = 1 / 256  # ...or every 1/256 of the outage so far: a long one costs log(length) probes
 SILENCE_RTTS = 4.0  # nothing heard for this many RTTs: the peer's rounds lost in it are not loss
 KEEPALIVE_RTTS = 4.0  # a quiet link is probed after this many RTTs of silence...
@@ -123,8 +129,9 @@ def _merged_length(intervals: list[tuple[float, float]], a: float, b: float) -> 
 class LinkWatch:
     """One end's view of the link from what it hears (see the module docstring)."""
 
-    def __init__(self, plan: ContactPlan | None = None) -> None:
+    def __init__(self, plan: ContactPlan | None = None, *, probe_rtts: float = PROBE_RTTS["up"]) -> None:
         self.plan = plan or ContactPlan()
+        self.probe_rtts = probe_rtts
         self.last_heard: float | None = None
         self.last_data: float | None = None  # data sent or received: a quiet link's keepalive slows from it
         self.out_since: float | None = None
@@ -166,8 +173,8 @@ class LinkWatch:
         return True
 
     def probe_due(self, now: float, srtt: float, rto: float) -> bool:
-        """Whether to send a probe now. In an outage: every half RTT, or every 1/256 of the
-        outage so far once that is longer. On a quiet link: a keepalive once nothing has been
+        """Whether to send a probe now. In an outage: every ``probe_rtts`` RTTs, or every 1/256
+        of the outage so far once that is longer. On a quiet link: a keepalive once nothing has been
         heard for ``KEEPALIVE_RTTS`` RTTs or a quarter of the time since data last moved, so
         an end with nothing to send still finds an outage (and probes through it for the
         peer's data); an unanswered keepalive starts an outage. None inside a planned gap."""
@@ -185,7 +192,7 @@ class LinkWatch:
             self._go_out(now)
         if self._next_probe is None or now < self._next_probe:
             return False
-        self._next_probe = now + max(PROBE_RTT_SHARE * _rtt(srtt), (now - self.out_since) * PROBE_OUTAGE_SHARE)
+        self._next_probe = now + max(self.probe_rtts * _rtt(srtt), (now - self.out_since) * PROBE_OUTAGE_SHARE)
         return True
 
     def next_event(self, now: float, srtt: float, rto: float) -> float | None:

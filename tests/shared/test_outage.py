@@ -98,8 +98,10 @@ def test_redundancy_stays_capped_by_the_loss_measured_while_up(tmp_path):
 
 def test_an_outage_is_probed_not_flooded(tmp_path):
     sim = _sim(tmp_path, outage=(20.0, 300.0))
-    log: list[tuple[float, int, str]] = []
-    _sizes_offered(sim.down, log)
+    down: list[tuple[float, int, str]] = []
+    up: list[tuple[float, int, str]] = []
+    _sizes_offered(sim.down, down)
+    _sizes_offered(sim.up, up)
     _run(sim, START + 10)
     for i in range(10):
         sim.flight.send(b"report %d" % i + b"." * 40, stream=1)
@@ -108,13 +110,16 @@ def test_an_outage_is_probed_not_flooded(tmp_path):
         sim.flight.send(b"report %d" % (10 + i) + b"." * 40, stream=1)
     sim.run_until(lambda: sim.flight.pending() == 0, 400)
     assert sim.flight.pending() == 0 and len(sim.received["g"]) == 20
-    into_outage = [(t, size) for t, size, fate in log if fate == "outage"]
-    data = [size for _, size in into_outage if size > 40]
-    probes = [size for _, size in into_outage if size <= 16]
-    assert len(data) == 10  # one round of the pending bundles, none after the outage was seen
-    rtt = sim.profile.rtt_s
-    assert 300 / rtt < len(probes) <= 300 / (0.5 * rtt) + 2  # a probe every half RTT
+    into_outage = [size for _, size, fate in down if fate == "outage"]
+    probe_size = sim.flight.counters.probe_bytes / sim.flight.counters.probes  # sealed, all alike
+    assert len([size for size in into_outage if size > probe_size]) == 10  # one round, none after
     assert sim.flight.stats()["retransmissions"] == 10
+    rtt = sim.profile.rtt_s
+    flight_probes = [size for size in into_outage if size == probe_size]
+    ground_probes = [size for _, size, fate in up if fate == "outage"]  # the ground has nothing else to send
+    assert 300 / (5 * rtt) < len(flight_probes) <= 300 / (4 * rtt) + 2  # the flight: every 4 RTTs
+    assert 300 / rtt < len(ground_probes) <= 300 / (0.5 * rtt) + 2  # the ground leads: every half RTT
+    assert sim.ground.stats()["outages"] == 1  # found by its keepalive
 
 
 def test_a_big_message_goes_once_per_contact_then_on_ack_timeout(tmp_path):
