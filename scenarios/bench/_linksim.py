@@ -16,6 +16,7 @@ from shared.auth import generate_key, load_keys
 from shared.clock import Clock, ManualClock
 from shared.delivery import Delivery, Endpoint, Outcome
 from shared.link_profile import DirectionProfile, LinkProfile
+from shared.outage import PROBE_RTTS
 from shared.seal import LinkSeal
 from shared.store import Store
 
@@ -27,8 +28,8 @@ class LinkSim:
         self.profile = profile
         self.folder = folder
         self.seed = seed
-        self.up = Channel(profile.up, self.clock, f"{seed}:up")
-        self.down = Channel(profile.down, self.clock, f"{seed}:down")
+        self.up = Channel(profile.up, self.clock, f"{seed}:up", contact_plan=profile.contact_plan)
+        self.down = Channel(profile.down, self.clock, f"{seed}:down", contact_plan=profile.contact_plan)
         self.outcomes: dict[str, list[Outcome]] = {"g": [], "f": []}
         self.received: dict[str, list[Delivery]] = {"g": [], "f": []}
         self.auto_consume = {"g": True, "f": True}  # False: the test's own application consumes
@@ -53,7 +54,8 @@ class LinkSim:
             return Endpoint(
                 name, "f" if ground else "g", store, self.clock, lambda raw: channel.offer(raw), seal=seal,
                 rtt_seed=self.profile.rtt_s, loss_out_seed=out_dir.nominal_loss, loss_in_seed=in_dir.nominal_loss,
-                on_outcome=self.outcomes[name].append,
+                on_outcome=self.outcomes[name].append, contact_plan=self.profile.contact_plan,
+                probe_rtts=PROBE_RTTS["up" if ground else "down"],
             )
         except BaseException:  # e.g. a new store under a used epoch: the key is free again
             store.close()
