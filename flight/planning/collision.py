@@ -17,7 +17,7 @@ import numpy as np
 from flight.planning.trajectory import resample
 from flight.planning.world import PlanningWorld
 
-__all__ = ["Contact", "CollisionChecker", "group_geom_masks", "excluded_body_pairs", "SELF_SLACK"]
+__all__ = ["Contact", "CollisionChecker", "group_body_masks", "group_geom_masks", "excluded_body_pairs", "SELF_SLACK"]
 
 # Robot self contacts count only past this penetration: the model's link primitives overlap by a
 # few millimetres near the joints (the forearm capsule and the wrist flange) where the real
@@ -25,9 +25,8 @@ __all__ = ["Contact", "CollisionChecker", "group_geom_masks", "excluded_body_pai
 SELF_SLACK = 0.005
 
 
-def group_geom_masks(model: mujoco.MjModel, group: tuple[str, ...]) -> np.ndarray:
-    """Per geom, a bit mask of the group joints that move it (0: the group cannot move it).
-    Two geoms with equal masks keep their relative pose whatever the group does."""
+def group_body_masks(model: mujoco.MjModel, group: tuple[str, ...]) -> np.ndarray:
+    """Per body, a bit mask of the group joints that move it (0: the group cannot move it)."""
     index = {model.joint(n).id: i for i, n in enumerate(group)}
     body_mask = np.zeros(model.nbody, dtype=np.int64)
     for b in range(1, model.nbody):
@@ -36,7 +35,13 @@ def group_geom_masks(model: mujoco.MjModel, group: tuple[str, ...]) -> np.ndarra
             if j in index:
                 mask |= 1 << index[j]
         body_mask[b] = mask
-    return body_mask[model.geom_bodyid]
+    return body_mask
+
+
+def group_geom_masks(model: mujoco.MjModel, group: tuple[str, ...]) -> np.ndarray:
+    """Per geom, a bit mask of the group joints that move it (0: the group cannot move it).
+    Two geoms with equal masks keep their relative pose whatever the group does."""
+    return group_body_masks(model, group)[model.geom_bodyid]
 
 
 def excluded_body_pairs(model: mujoco.MjModel) -> set[tuple[int, int]]:
@@ -78,7 +83,8 @@ class CollisionChecker:
         self.group = group
         self.qadr = world.joint_qadr(group)
         self.clearance = clearance
-        self.geom_mask = group_geom_masks(self.model, group)
+        self.body_mask = group_body_masks(self.model, group)
+        self.geom_mask = self.body_mask[self.model.geom_bodyid]
         self.env = ~world.robot_geom
         allowed = np.zeros(self.model.ngeom, dtype=bool)
         for obj in allowed_objects:
@@ -120,6 +126,21 @@ class CollisionChecker:
             names = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, int(x)) or f"geom{x}" for x in c.geom]
             out.append(Contact(names[0], names[1], float(c.dist)))
         return out
+
+    def site_bound(self, q: np.ndarray, site: str) -> bool:
+        """Whether every offending contact at ``q`` is between a part that moves rigidly with
+        ``site`` (the hand, for a hand's site) and one the group does not move (the rack, a
+        template, the torso): then the site's pose alone is in collision, and no other arm
+        posture reaching that pose clears it."""
+        self._collide(q)
+        bad = self._bad(self.clearance)
+        if len(bad) == 0:
+            return False
+        body = int(self.model.site_bodyid[self.model.site(site).id])
+        rigid = self.geom_mask == self.body_mask[body]
+        g = self.data.contact.geom[bad]
+        still = self.geom_mask == 0
+        return bool(np.all((rigid[g[:, 0]] & still[g[:, 1]]) | (rigid[g[:, 1]] & still[g[:, 0]])))
 
     def check_path(self, path: np.ndarray, *, max_step: float, clearance: float) -> tuple[bool, np.ndarray | None]:
         """Dense re-check: every ``max_step`` (rad) along the piecewise-linear path. Returns

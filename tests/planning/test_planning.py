@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from flight.geometry import compose, pose_error, pose_from_rpy_deg
 from flight.control.outcome import Reason
@@ -125,3 +126,34 @@ def test_the_same_queries_plan_the_same_paths_on_a_fresh_planner(planning: Plann
     again = queries(MotionPlanner(planning.world, planning.kin, hand_pose=planning.planner.hand_pose))
     for a, b in zip(first, again, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_a_low_button_is_pressed_with_the_hand_turned_clear_of_the_shelf(planning: Planning) -> None:
+    # a half CTB's strap crosses 7 cm above the shelf: at the turns nearest the ready hand the
+    # palm hangs 3-7 mm over the shelf whatever the arm does, so the IK drops those turns (not
+    # just their seeds) and finds one that keeps the planner's clearance
+    planning.scene.set_offset("restraint", (0.0, 0.0, -0.054))
+    try:
+        plan = planning.planner.plan_set("restraint", "press_button", planning.state())
+        assert plan.ok, plan.outcome.detail
+        _dense_recheck(planning, plan, planning.state())
+        planning.world.set_state(planning.state())
+        checker = CollisionChecker(planning.world, ARM_JOINTS["right"], clearance=planning.planner.config.clearance)
+        assert checker.valid(plan.segments[0].q_goal), checker.contacts(plan.segments[0].q_goal)
+    finally:
+        planning.scene.set_offset("restraint", (0, 0, 0))
+
+
+def test_a_deeper_push_moves_only_the_push_along_its_axis(planning: Planning) -> None:
+    before = planning.planner.plan_set("restraint", "press_button", planning.state())
+    after = planning.planner.plan_set("restraint", "press_button", planning.state(), push_deeper=0.008)
+    assert before.ok and after.ok, (before.outcome.detail, after.outcome.detail)
+    for a, b in zip(before.segments, after.segments, strict=True):
+        shift = b.target.position - a.target.position
+        if a.waypoint.name == "press":  # the push, along the fingertip's +z (into the button)
+            axis = Rotation.from_quat(np.roll(a.target.quaternion, -1)).apply([0, 0, 1])
+            np.testing.assert_allclose(shift, 0.008 * axis, atol=1e-9)
+        else:
+            np.testing.assert_allclose(shift, 0.0, atol=1e-9)
+    refused = planning.planner.plan_set("restraint", "press_button", planning.state(), push_deeper=0.05)
+    assert refused.outcome.reason is Reason.NO_PLAN and "push_deeper" in refused.outcome.detail
