@@ -48,6 +48,9 @@ class ExecutorConfig:
     # arm meets the object like a spring, so a misplaced hand presses, not crushes
     contact_stiffness: float = 0.5
     start_tolerance: float = 0.05  # rad: the arm must be this close to a segment's start
+    # rad, after a push: the soft arm stands deflected by what it pushed (a stiff button, the
+    # wrist turned for a low one), and the next line (the retreat) starts from there
+    after_push_start_tolerance: float = 0.15
     timeout_factor: float = 2.0
     timeout_margin_s: float = 3.0
 
@@ -100,20 +103,24 @@ class Execution:
         return self.outcome
 
     def back_out(self, limits: JointLimits) -> JointTrajectory | None:
-        """The executed part of the current Cartesian segment, reversed from the arm's joints now
-        to the segment's start (collision-checked when it was planned): a contact motion cut
-        short (a press that felt too little or too much, a pause) may leave the hand touching
+        """The executed part of the current Cartesian segment (or of the one before, when the
+        current one stopped at its start), reversed from the arm's joints now to that segment's
+        start (collision-checked when it was planned): a contact motion cut short (a press that
+        felt too little or too much, a pause, a retreat refused) may leave the hand touching
         the object, and no plan may start there. None when there is nothing to undo or the hand
         is closed (it would drag what it holds)."""
-        seg = self.segment
-        if seg is None or not seg.waypoint.cartesian or seg.waypoint.hand is HandPreset.POWER:
-            return None
-        traj, state = seg.trajectory, self.robot.joint_state()
-        q = np.array([state.get(n) for n in traj.joint_names])
-        k = int(np.argmin(np.linalg.norm(traj.positions - q, axis=1)))
-        if k == 0:
-            return None
-        return time_parameterize(traj.joint_names, np.vstack([q, traj.positions[k::-1]]), limits)
+        state = self.robot.joint_state()
+        # a segment stopped at its start (a retreat refused) leaves the hand where the one before
+        # it ended (on the button): that one is undone instead
+        for seg in (self.segment, self.plan.segments[self._k - 1] if self._k > 0 else None):
+            if seg is None or not seg.waypoint.cartesian or seg.waypoint.hand is HandPreset.POWER:
+                return None
+            traj = seg.trajectory
+            q = np.array([state.get(n) for n in traj.joint_names])
+            k = int(np.argmin(np.linalg.norm(traj.positions - q, axis=1)))
+            if k > 0:
+                return time_parameterize(traj.joint_names, np.vstack([q, traj.positions[k::-1]]), limits)
+        return None
 
     def step(self, dt: float | None = None) -> Outcome | None:
         """Advance the robot by ``dt`` (if given), then look once; the outcome when done."""
@@ -161,7 +168,7 @@ class Execution:
         state = self.robot.joint_state()
         q = np.array([state.position[state.names.index(n)] for n in traj.joint_names])
         gap = float(np.max(np.abs(q - traj.positions[0])))
-        if gap > self.config.start_tolerance:
+        if gap > self._start_tolerance():
             return self._finish(
                 Reason.TRACKING_ERROR, f"{seg.waypoint.name}: the arm is {gap:.3f} rad from the plan's start; replan"
             )
@@ -173,6 +180,12 @@ class Execution:
         self.robot.start_trajectory(self._traj)
         self._phase, self._t_start = "move", now
         return None
+
+    def _start_tolerance(self) -> float:
+        before = self.plan.segments[self._k - 1].waypoint if self._k > 0 else None
+        if before is not None and before.wrench is not None and before.wrench.force_min > 0:
+            return self.config.after_push_start_tolerance
+        return self.config.start_tolerance
 
     def _watch_motion(self, seg: Segment, now: float) -> Outcome | None:
         cfg = self.config

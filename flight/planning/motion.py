@@ -29,9 +29,10 @@ from flight.planning.world import PlanningWorld
 from flight.robot.description import command_speeds
 from flight.robot.interface import HandPreset, JointState, JointTrajectory, Pose, Side
 
-__all__ = ["ARM_JOINTS", "PlannerConfig", "Segment", "Plan", "MotionPlanner", "HandPose"]
+__all__ = ["ARM_JOINTS", "MAX_PUSH_DEEPER", "PlannerConfig", "Segment", "Plan", "MotionPlanner", "HandPose"]
 
 HandPose = Callable[[Side, HandPreset], dict[str, float]]
+MAX_PUSH_DEEPER = 0.03  # m: a push aimed further past its waypoint is no longer the template's push
 
 ARM_JOINTS: dict[str, tuple[str, ...]] = {
     side: tuple(f"{p}_{j}" for j in ("joint0", "joint1", "joint2", "joint3", "joint4", "wrist_pitch", "wrist_yaw"))
@@ -129,9 +130,16 @@ class MotionPlanner:
         first: int = 0,
         last: int | None = None,
         stamp: float = 0.0,
+        push_deeper: float = 0.0,
     ) -> Plan:
         """Plan waypoints ``first..last`` (inclusive) of a set, chaining each goal into the next
-        start, from the robot's ``state``."""
+        start, from the robot's ``state``. ``push_deeper`` (m) aims the set's pushes (waypoints
+        expecting a minimum force) that much further along the site's +z, the push axis: on a
+        soft arm a deeper aim is a harder push (the executor still bounds it by the waypoint's
+        force range)."""
+        if not np.isfinite(push_deeper) or not 0.0 <= push_deeper <= MAX_PUSH_DEEPER:
+            return Plan(Outcome("plan", Reason.NO_PLAN, f"push_deeper must be in [0, {MAX_PUSH_DEEPER}] m, got {push_deeper}",
+                                object, waypoint_set, stamp=stamp), object, waypoint_set, None)
         self.world.sync()
         try:
             inst = self.scene.get(object)
@@ -147,6 +155,8 @@ class MotionPlanner:
         figures: dict[str, list[float]] = {"ik_ms": [], "plan_ms": [], "exact": []}
         for wp in waypoints:
             target = compose(inst.pose, wp.pose)
+            if push_deeper and wp.wrench is not None and wp.wrench.force_min > 0:
+                target = compose(target, Pose(np.array([0.0, 0.0, push_deeper]), np.array([1.0, 0.0, 0.0, 0.0])))
             if self.hand_pose is not None:
                 self.world.set_joints(self.hand_pose(side, wp.hand))
             seg = self._plan_waypoint(object, wp, target, group, q)

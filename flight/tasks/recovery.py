@@ -1,11 +1,12 @@
-"""What a careful person tries before asking for help: retry once, then feel around.
+"""What a careful person tries before asking for help: retry once, press harder, then feel around.
 
 :class:`RecoverWatcher` is the paper's verification pattern with one more rung: after the
 check has failed and the step was retried, it starts a recovery (here a tactile search) before
-it raises a help request. :class:`TactileSearch` re-presses around the estimated button on a
-widening ring in the template's own frame, by moving the robot's own template offset, and
-watches whether the restraint let go; it is bounded in probes and time, and the press itself
-is bounded in force by the template's wrench range (the executor enforces it)."""
+it raises a help request. :class:`TactileSearch` first presses the estimated button harder (a
+stiff buckle), then re-presses around it on a widening ring in the template's own frame, by
+moving the robot's own template offset, and watches whether the restraint let go; it is
+bounded in probes and time, and every press is bounded in force by the template's wrench range
+(the executor enforces it): a harder press that meets more than that ends the escalation."""
 
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from flight.control.executor import Execution
+from flight.control.outcome import Reason
+from flight.planning.motion import MAX_PUSH_DEEPER
 from flight.taskforce import Event, Param, Task, register_task
 from flight.taskforce.watchers import _COMMON, RetryWatcher
 from flight.tasks.perception import Sightings
@@ -63,6 +66,8 @@ class TactileSearch(Task):
         Param("time_budget_s", float, 120.0, (1.0, 1800.0)),
         Param("min_move_m", float, 0.05, (0.001, 1.0)),
         Param("observe_s", float, 2.0, (0.2, 30.0)),
+        Param("deeper_m", list, [], doc="first, presses on the estimate aimed this much deeper each (m, rising): "
+              "on the soft arm, harder; a press stopped for its force ends them"),
     )
     repeat_safe = False  # it moves the arm and its template offset
 
@@ -79,7 +84,14 @@ class TactileSearch(Task):
         self._frame = Rotation.from_quat(np.roll(np.asarray(ref.quaternion, dtype=float), -1))
         base = s.scene.offset(self.p["object"])
         self._base_t, self._base_rpy = base.translation.copy(), base.rpy_deg.copy()
-        self._probes = probe_offsets(self.p["spacing_m"], self.p["rings"])[: self.p["max_probes"]]
+        deeper = self.p["deeper_m"]
+        if not all(isinstance(d, (int, float)) and 0.0 < d <= MAX_PUSH_DEEPER for d in deeper) or deeper != sorted(deeper):
+            self.finish("failed", reason="bad_params",
+                        detail=f"deeper_m must rise within (0, {MAX_PUSH_DEEPER}] m, got {deeper!r}")
+            return None
+        harder = [(0.0, 0.0, float(d)) for d in deeper]
+        ring = [(lat, vert, 0.0) for lat, vert in probe_offsets(self.p["spacing_m"], self.p["rings"])]
+        self._probes = (harder + ring)[: self.p["max_probes"]]
         self._tried: list[dict[str, float | str]] = []
         self._deadline = self.now + self.p["time_budget_s"]
         self._run: Execution | None = None
@@ -95,10 +107,11 @@ class TactileSearch(Task):
         """Plan the next probe (skipping probes that cannot be planned) or give up."""
         s = self.services
         while self._probes and self.now < self._deadline:
-            lateral, vertical = self._probes.pop(0)
+            lateral, vertical, deeper = self._probes.pop(0)
             s.scene.set_offset(self.p["object"], self._shift(lateral, vertical), self._base_rpy)
-            plan = s.planner.plan_set(self.p["object"], self.p["waypoint_set"], s.robot.joint_state(), stamp=self.now)
-            self._probe = {"lateral_m": lateral, "vertical_m": vertical}
+            plan = s.planner.plan_set(self.p["object"], self.p["waypoint_set"], s.robot.joint_state(), stamp=self.now,
+                                      push_deeper=deeper)
+            self._probe = {"lateral_m": lateral, "vertical_m": vertical, **({"deeper_m": deeper} if deeper else {})}
             if plan.ok:
                 self._run = Execution(s.robot, s.planner.kin, plan, s.clock)
                 return
@@ -137,6 +150,9 @@ class TactileSearch(Task):
                 self._fail_on_fault(outcome.detail)
                 return None
             self._probe["result"] = outcome.reason.value
+            if self._probe.get("deeper_m") and outcome.reason is Reason.UNEXPECTED_FORCE:
+                # more than the template allows (or nothing solid there): no harder press
+                self._probes = [p for p in self._probes if not p[2]]
             self._observe_from = self.now
             # a press cut short (too much force, too little) may leave the finger on the housing,
             # and no next probe can start there: back out along the line it came first

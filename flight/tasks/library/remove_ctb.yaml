@@ -3,9 +3,10 @@ doc: >
   front of the rack, wait for perception to place the restraint's and the bag's templates, stand
   where the bag's template says (every standing place after the first look is relative to it), then
   the Affordance Task: press the buckle's button and check by looking that the strap let go,
-  hook the bag's front handle and check the grasp by touch, pull the bag out and check by
-  looking that it moved, carry it clear. Every step is watched (Plan, Execute and Verify
-  watchers); the press has a tactile search before it asks for help.
+  tare the wrist, hook the bag's front handle and check the grasp by touch, pull the bag out and
+  check by looking that it moved and by the fingers that the hand still holds it, carry it clear
+  and check that the wrist carries its weight. Every step is watched (Plan, Execute and Verify
+  watchers); the press presses harder, then searches by touch, before it asks for help.
 outcomes: [succeeded, failed]
 params:
   side: {type: str, default: right}
@@ -37,8 +38,15 @@ children:
       execute_params: {step: press}
       check_type: verify_moved
       check_params: {object: restraint, step: press, min_move_m: 0.05, vanish_ok: true}
+      # the search first presses the button harder (a stiff buckle: the soft press's ~35 N at the
+      # wrist moves a 23 N button short of its release), aimed 4, 8, 12 mm deeper: 46-60 N at the
+      # wrist, within the template's 60 N; a press stopped for its force ends the escalation
       recover_type: tactile_search
-      recover_params: {step: press, waypoint_set: probe_button, rings: 3, max_probes: 24, time_budget_s: 150}
+      recover_params: {step: press, waypoint_set: probe_button, rings: 3, max_probes: 27, time_budget_s: 150,
+                       deeper_m: [0.004, 0.008, 0.012]}
+  # the wrist read with the hand free and still (after the press): what the held checks measure
+  # the bag's weight from; without it they use the sensor's model tare of the hand
+  tare_wrist: {type: tare_wrist, params: {side: right}}
   grasp_handle:
     type: supervised_step
     params:
@@ -60,19 +68,36 @@ children:
                        template: ctb, waypoint_set: front_handle_right}
       check_type: verify_moved
       check_params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [1.0, 0.0, 0.0], axis_frame: object}
+  # the bag rests on the ledge: the fingers must still be closed on its handle (a hand that
+  # came away closes on nothing); asked at once, as a redo cannot grasp again
+  hold_after_pull:
+    type: supervised_step
+    params:
+      check_type: verify_held
+      check_params: {side: right}
+      max_check_retries: 0
   carry_clear:
     type: supervised_step
     params:
       execute_type: move_near_object
       execute_params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0]}
+      # off the ledge the bag hangs in the hook: the wrist carries its weight (1.8-15 kg bags:
+      # 18-147 N; 8 N or more over the tare) and the fingers stay closed on the handle. A
+      # dropped bag also moved, so only this tells it: asked at once, never a success
+      check_type: verify_held
+      check_params: {side: right, min_weight_n: 8.0}
+      max_check_retries: 0
 subscriptions:
   - self.start -> move_to_rack.start
   - move_to_rack.succeeded -> look.start
   - look.done -> approach.start
   - approach.succeeded -> press_buckle.start
-  - press_buckle.succeeded -> grasp_handle.start
+  - press_buckle.succeeded -> tare_wrist.start
+  - tare_wrist.done -> grasp_handle.start
+  - tare_wrist.failed -> grasp_handle.start
   - grasp_handle.succeeded -> pull_bag.start
-  - pull_bag.succeeded -> carry_clear.start
+  - pull_bag.succeeded -> hold_after_pull.start
+  - hold_after_pull.succeeded -> carry_clear.start
   - carry_clear.succeeded -> self.succeeded
   - move_to_rack.failed -> self.failed
   - look.failed -> self.failed
@@ -80,4 +105,5 @@ subscriptions:
   - press_buckle.failed -> self.failed
   - grasp_handle.failed -> self.failed
   - pull_bag.failed -> self.failed
+  - hold_after_pull.failed -> self.failed
   - carry_clear.failed -> self.failed
