@@ -1,6 +1,8 @@
 """Execution checks by the robot's own senses: where the hand is (pinocchio FK from the joint
-encoders), how hard the wrist pushes, what the touch pads feel, and how far the measured joint
-efforts are from what the motion alone needs (RNEA): a residual means something is pushing."""
+encoders), how hard the wrist pushes, what the touch pads feel, how far the measured joint
+efforts are from what the motion alone needs (RNEA): a residual means something is pushing;
+and whether a hand holds something: the weight its wrist carries over its tare, and the
+fingers whose servos strain against what they closed on."""
 
 from __future__ import annotations
 
@@ -12,7 +14,8 @@ from flight.geometry import pose_error
 from flight.planning.kinematics import Kinematics
 from flight.robot.interface import JointState, Pose, Wrench
 
-__all__ = ["ReachError", "reach_error", "force_magnitude", "touch_total", "effort_residual"]
+__all__ = ["ReachError", "reach_error", "force_magnitude", "touch_total", "effort_residual", "carried_weight",
+           "finger_strain", "WristTare"]
 
 
 @dataclass(frozen=True)
@@ -23,6 +26,16 @@ class ReachError:
 
     def within(self, position: float, angle: float) -> bool:
         return self.position <= position and self.angle <= angle
+
+
+@dataclass(frozen=True)
+class WristTare:
+    """A wrist sensor's reading with the hand free and still: its mean force (N, base frame)
+    and the standard deviation of the vertical force over the reading (N)."""
+
+    force: np.ndarray
+    noise: float
+    stamp: float
 
 
 def reach_error(kin: Kinematics, state: JointState, site: str, target: Pose) -> ReachError:
@@ -56,3 +69,16 @@ def effort_residual(
     tau = kin.rnea(q, v, a)
     measured = np.array([state.effort[state.names.index(n)] for n in joints])
     return np.abs(measured - tau[idx])
+
+
+def carried_weight(force: np.ndarray, tare: np.ndarray) -> float:
+    """The weight (N) a hand carries: the upward force it exerts on what it holds (wrist force,
+    base frame, +z up) over its tare, the same sensor's reading with the hand free."""
+    return float(np.asarray(force, dtype=float)[2] - np.asarray(tare, dtype=float)[2])
+
+
+def finger_strain(state: JointState, fingers: dict[str, tuple[str, ...]]) -> dict[str, float]:
+    """Per finger, the summed |effort| (N m) of its joints: a finger closed on something strains
+    its servos against it; closed on nothing, it rests at its target and strains nothing."""
+    return {finger: float(sum(abs(state.effort[state.names.index(n)]) for n in joints))
+            for finger, joints in fingers.items()}

@@ -1,10 +1,10 @@
 """The robot's library Tasks and Blocks for TaskForce: joint moves, perception waits and checks,
-Affordance Task steps (plan, execute, verify), recovery. Importing this package registers them."""
+Affordance Task steps (plan, execute, verify), holding checks, recovery. Importing this package registers them."""
 
 from pathlib import Path
 
 from flight.taskforce import REGISTRY
-from flight.tasks import affordance, motion, perception, recovery, standing  # noqa: F401  (register the Tasks)
+from flight.tasks import affordance, holding, motion, perception, recovery, standing  # noqa: F401  (register the Tasks)
 
 LIBRARY_FOLDER = Path(__file__).resolve().parent / "library"
 REGISTRY.add_folder(LIBRARY_FOLDER)

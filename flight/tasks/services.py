@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from flight.affordance.scene import PlanningScene
+from flight.control.checks import WristTare
 from flight.perception.chain import PerceptionChain
 from flight.planning.motion import MotionPlanner, Plan
 from flight.robot.interface import Pose, RobotInterface
@@ -36,6 +37,7 @@ class Services:
     references: dict[str, tuple[float | None, dict[str, Pose]]] = field(default_factory=dict)
     recorder: Any = None  # flight.recording.FlightRecorder, or None
     counters: dict[str, int] = field(default_factory=dict)  # e.g. help requests saved by recovery
+    tares: dict[str, WristTare] = field(default_factory=dict)  # per hand: its wrist read free, before a grasp
 
     def count(self, name: str, n: int = 1) -> None:
         self.counters[name] = self.counters.get(name, 0) + n

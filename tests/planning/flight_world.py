@@ -25,6 +25,7 @@ from flight.robot.sim.oracle import WorldOracle
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot
 from flight.robot.sim.world import build_world
+from flight.robot.sim.world_spec import WorldSpec
 from shared.clock import ManualClock
 
 OPS = Path(__file__).resolve().parents[2] / "ops"
@@ -40,8 +41,9 @@ def station_joints(name: str = "rack_front") -> dict[str, float]:
 
 
 class PlanningWorldFixture:
-    def __init__(self, planner_config: PlannerConfig = PlannerConfig(), library: TemplateLibrary | None = None) -> None:
-        self.sim = Simulation(build_world(OPS / "objects.yaml", OPS / "map.yaml"))
+    def __init__(self, planner_config: PlannerConfig = PlannerConfig(), library: TemplateLibrary | None = None,
+                 spec: WorldSpec | None = None) -> None:
+        self.sim = Simulation(build_world(OPS / "objects.yaml", OPS / "map.yaml", spec=spec))
         self.clock = ManualClock()
         self.robot = MujocoRobot(self.sim, self.clock)
         self.oracle = WorldOracle(self.sim, self.robot)

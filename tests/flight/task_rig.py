@@ -1,0 +1,53 @@
+"""Mission Tasks run one block at a time on the simulated robot at the rack (the planning
+world fixture), in the real TaskForce engine with the robot's services. The oracle stands in
+for perception: each tick the true object poses go on the flight bus as the chain would put
+its filtered poses (the Tasks judge by what they read there, as in flight)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from flight.perception.messages import ObjectPose, object_pose_topic
+from flight.taskforce import REGISTRY, BlockSpec, Engine, Event, build
+from flight.tasks.services import Services
+from flight.topics import TopicBus
+from tests.planning.flight_world import PlanningWorldFixture
+
+TICK_S = 0.05  # the flight loop's tick_dt
+
+
+class TaskRig:
+    """The robot's services over a planning-world fixture, and a runner for small blocks."""
+
+    def __init__(self, world: PlanningWorldFixture) -> None:
+        self.world = world
+        self.bus = TopicBus()
+        self.services = Services(world.robot, world.clock, self.bus, world.scene, world.planner, None, {})  # type: ignore[arg-type]
+
+    def run(self, *steps: tuple[str, str, dict[str, Any]], max_s: float = 300.0) -> tuple[str | None, list[Event]]:
+        """Run ``(name, type, params)`` steps in turn (each on the one before's ``done``); the
+        block's outcome and the events."""
+        spec = BlockSpec("rig")
+        for name, type_, params in steps:
+            spec.add(name, type_, **params)
+            spec.connect(f"{name}.failed", "self.failed")
+        spec.chain(*(name for name, _, _ in steps)).connect(f"{steps[-1][0]}.done", "self.succeeded")
+        engine = Engine(build(spec, "rig", REGISTRY), self.world.clock, services=self.services)
+        events: list[Event] = []
+        engine.on_event(events.append)
+        engine.start()
+        t0 = self.world.clock.now()
+        while not engine.finished and self.world.clock.now() - t0 < max_s:
+            engine.tick()
+            self.world.robot.advance(TICK_S)
+            for obj in ("restraint", "ctb"):
+                pose = self.world.oracle.object_pose(obj)
+                self.bus.publish(object_pose_topic(obj), ObjectPose(obj, pose, self.world.clock.now(), 8))
+        return engine.outcome, events
+
+
+def payload(events: list[Event], source: str, name: str) -> dict[str, Any]:
+    """The payload of the last ``name`` event of ``source`` (a path ending)."""
+    found = [e for e in events if e.source.endswith(source) and e.name == name]
+    assert found, [(e.source, e.name) for e in events]
+    return dict(found[-1].payload)
