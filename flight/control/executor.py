@@ -22,6 +22,7 @@ from typing import Callable
 import numpy as np
 
 from flight.control.checks import effort_residual, force_magnitude, reach_error, touch_total
+from flight.affordance.template import Waypoint
 from flight.control.outcome import Outcome, Reason
 from flight.planning.kinematics import Kinematics
 from flight.planning.motion import Plan, Segment
@@ -104,15 +105,18 @@ class Execution:
 
     def back_out(self, limits: JointLimits) -> JointTrajectory | None:
         """The executed part of the current Cartesian segment (or of the one before, when the
-        current one stopped at its start), reversed from the arm's joints now to that segment's
-        start (collision-checked when it was planned): a contact motion cut short (a press that
-        felt too little or too much, a pause, a retreat refused) may leave the hand touching
-        the object, and no plan may start there. None when there is nothing to undo or the hand
-        is closed (it would drag what it holds)."""
+        current one is a retreat or stopped at its start), reversed from the arm's joints now to
+        that segment's start (collision-checked when it was planned): a contact motion cut short
+        (a press that felt too little or too much, a pause, a retreat stopped by the force the
+        press left) may leave the hand touching the object, and no plan may start there. None
+        when there is nothing to undo or the hand is closed (it would drag what it holds)."""
         state = self.robot.joint_state()
-        # a segment stopped at its start (a retreat refused) leaves the hand where the one before
-        # it ended (on the button): that one is undone instead
-        for seg in (self.segment, self.plan.segments[self._k - 1] if self._k > 0 else None):
+        before = self.plan.segments[self._k - 1] if self._k > 0 else None
+        # a segment stopped at its start leaves the hand where the one before it ended (on the
+        # button): that one is undone instead; so is the push a retreat leaves (reversed, a
+        # retreat leads back into the contact)
+        current = self.segment
+        for seg in ((before,) if current is not None and current.waypoint.motion == "retreat" else (current, before)):
             if seg is None or not seg.waypoint.cartesian or seg.waypoint.hand is HandPreset.POWER:
                 return None
             traj = seg.trajectory
@@ -181,11 +185,13 @@ class Execution:
         self._phase, self._t_start = "move", now
         return None
 
-    def _start_tolerance(self) -> float:
+    def _push_before(self) -> Waypoint | None:
+        """The waypoint before the current one, if it was a push (it expected a minimum force)."""
         before = self.plan.segments[self._k - 1].waypoint if self._k > 0 else None
-        if before is not None and before.wrench is not None and before.wrench.force_min > 0:
-            return self.config.after_push_start_tolerance
-        return self.config.start_tolerance
+        return before if before is not None and before.wrench is not None and before.wrench.force_min > 0 else None
+
+    def _start_tolerance(self) -> float:
+        return self.config.after_push_start_tolerance if self._push_before() is not None else self.config.start_tolerance
 
     def _watch_motion(self, seg: Segment, now: float) -> Outcome | None:
         cfg = self.config
@@ -248,6 +254,9 @@ class Execution:
         limit = wp.wrench.force_max if wp.wrench is not None else self.config.free_force_max
         if self._phase == "arrive":
             limit = max(limit, self.config.grip_force_max)
+        push = self._push_before()
+        if wp.motion == "retreat" and push is not None and push.wrench is not None:
+            limit = max(limit, push.wrench.force_max)  # it leaves loaded with what the push pressed
         if force <= limit:
             self._over_since = None
             return False

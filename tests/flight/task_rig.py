@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from flight.perception.messages import ObjectPose, object_pose_topic
 from flight.taskforce import REGISTRY, BlockSpec, Engine, Event, build
 from flight.tasks.services import Services
@@ -23,6 +25,7 @@ class TaskRig:
         self.world = world
         self.bus = TopicBus()
         self.services = Services(world.robot, world.clock, self.bus, world.scene, world.planner, None, {})  # type: ignore[arg-type]
+        self.peak_force_n = 0.0  # the right wrist's, over the last run
 
     def run(self, *steps: tuple[str, str, dict[str, Any]], max_s: float = 300.0) -> tuple[str | None, list[Event]]:
         """Run ``(name, type, params)`` steps in turn (each on the one before's ``done``); the
@@ -37,9 +40,11 @@ class TaskRig:
         engine.on_event(events.append)
         engine.start()
         t0 = self.world.clock.now()
+        self.peak_force_n = 0.0
         while not engine.finished and self.world.clock.now() - t0 < max_s:
             engine.tick()
             self.world.robot.advance(TICK_S)
+            self.peak_force_n = max(self.peak_force_n, float(np.linalg.norm(self.world.robot.wrist_wrench("right").force)))
             for obj in ("restraint", "ctb"):
                 pose = self.world.oracle.object_pose(obj)
                 self.bus.publish(object_pose_topic(obj), ObjectPose(obj, pose, self.world.clock.now(), 8))

@@ -1,0 +1,48 @@
+"""A stiff buckle: the soft press moves its button short of the release, so the recovery presses
+harder (aimed deeper on the soft arm), watched on the wrist: against a buckle beyond what the
+template allows it stops at its force limit, the strap still on; a 24 N one it lets go."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+from flight.robot.sim.world_spec import WorldSpec
+from tests.flight.task_rig import TaskRig, payload
+from tests.planning.flight_world import PlanningWorldFixture
+
+DEEPER = [0.004, 0.008, 0.012, 0.016]  # the mission's, and one more: never reached on a 45 N buckle
+FORCE_MAX = 60.0  # the press waypoints' wrench.force_max (restraint_buckle.yaml)
+SEARCH = ("search", "tactile_search", {"step": "press", "waypoint_set": "probe_button", "rings": 1,
+                                       "max_probes": len(DEEPER), "deeper_m": DEEPER})
+
+
+def test_harder_presses_stop_at_the_force_limit_and_release_a_stiff_buckle() -> None:
+    spec = WorldSpec()
+    world = PlanningWorldFixture(spec=replace(spec, restraint=replace(spec.restraint, buckle_force_n=45.0)))
+    world.go_to_station()
+    world.place_from_truth("ctb", "restraint")
+    rig = TaskRig(world)
+    # 45 N: beyond the template (its button needs more than 60 N at the wrist); the plan gives
+    # the search its centre
+    outcome, events = rig.run(
+        ("plan", "plan_step", {"step": "press", "object": "restraint", "waypoint_set": "press_button"}), SEARCH)
+    failed = payload(events, "search", "failed")
+    assert outcome == "failed" and failed["reason"] == "search_exhausted", failed
+    tried = failed["tried_probes"]
+    assert tried and all(p["deeper_m"] > 0 for p in tried), tried
+    # the first press stopped for its force ends the escalation: no deeper one after it
+    stopped = [i for i, p in enumerate(tried) if p["result"] == "unexpected_force"]
+    assert stopped and stopped[0] == len(tried) - 1 and len(tried) < len(DEEPER), tried
+    assert world.oracle.strap_latched()
+    assert rig.peak_force_n == pytest.approx(FORCE_MAX, abs=8.0), rig.peak_force_n
+    # the same buckle at 24 N (the world's range is 10-25 N): the soft press's ~35 N at the
+    # wrist moves its button short of the release, a harder press lets it go
+    world.sim.model.jnt_stiffness[world.sim.world.joint("buckle_button_slide")] *= 24.0 / 45.0
+    outcome, events = rig.run(SEARCH)
+    done = payload(events, "search", "done" if outcome == "succeeded" else "failed")
+    assert outcome == "succeeded", done
+    assert done["probe"]["lateral_m"] == done["probe"]["vertical_m"] == 0.0 and done["probe"]["deeper_m"] > 0, done
+    assert world.oracle.strap_released()
+    assert rig.peak_force_n <= FORCE_MAX + 5.0, rig.peak_force_n
