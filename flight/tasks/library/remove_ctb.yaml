@@ -3,7 +3,7 @@ doc: >
   front of the rack, wait for perception to place the restraint's and the bag's templates, stand
   where the bag's template says (every standing place after the first look is relative to it), then
   the Affordance Task: press the buckle's button and check by looking that the strap let go,
-  tare the wrist, hook the bag's front handle and check the grasp by touch, pull the bag out and
+  tare the wrist, hook the bag's front handle and check the grasp by its fingers, pull the bag out and
   check by looking that it moved and by the fingers that the hand still holds it, carry it clear
   and check that the wrist carries its weight. Every step is watched (Plan, Execute and Verify
   watchers); the press presses harder, then searches by touch, before it asks for help.
@@ -54,8 +54,10 @@ children:
       plan_params: {step: grasp, object: ctb, waypoint_set: front_handle_right, last: 1}
       execute_type: execute_step
       execute_params: {step: grasp}
-      check_type: verify_touch
-      check_params: {side: right, pads: [index, middle, ring, little, palm], min_n: 1.0, min_pads: 2}
+      # the hooking fingers strain on the bar (its weight on the proximal links, a hook can
+      # touch no pad at all)
+      check_type: verify_held
+      check_params: {side: right}
   pull_bag:
     type: supervised_step
     params:
