@@ -82,7 +82,10 @@ children:
     type: supervised_step
     params:
       execute_type: move_near_object
-      execute_params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0]}
+      # at 0.4 of the carriage's speed: the bag's back leaves the ledge and it swings in the
+      # hook; at full speed a 14 kg bag swung out of it when the carriage stopped
+      execute_params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0],
+                       speed: 0.4}
       # off the ledge the bag hangs in the hook: the wrist carries its weight (1.8-15 kg bags:
       # 18-147 N; 8 N or more over the tare) and the fingers stay closed on the handle. A
       # dropped bag also moved, so only this tells it: asked at once, never a success
