@@ -204,24 +204,25 @@ class IkSolver:
         iterations = 0
         # Nearest yaw first; for each yaw the start, then the fixed seeds (local minima at joint
         # limits are the usual failure), within an attempt cap and an iteration budget.
-        attempts = [(yaw, seed) for yaw in yaw_candidates(target, current, free_yaw) for seed in [start, *self.seeds]]
+        attempts = list(enumerate((yaw, seed) for yaw in yaw_candidates(target, current, free_yaw)
+                                  for seed in [start, *self.seeds]))
         attempts = attempts[:1] if local else attempts
         # With a checker to judge, each attempt first runs without mink's collision limit (a
         # velocity damper: slower, and it can hold the hand short of a target near an obstacle),
         # then with it if the plain answer collides or falls short.
         plain = limits[:2]
-        tries = [t for y, s in attempts for t in (((y, s, plain), (y, s, limits)) if checker is not None else ((y, s, limits),))]
+        tries = [(k, y, s, use) for k, (y, s) in attempts for use in ((plain, limits) if checker is not None else (limits,))]
         # A turn whose hand pose itself collides (the palm on a shelf under a low button) is
         # dropped with its other seeds and collision-limited try: they only move the arm behind
         # the hand; the cap counts the attempts made, so the next turns get theirs.
         dead: set[float] = set()
-        made: set[tuple[float, int]] = set()
-        for yaw, seed, use in tries:
+        made: set[int] = set()
+        for k, yaw, seed, use in tries:
             if best is not None and iterations > self.budget_iterations:
                 break
             if yaw in dead:
                 continue
-            made.add((yaw, id(seed)))
+            made.add(k)
             if len(made) > self.max_attempts:
                 break
             goal = compose(target, rot_z(yaw))
