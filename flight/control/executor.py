@@ -22,6 +22,7 @@ from typing import Callable
 import numpy as np
 
 from flight.control.checks import effort_residual, force_magnitude, reach_error, touch_total
+from flight.affordance.template import Waypoint
 from flight.control.outcome import Outcome, Reason
 from flight.planning.kinematics import Kinematics
 from flight.planning.motion import Plan, Segment
@@ -48,6 +49,9 @@ class ExecutorConfig:
     # arm meets the object like a spring, so a misplaced hand presses, not crushes
     contact_stiffness: float = 0.5
     start_tolerance: float = 0.05  # rad: the arm must be this close to a segment's start
+    # rad, after a push: the soft arm stands deflected by what it pushed (a stiff button, the
+    # wrist turned for a low one), and the next line (the retreat) starts from there
+    after_push_start_tolerance: float = 0.15
     timeout_factor: float = 2.0
     timeout_margin_s: float = 3.0
 
@@ -100,20 +104,27 @@ class Execution:
         return self.outcome
 
     def back_out(self, limits: JointLimits) -> JointTrajectory | None:
-        """The executed part of the current Cartesian segment, reversed from the arm's joints now
-        to the segment's start (collision-checked when it was planned): a contact motion cut
-        short (a press that felt too little or too much, a pause) may leave the hand touching
-        the object, and no plan may start there. None when there is nothing to undo or the hand
-        is closed (it would drag what it holds)."""
-        seg = self.segment
-        if seg is None or not seg.waypoint.cartesian or seg.waypoint.hand is HandPreset.POWER:
-            return None
-        traj, state = seg.trajectory, self.robot.joint_state()
-        q = np.array([state.get(n) for n in traj.joint_names])
-        k = int(np.argmin(np.linalg.norm(traj.positions - q, axis=1)))
-        if k == 0:
-            return None
-        return time_parameterize(traj.joint_names, np.vstack([q, traj.positions[k::-1]]), limits)
+        """The executed part of the current Cartesian segment (or of the one before, when the
+        current one is a retreat or stopped at its start), reversed from the arm's joints now to
+        that segment's start (collision-checked when it was planned): a contact motion cut short
+        (a press that felt too little or too much, a pause, a retreat stopped by the force the
+        press left) may leave the hand touching the object, and no plan may start there. None
+        when there is nothing to undo or the hand is closed (it would drag what it holds)."""
+        state = self.robot.joint_state()
+        before = self.plan.segments[self._k - 1] if self._k > 0 else None
+        # a segment stopped at its start leaves the hand where the one before it ended (on the
+        # button): that one is undone instead; so is the push a retreat leaves (reversed, a
+        # retreat leads back into the contact)
+        current = self.segment
+        for seg in ((before,) if current is not None and current.waypoint.motion == "retreat" else (current, before)):
+            if seg is None or not seg.waypoint.cartesian or seg.waypoint.hand is HandPreset.POWER:
+                return None
+            traj = seg.trajectory
+            q = np.array([state.get(n) for n in traj.joint_names])
+            k = int(np.argmin(np.linalg.norm(traj.positions - q, axis=1)))
+            if k > 0:
+                return time_parameterize(traj.joint_names, np.vstack([q, traj.positions[k::-1]]), limits)
+        return None
 
     def step(self, dt: float | None = None) -> Outcome | None:
         """Advance the robot by ``dt`` (if given), then look once; the outcome when done."""
@@ -161,7 +172,7 @@ class Execution:
         state = self.robot.joint_state()
         q = np.array([state.position[state.names.index(n)] for n in traj.joint_names])
         gap = float(np.max(np.abs(q - traj.positions[0])))
-        if gap > self.config.start_tolerance:
+        if gap > self._start_tolerance():
             return self._finish(
                 Reason.TRACKING_ERROR, f"{seg.waypoint.name}: the arm is {gap:.3f} rad from the plan's start; replan"
             )
@@ -173,6 +184,14 @@ class Execution:
         self.robot.start_trajectory(self._traj)
         self._phase, self._t_start = "move", now
         return None
+
+    def _push_before(self) -> Waypoint | None:
+        """The waypoint before the current one, if it was a push (it expected a minimum force)."""
+        before = self.plan.segments[self._k - 1].waypoint if self._k > 0 else None
+        return before if before is not None and before.wrench is not None and before.wrench.force_min > 0 else None
+
+    def _start_tolerance(self) -> float:
+        return self.config.after_push_start_tolerance if self._push_before() is not None else self.config.start_tolerance
 
     def _watch_motion(self, seg: Segment, now: float) -> Outcome | None:
         cfg = self.config
@@ -235,6 +254,9 @@ class Execution:
         limit = wp.wrench.force_max if wp.wrench is not None else self.config.free_force_max
         if self._phase == "arrive":
             limit = max(limit, self.config.grip_force_max)
+        push = self._push_before()
+        if wp.motion == "retreat" and push is not None and push.wrench is not None:
+            limit = max(limit, push.wrench.force_max)  # it leaves loaded with what the push pressed
         if force <= limit:
             self._over_since = None
             return False

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from flight.affordance.scene import PlanningScene
+from flight.control.checks import WristTare
 from flight.perception.chain import PerceptionChain
 from flight.planning.motion import MotionPlanner
 from flight.robot.interface import Pose, RobotInterface
@@ -32,6 +33,7 @@ class Services:
     tick_dt: float = 0.05  # s of mission time a robot Task lets pass per engine tick
     recorder: Any = None  # flight.recording.FlightRecorder, or None
     counters: dict[str, int] = field(default_factory=dict)  # e.g. help requests saved by recovery
+    tares: dict[str, WristTare] = field(default_factory=dict)  # per hand: its wrist read free, before a grasp
 
     def count(self, name: str, n: int = 1) -> None:
         self.counters[name] = self.counters.get(name, 0) + n
