@@ -77,6 +77,7 @@ class ExecuteStep(Task):
     params = (Param("step", str, required=True),)
     repeat_safe = False  # its plan starts where the arm was: run twice it would start elsewhere
     _run: Execution | None = None  # none after a restart: the plan is gone
+    _resumed: str | None = None  # after a restart: backing out of the contact motion it was in
 
     def on_start(self, event: Event) -> str | None:
         s = self.services
@@ -96,11 +97,11 @@ class ExecuteStep(Task):
         * the arm at the end of a grasp and the hand holding what the waypoint expects: the
           motion got there, so it is done (the step's check feels the grip again);
         * the arm part-way along a contact motion with the hand not holding: it backs out the
-          way it came (no plan may start touching the object), then fails ``interrupted``;
-        * anywhere else (a free motion; an e-stop latched): it fails ``interrupted`` at once.
-
-        On ``interrupted`` the step's watcher plans again from where the arm is, with what
-        perception sees now."""
+          way it came (no plan may start touching the object) and is done: the press may have
+          let the strap go already, and the step's check looks (if not, its watcher redoes it);
+        * anywhere else (a free motion; an e-stop latched; a closed hand not at its goal): it
+          fails ``interrupted`` at once, and the step's watcher plans again from where the arm
+          is, with what perception sees now."""
         s = self.services
         self._failure = None
         detail = "the flight process restarted during this motion; replanning from here"
@@ -118,7 +119,7 @@ class ExecuteStep(Task):
             return None
         state = s.robot.joint_state()
         q = np.array([state.get(n) for n in path.joints])
-        self._failure = {"reason": "interrupted", "detail": f"{detail} (stopped on the way to {path.waypoint})"}
+        self._resumed = f"restarted on the way to {path.waypoint}"
         s.robot.start_trajectory(time_parameterize(path.joints, np.vstack([q, path.path[k::-1]]),
                                                    s.planner.limits(path.side)))
         return None
@@ -130,6 +131,16 @@ class ExecuteStep(Task):
                 return None
             how = f"backing out stopped ({status.aborted_reason})" if status.aborted_reason else "backed out along its path"
             self.finish("failed", **{**self._failure, "detail": f"{self._failure['detail']}; {how}"})
+            return None
+        if self._resumed is not None:
+            status = self.services.robot.trajectory_status()
+            if status.active:
+                return None
+            if status.aborted_reason:
+                self.finish("failed", reason="interrupted",
+                            detail=f"{self._resumed}; backing out stopped ({status.aborted_reason})")
+            else:
+                self.finish("done", resumed=f"{self._resumed}; backed out along its path, the check decides")
             return None
         assert self._run is not None
         outcome = self._run.step()

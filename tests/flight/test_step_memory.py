@@ -211,21 +211,22 @@ def test_a_motion_cut_by_a_crash_is_planned_again_without_asking(tmp_path: Path)
     assert eng.by_path["grasp_like.step.plan"].starts == 1  # planned again after the restart, not resumed
 
 
-def test_a_press_cut_by_a_crash_backs_out_the_way_it_came_before_it_plans_again(tmp_path: Path):
+def test_a_press_cut_by_a_crash_backs_out_the_way_it_came_and_leaves_it_to_the_check(tmp_path: Path):
     clock = ManualClock()
     robot = MujocoRobot(Simulation(build_world(OPS_DIR / "objects.yaml", OPS_DIR / "map.yaml")), clock)
     services = SimpleNamespace(robot=robot, planner=SimpleNamespace(kin=None, limits=_limits), clock=clock)
 
-    def spec(press: bool) -> BlockSpec:
+    def spec(press: bool, check: str) -> BlockSpec:
         spec = BlockSpec("press_like")
         spec.add("step", "supervised_step", plan_type="record_plan",
                  plan_params={"step": "press", "object": "restraint", "position": P1, "press": press},
-                 execute_type="execute_step", execute_params={"step": "press"})
+                 execute_type="execute_step", execute_params={"step": "press"}, check_type=check)
         spec.connect("self.start", "step.start").connect("step.succeeded", "self.succeeded")
         return spec.connect("step.failed", "self.failed")
 
     journal = tmp_path / "taskforce.jsonl"
-    eng = Engine(build(spec(True), "press_like", REG), clock, journal=journal, services=services, memory=StepMemory())
+    eng = Engine(build(spec(True, "relay"), "press_like", REG), clock, journal=journal, services=services,
+                 memory=StepMemory())
     names = ARM_JOINTS["right"]
     start = np.array([robot.joint_state().get(n) for n in names])
     eng.start()
@@ -236,19 +237,23 @@ def test_a_press_cut_by_a_crash_backs_out_the_way_it_came_before_it_plans_again(
     assert ELBOW_TURN_RAD * 0.3 < here[3] - start[3] < ELBOW_TURN_RAD * 0.9, here - start
     robot.stop()  # SIGKILL: nothing streams the motion any more, the controller holds
 
-    backed: list[np.ndarray] = []
-    eng = Engine.restore(build(spec(False), "press_like", REG), clock, journal, services=services, memory=StepMemory())
-    eng.on_event(lambda ev: backed.append(np.array([robot.joint_state().get(n) for n in names]))
-                 if ev.source == "press_like.step.execute" and ev.name == "failed" else None)
+    ended: list[np.ndarray] = []
+    # restored with a check that passes (the press had let the strap go): nothing is planned again
+    eng = Engine.restore(build(spec(False, "relay"), "press_like", REG), clock, journal, services=services,
+                         memory=StepMemory())
+    eng.on_event(lambda ev: ended.append(np.array([robot.joint_state().get(n) for n in names]))
+                 if ev.source == "press_like.step.execute" and ev.name in ("done", "failed") else None)
     for _ in range(200):
         if eng.finished:
             break
         eng.tick()
         robot.advance(0.05)
     assert eng.outcome == "succeeded" and eng.pending_help() == []
-    (failed,) = [r["ev"]["p"] for r in read_journal(journal) if r.get("p") == "press_like.step.execute" and r.get("o") == "failed"]
-    assert failed["reason"] == "interrupted" and "backed out along its path" in failed["detail"], failed
-    assert np.max(np.abs(backed[0] - start)) < 0.02  # back where the contact motion began, then planned again
+    (done,) = [r["ev"]["p"] for r in read_journal(journal)
+               if r.get("p") == "press_like.step.execute" and r.get("o") == "done" and "resumed" in r["ev"]["p"]]
+    assert "backed out along its path" in done["resumed"], done
+    assert np.max(np.abs(ended[0] - start)) < 0.02  # back where the contact motion began
+    assert eng.by_path["press_like.step.plan"].starts == 0  # the check decided: no second press
 
 
 def _limits(side: str):
