@@ -6,20 +6,39 @@ watchers count (docs/contracts.md, "Outcomes")."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 from flight.control.executor import Execution
-from flight.robot.interface import Pose
+from flight.planning.motion import Plan
+from flight.robot.interface import JointState, Pose
 from flight.taskforce import Event, Param, Task, register_task
 from shared.states import ElementState
 
-__all__ = ["PlanStep", "ExecuteStep", "VerifyTouch", "pose_dict"]
+__all__ = ["PlanStep", "ExecuteStep", "VerifyTouch", "plan_first", "pose_dict"]
 
 
 def pose_dict(pose: Pose) -> dict[str, list[float]]:
     """A pose as plain, short data for events, journals and help requests."""
     return {"position": [round(float(v), 4) for v in pose.position],
             "quaternion": [round(float(v), 4) for v in pose.quaternion]}
+
+
+def plan_first(planner: Any, object: str, waypoint_sets: Sequence[str], state: JointState, **kw: Any) -> Plan:
+    """The plan of the first of ``waypoint_sets`` that can be planned; if none can, the first's
+    failure, its detail naming what the others met."""
+    plans = []
+    for name in waypoint_sets:
+        plan = planner.plan_set(object, name, state, **kw)
+        if plan.ok:
+            return plan
+        plans.append(plan)
+    first = plans[0]
+    if len(plans) > 1:
+        others = "; ".join(f"{p.waypoint_set}: {p.outcome.detail}" for p in plans[1:])
+        first.outcome = replace(first.outcome, detail=f"{first.outcome.detail} (also {others})")
+    return first
 
 
 @register_task("plan_step")
@@ -34,6 +53,8 @@ class PlanStep(Task):
         Param("first", int, 0, (0, 100)),
         Param("last", int, -1, (-1, 100), doc="-1: to the end of the set"),
         Param("wait_s", float, 5.0, (0.0, 120.0), doc="how long to wait for the object's template"),
+        Param("alternates", list, [], doc="waypoint sets doing the same another way, planned in turn when "
+              "the set cannot be (e.g. a press from above where the hand finds no room under it)"),
     )
 
     def on_start(self, event: Event) -> str | None:
@@ -50,8 +71,8 @@ class PlanStep(Task):
             return None
         last = None if self.p["last"] < 0 else self.p["last"]
         estimates = {name: inst.pose for name, inst in s.scene.instances().items()}
-        plan = s.planner.plan_set(self.p["object"], self.p["waypoint_set"], s.robot.joint_state(),
-                                  first=self.p["first"], last=last, stamp=self.now)
+        plan = plan_first(s.planner, self.p["object"], [self.p["waypoint_set"], *self.p["alternates"]],
+                          s.robot.joint_state(), first=self.p["first"], last=last, stamp=self.now)
         s.plans[self.p["step"]] = plan
         s.estimates[self.p["step"]] = estimates
         began = self.parent.start_event.t if self.parent is not None and self.parent.start_event is not None else None

@@ -4,9 +4,10 @@
 check has failed and the step was retried, it starts a recovery (here a tactile search) before
 it raises a help request. :class:`TactileSearch` first presses the estimated button harder (a
 stiff buckle), then re-presses around it on a widening ring in the template's own frame, by
-moving the robot's own template offset, and watches whether the restraint let go; it is
-bounded in probes and time, and every press is bounded in force by the template's wrench range
-(the executor enforces it): a harder press that meets more than that ends the escalation."""
+moving the robot's own template offset, as hard as the escalation found safe (a stiff buckle
+under a misplaced marker), and watches whether the restraint let go; it is bounded in probes
+and time, and every press is bounded in force by the template's wrench range (the executor
+enforces it): a harder press that meets more than that ends the escalation."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from flight.control.outcome import Reason
 from flight.planning.motion import MAX_PUSH_DEEPER
 from flight.taskforce import Event, Param, Task, register_task
 from flight.taskforce.watchers import _COMMON, RetryWatcher
+from flight.tasks.affordance import plan_first
 from flight.tasks.perception import Sightings
 
 __all__ = ["RecoverWatcher", "TactileSearch", "probe_offsets"]
@@ -67,7 +69,10 @@ class TactileSearch(Task):
         Param("min_move_m", float, 0.05, (0.001, 1.0)),
         Param("observe_s", float, 2.0, (0.2, 30.0)),
         Param("deeper_m", list, [], doc="first, presses on the estimate aimed this much deeper each (m, rising): "
-              "on the soft arm, harder; a press stopped for its force ends them"),
+              "on the soft arm, harder; a press stopped for its force ends them, and the rings press as "
+              "deep as the deepest that was not"),
+        Param("alternates", list, [], doc="waypoint sets probing the same way from elsewhere, planned in turn "
+              "where the set cannot be"),
     )
     repeat_safe = False  # it moves the arm and its template offset
 
@@ -89,9 +94,11 @@ class TactileSearch(Task):
             self.finish("failed", reason="bad_params",
                         detail=f"deeper_m must rise within (0, {MAX_PUSH_DEEPER}] m, got {deeper!r}")
             return None
-        harder = [(0.0, 0.0, float(d)) for d in deeper]
-        ring = [(lat, vert, 0.0) for lat, vert in probe_offsets(self.p["spacing_m"], self.p["rings"])]
+        harder: list[tuple[float, float, float | None]] = [(0.0, 0.0, float(d)) for d in deeper]
+        ring: list[tuple[float, float, float | None]] = [
+            (lat, vert, None) for lat, vert in probe_offsets(self.p["spacing_m"], self.p["rings"])]
         self._probes = (harder + ring)[: self.p["max_probes"]]
+        self._ring_deeper = 0.0  # the deepest harder press that stayed within the force range
         self._tried: list[dict[str, float | str]] = []
         self._deadline = self.now + self.p["time_budget_s"]
         self._run: Execution | None = None
@@ -107,11 +114,13 @@ class TactileSearch(Task):
         """Plan the next probe (skipping probes that cannot be planned) or give up."""
         s = self.services
         while self._probes and self.now < self._deadline:
-            lateral, vertical, deeper = self._probes.pop(0)
+            lateral, vertical, harder = self._probes.pop(0)
+            deeper = self._ring_deeper if harder is None else harder
             s.scene.set_offset(self.p["object"], self._shift(lateral, vertical), self._base_rpy)
-            plan = s.planner.plan_set(self.p["object"], self.p["waypoint_set"], s.robot.joint_state(), stamp=self.now,
-                                      push_deeper=deeper)
+            plan = plan_first(s.planner, self.p["object"], [self.p["waypoint_set"], *self.p["alternates"]],
+                              s.robot.joint_state(), stamp=self.now, push_deeper=deeper)
             self._probe = {"lateral_m": lateral, "vertical_m": vertical, **({"deeper_m": deeper} if deeper else {})}
+            self._harder = harder is not None
             if plan.ok:
                 self._run = Execution(s.robot, s.planner.kin, plan, s.clock)
                 return
@@ -150,9 +159,11 @@ class TactileSearch(Task):
                 self._fail_on_fault(outcome.detail)
                 return None
             self._probe["result"] = outcome.reason.value
-            if self._probe.get("deeper_m") and outcome.reason is Reason.UNEXPECTED_FORCE:
+            if self._harder and outcome.reason is Reason.UNEXPECTED_FORCE:
                 # more than the template allows (or nothing solid there): no harder press
-                self._probes = [p for p in self._probes if not p[2]]
+                self._probes = [p for p in self._probes if p[2] is None]
+            elif self._harder and outcome.ok:
+                self._ring_deeper = max(self._ring_deeper, float(self._probe["deeper_m"]))
             self._observe_from = self.now
             # a press cut short (too much force, too little) may leave the finger on the housing,
             # and no next probe can start there: back out along the line it came first

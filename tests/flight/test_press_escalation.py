@@ -15,7 +15,7 @@ from tests.planning.flight_world import PlanningWorldFixture
 DEEPER = [0.004, 0.008, 0.012, 0.016]  # the mission's, and one more: never reached on a 45 N buckle
 FORCE_MAX = 60.0  # the press waypoints' wrench.force_max (restraint_buckle.yaml)
 SEARCH = ("search", "tactile_search", {"step": "press", "waypoint_set": "probe_button", "rings": 1,
-                                       "max_probes": len(DEEPER), "deeper_m": DEEPER})
+                                       "max_probes": len(DEEPER) + 1, "deeper_m": DEEPER})  # and one ring probe
 
 
 def test_harder_presses_stop_at_the_force_limit_and_release_a_stiff_buckle() -> None:
@@ -31,10 +31,14 @@ def test_harder_presses_stop_at_the_force_limit_and_release_a_stiff_buckle() -> 
     failed = payload(events, "search", "failed")
     assert outcome == "failed" and failed["reason"] == "search_exhausted", failed
     tried = failed["tried_probes"]
-    assert tried and all(p["deeper_m"] > 0 for p in tried), tried
+    harder = [p for p in tried if p["lateral_m"] == p["vertical_m"] == 0.0]
+    assert harder and all(p["deeper_m"] > 0 for p in harder), tried
     # the first press stopped for its force ends the escalation: no deeper one after it
-    stopped = [i for i, p in enumerate(tried) if p["result"] == "unexpected_force"]
-    assert stopped and stopped[0] == len(tried) - 1 and len(tried) < len(DEEPER), tried
+    stopped = [i for i, p in enumerate(harder) if p["result"] == "unexpected_force"]
+    assert stopped and stopped[0] == len(harder) - 1 and len(harder) < len(DEEPER), tried
+    # the ring around the estimate presses as deep as the deepest harder press within the range
+    ring = [p for p in tried if p not in harder]
+    assert ring and ring[0]["deeper_m"] == harder[-2]["deeper_m"], tried
     assert world.oracle.strap_latched()
     assert rig.peak_force_n == pytest.approx(FORCE_MAX, abs=8.0), rig.peak_force_n
     # the same buckle at 24 N (the world's range is 10-25 N): the soft press's ~35 N at the

@@ -14,6 +14,7 @@ from flight.control.outcome import Reason
 from flight.planning.collision import CollisionChecker
 from flight.planning.motion import ARM_JOINTS, MotionPlanner, Plan, PlannerConfig
 from flight.planning.trajectory import finite_difference_peaks
+from flight.tasks.affordance import plan_first
 from tests.planning.conftest import CTB_POSE, Planning, place
 
 
@@ -157,3 +158,23 @@ def test_a_deeper_push_moves_only_the_push_along_its_axis(planning: Planning) ->
             np.testing.assert_allclose(shift, 0.0, atol=1e-9)
     refused = planning.planner.plan_set("restraint", "press_button", planning.state(), push_deeper=0.05)
     assert refused.outcome.reason is Reason.NO_PLAN and "push_deeper" in refused.outcome.detail
+
+
+def test_a_button_too_low_for_the_straight_push_is_pushed_from_above(planning: Planning) -> None:
+    # 4-5 cm over the shelf (a low marker's estimate of a half CTB's button): no turn of the
+    # hand leaves the forearm room for the straight push; the template's push from 30 deg above
+    # the axis does, and the press step plans its alternate
+    planning.scene.set_offset("restraint", (0.0, 0.0, -0.075))
+    try:
+        straight = planning.planner.plan_set("restraint", "press_button", planning.state())
+        assert straight.outcome.reason is Reason.COLLISION, straight.outcome.detail
+        plan = plan_first(planning.planner, "restraint", ["press_button", "press_button_from_above"], planning.state())
+        assert plan.ok and plan.waypoint_set == "press_button_from_above", plan.outcome.detail
+        _dense_recheck(planning, plan, planning.state())
+        push = Rotation.from_quat(np.roll(plan.segments[1].target.quaternion, -1)).apply([0, 0, 1])
+        assert push[2] == pytest.approx(-0.5, abs=1e-6)  # going in and down at 30 deg
+        # none can: the first's failure, naming what the other met
+        failed = plan_first(planning.planner, "restraint", ["press_button", "press_button"], planning.state())
+        assert not failed.ok and failed.waypoint_set == "press_button" and "(also press_button:" in failed.outcome.detail
+    finally:
+        planning.scene.set_offset("restraint", (0, 0, 0))

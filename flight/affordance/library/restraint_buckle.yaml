@@ -14,6 +14,11 @@
 #
 # Point frame (docs/contracts.md): +z along the push, out of the index fingertip. The push is
 # along -x of the buckle, so +z = -x; any turn about the push axis will do (free_yaw: any).
+# A button a few centimetres over a shelf (a half CTB's strap, or an estimate below it) leaves
+# no room under the hand and the wrist for the straight push: the `_from_above` sets push the
+# same point from 30 deg above the button's axis (rpy [180, 60, 0]: +z = (-cos 30, 0, -sin 30)),
+# from the same standoffs along that line; 87 % of the push goes along the button's travel
+# and the finger pad's friction holds it on the cap.
 name: restraint_buckle
 description: strap buckle with a push button that releases the restraint
 collision:
@@ -76,6 +81,66 @@ waypoint_sets:
         site: r_point
         position: [0.045, 0, -0.03]
         rpy_deg: [180, 90, 0]
+        hand: point
+        motion: retreat
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 40}
+  press_button_from_above:
+    description: the press_button push from 30 deg above its axis (a low button, the hand clear of the shelf)
+    waypoints:
+      - name: prepress
+        site: r_point
+        position: [0.0721, 0, -0.0005]
+        rpy_deg: [180, 60, 0]
+        hand: point
+        motion: free
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 15}
+      - name: press
+        site: r_point
+        position: [0.0071, 0, -0.038]
+        rpy_deg: [180, 60, 0]
+        hand: point
+        motion: approach
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_min: 8, force_max: 60}
+      - name: retreat
+        site: r_point
+        position: [0.0721, 0, -0.0005]
+        rpy_deg: [180, 60, 0]
+        hand: point
+        motion: retreat
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 40}
+  probe_button_from_above:
+    description: the probe_button push from 30 deg above its axis
+    waypoints:
+      - name: prepress
+        site: r_point
+        position: [0.0418, 0, -0.018]
+        rpy_deg: [180, 60, 0]
+        hand: point
+        motion: free
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 15}
+      - name: press
+        site: r_point
+        position: [0.0071, 0, -0.038]
+        rpy_deg: [180, 60, 0]
+        hand: point
+        motion: approach
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_min: 8, force_max: 60}
+      - name: retreat
+        site: r_point
+        position: [0.0418, 0, -0.018]
+        rpy_deg: [180, 60, 0]
         hand: point
         motion: retreat
         free_yaw: any

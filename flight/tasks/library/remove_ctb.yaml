@@ -33,17 +33,20 @@ children:
     type: recovering_step
     params:
       plan_type: plan_step
-      plan_params: {step: press, object: restraint, waypoint_set: press_button}
+      # a button a few cm over the shelf (a half CTB's strap, or a low marker's estimate of it)
+      # leaves no room for the straight push under the hand: then it is pushed from above
+      plan_params: {step: press, object: restraint, waypoint_set: press_button, alternates: [press_button_from_above]}
       execute_type: execute_step
       execute_params: {step: press}
       check_type: verify_moved
       check_params: {object: restraint, step: press, min_move_m: 0.05, vanish_ok: true}
       # the search first presses the button harder (a stiff buckle: the soft press's ~35 N at the
       # wrist moves a 23 N button short of its release), aimed 4, 8, 12 mm deeper: 46-60 N at the
-      # wrist, within the template's 60 N; a press stopped for its force ends the escalation
+      # wrist, within the template's 60 N; a press stopped for its force ends the escalation, and
+      # the rings around the estimate press as deep as the deepest that was not
       recover_type: tactile_search
-      recover_params: {step: press, waypoint_set: probe_button, rings: 3, max_probes: 27, time_budget_s: 150,
-                       deeper_m: [0.004, 0.008, 0.012]}
+      recover_params: {step: press, waypoint_set: probe_button, alternates: [probe_button_from_above], rings: 3,
+                       max_probes: 27, time_budget_s: 150, deeper_m: [0.004, 0.008, 0.012]}
   # the wrist read with the hand free and still (after the press): what the held checks measure
   # the bag's weight from; without it they use the sensor's model tare of the hand
   tare_wrist: {type: tare_wrist, params: {side: right}}
