@@ -9,19 +9,22 @@ import signal
 import threading
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import typer
+import zenoh
 
 from flight.app import FlightApp
 from flight.compute import MAX_COMPUTE_SCALE
 from shared import keys as kx
 from shared.auth import DEFAULT_KEYS_DIR, load_keys
-from shared.bus import open_session
+from shared.bus import BusError, router_config, transport_of
 from shared.clock import Clock, SharedClock, clock_from_spec
 from shared.link import LinkEnd, open_link_end, store_path
 from shared.link_profile import ProfileError, load_profile
+from shared.seal import LinkSeal, SealSetupError
 from shared.store import Store
+from shared.tls import DEFAULT_TLS_DIR, TlsError, load_identity
 
 if TYPE_CHECKING:
     from flight.autonomy import Autonomy
@@ -40,8 +43,10 @@ def run(
     clock: str = typer.Option("wall", "--clock", help="'wall' or a SharedClock file."),
     clock_master: bool = typer.Option(False, "--clock-master", help="Open the SharedClock as its master."),
     profile: str = typer.Option(None, "--profile", help="Link profile (seeds RTT and loss estimates)."),
-    keys_dir: Path = typer.Option(DEFAULT_KEYS_DIR, "--keys", help="Folder of operator key files."),
+    keys_dir: Path = typer.Option(DEFAULT_KEYS_DIR, "--keys", help="Folder of operator key files (and the link's state)."),
+    link_key: str = typer.Option(None, "--link-key", help="Key id the link is sealed with (default: the first key)."),
     config: Path = typer.Option(ROOT / "ops" / "zenoh" / "flight.json5", "--config", help="Zenoh config."),
+    tls_dir: Path = typer.Option(DEFAULT_TLS_DIR, "--tls", help="Folder of the CA's certificate and flight.pem/.key."),
     sim: bool = typer.Option(False, "--sim", help="Run the autonomy on the simulated robot (MuJoCo world)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the simulated world's faults."),
     faults: Path = typer.Option(None, "--faults", help='JSON list of faults [{"name", "params"}] (harness only).'),
@@ -58,22 +63,35 @@ def run(
         link = load_profile(profile) if profile else None
         mission_clock = SharedClock(clock, master=True) if clock_master and clock != "wall" else clock_from_spec(clock)
         keys = load_keys(keys_dir)
-        fault_list = json.loads(faults.read_text()) if faults else []
-        world_data = json.loads(world.read_text()) if world else None
-    except (ProfileError, OSError, ValueError) as exc:
+        fault_list = _read_json(faults, "--faults") if faults else []
+        world_data = _read_json(world, "--world") if world else None
+        zenoh_config = router_config(config, network="flight", tls=load_identity(tls_dir, "flight"),
+                                     listen=listen or (), connect=connect or ())
+        seal = LinkSeal.load(keys_dir, "f", link_key)
+    except (ProfileError, OSError, ValueError, TlsError, BusError, SealSetupError) as exc:
         typer.echo(f"flight: {exc}", err=True)
         raise typer.Exit(2) from exc
-    if not keys:
-        log.warning("no operator keys in %s: every command will be rejected as unknown_key", keys_dir)
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
-    session = open_session(config, listen=listen or (), connect=connect or ())
-    end = open_link_end(
-        session, name="f", peer="g", out_key=kx.DOWNLINK, in_key=kx.UPLINK,
-        store=Store(store_path(run_dir, "flight")), clock=mission_clock, profile=link, outbound="down",
-    )
+    try:
+        session = zenoh.open(zenoh_config)
+    except zenoh.ZError as exc:  # e.g. the port is taken
+        typer.echo(f"flight: cannot open the flight network's router: {exc}", err=True)
+        raise typer.Exit(2) from exc
+    try:
+        end = open_link_end(
+            session, name="f", peer="g", out_key=kx.DOWNLINK, in_key=kx.UPLINK,
+            store=Store(store_path(run_dir, "flight")), seal=seal, clock=mission_clock, profile=link, outbound="down",
+        )
+    except SealSetupError as exc:  # a new store under an epoch another session used
+        session.close()
+        typer.echo(f"flight: {exc}", err=True)
+        raise typer.Exit(2) from exc
     flight = FlightApp(end.endpoint, mission_clock, keys)
+    transport = transport_of(zenoh_config)
+    with flight.store.transaction():
+        flight.store.put("transport", transport)
     host = autonomy = None
     if sim:
         try:
@@ -83,7 +101,9 @@ def run(
             end.close()
             typer.echo(f"flight: {exc}", err=True)
             raise typer.Exit(2) from exc
-    log.info("flight up: listen %s, keys %s, profile %s, clock %s%s, sim %s", listen, sorted(keys),
+    log.info("flight up: zenoh %s on %s (tls %s, access control %s), keys %s, link sealed with %s epoch %d, "
+             "profile %s, clock %s%s, sim %s", transport["mode"], transport["listen"], transport["tls"],
+             transport["access_control"], sorted(keys), seal.key_id, seal.epoch,
              link.name if link else None, clock, " (master)" if clock_master else "", sim)
     next_status = 0.0
     try:
@@ -129,11 +149,22 @@ def _simulation(flight: FlightApp, clock: Clock, run_dir: Path, run_id: str, see
     return host, autonomy
 
 
+def _read_json(path: Path, option: str) -> Any:
+    """A harness file, or a ValueError naming the option and the file."""
+    try:
+        return json.loads(path.read_text())
+    except OSError as exc:
+        raise ValueError(f"{option} {path}: cannot read: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise ValueError(f"{option} {path}: not valid JSON: {exc}") from None
+
+
 def _write_status(flight: FlightApp, end: LinkEnd) -> None:
     """Figures for the scenario runner and the logs (flight.db, key ``flight``)."""
     with flight.store.transaction():
         flight.store.put("flight", {"t": flight.clock.now(), "link_present": end.peer_present(),
-                                    "executed": flight.executed, **end.endpoint.stats()})
+                                    "executed": flight.executed,
+                                    "rejections_suppressed": flight.rejections_suppressed, **end.endpoint.stats()})
 
 
 def _setup_logging(path: Path) -> None:

@@ -27,9 +27,13 @@ from typing import Any
 import yaml
 
 from ground.console import Console
-from shared.auth import DEFAULT_KEYS_DIR, generate_key, load_keys
+from scenarios.crash import FlightCrash, refuse_in_teleop
+from shared.auth import DEFAULT_KEYS_DIR, generate_key, load_keys, rotate_key
 from shared.clock import SharedClock
 from shared.link_profile import LINKS_DIR, LinkProfile, load_profile
+from shared.seal import SealSetupError, link_key
+from shared.seal_state import SIDES, epoch_used, state_problem
+from shared.tls import ensure_pki
 
 __all__ = ["Stack", "run_ping", "run_remove_ctb", "free_port", "clock_rate_for", "new_run_dir", "TARGET_RTT_WALL_S",
            "RunInterrupted"]
@@ -89,12 +93,6 @@ def _last_line(path: Path) -> str:
     return lines[-1][-300:] if lines else ""
 
 
-def _port_open(port: int) -> bool:
-    with socket.socket() as s:
-        s.settimeout(0.2)
-        return s.connect_ex(("127.0.0.1", port)) == 0
-
-
 def _kv(db: Path, key: str) -> Any:
     if not db.exists():
         return None
@@ -123,6 +121,7 @@ class Stack:
     world: dict[str, Any] | None = None  # the drawn world for the sim host (None: the nominal world)
     run_id: str | None = None  # both recordings' id (default: the run folder's name)
     compute_scale: float = 1.0  # the flight computer's slowness (flight --compute-scale)
+    tls_dir: Path | None = None  # the CA and the three certificates (default: keys_dir/tls, made on first use)
     ground_port: int = field(default_factory=free_port)
     flight_port: int = field(default_factory=free_port)
     procs: dict[str, subprocess.Popen] = field(default_factory=dict)
@@ -136,6 +135,8 @@ class Stack:
             SharedClock.create(self.clock_path, rate=self.rate, start=0.0)
         self.clock = SharedClock(self.clock_path)
         self.run_id = self.run_id or self.run_dir.resolve().name
+        self.tls_dir = Path(self.tls_dir or Path(self.keys_dir) / "tls")
+        self.made_tls = ensure_pki(self.tls_dir)
         self.faults_path = self.run_dir / "faults.json"
         self.world_path = self.run_dir / "world.json"
         if self.sim:
@@ -145,10 +146,11 @@ class Stack:
 
     # ------------------------------------------------------------ processes
     def argv(self, name: str) -> list[str]:
-        py, clock = sys.executable, str(self.clock_path)
+        py, clock, tls = sys.executable, str(self.clock_path), str(self.tls_dir)
         if name == "flight":
-            argv = [py, "-m", "flight", "--listen", f"tcp/127.0.0.1:{self.flight_port}", "--run-dir", str(self.run_dir),
-                    "--clock", clock, "--clock-master", "--profile", self.profile, "--keys", str(self.keys_dir)]
+            argv = [py, "-m", "flight", "--listen", f"tls/127.0.0.1:{self.flight_port}", "--run-dir", str(self.run_dir),
+                    "--clock", clock, "--clock-master", "--profile", self.profile, "--keys", str(self.keys_dir),
+                    "--tls", tls]
             if self.sim:
                 argv += ["--sim", "--seed", str(self.seed), "--faults", str(self.faults_path), "--run-id", self.run_id,
                          "--compute-scale", repr(float(self.compute_scale))]
@@ -156,13 +158,13 @@ class Stack:
                     argv += ["--world", str(self.world_path)]
             return argv
         if name == "ground":
-            return [py, "-m", "ground", "station", "--listen", f"tcp/127.0.0.1:{self.ground_port}",
+            return [py, "-m", "ground", "station", "--listen", f"tls/127.0.0.1:{self.ground_port}",
                     "--run-dir", str(self.run_dir), "--clock", clock, "--profile", self.profile,
-                    "--run-id", str(self.run_id)]
+                    "--run-id", str(self.run_id), "--tls", tls, "--keys", str(self.keys_dir)]
         if name == "link-emulator":
             return [py, "-m", "link_emulator", "--profile", self.profile,
-                    "--ground-connect", f"tcp/127.0.0.1:{self.ground_port}",
-                    "--flight-connect", f"tcp/127.0.0.1:{self.flight_port}",
+                    "--ground-connect", f"tls/127.0.0.1:{self.ground_port}",
+                    "--flight-connect", f"tls/127.0.0.1:{self.flight_port}", "--tls", tls,
                     "--clock", clock, "--seed", str(self.seed), "--log-dir", str(self.run_dir)]
         raise KeyError(name)
 
@@ -178,9 +180,10 @@ class Stack:
         """Flight and ground station, listening."""
         self.start("flight")
         self.start("ground")
-        _wait(lambda: _port_open(self.flight_port) and _port_open(self.ground_port), wall_s, "flight and ground to listen", self.procs,
-              self.run_dir)
-        _wait(lambda: _kv(self.run_dir / "ground.db", "station") is not None, wall_s, "the ground station", self.procs, self.run_dir)
+        # each records its transport once its router listens (never probe a TLS port with a bare
+        # connect: zenoh's TLS listener stalls 100 ms after each failed handshake)
+        _wait(lambda: all(_kv(self.run_dir / f"{side}.db", "transport") is not None for side in ("flight", "ground")),
+              wall_s, "flight and ground to listen", self.procs, self.run_dir)
 
     def start_link(self, wall_s: float = 30.0) -> None:
         """The emulator, and wait until both ends see its subscribers (nothing sent is lost
@@ -232,18 +235,45 @@ class Stack:
         lines = path.read_text().strip().splitlines()
         return json.loads(lines[-1]) if lines else None
 
+    def transport(self) -> dict[str, Any]:
+        """What the two networks' sessions were opened with (each router records its own)."""
+        sides = [_kv(self.run_dir / f"{side}.db", "transport") or {} for side in ("flight", "ground")]
+        return {"tls": all(s.get("tls") and s.get("mtls") for s in sides),
+                "access_control": all(s.get("access_control") for s in sides),
+                "routers": sum(s.get("mode") == "router" for s in sides)}
+
 
 def ensure_key(keys_dir: Path = DEFAULT_KEYS_DIR, say=print) -> None:
-    """The demo's development key: made once, and the operator is told (trials of a sweep may
-    race to make it: the one that loses uses the winner's)."""
-    if keys_dir.is_dir() and load_keys(keys_dir):
-        return
+    """The demo's development key: made once, and the operator is told (two runs may race to
+    make it: the one that loses uses the winner's). Then the link's key must be usable by both
+    sides: when a side's link state is missing or lost (or the key predates epochs), a new
+    epoch is set up (``ground keys rotate``), and whatever was sealed before is refused. Where
+    that cannot be done (the key is in use), the flight or the station says why as it starts."""
+    if not (keys_dir.is_dir() and load_keys(keys_dir)):
+        try:
+            key, path = generate_key(keys_dir, "dev")
+            say(f"no operator key found: generated a DEVELOPMENT key {key.key_id!r} at {path} "
+                "(use `ground keys generate` for a real one)")
+        except FileExistsError:
+            pass
     try:
-        key, path = generate_key(keys_dir, "dev")
-    except FileExistsError:
-        return
-    say(f"no operator key found: generated a DEVELOPMENT key {key.key_id!r} at {path} "
-        "(use `ground keys generate` for a real one)")
+        key = link_key(keys_dir)
+        problems = [p for p in (state_problem(keys_dir, key, side) for side in SIDES) if p]
+        if problems:
+            new = rotate_key(keys_dir, key.key_id)
+            say(f"{problems[0]}\nset up epoch {new.epoch} of the link key {key.key_id!r}: "
+                "everything sealed under an earlier epoch is refused")
+        elif any(epoch_used(keys_dir, key, side) for side in SIDES):
+            rotate_key(keys_dir, key.key_id)  # a new run is a new link session: nothing of the last is taken
+    except (SealSetupError, ValueError) as exc:
+        say(f"the link's key: {exc}")
+
+
+def say_tls(stack: Stack, say=print) -> None:
+    """Tell the operator when the trial made the TLS certificates, as for the development key."""
+    if stack.made_tls:
+        say(f"no TLS certificates found: made a DEVELOPMENT CA and certificates for flight, ground and the link "
+            f"emulator in {stack.tls_dir} (use `ground keys tls` for a deployment)")
 
 
 class RunInterrupted(Exception):
@@ -289,6 +319,8 @@ def finish_summary(summary: dict[str, Any], stack: "Stack", wall0: float, *, ver
         summary["link_overhead_bytes"] = {
             d: summary[f"bytes_{d}"] - sum(summary["bytes_by_type"][d].values()) for d in ("up", "down")}
     summary.update(_ground_counts(run_dir))
+    summary["transport"] = stack.transport()
+    summary["link_refusals"] = link_refusals(run_dir)
     recordings = sorted(str(p) for p in run_dir.glob("*.rrd"))
     summary["recordings"] = recordings
     if verify and recordings:
@@ -296,6 +328,18 @@ def finish_summary(summary: dict[str, Any], stack: "Stack", wall0: float, *, ver
     summary["wall_time_s"] = time.monotonic() - wall0
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     return summary
+
+
+def link_refusals(run_dir: Path) -> dict[str, dict[str, int]]:
+    """What each end refused from the link (its delivery figures' ``refused_*``; the flight's
+    also ``rejections_suppressed``): ``{"flight": {reason: n}, "ground": {...}}``."""
+    out: dict[str, dict[str, int]] = {}
+    for side, db, key in (("flight", "flight.db", "flight"), ("ground", "ground.db", "delivery")):
+        stats = _kv(run_dir / db, key) or {}
+        out[side] = {k.removeprefix("refused_"): v for k, v in stats.items() if k.startswith("refused_")}
+        if "rejections_suppressed" in stats:
+            out[side]["rejections_suppressed"] = stats["rejections_suppressed"]
+    return out
 
 
 def verify_recordings(paths: list[Path]) -> dict[str, str]:
@@ -328,7 +372,7 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     ``world``: a world file (:mod:`scenarios.world_draw`), drawn with ``seed``; default: the
     nominal world. ``time_limit`` is in mission seconds from the start of the task on board (default 300);
     ``on_tick(stack, console)`` is called on every turn of the runner's wait loop (tests use it to
-    kill and restart flight mid-task)."""
+    kill and restart flight mid-task; a ``flight_crash`` fault does it from the same loop)."""
     from scenarios.mission import supervise
     from flight.robot.sim.world_spec import WorldSpec
     from scenarios.scenario_file import OperatorModel, load_operator, parse_fault_arg
@@ -338,6 +382,7 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     if mode not in ("supervisory", "teleop"):
         raise ValueError(f"mode must be supervisory or teleop, not {mode!r}")
     fault_specs = [parse_fault_arg(f) for f in faults or []]  # ScenarioError before anything starts
+    refuse_in_teleop(fault_specs, mode)
     model = load_operator(operator) if operator else OperatorModel()
     drawn = load_world_file(world, seed) if world else None  # WorldError before anything starts
     limit = float(time_limit) if time_limit else 300.0
@@ -348,9 +393,13 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     if outages:  # the link emulator carries them: a profile of this run with the windows added
         link = str(with_outages(link, outages, run_dir))
     stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, sim=True, run_id=run_id, rate=clock_rate,
-                  compute_scale=compute_scale,
-                  faults=[{"name": n, "params": p} for n, p in fault_specs if n != "link_outage"], world=drawn)
+                  compute_scale=compute_scale, world=drawn,
+                  faults=[{"name": n, "params": p} for n, p in fault_specs if n not in ("link_outage", "flight_crash")])
+    crashes = [FlightCrash(run_dir, say=say, **p) for n, p in fault_specs if n == "flight_crash"]
+    if crashes:
+        on_tick = _with_crashes(crashes, on_tick)
     summary = base_summary(run_id, "remove-ctb", mode, stack.link, seed, list(faults or []), run_dir, stack.rate)
+    say_tls(stack, say)
     summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default",
                    compute_scale=compute_scale,
                    world=drawn if drawn is not None else WorldSpec().to_dict(), world_file=str(world) if world else None)
@@ -376,7 +425,19 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+    if crashes:
+        summary["flight_crashes"] = [c.figures() for c in crashes]
     return finish_summary(summary, stack, wall0, verify=True)
+
+
+def _with_crashes(crashes: list[FlightCrash], on_tick: Any) -> Any:
+    """The runner's per-turn hook with the trial's flight crashes polled first."""
+    def tick(stack: Stack, console: Console) -> None:
+        for crash in crashes:
+            crash.poll(stack)
+        if on_tick is not None:
+            on_tick(stack, console)
+    return tick
 
 
 def with_outages(link: str, outages: list[dict[str, Any]], run_dir: Path) -> Path:
@@ -410,6 +471,7 @@ def run_ping(*, link: str = "lunar", seed: int = 0, out: Path | None = None, tim
     ensure_key(keys_dir, say)
     stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, run_id=run_id)
     profile = stack.link
+    say_tls(stack, say)
     wait_wall = 30.0 + 10 * profile.rtt_s / stack.rate + (time_limit or 0.0) / stack.rate
     say(f"run {run_id}: ping over {profile.name} (RTT {profile.rtt_s:.2f} s), clock x{stack.rate:.1f}, in {run_dir}")
     summary = base_summary(run_id, "ping", "supervisory", profile, seed, [], run_dir, stack.rate)
@@ -515,6 +577,9 @@ def print_summary(summary: dict[str, Any], say=print) -> None:
     say(f"simulated (mission) time {sim:.1f} s, wall time {summary['wall_time_s']:.1f} s" if sim is not None
         else f"simulated time unknown, wall time {summary['wall_time_s']:.1f} s")
     overhead = summary.get("link_overhead_bytes") or {}
+    transport = summary.get("transport") or {}
+    say(f"zenoh networks: {transport.get('routers', 0)} routers, TLS with client certificates "
+        f"{'on' if transport.get('tls') else 'OFF'}, access control {'on' if transport.get('access_control') else 'OFF'}")
     say(f"bytes on the link (emulator): up {summary['bytes_up']}, down {summary['bytes_down']}"
         + (f" (of which link overhead: up {overhead['up']}, down {overhead['down']})" if overhead else ""))
     for direction in ("up", "down"):

@@ -7,7 +7,22 @@ so that losing every copy has a ~1 % chance: on a 44-minute round trip a retrans
 lifetime ends. An expired bundle is reported as expired locally and replaced by a *skip* that
 tells the receiver to stop waiting for that sequence number; the receiver reports it as expired
 too. Acks (cumulative + selective ranges, plus the receiver's measured loss of copies) are
-sent with redundancy as well.
+sent with redundancy as well. A bundle over ``BIG_BUNDLE_BYTES`` (a help request's snapshot)
+goes as one copy per round: its copies would cost more than the retransmission they may save.
+
+Outages are not loss (:mod:`shared.outage`): when nothing at all is heard since a round left,
+the endpoint holds every round and sends small probes; when the peer is heard again it sends
+one round of everything pending at once. Nothing leaves inside a planned gap of the link
+profile's contact plan, and ack timers do not run through one.
+
+Every bundle is sealed (:mod:`shared.seal`) as it leaves and opened before anything of it is
+read: what fails is dropped and counted (``refused_*`` in :meth:`Endpoint.stats`), never acked,
+stored or logged with a traceback, and its log lines are rate-limited. The replay window the
+seal moved is on disk before the batch it let in commits. The reorder buffer is bounded per
+stream (:data:`MAX_REORDER_BUNDLES`, :data:`MAX_REORDER_BYTES`): a bundle beyond it is refused
+(``refused_reorder_full``), not acked, and comes again when the gap before it has filled; what
+arrives while :data:`MAX_INBOUND_BYTES` wait for the service is dropped as the link would
+(``refused_inbound_full``).
 
 Everything runs on an injected :class:`shared.clock.Clock`. :meth:`Endpoint.service` does all
 the work and returns when it next needs to run; a test can call it directly with a
@@ -29,15 +44,24 @@ from typing import Any
 from shared.bundle import AckBundle, DataBundle, StreamAck, MAX_RANGES, decode_bundle, encode_bundle
 from shared.clock import Clock
 from shared.codec import DecodeError
+from shared.outage import PROBE_RTTS, ContactPlan, LinkWatch
+from shared.ratelimit import LimitedLog
+from shared.seal import LinkSeal, SealRefused, SealSetupError
 from shared.store import InboxRow, OutRow, Store
 
 __all__ = ["Endpoint", "LinkEstimate", "LossEstimator", "copies_for", "Delivery", "Outcome"]
 
 log = logging.getLogger(__name__)
+refusals_log = LimitedLog(log)
 
 TARGET_ALL_LOST = 0.01  # chance of losing every copy of a round we size redundancy for
 MAX_COPIES = 8
+BIG_BUNDLE_BYTES = 4096  # payloads larger than this go as one copy per round
 DEFAULT_LIFETIME_S = 3600
+_SESSION_KEY = "link.session"  # [key id, epoch] the store's sequence numbers belong to
+MAX_REORDER_BUNDLES = 256  # bundles held out of order, per stream
+MAX_REORDER_BYTES = 2 * 1024 * 1024  # their payload bytes, per stream
+MAX_INBOUND_BYTES = 16 * 1024 * 1024  # arrived, not yet serviced (a flood must not grow memory)
 Delivery = InboxRow
 
 
@@ -124,12 +148,29 @@ class _Out:
     row: OutRow
     next_tx: float
     round_start: float | None = None
+    contact_tx: int = 0  # row.tx when the current contact began (retransmission backoff restarts)
 
 
 @dataclass
 class _Rx:
     cum: int = 0
     buffer: dict[int, tuple[float, bool, bytes]] = field(default_factory=dict)
+    buffered_bytes: int = field(default=0, init=False)  # payload bytes in ``buffer``
+
+    def __post_init__(self) -> None:
+        self.buffered_bytes = sum(len(p) for _, _, p in self.buffer.values())
+
+    def has_room(self, size: int) -> bool:
+        return len(self.buffer) < MAX_REORDER_BUNDLES and self.buffered_bytes + size <= MAX_REORDER_BYTES
+
+    def hold(self, seq: int, created: float, expired: bool, payload: bytes) -> None:
+        self.buffer[seq] = (created, expired, payload)
+        self.buffered_bytes += len(payload)
+
+    def take(self, seq: int) -> tuple[float, bool, bytes]:
+        entry = self.buffer.pop(seq)
+        self.buffered_bytes -= len(entry[2])
+        return entry
 
 
 @dataclass
@@ -143,15 +184,20 @@ class Counters:
     redundancy_bytes: int = 0  # extra copies of every round
     retransmission_bytes: int = 0  # first copies of rounds after the first
     ack_bundles: int = 0
-    ack_bytes: int = 0  # every ack copy
+    ack_bytes: int = 0  # every ack copy, sealed
+    seal_overhead_bytes: int = 0  # what sealing added to every copy sent
     acked: int = 0
     expired_sent: int = 0
+    probes: int = 0
+    probe_bytes: int = 0
     received_copies: int = 0
     duplicates_dropped: int = 0
     delivered: int = 0
     expired_received: int = 0
-    malformed: int = 0
-    foreign: int = 0
+    refused_malformed: int = 0  # authentic, but not a valid bundle (an integer out of range, ...)
+    refused_foreign: int = 0  # authentic, but from another source than the peer
+    refused_reorder_full: int = 0  # beyond the reorder buffer's bounds
+    refused_inbound_full: int = 0  # arrived while MAX_INBOUND_BYTES waited for the service
 
 
 class Endpoint:
@@ -165,14 +211,18 @@ class Endpoint:
         clock: Clock,
         transmit: Callable[[bytes], None],
         *,
+        seal: LinkSeal,
         rtt_seed: float = 1.0,
         loss_out_seed: float = 0.0,
         loss_in_seed: float = 0.0,
         default_lifetime: int | None = None,
         on_outcome: Callable[[Outcome], None] | None = None,
+        contact_plan: ContactPlan | None = None,
+        probe_rtts: float = PROBE_RTTS["up"],
     ) -> None:
         self.name, self.peer = name, peer
         self.store, self.clock, self._transmit = store, clock, transmit
+        self.seal = seal
         self.estimate = LinkEstimate(
             srtt=rtt_seed, rttvar=rtt_seed * 0.05, rtt_seed=rtt_seed, loss_out=loss_out_seed,
             loss_in=LossEstimator(loss_in_seed),
@@ -180,8 +230,11 @@ class Endpoint:
         self.default_lifetime = default_lifetime or max(DEFAULT_LIFETIME_S, int(math.ceil(20 * rtt_seed)))
         self.on_outcome = on_outcome
         self.counters = Counters()
+        self.watch = LinkWatch(contact_plan, probe_rtts=probe_rtts)
         self._lock = store.lock
         self._inbound: deque[tuple[bytes, float]] = deque()  # (bytes, mission time they arrived)
+        self._inbound_bytes = 0
+        self._inbound_lock = threading.Lock()
         self._wake = threading.Event()
         self._inbox_ready = threading.Event()
         self._copies: list[tuple[float, int, bytes, str]] = []  # (due, tiebreak, raw, kind) heap
@@ -196,7 +249,25 @@ class Endpoint:
         self._load()
 
     # ------------------------------------------------------------ set-up and threads
+    def _bind_session(self) -> None:
+        """One link session per epoch: a delivery store starts its sequence numbers at 1, so a
+        fresh store under an epoch that already carried bundles would take an earlier session's
+        bundles (a recorded pass, replayed) for its own. It needs a new epoch; a store that
+        carries on (a restart after a crash) keeps its epoch."""
+        here = [self.seal.key_id, self.seal.epoch]
+        bound = self.store.get(_SESSION_KEY)
+        if bound == here:
+            return
+        if bound is None and not self.seal.state.fresh:
+            raise SealSetupError(
+                f"link key {self.seal.key_id!r} epoch {self.seal.epoch} already carried another session's bundles "
+                f"and this side's delivery store is new: set up a new epoch (`ground keys rotate --key-id "
+                f"{self.seal.key_id}`) so that nothing of the earlier session is taken for this one")
+        with self.store.transaction():
+            self.store.put(_SESSION_KEY, here)
+
     def _load(self) -> None:
+        self._bind_session()
         now = self.clock.now()
         with self._lock:
             self._out: dict[int, dict[int, _Out]] = {}
@@ -271,7 +342,12 @@ class Endpoint:
         """Thread-safe entry for bytes from the link (e.g. a Zenoh callback). They are stamped
         here, on arrival: the service may run a little later (on an accelerated clock a wall
         millisecond is many mission seconds) and what arrived when must not depend on it."""
-        self._inbound.append((bytes(raw), self.clock.now()))
+        with self._inbound_lock:
+            if self._inbound_bytes + len(raw) > MAX_INBOUND_BYTES:
+                self.counters.refused_inbound_full += 1  # as if the link had lost it
+                return
+            self._inbound_bytes += len(raw)
+            self._inbound.append((bytes(raw), self.clock.now()))
         self._wake.set()
 
     def pending(self) -> int:
@@ -281,8 +357,10 @@ class Endpoint:
     def stats(self) -> dict[str, Any]:
         with self._lock:
             out = dict(vars(self.counters))
+            out.update(self.seal.stats())
             out.update(
                 pending=sum(len(s) for s in self._out.values()),
+                in_outage=self.watch.out, outages=self.watch.outages,
                 srtt=self.estimate.srtt, rtt_samples=self.estimate.samples,
                 loss_out=self.estimate.loss_out, loss_in=self.estimate.loss_in.p,
                 copies_out=copies_for(self.estimate.loss_out),
@@ -298,21 +376,32 @@ class Endpoint:
             if self._inbound:
                 with self.store.transaction():
                     while self._inbound:
-                        self._on_raw(*self._inbound.popleft())
+                        raw, t = self._inbound.popleft()
+                        with self._inbound_lock:
+                            self._inbound_bytes -= len(raw)
+                        self._on_raw(raw, t)
+                    self.seal.persist()  # what the window let in is used before it commits
             self._expire(now)
             self._start_rounds(now)
             if self._ack_due is not None and self._ack_due <= now:
-                self._send_ack(now)
+                resume = self.watch.plan.gap_end(now)
+                if resume is None:
+                    self._send_ack(now)
+                else:  # nothing leaves inside a planned gap
+                    self._ack_due = resume
             self._flush_copies(now)
             self._finalize_rounds(now)
             if self._services % 512 == 0:
                 self._prune(now)
-            return self._next_due()
+            return self._next_due(now)
 
-    def _next_due(self) -> float | None:
+    def _next_due(self, now: float) -> float | None:
         times = [self._copies[0][0]] if self._copies else []
         if self._ack_due is not None:
             times.append(self._ack_due)
+        probe = self.watch.next_event(now, self.estimate.srtt, self.estimate.rto(1))
+        if probe is not None:
+            times.append(probe)
         for stream in self._out.values():
             for o in stream.values():
                 times.append(o.next_tx)
@@ -335,25 +424,27 @@ class Endpoint:
                     log.warning("bundle %s/%d/%d expired unacknowledged; sending a skip", self.name, r.stream, r.seq)
 
     def _start_rounds(self, now: float) -> None:
-        k = copies_for(self.estimate.loss_out)
         due = [o for stream in self._out.values() for o in stream.values() if o.next_tx <= now]
-        if not due:
+        if self._hold(due, now):
             return
         due.sort(key=lambda o: (-o.row.priority, o.row.created))
+        plan = self.watch.plan
         with self.store.transaction():
             for o in due:
                 r = o.row
+                payload = b"" if r.status == "skip" else r.payload
+                k = 1 if len(payload) > BIG_BUNDLE_BYTES else copies_for(self.estimate.loss_out)
                 r.tx += 1
                 if r.first_tx is None:
                     r.first_tx = now
                 o.round_start = now
+                self.watch.talked(now)
                 self.store.note_round(r.stream, r.seq, r.tx, r.first_tx)
-                backoff = 2 ** min(r.tx - 1, 3)
-                o.next_tx = now + self.estimate.rto(k) * backoff
+                backoff = 2 ** min(r.tx - o.contact_tx - 1, 3)
+                o.next_tx = plan.stretch(now, now + self.estimate.rto(k) * backoff)
                 self.counters.rounds += 1
                 if r.tx > 1:
                     self.counters.retransmissions += 1
-                payload = b"" if r.status == "skip" else r.payload
                 for i in range(k):
                     raw = encode_bundle(DataBundle(
                         self.name, r.stream, r.seq, r.created, r.lifetime, r.priority, payload,
@@ -368,6 +459,46 @@ class Endpoint:
                         self.counters.redundancy_bytes += len(raw)
                     self._push_copy(now + i * self.estimate.spacing, raw, "data")
 
+    def _hold(self, due: list[_Out], now: float) -> bool:
+        """Whether nothing may leave now: a planned gap (everything waits for its end) or an
+        outage (everything waits for a contact). Probes go out on the watch's schedule."""
+        watch, outages = self.watch, self.watch.outages
+        if due and not watch.out:
+            resume = watch.plan.gap_end(now)
+            if resume is not None:
+                for o in due:
+                    o.next_tx = resume
+                return True
+            for o in due:  # the first whose answer is overdue with nothing heard starts an outage
+                if o.round_start is not None and watch.timed_out(o.round_start, now):
+                    break
+        if watch.probe_due(now, self.estimate.srtt, self.estimate.rto(1)):
+            self._send_probe(now)
+        if watch.outages > outages:
+            log.warning("%s: nothing heard from %s since an answer was due: an outage; probing", self.name, self.peer)
+        if not watch.out:
+            return not due
+        wake = watch.next_event(now, self.estimate.srtt, self.estimate.rto(1))
+        for o in due:
+            o.next_tx = wake  # looked at again at each probe, sent at the contact
+        return True
+
+    def _send_probe(self, now: float) -> None:
+        """An ack with no streams, one copy: the peer answers it with an ack."""
+        self._ack_no += 1
+        loss = int(round(self.estimate.loss_in.p * 1000))
+        raw = encode_bundle(AckBundle(self.name, self._ack_no, loss, (), copy=0, copies=1))
+        self.counters.probes += 1
+        self._push_copy(now, raw, "probe")
+
+    def _on_contact(self, now: float) -> None:
+        """The peer is heard after an outage: everything pending goes out once, now."""
+        for stream in self._out.values():
+            for o in stream.values():
+                o.next_tx = now
+                o.contact_tx = o.row.tx
+        log.info("%s: %s heard again; sending what is pending", self.name, self.peer)
+
     def _push_copy(self, due: float, raw: bytes, kind: str) -> None:
         self._tiebreak += 1
         heapq.heappush(self._copies, (due, self._tiebreak, raw, kind))
@@ -375,11 +506,15 @@ class Endpoint:
     def _flush_copies(self, now: float) -> None:
         while self._copies and self._copies[0][0] <= now:
             _, _, raw, kind = heapq.heappop(self._copies)
+            sealed = self.seal.seal(raw)
             self.counters.copies_sent += 1
+            self.counters.seal_overhead_bytes += len(sealed) - len(raw)
             if kind == "ack":
-                self.counters.ack_bytes += len(raw)
+                self.counters.ack_bytes += len(sealed)
+            elif kind == "probe":
+                self.counters.probe_bytes += len(sealed)
             try:
-                self._transmit(raw)
+                self._transmit(sealed)
             except Exception:  # the link is allowed to fail; the timers recover
                 log.exception("transmit failed")
 
@@ -408,17 +543,30 @@ class Endpoint:
     # receiver
     def _on_raw(self, raw: bytes, now: float) -> None:
         try:
-            bundle = decode_bundle(raw)
+            plain = self.seal.unseal(raw)
+        except SealRefused as exc:  # counted by the seal
+            refusals_log.warning(exc.reason, "%s: refused %d bytes from the link (%s): %s",
+                                 self.name, len(raw), exc.reason, exc.detail)
+            return
+        try:
+            bundle = decode_bundle(plain)
         except DecodeError as exc:
-            self.counters.malformed += 1
-            log.warning("dropped a malformed bundle (%d bytes): %s", len(raw), exc)
+            self.counters.refused_malformed += 1
+            refusals_log.warning("malformed", "%s: dropped an authentic but malformed bundle (%d bytes): %s",
+                                 self.name, len(plain), exc)
             return
         if bundle.source != self.peer:
-            self.counters.foreign += 1
+            self.counters.refused_foreign += 1
+            refusals_log.warning("foreign", "%s: dropped a bundle from %r (the peer is %r)",
+                                 self.name, bundle.source, self.peer)
             return
         self.counters.received_copies += 1
+        if self.watch.heard(now, self.estimate.srtt, data=isinstance(bundle, DataBundle)):
+            self._on_contact(now)
         if isinstance(bundle, AckBundle):
             self._note_copy(("a", bundle.ack_no), bundle.copies, bundle.copy, now)
+            if not bundle.streams:  # a probe: answer it
+                self._schedule_ack(now)
             self._on_ack(bundle, now)
         else:
             self._on_data(bundle, now)
@@ -445,11 +593,13 @@ class Endpoint:
         if rx is None:
             rx = self._rx[b.stream] = _Rx()
         known = b.seq <= rx.cum or b.seq in rx.buffer
-        prev_tx, _ = self._seen_tx.get((b.stream, b.seq), (0, now))
+        prev_tx, prev_t = self._seen_tx.get((b.stream, b.seq), (0, now))
         if b.tx > prev_tx:
-            if (not known or prev_tx) and b.tx > prev_tx + 1:
-                # a round in between lost every copy (counted once per gap, so an outage
-                # that swallows many rounds does not read as a permanently bad link)
+            if (not known or prev_tx) and b.tx > prev_tx + 1 and not self.watch.in_silence(
+                prev_t if prev_tx else b.created, self.estimate.srtt
+            ):
+                # a round in between lost every copy (counted once per gap; rounds lost in
+                # an outage are not loss)
                 self.estimate.loss_in.add(0, b.copies)
             self._seen_tx[(b.stream, b.seq)] = (b.tx, now)
             self._schedule_ack(now)
@@ -462,14 +612,20 @@ class Endpoint:
             rx.cum = b.seq
             while rx.cum + 1 in rx.buffer:
                 seq = rx.cum + 1
-                created, was_expired, payload = rx.buffer.pop(seq)
+                created, was_expired, payload = rx.take(seq)
                 self.store.buffer_drop(b.stream, seq)
                 self._deliver(b.stream, seq, created, was_expired, payload, now)
                 rx.cum = seq
             self.store.set_cum(b.stream, rx.cum)
         else:
             payload = b"" if expired else b.payload
-            rx.buffer[b.seq] = (b.created, expired, payload)
+            if not rx.has_room(len(payload)):
+                self.counters.refused_reorder_full += 1
+                refusals_log.warning("reorder_full", "%s: refused bundle %s: %d bundles, %d bytes already held "
+                                     "out of order on stream %d", self.name, b.id, len(rx.buffer),
+                                     rx.buffered_bytes, b.stream)
+                return
+            rx.hold(b.seq, b.created, expired, payload)
             self.store.buffer_put(b.stream, b.seq, b.created, expired, payload)
 
     def _deliver(self, stream: int, seq: int, created: float, expired: bool, payload: bytes, now: float) -> None:
@@ -499,6 +655,8 @@ class Endpoint:
                 else:
                     break
             streams.append(StreamAck(stream, rx.cum, tuple(ranges)))
+        if not streams:  # an ack names a stream (one with none is a probe)
+            streams.append(StreamAck(0, 0))
         k = copies_for(self.estimate.loss_out)
         self._ack_no += 1
         loss = int(round(self.estimate.loss_in.p * 1000))

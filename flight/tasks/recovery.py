@@ -20,6 +20,7 @@ from flight.planning.motion import MAX_PUSH_DEEPER
 from flight.taskforce import Event, Param, Task, register_task
 from flight.taskforce.watchers import _COMMON, RetryWatcher
 from flight.tasks.affordance import plan_first
+from flight.tasks.memory import memory_of
 from flight.tasks.perception import Sightings
 
 __all__ = ["RecoverWatcher", "TactileSearch", "probe_offsets"]
@@ -81,7 +82,7 @@ class TactileSearch(Task):
 
     def on_start(self, event: Event) -> str | None:
         s = self.services
-        ref = s.estimates.get(self.p["step"], {}).get(self.p["object"])
+        ref = memory_of(self).estimates(self.p["step"]).get(self.p["object"])
         if ref is None or self.p["object"] not in s.scene:
             self.finish("failed", reason="no_reference", detail=f"nothing to search around for {self.p['object']}")
             return None

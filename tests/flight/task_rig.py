@@ -11,6 +11,7 @@ import numpy as np
 
 from flight.perception.messages import ObjectPose, object_pose_topic
 from flight.taskforce import REGISTRY, BlockSpec, Engine, Event, build
+from flight.tasks.memory import StepMemory
 from flight.tasks.services import Services
 from flight.topics import TopicBus
 from tests.planning.flight_world import PlanningWorldFixture
@@ -25,6 +26,7 @@ class TaskRig:
         self.world = world
         self.bus = TopicBus()
         self.services = Services(world.robot, world.clock, self.bus, world.scene, world.planner, None, {})  # type: ignore[arg-type]
+        self.memory = StepMemory()  # what the steps learn, kept from one run to the next
         self.peak_force_n = 0.0  # the right wrist's, over the last run
 
     def run(self, *steps: tuple[str, str, dict[str, Any]], max_s: float = 300.0) -> tuple[str | None, list[Event]]:
@@ -35,7 +37,7 @@ class TaskRig:
             spec.add(name, type_, **params)
             spec.connect(f"{name}.failed", "self.failed")
         spec.chain(*(name for name, _, _ in steps)).connect(f"{steps[-1][0]}.done", "self.succeeded")
-        engine = Engine(build(spec, "rig", REGISTRY), self.world.clock, services=self.services)
+        engine = Engine(build(spec, "rig", REGISTRY), self.world.clock, services=self.services, memory=self.memory)
         events: list[Event] = []
         engine.on_event(events.append)
         engine.start()

@@ -9,7 +9,7 @@ import zenoh
 from shared.link_profile import LINKS_DIR, ProfileError, load_profile, profile_names
 
 ROOT = Path(__file__).resolve().parents[2]
-SHIPPED = ["local", "iss", "lunar", "lunar-lossy", "mars-near", "mars-far", "disrupted"]
+SHIPPED = ["local", "iss", "lunar", "lunar-lossy", "mars-near", "mars-far", "disrupted", "outage-burst"]
 
 
 def test_every_shipped_profile_loads():
@@ -47,6 +47,24 @@ def test_disrupted_is_bursty_with_two_minute_long_outages():
     assert profile.down.outages == profile.up.outages
 
 
+def test_outage_burst_is_asymmetric_with_bursty_loss_down_and_a_five_minute_outage():
+    profile = load_profile("outage-burst")
+    assert (profile.up.delay_s, profile.down.delay_s) == (2.0, 1.28)
+    assert profile.down.loss.model == "gilbert_elliott" and profile.down.nominal_loss == pytest.approx(0.4)
+    assert profile.up.nominal_loss == 0.0
+    assert [o.duration_s for o in profile.down.outages] == [300.0] and profile.up.outages == profile.down.outages
+    assert not profile.contact_plan  # unplanned: the ends must find it
+
+
+def test_contact_plan_parses_to_planned_gaps(tmp_path):
+    path = tmp_path / "planned.yaml"
+    path.write_text("defaults: {delay_s: 1}\ncontact_plan:\n  - {start_s: 3000, duration_s: 900, every_s: 7200}\n  - {start_s: 600, duration_s: 300}\n")
+    plan = load_profile(path).contact_plan
+    assert [(g.start_s, g.duration_s, g.every_s) for g in plan.gaps] == [(600.0, 300.0, None), (3000.0, 900.0, 7200.0)]
+    assert plan.gap_end(700.0) == 900.0 and plan.gap_end(3000.0 + 7200.0 + 1) == 3000.0 + 7200.0 + 900.0
+    assert plan.gap_end(900.0) is None
+
+
 def test_a_64_kb_downlink_fits_every_capped_profile():
     for name in profile_names():
         down = load_profile(name).down
@@ -72,7 +90,7 @@ def test_load_by_path_and_defaults_merge(tmp_path):
 def test_gilbert_elliott_nominal_loss_from_stationary_distribution(tmp_path):
     path = tmp_path / "ge.yaml"
     path.write_text(
-        "defaults:\n  loss: {model: gilbert_elliott, p_good_to_bad: 0.1, p_bad_to_good: 0.3,"
+        "defaults:\n  delay_s: 1.0\n  loss: {model: gilbert_elliott, p_good_to_bad: 0.1, p_bad_to_good: 0.3,"
         " loss_in_good: 0.02, loss_in_bad: 0.8}\n"
     )
     # stationary bad share 0.1 / 0.4 = 0.25 -> 0.75 * 0.02 + 0.25 * 0.8
@@ -98,9 +116,20 @@ def test_gilbert_elliott_nominal_loss_from_stationary_distribution(tmp_path):
         ("defaults: {outages: [{start_s: 10, duration_s: 0}]}", "defaults.outages[0].duration_s"),
         ("defaults: {outages: {start_s: 1}}", "defaults.outages"),
         ("outages_from: command", "outages_from"),
+        ("defaults: {delay_s: 1}\ncontact_plan: {start_s: 1, duration_s: 5}", "contact_plan"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 10}]", "contact_plan[0].duration_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 0, duration_s: 5}, {start_s: -1, duration_s: 5}]", "contact_plan[1].start_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 10, duration_s: 0}]", "contact_plan[0].duration_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 10, duration_s: 60, every_s: 60}]", "contact_plan[0].every_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 10, duration_s: 6, every_s: .inf}]", "contact_plan[0].every_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [{start_s: 10, duration_s: 6, end_s: 16}]", "contact_plan[0].end_s"),
+        ("defaults: {delay_s: 1}\ncontact_plan: [7]", "contact_plan[0]"),
         ("defaults: {delai_s: 1}", "defaults.delai_s"),
         ("sideways: {}", "sideways"),
         ("up: [1, 2]", "up"),
+        ("", "(top level)"),
+        ("description: a link with no delay given", "up.delay_s"),
+        ("up: {delay_s: 1.0}", "down.delay_s"),
     ],
 )
 def test_broken_profile_names_file_and_field(tmp_path, text, field):
@@ -123,11 +152,25 @@ def test_unknown_name_and_bad_yaml(tmp_path):
         load_profile(tmp_path / "missing.yaml")
 
 
-def test_zenoh_configs_load_with_explicit_endpoints_and_no_scouting():
+def test_zenoh_configs_are_tls_routers_with_explicit_endpoints_and_no_scouting():
     for name, port in (("ground", 7447), ("flight", 7448)):
         config = zenoh.Config.from_file(str(ROOT / "ops" / "zenoh" / f"{name}.json5"))
-        assert config.get_json("mode") == '"peer"'
-        assert config.get_json("listen/endpoints") == f'["tcp/127.0.0.1:{port}"]'
+        assert config.get_json("mode") == '"router"'
+        assert config.get_json("listen/endpoints") == f'["tls/127.0.0.1:{port}"]'
         assert config.get_json("scouting/multicast/enabled") == "false"
         assert config.get_json("scouting/gossip/enabled") == "false"
+        assert config.get_json("scouting/delay") == "0"
     assert LINKS_DIR == ROOT / "ops" / "links"
+
+
+def test_the_emulator_refuses_missing_certificates_naming_the_file(tmp_path):
+    from typer.testing import CliRunner
+
+    from link_emulator.__main__ import app
+
+    result = CliRunner().invoke(app, ["--profile", "local", "--ground-connect", "tls/127.0.0.1:1",
+                                      "--flight-connect", "tls/127.0.0.1:2", "--tls", str(tmp_path / "none"),
+                                      "--log-dir", str(tmp_path / "logs")])
+    assert result.exit_code == 2 and isinstance(result.exception, SystemExit)
+    assert f"{tmp_path / 'none' / 'ca.pem'}: file: missing: make the certificates with `ground keys tls`" in result.output
+    assert not (tmp_path / "logs").exists()  # nothing started
