@@ -44,7 +44,7 @@ from typing import Any
 from shared.bundle import AckBundle, DataBundle, StreamAck, MAX_RANGES, decode_bundle, encode_bundle
 from shared.clock import Clock
 from shared.codec import DecodeError
-from shared.outage import PROBE_RTTS, ContactPlan, LinkWatch
+from shared.outage import ContactPlan, LinkWatch
 from shared.ratelimit import LimitedLog
 from shared.seal import LinkSeal, SealRefused
 from shared.store import InboxRow, OutRow, Store
@@ -217,7 +217,7 @@ class Endpoint:
         default_lifetime: int | None = None,
         on_outcome: Callable[[Outcome], None] | None = None,
         contact_plan: ContactPlan | None = None,
-        probe_rtts: float = PROBE_RTTS["up"],
+        leads: bool = False,
     ) -> None:
         self.name, self.peer = name, peer
         self.store, self.clock, self._transmit = store, clock, transmit
@@ -229,7 +229,7 @@ class Endpoint:
         self.default_lifetime = default_lifetime or max(DEFAULT_LIFETIME_S, int(math.ceil(20 * rtt_seed)))
         self.on_outcome = on_outcome
         self.counters = Counters()
-        self.watch = LinkWatch(contact_plan, probe_rtts=probe_rtts)
+        self.watch = LinkWatch(contact_plan, leads=leads)
         self._lock = store.lock
         self._inbound: deque[tuple[bytes, float]] = deque()  # (bytes, mission time they arrived)
         self._inbound_bytes = 0

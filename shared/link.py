@@ -14,7 +14,7 @@ import zenoh
 from shared.clock import Clock
 from shared.delivery import Endpoint, Outcome
 from shared.link_profile import LinkProfile
-from shared.outage import PROBE_RTTS
+from shared.outage import LEADING_DIRECTION
 from shared.seal import LinkSeal
 from shared.store import Store
 
@@ -77,7 +77,7 @@ def open_link_end(
         loss_out_seed=profile.direction(outbound).nominal_loss if profile else 0.0,
         loss_in_seed=profile.direction(inbound).nominal_loss if profile else 0.0,
         on_outcome=on_outcome, contact_plan=profile.contact_plan if profile else None,
-        probe_rtts=PROBE_RTTS[outbound],
+        leads=outbound == LEADING_DIRECTION,
     )
     subscriber = session.declare_subscriber(in_key, lambda sample: endpoint.receive(sample.payload.to_bytes()))
     endpoint.start()

@@ -5,16 +5,16 @@ When nothing at all is heard while an answer is due, the link is out, and retran
 it wastes bytes (every round, copies of every pending bundle) while the estimator that sizes
 redundancy would read the silence as loss. So an end in an outage sends only small probes,
 and when anything is heard again (a contact begins) it sends one round of everything pending:
-delivery resumes about a round trip after the link does. The ground leads the probing; the
-flight's downlink, the scarce way, carries few probes.
+delivery resumes about a round trip after the link does. The ground leads the probing (and
+keeps a quiet link alive); the flight's downlink, the scarce way, carries few probes.
 
 * :class:`ContactPlan` -- the link profile's planned loss of signal, on the mission clock and
   known to both ends: nothing is sent inside a planned gap, ack timers do not run through one,
   and what is pending goes out when it ends.
 * :class:`LinkWatch` -- one end's view of the link: when it last heard the peer, whether it
-  is in an outage, when to probe, and whether the peer's lost rounds fell in a silence. A
-  quiet link gets a keepalive probe now and then, so that an end with nothing to send also
-  finds an outage and probes through it: the peer's data then follows the link's return
+  is in an outage, when to probe, and whether the peer's lost rounds fell in a silence. The
+  leading end keeps a quiet link alive with a probe now and then, so that it finds an outage
+  with nothing to send and probes through it: the peer's data then follows the link's return
   within about a round trip and a half.
 
 A probe is an ack bundle with no streams (every other ack names at least one stream); the peer
@@ -32,21 +32,26 @@ __all__ = [
     "PlannedGap",
     "ContactPlan",
     "LinkWatch",
-    "PROBE_RTTS",
+    "LEADING_DIRECTION",
+    "LEAD_PROBE_RTTS",
+    "FOLLOW_PROBE_RTTS",
     "PROBE_OUTAGE_SHARE",
     "SILENCE_RTTS",
     "KEEPALIVE_RTTS",
 ]
 
-# How often an end probes in an outage, in RTTs, by the direction it sends on. One end's probe
-# tells the other that the link is back, and the other's answer tells it, so one prober serves
-# both. The ground (up) leads: every half RTT, so the flight's data follows within ~1.5 RTT of
-# the link's return. The flight's downlink is the scarce way; its probes are the fallback for a
-# ground that is not probing.
-PROBE_RTTS = {"up": 0.5, "down": 4.0}
+# One end's probe tells the other that the link is back, and the other's answer tells it, so one
+# prober serves both. The end that sends up (the ground) leads: it keeps a quiet link alive and
+# probes an outage every half RTT, so the flight's data follows within ~1.5 RTT of the link's
+# return. The flight's downlink is the scarce way: it probes every 4 RTTs, as the fallback for a
+# ground that is not probing, and finds an outage only by what it sends itself.
+LEADING_DIRECTION = "up"
+LEAD_PROBE_RTTS = 0.45  # a little under half: the worst phase plus serialization stays under 1.5 RTT
+FOLLOW_PROBE_RTTS = 4.0
 PROBE_OUTAGE_SHARE = 1 / 256  # ...or every 1/256 of the outage so far: a long one costs log(length) probes
 SILENCE_RTTS = 4.0  # nothing heard for this many RTTs: the peer's rounds lost in it are not loss
-KEEPALIVE_RTTS = 4.0  # a quiet link is probed after this many RTTs of silence...
+KEEPALIVE_RTTS = 4.0  # a quiet link is probed after this many RTTs of silence (at least
+KEEPALIVE_MIN_S = 10.0  # this long: a heartbeat, not chatter on a near link)...
 KEEPALIVE_IDLE_SHARE = 0.25  # ...or a quarter of the time since data last moved, if longer
 RTT_FLOOR_S = 0.25  # the RTT these shares are taken of, at least (a local link's is ~0)
 _KEPT_SILENCES = 16
@@ -129,9 +134,10 @@ def _merged_length(intervals: list[tuple[float, float]], a: float, b: float) -> 
 class LinkWatch:
     """One end's view of the link from what it hears (see the module docstring)."""
 
-    def __init__(self, plan: ContactPlan | None = None, *, probe_rtts: float = PROBE_RTTS["up"]) -> None:
+    def __init__(self, plan: ContactPlan | None = None, *, leads: bool = False) -> None:
         self.plan = plan or ContactPlan()
-        self.probe_rtts = probe_rtts
+        self.leads = leads
+        self.probe_rtts = LEAD_PROBE_RTTS if leads else FOLLOW_PROBE_RTTS
         self.last_heard: float | None = None
         self.last_data: float | None = None  # data sent or received: a quiet link's keepalive slows from it
         self.out_since: float | None = None
@@ -174,10 +180,11 @@ class LinkWatch:
 
     def probe_due(self, now: float, srtt: float, rto: float) -> bool:
         """Whether to send a probe now. In an outage: every ``probe_rtts`` RTTs, or every 1/256
-        of the outage so far once that is longer. On a quiet link: a keepalive once nothing has been
-        heard for ``KEEPALIVE_RTTS`` RTTs or a quarter of the time since data last moved, so
-        an end with nothing to send still finds an outage (and probes through it for the
-        peer's data); an unanswered keepalive starts an outage. None inside a planned gap."""
+        of the outage so far once that is longer. On a quiet link, if this end leads: a keepalive
+        once nothing has been heard for ``KEEPALIVE_RTTS`` RTTs (10 s at least) or a quarter of
+        the time since data last moved, so that it finds an outage with nothing to send and
+        probes through it for the peer's data; an unanswered keepalive starts an outage. None
+        inside a planned gap."""
         if self.plan.gap_end(now) is not None:
             return False
         if self.out_since is None:
@@ -216,9 +223,9 @@ class LinkWatch:
         return any(end - max(start, since) >= threshold for start, end in self._silences)
 
     def _keepalive_due(self, srtt: float) -> float | None:
-        if self.last_heard is None:  # nobody heard yet: nobody to keep
+        if not self.leads or self.last_heard is None:  # nobody heard yet: nobody to keep
             return None
-        due = self.last_heard + KEEPALIVE_RTTS * _rtt(srtt)
+        due = self.last_heard + max(KEEPALIVE_RTTS * srtt, KEEPALIVE_MIN_S)
         if self.last_data is not None:  # t - heard >= (t - data) * share
             due = max(due, (self.last_heard - KEEPALIVE_IDLE_SHARE * self.last_data) / (1 - KEEPALIVE_IDLE_SHARE))
         return due

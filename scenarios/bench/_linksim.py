@@ -16,7 +16,7 @@ from shared.auth import generate_key, load_keys
 from shared.clock import Clock, ManualClock
 from shared.delivery import Delivery, Endpoint, Outcome
 from shared.link_profile import DirectionProfile, LinkProfile
-from shared.outage import PROBE_RTTS
+from shared.outage import LEADING_DIRECTION
 from shared.seal import LinkSeal
 from shared.store import Store
 
@@ -49,7 +49,7 @@ class LinkSim:
             lambda raw: channel.offer(raw), seal=LinkSeal.load(self.keys_dir, name),
             rtt_seed=self.profile.rtt_s, loss_out_seed=out_dir.nominal_loss, loss_in_seed=in_dir.nominal_loss,
             on_outcome=self.outcomes[name].append, contact_plan=self.profile.contact_plan,
-            probe_rtts=PROBE_RTTS["up" if ground else "down"],
+            leads=("up" if ground else "down") == LEADING_DIRECTION,
         )
 
     def restart(self, name: str) -> None:

@@ -12,9 +12,11 @@ time and adds no timing noise. Times are multiples of the profile's nominal RTT.
 ``outage-burst`` runs the case where an outage used to be taken for loss instead: the operator
 sends 6 commands in the first minute (each answered by an Ack and an Event) and then nothing,
 and 5 s into the profile's 5-minute outage the robot asks for help with a 16 KB snapshot.
-``bytes_amplification`` is every byte both ends put on the link over the bytes of the messages
-delivered (``_down``: the downlink's alone), ``after_outage_rtt`` the time from the outage's end
-to the help's delivery in RTTs, ``help_transmissions`` how often the 16 KB went out. The row is
+``bytes_amplification`` is what the flight put on the downlink over the bytes of the messages
+delivered to the ground, as the issue measured it ("~1 MB down for ~18 KB of messages");
+``bytes_amplification_both_ways`` adds the uplink (the ground's probes, which bring the link's
+return to the flight, among it). ``after_outage_rtt`` is the time from the outage's end to the
+help's delivery in RTTs, ``help_transmissions`` how often the 16 KB went out. The row is
 one seed, as every row here; ``after_outage_seeds`` is the same run over 20 seeds (median, worst,
 and the share that met both targets: a loss burst that takes the help's one transmission after
 the outage costs an ack timeout more). ``planned`` is the same run with the outage in the
@@ -165,11 +167,11 @@ def bench_outage(name: str, folder: Path, seed: int = 1, *, planned: bool = Fals
     help_tx = sim.flight.store.conn.execute(
         "SELECT tx FROM outbox WHERE stream=? AND seq=?", (PRIORITY_CONTROL, help_seq)).fetchone()
     row.update({
-        "bytes_sent": sim.up.counters.bytes_sent + sim.down.counters.bytes_sent,
-        "bytes_delivered": up_delivered + down_delivered,
-        "bytes_amplification": (sim.up.counters.bytes_sent + sim.down.counters.bytes_sent)
+        "bytes_sent": sim.down.counters.bytes_sent,
+        "bytes_delivered": down_delivered,
+        "bytes_amplification": sim.down.counters.bytes_sent / max(1, down_delivered),
+        "bytes_amplification_both_ways": (sim.up.counters.bytes_sent + sim.down.counters.bytes_sent)
         / max(1, up_delivered + down_delivered),
-        "bytes_amplification_down": sim.down.counters.bytes_sent / max(1, down_delivered),
         "after_outage_rtt": (helps[0].received_at - out_end) / profile.rtt_s if helps else None,
         "help_transmissions": help_tx[0] if help_tx else None,
         "outage_s": outage.duration_s,
@@ -197,6 +199,7 @@ def _outage_seeds(name: str, folder: Path) -> dict[str, Any]:
         "after_outage_rtt_max": max(after),
         "bytes_amplification_median": statistics.median(amp),
         "bytes_amplification_max": max(amp),
+        "bytes_amplification_both_ways_median": statistics.median(r["bytes_amplification_both_ways"] for r in rows),
         "met_both": sum(a <= MAX_AFTER_OUTAGE_RTT and b <= MAX_AMPLIFICATION for a, b in zip(after, amp)) / len(rows),
     }
 
@@ -311,8 +314,9 @@ def run(quiet: bool) -> dict[str, Any]:
                 row["after_outage_seeds"] = _outage_seeds(name, folder / "seeds")
                 (folder / "planned").mkdir()
                 plan = bench_outage(name, folder / "planned", planned=True)
-                row["planned"] = {k: plan[k] for k in ("bytes_amplification", "after_outage_rtt", "help_transmissions",
-                                                       "probes", "delivered", "duplicates")}
+                row["planned"] = {k: plan[k] for k in ("bytes_amplification", "bytes_amplification_both_ways",
+                                                       "after_outage_rtt", "help_transmissions", "probes",
+                                                       "delivered", "duplicates")}
             else:
                 row = bench_profile(name, folder)
             (folder / "processes").mkdir()
@@ -348,8 +352,8 @@ def _print(rows: list[dict[str, Any]]) -> None:
             spread = r["after_outage_seeds"]
             Console().print(
                 f"{r['profile']}: {r['outage_s']:.0f} s outage, help {HELP_SNAPSHOT_BYTES // 1024} KB sent "
-                f"{r['help_transmissions']}x; bytes sent / delivered {r['bytes_amplification']:.2f} "
-                f"(down {r['bytes_amplification_down']:.2f}); help {f(r['after_outage_rtt'], '{:.2f}')} RTT after the "
+                f"{r['help_transmissions']}x; bytes sent / delivered {r['bytes_amplification']:.2f} down "
+                f"({r['bytes_amplification_both_ways']:.2f} both ways); help {f(r['after_outage_rtt'], '{:.2f}')} RTT after the "
                 f"outage; over {spread['seeds']} seeds: median {spread['after_outage_rtt_median']:.2f} RTT / "
                 f"{spread['bytes_amplification_median']:.2f}x, worst {spread['after_outage_rtt_max']:.2f} RTT / "
                 f"{spread['bytes_amplification_max']:.2f}x, both met in {spread['met_both']:.0%}; the same outage "

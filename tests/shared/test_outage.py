@@ -118,7 +118,7 @@ def test_an_outage_is_probed_not_flooded(tmp_path):
     flight_probes = [size for size in into_outage if size == probe_size]
     ground_probes = [size for _, size, fate in up if fate == "outage"]  # the ground has nothing else to send
     assert 300 / (5 * rtt) < len(flight_probes) <= 300 / (4 * rtt) + 2  # the flight: every 4 RTTs
-    assert 300 / rtt < len(ground_probes) <= 300 / (0.5 * rtt) + 2  # the ground leads: every half RTT
+    assert 300 / (0.5 * rtt) < len(ground_probes) <= 300 / (0.4 * rtt) + 2  # the ground leads: under half an RTT apart
     assert sim.ground.stats()["outages"] == 1  # found by its keepalive
 
 
@@ -219,9 +219,9 @@ def test_a_quiet_link_costs_a_few_keepalives(tmp_path, delay):
             sim.clock.advance(0.01)
     assert sim.clock.now() >= START + 600
     assert len(sim.received["f"]) == len(sim.received["g"]) == 1
-    for ep in (sim.ground, sim.flight):
-        assert 1 <= ep.stats()["probes"] <= 25, ep.stats()  # slowing as the quiet lasts
-        assert ep.stats()["outages"] == 0
+    assert 1 <= sim.ground.stats()["probes"] <= 20, sim.ground.stats()  # the ground's, slowing as the quiet lasts
+    assert sim.flight.stats()["probes"] == 0  # the flight answers them
+    assert sim.ground.stats()["outages"] == sim.flight.stats()["outages"] == 0
 
 
 def test_the_emulator_bridge_cuts_its_channels_in_the_profiles_planned_gaps(tmp_path):
