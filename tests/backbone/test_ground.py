@@ -46,8 +46,8 @@ def test_keys_tls_cli_makes_the_ca_and_the_three_certificates(tmp_path):
 
 def test_station_refuses_missing_certificates_and_clear_listeners_naming_them(tmp_path):
     result = CliRunner().invoke(app, ["station", "--run-dir", str(tmp_path / "run"), "--tls", str(tmp_path / "none")])
-    said = " ".join(result.output.split())  # rich wraps long lines
-    assert result.exit_code == 2 and "none/ca.pem: file: missing" in said and "ground keys tls" in said
+    said = "".join(result.output.split())  # rich wraps long lines, even inside a path
+    assert result.exit_code == 2 and "none/ca.pem:file:missing" in said and "groundkeystls" in said
     make_pki(tmp_path / "tls")
     result = CliRunner().invoke(app, ["station", "--run-dir", str(tmp_path / "run"), "--tls", str(tmp_path / "tls"),
                                       "--listen", "tcp/127.0.0.1:7447"])

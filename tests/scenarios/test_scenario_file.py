@@ -77,7 +77,7 @@ def test_nominal_file_loads() -> None:
                       "params": {"object": "ctb", "offset_m": [0, 0, 0], "rot_deg": [0, 90, 0]}}]},
          "faults[0].params.rot_deg[1]", "<= 45"),
         ({"faults": [{"name": "flight_crash", "params": {"step": "pull", "restart_after_s": 10}}]},
-         "faults[0].params.step", "one of move_to_rack, look, approach, press_buckle, grasp_handle, pull_bag"),
+         "faults[0].params.step", "unknown 'pull'; one of move_to_rack, look, approach, press_buckle"),
         ({"faults": [{"name": "flight_crash", "params": {"step": "pull_bag", "restart_after_s": -1}}]},
          "faults[0].params.restart_after_s", ">= 0"),
         ({"mode": ["supervisory", "teleop"],
