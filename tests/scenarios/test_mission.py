@@ -76,8 +76,9 @@ def test_restraint_marker_beyond_the_search_asks_once_and_the_operators_adjust_f
     assert s["operator_commands"] == 2 and s["truth"]["strap_released"], why(s)
 
 
-def test_five_planning_failures_pause_with_one_help_request(tmp_path, keys):
-    s = trial(tmp_path, keys, faults=["plan_failures:count=5"])
+def test_planning_that_keeps_failing_pauses_with_one_help_request(tmp_path, keys):
+    # five attempts of the press's plan, each trying the straight push and the push from above
+    s = trial(tmp_path, keys, faults=["plan_failures:count=10"])
     assert s["help_requests"] == 1, why(s)
     [decision] = s["operator_decisions"]
     assert decision["action"] == "retry"
