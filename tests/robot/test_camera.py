@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 
 import cv2
 import numpy as np
@@ -66,14 +65,6 @@ def test_both_cameras_see_all_markers_where_they_are(station_rig) -> None:
     # the stereo pair is 98 mm apart, level, looking the same way
     left, right = (rig.robot.capture(c).pose_in_base for c in ("head_left", "head_right"))
     assert np.linalg.norm(left.position - right.position) == pytest.approx(0.0977, abs=1e-4)
-
-
-def test_render_rate_is_enough(station_rig) -> None:
-    t0 = time.perf_counter()
-    for _ in range(20):
-        station_rig.robot.capture("head_left")
-    fps = 20 / (time.perf_counter() - t0)
-    assert fps > 15  # the bench (scenarios bench sim) reports the real figure; CI machines are shared
 
 
 def test_camera_dropout_raises_for_its_window() -> None:
