@@ -46,7 +46,8 @@ class FlightRecorder:
     kinematics the robot's own planner uses, posed from joint encoders."""
 
     def __init__(self, run_dir: str | Path, run_id: str, robot_model: mujoco.MjModel,
-                 *, camera_period: float = 1.0, state_period: float = 0.1, jpeg_quality: int = 70) -> None:
+                 *, camera_period: float = 1.0, state_period: float = 0.1, state_batch: int = 10,
+                 jpeg_quality: int = 70) -> None:
         self.file = Path(run_dir) / "flight.rrd"
         self.rec = Recording("r2-flight", run_id, self.file)
         self.model = robot_model
@@ -56,6 +57,9 @@ class FlightRecorder:
         self.jpeg_quality = jpeg_quality
         self._last_camera: dict[str, float] = {}
         self._last_state = -np.inf
+        self.state_batch = state_batch  # body poses are sent this many samples at a time
+        self._state_times: list[float] = []
+        self._state_poses: list[tuple[np.ndarray, np.ndarray]] = []  # per sample: xpos, xquat (wxyz) of every body
         self._qadr = {robot_model.joint(j).name: int(robot_model.jnt_qposadr[j]) for j in range(robot_model.njnt)}
         self._bodies = [b for b in range(1, robot_model.nbody) if self._body_geoms(b)]
         self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -101,7 +105,8 @@ class FlightRecorder:
                 self.rec.log(f"{self._entity(b)}/g{g}", arch, static=True)
 
     def robot_state(self, state: JointState, *, force: bool = False) -> None:
-        """Pose every robot body from the encoders (at most every ``state_period`` s)."""
+        """Pose every robot body from the encoders (at most every ``state_period`` s), sent in
+        batches of ``state_batch`` samples (one rerun call per body and batch, not per sample)."""
         if not force and state.stamp - self._last_state < self.state_period:
             return
         self._last_state = state.stamp
@@ -110,10 +115,20 @@ class FlightRecorder:
             if adr is not None:
                 self.data.qpos[adr] = q
         mujoco.mj_kinematics(self.model, self.data)
-        self.rec.at(state.stamp)
-        for b in self._bodies:
-            self.rec.log(self._entity(b), rr.Transform3D(translation=self.data.xpos[b].copy(),
-                                                         quaternion=_xyzw(self.data.xquat[b])))
+        self._state_times.append(float(state.stamp))
+        self._state_poses.append((self.data.xpos[self._bodies].copy(), self.data.xquat[self._bodies].copy()))
+        if force or len(self._state_times) >= self.state_batch:
+            self._flush_state()
+
+    def _flush_state(self) -> None:
+        if not self._state_times:
+            return
+        xpos = np.stack([p for p, _ in self._state_poses])  # (samples, bodies, 3)
+        xyzw = np.stack([q for _, q in self._state_poses])[..., [1, 2, 3, 0]]
+        for i, b in enumerate(self._bodies):
+            self.rec.columns(self._entity(b), self._state_times,
+                             rr.Transform3D.columns(translation=xpos[:, i], quaternion=xyzw[:, i]))
+        self._state_times, self._state_poses = [], []
 
     # ---------------------------------------------------------------- perception
     def camera(self, frame: CameraFrame) -> None:
@@ -201,4 +216,5 @@ class FlightRecorder:
         self.rec.at(stamp).text("taskforce/help", text, level="WARN", data=data)
 
     def close(self) -> None:
+        self._flush_state()
         self.rec.close()

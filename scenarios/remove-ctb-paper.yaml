@@ -33,12 +33,12 @@ reference:
   success_with_help: 0.10
   failed: 0.05
 # The world each trial draws from its seed (scenarios/world_draw.py; ranges: world_spec.py FIELDS).
-# The bag stays in the lower middle slot while the robot's standing places are fixed points; once
-# they follow the perceived templates, draw it: slot: {choice: [lower-left, lower-middle, lower-right]}.
+# The bag sits in any slot of the lower shelf: the robot stands where its templates say. The
+# upper shelf (1.83 m) is not drawn: remove-ctb does not reach it yet.
 world:
   rack: {dx_m: {uniform: [-0.02, 0.02]}, dy_m: {uniform: [-0.02, 0.02]}, yaw_deg: {uniform: [-1, 1]}}
   bag:
-    slot: lower-middle
+    slot: {choice: [lower-left, lower-middle, lower-right]}
     size: {choice: [single, single, half]}
     sideways_m: {uniform: [-0.05, 0.05]}
     depth_m: {uniform: [-0.03, 0.03]}

@@ -32,6 +32,12 @@ class Recording:
     def log(self, entity: str, archetype: Any, *, static: bool = False) -> None:
         self.stream.log(entity, archetype, static=static)
 
+    def columns(self, entity: str, times: Any, columns: Any) -> None:
+        """Many samples of one entity at once (``times`` on the mission timeline): one call per
+        batch instead of one per sample, for what is logged at the control rate."""
+        rr.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=times)], columns=columns,
+                        recording=self.stream)
+
     def text(self, entity: str, text: str, *, level: str = "INFO", data: dict[str, Any] | None = None) -> None:
         """A line in a text log; ``data`` is appended as compact JSON for searching."""
         body = text if not data else f"{text} {json.dumps(data, default=str, separators=(',', ':'))}"

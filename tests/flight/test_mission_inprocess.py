@@ -44,6 +44,7 @@ class MissionRun:
     counters: dict[str, int]
     help_requests: int
     recovered: list[str]  # elements whose recovery (tactile search) ended done
+    failures: list[str]  # the payload of every element's "failed" event, as text
     estop_holds: list[float]  # per e-stop: how far an arm, waist, neck or carriage joint (rad, m) or the bag moved while it waited
     reports: list[tuple[float, StateReport]]  # the StateReports sent down, with when (s since the tree's epoch)
     compute_s: float  # the robot's computing, as the flight measured it
@@ -85,8 +86,10 @@ def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]], answer: 
         auto._cmd_mission(Command("remove-ctb", {}), app)
         assert auto.engine is not None
         recovered: list[str] = []
+        failures: list[str] = []
         auto.engine.on_event(lambda ev: recovered.append(ev.source)
                              if ev.source.endswith(".recover") and ev.name == "done" else None)
+        auto.engine.on_event(lambda ev: failures.append(str(ev.payload)) if ev.name == "failed" else None)
         holds: list[float] = []
         busy = 0
         while not auto.engine.finished and clock.now() < MAX_SIM_S:
@@ -111,7 +114,7 @@ def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]], answer: 
         truth = host.truth()
         host.robot.advance(3.0)  # still held 3 s later: carried, not balanced on a falling path
         return MissionRun(auto.engine.outcome, sim_s, truth, host.oracle.object_pose("ctb").position[2],
-                          dict(auto.services.counters), auto._help_count, recovered, holds, reports,
+                          dict(auto.services.counters), auto._help_count, recovered, failures, holds, reports,
                           auto.compute.total_s, auto.waiting_s, busy)
     finally:
         auto.close()
@@ -204,11 +207,15 @@ def test_a_hidden_marker_is_placed_by_the_operator_who_also_judges_the_press(tmp
 
 
 @pytest.mark.slow
-def test_bag_estimate_off_5mm_and_2deg_still_hooks_and_carries(tmp_path: Path) -> None:
-    # once a hard squeeze on the bag's top with this error: the bag rolled over in the pull
-    run = run_mission(tmp_path, seed=2, faults=CTB_OFF)
+def test_bag_estimate_off_5mm_and_2deg_and_two_dropped_motions_still_hooks_and_carries(tmp_path: Path) -> None:
+    # once a hard squeeze on the bag's top with this error: the bag rolled over in the pull. The
+    # controller also drops the first two trajectories part-way (a drive faulting out): the
+    # execute watcher plans again from where the robot stopped, with no help
+    drops = [{"name": "exec_failures", "params": {"count": 2}}]
+    run = run_mission(tmp_path, seed=2, faults=CTB_OFF + drops)
     _assert_success(run)
     assert run.help_requests == 0
+    assert sum("drive_fault" in f for f in run.failures) == 2, run.failures
     assert run.sim_s <= NOMINAL_LIMIT_S, run.sim_s
 
 
@@ -222,12 +229,3 @@ def test_an_estop_mid_press_holds_still_asks_once_and_goes_on_after_the_reset(tm
     _assert_success(run)
     assert run.help_requests == 1  # the e-stop's, answered with the reset
     assert len(run.estop_holds) == 1 and run.estop_holds[0] < 0.005, run.estop_holds
-
-
-@pytest.mark.slow
-def test_dropped_motions_are_tried_again_without_help(tmp_path: Path) -> None:
-    # the controller drops the first two trajectories part-way (a drive faulting out): the
-    # execute watcher plans again from where the robot stopped
-    run = run_mission(tmp_path, seed=3, faults=[{"name": "exec_failures", "params": {"count": 2}}])
-    _assert_success(run)
-    assert run.help_requests == 0

@@ -28,9 +28,10 @@ def test_the_paper_world_draws_the_same_world_from_the_same_seed() -> None:
     first = [trial_world(s, seed) for seed in s.seeds[:6]]
     assert first == [trial_world(load_scenario(PAPER), seed) for seed in s.seeds[:6]]
     assert len({json.dumps(w, sort_keys=True) for w in first}) == 6  # each seed its own world
+    assert len({w["bag"]["slot"] for w in first}) >= 2  # the bag is not always in one slot
     for w in first:
         spec = world_from_dict(w)  # concrete and valid
-        assert spec.bag.slot == "lower-middle" and abs(spec.bag.sideways_m) <= 0.05 and abs(spec.bag.yaw_deg) <= 8
+        assert spec.bag.slot.startswith("lower-") and abs(spec.bag.sideways_m) <= 0.05 and abs(spec.bag.yaw_deg) <= 8
         assert 1.8 <= spec.bag.mass_kg <= 15 and 10 <= spec.restraint.buckle_force_n <= 25
         assert set(spec.markers) == {3, 7, 8} and spec.sensing.seed in s.seeds
         assert spec.bag.slot not in spec.others

@@ -1,0 +1,36 @@
+"""The flight's recording of the robot's body: every encoder sample it keeps is in the file,
+sent in batches, the last partial batch included when the recording is closed."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from flight.recording import FlightRecorder
+from flight.robot.interface import JointState
+from flight.robot.sim.model import robot_mjcf
+
+
+def _rows(rrd: Path, entity: str) -> int:
+    exe = Path(sys.executable).with_name("rerun")
+    out = subprocess.run([str(exe), "rrd", "print", "-vv", str(rrd)], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    return sum(int(n) for n in re.findall(rf"with (\d+) rows \([^)]*\) - {re.escape(entity)} ", out.stdout))
+
+
+def test_every_kept_body_pose_is_recorded_the_last_batch_on_close(tmp_path: Path) -> None:
+    model = mujoco.MjModel.from_xml_string(robot_mjcf())
+    names = tuple(model.joint(j).name for j in range(model.njnt))
+    rec = FlightRecorder(tmp_path, "run-r", model, state_period=0.1, state_batch=10)
+    zeros = np.zeros(len(names))
+    for i in range(25):  # 25 samples 0.11 s apart: two whole batches and five left over at the close
+        rec.robot_state(JointState(names, np.full(len(names), 0.01 * i), zeros, zeros, 0.11 * (i + 1)))
+    rec.robot_state(JointState(names, zeros, zeros, zeros, 2.80))  # within state_period of the last: not kept
+    rec.close()
+    assert _rows(rec.file, "/world/robot/carriage") == 25
+    assert _rows(rec.file, "/world/robot/head") == 25
