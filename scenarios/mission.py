@@ -6,6 +6,7 @@ or a process that died); the judge then decides on the world's truth."""
 
 from __future__ import annotations
 
+import math
 import sqlite3
 import time
 from collections.abc import Callable
@@ -21,14 +22,20 @@ __all__ = ["ClockStall", "added_time", "after_abort", "ground_counts", "mission_
 
 _POLL_WALL_S = 0.05
 STALL_WALL_S = 60.0  # the mission clock standing still this long (wall) means the flight is stuck
+# ...or this long after the flight was (re)started: a restarted flight holds the clock until it
+# has imported, restored the world and its block (tens of seconds on a loaded machine)
+RESTART_WALL_S = 180.0
 
 
 class ClockStall:
     """Whether the mission clock has stood still for ``wall_s`` of wall time (the flight, its
-    master, froze it for physics and stopped): the mission-time limit would then never come."""
+    master, froze it for physics and stopped): the mission-time limit would then never come. A
+    flight started since the clock last moved (a crash's restart) has ``restart_wall_s``."""
 
-    def __init__(self, clock: Any, wall_s: float = STALL_WALL_S) -> None:
-        self.clock, self.wall_s = clock, wall_s
+    def __init__(self, clock: Any, wall_s: float = STALL_WALL_S, *, started: dict[str, float] | None = None,
+                 restart_wall_s: float = RESTART_WALL_S) -> None:
+        self.clock, self.wall_s, self.restart_wall_s = clock, wall_s, restart_wall_s
+        self.started = started if started is not None else {}
         self._t, self._since = clock.now(), time.monotonic()
 
     def poll(self) -> str | None:
@@ -37,7 +44,9 @@ class ClockStall:
             self._t, self._since = now, time.monotonic()
             return None
         stood = time.monotonic() - self._since
-        return f"the mission clock stood still at t={now:.1f} for {stood:.0f} s of wall time" if stood > self.wall_s else None
+        restarted = self.started.get("flight", -math.inf) > self._since
+        limit = self.restart_wall_s if restarted else self.wall_s
+        return f"the mission clock stood still at t={now:.1f} for {stood:.0f} s of wall time" if stood > limit else None
 
 
 def wait_limits(stack: Any, time_limit: float, wall_limit_s: float | None) -> tuple[float, float]:
@@ -64,7 +73,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     stopped: str | None = None
     final = None
     grace = 2 * stack.link.rtt_s + 30.0
-    stall = ClockStall(clock)
+    stall = ClockStall(clock, started=stack.started)
     while True:
         watch.poll()
         operator.poll()

@@ -68,6 +68,10 @@ def new_run_dir(mission: str, base: Path = ROOT / "runs") -> tuple[str, Path]:
     return run_id, path
 
 
+# a process's start-up (imports, its router, a restored world) on a loaded machine takes tens of s
+START_WALL_S = 90.0
+
+
 def _wait(predicate, wall_s: float, what: str, procs: dict[str, subprocess.Popen] | None = None,
           log_dir: Path | None = None) -> None:
     """Until ``predicate()``; a process that exits meanwhile fails it with the last line it
@@ -125,6 +129,7 @@ class Stack:
     ground_port: int = field(default_factory=free_port)
     flight_port: int = field(default_factory=free_port)
     procs: dict[str, subprocess.Popen] = field(default_factory=dict)
+    started: dict[str, float] = field(default_factory=dict)  # wall (monotonic) of each process's last start
 
     def __post_init__(self) -> None:
         self.run_dir.mkdir(parents=True, exist_ok=True)
@@ -174,9 +179,10 @@ class Stack:
                                     stdin=subprocess.DEVNULL,
                                     env={"MUJOCO_GL": "egl", **os.environ, "PYTHONUNBUFFERED": "1"})
         self.procs[name] = proc
+        self.started[name] = time.monotonic()
         return proc
 
-    def start_ends(self, wall_s: float = 30.0) -> None:
+    def start_ends(self, wall_s: float = START_WALL_S) -> None:
         """Flight and ground station, listening."""
         self.start("flight")
         self.start("ground")
@@ -185,7 +191,7 @@ class Stack:
         _wait(lambda: all(_kv(self.run_dir / f"{side}.db", "transport") is not None for side in ("flight", "ground")),
               wall_s, "flight and ground to listen", self.procs, self.run_dir)
 
-    def start_link(self, wall_s: float = 30.0) -> None:
+    def start_link(self, wall_s: float = START_WALL_S) -> None:
         """The emulator, and wait until both ends see its subscribers (nothing sent is lost
         to a half-open bridge)."""
         self.start("link-emulator")

@@ -360,6 +360,7 @@ def run_sweep(
     for slot in range(max(1, workers)):
         keys.put((out / "keys" / f"worker-{slot}").resolve())
     pool = ThreadPoolExecutor(max_workers=max(1, workers))
+    previous = _stop_on_sigterm()
     try:
         with _Progress(len(todo), len(plan) - len(todo), show_progress) as bar:
             futures = {pool.submit(run_trial, plan[i], scenario, command=command,
@@ -373,13 +374,29 @@ def run_sweep(
                 bar.advance(rows[i]["outcome"])
                 if on_progress is not None:
                     on_progress(bar.done, len(todo), len(plan) - len(todo))
-    except BaseException:  # Ctrl-C: trials run in their own sessions, so stop them here
+    except BaseException:  # Ctrl-C or SIGTERM: trials run in their own sessions, so stop them here
         pool.shutdown(wait=False, cancel_futures=True)
         for proc in list(live):
             _stop(proc)
         raise
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     pool.shutdown(wait=True)
     return conditions, [rows[i] for i in range(len(plan))]
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def _stop_on_sigterm() -> Any:
+    """A SIGTERM stops the sweep as Ctrl-C does (its running trials too); the previous handler,
+    or None off the main thread (where no handler can be set)."""
+    try:
+        return signal.signal(signal.SIGTERM, _interrupt)
+    except ValueError:
+        return None
 
 
 class _Progress:

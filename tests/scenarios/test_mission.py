@@ -76,13 +76,17 @@ def test_restraint_marker_beyond_the_search_asks_once_and_the_operators_adjust_f
     assert s["operator_commands"] == 2 and s["truth"]["strap_released"], why(s)
 
 
-def test_planning_that_keeps_failing_pauses_with_one_help_request(tmp_path, keys):
-    # five attempts of the press's plan, each trying the straight push and the push from above
-    s = trial(tmp_path, keys, faults=["plan_failures:count=10"])
-    assert s["help_requests"] == 1, why(s)
-    [decision] = s["operator_decisions"]
-    assert decision["action"] == "retry"
+def test_an_estop_reset_by_the_operator_then_planning_that_keeps_failing_pauses_with_one_help_request(tmp_path, keys):
+    # two problems in one trial, each with its own help request: a software e-stop 12 s in (the
+    # operator resets it and the task goes on), then the press's plan fails five attempts, each
+    # trying the straight push and the push from above (the block pauses and asks once; retry)
+    s = trial(tmp_path, keys, faults=["estop_fault:at_s=12", "plan_failures:count=10"], time_limit=300.0)
     assert s["outcome"] == "success_with_help", why(s)
+    assert s["help_requests"] == 2, why(s)
+    assert [(d["reason"], d["action"]) for d in s["operator_decisions"]][0] == ("estop", "reset"), why(s)
+    assert s["operator_decisions"][1]["action"] == "retry", why(s)
+    assert s["estops"] == 1 and s["estops_cleared"] == 1, why(s)
+    assert s["truth"]["estop"] is False
     # state changes come down batched: look at every change of every report
     states = downlink(s, "SELECT json_extract(c.value, '$.state') FROM downlink AS d, json_each(d.body, '$.changes') AS c "
                          "WHERE d.type='StateReport'")
@@ -103,15 +107,6 @@ def test_estop_stops_the_task_safely_and_reports_the_fault(tmp_path, keys):
     for name, pose in at["objects"].items():  # nothing kept moving after the stop
         moved = max(abs(a - b) for a, b in zip(pose["position"], end["objects"][name]["position"]))
         assert moved < 0.01, (name, moved)
-
-
-def test_estop_cleared_by_the_operator_and_the_task_goes_on(tmp_path, keys):
-    s = trial(tmp_path, keys, faults=["estop_fault:at_s=12"])
-    assert s["outcome"] == "success_with_help", why(s)
-    [decision] = s["operator_decisions"]
-    assert decision["reason"] == "estop" and decision["action"] == "reset", why(s)
-    assert s["help_requests"] == 1 and s["estops"] == 1 and s["estops_cleared"] == 1, why(s)
-    assert s["truth"]["estop"] is False
 
 
 @pytest.mark.serial

@@ -9,6 +9,7 @@ the end-to-end test runs the real `scenarios run ping` once it exists.
 from __future__ import annotations
 
 import csv
+import os
 import json
 import statistics
 import subprocess
@@ -270,3 +271,39 @@ def test_ping_sweep_end_to_end_and_resume(tmp_path: Path) -> None:
     result = runner.invoke(app, ["sweep", str(scenario), "--latency", "0,0.5", "--out", str(out)])
     assert result.exit_code == 0
     assert all(Path(d, "summary.json").stat().st_mtime == m for d, m in stamp.items())
+
+
+def test_sigterm_stops_the_sweep_and_its_running_trials(tmp_path: Path) -> None:
+    pids = tmp_path / "pids"
+    pids.mkdir()
+    hang = (sys.executable, "-c", f"import os, time; open({str(pids)!r} + f'/{{os.getpid()}}', 'w').close(); time.sleep(120)")
+    code = ("import sys; from pathlib import Path; from scenarios.scenario_file import parse_scenario; "
+            "from scenarios.sweep import run_sweep; "
+            f"run_sweep(parse_scenario({dict(SCENARIO, trials=2)!r}), Path({str(tmp_path / 'out')!r}), "
+            f"command={hang!r}, workers=2, show_progress=False)")
+    sweep = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT)
+    try:
+        deadline = time.monotonic() + 60
+        while len(list(pids.iterdir())) < 2 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        trials = [int(p.name) for p in pids.iterdir()]
+        assert len(trials) == 2
+        sweep.terminate()
+        assert sweep.wait(timeout=30) != 0
+        deadline = time.monotonic() + 30
+        while any(_alive(pid) for pid in trials) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not any(_alive(pid) for pid in trials), trials
+    finally:
+        sweep.kill()
+        for p in pids.iterdir():
+            if _alive(int(p.name)):
+                os.kill(int(p.name), 9)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
