@@ -5,6 +5,7 @@ its filtered poses (the Tasks judge by what they read there, as in flight)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -29,14 +30,20 @@ class TaskRig:
         self.memory = StepMemory()  # what the steps learn, kept from one run to the next
         self.peak_force_n = 0.0  # the right wrist's, over the last run
 
-    def run(self, *steps: tuple[str, str, dict[str, Any]], max_s: float = 300.0) -> tuple[str | None, list[Event]]:
+    def run(self, *steps: tuple[str, str, dict[str, Any]], max_s: float = 300.0,
+            on_tick: Callable[[list[Event]], None] | None = None) -> tuple[str | None, list[Event]]:
         """Run ``(name, type, params)`` steps in turn (each on the one before's ``done``); the
-        block's outcome and the events."""
+        block's outcome and the events. ``on_tick(events so far)`` after every tick (a test's
+        change to the world at a moment of the run)."""
         spec = BlockSpec("rig")
         for name, type_, params in steps:
             spec.add(name, type_, **params)
             spec.connect(f"{name}.failed", "self.failed")
-        spec.chain(*(name for name, _, _ in steps)).connect(f"{steps[-1][0]}.done", "self.succeeded")
+        # a Task ends done, a Block succeeded
+        ends = ["succeeded" if isinstance(REGISTRY.lookup(type_), BlockSpec) else "done" for _, type_, _ in steps]
+        for (a, _, _), (b, _, _), end in zip(steps, steps[1:], ends):
+            spec.connect(f"{a}.{end}", f"{b}.start")
+        spec.connect("self.start", f"{steps[0][0]}.start").connect(f"{steps[-1][0]}.{ends[-1]}", "self.succeeded")
         engine = Engine(build(spec, "rig", REGISTRY), self.world.clock, services=self.services, memory=self.memory)
         events: list[Event] = []
         engine.on_event(events.append)
@@ -50,6 +57,8 @@ class TaskRig:
             for obj in ("restraint", "ctb"):
                 pose = self.world.oracle.object_pose(obj)
                 self.bus.publish(object_pose_topic(obj), ObjectPose(obj, pose, self.world.clock.now(), 8))
+            if on_tick is not None:
+                on_tick(events)
         return engine.outcome, events
 
 

@@ -50,3 +50,30 @@ def test_harder_presses_stop_at_the_force_limit_and_release_a_stiff_buckle() -> 
     assert done["probe"]["lateral_m"] == done["probe"]["vertical_m"] == 0.0 and done["probe"]["deeper_m"] > 0, done
     assert world.oracle.strap_released()
     assert rig.peak_force_n <= FORCE_MAX + 5.0, rig.peak_force_n
+
+
+def test_a_press_that_failed_after_the_strap_let_go_looks_and_is_not_pressed_again() -> None:
+    # the strap lets go once the press is planned (as a press cut short for its force may have
+    # pushed it through): the hand then presses where the button was, feels nothing and fails;
+    # before it is retried the step's check looks, sees the buckle gone, and the step is done
+    world = PlanningWorldFixture()
+    world.go_to_station()
+    world.place_from_truth("ctb", "restraint")
+    rig = TaskRig(world)
+    MOVED = {"object": "restraint", "step": "press", "min_move_m": 0.05, "vanish_ok": True}
+
+    def let_go(events) -> None:
+        if world.oracle.strap_latched() and any(e.source.endswith("press.plan") and e.name == "done" for e in events):
+            world.oracle.wind_in_strap()
+
+    step = ("press", "recovering_step", {
+        "plan_type": "plan_step", "plan_params": {"step": "press", "object": "restraint", "waypoint_set": "press_button"},
+        "execute_type": "execute_step", "execute_params": {"step": "press"},
+        "check_type": "verify_moved", "check_params": MOVED, "look_type": "verify_moved", "look_params": MOVED})
+    outcome, events = rig.run(step, on_tick=let_go)
+    failed = [e.payload for e in events if e.source.endswith("press.execute") and e.name == "failed"]
+    assert failed and failed[0]["reason"] == "unexpected_force", failed  # pressed where the button was: nothing
+    assert outcome == "succeeded", [(e.source, e.name) for e in events]
+    assert [e.name for e in events if e.source.endswith("press.look_first")] == ["done"]
+    assert sum(e.source.endswith("press.execute") and e.name == "done" for e in events) == 0  # never pressed again
+    assert sum(e.source.endswith("press.plan") and e.name == "done" for e in events) == 1

@@ -39,7 +39,11 @@ children:
       execute_type: execute_step
       execute_params: {step: press}
       check_type: verify_moved
-      check_params: {object: restraint, step: press, min_move_m: 0.05, vanish_ok: true}
+      check_params: &strap_moved {object: restraint, step: press, min_move_m: 0.05, vanish_ok: true}
+      # a press that failed (stopped for its force, or felt nothing) may have let the strap go:
+      # look before pressing again
+      look_type: verify_moved
+      look_params: *strap_moved
       # the search first presses the button harder (a stiff buckle: the soft press's ~35 N at the
       # wrist moves a 23 N button short of its release), aimed 4, 8, 12 mm deeper: 46-60 N at the
       # wrist, within the template's 60 N; a press stopped for its force ends the escalation, and
