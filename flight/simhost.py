@@ -24,14 +24,12 @@ import numpy as np
 from flight.control.outcome import Outcome, Reason
 from flight.perception.dictionary import load_dictionary
 from flight.planning.motion import MotionPlanner, Plan
-from flight.robot.sim.faults import (
-    BagFriction, BuckleStiff, CameraDropoutFault, DriveDropout, JointFault, MarkerDisplaced, MarkerNoise,
-)
+from flight.robot.sim.fault_catalogue import Applies, FaultContext, FaultError, fault_kind
+from flight.robot.sim.faults import JointFault
 from flight.robot.sim.oracle import WorldOracle
 from flight.robot.sim.pacer import WORK_RATE, Pacer
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot
-from flight.robot.sim.restraint import RELEASE_FORCE
 from flight.robot.sim.state_file import StateFile
 from flight.robot.sim.world import OPS_DIR, build_world
 from flight.robot.sim.world_spec import WorldSpec
@@ -41,15 +39,9 @@ __all__ = ["SimHost", "FaultError", "FaultyPlanner"]
 
 log = logging.getLogger("flight.sim")
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
-_TIMED = ("estop_fault", "camera_dropout")  # timed from the start of the mission, not of the process
-_HANDLED_ELSEWHERE = ("link_outage", "flight_crash")  # the link emulator's profile, the runner
 # The world goes on while the flight is down, the robot holding still: it comes to rest within
 # seconds (a swinging bag, one sliding off a shelf), so a longer downtime adds only cost.
 MAX_CATCH_UP_S = 60.0
-
-
-class FaultError(ValueError):
-    """A fault the harness asked for that this world cannot make."""
 
 
 class FaultyPlanner:
@@ -71,39 +63,38 @@ class FaultyPlanner:
         return self._planner.plan_set(object, waypoint_set, state, **kw)
 
 
-def _markers_of(obj: str, objects_yaml: Path) -> list[int]:
-    spec = load_dictionary(objects_yaml).objects.get(obj)
-    if spec is None:
-        raise FaultError(f"marker_displaced: no object {obj!r} in {objects_yaml}")
-    return [m.id for m in spec.markers]
+def _markers(objects_yaml: Path) -> dict[str, tuple[int, ...]]:
+    return {name: tuple(m.id for m in spec.markers) for name, spec in load_dictionary(objects_yaml).objects.items()}
 
 
-def _world_faults(faults: Sequence[dict[str, Any]], seed: int, objects_yaml: Path, world: WorldSpec) -> list[Any]:
-    """Faults that shape the world from the start (markers, buckle, friction, camera noise); a
-    stiff buckle's force replaces the world's."""
+def _checked(faults: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The harness's faults with their parameters as the catalogue has them; :class:`FaultError`
+    naming the fault and the parameter otherwise (the runner checked them already: this is the
+    flight process's own guard against a hand-written ``--faults`` file)."""
+    out = []
+    for i, f in enumerate(faults):
+        if not isinstance(f, dict) or not isinstance(f.get("name"), str) or not isinstance(f.get("params", {}), dict):
+            raise FaultError(f"faults[{i}] must be {{\"name\": str, \"params\": {{...}}}}, got {f!r}")
+        kind = fault_kind(f["name"])
+        params = dict(f.get("params") or {})
+        unknown = sorted(set(params) - set(kind.params))
+        missing = [k for k, spec in kind.params.items() if k not in params and not spec.optional]
+        if unknown or missing:
+            raise FaultError(f"fault {kind.name}: unknown parameter(s) {unknown}, missing {missing} "
+                             f"(it takes {', '.join(kind.params)})")
+        out.append({"name": kind.name, "params": params})
+    return out
+
+
+def _world_faults(faults: Sequence[dict[str, Any]], seed: int, objects_yaml: Path) -> list[Any]:
+    """Faults that shape the world from the start (markers, buckle, friction, camera noise, drive
+    dropouts), made by the catalogue's factories."""
+    markers = _markers(objects_yaml)
     out: list[Any] = []
     for i, f in enumerate(faults):
-        name, p, s = f["name"], f.get("params", {}), seed * 100 + i
-        if name == "marker_displaced":
-            offset = tuple(float(v) for v in p["offset_m"])
-            rot = tuple(float(v) for v in p.get("rot_deg", (0.0, 0.0, 0.0)))  # extra tilt, object frame, xyz
-            if len(rot) != 3:
-                raise FaultError(f"marker_displaced: rot_deg needs 3 angles, got {p['rot_deg']!r}")
-            out += [MarkerDisplaced(mid, offset=offset, rot_deg=rot, seed=s) for mid in _markers_of(p["object"], objects_yaml)]
-        elif name == "marker_noise":
-            out.append(MarkerNoise(sigma_pos=float(p["std_m"]), sigma_rot_deg=float(p["std_deg"]), errant_prob=0.0, seed=s))
-        elif name == "errant_detections":
-            out.append(MarkerNoise(sigma_pos=0.0, sigma_rot_deg=0.0, errant_prob=float(p["share"]), seed=s))
-        elif name == "stiff_buckle":
-            out.append(BuckleStiff(factor=float(p["force_n"]) / world.restraint.buckle_force_n, seed=s))
-        elif name == "bag_friction":
-            out.append(BagFriction(friction=float(p["mu"]), seed=s))
-        elif name == "exec_failures":
-            out.append(DriveDropout(count=int(p["count"]), seed=s))
-        elif name in (*_TIMED, *_HANDLED_ELSEWHERE, "plan_failures"):
-            continue
-        else:
-            raise FaultError(f"fault {name!r} is not offered by this world")
+        kind = fault_kind(f["name"])
+        if kind.applies is Applies.WORLD and kind.build is not None:
+            out += kind.build(f["params"], FaultContext(seed=seed * 100 + i, markers=markers))
     return out
 
 
@@ -115,10 +106,10 @@ class SimHost:
                  map_yaml: Path = OPS_DIR / "map.yaml") -> None:
         self.run_dir = Path(run_dir)
         self.clock = clock
-        self.faults = [dict(f) for f in faults]
+        self.faults = _checked(faults)
         self.seed = seed
         world = world if world is not None else WorldSpec()
-        self.sim = Simulation(build_world(objects_yaml, map_yaml, faults=_world_faults(self.faults, seed, objects_yaml, world),
+        self.sim = Simulation(build_world(objects_yaml, map_yaml, faults=_world_faults(self.faults, seed, objects_yaml),
                                           spec=world))
         self._state = StateFile(self.run_dir / "world_state.bin")
         saved = self._state.read()
@@ -140,7 +131,7 @@ class SimHost:
     # ------------------------------------------------------------------ faults
     def planner(self, planner: MotionPlanner) -> MotionPlanner | FaultyPlanner:
         """The planner, wrapped if the harness injected planning failures."""
-        count = sum(int(f["params"]["count"]) for f in self.faults if f["name"] == "plan_failures")
+        count = sum(int(f["params"]["count"]) for f in self.faults if fault_kind(f["name"]).applies is Applies.PLANNER)
         return FaultyPlanner(planner, count) if count else planner
 
     def on_mission_start(self, t: float) -> None:
@@ -155,14 +146,13 @@ class SimHost:
         """The faults timed from the mission's start ``t``; a joint fault due before ``before``
         (the world's time when a restarted flight process took it up) has fired already."""
         for i, f in enumerate(self.faults):
-            p = f.get("params", {})
-            if f["name"] == "estop_fault":
-                fault = JointFault(at_time=t + float(p["at_s"]), seed=self.seed * 100 + i)
-                fault.fired = before is not None and fault.at_time <= before
+            kind = fault_kind(f["name"])
+            if kind.applies is not Applies.MISSION or kind.build is None:
+                continue
+            for fault in kind.build(f["params"], FaultContext(seed=self.seed * 100 + i, since=t)):
+                if isinstance(fault, JointFault):
+                    fault.fired = before is not None and fault.at_time <= before
                 self.oracle.inject(fault)
-            elif f["name"] == "camera_dropout":
-                start = t + float(p["start_s"])
-                self.oracle.inject(CameraDropoutFault(start=start, end=start + float(p["duration_s"])))
 
     # ------------------------------------------------------------------ truth (harness only)
     def truth(self) -> dict[str, Any]:

@@ -25,17 +25,9 @@ from typing import Any
 from shared.clock import SharedClock
 from shared.states import ElementState
 
-__all__ = ["FlightCrash", "mission_steps", "refuse_in_teleop", "JOURNAL"]
+__all__ = ["FlightCrash", "refuse_in_teleop", "JOURNAL"]
 
 JOURNAL = "taskforce.jsonl"  # the flight's TaskForce journal in the run folder (flight.autonomy)
-
-
-def mission_steps() -> tuple[str, ...]:
-    """The steps of the remove-ctb mission Block, the names a ``flight_crash`` may name."""
-    from flight.taskforce.loader import load_spec
-    from flight.tasks import MISSION_FILE
-
-    return tuple(load_spec(MISSION_FILE, check=False).children)
 
 
 def refuse_in_teleop(faults: list[tuple[str, dict[str, Any]]], mode: str) -> None:

@@ -380,6 +380,7 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     ``on_tick(stack, console)`` is called on every turn of the runner's wait loop (tests use it to
     kill and restart flight mid-task; a ``flight_crash`` fault does it from the same loop)."""
     from scenarios.mission import supervise
+    from flight.robot.sim.fault_catalogue import FAULTS, Applies
     from flight.robot.sim.world_spec import WorldSpec
     from scenarios.scenario_file import OperatorModel, load_operator, parse_fault_arg
     from scenarios.teleop import teleoperate
@@ -395,13 +396,13 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     wall0 = time.monotonic()
     run_id, run_dir = run_folder("remove-ctb", out)
     ensure_key(keys_dir, say)
-    outages = [p for n, p in fault_specs if n == "link_outage"]
+    outages = [p for n, p in fault_specs if FAULTS[n].applies is Applies.LINK]
     if outages:  # the link emulator carries them: a profile of this run with the windows added
         link = str(with_outages(link, outages, run_dir))
     stack = Stack(run_dir, link, seed=seed, keys_dir=keys_dir, sim=True, run_id=run_id, rate=clock_rate,
                   compute_scale=compute_scale, world=drawn,
-                  faults=[{"name": n, "params": p} for n, p in fault_specs if n not in ("link_outage", "flight_crash")])
-    crashes = [FlightCrash(run_dir, say=say, **p) for n, p in fault_specs if n == "flight_crash"]
+                  faults=[{"name": n, "params": p} for n, p in fault_specs if FAULTS[n].applies.by_sim_host])
+    crashes = [FlightCrash(run_dir, say=say, **p) for n, p in fault_specs if FAULTS[n].applies is Applies.RUNNER]
     if crashes:
         on_tick = _with_crashes(crashes, on_tick)
     summary = base_summary(run_id, "remove-ctb", mode, stack.link, seed, list(faults or []), run_dir, stack.rate)

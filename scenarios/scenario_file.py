@@ -33,7 +33,8 @@ reproduce it or vary it. Layout (``scenarios/remove-ctb-paper.yaml`` is a worked
       failed: 0.05
 
 A numeric fault parameter is a number or ``{uniform: [low, high]}``, drawn per trial. Any fault
-in a file is checked against :data:`FAULTS` (names, parameter types and ranges); a bad file
+in a file is checked against the fault catalogue (:data:`FAULTS`, ``flight/robot/sim/fault_catalogue.py``:
+names, parameter types and ranges); a bad file
 raises :class:`ScenarioError` naming the file and the field. ``format_fault_arg`` and
 ``parse_fault_arg`` are the one encoding of a fault on the ``scenarios run --fault`` command line
 (``name:key=value,key=[x,y,z]``). Without a ``world:`` section every trial runs in the nominal
@@ -44,7 +45,6 @@ from __future__ import annotations
 
 import math
 import zlib
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -52,14 +52,13 @@ from typing import Any
 import numpy as np
 
 from flight.compute import MAX_COMPUTE_SCALE
+from flight.robot.sim.fault_catalogue import FAULTS, Param
 from flight.robot.sim.world_spec import WorldError
-from scenarios.crash import mission_steps
 from scenarios.world_draw import WorldSection, draw_world, parse_world
 from shared.errors import FileFieldError, read_yaml
 from shared.link_profile import LINKS_DIR, ProfileError, load_profile
 
 __all__ = [
-    "FAULTS",
     "MISSIONS",
     "MODES",
     "ScenarioError",
@@ -88,47 +87,6 @@ RESPONSE_DISTRIBUTIONS = {
     "lognormal": ("median", "sigma"),
 }
 
-
-@dataclass(frozen=True)
-class Param:
-    """One fault parameter's type and allowed range (``kind``: float, int, str or vec3)."""
-
-    kind: str
-    low: float = -math.inf
-    high: float = math.inf
-    open_low: bool = False
-    optional: bool = False  # may be left out (the world's default applies)
-    choices: Callable[[], tuple[str, ...]] | None = None  # a str's allowed values (read when checked)
-
-
-# The faults the world offers, with their parameters. Ranges are what is physically sensible for
-# the rack scene, so a typo (cm written as m, a share of 30 instead of 0.3) is refused early.
-FAULTS: dict[str, dict[str, Param]] = {
-    "marker_displaced": {"object": Param("str"), "offset_m": Param("vec3", -0.5, 0.5),
-                         "rot_deg": Param("vec3", -45.0, 45.0, optional=True)},
-    "marker_noise": {"std_m": Param("float", 0.0, 0.1), "std_deg": Param("float", 0.0, 30.0)},
-    "errant_detections": {"share": Param("float", 0.0, 1.0)},
-    "stiff_buckle": {"force_n": Param("float", 0.0, 500.0, open_low=True)},
-    "bag_friction": {"mu": Param("float", 0.0, 5.0)},
-    "plan_failures": {"count": Param("int", 0, 1000)},
-    "exec_failures": {"count": Param("int", 0, 1000)},
-    "estop_fault": {"at_s": Param("float", 0.0, 1e6)},
-    "camera_dropout": {
-        "start_s": Param("float", 0.0, 1e6),
-        "duration_s": Param("float", 0.0, 1e6, open_low=True),
-    },
-    "link_outage": {
-        "start_s": Param("float", 0.0, 1e6),
-        "duration_s": Param("float", 0.0, 1e6, open_low=True),
-    },
-    # the runner SIGKILLs the flight when the step's motion began (+ after_s) and restarts it
-    # restart_after_s later (mission seconds, scenarios/crash.py)
-    "flight_crash": {
-        "step": Param("str", choices=mission_steps),
-        "restart_after_s": Param("float", 0.0, 3600.0),
-        "after_s": Param("float", 0.0, 3600.0, optional=True),
-    },
-}
 
 _TOP_KEYS = {
     "name", "description", "mission", "mode", "link", "links", "trials", "seed", "time_limit_s",
@@ -280,7 +238,7 @@ def trial_faults(scenario: Scenario, seed: int) -> list[tuple[str, dict[str, Any
         if rng.random() >= spec.probability:
             continue
         params = {
-            key: _draw(value, FAULTS[spec.name][key].kind, rng) for key, value in spec.params.items()
+            key: _draw(value, FAULTS[spec.name].params[key].kind, rng) for key, value in spec.params.items()
         }
         chosen.append((spec.name, params))
     return chosen
@@ -464,7 +422,7 @@ def _fault(item: Any, where: str, err: _Errors) -> FaultSpec:
     probability = err.number(item.get("probability", 1.0), f"{where}.probability", low=0.0, high=1.0)
     params_raw = item.get("params", {}) or {}
     err.mapping(params_raw, f"{where}.params")
-    table = FAULTS[name]
+    table = FAULTS[name].params
     err.unknown(params_raw, set(table), f"{where}.params.")
     params = {}
     for key, spec in table.items():

@@ -114,7 +114,7 @@ def test_twenty_percent_errant_poses(mode, pose_filter):
 def test_world_errant_marker_fault_with_the_default_chain():
     """The world's own fault: rendered markers now and then jump (per camera and frame). The
     stereo consistency gate drops most; the paper's filter trims the rest."""
-    w = FlightWorld(faults=(MarkerNoise(sigma_pos=0.0, sigma_rot_deg=0.0, errant_prob=0.25, seed=3),))
+    w = FlightWorld(faults=(MarkerNoise(std_m=0.0, std_deg=0.0, share=0.25, seed=3),))
     w.aim(0.8)
     _bus, chain, rec = chain_on(w)
     run(w, chain.poll, 3.0)
@@ -164,7 +164,7 @@ def test_template_appears_follows_and_goes_stale():
 def test_displaced_marker_shifts_the_template():
     """The paper's fault: the restraint's marker 2 cm low. The chain cannot know."""
     placements = {}
-    for label, faults in (("honest", ()), ("displaced", (MarkerDisplaced(3, offset=(0.0, 0.0, -0.02)),))):
+    for label, faults in (("honest", ()), ("displaced", (MarkerDisplaced(3, offset_m=(0.0, 0.0, -0.02)),))):
         w = FlightWorld(faults=faults)
         w.aim(0.8)
         _bus, chain, rec = chain_on(w)
@@ -199,7 +199,7 @@ def test_detector_node_stereo_grouping_and_camera_dropout():
 
 
 def test_right_camera_dropout_keeps_the_chain_going_on_one_camera():
-    w = FlightWorld(faults=(CameraDropoutFault(start=0.0, end=1e9, cameras=("head_right",)),))
+    w = FlightWorld(faults=(CameraDropoutFault(start_s=0.0, duration_s=1e9, cameras=("head_right",)),))
     w.aim(0.8)
     _bus, chain, rec = chain_on(w)
     run(w, chain.poll, 1.0)

@@ -46,7 +46,7 @@ def test_release_threshold_is_about_fifteen_newtons(rig) -> None:
 
 
 def test_a_stiff_buckle_needs_more_force() -> None:
-    r = make_rig(faults=(BuckleStiff(factor=2.0),))
+    r = make_rig(faults=(BuckleStiff(force_n=2.0 * RELEASE_FORCE),))
     _push_button(r, 1.5 * RELEASE_FORCE)
     assert r.oracle.strap_latched()
     _push_button(r, 2.3 * RELEASE_FORCE)

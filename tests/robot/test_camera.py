@@ -68,7 +68,7 @@ def test_both_cameras_see_all_markers_where_they_are(station_rig) -> None:
 
 
 def test_camera_dropout_raises_for_its_window() -> None:
-    rig = make_rig(faults=(CameraDropoutFault(start=0.5, end=1.0, cameras=("head_left",)),))
+    rig = make_rig(faults=(CameraDropoutFault(start_s=0.5, duration_s=0.5, cameras=("head_left",)),))
     rig.robot.capture("head_left")
     rig.robot.advance(0.6)
     with pytest.raises(CameraDropout):
@@ -91,7 +91,7 @@ def test_a_displaced_marker_is_seen_displaced() -> None:
 
 
 def test_marker_noise_jitters_detections_and_leaves_truth_alone() -> None:
-    rig = make_rig(faults=(MarkerNoise(sigma_pos=0.004, errant_prob=0.0, seed=3),))
+    rig = make_rig(faults=(MarkerNoise(std_m=0.004, share=0.0, seed=3),))
     go_to_station(rig.robot)
     truth = rig.oracle.marker_pose(7).position.copy()
     samples = np.array([detect(rig.robot.capture("head_left"))[7] for _ in range(8)])

@@ -20,7 +20,7 @@ def _swing(robot, duration: float = 2.0) -> JointTrajectory:
 
 
 def test_joint_fault_trips_the_estop_which_holds_until_reset() -> None:
-    rig = make_rig(faults=(JointFault(joint="r_joint3", at_time=0.8),))
+    rig = make_rig(faults=(JointFault(joint="r_joint3", at_s=0.8),))
     robot = rig.robot
     traj = _swing(robot)
     robot.start_trajectory(traj)
@@ -48,7 +48,7 @@ def test_joint_fault_trips_the_estop_which_holds_until_reset() -> None:
 
 
 def test_reset_is_refused_while_the_cause_persists() -> None:
-    rig = make_rig(faults=(JointFault(joint="l_joint1", at_time=0.1, persist_for=1.0),))
+    rig = make_rig(faults=(JointFault(joint="l_joint1", at_s=0.1, persist_for=1.0),))
     rig.robot.advance(0.3)
     assert rig.robot.fault_state().estop
     with pytest.raises(RobotFault, match="still present"):

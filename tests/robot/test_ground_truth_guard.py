@@ -15,11 +15,11 @@ from flight.robot import interface
 from flight.robot.sim import model as robot_model
 
 ROOT = Path(__file__).resolve().parents[2]
-GROUND_TRUTH = {"flight.robot.sim.oracle", "flight.robot.sim.faults"}
+GROUND_TRUTH = {"flight.robot.sim.oracle", "flight.robot.sim.faults", "flight.robot.sim.fault_catalogue"}
 # The harness's side of the fence inside the flight process: the oracle and the faults
 # themselves, the sim host that builds the world with the harness's faults and writes the
 # judge's truth file, and the process entry point that wires the host and the autonomy apart.
-HARNESS_SIDE = {"flight.robot.sim.oracle", "flight.robot.sim.faults", "flight.simhost", "flight.__main__"}
+HARNESS_SIDE = GROUND_TRUTH | {"flight.simhost", "flight.__main__"}
 
 
 def _imports(path: Path) -> set[str]:

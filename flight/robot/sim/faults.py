@@ -4,20 +4,24 @@ A fault is a hook the simulation calls at fixed points (see physics.Simulation):
 ``on_build(world)`` edits the compiled model, ``on_tick(sim, t)`` runs after physics steps,
 ``persisting_cause(t)`` blocks a reset, ``before_capture``/``perturb_scene``/``after_capture``
 act on camera frames. Every effect is physical or visual, so the autonomy meets it the way a
-real robot would: through its sensors. Only ``scenarios/`` and tests import this module.
+real robot would: through its sensors. A fault's fields carry the names its parameters have in
+the fault catalogue (``fault_catalogue.py``), the scenario files and ``--fault``. Only the
+harness side (``scenarios/``, the sim host) and tests import this module.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from flight.robot.interface import CameraDropout
-from flight.robot.sim.physics import Simulation
-from flight.robot.sim.restraint import RELEASE_FORCE
-from flight.robot.sim.world import World
+
+if TYPE_CHECKING:  # the hooks' arguments; kept out of the import so the fault catalogue loads without MuJoCo
+    from flight.robot.sim.physics import Simulation
+    from flight.robot.sim.world import World
 
 __all__ = [
     "BagFriction",
@@ -33,18 +37,18 @@ __all__ = [
 @dataclass
 class MarkerDisplaced:
     """A marker printed/stuck away from where the object dictionary says (the paper's help
-    case: the restraint marker a little low). ``offset`` is in the object's frame; when None it
+    case: the restraint marker a little low). ``offset_m`` is in the object's frame; when None it
     is drawn from ``low_range`` metres straight down, with ``seed``."""
 
     marker_id: int
-    offset: tuple[float, float, float] | None = None
+    offset_m: tuple[float, float, float] | None = None
     low_range: tuple[float, float] = (0.01, 0.03)
     rot_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)  # extra tilt of the marker, extrinsic xyz
     seed: int = 0
 
     def resolved_offset(self) -> np.ndarray:
-        if self.offset is not None:
-            return np.asarray(self.offset, float)
+        if self.offset_m is not None:
+            return np.asarray(self.offset_m, float)
         lo, hi = self.low_range
         return np.array([0.0, 0.0, -float(np.random.default_rng(self.seed).uniform(lo, hi))])
 
@@ -66,9 +70,9 @@ class MarkerNoise:
     """Per-frame jitter of the printed markers' rendered poses, and now and then an errant one
     (a large jump), as a detector on a real camera sees: small pose noise and outliers."""
 
-    sigma_pos: float = 0.002  # m, per axis
-    sigma_rot_deg: float = 1.0
-    errant_prob: float = 0.05  # per marker and frame
+    std_m: float = 0.002  # position, per axis
+    std_deg: float = 1.0  # rotation, per axis
+    share: float = 0.05  # of marker frames that are errant
     errant_offset: float = 0.06  # m
     errant_rot_deg: float = 20.0
     marker_ids: tuple[int, ...] | None = None  # None: all
@@ -83,9 +87,9 @@ class MarkerNoise:
         for mid, g in sim.world.marker_geom.items():
             if self.marker_ids is not None and mid not in self.marker_ids:
                 continue
-            errant = self._rng.random() < self.errant_prob
-            dp = self._rng.normal(0.0, self.sigma_pos, 3)
-            rv = np.radians(self._rng.normal(0.0, self.sigma_rot_deg, 3))
+            errant = self._rng.random() < self.share
+            dp = self._rng.normal(0.0, self.std_m, 3)
+            rv = np.radians(self._rng.normal(0.0, self.std_deg, 3))
             if errant:
                 dp += self._rng.normal(0.0, 1.0, 3) / np.sqrt(3) * self.errant_offset
                 rv += np.radians(self.errant_rot_deg) * self._unit()
@@ -104,26 +108,24 @@ class MarkerNoise:
 
 @dataclass
 class BuckleStiff:
-    """The buckle's button needs ``factor`` times the nominal force (a stiff or dirty buckle)."""
+    """The buckle's button needs ``force_n`` to release instead of the world's own force (a stiff
+    or dirty buckle)."""
 
-    factor: float = 2.0
+    force_n: float = 30.0
     seed: int = 0
 
-    @property
-    def release_force(self) -> float:
-        return RELEASE_FORCE * self.factor
-
     def on_build(self, world: World) -> None:
-        if self.factor <= 0:
-            raise ValueError(f"BuckleStiff.factor must be > 0, got {self.factor}")
-        world.model.jnt_stiffness[world.joint("buckle_button_slide")] *= self.factor
+        if self.force_n <= 0:
+            raise ValueError(f"BuckleStiff.force_n must be > 0, got {self.force_n}")
+        factor = self.force_n / world.spec.restraint.buckle_force_n
+        world.model.jnt_stiffness[world.joint("buckle_button_slide")] *= factor
 
 
 @dataclass
 class BagFriction:
     """More friction between the bag and the shelf (a snagged or heavier-packed bag)."""
 
-    friction: float = 0.9
+    mu: float = 0.9
     seed: int = 0
 
     def on_build(self, world: World) -> None:
@@ -131,19 +133,26 @@ class BagFriction:
         bag = world.body("ctb")
         for g in range(m.ngeom):
             if m.geom_bodyid[g] == bag and m.geom_contype[g]:
-                m.geom_friction[g][0] = self.friction
+                m.geom_friction[g][0] = self.mu
 
 
 @dataclass
 class JointFault:
-    """A joint reports a fault at mission time ``at_time``; the software e-stop trips. The cause
-    persists for ``persist_for`` s (a reset before then is refused)."""
+    """A joint reports a fault ``at_s`` after mission time ``since`` (the mission's start); the
+    software e-stop trips. The cause persists for ``persist_for`` s (a reset before then is
+    refused)."""
 
     joint: str = "r_joint3"
-    at_time: float = 0.0
+    at_s: float = 0.0
     persist_for: float = 0.0
+    since: float = 0.0
     seed: int = 0
     fired: bool = field(default=False, init=False)
+
+    @property
+    def at_time(self) -> float:
+        """The mission time it fires."""
+        return self.since + self.at_s
 
     def on_tick(self, sim: Simulation, t: float) -> None:
         if not self.fired and t >= self.at_time:
@@ -177,13 +186,17 @@ class DriveDropout:
 
 @dataclass
 class CameraDropoutFault:
-    """Cameras deliver nothing between mission times ``start`` and ``end``."""
+    """Cameras deliver nothing for ``duration_s`` from ``start_s`` after mission time ``since``
+    (the mission's start)."""
 
-    start: float = 0.0
-    end: float = 1.0
+    start_s: float = 0.0
+    duration_s: float = 1.0
     cameras: tuple[str, ...] | None = None  # None: all
+    since: float = 0.0
     seed: int = 0
 
     def before_capture(self, sim: Simulation, camera: str, t: float) -> None:
-        if self.start <= t < self.end and (self.cameras is None or camera in self.cameras):
-            raise CameraDropout(f"camera {camera} dropout until t={self.end:.3f}")
+        start = self.since + self.start_s
+        end = start + self.duration_s
+        if start <= t < end and (self.cameras is None or camera in self.cameras):
+            raise CameraDropout(f"camera {camera} dropout until t={end:.3f}")
