@@ -42,6 +42,7 @@ from flight.tasks.memory import StepMemory
 from flight.tasks.services import Services
 from flight.topics import TopicBus
 from shared.clock import Clock, SharedClock
+from shared.operator_vocabulary import AUTONOMY_LEVELS, ESTOP_RESPONSES, Action, AutonomyLevel
 from shared.protocol import Command, Event, FinalReport, HelpRequest, OperatorAction
 from shared.states import ElementState
 
@@ -156,8 +157,8 @@ class Autonomy:
         if self.engine is not None and not self.engine.finished:
             return f"{self.mode or 'a block'} is still running (abort it first)"
         level = args.get("autonomy")
-        if level is not None and level not in ("full", "high", "low", "off"):
-            return f"autonomy must be full, high, low or off, not {level!r}"
+        if level is not None and level not in AUTONOMY_LEVELS:
+            return f"autonomy must be one of {', '.join(AUTONOMY_LEVELS)}, not {level!r}"
         return None
 
     def _check_slot(self, args: dict[str, Any]) -> str | None:
@@ -169,7 +170,7 @@ class Autonomy:
     def _cmd_mission(self, command: Command, app: FlightApp) -> None:
         params = {"slot": command.args.get("slot", DEFAULT_SLOT)}
         root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY, params)
-        self._start(root, "mission", command.args.get("autonomy", "high"))
+        self._start(root, "mission", command.args.get("autonomy", AutonomyLevel.HIGH.label))
         with self.app.store.transaction():  # a restarted flight rebuilds the same mission
             self.app.store.put("mission.params", params)
         if self._on_mission_start is not None:
@@ -181,7 +182,7 @@ class Autonomy:
         spec = BlockSpec(f"teleop_{name}").add("step", type_name, **params)
         ok = "succeeded" if type_name.endswith("_step") else "done"
         spec.connect("self.start", "step.start").connect(f"step.{ok}", "self.succeeded").connect("step.failed", "self.failed")
-        self._start(build(spec, name, REGISTRY), f"step:{name}", "high")
+        self._start(build(spec, name, REGISTRY), f"step:{name}", AutonomyLevel.HIGH.label)
         if self._on_mission_start is not None:
             self._on_mission_start(self.clock.now())
 
@@ -211,33 +212,33 @@ class Autonomy:
         if self.engine is None:
             raise Rejected("unsupported", "no block is running")
         target = action.target or self.engine.root.path
-        if self._estop_request is not None and action.action not in ("reset", "abort"):
+        if self._estop_request is not None and action.action not in ESTOP_RESPONSES:
             raise Rejected("bad_args", f"the robot is e-stopped ({self._estop_request}): reset or abort first")
-        if action.action == "reset":
+        if action.action == Action.RESET:
             self._reset(action)
             cmd: dict[str, Any] = {}
-        elif action.action == "adjust":
-            self._check_answerable(action, "adjust")
+        elif action.action == Action.ADJUST:
+            self._check_answerable(action, Action.ADJUST)
             self._adjust(action)
-            cmd = {"op": "respond", "help_id": action.request, "response": "adjust",
+            cmd = {"op": "respond", "help_id": action.request, "response": Action.ADJUST.value,
                    "data": {"object": action.params.get("object")}} if action.request else {}
-        elif action.action == "place":
-            self._check_answerable(action, "place")
+        elif action.action == Action.PLACE:
+            self._check_answerable(action, Action.PLACE)
             self._place(action)
-            cmd = {"op": "respond", "help_id": action.request, "response": "place",
+            cmd = {"op": "respond", "help_id": action.request, "response": Action.PLACE.value,
                    "data": {"object": action.params.get("object")}} if action.request else {}
-        elif action.action == "autonomy":
+        elif action.action == Action.AUTONOMY:
             cmd = {"op": "autonomy", "level": action.params.get("level")}
-        elif action.action == "abort":
+        elif action.action == Action.ABORT:
             # an abort ends the mission, whatever it answers: nothing half-done keeps running
             estop = self._end_estop()
             if action.request and action.request != estop:
-                apply_operator(self.engine, {"op": "respond", "help_id": action.request, "response": "abort"})
+                apply_operator(self.engine, {"op": "respond", "help_id": action.request, "response": Action.ABORT.value})
             cmd = {"op": "abort", "path": self.engine.root.path}
-        elif action.request and action.action in ("retry", "skip"):
+        elif action.request and action.action in (Action.RETRY, Action.SKIP):
             cmd = {"op": "respond", "help_id": action.request, "response": action.action}
-        elif action.action == "resume" and action.request:
-            cmd = {"op": "respond", "help_id": action.request, "response": "retry"}
+        elif action.action == Action.RESUME and action.request:  # resuming what asked is retrying it
+            cmd = {"op": "respond", "help_id": action.request, "response": Action.RETRY.value}
         else:
             cmd = {"op": action.action, "path": target}
         if cmd:
@@ -426,7 +427,7 @@ class Autonomy:
         context = {"faults": list(reasons), "interrupted": cut,
                    "tried": "software e-stop: the arms hold where they stopped; clear the faults and "
                             "reset to continue (interrupted motions are planned again), or abort"}
-        self._ask(self._estop_request, cut[-1] if cut else engine.root.path, "estop", context, ["reset", "abort"])
+        self._ask(self._estop_request, cut[-1] if cut else engine.root.path, "estop", context, list(ESTOP_RESPONSES))
 
     def _reset(self, action: OperatorAction) -> None:
         """The operator's answer to an e-stop: clear the faults, then the paused block goes on.

@@ -3,20 +3,18 @@
 On a link with minutes of delay a typo costs a round trip (or worse, moves the robot): an
 offset in centimetres typed as metres, an angle in radians typed as degrees, an unknown
 autonomy level. These checks refuse such input on the ground with a message that says what to
-fix; the flight side checks again (it never trusts the ground)."""
+fix; the flight side checks again (it never trusts the ground). Names and limits are
+:mod:`shared.operator_vocabulary`'s."""
 
 from __future__ import annotations
 
 import math
 from typing import Any
 
-__all__ = ["ActionError", "MAX_OFFSET_M", "MAX_ROTATION_DEG", "MAX_PLACE_M", "AUTONOMY_LEVELS", "adjust_params",
-           "place_params", "autonomy_params"]
+from shared.operator_vocabulary import AUTONOMY_LEVELS, MAX_OFFSET_M, MAX_PLACE_M, MAX_PLACE_RPY_DEG, MAX_ROTATION_DEG
 
-MAX_OFFSET_M = 0.10
-MAX_ROTATION_DEG = 20.0
-MAX_PLACE_M = 3.0  # the work site: a placement farther from odom's origin is a typo (mm for m)
-AUTONOMY_LEVELS = ("full", "high", "low", "off")
+__all__ = ["ActionError", "adjust_params", "place_params", "autonomy_params"]
+
 _LINEAR = ("dx", "dy", "dz")
 _ANGULAR = ("droll", "dpitch", "dyaw")
 
@@ -67,8 +65,8 @@ def place_params(obj: str, position: object, rpy_deg: object = (0.0, 0.0, 0.0)) 
     if math.hypot(*pos) > MAX_PLACE_M:
         raise ActionError(f"position {pos} is {math.hypot(*pos):.2f} m from odom's origin, beyond the "
                           f"{MAX_PLACE_M:g} m of the work site (metres, not millimetres)")
-    if any(abs(a) > 360.0 for a in rpy):
-        raise ActionError(f"rpy_deg {rpy} must be within +-360 degrees (degrees, not radians)")
+    if any(abs(a) > MAX_PLACE_RPY_DEG for a in rpy):
+        raise ActionError(f"rpy_deg {rpy} must be within +-{MAX_PLACE_RPY_DEG:g} degrees (degrees, not radians)")
     return {"object": _name(obj), "position": pos, "rpy_deg": rpy}
 
 

@@ -24,6 +24,7 @@ from shared.auth import DEFAULT_KEYS_DIR, generate_key, rotate_key
 from shared.bus import BusError, router_config, transport_of
 from shared.clock import clock_from_spec
 from shared.link_profile import ProfileError, load_profile
+from shared.operator_vocabulary import AUTONOMY_LEVELS, MAX_OFFSET_M, MAX_ROTATION_DEG, Action
 from shared.tls import DEFAULT_TLS_DIR, PROCESSES, TlsError, load_identity, make_pki
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -266,11 +267,11 @@ def help_(
             out.print(f"snapshot of {h.id}: {h.jpeg_path}", soft_wrap=True)
         if h.pending:
             examples = [text for action, text in (
-                ("place", f"`ground place OBJECT --at X,Y,Z --rpy R,P,Y --request {h.id}`"),
-                ("adjust", f"`ground adjust OBJECT --dz 0.01 --request {h.id}`"),
-                ("reset", f"`ground reset --request {h.id}`"),
-                ("skip", f"`ground skip --request {h.id}`"),
-                ("retry", f"`ground retry --request {h.id}`")) if action in h.responses]
+                (Action.PLACE, f"`ground place OBJECT --at X,Y,Z --rpy R,P,Y --request {h.id}`"),
+                (Action.ADJUST, f"`ground adjust OBJECT --dz 0.01 --request {h.id}`"),
+                (Action.RESET, f"`ground reset --request {h.id}`"),
+                (Action.SKIP, f"`ground skip --request {h.id}`"),
+                (Action.RETRY, f"`ground retry --request {h.id}`")) if action in h.responses]
             out.print(f"answer {h.id} with one of {', '.join(h.responses)}"
                       + (f", e.g. {' or '.join(examples[:2])}" if examples else ""))
 
@@ -293,7 +294,8 @@ def _fmt_pose(pose) -> str:  # noqa: ANN001 - {"position": [...], "quaternion": 
     return text or str(pose)
 
 
-@app.command()
+@app.command(help=f"Set an object's template offset (at most {MAX_OFFSET_M:g} m and {MAX_ROTATION_DEG:g} deg on each axis)."
+                  "\n\nWith --request it answers that help request and the robot resumes from the failed step.")
 def adjust(
     obj: str = typer.Argument(..., metavar="OBJECT", help="object whose template to move, e.g. restraint"),
     dx: float = typer.Option(0.0, "--dx", help="metres, odom x"),
@@ -305,9 +307,6 @@ def adjust(
     request: str = Request, run_dir: Path = RunDir, no_wait: bool = NoWait, timeout: float = Timeout,
     keys_dir: Path = KeysDir,
 ) -> None:
-    """Set an object's template offset (at most 0.10 m and 20 deg).
-
-    With --request it answers that help request and the robot resumes from the failed step."""
     _act(run_dir, "adjust", lambda c: c.adjust(obj, request=request, dx=dx, dy=dy, dz=dz, droll=droll,
                                                 dpitch=dpitch, dyaw=dyaw), no_wait, timeout, keys_dir)
 
@@ -382,7 +381,7 @@ def skip(target: str = Target, request: str = Request, run_dir: Path = RunDir, n
 
 
 @app.command()
-def autonomy(level: str = typer.Argument(..., help="full | high | low | off"), run_dir: Path = RunDir,
+def autonomy(level: str = typer.Argument(..., help=" | ".join(AUTONOMY_LEVELS)), run_dir: Path = RunDir,
              no_wait: bool = NoWait, timeout: float = Timeout, keys_dir: Path = KeysDir) -> None:
     """Set the robot's autonomy level (which transitions it may take without asking)."""
     _act(run_dir, "autonomy", lambda c: c.autonomy(level), no_wait, timeout, keys_dir)

@@ -27,6 +27,7 @@ from shared.auth import DEFAULT_KEYS_DIR, Key, load_keys, sign
 from shared.clock import Clock, clock_from_spec
 from shared.link import store_path
 from shared.link_profile import LinkProfile, load_profile
+from shared.operator_vocabulary import Action
 from shared.codec import DecodeError
 from shared.protocol import MAX_COMMAND_BYTES, Command, OperatorAction, decode, encode
 from shared.store import connect
@@ -140,36 +141,36 @@ class Console:
         """Set the template offset of ``obj`` (metres/degrees, odom axes); with ``request`` it
         also answers that help request (the robot resumes from the failed step)."""
         params = self._checked(lambda: adjust_params(obj, **offsets))
-        return self._answer("adjust", "", request, params)
+        return self._answer(Action.ADJUST, "", request, params)
 
     def place(self, obj: str, position: list[float], rpy_deg: list[float] | tuple[float, ...] = (0.0, 0.0, 0.0), *,
               request: str = "") -> str:
         """Put in the template of ``obj`` where the operator sees it (odom, metres/degrees) when
         perception has none; with ``request`` it also answers that help request."""
         params = self._checked(lambda: place_params(obj, position, rpy_deg))
-        return self._answer("place", "", request, params)
+        return self._answer(Action.PLACE, "", request, params)
 
     def resume(self, target: str = "", *, request: str = "") -> str:
-        return self._answer("resume", target, request)
+        return self._answer(Action.RESUME, target, request)
 
     def abort(self, target: str = "", *, request: str = "") -> str:
-        return self._answer("abort", target, request)
+        return self._answer(Action.ABORT, target, request)
 
     def reset(self, *, request: str = "") -> str:
         """Clear the faults after an e-stop (answering its help request, if named)."""
-        return self._answer("reset", "", request)
+        return self._answer(Action.RESET, "", request)
 
     def pause(self, target: str = "") -> str:
-        return self._answer("pause", target, "")
+        return self._answer(Action.PAUSE, target, "")
 
     def retry(self, target: str = "", *, request: str = "") -> str:
-        return self._answer("retry", target, request)
+        return self._answer(Action.RETRY, target, request)
 
     def skip(self, target: str = "", *, request: str = "") -> str:
-        return self._answer("skip", target, request)
+        return self._answer(Action.SKIP, target, request)
 
     def autonomy(self, level: str) -> str:
-        return self._answer("autonomy", "", "", self._checked(lambda: autonomy_params(level)))
+        return self._answer(Action.AUTONOMY, "", "", self._checked(lambda: autonomy_params(level)))
 
     def _checked(self, make: Callable[[], dict[str, Any]]) -> dict[str, Any]:
         try:
@@ -177,7 +178,7 @@ class Console:
         except ActionError as exc:
             raise ConsoleError(str(exc)) from None
 
-    def _answer(self, action: str, target: str, request: str, params: dict[str, Any] | None = None) -> str:
+    def _answer(self, action: Action, target: str, request: str, params: dict[str, Any] | None = None) -> str:
         if request:
             known = {h.id: h for h in self.help_requests(pending_only=False)}
             if request not in known:
@@ -186,9 +187,9 @@ class Console:
                 done = ", ".join(f"{a['id']} {a['name']} ({a['status']})" for a in known[request].answers)
                 raise ConsoleError(f"help request {request} is no longer pending"
                                    + (f": answered by {done}" if done else ": the mission has ended"))
-            if action not in known[request].responses and action != "resume":
-                raise ConsoleError(f"help request {request} accepts {known[request].responses}, not {action!r}")
-        return self.act(action, target, request=request, params=params)
+            if action not in known[request].responses and action != Action.RESUME:  # resume answers as retry
+                raise ConsoleError(f"help request {request} accepts {known[request].responses}, not {action.value!r}")
+        return self.act(action.value, target, request=request, params=params)
 
     # ------------------------------------------------------------ what came down for the mission
     def help_requests(self, *, pending_only: bool = True) -> list[HelpInfo]:

@@ -16,6 +16,7 @@ from ground.console import Console
 from scenarios.judge import TruthWatch, bag_held, judge
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
+from shared.operator_vocabulary import Action
 
 __all__ = ["ClockStall", "added_time", "after_abort", "ground_counts", "mission_figures", "supervise", "time_split",
            "wait_limits"]
@@ -155,7 +156,7 @@ def after_abort(operator: ScriptedOperator, clock: Any, grace: float) -> str | N
     """Why to stop waiting, when the operator aborted ``grace`` mission seconds ago and no final
     report came (the flight must say how the mission ended; the runner will not wait forever)."""
     last = operator.decisions[-1] if operator.decisions else None
-    if last is None or last["action"] != "abort" or clock.now() - last["t"] < grace:
+    if last is None or last["action"] != Action.ABORT or clock.now() - last["t"] < grace:
         return None
     return f"the operator aborted at t={last['t']:.1f} and no final report came down within {grace:.0f} s"
 

@@ -29,11 +29,11 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ground.actions import MAX_OFFSET_M, MAX_PLACE_M
 from ground.console import Console
 from ground.help import HelpInfo
 from scenarios.scenario_file import OperatorModel, ResponseTime
 from shared.clock import Clock
+from shared.operator_vocabulary import MAX_OFFSET_M, MAX_PLACE_M, Action
 
 __all__ = ["Decision", "ScriptedOperator", "decide", "draw_response_time", "NOTICE_M", "MAX_RETRIES", "JUDGED_STEPS"]
 
@@ -48,7 +48,7 @@ _FAULT_WORDS = ("estop", "e-stop", "fault", "unexpected_force")
 
 @dataclass(frozen=True)
 class Decision:
-    action: str  # adjust | place | skip | retry | reset | abort
+    action: Action  # adjust | place | skip | retry | reset | abort
     params: dict[str, Any]
     why: str
 
@@ -75,39 +75,39 @@ def _is_fault(h: HelpInfo) -> bool:
 
 
 def decide(h: HelpInfo, truth: dict[str, Any] | None, *, offsets: dict[str, np.ndarray], retries: int,
-           error: np.ndarray, interactions: int, max_interactions: int, estop_response: str = "reset") -> Decision:
+           error: np.ndarray, interactions: int, max_interactions: int, estop_response: str = Action.RESET.value) -> Decision:
     """What the operator does about one help request.
 
     ``offsets`` are the template offsets this operator has set so far (the estimates the robot
     used already include them), ``error`` the person's error for this judgement (m, per axis),
     ``retries`` how often this step has been retried on the operator's word."""
     if interactions >= max_interactions:
-        return Decision("abort", {}, f"{interactions} interactions already; the operator stops the mission")
+        return Decision(Action.ABORT, {}, f"{interactions} interactions already; the operator stops the mission")
     if h.reason == "estop" and estop_response in h.responses:
         faults = ", ".join(map(str, h.context.get("faults") or [])) or "e-stop"
-        return Decision(estop_response, {}, f"e-stop ({faults}): {estop_response}")
+        return Decision(Action(estop_response), {}, f"e-stop ({faults}): {estop_response}")
     if _is_fault(h):
-        return Decision("abort", {}, f"fault: {h.reason}")
-    if isinstance(h.context.get("unobserved"), str) and "skip" in h.responses and h.jpeg_path is not None:
+        return Decision(Action.ABORT, {}, f"fault: {h.reason}")
+    if isinstance(h.context.get("unobserved"), str) and Action.SKIP in h.responses and h.jpeg_path is not None:
         moved = _moved(h, truth)
         if moved is not None and moved >= float(h.context.get("min_move_m") or 0.0):
-            return Decision("skip", {}, f"{h.context['unobserved']} moved {moved * 100:.1f} cm in the snapshot: go on")
-        if moved is not None and "retry" in h.responses and retries < MAX_RETRIES:
-            return Decision("retry", {}, f"{h.context['unobserved']} still in place: retry {retries + 1} of {MAX_RETRIES}")
-    placement = _placement(h, truth, error) if "place" in h.responses and h.jpeg_path is not None else None
+            return Decision(Action.SKIP, {}, f"{h.context['unobserved']} moved {moved * 100:.1f} cm in the snapshot: go on")
+        if moved is not None and Action.RETRY in h.responses and retries < MAX_RETRIES:
+            return Decision(Action.RETRY, {}, f"{h.context['unobserved']} still in place: retry {retries + 1} of {MAX_RETRIES}")
+    placement = _placement(h, truth, error) if Action.PLACE in h.responses and h.jpeg_path is not None else None
     if placement is not None:
-        return Decision("place", placement, f"{placement['object']} in the snapshot with no template: placed")
+        return Decision(Action.PLACE, placement, f"{placement['object']} in the snapshot with no template: placed")
     judged = any(part in JUDGED_STEPS for part in h.element.split("."))
-    correction = _correction(h, truth, offsets, error) if "adjust" in h.responses and judged else None
+    correction = _correction(h, truth, offsets, error) if Action.ADJUST in h.responses and judged else None
     if correction is not None:
         obj, offset, seen = correction
         if float(np.linalg.norm(offset)) > MAX_OFFSET_M:
-            return Decision("abort", {}, f"{obj} template {seen * 1000:.0f} mm off: too far to correct by offset")
+            return Decision(Action.ABORT, {}, f"{obj} template {seen * 1000:.0f} mm off: too far to correct by offset")
         params = {"object": obj, **dict(zip(("dx", "dy", "dz"), (round(float(v), 4) for v in offset)))}
-        return Decision("adjust", params, f"{obj} template {seen * 1000:.0f} mm off its object")
-    if "retry" in h.responses and retries < MAX_RETRIES:
-        return Decision("retry", {}, f"{h.reason}: retry {retries + 1} of {MAX_RETRIES}")
-    return Decision("abort", {}, f"{h.reason}: nothing left to try")
+        return Decision(Action.ADJUST, params, f"{obj} template {seen * 1000:.0f} mm off its object")
+    if Action.RETRY in h.responses and retries < MAX_RETRIES:
+        return Decision(Action.RETRY, {}, f"{h.reason}: retry {retries + 1} of {MAX_RETRIES}")
+    return Decision(Action.ABORT, {}, f"{h.reason}: nothing left to try")
 
 
 def _true(truth: dict[str, Any] | None, obj: Any) -> Any:
@@ -215,20 +215,20 @@ class ScriptedOperator:
         return sent
 
     def _send(self, h: HelpInfo, d: Decision) -> str:
-        if d.action == "adjust":
+        if d.action == Action.ADJUST:
             p = dict(d.params)
             obj = p.pop("object")
             cid = self.console.adjust(obj, request=h.id, **p)
             self._offsets[obj] = np.array([p["dx"], p["dy"], p["dz"]])
             return cid
-        if d.action == "place":
+        if d.action == Action.PLACE:
             return self.console.place(d.params["object"], d.params["position"], d.params["rpy_deg"], request=h.id)
-        if d.action == "skip":
+        if d.action == Action.SKIP:
             return self.console.skip(request=h.id)
-        if d.action == "retry":
+        if d.action == Action.RETRY:
             self._retries[h.element] = self._retries.get(h.element, 0) + 1
             return self.console.retry(request=h.id)
-        if d.action == "reset":
+        if d.action == Action.RESET:
             return self.console.reset(request=h.id)
         self._stopped.add(h.id)
         return self.console.abort()  # the whole mission, not just the step that asked

@@ -57,6 +57,7 @@ from flight.robot.sim.world_spec import WorldError
 from scenarios.world_draw import WorldSection, draw_world, parse_world
 from shared.errors import FileFieldError, read_yaml
 from shared.link_profile import LINKS_DIR, ProfileError, load_profile
+from shared.operator_vocabulary import ESTOP_RESPONSES, Action
 
 __all__ = [
     "MISSIONS",
@@ -79,7 +80,6 @@ __all__ = [
 
 MISSIONS = ("ping", "remove-ctb")
 MODES = ("supervisory", "teleop")
-ESTOP_RESPONSES = ("reset", "abort")
 RESPONSE_DISTRIBUTIONS = {
     "fixed": ("value",),
     "uniform": ("low", "high"),
@@ -132,7 +132,7 @@ class OperatorModel:
     )
     correction_error_mm: float = 3.0
     max_interactions: int = 3
-    estop_response: str = "reset"  # reset: clear the faults, the robot goes on; abort: the paper's way
+    estop_response: str = Action.RESET.value  # reset: clear the faults, the robot goes on; abort: the paper's way
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ from scenarios.mission import (
 )
 from scenarios.operator_model import ScriptedOperator, draw_response_time
 from scenarios.scenario_file import OperatorModel
+from shared.operator_vocabulary import Action
 
 __all__ = ["MAX_RETRIES", "STEP_GROUPS", "teleoperate"]
 
@@ -96,7 +97,7 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
             return row
 
         done = wait_for(f"step_done of {name}", step_done)
-        if helper.decisions and helper.decisions[-1]["action"] == "abort":
+        if helper.decisions and helper.decisions[-1]["action"] == Action.ABORT:
             raise _Stop(f"the operator aborted during {name}: {helper.decisions[-1]['why']}")
         # the snapshot travels on the bulk stream: it may come down before the step_done
         snap = wait_for(f"the snapshot after {name}",

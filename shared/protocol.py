@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, ClassVar, NamedTuple
 
 from shared.codec import DEFAULT_LIMITS, DecodeError, Limits, pack, unpack
+from shared.operator_vocabulary import OPERATOR_ACTIONS
 from shared.states import ElementState
 
 __all__ = [
@@ -26,7 +27,6 @@ __all__ = [
     "Signed",
     "Command",
     "OperatorAction",
-    "OPERATOR_ACTIONS",
     "Ack",
     "Rejection",
     "REJECTION_CODES",
@@ -49,7 +49,6 @@ PROTOCOL_VERSION = 1
 TIME_UNIT_S = 0.1  # a state change's time: whole 0.1 s since its tree's epoch (small ints on the wire)
 SEQ_MOD = 1 << 16  # state changes are numbered on 16 bits, wrapping (see shared.tree_mirror)
 MAX_COMMAND_BYTES = 4096  # uplink messages larger than this are rejected as oversized
-OPERATOR_ACTIONS = ("retry", "skip", "adjust", "place", "resume", "abort", "pause", "autonomy", "reset")
 REJECTION_CODES = (
     "malformed",  # bytes that do not decode to a known message
     "oversized",  # more than MAX_COMMAND_BYTES

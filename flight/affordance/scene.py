@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 from flight.geometry import pose_from, pose_from_rpy_deg, rotation_of
 from flight.affordance.template import Template, TemplateLibrary
 from flight.robot.interface import Pose
+from shared.operator_vocabulary import MAX_OFFSET_M, MAX_PLACE_M, MAX_ROTATION_DEG
 
 __all__ = ["Offset", "OffsetRejected", "PlacementRejected", "TemplateInstance", "PlanningScene", "UPSERT", "REMOVE"]
 
@@ -31,7 +32,7 @@ class _Bus(Protocol):
 
 
 class OffsetRejected(ValueError):
-    """An operator offset outside the sane range; the scene is left unchanged."""
+    """An operator offset outside the range of :mod:`shared.operator_vocabulary`; the scene is left unchanged."""
 
 
 class PlacementRejected(ValueError):
@@ -86,15 +87,8 @@ class PlanningScene:
         self,
         library: TemplateLibrary,
         bus: _Bus | None = None,
-        *,
-        max_offset_m: float = 0.10,
-        max_offset_deg: float = 20.0,
-        max_place_m: float = 3.0,
     ) -> None:
         self.library = library
-        self.max_offset_m = max_offset_m
-        self.max_offset_deg = max_offset_deg
-        self.max_place_m = max_place_m  # a placement farther than this from odom's origin is a typo
         self._lock = threading.Lock()
         self._instances: dict[str, TemplateInstance] = {}
         self._offsets: dict[str, Offset] = {}
@@ -136,14 +130,14 @@ class PlanningScene:
             raise OffsetRejected(f"offset for {object!r}: need 3 translations and 3 angles")
         if not (np.all(np.isfinite(offset.translation)) and np.all(np.isfinite(offset.rpy_deg))):
             raise OffsetRejected(f"offset for {object!r}: values must be finite")
-        if offset.distance > self.max_offset_m:
+        if offset.distance > MAX_OFFSET_M:
             raise OffsetRejected(
                 f"offset for {object!r} refused: {offset.distance * 100:.1f} cm exceeds "
-                f"{self.max_offset_m * 100:.0f} cm; re-place the template instead"
+                f"{MAX_OFFSET_M * 100:.0f} cm; re-place the template instead"
             )
-        if offset.angle_deg > self.max_offset_deg:
+        if offset.angle_deg > MAX_ROTATION_DEG:
             raise OffsetRejected(
-                f"offset for {object!r} refused: {offset.angle_deg:.1f} deg exceeds {self.max_offset_deg:.0f} deg"
+                f"offset for {object!r} refused: {offset.angle_deg:.1f} deg exceeds {MAX_ROTATION_DEG:.0f} deg"
             )
         with self._lock:
             if object not in self._instances:
@@ -165,9 +159,9 @@ class PlanningScene:
             raise PlacementRejected(f"placement of {object!r}: need a position (3) and roll, pitch, yaw (3)")
         if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(rpy))):
             raise PlacementRejected(f"placement of {object!r}: values must be finite")
-        if float(np.linalg.norm(pos)) > self.max_place_m:
+        if float(np.linalg.norm(pos)) > MAX_PLACE_M:
             raise PlacementRejected(f"placement of {object!r} refused: {np.linalg.norm(pos):.2f} m from odom's origin "
-                                    f"is beyond the {self.max_place_m:g} m of the work site (metres, odom frame)")
+                                    f"is beyond the {MAX_PLACE_M:g} m of the work site (metres, odom frame)")
         try:
             tpl = self.library.get(template)
         except KeyError as exc:

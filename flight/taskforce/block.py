@@ -16,8 +16,9 @@ import sys
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Iterator
 
-from flight.taskforce.events import SELF, Autonomy, Route
+from flight.taskforce.events import SELF, Route
 from flight.taskforce.task import Element, Param, Task
+from shared.operator_vocabulary import AutonomyLevel
 
 if TYPE_CHECKING:
     from flight.taskforce.registry import Registry
@@ -57,7 +58,7 @@ class SubSpec:
     event: str
     target: str
     handler: str
-    autonomy: Autonomy = Autonomy.OFF
+    autonomy: AutonomyLevel = AutonomyLevel.OFF
     where: str = ""
 
 
@@ -101,13 +102,13 @@ class BlockSpec:
         self.children[name] = ChildSpec(name, type_, dict(params), timeout, where)
         return self
 
-    def connect(self, source: str, target: str, *, autonomy: str | Autonomy = Autonomy.OFF) -> BlockSpec:
+    def connect(self, source: str, target: str, *, autonomy: str | AutonomyLevel = AutonomyLevel.OFF) -> BlockSpec:
         """Subscribe ``target`` ("element.handler") to ``source`` ("element.event")."""
         where = _caller_where()
         s, e = parse_endpoint(source, where)
         t, h = parse_endpoint(target, where)
         try:
-            level = Autonomy.parse(autonomy)
+            level = AutonomyLevel.parse(autonomy)
         except ValueError as exc:
             raise DefinitionError(str(exc), where) from None
         self.subscriptions.append(SubSpec(s, e, t, h, level, where))

@@ -19,12 +19,13 @@ from pathlib import Path
 from typing import Any, Callable
 
 from flight.taskforce.block import Block
-from flight.taskforce.events import SELF, Autonomy, Event, Route
+from flight.taskforce.events import SELF, Event, Route
 from flight.taskforce.help import HelpRequest
 from flight.taskforce.journal import Journal, read_journal, repair
 from flight.taskforce.memory import JournaledMemory
 from flight.taskforce.task import Element, Task
 from shared.clock import Clock
+from shared.operator_vocabulary import Action, AutonomyLevel
 from shared.states import ElementState, element_id
 
 __all__ = ["Engine", "OperatorError", "PendingConfirm"]
@@ -53,7 +54,7 @@ class PendingConfirm:
     def describe(self) -> dict[str, Any]:
         return {"id": self.id, "event": f"{self.event.source}.{self.event.name}",
                 "target": f"{self.route.target.path}.{self.route.handler}",
-                "required": self.route.autonomy.name.lower(), "t": self.t}
+                "required": self.route.autonomy.label, "t": self.t}
 
 
 class Engine:
@@ -63,14 +64,14 @@ class Engine:
         clock: Clock,
         *,
         journal: Journal | str | Path | None = None,
-        autonomy: Autonomy | str = Autonomy.HIGH,
+        autonomy: AutonomyLevel | str = AutonomyLevel.HIGH,
         max_events_per_tick: int = 100_000,
         services: Any = None,
         memory: JournaledMemory | None = None,
     ) -> None:
         self.root = root
         self.clock = clock
-        self.autonomy = Autonomy.parse(autonomy)
+        self.autonomy = AutonomyLevel.parse(autonomy)
         self.max_events_per_tick = max_events_per_tick
         self.services = services  # opaque to TaskForce: what library Tasks of the robot need
         self.journal = Journal(journal) if isinstance(journal, (str, Path)) else journal
@@ -475,9 +476,9 @@ class Engine:
             self._resolve(req, "cancelled", {})
         self._start(el, self._event(OPERATOR, "start", {**base, **(data or {})}))
 
-    def set_autonomy(self, level: Autonomy | str | int) -> None:
+    def set_autonomy(self, level: AutonomyLevel | str | int) -> None:
         """Change the autonomy level; held transitions the new level allows fire now."""
-        self.autonomy = Autonomy.parse(level)
+        self.autonomy = AutonomyLevel.parse(level)
         self._j({"k": "aut", "l": int(self.autonomy), "t": self.clock.now()})
         for pc in list(self._confirms.values()):
             if not pc.route.autonomy.holds(self.autonomy):
@@ -532,7 +533,7 @@ class Engine:
         if req is None:
             raise OperatorError(f"no pending help request {help_id!r}")
         if response not in req.responses:
-            raise OperatorError(f"help request {help_id} accepts {list(req.responses)}, not {response!r}")
+            raise OperatorError(f"help request {help_id} accepts {list(req.responses)}, not {str(response)!r}")
         return req
 
     def respond(self, help_id: str, response: str, data: dict[str, Any] | None = None) -> None:
@@ -546,7 +547,7 @@ class Engine:
                 self._deadlines[asker.path] = self.clock.now() + self._remaining.pop(asker.path)
             if isinstance(asker, Task) and asker._ticks:
                 self._ticking[asker.path] = asker
-        if response != "abort" and req.paused is not None and self.by_path[req.paused].state is S.PAUSED:
+        if response != Action.ABORT and req.paused is not None and self.by_path[req.paused].state is S.PAUSED:
             self.resume(req.paused)
         assert isinstance(asker, Task)
         try:
@@ -570,7 +571,7 @@ class Engine:
 
     @classmethod
     def restore(
-        cls, root: Element, clock: Clock, journal_path: str | Path, *, autonomy: Autonomy | str | None = None,
+        cls, root: Element, clock: Clock, journal_path: str | Path, *, autonomy: AutonomyLevel | str | None = None,
         fsync: str = "tick", services: Any = None, memory: JournaledMemory | None = None,
     ) -> Engine:
         """Rebuild a run from its journal after a crash and carry on appending to it.
@@ -584,7 +585,7 @@ class Engine:
 
         repair(journal_path)
         records = list(read_journal(journal_path))
-        engine = cls(root, clock, journal=Journal(journal_path, fsync=fsync), autonomy=autonomy or Autonomy.HIGH,
+        engine = cls(root, clock, journal=Journal(journal_path, fsync=fsync), autonomy=autonomy or AutonomyLevel.HIGH,
                      services=services, memory=memory)
         replay(engine, records, autonomy_given=autonomy is not None)
         return engine

@@ -5,13 +5,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-__all__ = ["HelpRequest", "RESPONSES", "DEFAULT_RESPONSES"]
+from shared.operator_vocabulary import DEFAULT_RESPONSES, TASK_RESPONSES
 
-# retry: try the failed step again; skip: go on as if it succeeded; adjust: apply the
-# operator's corrections (e.g. a template offset, in ``data``) and resume; place: the operator
-# put in a template perception could not (``data`` names the object), try again; abort: end the block.
-RESPONSES = ("retry", "skip", "adjust", "place", "abort")
-DEFAULT_RESPONSES = ("retry", "skip", "adjust", "abort")  # what a request offers unless its asker says
+__all__ = ["HelpRequest"]
 
 
 @dataclass
@@ -24,15 +20,15 @@ class HelpRequest:
     asker: str
     reason: str
     context: dict[str, Any] = field(default_factory=dict)  # tried, estimates, image_ref, ...
-    responses: tuple[str, ...] = DEFAULT_RESPONSES
+    responses: tuple[str, ...] = DEFAULT_RESPONSES  # the answers it offers (shared.operator_vocabulary)
     t: float = 0.0
     paused: str | None = None
 
     def __post_init__(self) -> None:
-        bad = [r for r in self.responses if r not in RESPONSES]
+        bad = [str(r) for r in self.responses if r not in TASK_RESPONSES]
         if bad:
-            raise ValueError(f"unknown help responses {bad} (known: {', '.join(RESPONSES)})")
-        self.responses = tuple(self.responses)
+            raise ValueError(f"unknown help responses {bad} (known: {', '.join(TASK_RESPONSES)})")
+        self.responses = tuple(str(r) for r in self.responses)  # the names, as the journal and the wire carry them
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)

@@ -28,8 +28,8 @@ import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from flight.taskforce.block import BlockSpec, ChildSpec, DefinitionError, SubSpec, build, parse_endpoint
-from flight.taskforce.events import Autonomy
 from flight.taskforce.task import Param
+from shared.operator_vocabulary import AutonomyLevel
 
 if TYPE_CHECKING:
     from flight.taskforce.registry import Registry
@@ -167,7 +167,7 @@ def _child(ctx: _Ctx, key: str, knode: Node, vnode: Node) -> ChildSpec:
 
 def _sub(ctx: _Ctx, node: Node) -> SubSpec:
     where = ctx.where(node)
-    level: Any = "off"
+    level: Any = AutonomyLevel.OFF
     if isinstance(node, ScalarNode):
         text = str(ctx.value(node))
         if "->" not in text:
@@ -187,7 +187,7 @@ def _sub(ctx: _Ctx, node: Node) -> SubSpec:
     s, e = parse_endpoint(left, where)
     t, h = parse_endpoint(right, where)
     try:
-        autonomy = Autonomy.parse(level)
+        autonomy = AutonomyLevel.parse(level)
     except ValueError as exc:
         raise DefinitionError(str(exc), where) from None
     return SubSpec(s, e, t, h, autonomy, where)

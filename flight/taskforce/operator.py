@@ -11,8 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from flight.taskforce.engine import Engine, OperatorError
-from flight.taskforce.events import Autonomy
-from flight.taskforce.help import RESPONSES
+from shared.operator_vocabulary import TASK_RESPONSES, AutonomyLevel
 
 __all__ = ["apply", "OPS"]
 
@@ -45,14 +44,14 @@ def apply(engine: Engine, cmd: dict[str, Any]) -> dict[str, Any]:
             engine.retry(_need(cmd, "path", str), data=data)
         elif op == "respond":
             response = _need(cmd, "response", str)
-            if response not in RESPONSES:
-                raise OperatorError(f"respond: {response!r} is not one of {list(RESPONSES)}")
+            if response not in TASK_RESPONSES:
+                raise OperatorError(f"respond: {response!r} is not one of {', '.join(TASK_RESPONSES)}")
             engine.respond(_need(cmd, "help_id", str), response, data)
         elif op == "confirm":
             engine.confirm(_need(cmd, "id", int))
         elif op == "autonomy":
             try:
-                level = Autonomy.parse(cmd.get("level"))
+                level = AutonomyLevel.parse(cmd.get("level"))
             except ValueError as exc:
                 raise OperatorError(str(exc)) from None
             engine.set_autonomy(level)

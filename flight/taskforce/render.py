@@ -25,7 +25,7 @@ def _marks(engine: Engine) -> dict[str, str]:
     for req in engine.pending_help():
         marks[req.asker] = f"HELP {req.id}: {req.reason}"
     for pc in engine.pending_confirmations():
-        marks[pc.route.target.path] = f"CONFIRM {pc.id}: {pc.event.source}.{pc.event.name} (needs {pc.route.autonomy.name.lower()})"
+        marks[pc.route.target.path] = f"CONFIRM {pc.id}: {pc.event.source}.{pc.event.name} (needs {pc.route.autonomy.label})"
     return marks
 
 

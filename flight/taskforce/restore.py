@@ -8,9 +8,10 @@ from typing import TYPE_CHECKING, Any
 
 from flight.taskforce.block import Block
 from flight.taskforce.engine import PendingConfirm
-from flight.taskforce.events import Autonomy, Event, Route
+from flight.taskforce.events import Event, Route
 from flight.taskforce.help import HelpRequest
 from flight.taskforce.task import Task
+from shared.operator_vocabulary import Action, AutonomyLevel
 from shared.states import ElementState as S
 
 if TYPE_CHECKING:
@@ -83,7 +84,7 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
     engine._help_ids = itertools.count(max_help + 1)
     engine._confirm_ids = itertools.count(max_confirm + 1)
     if not autonomy_given:
-        engine.autonomy = Autonomy(level)
+        engine.autonomy = AutonomyLevel(level)
     engine._j({"k": "restore", "t": engine.clock.now(), "records": len(records)})
 
     # 1. states, start events, memory, as they were
@@ -136,7 +137,7 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
                 {"tried": f"{el.path} ({el.type_name}) was running when the flight process stopped; "
                           "it is not safe to repeat, so it was not run again",
                  "started_at": el.start_event.t if el.start_event else None, "repeat_safe": False},
-                ("retry", "skip", "abort"),
+                (Action.RETRY, Action.SKIP, Action.ABORT),
             )
             if paused:
                 el._before_pause = S.WAITING_OPERATOR

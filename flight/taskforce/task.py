@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, ClassVar
 
-from flight.taskforce.help import DEFAULT_RESPONSES
+from shared.operator_vocabulary import DEFAULT_RESPONSES, Action
 from shared.states import ElementState
 
 if TYPE_CHECKING:
@@ -216,11 +216,11 @@ class Task(Element):
     def on_help_response(self, request: HelpRequest, response: str, data: dict[str, Any]) -> None:
         """The operator answered this Task's help request. The default handles the generic cases."""
         eng = self._eng()
-        if response in ("retry", "adjust", "place"):
+        if response in (Action.RETRY, Action.ADJUST, Action.PLACE):
             eng.retry(self.path, data=data)
-        elif response == "skip":
+        elif response == Action.SKIP:
             eng.skip(self.path)
-        elif response == "abort":
+        elif response == Action.ABORT:
             eng.abort(self.parent.path if self.parent is not None else self.path)
 
     # ---- what a Task may do

@@ -25,6 +25,7 @@ from flight.taskforce.events import Event
 from flight.taskforce.help import HelpRequest
 from flight.taskforce.registry import register_task
 from flight.taskforce.task import Param, Task, handler
+from shared.operator_vocabulary import DEFAULT_RESPONSES, Action
 
 __all__ = ["RetryWatcher", "PlanWatcher", "ExecuteWatcher", "VerifyWatcher"]
 
@@ -73,7 +74,7 @@ class RetryWatcher(Task):
                 context[key] = event.payload[key]
         self.request_help(
             f"{n} failed {self.what} of {event.source}: {tried[-1]['reason']}",
-            context=context, responses=("retry", "skip", "adjust", "abort"),
+            context=context, responses=DEFAULT_RESPONSES,
             pause=block if self.p["pause"] else None, about=event.source,
         )
 
@@ -85,19 +86,19 @@ class RetryWatcher(Task):
     def on_help_response(self, request: HelpRequest, response: str, data: dict[str, Any]) -> None:
         self.remember(asking=False)
         eng = self._eng()
-        if response in ("retry", "adjust"):
+        if response in (Action.RETRY, Action.ADJUST):
             self.remember(failures=0)
-            if response == "adjust":
+            if response == Action.ADJUST:
                 self.emit("adjust", **data)
             self.emit(self.retry_event, attempt=1, operator=response, **data)
-        elif response == "skip":
+        elif response == Action.SKIP:
             target = request.element
             if self.p["skip_target"] == "self" and self.parent is not None:
                 target = self.parent.path
             elif self.p["skip_target"] and self.parent is not None:
                 target = f"{self.parent.path}.{self.p['skip_target']}"
             eng.skip(target)
-        elif response == "abort" and self.parent is not None:
+        elif response == Action.ABORT and self.parent is not None:
             eng.abort(self.parent.path)
 
 

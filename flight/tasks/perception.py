@@ -14,6 +14,7 @@ from flight.perception.messages import MARKERS_TOPIC, MarkerDetections, ObjectPo
 from flight.taskforce import Event, HelpRequest, Param, Task, register_task
 from flight.tasks.affordance import pose_dict
 from flight.tasks.memory import memory_of
+from shared.operator_vocabulary import Action
 
 __all__ = ["WaitForTemplates", "VerifyMoved", "Sightings"]
 
@@ -45,7 +46,7 @@ class WaitForTemplates(Task):
             self.request_help(f"no template for {', '.join(missing)} after {self.p['timeout_s']:.0f} s",
                               context={"missing": missing, "seen": sorted(seen),
                                        "estimates": {o: pose_dict(i.pose) for o, i in sorted(seen.items())}},
-                              responses=("place", "retry", "skip", "abort"))
+                              responses=(Action.PLACE, Action.RETRY, Action.SKIP, Action.ABORT))
         return None
 
 
@@ -142,7 +143,7 @@ class VerifyMoved(Task):
                               "did it move?",
                               context={"unobserved": self.p["object"], "min_move_m": self.p["min_move_m"],
                                        "estimates": self._reference()},
-                              responses=("skip", "retry", "abort"))
+                              responses=(Action.SKIP, Action.RETRY, Action.ABORT))
             return None
         if moved is None and self.p["vanish_ok"] and self._seen.vanished(fresh_after):
             self.finish("done", moved_m=None, vanished=True)
@@ -157,9 +158,9 @@ class VerifyMoved(Task):
         return self.p["object"] in scene and scene.get(self.p["object"]).source == "operator"
 
     def on_help_response(self, request: HelpRequest, response: str, data: dict[str, Any]) -> None:
-        if response == "skip":  # the operator saw it move
+        if response == Action.SKIP:  # the operator saw it move
             self.finish("done", moved_m=None, seen_by="operator")
-        elif response == "retry":  # the operator saw it where it was
+        elif response == Action.RETRY:  # the operator saw it where it was
             self._not_moved(None, detail=f"the operator saw {self.p['object']} still in place")
         else:
             super().on_help_response(request, response, data)

@@ -44,6 +44,7 @@ from scenarios.run import Stack
 from shared.auth import generate_key, sign
 from shared.codec import pack
 from shared.link_profile import load_profile
+from shared.operator_vocabulary import Action
 from shared.outage import ContactPlan, PlannedGap
 from shared.protocol import Ack, Command, Event, HelpRequest, decode, encode
 
@@ -146,7 +147,7 @@ def bench_outage(name: str, folder: Path, seed: int = 1, *, planned: bool = Fals
         if help_seq is None and now >= help_at:
             help_seq = app.send_down(HelpRequest(
                 "h1", "remove_ctb/press_buckle", "unexpected_force", {"tried": ["press_buckle"]},
-                ["retry", "abort"], jpeg, now), PRIORITY_CONTROL)[1]
+                [Action.RETRY, Action.ABORT], jpeg, now), PRIORITY_CONTROL)[1]
         app.poll()
         timers = [t for t in (next_send if next_send < last_command else None, help_at if help_seq is None else None)
                   if t is not None]

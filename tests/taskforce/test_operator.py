@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from flight.taskforce import Autonomy, BlockSpec, OperatorError
+from flight.taskforce import BlockSpec, OperatorError
 from flight.taskforce.operator import apply
+from shared.operator_vocabulary import AutonomyLevel
 from shared.states import ElementState as S
 from tests.taskforce.helpers import engine_for, states
 
@@ -182,7 +183,7 @@ def test_autonomy_levels_follow_flexbe():
 
 
 def test_raising_the_autonomy_level_releases_held_transitions():
-    eng, _, _ = engine_for(autonomy_block("low"), autonomy=Autonomy.LOW)
+    eng, _, _ = engine_for(autonomy_block("low"), autonomy=AutonomyLevel.LOW)
     eng.start()
     eng.run_until_idle(20)
     assert eng.pending_confirmations()
