@@ -38,8 +38,12 @@ def second_homes(paths: list[Path], root: Path = ROOT) -> list[str]:
     """Tuple, list or set literals of two or more strings that are all action names, or all
     autonomy level names: a list of the vocabulary written out again."""
     found = []
+    quoted = [f"{q}{n}{q}" for names in _NAMES.values() for n in names for q in "'\""]
     for path in paths:
-        tree = ast.parse(path.read_text(), filename=str(path))
+        text = path.read_text()
+        if sum(q in text for q in quoted) < 2:  # no literal of two names: nothing to parse
+            continue
+        tree = ast.parse(text, filename=str(path))
         events = _event_lists(tree)
         for node in ast.walk(tree):
             if not isinstance(node, (ast.Tuple, ast.List, ast.Set)) or id(node) in events or len(node.elts) < 2:

@@ -76,7 +76,6 @@ class FaultKind:
     applies: Applies
     params: Mapping[str, Param]
     build: Factory | None = None
-    doc: str = ""
 
 
 def mission_steps() -> tuple[str, ...]:
@@ -106,39 +105,40 @@ _DURATION = Param("float", 0.0, 1e6, open_low=True)
 _COUNT = Param("int", 0, 1000)
 
 FAULTS: dict[str, FaultKind] = {k.name: k for k in (
+    # the object's markers stuck offset_m (m, object frame) off where the dictionary says, tilted rot_deg
     FaultKind("marker_displaced", Applies.WORLD,
               {"object": Param("str"), "offset_m": Param("vec3", -0.5, 0.5),
-               "rot_deg": Param("vec3", -45.0, 45.0, optional=True)},
-              _marker_displaced, "the object's markers stuck offset_m (m, object frame) off, tilted rot_deg"),
-    FaultKind("marker_noise", Applies.WORLD,
-              {"std_m": Param("float", 0.0, 0.1), "std_deg": Param("float", 0.0, 30.0)},
-              lambda p, c: [MarkerNoise(std_m=float(p["std_m"]), std_deg=float(p["std_deg"]), share=0.0, seed=c.seed)],
-              "per-frame jitter of every marker's rendered pose"),
+               "rot_deg": Param("vec3", -45.0, 45.0, optional=True)}, _marker_displaced),
+    # per-frame jitter of every marker's rendered pose
+    FaultKind("marker_noise", Applies.WORLD, {"std_m": Param("float", 0.0, 0.1), "std_deg": Param("float", 0.0, 30.0)},
+              lambda p, c: [MarkerNoise(std_m=float(p["std_m"]), std_deg=float(p["std_deg"]), share=0.0, seed=c.seed)]),
+    # that share of marker frames jumps far off
     FaultKind("errant_detections", Applies.WORLD, {"share": Param("float", 0.0, 1.0)},
-              lambda p, c: [MarkerNoise(std_m=0.0, std_deg=0.0, share=float(p["share"]), seed=c.seed)],
-              "that share of marker frames jumps far off"),
+              lambda p, c: [MarkerNoise(std_m=0.0, std_deg=0.0, share=float(p["share"]), seed=c.seed)]),
+    # the buckle's button needs force_n to release instead of the world's own force
     FaultKind("stiff_buckle", Applies.WORLD, {"force_n": Param("float", 0.0, 500.0, open_low=True)},
-              lambda p, c: [BuckleStiff(force_n=float(p["force_n"]), seed=c.seed)],
-              "the buckle's button needs force_n to release"),
+              lambda p, c: [BuckleStiff(force_n=float(p["force_n"]), seed=c.seed)]),
+    # the bag's friction on the shelf
     FaultKind("bag_friction", Applies.WORLD, {"mu": Param("float", 0.0, 5.0)},
-              lambda p, c: [BagFriction(mu=float(p["mu"]), seed=c.seed)], "the bag's friction on the shelf"),
+              lambda p, c: [BagFriction(mu=float(p["mu"]), seed=c.seed)]),
+    # the controller drops that many trajectories part-way (a drive faulting out)
     FaultKind("exec_failures", Applies.WORLD, {"count": _COUNT},
-              lambda p, c: [DriveDropout(count=int(p["count"]), seed=c.seed)],
-              "the controller drops that many trajectories part-way (a drive faulting out)"),
-    FaultKind("plan_failures", Applies.PLANNER, {"count": _COUNT}, None, "the first count plans fail"),
+              lambda p, c: [DriveDropout(count=int(p["count"]), seed=c.seed)]),
+    # the first count plans fail
+    FaultKind("plan_failures", Applies.PLANNER, {"count": _COUNT}),
+    # a joint faults at_s after the mission's start; the e-stop trips
     FaultKind("estop_fault", Applies.MISSION, {"at_s": _SECONDS},
-              lambda p, c: [JointFault(at_s=float(p["at_s"]), since=c.since, seed=c.seed)],
-              "a joint faults at_s after the mission's start; the e-stop trips"),
+              lambda p, c: [JointFault(at_s=float(p["at_s"]), since=c.since, seed=c.seed)]),
+    # the cameras deliver nothing for duration_s from start_s after the mission's start
     FaultKind("camera_dropout", Applies.MISSION, {"start_s": _SECONDS, "duration_s": _DURATION},
               lambda p, c: [CameraDropoutFault(start_s=float(p["start_s"]), duration_s=float(p["duration_s"]),
-                                               since=c.since, seed=c.seed)],
-              "the cameras deliver nothing for duration_s from start_s after the mission's start"),
-    FaultKind("link_outage", Applies.LINK, {"start_s": _SECONDS, "duration_s": _DURATION}, None,
-              "the link carries nothing either way for duration_s from start_s after the command went up"),
+                                               since=c.since, seed=c.seed)]),
+    # the link carries nothing either way for duration_s from start_s after the command went up
+    FaultKind("link_outage", Applies.LINK, {"start_s": _SECONDS, "duration_s": _DURATION}),
+    # SIGKILL of the flight after_s after the step's motion began, started again restart_after_s later
     FaultKind("flight_crash", Applies.RUNNER,
               {"step": Param("str", choices=mission_steps), "restart_after_s": Param("float", 0.0, 3600.0),
-               "after_s": Param("float", 0.0, 3600.0, optional=True)}, None,
-              "SIGKILL of the flight after_s after the step's motion began, restarted restart_after_s later"),
+               "after_s": Param("float", 0.0, 3600.0, optional=True)}),
 )}
 
 
