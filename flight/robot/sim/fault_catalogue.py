@@ -121,11 +121,11 @@ FAULTS: dict[str, FaultKind] = {k.name: k for k in (
     # the bag's friction on the shelf
     FaultKind("bag_friction", Applies.WORLD, {"mu": Param("float", 0.0, 5.0)},
               lambda p, c: [BagFriction(mu=float(p["mu"]), seed=c.seed)]),
+    # the first count plans fail
+    FaultKind("plan_failures", Applies.PLANNER, {"count": _COUNT}),
     # the controller drops that many trajectories part-way (a drive faulting out)
     FaultKind("exec_failures", Applies.WORLD, {"count": _COUNT},
               lambda p, c: [DriveDropout(count=int(p["count"]), seed=c.seed)]),
-    # the first count plans fail
-    FaultKind("plan_failures", Applies.PLANNER, {"count": _COUNT}),
     # a joint faults at_s after the mission's start; the e-stop trips
     FaultKind("estop_fault", Applies.MISSION, {"at_s": _SECONDS},
               lambda p, c: [JointFault(at_s=float(p["at_s"]), since=c.since, seed=c.seed)]),
