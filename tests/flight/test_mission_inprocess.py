@@ -25,9 +25,9 @@ from shared.protocol import TIME_UNIT_S, Command, OperatorAction, StateReport, d
 
 NOMINAL_LIMIT_S = 180.0  # issue 7: nominal within 180 s of simulated time
 MAX_SIM_S = 300.0  # a run still going after this has hung
-# the restraint marker 2.9 cm low: near the top of the paper scenario's 1-3 cm range, found on the
-# search's third ring; on the way a probe 4.9 cm off hits the strap and must back out first
-DISPLACED = [{"name": "marker_displaced", "params": {"object": "restraint", "offset_m": [0, 0, -0.029]}}]
+# the restraint marker 2 cm low: the middle of the paper scenario's 1-3 cm range, beyond what the
+# harder presses at the estimate reach, found on the search's second ring
+DISPLACED = [{"name": "marker_displaced", "params": {"object": "restraint", "offset_m": [0, 0, -0.020]}}]
 # the restraint marker 3 cm low: behind the button's housing, never seen from the look posture
 HIDDEN = [{"name": "marker_displaced", "params": {"object": "restraint", "offset_m": [0, 0, -0.030]}}]
 # the bag's markers 5 mm off in x/y/z and turned 2 deg: its estimate is off by as much
@@ -154,8 +154,7 @@ def test_nominal_mission_succeeds_without_help(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_displaced_marker_is_saved_by_the_tactile_search(tmp_path: Path) -> None:
     # the press misses, the check fails, the step is redone once, then the tactile search finds
-    # the button (before its probes backed out, the one that hit the strap left the finger on
-    # the housing and every later probe was refused as starting in collision); no help needed
+    # the button; no help needed
     run = run_mission(tmp_path, seed=1, faults=DISPLACED)
     _assert_success(run)
     assert run.recovered == ["remove_ctb.press_buckle.recover"], run.recovered

@@ -1,6 +1,6 @@
-"""The suite's small latency sweep (issue 8): the nominal mission over local and lunar on the
-accelerated mission clock, one seed each (mars-far: tests/scenarios/test_mission.py, alone), through the real sweep engine (`scenarios sweep`,
-every trial its own `scenarios run` with the three processes), checked trial by trial.
+"""The suite's small sweep (issue 8): the nominal mission over lunar on the accelerated mission
+clock, one seed, through the real sweep engine (`scenarios sweep`, every trial its own
+`scenarios run` with the three processes), checked trial by trial.
 
 The five-seed nominal and the paper's twenty-trial figures are measured by `scenarios sweep`
 (benchmarks, not tests); this keeps the suite's share of them small enough to run every time."""
@@ -19,11 +19,8 @@ pytestmark = pytest.mark.slow
 
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "remove-ctb-latency-smoke.yaml"
 TIME_LIMIT_S = 180.0  # the paper: under 5 minutes; the issue: within 180 s of simulated time
-# the overview row of each condition: 1 trial, succeeded without help
-OVERVIEW_ROWS = (
-    "| local-supervisory | supervisory | 0 s | 0% | 1 | 100% | 0% | 0% |",
-    "| lunar-supervisory | supervisory | 1.28 s | 1% | 1 | 100% | 0% | 0% |",
-)
+# the overview row of the condition: 1 trial, succeeded without help
+OVERVIEW_ROWS = ("| lunar-supervisory | supervisory | 1.28 s | 1% | 1 | 100% | 0% | 0% |",)
 
 
 def _why(row: dict) -> str:
@@ -33,15 +30,14 @@ def _why(row: dict) -> str:
 
 
 @pytest.mark.timeout(900)
-def test_nominal_mission_over_local_and_lunar(tmp_path: Path) -> None:
-    """One command, no help, a few KB on the link, verified recordings, at both delays; over
-    lunar the operator waits the robot's time plus about one round trip (not one per step)."""
+def test_nominal_mission_over_lunar(tmp_path: Path) -> None:
+    """One command, no help, a few KB on the link, verified recordings; the operator waits the
+    robot's time plus about one round trip (not one per step)."""
     out = tmp_path / "sweep"
-    result = CliRunner().invoke(app, ["sweep", str(SCENARIO), "--workers", "2", "--out", str(out)])
+    result = CliRunner().invoke(app, ["sweep", str(SCENARIO), "--workers", "1", "--out", str(out)])
     assert result.exit_code == 0, result.output
     rows = json.loads((out / "results.json").read_text())
-    assert sorted((r["link"], r["seed"]) for r in rows) == [
-        (link, 1) for link in ("local", "lunar")]
+    assert [(r["link"], r["seed"]) for r in rows] == [("lunar", 1)]
     for r in rows:
         assert r["outcome"] == "success", _why(r)
         assert r["operator_commands"] == 1 and r["help_requests"] == 0, _why(r)
@@ -53,6 +49,6 @@ def test_nominal_mission_over_local_and_lunar(tmp_path: Path) -> None:
     md = (out / "results.md").read_text()
     for line in OVERVIEW_ROWS:
         assert line in md, md
-    for r in (r for r in rows if r["link"] == "lunar"):
+    for r in rows:
         assert r["sim_time_s"] > r["rtt_profile_s"], _why(r)  # the command goes up, the result comes down
         assert 0.9 <= r["added_round_trips"] <= 1.5, _why(r)

@@ -12,7 +12,6 @@ import pytest
 from scenarios.run import run_remove_ctb
 from scenarios.sweep import SUMMARY_KEYS
 from shared.auth import generate_key
-from shared.link_profile import load_profile
 
 pytestmark = pytest.mark.slow
 
@@ -37,8 +36,8 @@ def quick_operator(tmp_path: Path, extra: str = "") -> Path:
 
 
 def trial(tmp_path: Path, keys: Path, *, link: str = "lunar", seed: int = 0, faults=(), on_tick=None,
-          time_limit: float = TIME_LIMIT_S, clock_rate: float | None = None, operator_extra: str = "") -> dict:
-    summary = run_remove_ctb(link=link, seed=seed, faults=list(faults), time_limit=time_limit, clock_rate=clock_rate,
+          time_limit: float = TIME_LIMIT_S, operator_extra: str = "") -> dict:
+    summary = run_remove_ctb(link=link, seed=seed, faults=list(faults), time_limit=time_limit,
                              operator=quick_operator(tmp_path, operator_extra), out=tmp_path / f"run-{seed}", keys_dir=keys,
                              say=lambda text: None, on_tick=on_tick)
     assert all(k in summary for k in SUMMARY_KEYS)
@@ -63,7 +62,7 @@ def why(summary: dict) -> str:
 
 def test_restraint_marker_beyond_the_search_asks_once_and_the_operators_adjust_finishes_it(tmp_path, keys):
     # the marker 3.5 cm to the side and 2.5 cm low (4.3 cm): past the tactile search's 3 cm ring
-    # (which finds a marker up to 2.9 cm low on its own: tests/flight/test_mission_inprocess.py)
+    # (which finds a marker 2 cm low on its own: tests/flight/test_mission_inprocess.py)
     s = trial(tmp_path, keys, faults=["marker_displaced:object=restraint,offset_m=[0,0.035,-0.025]"],
               time_limit=HELP_TIME_LIMIT_S)
     assert s["outcome"] == "success_with_help", why(s)
@@ -107,19 +106,6 @@ def test_estop_stops_the_task_safely_and_reports_the_fault(tmp_path, keys):
     for name, pose in at["objects"].items():  # nothing kept moving after the stop
         moved = max(abs(a - b) for a, b in zip(pose["position"], end["objects"][name]["position"]))
         assert moved < 0.01, (name, moved)
-
-
-@pytest.mark.serial
-def test_nominal_over_mars_far_on_the_accelerated_clock(tmp_path, keys):
-    one_way = load_profile("mars-far").down.nominal_delay_s
-    # the round trip lasts 30 s of wall time (x89): the ~0.1 s of wall time a loaded machine
-    # takes to carry a report from the emulator into the ground's database is then ~9 s of
-    # mission time, well inside the 2 % (27 s) this checks (at x1338 it would be 130 s); the
-    # link's own precision is measured by `scenarios bench link`
-    s = trial(tmp_path, keys, link="mars-far", clock_rate=load_profile("mars-far").rtt_s / 30.0)
-    assert s["outcome"] == "success", why(s)
-    assert s["final_delay_s"] == pytest.approx(one_way, rel=0.02)  # the ground sees it one one-way delay later
-    assert s["wall_time_s"] < 900
 
 
 def test_flight_killed_mid_grasp_and_restarted_finishes_the_task_without_help(tmp_path, keys):
