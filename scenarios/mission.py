@@ -50,10 +50,16 @@ class ClockStall:
         return f"the mission clock stood still at t={now:.1f} for {stood:.0f} s of wall time" if stood > limit else None
 
 
+# round trips the runner waits beyond the task's time limit: the command goes up and the result
+# comes down, and a copy lost on the way costs one more round trip (at 22.3 min, 45 minutes)
+WAIT_ROUND_TRIPS = 3
+
+
 def wait_limits(stack: Any, time_limit: float, wall_limit_s: float | None) -> tuple[float, float]:
     """(mission seconds after the command's issue, wall seconds) the runner waits at most: the
-    task's time limit plus a round trip (the command goes up, the result comes down)."""
-    mission = time_limit + stack.link.rtt_s + max(30.0, 0.1 * time_limit)
+    task's time limit plus WAIT_ROUND_TRIPS round trips (the judge, not this wait, decides
+    whether the task was done in time)."""
+    mission = time_limit + WAIT_ROUND_TRIPS * stack.link.rtt_s + max(30.0, 0.1 * time_limit)
     wall = wall_limit_s if wall_limit_s is not None else 4 * time_limit + 2 * stack.link.rtt_s / stack.rate + 180.0
     return mission, wall
 

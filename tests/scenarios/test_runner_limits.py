@@ -1,11 +1,13 @@
-"""The runner's stall watch: a mission clock that stands still means a stuck flight, except
+"""The runner's limits: how long it waits for a final report (long enough for a copy lost on
+the way), and its stall watch: a mission clock that stands still means a stuck flight, except
 while a restarted flight is still starting (it holds the clock until its world is back)."""
 
 from __future__ import annotations
 
 import time
+from types import SimpleNamespace
 
-from scenarios.mission import ClockStall
+from scenarios.mission import ClockStall, wait_limits
 from shared.clock import ManualClock
 
 
@@ -25,3 +27,12 @@ def test_a_clock_standing_still_is_a_stall_unless_the_flight_was_restarted_since
     assert stall.poll() is None
     time.sleep(0.25)
     assert "stood still" in (stall.poll() or "")  # up and moving once: the usual limit again
+
+
+def test_the_runner_waits_for_a_command_or_report_lost_once_on_a_long_link() -> None:
+    # 3 min each way, a 300 s task: the command lost once goes again after its ack timeout (one
+    # round trip), the robot works, the result comes down: 300 s + 3 round trips, not 1
+    stack = SimpleNamespace(link=SimpleNamespace(rtt_s=360.0), rate=180.0)
+    mission, wall = wait_limits(stack, 300.0, None)
+    assert mission >= 300.0 + 3 * 360.0
+    assert wall >= 4 * 300.0  # the wall limit is for a hung trial, not a slow link
