@@ -51,8 +51,9 @@ class ClockStall:
 
 
 # round trips the runner waits beyond the task's time limit: the command goes up and the result
-# comes down, and a copy lost on the way costs one more round trip (at 22.3 min, 45 minutes)
-WAIT_ROUND_TRIPS = 3
+# comes down (one), and a copy lost on the way, with nothing else on the link, looks like an
+# outage: a probe's round trip, then the copy's (about two more; at 22.3 min, 3 hours in all)
+WAIT_ROUND_TRIPS = 4
 
 
 def wait_limits(stack: Any, time_limit: float, wall_limit_s: float | None) -> tuple[float, float]:

@@ -30,9 +30,10 @@ def test_a_clock_standing_still_is_a_stall_unless_the_flight_was_restarted_since
 
 
 def test_the_runner_waits_for_a_command_or_report_lost_once_on_a_long_link() -> None:
-    # 3 min each way, a 300 s task: the command lost once goes again after its ack timeout (one
-    # round trip), the robot works, the result comes down: 300 s + 3 round trips, not 1
+    # 3 min each way, a 300 s task: the command lost once is taken for an outage (its ack is due
+    # after ~1.2 round trips), a probe goes up and is answered, the command goes again, the robot
+    # works, the result comes down: ~3.2 round trips and the task, not one round trip
     stack = SimpleNamespace(link=SimpleNamespace(rtt_s=360.0), rate=180.0)
     mission, wall = wait_limits(stack, 300.0, None)
-    assert mission >= 300.0 + 3 * 360.0
+    assert mission >= 300.0 + 3.5 * 360.0
     assert wall >= 4 * 300.0  # the wall limit is for a hung trial, not a slow link
