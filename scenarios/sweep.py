@@ -240,17 +240,22 @@ def _tail(path: Path, lines: int = 5) -> str:
 
 
 def _stop(proc: subprocess.Popen) -> None:
-    """Stop the trial's process group (the run and the three processes it started)."""
+    """Stop the trial's process group (the run and the three processes it started) and wait
+    until the whole group is gone: a flight still shutting down holds its key folder's lock, and
+    the next trial given that folder could not start."""
     for sig, wait in ((signal.SIGTERM, KILL_GRACE_S), (signal.SIGKILL, 5.0)):
         try:
             os.killpg(proc.pid, sig)
         except ProcessLookupError:
             return
-        try:
-            proc.wait(timeout=wait)
-            return
-        except subprocess.TimeoutExpired:
-            continue
+        deadline = time.monotonic() + wait
+        while time.monotonic() < deadline:
+            proc.poll()  # reap the run itself; its children are reaped by init
+            try:
+                os.killpg(proc.pid, 0)
+            except ProcessLookupError:
+                return
+            time.sleep(0.05)
 
 
 def run_trial(

@@ -276,7 +276,13 @@ def test_ping_sweep_end_to_end_and_resume(tmp_path: Path) -> None:
 def test_sigterm_stops_the_sweep_and_its_running_trials(tmp_path: Path) -> None:
     pids = tmp_path / "pids"
     pids.mkdir()
-    hang = (sys.executable, "-c", f"import os, time; open({str(pids)!r} + f'/{{os.getpid()}}', 'w').close(); time.sleep(120)")
+    # each trial starts a child of its own that takes 2 s to stop on SIGTERM (a flight closing
+    # its store and its key's lock): the sweep ends only once it is gone too
+    slow = ("import signal, sys, time; signal.signal(signal.SIGTERM, lambda *a: (time.sleep(2), sys.exit(0))); "
+            "time.sleep(120)")
+    hang = (sys.executable, "-c",
+            f"import os, subprocess, sys, time; c = subprocess.Popen([sys.executable, '-c', {slow!r}]); "
+            f"[open({str(pids)!r} + f'/{{p}}', 'w').close() for p in (os.getpid(), c.pid)]; time.sleep(120)")
     code = ("import sys; from pathlib import Path; from scenarios.scenario_file import parse_scenario; "
             "from scenarios.sweep import run_sweep; "
             f"run_sweep(parse_scenario({dict(SCENARIO, trials=2)!r}), Path({str(tmp_path / 'out')!r}), "
@@ -284,16 +290,14 @@ def test_sigterm_stops_the_sweep_and_its_running_trials(tmp_path: Path) -> None:
     sweep = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT)
     try:
         deadline = time.monotonic() + 60
-        while len(list(pids.iterdir())) < 2 and time.monotonic() < deadline:
+        while len(list(pids.iterdir())) < 4 and time.monotonic() < deadline:
             time.sleep(0.1)
         trials = [int(p.name) for p in pids.iterdir()]
-        assert len(trials) == 2
+        assert len(trials) == 4
+        time.sleep(0.5)  # the children's handlers are in place
         sweep.terminate()
         assert sweep.wait(timeout=30) != 0
-        deadline = time.monotonic() + 30
-        while any(_alive(pid) for pid in trials) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        assert not any(_alive(pid) for pid in trials), trials
+        assert not any(_alive(pid) for pid in trials), trials  # gone when the sweep ends
     finally:
         sweep.kill()
         for p in pids.iterdir():
