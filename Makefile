@@ -15,6 +15,8 @@ run: $(STAMP)
 
 # The suite in two parts: everything else on both cores (pytest-xdist), then the timing checks
 # alone, so another test's load cannot shift their clocks (exit 5: ARGS selected none of them).
+# Tests go to the workers one by one, whole missions first (tests/conftest.py): the longest are
+# spread over both cores instead of queued on one.
 test: $(STAMP)
-	MUJOCO_GL=egl $(PY) -m pytest -q -n 2 -m "not serial" $(ARGS)
+	MUJOCO_GL=egl $(PY) -m pytest -q -n 2 --maxschedchunk 1 -m "not serial" $(ARGS)
 	MUJOCO_GL=egl $(PY) -m pytest -q -m serial $(ARGS) || [ $$? -eq 5 ]
