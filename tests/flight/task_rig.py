@@ -32,8 +32,8 @@ class TaskRig:
 
     def run(self, *steps: tuple[str, str, dict[str, Any]], max_s: float = 300.0,
             on_tick: Callable[[list[Event]], None] | None = None) -> tuple[str | None, list[Event]]:
-        """Run ``(name, type, params)`` steps in turn (each on the one before's end: a Task's ``done``, a Block's ``succeeded``); the
-        block's outcome and the events. ``on_tick(events so far)`` after every tick (a test's
+        """Run ``(name, type, params)`` steps in turn (each on the one before's end: a Task's
+        ``done``, a Block's ``succeeded``); the block's outcome and the events. ``on_tick(events so far)`` after every tick (a test's
         change to the world at a moment of the run)."""
         spec = BlockSpec("rig")
         for name, type_, params in steps:
