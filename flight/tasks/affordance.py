@@ -59,10 +59,15 @@ class PlanStep(Task):
         Param("wait_s", float, 5.0, (0.0, 120.0), doc="how long to wait for the object's template"),
         Param("alternates", list, [], doc="waypoint sets doing the same another way, planned in turn when "
               "the set cannot be (e.g. a press from above where the hand finds no room under it)"),
+        Param("fresh_s", float, 0.0, (0.0, 30.0), doc="a re-plan in the same run of the step waits for a "
+              "template sighted this long after it began (the failed contact may have moved the object: the "
+              "filter's window must hold only new sightings); 0: plan with the template as it is"),
     )
 
     def on_start(self, event: Event) -> str | None:
         self._since = self.now
+        self._began = self.parent.start_event.t if self.parent is not None and self.parent.start_event is not None else None
+        self._replan = memory_of(self).planned_since(self.p["step"], self._began)
         return None
 
     def update(self) -> str | None:
@@ -73,11 +78,19 @@ class PlanStep(Task):
                 return None
             self.finish("failed", reason="no_plan", detail=f"no template for {self.p['object']} in the scene")
             return None
+        if self._replan and self.p["fresh_s"] > 0:
+            seen = s.scene.get(self.p["object"]).stamp
+            if seen < self._since + self.p["fresh_s"]:
+                if self.now - self._since < self.p["wait_s"] + self.p["fresh_s"]:
+                    return None
+                self.finish("failed", reason="no_plan", detail=f"no sighting of {self.p['object']} since the step's "
+                            f"last motion ({self.now - seen:.1f} s old): not planning on where it was")
+                return None
         last = None if self.p["last"] < 0 else self.p["last"]
         estimates = {name: inst.pose for name, inst in s.scene.instances().items()}
         plan = plan_first(s.planner, self.p["object"], [self.p["waypoint_set"], *self.p["alternates"]],
                           s.robot.joint_state(), first=self.p["first"], last=last, stamp=self.now)
-        began = self.parent.start_event.t if self.parent is not None and self.parent.start_event is not None else None
+        began = self._began
         memory_of(self).planned(self.p["step"], plan, estimates, began)
         if s.recorder is not None and plan.ok:
             s.recorder.plan(self.p["step"], plan, s.planner.kin, s.robot.joint_state())

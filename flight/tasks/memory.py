@@ -121,6 +121,11 @@ class StepMemory(JournaledMemory):
         rec = self._steps.get(step)
         return list(rec.contact_paths) if rec is not None else []
 
+    def planned_since(self, step: str, began: float | None) -> bool:
+        """Whether ``step`` planned already in its block's run that began at ``began``."""
+        rec = self._steps.get(step)
+        return rec is not None and rec.reference is not None and rec.reference.began == began
+
     def steps(self) -> list[str]:
         return list(self._steps)
 

@@ -4,9 +4,10 @@
 check has failed and the step was retried, it starts a recovery (here a tactile search) before
 it raises a help request. :class:`TactileSearch` first presses the estimated button harder (a
 stiff buckle), then re-presses around it on a widening ring in the template's own frame, by
-moving the robot's own template offset, as hard as the escalation found safe (a stiff buckle
-under a misplaced marker), and watches whether the restraint let go; it is bounded in probes
-and time, and every press is bounded in force by the template's wrench range (the executor
+moving the robot's own template offset, as hard as the escalation found safe but never softer
+than its first rung (a stiff buckle under a misplaced marker: the estimate's press met the
+housing, which says nothing of the button), and watches whether the restraint let go; it is
+bounded in probes and time, and every press is bounded in force by the template's wrench range (the executor
 enforces it): a harder press that meets more than that ends the escalation."""
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ class TactileSearch(Task):
         Param("observe_s", float, 2.0, (0.2, 30.0)),
         Param("deeper_m", list, [], doc="first, presses on the estimate aimed this much deeper each (m, rising): "
               "on the soft arm, harder; a press stopped for its force ends them, and the rings press as "
-              "deep as the deepest that was not"),
+              "deep as the deepest that was not, and at least as deep as the first"),
         Param("alternates", list, [], doc="waypoint sets probing the same way from elsewhere, planned in turn "
               "where the set cannot be"),
     )
@@ -99,7 +100,9 @@ class TactileSearch(Task):
         ring: list[tuple[float, float, float | None]] = [
             (lat, vert, None) for lat, vert in probe_offsets(self.p["spacing_m"], self.p["rings"])]
         self._probes = (harder + ring)[: self.p["max_probes"]]
-        self._ring_deeper = 0.0  # the deepest harder press that stayed within the force range
+        # the deepest harder press that stayed within the force range; at least the first rung: a
+        # press at a misplaced estimate may meet the housing, which says nothing of the button
+        self._ring_deeper = float(deeper[0]) if deeper else 0.0
         self._tried: list[dict[str, float | str]] = []
         self._deadline = self.now + self.p["time_budget_s"]
         self._run: Execution | None = None

@@ -13,19 +13,21 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from flight.control.checks import force_magnitude
-from flight.geometry import rotation_of
+from flight.geometry import pose_from, rotation_of
 from flight.robot.interface import Pose, Side
 from flight.robot.sim.model import CARRIAGE_JOINTS
 from flight.taskforce import Event, Param, register_task
 from flight.tasks.memory import memory_of
 from flight.tasks.motion import MoveToStation
 
-__all__ = ["FORCE_DEBOUNCE_S", "MoveNearObject", "PullNearObject", "base_pose_near", "heading_of"]
+__all__ = ["FORCE_DEBOUNCE_S", "MoveNearObject", "PullNearObject", "base_pose_near", "heading_of", "turned_to"]
 
 FORCE_DEBOUNCE_S = 0.05  # a wrist force must stay above its limit this long to count
 MAX_BASE_TILT_DEG = 20.0  # an object tilted more than this has no floor heading to stand by
+MAX_SQUARE_TURN_DEG = 15.0  # more than this from its slot's heading, what is held is not the slot's object
 
 
 def heading_of(pose: Pose) -> float:
@@ -49,6 +51,16 @@ def base_pose_near(object_pose: Pose, stand_off: Sequence[float]) -> dict[str, f
     return {x_name: px + c * dx - s * dy, y_name: py + s * dx + c * dy, yaw_name: yaw}
 
 
+def turned_to(pose: Pose, heading: float, about: Sequence[float]) -> Pose:
+    """``pose`` turned about the vertical through ``about`` ([x, y] in its floor frame) until
+    its +x axis has the floor heading ``heading`` (rad)."""
+    psi = heading_of(pose)
+    yaw = Rotation.from_euler("z", math.remainder(heading - psi, 2 * math.pi))
+    position = np.asarray(pose.position, dtype=float)
+    pivot = position + Rotation.from_euler("z", psi).apply([float(about[0]), float(about[1]), 0.0])
+    return pose_from(pivot + yaw.apply(position - pivot), yaw * rotation_of(pose))
+
+
 @register_task("move_near_object")
 class MoveNearObject(MoveToStation):
     """A station's posture (neck, waist, arms) with the base placed relative to an object: the
@@ -63,6 +75,11 @@ class MoveNearObject(MoveToStation):
         Param("reference_step", str, "", doc="use the object's pose of this step's first plan, not the live template"),
         Param("max_move_m", float, 3.0, (0.05, 5.0), doc="refuse a standing place farther than this from the base"),
         Param("wait_s", float, 5.0, (0.0, 120.0), doc="how long to wait for the object's template"),
+        Param("square_to", str, "", doc="a slot of the map: the object, held, is turned about ``turn_about`` to "
+              "face the way the slot does (a bag turned in its bay leaves the shelf's edge one corner first "
+              "and rolls off it; squared, its back leaves the edge all at once)"),
+        Param("turn_about", list, [0.0, 0.0], doc="[x, y] in the object's floor frame: the point it turns about "
+              "(where the hand holds it)"),
     )
 
     def on_start(self, event: Event) -> str | None:
@@ -90,6 +107,10 @@ class MoveNearObject(MoveToStation):
         pose = self._object_pose()
         if pose is None:
             return None
+        if self.p["square_to"]:
+            pose = self._squared(pose)
+            if pose is None:
+                return None
         offset = self.p["stand_off"]
         if len(offset) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in offset):
             self.finish("failed", reason="bad_params", detail=f"stand_off must be [x, y, yaw_deg], got {offset!r}")
@@ -106,6 +127,27 @@ class MoveNearObject(MoveToStation):
                         detail=f"the place by {self.p['object']} is {move:.2f} m away (> {self.p['max_move_m']:g} m)")
             return None
         return {**joints, **base}
+
+    def _squared(self, pose: Pose) -> Pose | None:
+        """The object's pose turned about ``turn_about`` to the heading of slot ``square_to``."""
+        slot = self.services.slots.get(self.p["square_to"])
+        about = self.p["turn_about"]
+        if slot is None or len(about) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in about):
+            self.finish("failed", reason="bad_params", detail=f"square_to must be a slot of the map "
+                        f"({', '.join(sorted(self.services.slots))}) and turn_about [x, y], got "
+                        f"{self.p['square_to']!r}, {about!r}")
+            return None
+        try:
+            psi = heading_of(pose)
+        except ValueError as exc:
+            self.finish("failed", reason="no_standing_place", detail=str(exc))
+            return None
+        turn = math.remainder(heading_of(slot) - psi, 2 * math.pi)
+        if abs(turn) > math.radians(MAX_SQUARE_TURN_DEG):
+            self.finish("failed", reason="no_standing_place", detail=f"{self.p['object']} is turned "
+                        f"{math.degrees(turn):.0f} deg from slot {self.p['square_to']} (> {MAX_SQUARE_TURN_DEG:g})")
+            return None
+        return turned_to(pose, heading_of(slot), about)
 
     def _object_pose(self) -> Pose | None:
         s, obj, step = self.services, self.p["object"], self.p["reference_step"]

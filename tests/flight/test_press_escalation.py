@@ -5,9 +5,11 @@ template allows it stops at its force limit, the strap still on; a 24 N one it l
 from __future__ import annotations
 
 from dataclasses import replace
+from types import SimpleNamespace
 
 import pytest
 
+from flight.robot.interface import Pose
 from flight.robot.sim.world_spec import WorldSpec
 from tests.flight.task_rig import TaskRig, payload
 from tests.planning.flight_world import PlanningWorldFixture
@@ -77,3 +79,31 @@ def test_a_press_that_failed_after_the_strap_let_go_looks_and_is_not_pressed_aga
     assert [e.name for e in events if e.source.endswith("press.look_first")] == ["done"]
     assert sum(e.source.endswith("press.execute") and e.name == "done" for e in events) == 0  # never pressed again
     assert sum(e.source.endswith("press.plan") and e.name == "done" for e in events) == 1
+
+
+LOW_M = 0.02  # the restraint's template this much low: a marker misplaced on its face
+
+
+def test_a_search_whose_estimate_met_the_housing_still_presses_the_ring_harder() -> None:
+    # a stiff (24 N) buckle under a template 2 cm low: the harder press at the estimate meets
+    # the housing and ends the escalation on its first rung; the ring still presses at that
+    # rung (the soft press moves a 24 N button short of its release), and the probe 2 cm up,
+    # on the true button, lets the strap go
+    spec = WorldSpec()
+    world = PlanningWorldFixture(spec=replace(spec, restraint=replace(spec.restraint, buckle_force_n=24.0)))
+    world.go_to_station()
+    world.place_from_truth("ctb")
+    true = world.oracle.object_pose("restraint")
+    world.scene.on_upsert(SimpleNamespace(object="restraint", template="restraint_buckle", stamp=world.clock.now(),
+                                          pose=Pose(true.position - [0.0, 0.0, LOW_M], true.quaternion)))
+    rig = TaskRig(world)
+    first_rung = [0.012, 0.016]
+    search = ("search", "tactile_search", {**SEARCH[2], "rings": 2, "max_probes": 12, "deeper_m": first_rung})
+    outcome, events = rig.run(
+        ("plan", "plan_step", {"step": "press", "object": "restraint", "waypoint_set": "press_button"}), search)
+    end = payload(events, "search", "done" if outcome == "succeeded" else "failed")
+    assert outcome == "succeeded", end
+    assert world.oracle.strap_released()
+    assert end["probe"]["vertical_m"] == pytest.approx(LOW_M) and end["probe"]["lateral_m"] == 0.0, end
+    assert end["probe"]["deeper_m"] == first_rung[0], end
+    assert rig.peak_force_n <= FORCE_MAX + 8.0, rig.peak_force_n  # the presses stopped at the limit

@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from flight.geometry import compose, inverse, pose_from
 from flight.robot.interface import Pose
-from flight.tasks.standing import base_pose_near
+from flight.tasks.standing import base_pose_near, heading_of, turned_to
 
 STAND_OFF = (0.825, -0.25, 180.0)  # the mission's: 0.825 m out of the bag's front, 0.25 m to its left
 
@@ -41,3 +41,22 @@ def test_an_object_on_its_side_has_no_standing_place() -> None:
     lying = pose_from([2.0, 0.0, 1.0], Rotation.from_euler("y", 80, degrees=True))
     with pytest.raises(ValueError, match="off the floor plane"):
         base_pose_near(lying, STAND_OFF)
+
+
+@pytest.mark.parametrize("dyaw", [6.2, -8.0, 0.0])
+def test_a_turned_bag_is_squared_to_its_slot_about_the_hooked_bar(dyaw: float) -> None:
+    # the carry's standing place is the one by the bag turned about its front bar to face the
+    # way its slot does: the base, the arm held, turns the bag with it; the bar stays put
+    bag = _bag(2.175, 0.87, dyaw)
+    bar = [0.17, 0.0]
+    squared = turned_to(bag, math.pi, bar)
+    assert abs(math.remainder(heading_of(squared) - math.pi, 2 * math.pi)) < 1e-9
+    bar_before = compose(bag, pose_from([*bar, 0.0], Rotation.identity())).position
+    bar_after = compose(squared, pose_from([*bar, 0.0], Rotation.identity())).position
+    assert bar_after == pytest.approx(bar_before, abs=1e-9)
+    # the centre moved on the circle about the bar (a turned bag's does; a square one's not)
+    moved = float(np.linalg.norm(squared.position - bag.position))
+    assert moved == pytest.approx(2 * 0.17 * abs(math.sin(math.radians(dyaw) / 2)), abs=1e-9)
+    # the base placed by the squared bag holds it, as planned, squared to the slot
+    joints = base_pose_near(squared, STAND_OFF)
+    assert joints["carriage_yaw"] == pytest.approx(0.0, abs=1e-9)

@@ -271,3 +271,76 @@ def test_a_grasp_counts_as_held_only_when_its_pads_feel_what_the_waypoint_expect
     assert _holding({"index": 0.2, "palm": 5.0}, grasp) is None  # not on the pads it closes with
     press = ContactPath("press", "right", HandPreset.POINT, None, (), 0.0, ("a",), np.zeros((2, 1)))
     assert _holding({"index": 30.0}, press) is None  # a pressing finger holds nothing: it may back out
+
+
+class _Scene:
+    """One object's template, last sighted at ``stamp``."""
+
+    def __init__(self, stamp: float) -> None:
+        self.inst = SimpleNamespace(pose=Pose(np.array(P1), np.array(Q)), stamp=stamp)
+
+    def __contains__(self, name: str) -> bool:
+        return name == "ctb"
+
+    def get(self, name: str) -> SimpleNamespace:
+        return self.inst
+
+    def instances(self) -> dict[str, SimpleNamespace]:
+        return {"ctb": self.inst}
+
+
+def _planning_services(clock: ManualClock, scene: _Scene) -> tuple[SimpleNamespace, list[float]]:
+    planned: list[float] = []  # when the planner was asked
+
+    def plan_set(object: str, waypoint_set: str, state: object, **kw: object) -> Plan:
+        planned.append(clock.now())
+        return Plan(Outcome("plan", Reason.SUCCESS, "", object, waypoint_set), object, waypoint_set, "right")
+
+    robot = SimpleNamespace(joint_state=lambda: None)
+    return SimpleNamespace(scene=scene, planner=SimpleNamespace(plan_set=plan_set), robot=robot, recorder=None,
+                           clock=clock), planned
+
+
+def _replan_block(fresh_s: float) -> BlockSpec:
+    spec = BlockSpec("grasp_like")
+    spec.add("grasp", "record_plan", step="grasp", position=P1)  # the first plan (its motion then failed)
+    spec.add("replan", "plan_step", step="grasp", object="ctb", waypoint_set="front_handle_right",
+             fresh_s=fresh_s, wait_s=2.0)
+    spec.chain("grasp", "replan")
+    spec.connect("replan.done", "self.succeeded")
+    spec.connect("replan.failed", "self.failed")
+    return spec
+
+
+@pytest.mark.parametrize("sighted_at", [None, 1.5, 0.5])
+def test_a_replan_waits_for_the_object_seen_after_the_failed_motion(sighted_at: float | None):
+    # the bag was last seen before the replan began (a failed grasp may have dragged it): the
+    # replan plans only on a sighting >= fresh_s after it began; with none it fails, never
+    # planning on where the bag was
+    clock = ManualClock(0.0)
+    scene = _Scene(stamp=-0.2)
+    services, planned = _planning_services(clock, scene)
+    eng = Engine(build(_replan_block(1.0), "grasp_like", REG), clock, services=services, memory=StepMemory())
+    eng.start()
+    while not eng.finished and clock.now() < 10.0:
+        eng.tick()
+        clock.advance(0.05)
+        if sighted_at is not None and clock.now() >= sighted_at:
+            scene.inst.stamp = clock.now()  # perception keeps seeing it from then on
+    if sighted_at is None:
+        assert eng.outcome == "failed" and planned == [], (eng.outcome, planned)
+        assert clock.now() == pytest.approx(3.05, abs=0.1)  # wait_s + fresh_s
+    else:
+        assert eng.outcome == "succeeded", eng.outcome
+        assert planned[0] >= max(1.0, sighted_at) - 0.06 and planned[0] < max(1.0, sighted_at) + 0.2, planned
+
+
+def test_a_replan_without_fresh_s_plans_on_the_template_as_it_is():
+    clock = ManualClock(0.0)
+    services, planned = _planning_services(clock, _Scene(stamp=-5.0))
+    eng = Engine(build(_replan_block(0.0), "grasp_like", REG), clock, services=services, memory=StepMemory())
+    eng.start()
+    for _ in range(3):
+        eng.tick()
+        clock.advance(0.05)
+    assert eng.outcome == "succeeded" and planned and planned[0] < 0.2, (eng.outcome, planned)

@@ -58,7 +58,9 @@ children:
     type: supervised_step
     params:
       plan_type: plan_step
-      plan_params: {step: grasp, object: ctb, waypoint_set: front_handle_right, last: 1}
+      # a grasp that failed may have dragged the bag (fingers closing on its top, a half CTB's
+      # lower handle missed): the next plan waits for the bag seen where it is now
+      plan_params: {step: grasp, object: ctb, waypoint_set: front_handle_right, last: 1, fresh_s: 1.5}
       execute_type: execute_step
       execute_params: {step: grasp}
       # the hooking fingers strain on the bar (its weight on the proximal links, a hook can
@@ -79,11 +81,14 @@ children:
       check_params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [1.0, 0.0, 0.0], axis_frame: object}
   # the bag rests on the ledge: the fingers must still be closed on its handle (a hand that
   # came away closes on nothing); asked at once, as a redo cannot grasp again
+  # and the bar must be seated in the hook (the index and middle fingers closed nearly to their
+  # grip): a heavy bag's drag prises the hook open, and off the ledge it would swing out of it;
+  # on the ledge it is safe to ask
   hold_after_pull:
     type: supervised_step
     params:
       check_type: verify_held
-      check_params: {side: right}
+      check_params: {side: right, seat_fingers: [index, middle], min_closure: 0.8}
       max_check_retries: 0
   carry_clear:
     type: supervised_step
@@ -91,8 +96,10 @@ children:
       execute_type: move_near_object
       # at 0.4 of the carriage's speed: the bag's back leaves the ledge and it swings in the
       # hook; at full speed a 14 kg bag swung out of it when the carriage stopped
+      # turned on the way about the hooked bar to face the way its slot does: a bag turned in its
+      # bay would leave the ledge one back corner first, roll off it and twist out of the hook
       execute_params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0],
-                       speed: 0.4}
+                       speed: 0.4, square_to: $slot, turn_about: [0.17, 0.0]}
       # off the ledge the bag hangs in the hook: the wrist carries its weight (1.8-15 kg bags:
       # 18-147 N; 8 N or more over the tare) and the fingers stay closed on the handle. A
       # dropped bag also moved, so only this tells it: asked at once, never a success
