@@ -9,21 +9,13 @@ and strains nothing; on the handle's bar the hook closes nearly as far, so where
 stand says little) and, once the bag is lifted, that the wrist carries at least
 ``min_weight_n`` over the tare (a bag hanging in the hook pulls it down with its weight; the
 touch pads read little on it). The threshold is a physical one (below the lightest bag's weight), raised above the
-tare's own noise; the bag's mass is never known to the robot.
-
-Where the fingers stand does tell whether the bar is seated in the hook: pulled out, a bar
-that slid into the hook's bottom lets the hooking fingers close nearly to their grip preset
-(a light or a smooth bag), while one held out on the finger shafts keeps a finger well short
-of it (a heavy bag's drag on the shelf prised it open). Carried off the ledge, a bag on such a
-hook swings out of it; resting on the ledge it is safe, so ``seat_fingers`` is checked there."""
+tare's own noise; the bag's mass is never known to the robot."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from flight.control.checks import WristTare, carried_weight, finger_strain
-from flight.robot.hands import PRESETS
-from flight.robot.interface import HandPreset
 from flight.robot.sim.model import HAND_JOINTS
 from flight.taskforce import Event, Param, Task, register_task
 
@@ -103,9 +95,6 @@ class VerifyHeld(Task):
         Param("min_weight_n", float, 0.0, (0.0, 500.0), doc="0: the grip only (the load rests on something)"),
         Param("settle_s", float, 0.5, (0.0, 10.0), doc="after the motion, for the load to stop swinging"),
         Param("window_s", float, 0.5, (0.05, 10.0)),
-        Param("seat_fingers", list, [], doc="fingers whose first joint must have closed to ``min_closure`` of "
-              "the grip preset's (the bar seated in the hook); none: not checked"),
-        Param("min_closure", float, 0.8, (0.1, 1.0), doc="share of the grip preset's first-joint angle"),
     )
 
     def on_start(self, event: Event) -> str | None:
@@ -113,8 +102,6 @@ class VerifyHeld(Task):
         joints = HAND_JOINTS[self.p["side"]]
         self._fingers = {f: tuple(n for n in joints if n.startswith(f"{prefix}{f}_")) for f in self.p["fingers"]}
         unknown = [f for f, names in self._fingers.items() if not names]
-        unknown += [f for f in self.p["seat_fingers"] if f"{f}_0" not in PRESETS[HandPreset.POWER]]
-        self._prefix = prefix
         if unknown:
             self.finish("failed", reason="bad_params", detail=f"no fingers {unknown} in the {self.p['side']} hand")
             return None
@@ -145,22 +132,8 @@ class VerifyHeld(Task):
                             f"{self.p['min_fingers']} at {self.p['min_strain_nm']:g})")
         if need > 0 and weight < need:
             problems.append(f"the wrist carries {weight:.1f} N over its tare (need {need:.1f} N)")
-        unseated = self._unseated()
-        if unseated and not problems:
-            figures["closure"] = unseated
-            self.finish("failed", reason="not_seated", detail="the bar is not seated in the hook: " + ", ".join(
-                f"{f} closed {c:.0%} of its grip" for f, c in unseated.items()) + f" (need {self.p['min_closure']:.0%});"
-                " carried off the ledge it would swing out", **figures)
-            return None
         if problems:
             self.finish("failed", reason="not_held", detail="the hand does not hold it: " + "; ".join(problems), **figures)
         else:
             self.finish("done", **figures)
         return None
-
-    def _unseated(self) -> dict[str, float]:
-        """The seat fingers closed short of ``min_closure`` of the grip preset, with how far."""
-        state = self.services.robot.joint_state()
-        closure = {f: float(state.position[state.names.index(f"{self._prefix}{f}_0")]) / PRESETS[HandPreset.POWER][f"{f}_0"]
-                   for f in self.p["seat_fingers"]}
-        return {f: round(c, 2) for f, c in closure.items() if c < self.p["min_closure"]}

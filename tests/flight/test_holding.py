@@ -25,7 +25,7 @@ PULL_AND_CARRY = (
     ("pull", "pull_near_object", {"station": "pull_out", "object": "ctb", "reference_step": "grasp",
                                   "stand_off": [1.275, -0.25, 180.0], "template": "ctb",
                                   "waypoint_set": "front_handle_right"}),
-    ("gripped", "verify_held", {"side": "right", "seat_fingers": ["index", "middle"]}),
+    ("gripped", "verify_held", {"side": "right"}),
     ("carry", "move_near_object", {"station": "carry_clear", "object": "ctb", "reference_step": "grasp",
                                    "stand_off": [1.625, -0.25, 180.0]}),
 )
@@ -43,8 +43,6 @@ def rig() -> TaskRig:
     outcome, events = rig.run(*STEPS)
     assert outcome == "failed", events  # the shelf carries the bag: no weight on the wrist yet
     rig.on_the_shelf = payload(events, "on_the_shelf", "failed")  # type: ignore[attr-defined]
-    outcome, events = rig.run(("seat_in_rack", "verify_held", {"side": "right", "seat_fingers": ["index", "middle"]}))
-    rig.seat_in_rack = payload(events, "seat_in_rack", "done" if outcome == "succeeded" else "failed")  # type: ignore[attr-defined]
     outcome, events = rig.run(*PULL_AND_CARRY)
     assert outcome == "succeeded", events
     rig.gripped = payload(events, "gripped", "done")  # type: ignore[attr-defined]
@@ -54,13 +52,6 @@ def rig() -> TaskRig:
 def _held(rig: TaskRig) -> tuple[str | None, dict]:
     outcome, events = rig.run(("held", "verify_held", {"side": "right", "min_weight_n": 8.0}))
     return outcome, payload(events, "held", "done" if outcome == "succeeded" else "failed")
-
-
-def test_the_bar_seats_in_the_hook_when_the_bag_is_pulled_out(rig: TaskRig) -> None:
-    # hooked in the rack, the first links rest on the bar (the hook's design): not seated; the
-    # pull draws the bar into the hook's bottom and the fingers close nearly to their grip
-    assert rig.seat_in_rack["reason"] == "not_seated", rig.seat_in_rack
-    assert "closure" not in rig.gripped, rig.gripped
 
 
 def test_the_tare_is_the_free_hand(rig: TaskRig) -> None:

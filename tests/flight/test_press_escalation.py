@@ -11,6 +11,8 @@ import pytest
 
 from flight.robot.interface import Pose
 from flight.robot.sim.world_spec import WorldSpec
+from flight.taskforce import REGISTRY, BlockSpec, Engine, build
+from shared.clock import ManualClock
 from tests.flight.task_rig import TaskRig, payload
 from tests.planning.flight_world import PlanningWorldFixture
 
@@ -107,3 +109,25 @@ def test_a_search_whose_estimate_met_the_housing_still_presses_the_ring_harder()
     assert end["probe"]["vertical_m"] == pytest.approx(LOW_M) and end["probe"]["lateral_m"] == 0.0, end
     assert end["probe"]["deeper_m"] == first_rung[0], end
     assert rig.peak_force_n <= FORCE_MAX + 8.0, rig.peak_force_n  # the presses stopped at the limit
+
+
+def test_a_press_stopped_for_its_force_every_time_goes_to_the_search_before_asking() -> None:
+    # every execution fails (a press at an estimate that meets the housing): replanned and
+    # retried twice, then the recovery runs instead of a help request; it ends done and the
+    # check that follows passes
+    spec = BlockSpec("press_only")
+    spec.add("press", "recovering_step", plan_type="relay", execute_type="relay", execute_params={"outcome": "failed"},
+             check_type="relay", recover_type="relay")
+    spec.connect("self.start", "press.start").connect("press.succeeded", "self.succeeded").connect("press.failed", "self.failed")
+    clock = ManualClock()
+    engine = Engine(build(spec, "press_only", REGISTRY), clock)
+    events = []
+    engine.on_event(events.append)
+    engine.start()
+    while not engine.finished and not engine.pending_help() and clock.now() < 10.0:
+        engine.tick()
+        clock.advance(0.05)
+    executed = [e.name for e in events if e.source.endswith("press.execute")]
+    assert engine.outcome == "succeeded" and not engine.pending_help(), (engine.outcome, engine.pending_help())
+    assert executed == ["failed"] * 3, executed
+    assert [e.name for e in events if e.source.endswith("press.recover")] == ["done"]

@@ -1,10 +1,12 @@
 doc: >
   A supervised Affordance Task step whose check has one more rung before help (better than the
   paper): plan, execute, check, each watched; a failed plan is replanned (5 failures: pause and
-  ask); a failed execution is replanned and retried (twice, then ask), but first ``look`` may see
-  that it did its work anyway (a press stopped for its force may have let the strap go: pressed
-  again, it would chase the swung buckle); a failed check redoes the step once, then runs
-  the recovery (e.g. a tactile search), and asks only if the check still fails.
+  ask); a failed execution is replanned and retried (twice), but first ``look`` may see that it
+  did its work anyway (a press stopped for its force may have let the strap go: pressed again,
+  it would chase the swung buckle); a third failed execution runs the recovery (a press stopped
+  for its force each time meets the housing: the estimate is off, so feel around it), a fourth
+  asks; a failed check redoes the step once, then runs the recovery (e.g. a tactile search),
+  and asks only if the check still fails.
 outcomes: [succeeded, failed]
 params:
   plan_type: {type: str, default: relay}
@@ -29,7 +31,7 @@ children:
   look_first: {type: $look_type, params: $look_params}
   recover: {type: $recover_type, params: $recover_params}
   plan_watcher: {type: plan_watcher, params: {max_failures: $max_plan_failures, skip_target: self}}
-  execute_watcher: {type: execute_watcher, params: {max_retries: $max_execute_retries, skip_target: self}}
+  execute_watcher: {type: recover_watcher, params: {max_retries: $max_execute_retries, skip_target: self}}
   verify_watcher: {type: recover_watcher, params: {max_retries: $max_check_retries, skip_target: self}}
 subscriptions:
   - self.start -> plan_watcher.start
@@ -43,6 +45,7 @@ subscriptions:
   - execute.failed -> execute_watcher.failed
   - execute.done -> execute_watcher.succeeded
   - execute_watcher.retry -> look_first.start
+  - execute_watcher.recover -> recover.start
   - look_first.done -> self.succeeded
   - look_first.failed -> plan.start
   - execute.done -> check.start

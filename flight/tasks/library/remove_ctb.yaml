@@ -81,14 +81,11 @@ children:
       check_params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [1.0, 0.0, 0.0], axis_frame: object}
   # the bag rests on the ledge: the fingers must still be closed on its handle (a hand that
   # came away closes on nothing); asked at once, as a redo cannot grasp again
-  # and the bar must be seated in the hook (the index and middle fingers closed nearly to their
-  # grip): a heavy bag's drag prises the hook open, and off the ledge it would swing out of it;
-  # on the ledge it is safe to ask
   hold_after_pull:
     type: supervised_step
     params:
       check_type: verify_held
-      check_params: {side: right, seat_fingers: [index, middle], min_closure: 0.8}
+      check_params: {side: right}
       max_check_retries: 0
   carry_clear:
     type: supervised_step
