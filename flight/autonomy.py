@@ -32,11 +32,13 @@ from flight.robot.interface import HandPreset, RobotFault, RobotInterface
 from flight.robot.sim.model import HAND_JOINTS, robot_mjcf
 from flight.robot.sim.pacer import WORK_RATE
 from flight.slots import load_slots
-from flight.taskforce import REGISTRY, BlockSpec, Engine, OperatorError, Task, build, load_spec
+from flight.taskforce import REGISTRY, BlockSpec, Engine, OperatorError, Task, build
+from flight.taskforce.block import DefinitionError
 from flight.taskforce.help import HelpRequest as TaskHelp
 from flight.taskforce.operator import apply as apply_operator
 from flight.taskforce.render import graph
 from flight.taskforce.report import StateReporter, snapshot_of
+from flight.procedures import ProcedureLibrary, ProcedureRefused
 from flight.tasks import MISSION_FILE
 from flight.tasks.memory import StepMemory
 from flight.tasks.services import Services
@@ -52,6 +54,8 @@ log = logging.getLogger("flight.autonomy")
 ROOT = Path(__file__).resolve().parents[1]
 OPS = ROOT / "ops"
 DEFAULT_SLOT = "lower-middle"  # remove-ctb without a slot: the paper's bag
+BUILTIN_MISSION = "remove_ctb"  # the Block the remove-ctb command runs
+ANY_ARG = (str, int, float, bool, list, dict)  # what an argument for an ``any`` parameter may be
 # The chain runs all through the mission: templates follow what moves (the released strap, the
 # bag), and a template whose markers are gone for stale_after (the strap swung away) leaves the scene.
 PERCEPTION = {"rate_hz": 2.5, "window": 8, "max_age": 2.5, "min_samples": 3, "stale_after": 3.0}
@@ -134,6 +138,7 @@ class Autonomy:
         self._final_reason = ""
         # the scenario clock's idle rate (a restarted master may find the clock frozen mid-physics)
         self._warp = warp if isinstance(clock, SharedClock) and clock.master else None
+        self.procedures = ProcedureLibrary(app.store, {BUILTIN_MISSION: MISSION_FILE})
         self._register()
         journal = self.run_dir / "taskforce.jsonl"
         if journal.exists():
@@ -144,6 +149,11 @@ class Autonomy:
         d = self.app.dispatcher
         d.register("remove-ctb", self._cmd_mission, args={"autonomy": str, "slot": str},
                    check=lambda a: self._check_idle(a) or self._check_slot(a))
+        d.register("library", self._cmd_library)
+        d.register("procedure", self._cmd_upload, args={"name": str, "data": bytes}, required=("name", "data"),
+                   check=self._check_idle)
+        for name in self.procedures.uplinked():
+            self._register_procedure(name)
         d.register("tree", self._cmd_tree)
         d.register("snapshot", self._cmd_snapshot, args={"camera": str},
                    check=lambda a: None if a.get("camera", "head_left") in self.robot.camera_names()
@@ -168,13 +178,60 @@ class Autonomy:
         return None
 
     def _cmd_mission(self, command: Command, app: FlightApp) -> None:
-        params = {"slot": command.args.get("slot", DEFAULT_SLOT)}
-        root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY, params)
-        self._start(root, "mission", command.args.get("autonomy", AutonomyLevel.HIGH.label))
+        self._run_mission(BUILTIN_MISSION, {"slot": command.args.get("slot", DEFAULT_SLOT)},
+                          command.args.get("autonomy", AutonomyLevel.HIGH.label))
+
+    def _run_mission(self, name: str, params: dict[str, Any], autonomy: str) -> None:
+        root = build(self.procedures.spec(name), name, self.procedures.registry, params)
+        self._start(root, "mission", autonomy)
         with self.app.store.transaction():  # a restarted flight rebuilds the same mission
+            self.app.store.put("mission.procedure", name)
             self.app.store.put("mission.params", params)
         if self._on_mission_start is not None:
             self._on_mission_start(self.clock.now())
+
+    def _cmd_library(self, command: Command, app: FlightApp) -> None:
+        manifest = self.procedures.manifest()
+        app.send_down(Event("", "library", self.clock.now(), {"manifest": manifest.encode(),
+                                                               "missions": self.procedures.names()}), PRIORITY_BULK)
+
+    def _cmd_upload(self, command: Command, app: FlightApp) -> None:
+        name = command.args["name"]
+        taken = set(app.dispatcher.names()) - set(self.procedures.uplinked())
+        try:
+            spec = self.procedures.upload(name, command.args["data"], taken)
+        except ProcedureRefused as exc:
+            raise Rejected("bad_args", f"procedure {name} refused: {exc}") from None
+        self._register_procedure(name)  # its arguments are the new version's params
+        app.send_down(Event("", "procedure", self.clock.now(), {"name": name, "params": [p.name for p in spec.params]}),
+                      PRIORITY_REPORT)
+
+    def _register_procedure(self, name: str) -> None:
+        """Procedure ``name`` runs as command ``name``, its params as the command's arguments."""
+        def params() -> dict[str, Any]:
+            return {p.name: p for p in self.procedures.spec(name).params}
+
+        def check(args: dict[str, Any]) -> str | None:
+            problem = self._check_idle(args)
+            declared = params()
+            for key, value in args.items():
+                if key == "autonomy" or problem:
+                    continue
+                if key not in declared:
+                    return f"{name} has no parameter {key!r} (known: {', '.join(declared) or 'none'})"
+                try:
+                    declared[key].check(value)
+                except ValueError as exc:
+                    return str(exc)
+            missing = [p for p in declared.values() if p.required and p.default is None and p.name not in args]
+            return problem or (f"{name} needs {', '.join(p.name for p in missing)}" if missing else None)
+
+        def run(command: Command, app: FlightApp) -> None:
+            given = {k: v for k, v in command.args.items() if k != "autonomy"}
+            self._run_mission(name, given, command.args.get("autonomy", AutonomyLevel.HIGH.label))
+
+        args = {p.name: ANY_ARG if p.type is object else p.type for p in params().values()}
+        self.app.dispatcher.register(name, run, args={**args, "autonomy": str}, check=check, replace=True)
 
     def _cmd_step(self, command: Command, app: FlightApp) -> None:
         name = command.args["name"]
@@ -310,7 +367,13 @@ class Autonomy:
         """After a crash: rebuild the mission from its journal and carry on (or ask, for an
         interrupted Task that is not safe to repeat)."""
         params = self.app.store.get("mission.params") or {}
-        root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY, params)
+        name = self.app.store.get("mission.procedure") or BUILTIN_MISSION
+        try:
+            root = build(self.procedures.spec(name), name, self.procedures.registry, params)
+        except (KeyError, DefinitionError) as exc:  # the procedure is gone or no longer builds
+            log.error("cannot restore mission %s: %s", name, exc)
+            self.engine = None
+            return
         try:
             self.engine = Engine.restore(root, self.clock, journal, services=self.services, memory=StepMemory())
         except Exception as exc:  # a journal from another block, or unreadable: say so, start clean

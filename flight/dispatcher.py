@@ -50,10 +50,12 @@ class Dispatcher:
         args: ArgSpec | None = None,
         required: tuple[str, ...] = (),
         check: Callable[[dict[str, Any]], str | None] | None = None,
+        replace: bool = False,
     ) -> None:
         """``args`` maps each accepted argument to its type(s); ``required`` must be present;
-        ``check`` returns an error text for semantically bad arguments (or None)."""
-        if name in self._entries:
+        ``check`` returns an error text for semantically bad arguments (or None); ``replace``
+        lets a new version of a command (an uplinked procedure's) take the old one's place."""
+        if name in self._entries and not replace:
             raise ValueError(f"command {name!r} is already registered")
         spec = dict(args or {})
         missing = set(required) - set(spec)

@@ -1,5 +1,6 @@
-"""``ground``: the operator's command line (station, send, watch, status, keys; during a
-mission: help, adjust, place, resume, abort, pause, retry, skip, autonomy, tree; after it: review)."""
+"""``ground``: the operator's command line (station, send, watch, status, keys, procedure;
+during a mission: help, adjust, place, resume, abort, pause, retry, skip, autonomy, tree; after
+it: review)."""
 
 from __future__ import annotations
 
@@ -20,17 +21,22 @@ from rich.progress import BarColumn, Progress, TextColumn
 from rich.table import Table
 
 from ground.console import Console, ConsoleError, CommandStatus, parse_args
+from ground.procedures import ProcedureFileError, check_file, import_crew, latest_manifest, pack
 from shared.auth import DEFAULT_KEYS_DIR, generate_key, rotate_key
 from shared.bus import BusError, router_config, transport_of
 from shared.clock import clock_from_spec
 from shared.link_profile import ProfileError, load_profile
 from shared.operator_vocabulary import AUTONOMY_LEVELS, MAX_OFFSET_M, MAX_ROTATION_DEG, Action
+from shared.procedure import Manifest, ManifestError
 from shared.tls import DEFAULT_TLS_DIR, PROCESSES, TlsError, load_identity, make_pki
 
 ROOT = Path(__file__).resolve().parents[1]
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 keys_app = typer.Typer(add_completion=False, no_args_is_help=True, help="Operator keys.")
 app.add_typer(keys_app, name="keys")
+procedure_app = typer.Typer(add_completion=False, no_args_is_help=True,
+                            help="Procedures: Blocks as files, checked against the flight's library, uplinked, run by name.")
+app.add_typer(procedure_app, name="procedure")
 out = RichConsole()
 err = RichConsole(stderr=True)
 
@@ -499,3 +505,119 @@ def keys_rotate(
         raise typer.Exit(2) from exc
     out.print(f"key [bold]{key.key_id}[/] is at link epoch {key.epoch}; both sides' link states in {keys_dir} "
               "start it fresh")
+
+
+# ------------------------------------------------------------------------------ procedures
+ManifestFile = typer.Option(None, "--manifest", help="a manifest saved by `ground procedure manifest --out` "
+                            "(default: the last one the flight sent to this station)")
+
+
+def _manifest(run_dir: Path, manifest_file: Path | None) -> Manifest:
+    try:
+        if manifest_file is not None:
+            return Manifest.decode(manifest_file.read_bytes())
+        console = _console(run_dir)
+        try:
+            found = latest_manifest(console)
+        finally:
+            console.close()
+    except (OSError, ManifestError, ConsoleError) as exc:
+        err.print(f"[red]ground procedure:[/] no usable manifest: {exc}")
+        raise typer.Exit(2) from exc
+    if found is None:
+        err.print("[red]ground procedure:[/] the flight has sent no library manifest yet: run `ground procedure manifest`")
+        raise typer.Exit(2)
+    return found
+
+
+@procedure_app.command("manifest")
+def procedure_manifest(
+    run_dir: Path = RunDir, keys_dir: Path = KeysDir,
+    save: Path = typer.Option(None, "--out", help="also write the manifest to this file"),
+    timeout: float = typer.Option(600.0, "--timeout", help="wall seconds to wait for it"),
+) -> None:
+    """Ask the flight for its library (Tasks and Blocks, their params and events) and list it."""
+    console = _console(run_dir, keys_dir)
+    cid = console.send("library", {})
+    _answer(console, cid, timeout)
+    row = console.wait_event(cid, "library", wall_timeout=timeout)
+    manifest = latest_manifest(console) if row is not None else None
+    if manifest is None:
+        err.print("[red]ground procedure manifest:[/] the flight accepted the request but no manifest came down")
+        raise typer.Exit(3)
+    if save is not None:
+        save.write_bytes(manifest.encode())
+    table = Table("element", "kind", "parameters (type, range)", "emits")
+    for name, e in sorted(manifest.elements.items()):
+        params = ", ".join(f"{p.name}: {p.type.__name__ if p.type is not object else 'any'}"
+                           + (f" {list(p.range)}" if p.range else "") for p in e.params.values())
+        table.add_row(name, e.kind, params, ", ".join(e.emits))
+    out.print(table)
+
+
+@procedure_app.command("check")
+def procedure_check(
+    file: Path = typer.Argument(..., help="the procedure (a Block YAML file)"),
+    run_dir: Path = RunDir, manifest_file: Path = ManifestFile,
+) -> None:
+    """Check a procedure against the flight's library: every error with its line and field."""
+    _, problems = check_file(file, _manifest(run_dir, manifest_file))
+    for p in problems:
+        typer.echo(p)
+    if problems:
+        raise typer.Exit(1)
+    out.print(f"[green]{file}: no problems[/]")
+
+
+@procedure_app.command("send")
+def procedure_send(
+    file: Path = typer.Argument(..., help="the procedure (a Block YAML file)"),
+    name: str = typer.Option(None, "--name", help="its name on board (default: the file name)"),
+    run_dir: Path = RunDir, keys_dir: Path = KeysDir, manifest_file: Path = ManifestFile,
+    no_wait: bool = typer.Option(False, "--no-wait", help="print the id and return at once"),
+    timeout: float = typer.Option(600.0, "--timeout", help="wall seconds to wait for the answer"),
+) -> None:
+    """Check a procedure, then uplink it signed; on board it is checked again and kept, and
+    `ground send NAME [key=value ...]` runs it."""
+    name = name or file.stem
+    text, problems = check_file(file, _manifest(run_dir, manifest_file), name)
+    for p in problems:
+        typer.echo(p)
+    if problems:
+        err.print(f"[red]ground procedure send:[/] {len(problems)} problems: nothing was sent")
+        raise typer.Exit(1)
+    try:
+        data = pack(text)
+    except ValueError as exc:
+        err.print(f"[red]ground procedure send:[/] {exc}")
+        raise typer.Exit(2) from exc
+    console = _console(run_dir, keys_dir)
+    try:
+        cid = console.send("procedure", {"name": name, "data": data})
+    except ConsoleError as exc:
+        err.print(f"[red]ground procedure send:[/] {exc}")
+        raise typer.Exit(2) from exc
+    out.print(f"command [bold]{cid}[/] procedure {name} ({len(data)} bytes) queued")
+    if not no_wait:
+        _answer(console, cid, timeout)
+
+
+@procedure_app.command("import")
+def procedure_import(
+    file: Path = typer.Argument(..., help="a crew procedure (YAML: title, numbered steps of action, object, check)"),
+    save: Path = typer.Option(None, "--out", help="write the Block here (default: print it)"),
+    run_dir: Path = RunDir, manifest_file: Path = ManifestFile,
+) -> None:
+    """Translate a crew procedure into a Block of the flight's library; name what cannot be."""
+    try:
+        result = import_crew(file, _manifest(run_dir, manifest_file))
+    except ProcedureFileError as exc:
+        err.print(f"[red]ground procedure import:[/] {exc}")
+        raise typer.Exit(2) from exc
+    for problem in result.unmapped:
+        typer.echo(f"not imported: {problem}", err=True)
+    if save is not None:
+        save.write_text(result.text)
+        out.print(f"wrote {save}")
+    else:
+        typer.echo(result.text)

@@ -19,13 +19,15 @@ from typing import TYPE_CHECKING, Any, Iterator
 from flight.taskforce.events import SELF, Route
 from flight.taskforce.task import Element, Param, Task
 from shared.operator_vocabulary import AutonomyLevel
+from shared.procedure import NAME as _NAME
+from shared.procedure import ProcedureError
+from shared.procedure import parse_endpoint as shared_endpoint
 
 if TYPE_CHECKING:
     from flight.taskforce.registry import Registry
 
 __all__ = ["DefinitionError", "ChildSpec", "SubSpec", "BlockSpec", "Block", "build", "parse_endpoint"]
 
-_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
 class DefinitionError(ValueError):
@@ -64,10 +66,10 @@ class SubSpec:
 
 def parse_endpoint(text: str, where: str = "") -> tuple[str, str]:
     """``"element.event"`` -> ``("element", "event")``."""
-    parts = text.strip().split(".") if isinstance(text, str) else []
-    if len(parts) != 2 or not all(_NAME.match(p) for p in parts):
-        raise DefinitionError(f"expected 'element.event', got {text!r}", where)
-    return parts[0], parts[1]
+    try:
+        return shared_endpoint(text, where)
+    except ProcedureError as exc:
+        raise DefinitionError(exc.message, where) from None
 
 
 @dataclass

@@ -7,13 +7,12 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from shared.operator_vocabulary import AutonomyLevel
+from shared.procedure import SELF  # inside a Block definition: the Block itself (its inputs as sources, its outcomes as targets)
 
 if TYPE_CHECKING:
     from flight.taskforce.task import Element
 
 __all__ = ["Event", "Route", "SELF"]
-
-SELF = "self"  # inside a Block definition: the Block itself (its inputs as sources, its outcomes as targets)
 
 
 @dataclass(slots=True)

@@ -19,11 +19,10 @@ later ones, journaled too).
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, ClassVar
 
 from shared.operator_vocabulary import DEFAULT_RESPONSES, Action
+from shared.params import Param
 from shared.states import ElementState
 
 if TYPE_CHECKING:
@@ -36,43 +35,6 @@ __all__ = ["Param", "Element", "Task", "handler", "RUNNING", "STANDARD_EVENTS"]
 
 RUNNING = None  # what update() returns while the Task is still working
 STANDARD_EVENTS = ("timeout", "aborted", "error")  # every element may emit these (error: its code raised)
-_PARAM_TYPES = {"int": int, "float": float, "str": str, "bool": bool, "list": list, "dict": dict, "any": object}
-
-
-@dataclass(frozen=True)
-class Param:
-    """A declared parameter: the loader checks name, type and range before anything runs."""
-
-    name: str
-    type: type = float
-    default: Any = None
-    range: tuple[float, float] | None = None
-    choices: tuple[Any, ...] | None = None
-    doc: str = ""
-    required: bool = False
-
-    def check(self, value: Any) -> Any:
-        """The value converted to the declared type, or ValueError saying why not."""
-        t = self.type
-        if t is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if t is not object and (not isinstance(value, t) or (t in (int, float) and isinstance(value, bool))):
-            raise ValueError(f"parameter {self.name!r} must be {t.__name__}, got {type(value).__name__} {value!r}")
-        if t is float and not math.isfinite(value):
-            raise ValueError(f"parameter {self.name!r} must be finite, got {value!r}")
-        if self.range is not None:
-            lo, hi = self.range
-            if not lo <= value <= hi:
-                raise ValueError(f"parameter {self.name!r}={value!r} is out of range [{lo}, {hi}]")
-        if self.choices is not None and value not in self.choices:
-            raise ValueError(f"parameter {self.name!r}={value!r} is not one of {list(self.choices)}")
-        return value
-
-    @staticmethod
-    def type_from_name(name: str) -> type:
-        if name not in _PARAM_TYPES:
-            raise ValueError(f"unknown parameter type {name!r} (known: {', '.join(_PARAM_TYPES)})")
-        return _PARAM_TYPES[name]
 
 
 def handler(name: str | None = None) -> Callable[[Callable[..., Any]], Callable[..., Any]]:

@@ -1,0 +1,73 @@
+"""`ground procedure check / import` against a library manifest saved from the flight's: every
+error named with file, line and field, the exit code saying so; a crew procedure becomes a
+Block that passes the same check, and the step the library cannot do is named."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+import flight.tasks  # noqa: F401  (the flight's library, for its manifest)
+from flight.taskforce import REGISTRY
+from flight.taskforce.manifest import library_manifest
+from flight.tasks import MISSION_FILE
+from ground.cli import app
+from ground.procedures import pack
+from shared.procedure import Manifest, check_procedure, parse_procedure
+
+ROOT = Path(__file__).resolve().parents[2]
+CREW = ROOT / "scenarios" / "procedures" / "crew-remove-ctb.yaml"
+
+
+@pytest.fixture(scope="module")
+def manifest_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("m") / "library.manifest"
+    path.write_bytes(library_manifest(REGISTRY).encode())
+    return path
+
+
+def test_check_passes_the_built_in_mission_and_names_each_error(tmp_path: Path, manifest_file: Path) -> None:
+    runner = CliRunner()
+    ok = runner.invoke(app, ["procedure", "check", str(MISSION_FILE), "--manifest", str(manifest_file)])
+    assert ok.exit_code == 0 and "no problems" in ok.output, ok.output
+    broken = tmp_path / "remove_ctb.yaml"
+    broken.write_text(MISSION_FILE.read_text().replace("timeout_s: 20.0", "timeout_s: -3")
+                      .replace("type: tare_wrist", "type: tare_wrists"))
+    bad = runner.invoke(app, ["procedure", "check", str(broken), "--manifest", str(manifest_file)])
+    assert bad.exit_code == 1, bad.output
+    lines = [line for line in bad.output.splitlines() if line.startswith(str(broken))]
+    assert len(lines) == 2, bad.output
+    assert ":23: children.look.params.timeout_s:" in lines[0] and "out of range" in lines[0], bad.output
+    assert ":56: children.tare_wrist.type: unknown task type 'tare_wrists'" in lines[1], bad.output
+
+
+def test_check_without_a_manifest_says_how_to_get_one(tmp_path: Path) -> None:
+    res = CliRunner().invoke(app, ["procedure", "check", str(MISSION_FILE), "--manifest", str(tmp_path / "none")])
+    assert res.exit_code == 2 and "no usable manifest" in res.output, res.output
+
+
+def test_a_crew_procedure_becomes_a_block_and_the_unknown_step_is_named(tmp_path: Path, manifest_file: Path) -> None:
+    out = tmp_path / "crew_remove_ctb.yaml"
+    res = CliRunner().invoke(app, ["procedure", "import", str(CREW), "--out", str(out), "--manifest", str(manifest_file)])
+    assert res.exit_code == 0, res.output
+    assert "step 9" in res.output and "log stowage change" in res.output, res.output
+    text = out.read_text()
+    doc = parse_procedure(text, str(out), "crew_remove_ctb")
+    assert check_procedure(doc, Manifest.decode(manifest_file.read_bytes())) == []
+    assert list(doc.children) == ["s1_go_to", "s2_locate", "s3_position_at", "s4_release", "s5_tare_wrist", "s6_grasp",
+                                  "s7_pull_out", "s8_verify_held", "s10_carry_clear"]
+    assert doc.children["s1_go_to"].params["execute_params"]["slot"] == "lower-left"
+    # one step after the other; any failure fails the whole
+    subs = {(s.source, s.event, s.target) for s in doc.subscriptions}
+    assert ("s8_verify_held", "succeeded", "s10_carry_clear") in subs and ("s5_tare_wrist", "done", "s6_grasp") in subs
+    assert ("s10_carry_clear", "succeeded", "self") in subs and ("s4_release", "failed", "self") in subs
+    assert len(pack(text)) < 3584  # it fits one command
+
+
+def test_a_crew_procedure_without_steps_is_refused(tmp_path: Path, manifest_file: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("title: nothing to do\n")
+    res = CliRunner().invoke(app, ["procedure", "import", str(bad), "--manifest", str(manifest_file)])
+    assert res.exit_code == 2 and "steps" in res.output, res.output
