@@ -29,7 +29,8 @@ from flight.planning.world import PlanningWorld, load_map
 from flight.recording import FlightRecorder
 from flight.robot.hands import preset_targets
 from flight.robot.interface import HandPreset, RobotFault, RobotInterface
-from flight.robot.sim.model import HAND_JOINTS, robot_mjcf
+from flight.robot.joints import HAND_JOINTS
+from flight.robot.sim.model import robot_mjcf
 from flight.robot.sim.pacer import WORK_RATE
 from flight.slots import load_slots
 from flight.taskforce import REGISTRY, BlockSpec, Engine, OperatorError, Task, build

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from flight.control.checks import WristTare, carried_weight, finger_strain
-from flight.robot.sim.model import HAND_JOINTS
+from flight.robot.joints import HAND_JOINTS
 from flight.taskforce import Event, Param, Task, register_task
 
 __all__ = ["TARE_NOISE_FACTOR", "TareWrist", "VerifyHeld"]

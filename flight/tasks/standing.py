@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation
 from flight.control.checks import force_magnitude
 from flight.geometry import pose_from, rotation_of
 from flight.robot.interface import Pose, Side
-from flight.robot.sim.model import CARRIAGE_JOINTS
+from flight.robot.joints import CARRIAGE_JOINTS
 from flight.taskforce import Event, Param, register_task
 from flight.tasks.memory import memory_of
 from flight.tasks.motion import MoveToStation

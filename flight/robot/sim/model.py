@@ -23,6 +23,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from flight.robot import description
+from flight.robot.joints import (ARM_JOINTS, CAMERAS, CARRIAGE_JOINTS, HAND_JOINTS, JOINT_NAMES, NECK_JOINTS,
+                                 ROBOT_SITES, TOUCH_PADS, WAIST_JOINT)
 
 __all__ = [
     "ARM_JOINTS",
@@ -44,31 +46,6 @@ __all__ = [
     "robot_mjcf",
 ]
 
-CARRIAGE_JOINTS: tuple[str, ...] = ("carriage_x", "carriage_y", "carriage_yaw")
-WAIST_JOINT = "waist"
-NECK_JOINTS: tuple[str, ...] = ("neck_0", "neck_1", "neck_2")
-_ARM_SUFFIXES = ("joint0", "joint1", "joint2", "joint3", "joint4", "wrist_pitch", "wrist_yaw")
-ARM_JOINTS: dict[str, tuple[str, ...]] = {
-    "right": tuple(f"r_{s}" for s in _ARM_SUFFIXES),
-    "left": tuple(f"l_{s}" for s in _ARM_SUFFIXES),
-}
-_HAND_SUFFIXES = (
-    "thumb_0", "thumb_1", "thumb_2", "thumb_3",
-    "index_0", "index_1", "index_2",
-    "middle_0", "middle_1", "middle_2",
-    "ring_0", "little_0",
-)
-HAND_JOINTS: dict[str, tuple[str, ...]] = {
-    "right": tuple(f"r_{s}" for s in _HAND_SUFFIXES),
-    "left": tuple(f"l_{s}" for s in _HAND_SUFFIXES),
-}
-JOINT_NAMES: tuple[str, ...] = (
-    CARRIAGE_JOINTS + (WAIST_JOINT,) + NECK_JOINTS + ARM_JOINTS["right"] + ARM_JOINTS["left"]
-    + HAND_JOINTS["right"] + HAND_JOINTS["left"]
-)
-ROBOT_SITES: tuple[str, ...] = ("r_palm", "l_palm", "r_point", "l_point", "r_wrist_ft", "l_wrist_ft")
-CAMERAS: tuple[str, ...] = ("head_left", "head_right")
-TOUCH_PADS: tuple[str, ...] = ("palm", "thumb", "index", "middle", "ring", "little")
 
 CAMERA_WIDTH, CAMERA_HEIGHT = 640, 480
 CAMERA_FOVY_DEG = 50.0  # a 6 mm lens on a 1/3" sensor, about; both markers fit at 0.6-1.0 m
