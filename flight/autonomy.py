@@ -11,7 +11,6 @@ import logging
 from pathlib import Path
 from typing import Any
 
-import cv2
 import mujoco
 import yaml
 
@@ -20,6 +19,7 @@ from flight.affordance.template import TemplateLibrary
 from flight.compute import ComputeMeter
 from flight.app import PRIORITY_BULK, PRIORITY_CONTROL, PRIORITY_REPORT, FlightApp
 from flight.dispatcher import Rejected
+from flight.help_view import camera_view, snapshot_jpeg
 from flight.perception.chain import PerceptionChain
 from flight.perception.dictionary import load_dictionary
 from flight.perception.messages import MARKERS_TOPIC, SCENE_REMOVE, SCENE_UPSERT
@@ -43,7 +43,7 @@ from flight.tasks.services import Services
 from flight.topics import TopicBus
 from shared.clock import Clock, SharedClock
 from shared.operator_vocabulary import AUTONOMY_LEVELS, ESTOP_RESPONSES, Action, AutonomyLevel
-from shared.protocol import Command, Event, FinalReport, HelpRequest, OperatorAction
+from shared.protocol import CameraView, Command, Event, FinalReport, HelpRequest, OperatorAction
 from shared.states import ElementState
 
 __all__ = ["Autonomy", "TELEOP_STEPS", "load_stations"]
@@ -197,14 +197,17 @@ class Autonomy:
                       PRIORITY_BULK)
 
     def _jpeg(self, camera: str = "head_left") -> bytes | None:
+        return self._snapshot(camera)[0]
+
+    def _snapshot(self, camera: str = "head_left") -> tuple[bytes | None, CameraView | None]:
+        """A JPEG of ``camera`` now and how it was taken (None, None from a blind camera)."""
         try:
             frame = self.robot.capture(camera)
         except Exception as exc:  # a blind camera must not stop a report
             log.warning("snapshot from %s failed: %s", camera, exc)
-            return None
-        ok, data = cv2.imencode(".jpg", cv2.cvtColor(frame.image, cv2.COLOR_RGB2BGR),
-                                [cv2.IMWRITE_JPEG_QUALITY, SNAPSHOT_QUALITY])
-        return data.tobytes() if ok else None
+            return None, None
+        jpeg = snapshot_jpeg(frame, SNAPSHOT_QUALITY)
+        return jpeg, camera_view(frame, self.services.scene, self.dictionary) if jpeg else None
 
     # ------------------------------------------------------------------ operator actions
     def _on_action(self, action: OperatorAction, app: FlightApp) -> None:
@@ -360,7 +363,8 @@ class Autonomy:
         self._flush(force=True)
         self._help_count += 1
         now, small = self.clock.now(), _small(context)
-        self.app.send_down(HelpRequest(help_id, element, reason, small, responses, self._jpeg(), now), PRIORITY_CONTROL)
+        jpeg, view = self._snapshot()
+        self.app.send_down(HelpRequest(help_id, element, reason, small, responses, jpeg, now, view), PRIORITY_CONTROL)
         self.recorder.help_request(now, f"help {help_id} {element}: {reason}", small)
 
     def _on_event(self, ev: Any) -> None:

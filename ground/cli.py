@@ -1,9 +1,11 @@
 """``ground``: the operator's command line (station, send, watch, status, keys; during a
-mission: help, adjust, place, resume, abort, pause, retry, skip, autonomy, tree; after it: review)."""
+mission: help, adjust, place, resume, abort, pause, retry, skip, autonomy, tree, or all of it in
+a browser: web; after it: review)."""
 
 from __future__ import annotations
 
 import logging
+import math
 import os
 import shutil
 import signal
@@ -417,6 +419,50 @@ def tree(
 
 
 @app.command()
+def web(
+    run_dir: Path = RunDir,
+    host: str = typer.Option("127.0.0.1", "--host", help="Address to listen on (beyond loopback only with TLS)."),
+    port: int = typer.Option(8080, "--port", help="Port to listen on."),
+    keys_dir: Path = KeysDir,
+    key_id: str = typer.Option(None, "--key", help="key id actions are signed with (default: the first key)"),
+    sender: str = typer.Option("web", "--sender", help="operator name of the page's actions (own sequence numbers)"),
+    tls_cert: Path = typer.Option(None, "--tls-cert", help="PEM certificate (required beyond loopback)."),
+    tls_key: Path = typer.Option(None, "--tls-key", help="PEM private key of --tls-cert."),
+    session_hours: float = typer.Option(8.0, "--session-hours", help="How long a login lasts."),
+    rack_map: Path = typer.Option(ROOT / "ops" / "map.yaml", "--map", help="The rack map (surfaces a click lands on)."),
+) -> None:
+    """Serve the station in a browser: the mission live, help requests with their pictures,
+    corrections by nudging and by clicking (signed like the CLI's). Log in with the token of
+    `ground keys web-token`."""
+    import uvicorn
+
+    from ground.web.access import AccessError, Sessions, check_bind, read_token
+    from ground.web.app import make_app
+    from ground.web.geometry import MapError, load_surfaces
+
+    try:
+        check_bind(host, tls_cert, tls_key)
+        token = read_token(keys_dir)
+        surfaces = load_surfaces(rack_map)
+        if not math.isfinite(session_hours) or session_hours <= 0:
+            raise AccessError(f"--session-hours must be a positive number, got {session_hours}")
+    except (AccessError, MapError) as exc:
+        err.print(f"[red]ground web:[/] {exc}")
+        raise typer.Exit(2) from exc
+    console = _console(run_dir, keys_dir, key_id, sender)
+    try:
+        console.key()
+    except ConsoleError as exc:
+        err.print(f"[red]ground web:[/] {exc}")
+        raise typer.Exit(2) from exc
+    app_ = make_app(console, Sessions(token, session_hours * 3600), surfaces, secure_cookie=tls_cert is not None)
+    scheme = "https" if tls_cert else "http"
+    out.print(f"the station of {run_dir} at {scheme}://{host}:{port}/ (log in with {keys_dir / 'web.token'})")
+    uvicorn.run(app_, host=host, port=port, log_level="warning", ssl_certfile=tls_cert and str(tls_cert),
+                ssl_keyfile=tls_key and str(tls_key))
+
+
+@app.command()
 def review(
     run: str = typer.Argument(..., help="run folder, or a run id under runs/"),
     viewer: bool = typer.Option(True, "--viewer/--print", help="open the viewer if a display is available"),
@@ -462,6 +508,22 @@ def keys_generate(
         err.print(f"[red]ground keys:[/] {exc}")
         raise typer.Exit(2) from exc
     out.print(f"key [bold]{key.key_id}[/] written to {path} (keep it secret), link epoch {key.epoch}")
+
+
+@keys_app.command("web-token")
+def keys_web_token(
+    keys_dir: Path = KeysDir,
+    force: bool = typer.Option(False, "--force", help="Replace the existing token (logs every browser out)."),
+) -> None:
+    """Make the login token of `ground web` (web.token beside the operator keys, 0600)."""
+    from ground.web.access import AccessError, make_token
+
+    try:
+        path = make_token(keys_dir, replace=force)
+    except (AccessError, OSError) as exc:
+        err.print(f"[red]ground keys web-token:[/] {exc}")
+        raise typer.Exit(2) from exc
+    out.print(f"login token written to {path} (keep it secret; paste it into the station's login page)")
 
 
 @keys_app.command("tls")

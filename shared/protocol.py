@@ -40,6 +40,10 @@ __all__ = [
     "TIME_UNIT_S",
     "SEQ_MOD",
     "FinalReport",
+    "CameraView",
+    "TemplateView",
+    "TemplateShape",
+    "SHAPE_KINDS",
     "encode",
     "decode",
     "MAX_COMMAND_BYTES",
@@ -184,6 +188,46 @@ def _tree_edge(v: Any, where: str) -> "TreeEdge":
                     _int(0, 255)(v[4], f"{where}.autonomy"))
 
 
+SHAPE_KINDS = ("box", "cylinder", "sphere")  # a template's collision primitives (MuJoCo's half sizes)
+
+
+def _floats(n: int) -> Checker:
+    def check(v: Any, where: str) -> list[float]:
+        if not isinstance(v, list) or len(v) != n:
+            raise DecodeError(f"{where}: expected {n} numbers")
+        return [_float(x, f"{where}[{i}]") for i, x in enumerate(v)]
+
+    return check
+
+
+def _shape(v: Any, where: str) -> "TemplateShape":
+    if not isinstance(v, list) or len(v) != 4:
+        raise DecodeError(f"{where}: expected [kind, size, position, quaternion]")
+    return TemplateShape(_choice(SHAPE_KINDS)(v[0], f"{where}.kind"), _list(_float, 3)(v[1], f"{where}.size"),
+                         _floats(3)(v[2], f"{where}.position"), _floats(4)(v[3], f"{where}.quaternion"))
+
+
+def _template_view(v: Any, where: str) -> "TemplateView":
+    if not isinstance(v, list) or len(v) != 5:
+        raise DecodeError(f"{where}: expected [object, template, pose, offset, shapes]")
+    return TemplateView(_name(v[0], f"{where}.object"), _name(v[1], f"{where}.template"),
+                        _optional(_floats(7))(v[2], f"{where}.pose"), _floats(6)(v[3], f"{where}.offset"),
+                        _list(_shape, 32)(v[4], f"{where}.shapes"))
+
+
+def _camera_view(v: Any, where: str) -> "CameraView":
+    if not isinstance(v, list) or len(v) != 5:
+        raise DecodeError(f"{where}: expected [camera, size, intrinsics, pose, templates]")
+    size = _list(_int(1, 8192), 2)(v[1], f"{where}.size")
+    if len(size) != 2:
+        raise DecodeError(f"{where}.size: expected [width, height]")
+    k = _floats(4)(v[2], f"{where}.intrinsics")
+    if k[0] <= 0 or k[1] <= 0:
+        raise DecodeError(f"{where}.intrinsics: focal lengths must be positive")
+    return CameraView(_name(v[0], f"{where}.camera"), size, k, _floats(7)(v[3], f"{where}.pose"),
+                      _list(_template_view, 16)(v[4], f"{where}.templates"))
+
+
 # ---------------------------------------------------------------- messages
 @dataclass(frozen=True)
 class Message:
@@ -296,14 +340,51 @@ class Event(Message):
     data: dict[str, Any] = field(default_factory=dict)
 
 
+class TemplateShape(NamedTuple):
+    """One collision primitive of a template, in the object frame: ``size`` in MuJoCo's
+    convention (box: 3 half extents; cylinder: radius, half length; sphere: radius)."""
+
+    kind: str  # one of SHAPE_KINDS
+    size: list[float]
+    position: list[float]
+    quaternion: list[float]  # w, x, y, z
+
+
+class TemplateView(NamedTuple):
+    """A template as the robot used it: ``pose`` the placement in odom ([x, y, z, qw, qx, qy,
+    qz], None if the robot has none of the object), ``offset`` the operator's current one
+    (dx, dy, dz m in odom, droll, dpitch, dyaw deg extrinsic about the object's origin), and
+    the template's geometry."""
+
+    object: str
+    template: str
+    pose: list[float] | None
+    offset: list[float]
+    shapes: list[TemplateShape]
+
+
+class CameraView(NamedTuple):
+    """The camera a snapshot was taken with: its image size, pinhole intrinsics
+    ([fx, fy, cx, cy], pixels), the optical frame's pose in odom ([x, y, z, qw, qx, qy, qz];
+    +z forward, +x right, +y down) from the robot's own kinematics and odometry, and the
+    templates in the planning scene, so the ground can draw them over the picture."""
+
+    camera: str
+    size: list[int]  # width, height
+    intrinsics: list[float]
+    pose: list[float]
+    templates: list[TemplateView]
+
+
 @dataclass(frozen=True)
 class HelpRequest(Message):
-    """The robot is stuck and asks the operator; ``responses`` are the actions it accepts."""
+    """The robot is stuck and asks the operator; ``responses`` are the actions it accepts, and
+    ``view`` says how the snapshot ``jpeg`` was taken (None when there is no picture)."""
 
     TYPE: ClassVar[int] = 6
     SCHEMA: ClassVar[tuple[Checker, ...]] = (
         _str(64), _str(256), _str(512), _data(64), _list(_choice(OPERATOR_ACTIONS), 8),
-        _optional(_bytes(160 * 1024)), _float,
+        _optional(_bytes(160 * 1024)), _float, _optional(_camera_view),
     )
     id: str
     element: str
@@ -312,6 +393,7 @@ class HelpRequest(Message):
     responses: list[str]
     jpeg: bytes | None
     t: float
+    view: CameraView | None = None
 
 
 @dataclass(frozen=True)

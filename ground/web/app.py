@@ -1,0 +1,310 @@
+"""``ground web``: the station in a browser, over the station's database and the same
+:class:`ground.console.Console` the CLI and the scripted operator use, so an action from a page
+is checked, signed and sent exactly as from the command line.
+
+Pages (plain HTML and JavaScript, served from ``ground/web/static``, nothing from elsewhere):
+``/`` the mission, ``/help/<id>`` one help request, ``/login``. The JSON API under ``/api``
+feeds them; ``/api/stream`` pushes the mission's state as server-sent events when it changes.
+Every POST but the login needs the session's CSRF token (header ``X-CSRF-Token``)."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+from urllib.parse import quote
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+from starlette.applications import Starlette
+from starlette.requests import Request
+from starlette.responses import FileResponse, JSONResponse, RedirectResponse, Response, StreamingResponse
+from starlette.routing import Mount, Route
+from starlette.staticfiles import StaticFiles
+
+from ground.console import Console, ConsoleError
+from ground.web.access import AccessError, Session, Sessions
+from ground.web.geometry import GeometryError, Surface, click_place, nudge_offset, outline
+from ground.web.views import help_message, help_state, mission_mark, mission_state
+from shared.operator_vocabulary import MAX_OFFSET_M, MAX_ROTATION_DEG, Action
+
+__all__ = ["make_app", "COOKIE"]
+
+STATIC = Path(__file__).resolve().parent / "static"
+COOKIE = "r2_session"
+_STREAM_POLL_S = 0.1  # how often the stream looks for changes (bounds the page's lag behind the ground)
+_AXES = ("dx", "dy", "dz", "droll", "dpitch", "dyaw")
+_CONTROLS = {Action.RETRY, Action.SKIP, Action.RESUME, Action.RESET, Action.ABORT, Action.PAUSE}
+
+
+class Refused(Exception):
+    """An action or a request the page made that is refused; nothing was sent."""
+
+    def __init__(self, message: str, status: int = 400) -> None:
+        super().__init__(message)
+        self.status = status
+
+
+def _numbers(body: dict[str, Any], key: str, n: int) -> list[float]:
+    value = body.get(key)
+    if not isinstance(value, list) or len(value) != n or any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in value):
+        raise Refused(f"{key} must be {n} finite numbers, got {value!r}")
+    return [float(v) for v in value]
+
+
+def _nudge(body: dict[str, Any]) -> list[float]:
+    """The nudge of the form (object frame), each axis within the correction's limits."""
+    nudge = _numbers(body, "nudge", 6)
+    for axis, value in zip(_AXES, nudge):
+        limit, unit = (MAX_OFFSET_M, "m") if axis in _AXES[:3] else (MAX_ROTATION_DEG, "deg")
+        if abs(value) > limit:
+            raise Refused(f"{axis} = {value:g} {unit} is beyond the {limit:g} {unit} an adjust may move a template")
+    return nudge
+
+
+def _offset_within(offset: list[float]) -> None:
+    """The flight's own rule (length and angle of the whole offset), told before signing."""
+    length = float(np.linalg.norm(offset[:3]))
+    angle = float(np.rad2deg(Rotation.from_euler("xyz", offset[3:], degrees=True).magnitude()))
+    if length > MAX_OFFSET_M + 1e-9:
+        raise Refused(f"the move is {length * 100:.1f} cm long, beyond the {MAX_OFFSET_M * 100:g} cm an adjust may "
+                      "move a template (place it instead)")
+    if angle > MAX_ROTATION_DEG + 1e-9:
+        raise Refused(f"the turn is {angle:.1f} deg, beyond the {MAX_ROTATION_DEG:g} deg an adjust may turn a template")
+
+
+def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, secure_cookie: bool = False) -> Starlette:
+    """The web app over one console (its calls serialised by a lock: one SQLite connection)."""
+    lock = threading.Lock()
+
+    def locked(fn: Callable[[], Any]) -> Any:
+        with lock:
+            return fn()
+
+    async def run(fn: Callable[[], Any]) -> Any:
+        return await asyncio.to_thread(locked, fn)
+
+    def session_of(request: Request) -> Session:
+        try:
+            return sessions.get(request.cookies.get(COOKIE))
+        except AccessError as exc:
+            raise Refused(str(exc), 401) from None
+
+    def check_post(request: Request) -> Session:
+        session = session_of(request)
+        origin = request.headers.get("origin")
+        if origin is not None and origin != f"{request.url.scheme}://{request.url.netloc}":
+            raise Refused(f"an action from another site ({origin}) is refused", 403)
+        try:
+            sessions.check_csrf(session, request.headers.get("x-csrf-token"))
+        except AccessError as exc:
+            raise Refused(str(exc), 403) from None
+        return session
+
+    async def body_of(request: Request) -> dict[str, Any]:
+        try:
+            body = await request.json()
+        except (ValueError, UnicodeDecodeError):
+            raise Refused("the request is not JSON") from None
+        if not isinstance(body, dict):
+            raise Refused("the request is not a JSON object")
+        return body
+
+    def api(handler: Callable[..., Any]) -> Callable[[Request], Any]:
+        async def endpoint(request: Request) -> Response:
+            try:
+                return JSONResponse(await handler(request))
+            except Refused as exc:
+                return JSONResponse({"error": str(exc), "login": exc.status == 401}, status_code=exc.status)
+            except (ConsoleError, GeometryError) as exc:
+                return JSONResponse({"error": str(exc)}, status_code=400)
+        return endpoint
+
+    def page(name: str) -> Callable[[Request], Any]:
+        async def endpoint(request: Request) -> Response:
+            try:
+                session_of(request)
+            except Refused:
+                return RedirectResponse(f"/login?next={request.url.path}", status_code=303)
+            return FileResponse(STATIC / name, headers={"Cache-Control": "no-store"})
+        return endpoint
+
+    # ------------------------------------------------------------ login
+    async def login_page(request: Request) -> Response:
+        return FileResponse(STATIC / "login.html", headers={"Cache-Control": "no-store"})
+
+    async def login(request: Request) -> Response:
+        form = await request.form()
+        nxt = str(form.get("next") or "/")
+        nxt = nxt if nxt.startswith("/") and not nxt.startswith("//") else "/"
+        try:
+            s = sessions.login(str(form.get("token") or ""))
+        except AccessError as exc:
+            return RedirectResponse(f"/login?error={_quote(str(exc))}&next={_quote(nxt)}", status_code=303)
+        response = RedirectResponse(nxt, status_code=303)
+        response.set_cookie(COOKIE, s.id, max_age=int(sessions.lifetime_s), httponly=True, samesite="strict",
+                            secure=secure_cookie, path="/")
+        return response
+
+    async def logout(request: Request) -> Response:
+        check_post(request)
+        sessions.logout(request.cookies.get(COOKIE))
+        response = JSONResponse({"ok": True})
+        response.delete_cookie(COOKIE, path="/")
+        return response
+
+    async def session_info(request: Request) -> dict[str, Any]:
+        s = session_of(request)
+        return {"csrf": s.csrf}
+
+    # ------------------------------------------------------------ reading
+    async def mission(request: Request) -> dict[str, Any]:
+        session_of(request)
+        return await run(lambda: mission_state(console))
+
+    async def stream(request: Request) -> Response:
+        sid = request.cookies.get(COOKIE)
+        try:
+            session_of(request)
+        except Refused as exc:
+            return JSONResponse({"error": str(exc), "login": True}, status_code=401)
+
+        async def events() -> Any:
+            last = None
+            while not await request.is_disconnected():
+                try:
+                    sessions.get(sid)
+                except AccessError as exc:
+                    yield f"event: expired\ndata: {json.dumps(str(exc))}\n\n"
+                    return
+                state = await run(lambda: mission_state(console))
+                text = json.dumps(state)
+                if text != last:
+                    last = text
+                    yield f"data: {text}\n\n"
+                await asyncio.sleep(_STREAM_POLL_S)
+
+        return StreamingResponse(events(), media_type="text/event-stream", headers={"Cache-Control": "no-store"})
+
+    async def help_json(request: Request) -> dict[str, Any]:
+        session_of(request)
+        return await run(lambda: help_state(console, request.path_params["hid"]))
+
+    async def snapshot(request: Request) -> Response:
+        try:
+            session_of(request)
+            _, message = await run(lambda: help_message(console, request.path_params["hid"]))
+        except (Refused, ConsoleError) as exc:
+            return JSONResponse({"error": str(exc)}, status_code=404)
+        if message.jpeg is None:
+            return JSONResponse({"error": "this help request came without a picture"}, status_code=404)
+        return Response(message.jpeg, media_type="image/jpeg", headers={"Cache-Control": "no-store"})
+
+    def template_of(hid: str, obj: Any) -> tuple[Any, Any]:
+        _, message = help_message(console, hid)
+        if message.view is None:
+            raise Refused(f"help request {hid} came without a camera view: use the CLI's adjust/place")
+        tv = next((t for t in message.view.templates if t.object == obj), None)
+        if tv is None:
+            raise Refused(f"no template of {obj!r} came with help request {hid}")
+        return message.view, tv
+
+    async def preview(request: Request) -> dict[str, Any]:
+        """The template moved by a nudge, drawn and as the offset that would be sent (nothing is sent)."""
+        check_post(request)
+        body = await body_of(request)
+        nudge = _nudge(body)
+
+        def do() -> dict[str, Any]:
+            view, tv = template_of(request.path_params["hid"], body.get("object"))
+            offset = nudge_offset(tv, nudge)
+            _offset_within(offset)
+            return {"offset": [round(v, 4) for v in offset], "outline": outline(view, tv, offset)}
+        return await run(do)
+
+    async def click(request: Request) -> dict[str, Any]:
+        """The pose a click on the picture proposes for an object, drawn (nothing is sent)."""
+        check_post(request)
+        body = await body_of(request)
+        u, v = _numbers(body, "pixel", 2)
+
+        def do() -> dict[str, Any]:
+            view, tv = template_of(request.path_params["hid"], body.get("object"))
+            placed = click_place(view, tv.object, u, v, surfaces)
+            moved = tv._replace(pose=[*placed.position, *_quat(placed.rpy_deg)], offset=[0.0] * 6)
+            return {"position": placed.position, "rpy_deg": placed.rpy_deg, "surface": placed.surface,
+                    "outline": outline(view, moved)}
+        return await run(do)
+
+    # ------------------------------------------------------------ acting
+    async def act(request: Request) -> dict[str, Any]:
+        check_post(request)
+        body = await body_of(request)
+        try:
+            action = Action(body.get("action"))
+        except ValueError:
+            raise Refused(f"unknown action {body.get('action')!r}") from None
+        hid = body.get("request") or ""
+        target = body.get("target") or ""
+        if not isinstance(hid, str) or not isinstance(target, str):
+            raise Refused("request and target must be text")
+
+        def do() -> dict[str, Any]:
+            mark = mission_mark(console)
+            if body.get("mission") != mark["mission"]:
+                raise Refused("the page shows an earlier mission than the station knows: reload it (nothing was sent)")
+            if mark["ended"]:
+                raise Refused(f"the mission has ended ({mark['outcome']}): nothing was sent")
+            if action in _CONTROLS:
+                method = getattr(console, action.value)
+                cid = method(request=hid) if action == Action.RESET else method(target, request=hid)
+            elif action == Action.ADJUST:
+                _, tv = template_of(hid, body.get("object"))
+                offset = nudge_offset(tv, _nudge(body))
+                _offset_within(offset)
+                cid = console.adjust(tv.object, request=hid, **dict(zip(_AXES, offset)))
+            elif action == Action.PLACE:
+                cid = console.place(str(body.get("object")), _numbers(body, "position", 3),
+                                    _numbers(body, "rpy_deg", 3), request=hid)
+            else:  # autonomy
+                cid = console.autonomy(str(body.get("level")))
+            return {"id": cid, "status": console.command(cid).status}
+        return await run(do)
+
+    async def command(request: Request) -> dict[str, Any]:
+        session_of(request)
+        status = await run(lambda: console.command(request.path_params["cid"]))
+        return {f: getattr(status, f) for f in status.__dataclass_fields__}
+
+    routes = [
+        Route("/", page("mission.html")),
+        Route("/help/{hid}", page("help.html")),
+        Route("/login", login_page, methods=["GET"]),
+        Route("/login", login, methods=["POST"]),
+        Route("/api/logout", logout, methods=["POST"]),
+        Route("/api/session", api(session_info)),
+        Route("/api/mission", api(mission)),
+        Route("/api/stream", stream),
+        Route("/api/help/{hid}", api(help_json)),
+        Route("/api/help/{hid}/snapshot.jpg", snapshot),
+        Route("/api/help/{hid}/preview", api(preview), methods=["POST"]),
+        Route("/api/help/{hid}/click", api(click), methods=["POST"]),
+        Route("/api/act", api(act), methods=["POST"]),
+        Route("/api/command/{cid}", api(command)),
+        Mount("/static", StaticFiles(directory=STATIC)),
+    ]
+    return Starlette(routes=routes)
+
+
+def _quote(text: str) -> str:
+    return quote(text, safe="")
+
+
+def _quat(rpy_deg: list[float]) -> list[float]:
+    x, y, z, w = Rotation.from_euler("xyz", rpy_deg, degrees=True).as_quat()
+    return [float(w), float(x), float(y), float(z)]
