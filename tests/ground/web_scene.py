@@ -30,7 +30,7 @@ class HelpScene:
     oracle: WorldOracle
 
 
-def help_scene(t: float = 90.0) -> HelpScene:
+def help_scene(t: float = 88.7) -> HelpScene:
     world = FlightWorld(faults=DISPLACED)
     try:
         world.go(load_stations()["rack_front"], 1.0)
@@ -44,12 +44,12 @@ def help_scene(t: float = 90.0) -> HelpScene:
         jpeg = snapshot_jpeg(frame, SNAPSHOT_QUALITY)
         context = {"tried": [{"event": "press", "result": "not_released"}],
                    "estimates": {"restraint": {"position": [round(float(v), 4) for v in scene.get("restraint").pose.position]}}}
-        adjust = HelpRequest("h1", "remove_ctb.release.press", "the buckle did not release after the tactile search",
+        adjust = HelpRequest("h1", "remove_ctb.press_buckle", "the buckle did not release after the tactile search",
                              context, [a.value for a in DEFAULT_RESPONSES], jpeg, t,
                              camera_view(frame, scene, world.dictionary))
         scene.on_remove("restraint")
-        place = HelpRequest("h2", "remove_ctb.release.look", "no template of restraint: its marker is not seen",
-                            {"tried": ["look"]}, [a.value for a in TASK_RESPONSES], jpeg, t + 30,
+        place = HelpRequest("h2", "remove_ctb.look", "no template of restraint: its marker is not seen",
+                            {"tried": ["look"]}, [a.value for a in TASK_RESPONSES], jpeg, t,
                             camera_view(frame, scene, world.dictionary))
         return HelpScene(adjust, place, world.oracle)
     finally:

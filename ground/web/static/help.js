@@ -46,8 +46,11 @@ function renderRequest() {
   const placed = req.templates.filter((t) => t.placed);
   document.getElementById("adjust-panel").hidden = !offered.has("adjust") || !placed.length;
   document.getElementById("place-panel").hidden = !offered.has("place") || !req.templates.length;
-  fill(document.getElementById("adjust-object"), placed.map((t) => t.object));
-  fill(document.getElementById("place-object"), req.templates.map((t) => t.object));
+  // the object the robot asks about first (the one whose estimate it used), then the others
+  const asked = (names) => names.sort((a, b) => (b in req.estimates) - (a in req.estimates));
+  fill(document.getElementById("adjust-object"), asked(placed.map((t) => t.object)));
+  fill(document.getElementById("place-object"), asked(req.templates.filter((t) => !t.placed).map((t) => t.object)
+    .concat(req.templates.filter((t) => t.placed).map((t) => t.object))));
   document.getElementById("limits").textContent =
     `limits: ${(req.limits.offset_m * 100).toFixed(0)} cm of move, ${req.limits.rotation_deg} deg of turn`;
   buildAxes();

@@ -1,0 +1,291 @@
+"""``ground web`` in a real browser (Debian's headless Chromium driven by Playwright): the
+station's database fed with a mission that asked for help (the flight's own help requests from
+a rendered world with the restraint's marker 2 cm low), served in this process over the real
+Console. The pages must show the tree live, draw the robot's templates on the snapshot, send
+a nudge and a click as signed actions the board verifies, and refuse bad input on the page
+with nothing sent. Screenshots of each page go to the test's folder."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import shutil
+import subprocess
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+from typer.testing import CliRunner
+
+from ground.cli import app as cli
+from ground.web.access import AccessError, check_bind
+from ground.web.geometry import project, template_pose
+from shared.auth import Verifier, load_keys
+from shared.protocol import Ack, FinalReport, OperatorAction, decode
+from shared.states import ElementState as S
+from tests.ground.helpers import GroundDB
+from tests.ground.web_scene import HelpScene, help_scene
+from tests.ground.web_station import TOKEN, Served, asking_for_help, lunar, serve
+
+playwright_api = pytest.importorskip("playwright.sync_api", reason="pip install -e '.[test]' installs playwright")
+CHROMIUM = "/usr/bin/chromium"
+TEMPLATE_RGB = (0x33, 0xD6, 0xFF)  # the page's colour of the robot's templates
+
+
+def _chromium() -> str:
+    """Debian's chromium, installed with apt-get when missing (Playwright's download cannot be used here)."""
+    if not Path(CHROMIUM).exists():
+        subprocess.run(["apt-get", "install", "-y", "-qq", "chromium"], check=False, capture_output=True)
+    if not Path(CHROMIUM).exists():
+        subprocess.run(["sh", "-c", "apt-get update -qq && apt-get install -y -qq chromium"], check=False,
+                       capture_output=True)
+    if not Path(CHROMIUM).exists():
+        pytest.fail("no /usr/bin/chromium and `apt-get install chromium` failed: install it (README, Tests)")
+    return CHROMIUM
+
+
+@pytest.fixture(scope="module")
+def scene() -> HelpScene:
+    return help_scene()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with playwright_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=_chromium(), args=["--no-sandbox", "--use-gl=angle",
+                                                                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def station(tmp_path, scene):
+    db = GroundDB(tmp_path, now=90.0)
+    lunar(db)
+    mission = asking_for_help(db, scene.adjust)
+    served = serve(db.run_dir, db.console())
+    yield db, mission, served
+    served.stop()
+
+
+def _login(browser, served: Served, path: str = "/"):
+    page = browser.new_context(viewport={"width": 1500, "height": 1000}).new_page()
+    page.goto(served.url + path)
+    page.fill("#token", TOKEN)
+    page.click("button[type=submit]")
+    page.wait_for_url(served.url + path)
+    return page
+
+
+def _commands(db: GroundDB) -> list[tuple]:
+    return db.store.conn.execute("SELECT id, kind, name, args, payload FROM commands ORDER BY rowid").fetchall()
+
+
+def _board_accepts(db: GroundDB, payload: bytes) -> OperatorAction:
+    """What the flight does first with an uplinked action: decode it and verify its MAC."""
+    message = decode(payload)
+    assert isinstance(message, OperatorAction)
+    Verifier(load_keys(db.keys)).verify(message, message.issued_at + 1.0)
+    return message
+
+
+def _canvas_rgb(page, u: float, v: float) -> tuple[int, int, int]:
+    return tuple(page.evaluate(
+        "([u, v]) => Array.from(document.getElementById('snap').getContext('2d').getImageData(u, v, 1, 1).data)",
+        [round(u), round(v)])[:3])
+
+
+def _housing_px(outline: list) -> np.ndarray:
+    """The middle of the drawn housing (the template's first shape: its box's 12 edges)."""
+    return np.mean([p for poly in outline[:12] for p in poly], axis=0)
+
+
+def test_the_mission_page_mirrors_the_tree_and_the_link_live(browser, station, scene, tmp_path):
+    db, mission, served = station
+    page = _login(browser, served)
+    node = page.locator('[data-path="remove_ctb.press_buckle"]')
+    node.wait_for()
+    assert node.get_attribute("data-state") == "waiting_operator"
+    assert "step" in node.get_attribute("class")  # the running step highlighted
+    assert page.locator('[data-path="remove_ctb.approach"]').get_attribute("data-state") == "succeeded"
+    assert page.locator(".node").count() == 54  # the whole remove-ctb Block
+    assert page.locator("#autonomy").inner_text() == "high"
+    link = page.locator("#link").inner_text()
+    assert "lunar" in link and "1.28 s / 1.28 s" in link and "1.0 %" in link
+    assert "HELP h1" in page.locator("#timeline").inner_text()
+    page.screenshot(path=str(tmp_path / "mission.png"))
+    # a change that reaches the ground is drawn without a reload
+    mission.state("remove_ctb.press_buckle", S.RUNNING, 95.0)
+    page.wait_for_function(
+        "() => document.querySelector('[data-path=\"remove_ctb.press_buckle\"]').dataset.state === 'running'",
+        timeout=5000)
+
+
+def test_help_shows_the_templates_and_a_nudge_goes_up_signed(browser, station, scene, tmp_path):
+    db, mission, served = station
+    page = _login(browser, served, "/help/h1")
+    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    info = json.loads(page.evaluate("() => JSON.stringify(req)"))
+    assert "tactile search" in page.locator("#request").inner_text()
+    restraint = next(t for t in info["templates"] if t["object"] == "restraint")
+    # the robot's template is drawn on the picture, where the projection puts it
+    u, v = restraint["outline"][0][0]
+    assert max(abs(a - b) for a, b in zip(_canvas_rgb(page, u, v), TEMPLATE_RGB)) < 40
+    # it is 2 cm below the buckle the camera saw: raise it 2 cm in the object's frame
+    truth = scene.oracle.object_pose("restraint")
+    true_px = project(scene.adjust.view, np.asarray([truth.position]))[0][0]
+    before = np.linalg.norm(_housing_px(restraint["outline"]) - true_px)
+    for _ in range(4):
+        page.click("#nudge-dz-plus")  # 5 mm each
+    page.wait_for_function("() => document.getElementById('adjust-offset').textContent.includes('dz 0.02')")
+    moved = page.evaluate("() => moved")
+    after = np.linalg.norm(_housing_px(moved) - true_px)
+    assert before > 5 and after < before / 3, (before, after)  # the redrawn template sits on the buckle
+    page.screenshot(path=str(tmp_path / "help-adjust.png"))
+    page.click("#adjust-send")
+    page.wait_for_function("() => document.getElementById('status').textContent.includes('adjust')")
+    (cid, kind, name, args, payload), = _commands(db)
+    assert (kind, name, json.loads(args)["request"]) == ("action", "adjust", "h1")
+    action = _board_accepts(db, payload)
+    tv = next(t for t in scene.adjust.view.templates if t.object == "restraint")
+    moved_to = template_pose(tv, [action.params[k] for k in ("dx", "dy", "dz", "droll", "dpitch", "dyaw")])[0]
+    assert np.linalg.norm(moved_to - truth.position) < 0.005  # the offset the board gets puts it on the buckle
+    # the board accepts, the robot resumes and succeeds: the mission page shows it
+    db.down(Ack(cid, 92.0))
+    mission.state("remove_ctb.press_buckle", S.RUNNING, 93.0)
+    mission.state("remove_ctb.press_buckle", S.SUCCEEDED, 110.0)
+    page.goto(served.url + "/")
+    page.wait_for_function(
+        "() => document.querySelector('[data-path=\"remove_ctb.press_buckle\"]')?.dataset.state === 'succeeded'")
+    assert "accepted" in page.locator("#help").inner_text()
+    page.screenshot(path=str(tmp_path / "mission-resumed.png"))
+
+
+def test_place_by_clicking_lands_on_the_object(browser, station, scene, tmp_path):
+    db, mission, served = station
+    mission.down(scene.place)
+    page = _login(browser, served, "/help/h2")
+    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    page.select_option("#place-object", "restraint")
+    truth = scene.oracle.object_pose("restraint")
+    front = truth.position + Rotation.from_quat([*truth.quaternion[1:], truth.quaternion[0]]).apply([0.015, 0, 0])
+    (u, v), = project(scene.place.view, np.asarray([front]))[0]
+    box = page.locator("#snap").bounding_box()
+    page.mouse.click(box["x"] + u * box["width"] / 640, box["y"] + v * box["height"] / 480)
+    page.wait_for_function("() => !document.getElementById('place-send').disabled")
+    assert "on ctb" in page.locator("#place-pose").inner_text()
+    page.screenshot(path=str(tmp_path / "help-place.png"))
+    page.click("#place-send")
+    page.wait_for_function("() => document.getElementById('status').textContent.includes('place')")
+    (cid, kind, name, args, payload), = _commands(db)
+    action = _board_accepts(db, payload)
+    assert action.action == "place" and action.request == "h2" and action.params["object"] == "restraint"
+    assert np.linalg.norm(np.asarray(action.params["position"]) - truth.position) < 0.01
+    assert abs(((action.params["rpy_deg"][2] - 180.0) + 180) % 360 - 180) < 3.0
+
+
+def _refused(page, text: str) -> None:
+    page.wait_for_function("(t) => document.getElementById('messages').textContent.includes(t)", arg=text)
+
+
+def test_bad_input_is_refused_on_the_page_and_nothing_is_sent(browser, station, scene, tmp_path):
+    db, mission, served = station
+    mission.down(scene.place)
+    page = _login(browser, served, "/help/h1")
+    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    page.fill("#nudge-dz", "0.5")  # metres where centimetres were meant
+    page.click("#adjust-send")
+    _refused(page, "dz = 0.5 m is beyond the 0.1 m")
+    page.fill("#nudge-dz", "0.08")
+    page.fill("#nudge-dy", "0.08")  # each axis within, the whole move not
+    page.click("#adjust-send")
+    _refused(page, "cm long, beyond the 10 cm")
+    # a request whose camera looked up over the rack: a click there meets no known surface
+    view = scene.place.view
+    mission.down(dataclasses.replace(scene.place, id="h3", view=view._replace(pose=[*view.pose[:3], 1.0, 0, 0, 0])))
+    page.goto(served.url + "/help/h3")
+    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    box = page.locator("#snap").bounding_box()
+    page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    _refused(page, "hits no known surface")
+    assert page.locator("#place-send").is_disabled()
+    assert _commands(db) == []
+    # an answered request: answered from the CLI meanwhile, the page's retry is refused
+    served.console.retry(request="h1")
+    page.goto(served.url + "/help/h1")
+    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    page.click("#answer-retry")
+    _refused(page, "no longer pending")
+    page.screenshot(path=str(tmp_path / "help-refused.png"))
+    # a page left open while the mission ended
+    page.goto(served.url + "/")
+    page.locator('[data-path="remove_ctb"]').wait_for()
+    mission.down(FinalReport("succeeded", 120.0, {}))
+    page.wait_for_function("() => !document.getElementById('ended').hidden")
+    page.click("#pause")
+    _refused(page, "the mission has ended (succeeded): nothing was sent")
+    assert [row[2] for row in _commands(db)] == ["retry"]
+
+
+def test_an_expired_login_is_refused_on_the_page(browser, tmp_path, scene):
+    db = GroundDB(tmp_path, now=90.0)
+    asking_for_help(db, scene.adjust)
+    served = serve(db.run_dir, db.console(), session_s=1.0)
+    try:
+        page = _login(browser, served)
+        page.locator('[data-path="remove_ctb"]').wait_for()
+        time.sleep(1.2)
+        page.click("#pause")
+        _refused(page, "the login has expired: log in again")
+        assert _commands(db) == []
+    finally:
+        served.stop()
+
+
+def _post(url: str, body: dict, headers: dict[str, str]) -> tuple[int, dict]:
+    request = urllib.request.Request(url, json.dumps(body).encode(), {"Content-Type": "application/json", **headers})
+    try:
+        with urllib.request.urlopen(request, timeout=5) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as exc:
+        return exc.code, json.loads(exc.read())
+
+
+def test_actions_need_a_login_a_csrf_token_and_this_origin(station):
+    db, mission, served = station
+    act = {"action": "pause", "mission": 1}
+    assert _post(served.url + "/api/act", act, {})[0] == 401
+    session = served.sessions.login(TOKEN)
+    cookie = {"Cookie": f"r2_session={session.id}"}
+    status, body = _post(served.url + "/api/act", act, cookie)
+    assert status == 403 and "CSRF" in body["error"]
+    status, body = _post(served.url + "/api/act", act, {**cookie, "X-CSRF-Token": session.csrf,
+                                                        "Origin": "http://evil.example"})
+    assert status == 403 and "another site" in body["error"]
+    assert _commands(db) == []
+    with pytest.raises(AccessError, match="wrong login token"):
+        served.sessions.login("guess")
+
+
+def test_ground_web_listens_beyond_loopback_only_with_tls(tmp_path):
+    check_bind("127.0.0.1", None, None)
+    check_bind("::1", None, None)
+    with pytest.raises(AccessError, match="without TLS"):
+        check_bind("0.0.0.0", None, None)
+    db = GroundDB(tmp_path)
+    result = CliRunner().invoke(cli, ["web", "--run-dir", str(tmp_path), "--keys", str(db.keys), "--host", "10.0.0.1"])
+    assert result.exit_code == 2 and "refusing to listen on 10.0.0.1 without TLS" in _words(result.output)
+    result = CliRunner().invoke(cli, ["web", "--run-dir", str(tmp_path), "--keys", str(db.keys)])
+    assert result.exit_code == 2 and "run `ground keys web-token`" in _words(result.output)
+    assert CliRunner().invoke(cli, ["keys", "web-token", "--keys", str(db.keys)]).exit_code == 0
+    assert (db.keys / "web.token").stat().st_mode & 0o777 == 0o600
+    result = CliRunner().invoke(cli, ["keys", "web-token", "--keys", str(db.keys)])
+    assert result.exit_code == 2 and "exists" in result.output
+
+
+def _words(text: str) -> str:
+    return " ".join(text.split())  # rich wraps long lines

@@ -1,0 +1,125 @@
+"""A ground station database fed with the messages of a mission that asked for help (the real
+mission Block's tree, its state changes, a failure event, help requests made by the flight's own
+code from a rendered world), served by ``ground web`` in this process for a real browser."""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import uvicorn
+
+from flight.taskforce import REGISTRY, build, load_spec
+from flight.taskforce.block import Block
+from flight.tasks import MISSION_FILE
+from ground.console import Console
+from ground.web.access import Sessions
+from ground.web.app import make_app
+from ground.web.geometry import load_surfaces
+from shared.protocol import Event, Message, decode
+from shared.states import ElementState as S
+from shared.states import element_id
+from shared.tree_mirror import encode_change, snapshot_message
+from tests.ground.helpers import GroundDB
+
+ROOT = Path(__file__).resolve().parents[2]
+TOKEN = "a-login-token-for-the-tests-0123456789"
+EPOCH = 10.0
+
+
+def mission_tree() -> tuple[list[tuple[str, str, str, int]], list[tuple[str, str, str, str, int]]]:
+    """The remove-ctb Block's elements and subscriptions, as the flight's snapshot lists them."""
+    root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY, {"slot": "lower-middle"})
+    elements, edges = [], []
+
+    def walk(el, prefix: str) -> None:  # noqa: ANN001 - a TaskForce element
+        path = f"{prefix}.{el.name}" if prefix else el.name
+        elements.append((path, el.type_name, el.kind, 0))
+        if isinstance(el, Block):
+            for s in el.subscriptions:
+                full = (lambda n: path if n == "self" else f"{path}.{n}")
+                edges.append((full(s.source), s.event, full(s.target), s.handler, int(s.autonomy)))
+            for c in el.children.values():
+                walk(c, path)
+
+    walk(root, "")
+    return elements, edges
+
+
+class Mission:
+    """The mission's downlink as the station records it, one message at a time."""
+
+    def __init__(self, db: GroundDB) -> None:
+        self.db = db
+        self.seq = 0
+
+    def snapshot(self) -> None:
+        elements, edges = mission_tree()
+        self.db.down(snapshot_message(EPOCH, 2, 0, elements, edges, t=EPOCH))
+
+    def state(self, path: str, state: S, t: float) -> None:
+        self.db.down(decode(encode_change(element_id(path), state, t, EPOCH, self.seq)))
+        self.seq += 1
+
+    def down(self, message: Message) -> None:
+        self.db.down(message)
+
+
+def asking_for_help(db: GroundDB, help_request: Message) -> Mission:
+    """The mission up to the press's help request: tree, steps done, the press failed, asking."""
+    m = Mission(db)
+    m.snapshot()
+    m.state("remove_ctb", S.RUNNING, 10.0)
+    for i, step in enumerate(("move_to_rack", "look", "approach")):
+        m.state(f"remove_ctb.{step}", S.RUNNING, 11.0 + 10 * i)
+        m.state(f"remove_ctb.{step}", S.SUCCEEDED, 20.0 + 10 * i)
+    m.state("remove_ctb.press_buckle", S.RUNNING, 41.0)
+    m.state("remove_ctb.press_buckle.recover", S.RUNNING, 60.0)
+    m.state("remove_ctb.press_buckle.recover", S.FAILED, 85.0)
+    m.down(Event("remove_ctb.press_buckle.recover", "failed", 85.0, {"reason": "not_released"}))
+    m.state("remove_ctb.press_buckle", S.WAITING_OPERATOR, 89.0)
+    m.down(help_request)
+    return m
+
+
+@dataclass
+class Served:
+    url: str
+    console: Console
+    sessions: Sessions
+    server: uvicorn.Server
+    thread: threading.Thread
+
+    def stop(self) -> None:
+        self.server.should_exit = True
+        self.thread.join(timeout=10)
+        self.console.close()
+
+
+def serve(run_dir: Path, console: Console, *, session_s: float = 3600.0) -> Served:
+    """``ground web``'s app over ``console`` on a free loopback port, in a thread."""
+    sessions = Sessions(TOKEN, session_s)
+    app = make_app(console, sessions, load_surfaces(ROOT / "ops" / "map.yaml"))
+    sock = socket.socket()
+    sock.bind(("127.0.0.1", 0))
+    port = sock.getsockname()[1]
+    server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="off",
+                                                 timeout_graceful_shutdown=1))
+    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
+    thread.start()
+    end = time.monotonic() + 10
+    while not server.started and time.monotonic() < end:
+        time.sleep(0.02)
+    return Served(f"http://127.0.0.1:{port}", console, sessions, server, thread)
+
+
+def lunar(db: GroundDB) -> None:
+    """The station's record says the lunar profile; its delivery figures as the station writes them."""
+    with db.store.transaction():
+        db.store.put("station", {"clock": "wall", "profile": "lunar", "profile_name": "lunar", "run_id": "web"})
+        db.store.put("delivery", {"t": db.clock.now(), "link_present": True, "pending": 1, "in_outage": False,
+                                  "srtt": 2.61, "rtt_samples": 12, "loss_out": 0.01, "loss_in": 0.012,
+                                  "payload_bytes": 3120, "overhead_bytes": 410, "ack_bytes": 900})
