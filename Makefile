@@ -13,10 +13,13 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	MUJOCO_GL=egl .venv/bin/scenarios run remove-ctb $(ARGS)
 
+# The station's pages are tested in Debian's headless chromium (Playwright's own browser download
+# cannot be used here): installed with apt-get when missing.
 # The suite in two parts: everything else on both cores (pytest-xdist), then the timing checks
 # alone, so another test's load cannot shift their clocks (exit 5: ARGS selected none of them).
 # Tests go to the workers one by one, whole missions first (tests/conftest.py): the longest are
 # spread over both cores instead of queued on one.
 test: $(STAMP)
+	command -v chromium >/dev/null || { apt-get update -qq && apt-get install -y -qq chromium; }
 	MUJOCO_GL=egl $(PY) -m pytest -q -n 2 --maxschedchunk 1 -m "not serial" $(ARGS)
 	MUJOCO_GL=egl $(PY) -m pytest -q -m serial $(ARGS) || [ $$? -eq 5 ]

@@ -9,8 +9,8 @@ from hypothesis import given, settings, strategies as st
 from shared.bundle import AckBundle, DataBundle, StreamAck, decode_bundle, encode_bundle
 from shared.codec import DecodeError, Limits, pack, unpack
 from shared.protocol import (
-    Ack, Command, Event, FinalReport, HelpRequest, OperatorAction, Rejection, StateChange,
-    StateReport, TreeEdge, TreeElement, TreeSnapshot, decode, encode,
+    Ack, CameraView, Command, Event, FinalReport, HelpRequest, OperatorAction, Rejection, StateChange,
+    StateReport, TemplateShape, TemplateView, TreeEdge, TreeElement, TreeSnapshot, decode, encode,
 )
 from shared.states import ElementState, element_id
 
@@ -22,6 +22,12 @@ MESSAGES = [
     Event("remove_ctb.press", "pong", 14.0, {"issued_at": 12.5}),
     HelpRequest("h3", "remove_ctb.grasp", "no_ik", {"tried": ["a", "b"], "pose": [0.1, 0.2]},
                 ["retry", "skip"], b"\xff\xd8jpeg", 15.0),
+    HelpRequest("h4", "remove_ctb.press", "not_released", {}, ["adjust"], b"\xff\xd8jpeg", 16.0, CameraView(
+        "head_left", [640, 480], [514.7, 514.7, 319.5, 239.5], [1.5, 0.26, 1.7, 0.27, -0.53, 0.68, -0.43], [
+            TemplateView("restraint", "restraint_buckle", [2.03, -0.2, 1.13, 0.0, 0.0, 0.0, 1.0], [0.0] * 6,
+                         [TemplateShape("box", [0.015, 0.045, 0.075], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]),
+                          TemplateShape("cylinder", [0.009, 0.003], [0.018, 0.0, -0.03], [0.7, 0.0, 0.7, 0.0])]),
+            TemplateView("ctb", "ctb", None, [0.0] * 6, [])])),
     StateReport([StateChange(element_id("remove_ctb.press"), ElementState.RUNNING, 160, 3)]),
     TreeSnapshot(17.0, 1.0, 2, 4, [TreeElement("remove_ctb", "remove_ctb", "block", ElementState.RUNNING),
                                    TreeElement("remove_ctb.press", "press", "task", ElementState.IDLE)],
@@ -62,6 +68,12 @@ def test_command_protocol_overhead_is_small():
     (pack([1, 1, "ping", {1: 2}, 1.0, 1.0, "op", "k", 1, b""]), "msgpack"),
     (b"\xcb\x7f\xf8\x00\x00\x00\x00\x00\x00", "non-finite"),
     (b"", "empty"),
+    (pack([6, 1, "h", "e", "r", {}, [], None, 1.0, ["cam", [640, 480], [0, 1, 2, 3], [0] * 7, []]]), "focal"),
+    (pack([6, 1, "h", "e", "r", {}, [], None, 1.0, ["cam", [640, 480], [1, 1, 2, 3], [0] * 6, []]]),
+     "HelpRequest.view.pose: expected 7"),
+    (pack([6, 1, "h", "e", "r", {}, [], None, 1.0, ["cam", [640, 480], [1, 1, 2, 3], [0] * 7,
+                                                   [["o", "t", None, [0] * 6, [["cone", [1], [0] * 3, [1, 0, 0, 0]]]]]]]),
+     "not one of box"),
 ])
 def test_malformed_messages_name_the_fault(bad, why):
     with pytest.raises(DecodeError, match=why):
