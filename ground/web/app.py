@@ -13,6 +13,7 @@ import asyncio
 import json
 import math
 import threading
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -37,6 +38,7 @@ __all__ = ["make_app", "COOKIE"]
 STATIC = Path(__file__).resolve().parent / "static"
 COOKIE = "r2_session"
 _STREAM_POLL_S = 0.1  # how often the stream looks for changes (bounds the page's lag behind the ground)
+_STREAM_REFRESH_S = 1.0  # the state is sent again at least this often (the link's figures move with the clock)
 _AXES = ("dx", "dy", "dz", "droll", "dpitch", "dyaw")
 _CONTROLS = {Action.RETRY, Action.SKIP, Action.RESUME, Action.RESET, Action.ABORT, Action.PAUSE}
 
@@ -81,6 +83,8 @@ def _offset_within(offset: list[float]) -> None:
 def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, secure_cookie: bool = False) -> Starlette:
     """The web app over one console (its calls serialised by a lock: one SQLite connection)."""
     lock = threading.Lock()
+    sent = [0]  # actions this app sent (its own writes do not change the database's data_version)
+    loop_time = time.monotonic
 
     def locked(fn: Callable[[], Any]) -> Any:
         with lock:
@@ -175,18 +179,23 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
             return JSONResponse({"error": str(exc), "login": True}, status_code=401)
 
         async def events() -> Any:
-            last = None
+            last, seen, computed = None, None, 0.0
             while not await request.is_disconnected():
                 try:
                     sessions.get(sid)
                 except AccessError as exc:
                     yield f"event: expired\ndata: {json.dumps(str(exc))}\n\n"
                     return
-                state = await run(lambda: mission_state(console))
-                text = json.dumps(state)
-                if text != last:
-                    last = text
-                    yield f"data: {text}\n\n"
+                # the state is read again when the database changed (another connection committed,
+                # or this page sent something) and once a second for the clock's figures
+                version = (await run(lambda: console.conn.execute("PRAGMA data_version").fetchone()[0]), sent[0])
+                now = loop_time()
+                if version != seen or now - computed >= _STREAM_REFRESH_S:
+                    seen, computed = version, now
+                    text = json.dumps(await run(lambda: mission_state(console)))
+                    if text != last:
+                        last = text
+                        yield f"data: {text}\n\n"
                 await asyncio.sleep(_STREAM_POLL_S)
 
         return StreamingResponse(events(), media_type="text/event-stream", headers={"Cache-Control": "no-store"})
@@ -273,6 +282,7 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
                                     _numbers(body, "rpy_deg", 3), request=hid)
             else:  # autonomy
                 cid = console.autonomy(str(body.get("level")))
+            sent[0] += 1
             return {"id": cid, "status": console.command(cid).status}
         return await run(do)
 

@@ -28,7 +28,7 @@ from shared.auth import Verifier, load_keys
 from shared.protocol import Ack, FinalReport, OperatorAction, decode
 from shared.states import ElementState as S
 from tests.ground.helpers import GroundDB
-from tests.ground.web_scene import HelpScene, help_scene
+from scenarios.bench._help_scene import HelpScene, help_scene
 from tests.ground.web_station import TOKEN, Served, asking_for_help, lunar, serve
 
 playwright_api = pytest.importorskip("playwright.sync_api", reason="pip install -e '.[test]' installs playwright")

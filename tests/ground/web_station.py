@@ -1,6 +1,7 @@
 """A ground station database fed with the messages of a mission that asked for help (the real
 mission Block's tree, its state changes, a failure event, help requests made by the flight's own
-code from a rendered world), served by ``ground web`` in this process for a real browser."""
+code from a rendered world: :mod:`scenarios.bench._help_scene`), served by ``ground web``'s app
+in this process for a real browser."""
 
 from __future__ import annotations
 
@@ -12,13 +13,11 @@ from pathlib import Path
 
 import uvicorn
 
-from flight.taskforce import REGISTRY, build, load_spec
-from flight.taskforce.block import Block
-from flight.tasks import MISSION_FILE
 from ground.console import Console
 from ground.web.access import Sessions
 from ground.web.app import make_app
 from ground.web.geometry import load_surfaces
+from scenarios.bench._help_scene import mission_tree
 from shared.protocol import Event, Message, decode
 from shared.states import ElementState as S
 from shared.states import element_id
@@ -28,25 +27,6 @@ from tests.ground.helpers import GroundDB
 ROOT = Path(__file__).resolve().parents[2]
 TOKEN = "a-login-token-for-the-tests-0123456789"
 EPOCH = 10.0
-
-
-def mission_tree() -> tuple[list[tuple[str, str, str, int]], list[tuple[str, str, str, str, int]]]:
-    """The remove-ctb Block's elements and subscriptions, as the flight's snapshot lists them."""
-    root = build(load_spec(MISSION_FILE, REGISTRY), "remove_ctb", REGISTRY, {"slot": "lower-middle"})
-    elements, edges = [], []
-
-    def walk(el, prefix: str) -> None:  # noqa: ANN001 - a TaskForce element
-        path = f"{prefix}.{el.name}" if prefix else el.name
-        elements.append((path, el.type_name, el.kind, 0))
-        if isinstance(el, Block):
-            for s in el.subscriptions:
-                full = (lambda n: path if n == "self" else f"{path}.{n}")
-                edges.append((full(s.source), s.event, full(s.target), s.handler, int(s.autonomy)))
-            for c in el.children.values():
-                walk(c, path)
-
-    walk(root, "")
-    return elements, edges
 
 
 class Mission:
