@@ -73,7 +73,9 @@ def station(tmp_path, scene):
 
 
 def _login(browser, served: Served, path: str = "/"):
-    page = browser.new_context(viewport={"width": 1500, "height": 1000}).new_page()
+    context = browser.new_context(viewport={"width": 1500, "height": 1000})
+    served.browsers.append(context)
+    page = context.new_page()
     page.goto(served.url + path)
     page.fill("#token", TOKEN)
     page.click("button[type=submit]")
@@ -139,6 +141,9 @@ def test_help_shows_the_templates_and_a_nudge_goes_up_signed(browser, station, s
     truth = scene.oracle.object_pose("restraint")
     true_px = project(scene.adjust.view, np.asarray([truth.position]))[0][0]
     before = np.linalg.norm(_housing_px(restraint["outline"]) - true_px)
+    page.click("#nudge-dy-plus")  # the object's y is odom's -y: the buckle faces the robot
+    page.wait_for_function("() => document.getElementById('adjust-offset').textContent.includes('dy -0.005 dz 0 ')")
+    page.click("#nudge-dy-minus")
     for _ in range(4):
         page.click("#nudge-dz-plus")  # 5 mm each
     page.wait_for_function("() => document.getElementById('adjust-offset').textContent.includes('dz 0.02')")

@@ -8,7 +8,7 @@ from __future__ import annotations
 import socket
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import uvicorn
@@ -72,8 +72,11 @@ class Served:
     sessions: Sessions
     server: uvicorn.Server
     thread: threading.Thread
+    browsers: list = field(default_factory=list)  # Playwright contexts on it, closed first
 
     def stop(self) -> None:
+        for context in self.browsers:
+            context.close()
         self.server.should_exit = True
         self.thread.join(timeout=10)
         self.console.close()
@@ -87,7 +90,7 @@ def serve(run_dir: Path, console: Console, *, session_s: float = 3600.0) -> Serv
     sock.bind(("127.0.0.1", 0))
     port = sock.getsockname()[1]
     server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="off",
-                                                 timeout_graceful_shutdown=1))
+                                                 timeout_graceful_shutdown=0.2))
     thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
     thread.start()
     end = time.monotonic() + 10
