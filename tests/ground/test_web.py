@@ -16,8 +16,10 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
+import yaml
 from scipy.spatial.transform import Rotation
 from typer.testing import CliRunner
 
@@ -33,6 +35,7 @@ from tests.ground.web_station import TOKEN, Served, asking_for_help, lunar, serv
 
 playwright_api = pytest.importorskip("playwright.sync_api", reason="pip install -e '.[test]' installs playwright")
 CHROMIUM = "/usr/bin/chromium"
+ROOT = Path(__file__).resolve().parents[2]
 TEMPLATE_RGB = (0x33, 0xD6, 0xFF)  # the page's colour of the robot's templates
 
 
@@ -101,6 +104,23 @@ def _canvas_rgb(page, u: float, v: float) -> tuple[int, int, int]:
         [round(u), round(v)])[:3])
 
 
+def _marker_px(jpeg: bytes, marker_id: int) -> np.ndarray:
+    """The middle of a marker as OpenCV finds it in the snapshot."""
+    image = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_GRAYSCALE)
+    detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50))
+    corners, ids, _ = detector.detectMarkers(image)
+    return corners[list(ids.flatten()).index(marker_id)][0].mean(axis=0)
+
+
+def _marker_in_odom(tv, marker_id: int) -> np.ndarray:  # noqa: ANN001 - a TemplateView
+    """Where the template puts a marker's middle (the object dictionary's object_in_marker, inverted)."""
+    objects = yaml.safe_load((ROOT / "ops" / "objects.yaml").read_text())["objects"]
+    marker = next(m for m in objects[tv.object]["markers"] if m["id"] == marker_id)["object_in_marker"]
+    rotation = Rotation.from_euler("xyz", marker["rpy_deg"], degrees=True)
+    position, turn = template_pose(tv)
+    return position + turn.apply(-rotation.inv().apply(marker["position"]))
+
+
 def _housing_px(outline: list) -> np.ndarray:
     """The middle of the drawn housing (the template's first shape: its box's 12 edges)."""
     return np.mean([p for poly in outline[:12] for p in poly], axis=0)
@@ -137,6 +157,11 @@ def test_help_shows_the_templates_and_a_nudge_goes_up_signed(browser, station, s
     # the robot's template is drawn on the picture, where the projection puts it
     u, v = restraint["outline"][0][0]
     assert max(abs(a - b) for a, b in zip(_canvas_rgb(page, u, v), TEMPLATE_RGB)) < 40
+    # the drawing agrees with the picture: the bag's marker 7 where the camera saw it
+    seen = _marker_px(scene.adjust.jpeg, 7)
+    ctb = next(t for t in scene.adjust.view.templates if t.object == "ctb")
+    drawn = project(scene.adjust.view, np.asarray([_marker_in_odom(ctb, 7)]))[0][0]
+    assert np.linalg.norm(drawn - seen) < 4.0, (drawn, seen)
     # it is 2 cm below the buckle the camera saw: raise it 2 cm in the object's frame
     truth = scene.oracle.object_pose("restraint")
     true_px = project(scene.adjust.view, np.asarray([truth.position]))[0][0]
