@@ -98,8 +98,9 @@ def link_figures(console: Console) -> dict[str, Any]:
     """One-way delay, loss, contact, bundles in flight, when an answer sent now arrives, bytes."""
     now = console.clock.now()
     profile = console.profile
-    delivery = console._get("delivery") or {}
-    counters = console._get("link.counters") or {}
+    status = console.status()
+    delivery = status["delivery"] or {}
+    counters = status["link"] or {}
     nominal_up = profile.up.nominal_delay_s if profile else None
     srtt = delivery.get("srtt") if delivery.get("rtt_samples") else None
     up_delay = nominal_up if nominal_up is not None else (srtt / 2 if srtt else 0.0)

@@ -243,6 +243,12 @@ def test_bad_input_is_refused_on_the_page_and_nothing_is_sent(browser, station, 
     page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
     _refused(page, "hits no known surface")
     assert page.locator("#place-send").is_disabled()
+    # a page of the mission before: the station has the tree of a new one since
+    page.goto(served.url + "/help/h2")
+    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    mission.snapshot()
+    page.click("#answer-retry")
+    _refused(page, "the page shows an earlier mission")
     assert _commands(db) == []
     # an answered request: answered from the CLI meanwhile, the page's retry is refused
     served.console.retry(request="h1")
