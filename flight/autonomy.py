@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import mujoco
+import numpy as np
 import yaml
 
 from flight.affordance.scene import OffsetRejected, PlacementRejected, PlanningScene
@@ -28,7 +29,7 @@ from flight.planning.motion import MotionPlanner
 from flight.planning.world import PlanningWorld, load_map
 from flight.recording import FlightRecorder
 from flight.robot.hands import preset_targets
-from flight.robot.interface import HandPreset, RobotFault, RobotInterface
+from flight.robot.interface import HandPreset, Pose, RobotFault, RobotInterface
 from flight.robot.sim.model import HAND_JOINTS, robot_mjcf
 from flight.robot.sim.pacer import WORK_RATE
 from flight.slots import load_slots
@@ -281,7 +282,7 @@ class Autonomy:
             placed = self.services.scene.place(obj, spec.template, position, rpy, self.clock.now())
         except PlacementRejected as exc:
             raise Rejected("bad_args", str(exc)) from None
-        self.recorder.template(obj, placed.pose, (), placed.stamp)  # in flight.rrd like perception's
+        self.recorder.template(obj, placed.pose, self._boxes(spec.template), placed.stamp)  # as perception's
 
     def _check_answerable(self, action: OperatorAction, response: str) -> None:
         """A correction that names a help request must be one it accepts: checked before the
@@ -407,7 +408,7 @@ class Autonomy:
         self.robot.advance(self.services.tick_dt + self.compute.take_owed())
         self.services.perception.poll()
         state = self.robot.joint_state()
-        self.recorder.robot_state(state)
+        self.recorder.robot_state(state, wrench=self.robot.wrist_wrench)
         if engine.finished:
             self._final()
         self._flush()
@@ -508,8 +509,15 @@ class Autonomy:
         bus.subscribe("camera/*", rec.camera)
         bus.subscribe(MARKERS_TOPIC, lambda m: rec.markers(m.stamp, m.detections))
         bus.subscribe("object_pose/*", lambda m: rec.object_pose(m.object, m.pose, m.stamp))
-        bus.subscribe(SCENE_UPSERT, lambda m: rec.template(m.object, m.pose, (), m.stamp))
+        bus.subscribe(SCENE_UPSERT, lambda m: rec.template(m.object, m.pose, self._boxes(m.template), m.stamp))
         bus.subscribe(SCENE_REMOVE, lambda name: rec.template_removed(name, self.clock.now()))
+
+    def _boxes(self, template: str) -> list[tuple[np.ndarray, Pose]]:
+        """A template's collision boxes (half sizes, pose in the object frame) for the recording."""
+        library = self.services.scene.library
+        if template not in library:
+            return []
+        return [(np.asarray(s.size, dtype=float), s.pose) for s in library.get(template).collision if s.kind == "box"]
 
     def close(self) -> None:
         if self.engine is not None and self.engine.journal is not None:

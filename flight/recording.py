@@ -7,7 +7,7 @@ the robot knew when it acted."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -17,8 +17,8 @@ import numpy as np
 import rerun as rr
 
 from flight.geometry import compose
-from flight.robot.interface import CameraFrame, JointState, Pose
-from shared.recording import Recording
+from flight.robot.interface import CameraFrame, JointState, Pose, Side, Wrench
+from shared.recording import BLOCK_TREE, WRIST_FORCE, Recording
 from shared.states import ElementState
 
 __all__ = ["FlightRecorder"]
@@ -28,6 +28,9 @@ _STATE_COLOURS = {
     "FAILED": (220, 50, 50), "PAUSED": (240, 180, 0), "WAITING_OPERATOR": (255, 120, 0),
     "ABORTED": (120, 0, 0), "SKIPPED": (110, 110, 180),
 }
+
+
+_SIDES: tuple[Side, ...] = ("right", "left")
 
 
 def _xyzw(q_wxyz: Sequence[float]) -> rr.Quaternion:
@@ -49,7 +52,7 @@ class FlightRecorder:
                  *, camera_period: float = 1.0, state_period: float = 0.1, state_batch: int = 10,
                  jpeg_quality: int = 70) -> None:
         self.file = Path(run_dir) / "flight.rrd"
-        self.rec = Recording("r2-flight", run_id, self.file)
+        self.rec = Recording(run_id, self.file)
         self.model = robot_model
         self.data = mujoco.MjData(robot_model)
         self.camera_period = camera_period
@@ -60,6 +63,7 @@ class FlightRecorder:
         self.state_batch = state_batch  # body poses are sent this many samples at a time
         self._state_times: list[float] = []
         self._state_poses: list[tuple[np.ndarray, np.ndarray]] = []  # per sample: xpos, xquat (wxyz) of every body
+        self._forces: dict[str, list[float]] = {side: [] for side in _SIDES}  # per sample: |F| at each wrist
         self._qadr = {robot_model.joint(j).name: int(robot_model.jnt_qposadr[j]) for j in range(robot_model.njnt)}
         self._bodies = [b for b in range(1, robot_model.nbody) if self._body_geoms(b)]
         self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -104,12 +108,17 @@ class FlightRecorder:
                     continue
                 self.rec.log(f"{self._entity(b)}/g{g}", arch, static=True)
 
-    def robot_state(self, state: JointState, *, force: bool = False) -> None:
+    def robot_state(self, state: JointState, *, force: bool = False,
+                    wrench: Callable[[Side], Wrench] | None = None) -> None:
         """Pose every robot body from the encoders (at most every ``state_period`` s), sent in
-        batches of ``state_batch`` samples (one rerun call per body and batch, not per sample)."""
+        batches of ``state_batch`` samples (one rerun call per body and batch, not per sample);
+        with ``wrench``, the wrists' force magnitudes (N) read at the same samples."""
         if not force and state.stamp - self._last_state < self.state_period:
             return
         self._last_state = state.stamp
+        if wrench is not None:
+            for side in _SIDES:
+                self._forces[side].append(float(np.linalg.norm(wrench(side).force)))
         for name, q in zip(state.names, state.position):
             adr = self._qadr.get(name)
             if adr is not None:
@@ -128,6 +137,10 @@ class FlightRecorder:
         for i, b in enumerate(self._bodies):
             self.rec.columns(self._entity(b), self._state_times,
                              rr.Transform3D.columns(translation=xpos[:, i], quaternion=xyzw[:, i]))
+        for side, forces in self._forces.items():
+            if len(forces) == len(self._state_times):
+                self.rec.columns(f"{WRIST_FORCE}/{side}", self._state_times, rr.Scalars.columns(scalars=forces))
+            forces.clear()
         self._state_times, self._state_poses = [], []
 
     # ---------------------------------------------------------------- perception
@@ -163,7 +176,8 @@ class FlightRecorder:
         self.rec.log(f"world/objects/{name}", rr.TransformAxes3D(0.08))
 
     def template(self, name: str, pose: Pose, shapes: Iterable[tuple[np.ndarray, Pose]], stamp: float) -> None:
-        """A template instance: its collision boxes ((half sizes, pose in object frame)) at ``pose``."""
+        """A template instance: its collision boxes ((half sizes, pose in object frame)) at ``pose``
+        (drawn in the 3D view and, through each camera's pinhole, over the head cameras' images)."""
         shapes = list(shapes)
         self.rec.at(stamp)
         self.rec.log(f"world/templates/{name}", _transform(pose))
@@ -201,13 +215,16 @@ class FlightRecorder:
 
     # ---------------------------------------------------------------- commanding
     def block_graph(self, stamp: float, graph: dict[str, list[dict[str, Any]]]) -> None:
-        """The block tree (containment and subscriptions) as a graph, coloured by element state."""
+        """The block tree laid out as a tree (the graph's outline positions, containment edges),
+        coloured by element state, the running step drawn larger."""
         nodes, edges = graph["nodes"], graph["edges"]
         self.rec.at(stamp)
-        self.rec.log("taskforce/graph", rr.GraphNodes(
+        self.rec.log(BLOCK_TREE, rr.GraphNodes(
             [n["id"] for n in nodes], labels=[n.get("label", n["id"]) for n in nodes],
+            positions=[n["position"] for n in nodes], radii=[8.0 if n.get("step") else 4.0 for n in nodes],
             colors=[_STATE_COLOURS.get(ElementState(int(n.get("state", 0))).name, (150, 150, 150)) for n in nodes]))
-        self.rec.log("taskforce/graph", rr.GraphEdges([[e["src"], e["dst"]] for e in edges], graph_type="directed"))
+        self.rec.log(BLOCK_TREE, rr.GraphEdges([[e["src"], e["dst"]] for e in edges if e["kind"] == "contains"],
+                                               graph_type="directed"))
 
     def event(self, stamp: float, text: str, *, level: str = "INFO", data: dict[str, Any] | None = None) -> None:
         self.rec.at(stamp).text("taskforce/events", text, level=level, data=data)

@@ -21,9 +21,8 @@ from shared.recording import Recording
 from shared.states import element_id
 from shared.tree_mirror import MirrorError, TreeMirror
 
-__all__ = ["GroundRecorder", "recording_path", "APP_ID"]
+__all__ = ["GroundRecorder", "recording_path"]
 
-APP_ID = "r2-ground"
 _COLOURS = {
     "IDLE": (150, 150, 150), "RUNNING": (60, 140, 255), "SUCCEEDED": (40, 180, 80), "FAILED": (220, 50, 50),
     "PAUSED": (240, 180, 0), "WAITING_OPERATOR": (255, 120, 0), "ABORTED": (120, 0, 0), "SKIPPED": (110, 110, 180),
@@ -45,7 +44,7 @@ def recording_path(run_dir: Path) -> Path:
 class GroundRecorder:
     def __init__(self, run_dir: str | Path, run_id: str) -> None:
         self.path = recording_path(Path(run_dir))
-        self.rec = Recording(APP_ID, run_id, self.path)
+        self.rec = Recording(run_id, self.path)
         self.mirror = TreeMirror()
 
     # ------------------------------------------------------------ uplink
@@ -103,9 +102,11 @@ class GroundRecorder:
         graph = self.mirror.graph()
         nodes = graph["nodes"]
         self.rec.log("tree/graph", rr.GraphNodes(
-            [n["id"] for n in nodes], labels=[n["label"] for n in nodes],
-            colors=[_COLOURS[self.mirror.nodes[n["id"]].state.name] for n in nodes]))
-        self.rec.log("tree/graph", rr.GraphEdges([[e["src"], e["dst"]] for e in graph["edges"]], graph_type="directed"))
+            [n["id"] for n in nodes], labels=[n["label"] for n in nodes], positions=[n["position"] for n in nodes],
+            colors=[_COLOURS[self.mirror.nodes[n["id"]].state.name] for n in nodes],
+            radii=[8.0 if n["step"] else 4.0 for n in nodes]))
+        self.rec.log("tree/graph", rr.GraphEdges([[e["src"], e["dst"]] for e in graph["edges"] if e["kind"] == "contains"],
+                                                 graph_type="directed"))
 
     # ------------------------------------------------------------ the link
     def counters(self, t: float, counters: dict[str, Any]) -> None:

@@ -32,6 +32,7 @@ __all__ = [
 ]
 
 _MAX_U32 = 0xFFFFFFFF
+GRAPH_INDENT, GRAPH_ROW = 60.0, 24.0  # the outline layout of :meth:`TreeMirror.graph`
 _SYMBOL = {
     ElementState.IDLE: " ", ElementState.RUNNING: ">", ElementState.SUCCEEDED: "+", ElementState.FAILED: "x",
     ElementState.PAUSED: "=", ElementState.WAITING_OPERATOR: "?", ElementState.ABORTED: "!", ElementState.SKIPPED: "-",
@@ -182,10 +183,20 @@ class TreeMirror:
                 branches[n.path] = branches[parent].add(label)
         return root
 
+    def running_steps(self) -> set[str]:
+        """The elements running (or waiting for the operator) with no running element inside:
+        the step being worked on, not every Block above it."""
+        live = [p for p, n in self.nodes.items() if n.state in (ElementState.RUNNING, ElementState.WAITING_OPERATOR)]
+        return {p for p in live if not any(q.startswith(p + ".") for q in live)}
+
     def graph(self) -> dict[str, list[dict[str, Any]]]:
-        """Nodes and edges (containment and subscriptions) for rerun's GraphNodes/GraphEdges."""
-        nodes = [{"id": p, "label": f"{n.name}\n{n.state.name.lower()}", "type": n.type, "kind": n.kind,
-                  "state": int(n.state)} for p, n in self.nodes.items()]
+        """Nodes and edges (containment and subscriptions) for rerun's GraphNodes/GraphEdges;
+        each node's ``position`` lays the tree out as an outline (one row per element in tree
+        order, indented by depth), ``step`` marks the running step."""
+        steps = self.running_steps()
+        nodes = [{"id": p, "label": f"{n.name}: {n.state.name.lower()}", "type": n.type, "kind": n.kind,
+                  "state": int(n.state), "step": p in steps, "position": [GRAPH_INDENT * n.depth, GRAPH_ROW * i]}
+                 for i, (p, n) in enumerate(self.nodes.items())]
         edges: list[dict[str, Any]] = []
         for p in self.nodes:
             if "." in p:

@@ -13,7 +13,6 @@ from ground.help import HelpInfo
 from ground.web.geometry import offset_nudge, outline
 from shared.operator_vocabulary import MAX_OFFSET_M, MAX_ROTATION_DEG, AutonomyLevel
 from shared.protocol import CameraView, HelpRequest
-from shared.states import ElementState
 
 __all__ = ["mission_state", "help_state", "help_message", "mission_mark", "link_figures"]
 
@@ -35,9 +34,7 @@ def mission_mark(console: Console) -> dict[str, Any]:
 def _tree(console: Console) -> dict[str, Any]:
     mirror = console.tree()
     nodes = []
-    running = [p for p, n in mirror.nodes.items() if n.state in (ElementState.RUNNING, ElementState.WAITING_OPERATOR)]
-    # the running step: the deepest running element(s), not every Block above them
-    steps = {p for p in running if not any(q.startswith(p + ".") for q in running)}
+    steps = mirror.running_steps()
     for path, n in mirror.nodes.items():
         nodes.append({"path": path, "name": n.name, "type": n.type, "kind": n.kind, "depth": n.depth,
                       "state": n.state.name.lower(), "t": round(n.t, 2), "step": path in steps})

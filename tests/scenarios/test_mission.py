@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from ground.console import Console
+from ground.web.views import help_state
 from scenarios.run import run_remove_ctb
 from scenarios.sweep import SUMMARY_KEYS
 from shared.auth import generate_key
@@ -73,6 +75,14 @@ def test_restraint_marker_beyond_the_search_asks_once_and_the_operators_adjust_f
     assert "search_exhausted" in decision["reason"], why(s)
     assert decision["action"] == "adjust" and decision["params"]["object"] == "restraint", why(s)
     assert s["operator_commands"] == 2 and s["truth"]["strap_released"], why(s)
+    # the help request came down with its camera's view: the station draws the robot's templates on its picture
+    console = Console(s["logs"], keys_dir=keys)
+    [request] = console.help_requests(pending_only=False)
+    view = console.message(request.row).view
+    assert view is not None and view.camera == "head_left" and view.size == [640, 480]
+    drawn = {t["object"]: t for t in help_state(console, request.id)["templates"]}
+    assert drawn["restraint"]["placed"] and drawn["ctb"]["placed"]
+    assert any(0 <= u < 640 and 0 <= v < 480 for poly in drawn["restraint"]["outline"] for u, v in poly)
 
 
 def test_an_estop_reset_by_the_operator_then_planning_that_keeps_failing_pauses_with_one_help_request(tmp_path, keys):
