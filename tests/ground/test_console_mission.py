@@ -16,7 +16,7 @@ from shared.auth import Verifier, load_keys
 from shared.protocol import Ack, FinalReport, HelpRequest, OperatorAction, Rejection, decode
 from shared.states import ElementState as S
 from shared.states import element_id
-from shared.tree_mirror import encode_change, snapshot_message
+from shared.tree_mirror import TreeMirror, encode_change, snapshot_message
 from tests.ground.helpers import GroundDB
 
 JPEG = b"\xff\xd8\xff\xe0" + bytes(range(256)) * 8 + b"\xff\xd9"
@@ -154,6 +154,20 @@ def test_the_tree_is_mirrored_from_the_snapshot_and_reports(tmp_path):
     result = CliRunner().invoke(app, ["tree", "--run-dir", str(tmp_path), "--no-ask"])
     assert result.exit_code == 0, result.output
     assert "move_to_rack" in result.output and "succeeded" in result.output and "running" in result.output
+
+
+def test_the_tree_graph_is_laid_out_as_an_outline_with_the_running_step_marked():
+    mirror = TreeMirror()
+    elements = [("m", "remove_ctb", "block", 1), ("m.a", "x", "block", 1), ("m.a.p", "plan", "task", 1),
+                ("m.a.q", "check", "task", 0), ("m.b", "y", "task", 0)]
+    mirror.apply(snapshot_message(0.0, 2, 0, elements, [("m.a", "done", "m.b", "start", 0)]))
+    graph = mirror.graph()
+    positions = {n["id"]: tuple(n["position"]) for n in graph["nodes"]}
+    assert len(set(positions.values())) == len(elements)  # no two elements on top of each other
+    assert [positions[p][0] for p, *_ in elements] == [0.0, 60.0, 120.0, 120.0, 60.0]  # indented by depth
+    assert [positions[p][1] for p, *_ in elements] == sorted(positions[p][1] for p, *_ in elements)  # tree order
+    assert {n["id"] for n in graph["nodes"] if n["step"]} == {"m.a.p"}
+    assert mirror.running_steps() == {"m.a.p"}
 
 
 def test_a_new_blocks_tree_ignores_the_changes_of_the_block_before(tmp_path):

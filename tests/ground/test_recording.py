@@ -51,6 +51,7 @@ def test_ground_recording_has_every_kind_and_verifies(tmp_path):
     printed = subprocess.run([str(exe), "rrd", "print", str(rec.path)], capture_output=True, text=True, timeout=120)
     text = printed.stdout
     assert '"run-42"' in text  # the run id is the recording id
+    assert "Blueprint" in text and '"r2"' in text and "ViewportBlueprint" in text  # the review layout, one app
     for entity in ("operator/commands", "operator/actions", "link/acks", "link/rejections", "tree/reports",
                    "tree/graph", "help/requests", "help/snapshot", "snapshots/head_left", "downlink/final",
                    "downlink/malformed", "link/up/bytes_sent", "link/down/bytes_sent", "downlink/age_s/StateReport"):
