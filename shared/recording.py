@@ -38,7 +38,9 @@ def review_blueprint() -> rrb.Blueprint:
         rrb.Horizontal(
             rrb.Vertical(
                 rrb.Spatial3DView(origin="world", name="robot, templates and plans",
-                                  contents=["world/**", "- world/cameras/*/image"]),
+                                  contents=["world/**", "- world/cameras/*/image"],
+                                  eye_controls=rrb.archetypes.EyeControls3D(
+                                      position=[0.2, 1.7, 2.3], look_target=[1.8, 0.0, 1.1], eye_up=[0, 0, 1])),
                 rrb.Horizontal(*cameras),
                 row_shares=[3, 2],
             ),
@@ -55,6 +57,7 @@ def review_blueprint() -> rrb.Blueprint:
             ),
             column_shares=[3, 2],
         ),
+        rrb.TimePanel(timeline=TIMELINE, play_state="following"),  # opens at the pass's end
         collapse_panels=True,
     )
 

@@ -16,6 +16,7 @@ side decodes and mirrors with it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,7 +33,9 @@ __all__ = [
 ]
 
 _MAX_U32 = 0xFFFFFFFF
-GRAPH_INDENT, GRAPH_ROW = 60.0, 24.0  # the outline layout of :meth:`TreeMirror.graph`
+# the outline layout of :meth:`TreeMirror.graph`: indent and row height, a column's width, and
+# how many rows a column may have per column of width (about square for a tree of ~50 elements)
+GRAPH_INDENT, GRAPH_ROW, GRAPH_COLUMN, GRAPH_ROWS_PER_COLUMN_WIDTH = 24.0, 24.0, 260.0, 6.0
 _SYMBOL = {
     ElementState.IDLE: " ", ElementState.RUNNING: ">", ElementState.SUCCEEDED: "+", ElementState.FAILED: "x",
     ElementState.PAUSED: "=", ElementState.WAITING_OPERATOR: "?", ElementState.ABORTED: "!", ElementState.SKIPPED: "-",
@@ -183,6 +186,21 @@ class TreeMirror:
                 branches[n.path] = branches[parent].add(label)
         return root
 
+    def _outline(self) -> list[list[float]]:
+        """Positions of the elements (tree order) as an outline, one row each, indented by depth,
+        wrapped into a few columns (a new column only at a top-level step) so a tree of tens of
+        elements stays about as wide as it is tall."""
+        rows = list(self.nodes.values())
+        columns = max(1, math.ceil(math.sqrt(len(rows) / GRAPH_ROWS_PER_COLUMN_WIDTH)))
+        per_column = math.ceil(len(rows) / columns)
+        out, column, row = [], 0, 0
+        for n in rows:
+            if n.depth == 1 and row >= per_column and column < columns - 1:
+                column, row = column + 1, 0
+            out.append([GRAPH_COLUMN * column + GRAPH_INDENT * n.depth, GRAPH_ROW * row])
+            row += 1
+        return out
+
     def running_steps(self) -> set[str]:
         """The elements running (or waiting for the operator) with no running element inside:
         the step being worked on, not every Block above it."""
@@ -195,8 +213,8 @@ class TreeMirror:
         order, indented by depth), ``step`` marks the running step."""
         steps = self.running_steps()
         nodes = [{"id": p, "label": f"{n.name}: {n.state.name.lower()}", "type": n.type, "kind": n.kind,
-                  "state": int(n.state), "step": p in steps, "position": [GRAPH_INDENT * n.depth, GRAPH_ROW * i]}
-                 for i, (p, n) in enumerate(self.nodes.items())]
+                  "state": int(n.state), "step": p in steps, "position": xy}
+                 for (p, n), xy in zip(self.nodes.items(), self._outline())]
         edges: list[dict[str, Any]] = []
         for p in self.nodes:
             if "." in p:

@@ -149,7 +149,8 @@ def help_message(console: Console, request_id: str) -> tuple[HelpInfo, HelpReque
         raise ConsoleError(f"no help request {request_id!r} came down (have {sorted(infos) or 'none'})")
     info = infos[request_id]
     message = console.message(info.row)
-    assert isinstance(message, HelpRequest)
+    if not isinstance(message, HelpRequest):
+        raise ConsoleError(f"downlinked message #{info.row} is no help request")
     return info, message
 
 

@@ -164,7 +164,7 @@ def test_the_tree_graph_is_laid_out_as_an_outline_with_the_running_step_marked()
     graph = mirror.graph()
     positions = {n["id"]: tuple(n["position"]) for n in graph["nodes"]}
     assert len(set(positions.values())) == len(elements)  # no two elements on top of each other
-    assert [positions[p][0] for p, *_ in elements] == [0.0, 60.0, 120.0, 120.0, 60.0]  # indented by depth
+    assert [positions[p][0] for p, *_ in elements] == [0.0, 24.0, 48.0, 48.0, 24.0]  # indented by depth
     assert [positions[p][1] for p, *_ in elements] == sorted(positions[p][1] for p, *_ in elements)  # tree order
     assert {n["id"] for n in graph["nodes"] if n["step"]} == {"m.a.p"}
     assert mirror.running_steps() == {"m.a.p"}
