@@ -40,7 +40,7 @@ def review_blueprint() -> rrb.Blueprint:
                 rrb.Spatial3DView(origin="world", name="robot, templates and plans",
                                   contents=["world/**", "- world/cameras/*/image"],
                                   eye_controls=rrb.archetypes.EyeControls3D(
-                                      position=[0.2, 1.7, 2.3], look_target=[1.8, 0.0, 1.1], eye_up=[0, 0, 1])),
+                                      position=[-0.6, 2.4, 2.6], look_target=[1.7, 0.0, 1.0], eye_up=[0, 0, 1])),
                 rrb.Horizontal(*cameras),
                 row_shares=[3, 2],
             ),
@@ -57,7 +57,7 @@ def review_blueprint() -> rrb.Blueprint:
             ),
             column_shares=[3, 2],
         ),
-        rrb.TimePanel(timeline=TIMELINE, play_state="following"),  # opens at the pass's end
+        rrb.TimePanel(timeline=TIMELINE, play_state="following", state="collapsed"),  # opens at the pass's end
         collapse_panels=True,
     )
 

@@ -286,6 +286,17 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
             return {"id": cid, "status": console.command(cid).status}
         return await run(do)
 
+    async def ask_tree(request: Request) -> dict[str, Any]:
+        """Ask flight for the block tree (the `tree` command), unless such a request is on its way."""
+        check_post(request)
+
+        def do() -> dict[str, Any]:
+            pending = [c for c in console.pending() if c.name == "tree"]
+            cid = pending[0].id if pending else console.request_tree()
+            sent[0] += 0 if pending else 1
+            return {"id": cid, "status": console.command(cid).status, "already": bool(pending)}
+        return await run(do)
+
     async def command(request: Request) -> dict[str, Any]:
         session_of(request)
         status = await run(lambda: console.command(request.path_params["cid"]))
@@ -305,6 +316,7 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
         Route("/api/help/{hid}/preview", api(preview), methods=["POST"]),
         Route("/api/help/{hid}/click", api(click), methods=["POST"]),
         Route("/api/act", api(act), methods=["POST"]),
+        Route("/api/tree", api(ask_tree), methods=["POST"]),
         Route("/api/command/{cid}", api(command)),
         Mount("/static", StaticFiles(directory=STATIC)),
     ]

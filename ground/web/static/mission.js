@@ -49,6 +49,14 @@ function renderTimeline(items) {
     el("span", { class: "t" }, "t=" + fmtT(e.t)), e.text)));
 }
 
+let askedTree = false;
+async function askTree() {
+  try {
+    const r = await postJSON("/api/tree", {});
+    if (!r.already) follow(r.id, "asked flight for the block tree (one round trip):");
+  } catch (e) { show(`asking for the tree refused: ${e.message}`, "error"); }
+}
+
 function render(s) {
   const first = state === null || s.last_row !== state.last_row;
   state = s;
@@ -60,6 +68,9 @@ function render(s) {
   const ended = document.getElementById("ended");
   ended.hidden = !s.mark.ended;
   ended.textContent = s.mark.ended ? `mission ended: ${s.mark.outcome}` : "";
+  document.getElementById("ask-tree").hidden = !s.tree.needs_snapshot;
+  // the flight sends its tree when asked: ask once when reports come but no tree has
+  if (s.tree.needs_snapshot && s.last_row > 0 && !s.mark.ended && !askedTree) { askedTree = true; askTree(); }
   if (first) window.r2.renders.push({ row: s.last_row, wall: Date.now() / 1000 });
 }
 
@@ -71,6 +82,7 @@ async function act(action, extra = {}) {
   } catch (e) { show(`${action} refused: ${e.message}`, "error"); }
 }
 
+document.getElementById("ask-tree").onclick = askTree;
 document.getElementById("pause").onclick = () => act("pause");
 document.getElementById("resume").onclick = () => act("resume");
 document.getElementById("abort").onclick = () => { if (confirm("Abort the mission? The robot stops safely.")) act("abort"); };
