@@ -31,7 +31,7 @@ from shared.protocol import Ack, FinalReport, OperatorAction, decode
 from shared.states import ElementState as S
 from tests.ground.helpers import GroundDB
 from scenarios.bench._help_scene import HelpScene, help_scene
-from tests.ground.web_station import TOKEN, Served, asking_for_help, lunar, serve
+from tests.ground.web_station import TOKEN, Mission, Served, asking_for_help, lunar, serve
 
 playwright_api = pytest.importorskip("playwright.sync_api", reason="pip install -e '.[test]' installs playwright")
 CHROMIUM = "/usr/bin/chromium"
@@ -267,17 +267,21 @@ def test_bad_input_is_refused_on_the_page_and_nothing_is_sent(browser, station, 
     assert [row[2] for row in _commands(db)] == ["retry"]
 
 
-def test_an_expired_login_is_refused_on_the_page(browser, tmp_path, scene):
+def test_the_page_asks_for_the_tree_once_and_an_expired_login_is_refused(browser, tmp_path, scene):
     db = GroundDB(tmp_path, now=90.0)
-    asking_for_help(db, scene.adjust)
-    served = serve(db.run_dir, db.console(), session_s=1.0)
+    Mission(db).state("remove_ctb", S.RUNNING, 10.0)  # reports come, the tree (sent when asked) has not
+    served = serve(db.run_dir, db.console(), session_s=1.5)
     try:
         page = _login(browser, served)
-        page.locator('[data-path="remove_ctb"]').wait_for()
-        time.sleep(1.2)
+        page.wait_for_function("() => document.getElementById('messages').textContent.includes('block tree')")
+        page.reload()
+        page.wait_for_function("() => !document.getElementById('ask-tree').hidden")
+        (cid, kind, name, args, payload), = _commands(db)  # asked once: the first is still on its way
+        assert (kind, name) == ("command", "tree") and decode(payload).mac
+        time.sleep(1.5)
         page.click("#pause")
         _refused(page, "the login has expired: log in again")
-        assert _commands(db) == []
+        assert len(_commands(db)) == 1
     finally:
         served.stop()
 
