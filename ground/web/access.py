@@ -14,6 +14,7 @@ import ipaddress
 import secrets
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -60,24 +61,25 @@ def read_token(keys_dir: Path) -> str:
 class Session:
     id: str
     csrf: str
-    expires: float  # time.monotonic()
+    expires: float  # on the sessions' clock (time.monotonic by default)
 
 
 class Sessions:
     """Logged-in browsers: a random session id per login, each with its CSRF token and expiry."""
 
-    def __init__(self, token: str, lifetime_s: float) -> None:
+    def __init__(self, token: str, lifetime_s: float, *, clock: Callable[[], float] = time.monotonic) -> None:
         self._token = token
         self.lifetime_s = lifetime_s
+        self._clock = clock
         self._lock = threading.Lock()
         self._sessions: dict[str, Session] = {}
 
     def login(self, token: str) -> Session:
         if not hmac.compare_digest(token.strip().encode(), self._token.encode()):
             raise AccessError("wrong login token (it is in the station's keys folder, web.token)")
-        s = Session(secrets.token_urlsafe(24), secrets.token_urlsafe(24), time.monotonic() + self.lifetime_s)
+        s = Session(secrets.token_urlsafe(24), secrets.token_urlsafe(24), self._clock() + self.lifetime_s)
         with self._lock:
-            now = time.monotonic()
+            now = self._clock()
             self._sessions = {k: v for k, v in self._sessions.items() if v.expires > now}
             self._sessions[s.id] = s
         return s
@@ -88,7 +90,7 @@ class Sessions:
             s = self._sessions.get(session_id or "")
             if s is None:
                 raise AccessError("not logged in")
-            if s.expires <= time.monotonic():
+            if s.expires <= self._clock():
                 del self._sessions[s.id]
                 raise AccessError("the login has expired: log in again")
             return s

@@ -84,7 +84,6 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
     """The web app over one console (its calls serialised by a lock: one SQLite connection)."""
     lock = threading.Lock()
     sent = [0]  # actions this app sent (its own writes do not change the database's data_version)
-    loop_time = time.monotonic
 
     def locked(fn: Callable[[], Any]) -> Any:
         with lock:
@@ -134,7 +133,7 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
             try:
                 session_of(request)
             except Refused:
-                return RedirectResponse(f"/login?next={request.url.path}", status_code=303)
+                return RedirectResponse(f"/login?next={_quote(request.url.path)}", status_code=303)
             return FileResponse(STATIC / name, headers={"Cache-Control": "no-store"})
         return endpoint
 
@@ -189,7 +188,7 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
                 # the state is read again when the database changed (another connection committed,
                 # or this page sent something) and once a second for the clock's figures
                 version = (await run(lambda: console.conn.execute("PRAGMA data_version").fetchone()[0]), sent[0])
-                now = loop_time()
+                now = time.monotonic()
                 if version != seen or now - computed >= _STREAM_REFRESH_S:
                     seen, computed = version, now
                     text = json.dumps(await run(lambda: mission_state(console)))
@@ -292,8 +291,11 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
 
         def do() -> dict[str, Any]:
             pending = [c for c in console.pending() if c.name == "tree"]
-            cid = pending[0].id if pending else console.request_tree()
-            sent[0] += 0 if pending else 1
+            if pending:
+                cid = pending[0].id
+            else:
+                cid = console.request_tree()
+                sent[0] += 1
             return {"id": cid, "status": console.command(cid).status, "already": bool(pending)}
         return await run(do)
 

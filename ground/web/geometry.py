@@ -175,12 +175,12 @@ def _ray(view: CameraView, u: float, v: float) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(view.pose[:3], dtype=float), d / np.linalg.norm(d)
 
 
-def _hit(origin: np.ndarray, direction: np.ndarray, s: Surface, grow: float) -> tuple[float, np.ndarray] | None:
-    """Nearest entry of the ray into the box (grown by ``grow`` on every side): distance and
-    the outward normal (odom) of the face it enters."""
+def _hit(origin: np.ndarray, direction: np.ndarray, s: Surface) -> tuple[float, np.ndarray] | None:
+    """Nearest entry of the ray into the box: distance and the outward normal (odom) of the
+    face it enters."""
     o = s.rotation.inv().apply(origin - s.centre)
     d = s.rotation.inv().apply(direction)
-    half = s.half + grow
+    half = s.half
     t_near, t_far, axis = -math.inf, math.inf, -1
     for i in range(3):
         if abs(d[i]) < 1e-12:
@@ -242,7 +242,7 @@ def click_place(view: CameraView, obj: str, u: float, v: float, surfaces: list[S
     origin, direction = _ray(view, u, v)
     best: tuple[float, np.ndarray, str] | None = None
     for s in candidates:
-        hit = _hit(origin, direction, s, 0.0)
+        hit = _hit(origin, direction, s)
         if hit is not None and (best is None or hit[0] < best[0]):
             best = (hit[0], hit[1], s.name)
     if best is None:

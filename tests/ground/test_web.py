@@ -11,7 +11,6 @@ import dataclasses
 import json
 import shutil
 import subprocess
-import time
 import urllib.error
 import urllib.request
 from pathlib import Path
@@ -78,6 +77,7 @@ def station(tmp_path, scene):
 def _login(browser, served: Served, path: str = "/"):
     context = browser.new_context(viewport={"width": 1500, "height": 1000})
     served.browsers.append(context)
+    context.set_default_timeout(60_000)  # a loaded machine (the suite runs on 2 cores)
     page = context.new_page()
     page.goto(served.url + path)
     page.fill("#token", TOKEN)
@@ -270,7 +270,8 @@ def test_bad_input_is_refused_on_the_page_and_nothing_is_sent(browser, station, 
 def test_the_page_asks_for_the_tree_once_and_an_expired_login_is_refused(browser, tmp_path, scene):
     db = GroundDB(tmp_path, now=90.0)
     Mission(db).state("remove_ctb", S.RUNNING, 10.0)  # reports come, the tree (sent when asked) has not
-    served = serve(db.run_dir, db.console(), session_s=1.5)
+    hours = [0.0]
+    served = serve(db.run_dir, db.console(), session_clock=lambda: hours[0] * 3600.0)
     try:
         page = _login(browser, served)
         page.wait_for_function("() => document.getElementById('messages').textContent.includes('block tree')")
@@ -278,7 +279,7 @@ def test_the_page_asks_for_the_tree_once_and_an_expired_login_is_refused(browser
         page.wait_for_function("() => !document.getElementById('ask-tree').hidden")
         (cid, kind, name, args, payload), = _commands(db)  # asked once: the first is still on its way
         assert (kind, name) == ("command", "tree") and decode(payload).mac
-        time.sleep(1.5)
+        hours[0] += 1.01  # the login's hour is over
         page.click("#pause")
         _refused(page, "the login has expired: log in again")
         assert len(_commands(db)) == 1

@@ -8,6 +8,7 @@ from __future__ import annotations
 import socket
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -82,9 +83,10 @@ class Served:
         self.console.close()
 
 
-def serve(run_dir: Path, console: Console, *, session_s: float = 3600.0) -> Served:
-    """``ground web``'s app over ``console`` on a free loopback port, in a thread."""
-    sessions = Sessions(TOKEN, session_s)
+def serve(run_dir: Path, console: Console, *, session_clock: Callable[[], float] = time.monotonic) -> Served:
+    """``ground web``'s app over ``console`` on a free loopback port, in a thread; logins last
+    an hour on ``session_clock``."""
+    sessions = Sessions(TOKEN, 3600.0, clock=session_clock)
     app = make_app(console, sessions, load_surfaces(ROOT / "ops" / "map.yaml"))
     sock = socket.socket()
     sock.bind(("127.0.0.1", 0))

@@ -1,0 +1,1 @@
+"""`ground web`: the operator's station in a browser (pages, their JSON API, access, geometry)."""
