@@ -149,7 +149,7 @@ def test_the_mission_page_mirrors_the_tree_and_the_link_live(browser, station, s
 def test_help_shows_the_templates_and_a_nudge_goes_up_signed(browser, station, scene, tmp_path):
     db, mission, served = station
     page = _login(browser, served, "/help/h1")
-    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    page.wait_for_function("() => window.r2.drawn !== null")
     info = json.loads(page.evaluate("() => JSON.stringify(req)"))
     assert "tactile search" in page.locator("#request").inner_text()
     restraint = next(t for t in info["templates"] if t["object"] == "restraint")
@@ -198,7 +198,7 @@ def test_place_by_clicking_lands_on_the_object(browser, station, scene, tmp_path
     db, mission, served = station
     mission.down(scene.place)
     page = _login(browser, served, "/help/h2")
-    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    page.wait_for_function("() => window.r2.drawn !== null")
     page.select_option("#place-object", "restraint")
     truth = scene.oracle.object_pose("restraint")
     front = truth.position + Rotation.from_quat([*truth.quaternion[1:], truth.quaternion[0]]).apply([0.015, 0, 0])
@@ -225,7 +225,7 @@ def test_bad_input_is_refused_on_the_page_and_nothing_is_sent(browser, station, 
     db, mission, served = station
     mission.down(scene.place)
     page = _login(browser, served, "/help/h1")
-    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    page.wait_for_function("() => window.r2.drawn !== null")
     page.fill("#nudge-dz", "0.5")  # metres where centimetres were meant
     page.click("#adjust-send")
     _refused(page, "dz = 0.5 m is beyond the 0.1 m")
@@ -237,24 +237,25 @@ def test_bad_input_is_refused_on_the_page_and_nothing_is_sent(browser, station, 
     view = scene.place.view
     mission.down(dataclasses.replace(scene.place, id="h3", view=view._replace(pose=[*view.pose[:3], 1.0, 0, 0, 0])))
     page.goto(served.url + "/help/h3")
-    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    page.wait_for_function("() => window.r2.drawn !== null")
     box = page.locator("#snap").bounding_box()
     page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
     _refused(page, "hits no known surface")
     assert page.locator("#place-send").is_disabled()
     # a page of the mission before: the station has the tree of a new one since
     page.goto(served.url + "/help/h2")
-    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    page.wait_for_function("() => window.r2.drawn !== null")
     mission.snapshot()
     page.click("#answer-retry")
     _refused(page, "the page shows an earlier mission")
     assert _commands(db) == []
-    # an answered request: answered from the CLI meanwhile, the page's retry is refused
-    served.console.retry(request="h1")
+    # an answered request: answered from the CLI while the page was open, the page's retry is refused
     page.goto(served.url + "/help/h1")
-    page.wait_for_function("() => window.r2.drawn !== null", timeout=10000)
+    page.wait_for_function("() => window.r2.drawn !== null")
+    served.console.retry(request="h1")
     page.click("#answer-retry")
     _refused(page, "no longer pending")
+    page.wait_for_function("() => document.getElementById('answer-skip').disabled")  # told, it offers nothing more
     page.screenshot(path=str(tmp_path / "help-refused.png"))
     # a page left open while the mission ended
     page.goto(served.url + "/")

@@ -26,10 +26,18 @@ function draw() {
   if (proposal) lines(proposal.outline, "#ff4fd8", 2);
 }
 
-function renderRequest() {
+// The request's state: whether it is still answerable (the controls follow it).
+function renderStatus() {
   document.getElementById("title").textContent = `Help request ${req.id}`;
   const status = document.getElementById("status");
   status.textContent = req.pending ? "pending" : (req.answers.map((a) => `${a.name} ${a.id} ${a.status}`).join(", ") || "closed (the mission ended)");
+  // an answered request offers nothing more (a page loaded before the answer is refused by the station)
+  document.getElementById("adjust-send").disabled = !req.pending;
+  document.getElementById("place-send").disabled = !req.pending || proposal === null;
+  for (const b of document.querySelectorAll("#answers button")) b.disabled = !req.pending;
+}
+
+function renderRequest() {
   const tried = req.tried.map((t) => (typeof t === "object" ? JSON.stringify(t) : String(t)));
   document.getElementById("request").replaceChildren(
     el("div", {}, el("b", {}, "step "), req.element),
@@ -54,6 +62,7 @@ function renderRequest() {
   document.getElementById("limits").textContent =
     `limits: ${(req.limits.offset_m * 100).toFixed(0)} cm of move, ${req.limits.rotation_deg} deg of turn`;
   buildAxes();
+  renderStatus();
 }
 
 function fill(select, names) {
@@ -107,7 +116,10 @@ async function send(action, extra) {
     const r = await postJSON("/api/act", { action, request: hid, mission: req.mark.mission, ...extra });
     follow(r.id, action).then(load);
     await load();
-  } catch (e) { show(`${action} refused, nothing was sent: ${e.message}`, "error"); }
+  } catch (e) {
+    show(`${action} refused, nothing was sent: ${e.message}`, "error");
+    await refresh();  // what the station knows now (answered meanwhile, the mission ended); the form stays
+  }
 }
 
 function answer(action) { send(action, {}); }
@@ -128,7 +140,7 @@ canvas.addEventListener("click", async (ev) => {
     proposal = { object: obj, ...r };
     document.getElementById("place-pose").textContent =
       `${obj} at (${r.position.join(", ")}) m, rpy (${r.rpy_deg.join(", ")}) deg, on ${r.surface}`;
-    document.getElementById("place-send").disabled = false;
+    document.getElementById("place-send").disabled = !req.pending;
   } catch (e) {
     proposal = null;
     document.getElementById("place-send").disabled = true;
@@ -139,6 +151,11 @@ canvas.addEventListener("click", async (ev) => {
 document.getElementById("place-send").onclick = () => {
   if (proposal) send("place", { object: proposal.object, position: proposal.position, rpy_deg: proposal.rpy_deg });
 };
+
+async function refresh() {
+  try { req = await getJSON(`/api/help/${encodeURIComponent(hid)}`); } catch (e) { return; }
+  renderStatus();
+}
 
 async function load() {
   try { req = await getJSON(`/api/help/${encodeURIComponent(hid)}`); } catch (e) { show(e.message, "error"); return; }
