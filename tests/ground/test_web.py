@@ -16,6 +16,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import playwright.sync_api as playwright_api
 import pytest
 import yaml
 from scipy.spatial.transform import Rotation
@@ -27,11 +28,10 @@ from ground.web.geometry import project, template_pose
 from shared.auth import Verifier, load_keys
 from shared.protocol import Ack, FinalReport, OperatorAction, decode
 from shared.states import ElementState as S
-from tests.ground.helpers import GroundDB
 from scenarios.bench._help_scene import HelpScene, help_scene
+from tests.ground.helpers import GroundDB
 from tests.ground.web_station import TOKEN, Mission, Served, asking_for_help, lunar, serve
 
-playwright_api = pytest.importorskip("playwright.sync_api", reason="pip install -e '.[test]' installs playwright")
 CHROMIUM = "/usr/bin/chromium"
 ROOT = Path(__file__).resolve().parents[2]
 TEMPLATE_RGB = (0x33, 0xD6, 0xFF)  # the page's colour of the robot's templates
