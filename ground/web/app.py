@@ -264,7 +264,8 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
 
         def do() -> dict[str, Any]:
             mark = mission_mark(console)
-            if body.get("mission") != mark["mission"]:
+            seen = body.get("mission")  # None: the page saw no tree yet
+            if seen is not None and seen != mark["mission"]:
                 raise Refused("the page shows an earlier mission than the station knows: reload it (nothing was sent)")
             if mark["ended"]:
                 raise Refused(f"the mission has ended ({mark['outcome']}): nothing was sent")

@@ -22,13 +22,19 @@ _PLAN_HORIZON_S = 7 * 24 * 3600.0  # how far ahead the next planned gap is looke
 
 
 def mission_mark(console: Console) -> dict[str, Any]:
-    """Which mission the ground knows of (the row of its latest tree) and whether it ended."""
+    """Which mission the ground knows of (its latest tree's epoch: the running Block's start, the
+    same in every snapshot of it) and whether it ended (a final report after that Block's first
+    snapshot came down; a snapshot asked for afterwards does not reopen it)."""
     conn = console.conn
-    snap = conn.execute("SELECT MAX(id) FROM downlink WHERE type='TreeSnapshot'").fetchone()[0]
+    row = conn.execute("SELECT json_extract(body, '$.epoch') FROM downlink WHERE type='TreeSnapshot' "
+                       "ORDER BY id DESC LIMIT 1").fetchone()
+    epoch = row[0] if row else None
+    first = conn.execute("SELECT MIN(id) FROM downlink WHERE type='TreeSnapshot' AND json_extract(body, '$.epoch') = ?",
+                         (epoch,)).fetchone()[0] if row else None
     final = conn.execute("SELECT id, body FROM downlink WHERE type='FinalReport' ORDER BY id DESC LIMIT 1").fetchone()
-    ended = final is not None and (snap is None or final[0] > snap)
+    ended = final is not None and (first is None or final[0] > first)
     outcome = json.loads(final[1]).get("outcome") if ended else None
-    return {"mission": snap or 0, "ended": ended, "outcome": outcome}
+    return {"mission": epoch, "ended": ended, "outcome": outcome}
 
 
 def _tree(console: Console) -> dict[str, Any]:

@@ -25,6 +25,7 @@ from typer.testing import CliRunner
 from ground.cli import app as cli
 from ground.web.access import AccessError, check_bind
 from ground.web.geometry import project, template_pose
+from ground.web.views import mission_mark
 from shared.auth import Verifier, load_keys
 from shared.protocol import Ack, FinalReport, OperatorAction, decode
 from shared.states import ElementState as S
@@ -242,10 +243,13 @@ def test_bad_input_is_refused_on_the_page_and_nothing_is_sent(browser, station, 
     page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
     _refused(page, "hits no known surface")
     assert page.locator("#place-send").is_disabled()
-    # a page of the mission before: the station has the tree of a new one since
+    # a page of the mission before: the station has the tree of a new one since (the same
+    # Block's tree sent again when asked is no new mission)
     page.goto(served.url + "/help/h2")
     page.wait_for_function("() => window.r2.drawn !== null")
     mission.snapshot()
+    assert mission_mark(db.console())["mission"] == page.evaluate("() => req.mark.mission")
+    mission.snapshot(epoch=200.0)
     page.click("#answer-retry")
     _refused(page, "the page shows an earlier mission")
     assert _commands(db) == []
@@ -262,6 +266,7 @@ def test_bad_input_is_refused_on_the_page_and_nothing_is_sent(browser, station, 
     page.locator('[data-path="remove_ctb"]').wait_for()
     mission.down(FinalReport("succeeded", 120.0, {}))
     page.wait_for_function("() => !document.getElementById('ended').hidden")
+    mission.snapshot(epoch=200.0)  # the ended Block's tree, asked for afterwards: still ended
     page.click("#pause")
     _refused(page, "the mission has ended (succeeded): nothing was sent")
     assert [row[2] for row in _commands(db)] == ["retry"]
@@ -298,7 +303,7 @@ def _post(url: str, body: dict, headers: dict[str, str]) -> tuple[int, dict]:
 
 def test_actions_need_a_login_a_csrf_token_and_this_origin(station):
     db, mission, served = station
-    act = {"action": "pause", "mission": 1}
+    act = {"action": "pause", "mission": 10.0}
     assert _post(served.url + "/api/act", act, {})[0] == 401
     session = served.sessions.login(TOKEN)
     cookie = {"Cookie": f"r2_session={session.id}"}

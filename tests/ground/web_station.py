@@ -37,9 +37,10 @@ class Mission:
         self.db = db
         self.seq = 0
 
-    def snapshot(self) -> None:
+    def snapshot(self, epoch: float = EPOCH) -> None:
+        """The tree of the mission Block that started at ``epoch`` (sent when asked, or a new Block)."""
         elements, edges = mission_tree()
-        self.db.down(snapshot_message(EPOCH, 2, 0, elements, edges, t=EPOCH))
+        self.db.down(snapshot_message(epoch, 2, 0, elements, edges, t=self.db.clock.now()))
 
     def state(self, path: str, state: S, t: float) -> None:
         self.db.down(decode(encode_change(element_id(path), state, t, EPOCH, self.seq)))
