@@ -1,5 +1,6 @@
 """The flight's recording of the robot's body: every encoder sample it keeps is in the file,
-sent in batches, the last partial batch included when the recording is closed."""
+sent in batches, the last partial batch included when the recording is closed; the wrists'
+forces with them."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import mujoco
 import numpy as np
 
 from flight.recording import FlightRecorder
-from flight.robot.interface import JointState
+from flight.robot.interface import JointState, Wrench
 from flight.robot.sim.model import robot_mjcf
 
 
@@ -28,9 +29,17 @@ def test_every_kept_body_pose_is_recorded_the_last_batch_on_close(tmp_path: Path
     names = tuple(model.joint(j).name for j in range(model.njnt))
     rec = FlightRecorder(tmp_path, "run-r", model, state_period=0.1, state_batch=10)
     zeros = np.zeros(len(names))
+    read: list[str] = []
+
+    def wrench(side: str) -> Wrench:
+        read.append(side)
+        return Wrench(np.array([3.0, 4.0, 0.0]), np.zeros(3), 0.0)
+
     for i in range(25):  # 25 samples 0.11 s apart: two whole batches and five left over at the close
-        rec.robot_state(JointState(names, np.full(len(names), 0.01 * i), zeros, zeros, 0.11 * (i + 1)))
-    rec.robot_state(JointState(names, zeros, zeros, zeros, 2.80))  # within state_period of the last: not kept
+        rec.robot_state(JointState(names, np.full(len(names), 0.01 * i), zeros, zeros, 0.11 * (i + 1)), wrench=wrench)
+    rec.robot_state(JointState(names, zeros, zeros, zeros, 2.80), wrench=wrench)  # within state_period: not kept
     rec.close()
     assert _rows(rec.file, "/world/robot/carriage") == 25
     assert _rows(rec.file, "/world/robot/head") == 25
+    assert len(read) == 50  # both wrists, at the kept samples only
+    assert _rows(rec.file, "/robot/wrist_force/right") == 25 and _rows(rec.file, "/robot/wrist_force/left") == 25
