@@ -11,8 +11,8 @@ import logging
 from pathlib import Path
 from typing import Any
 
-import cv2
 import mujoco
+import numpy as np
 import yaml
 
 from flight.affordance.scene import OffsetRejected, PlacementRejected, PlanningScene
@@ -20,6 +20,7 @@ from flight.affordance.template import TemplateLibrary
 from flight.compute import ComputeMeter
 from flight.app import PRIORITY_BULK, PRIORITY_CONTROL, PRIORITY_REPORT, FlightApp
 from flight.dispatcher import Rejected
+from flight.help_view import camera_view, snapshot_jpeg
 from flight.perception.chain import PerceptionChain
 from flight.perception.dictionary import load_dictionary
 from flight.perception.messages import MARKERS_TOPIC, SCENE_REMOVE, SCENE_UPSERT
@@ -28,7 +29,7 @@ from flight.planning.motion import MotionPlanner
 from flight.planning.world import PlanningWorld, load_map
 from flight.recording import FlightRecorder
 from flight.robot.hands import preset_targets
-from flight.robot.interface import HandPreset, RobotFault, RobotInterface
+from flight.robot.interface import HandPreset, Pose, RobotFault, RobotInterface
 from flight.robot.joints import HAND_JOINTS
 from flight.robot.sim.model import robot_mjcf
 from flight.robot.sim.pacer import WORK_RATE
@@ -46,7 +47,7 @@ from flight.tasks.services import Services
 from flight.topics import TopicBus
 from shared.clock import Clock, SharedClock
 from shared.operator_vocabulary import AUTONOMY_LEVELS, ESTOP_RESPONSES, Action, AutonomyLevel
-from shared.protocol import Command, Event, FinalReport, HelpRequest, OperatorAction
+from shared.protocol import CameraView, Command, Event, FinalReport, HelpRequest, OperatorAction
 from shared.states import ElementState
 
 __all__ = ["Autonomy", "TELEOP_STEPS", "load_stations"]
@@ -255,14 +256,17 @@ class Autonomy:
                       PRIORITY_BULK)
 
     def _jpeg(self, camera: str = "head_left") -> bytes | None:
+        return self._snapshot(camera)[0]
+
+    def _snapshot(self, camera: str = "head_left") -> tuple[bytes | None, CameraView | None]:
+        """A JPEG of ``camera`` now and how it was taken (None, None from a blind camera)."""
         try:
             frame = self.robot.capture(camera)
         except Exception as exc:  # a blind camera must not stop a report
             log.warning("snapshot from %s failed: %s", camera, exc)
-            return None
-        ok, data = cv2.imencode(".jpg", cv2.cvtColor(frame.image, cv2.COLOR_RGB2BGR),
-                                [cv2.IMWRITE_JPEG_QUALITY, SNAPSHOT_QUALITY])
-        return data.tobytes() if ok else None
+            return None, None
+        jpeg = snapshot_jpeg(frame, SNAPSHOT_QUALITY)
+        return jpeg, camera_view(frame, self.services.scene, self.dictionary) if jpeg else None
 
     # ------------------------------------------------------------------ operator actions
     def _on_action(self, action: OperatorAction, app: FlightApp) -> None:
@@ -336,7 +340,7 @@ class Autonomy:
             placed = self.services.scene.place(obj, spec.template, position, rpy, self.clock.now())
         except PlacementRejected as exc:
             raise Rejected("bad_args", str(exc)) from None
-        self.recorder.template(obj, placed.pose, (), placed.stamp)  # in flight.rrd like perception's
+        self.recorder.template(obj, placed.pose, self._boxes(spec.template), placed.stamp)  # as perception's
 
     def _check_answerable(self, action: OperatorAction, response: str) -> None:
         """A correction that names a help request must be one it accepts: checked before the
@@ -424,7 +428,8 @@ class Autonomy:
         self._flush(force=True)
         self._help_count += 1
         now, small = self.clock.now(), _small(context)
-        self.app.send_down(HelpRequest(help_id, element, reason, small, responses, self._jpeg(), now), PRIORITY_CONTROL)
+        jpeg, view = self._snapshot()
+        self.app.send_down(HelpRequest(help_id, element, reason, small, responses, jpeg, now, view), PRIORITY_CONTROL)
         self.recorder.help_request(now, f"help {help_id} {element}: {reason}", small)
 
     def _on_event(self, ev: Any) -> None:
@@ -467,7 +472,7 @@ class Autonomy:
         self.robot.advance(self.services.tick_dt + self.compute.take_owed())
         self.services.perception.poll()
         state = self.robot.joint_state()
-        self.recorder.robot_state(state)
+        self.recorder.robot_state(state, wrench=self.robot.wrist_wrench)
         if engine.finished:
             self._final()
         self._flush()
@@ -568,8 +573,15 @@ class Autonomy:
         bus.subscribe("camera/*", rec.camera)
         bus.subscribe(MARKERS_TOPIC, lambda m: rec.markers(m.stamp, m.detections))
         bus.subscribe("object_pose/*", lambda m: rec.object_pose(m.object, m.pose, m.stamp))
-        bus.subscribe(SCENE_UPSERT, lambda m: rec.template(m.object, m.pose, (), m.stamp))
+        bus.subscribe(SCENE_UPSERT, lambda m: rec.template(m.object, m.pose, self._boxes(m.template), m.stamp))
         bus.subscribe(SCENE_REMOVE, lambda name: rec.template_removed(name, self.clock.now()))
+
+    def _boxes(self, template: str) -> list[tuple[np.ndarray, Pose]]:
+        """A template's collision boxes (half sizes, pose in the object frame) for the recording."""
+        library = self.services.scene.library
+        if template not in library:
+            return []
+        return [(np.asarray(s.size, dtype=float), s.pose) for s in library.get(template).collision if s.kind == "box"]
 
     def close(self) -> None:
         if self.engine is not None and self.engine.journal is not None:
