@@ -40,7 +40,8 @@ from flight.taskforce.help import HelpRequest as TaskHelp
 from flight.taskforce.operator import apply as apply_operator
 from flight.taskforce.render import graph
 from flight.taskforce.report import StateReporter, snapshot_of
-from flight.procedures import ProcedureLibrary, ProcedureRefused
+from flight.procedure_commands import ProcedureCommands
+from flight.procedures import ProcedureLibrary
 from flight.tasks import MISSION_FILE
 from flight.tasks.memory import StepMemory
 from flight.tasks.services import Services
@@ -57,7 +58,6 @@ ROOT = Path(__file__).resolve().parents[1]
 OPS = ROOT / "ops"
 DEFAULT_SLOT = "lower-middle"  # remove-ctb without a slot: the paper's bag
 BUILTIN_MISSION = "remove_ctb"  # the Block the remove-ctb command runs
-ANY_ARG = (str, int, float, bool, list, dict)  # what an argument for an ``any`` parameter may be
 # The chain runs all through the mission: templates follow what moves (the released strap, the
 # bag), and a template whose markers are gone for stale_after (the strap swung away) leaves the scene.
 PERCEPTION = {"rate_hz": 2.5, "window": 8, "max_age": 2.5, "min_samples": 3, "stale_after": 3.0}
@@ -151,11 +151,7 @@ class Autonomy:
         d = self.app.dispatcher
         d.register("remove-ctb", self._cmd_mission, args={"autonomy": str, "slot": str},
                    check=lambda a: self._check_idle(a) or self._check_slot(a))
-        d.register("library", self._cmd_library)
-        d.register("procedure", self._cmd_upload, args={"name": str, "data": bytes}, required=("name", "data"),
-                   check=self._check_idle)
-        for name in self.procedures.uplinked():
-            self._register_procedure(name)
+        ProcedureCommands(self.procedures, self.app, self.clock, self._check_idle, self._run_mission).register()
         d.register("tree", self._cmd_tree)
         d.register("snapshot", self._cmd_snapshot, args={"camera": str},
                    check=lambda a: None if a.get("camera", "head_left") in self.robot.camera_names()
@@ -191,49 +187,6 @@ class Autonomy:
             self.app.store.put("mission.params", params)
         if self._on_mission_start is not None:
             self._on_mission_start(self.clock.now())
-
-    def _cmd_library(self, command: Command, app: FlightApp) -> None:
-        manifest = self.procedures.manifest()
-        app.send_down(Event("", "library", self.clock.now(), {"manifest": manifest.encode(),
-                                                               "missions": self.procedures.names()}), PRIORITY_BULK)
-
-    def _cmd_upload(self, command: Command, app: FlightApp) -> None:
-        name = command.args["name"]
-        taken = set(app.dispatcher.names()) - set(self.procedures.uplinked())
-        try:
-            spec = self.procedures.upload(name, command.args["data"], taken)
-        except ProcedureRefused as exc:
-            raise Rejected("bad_args", f"procedure {name} refused: {exc}") from None
-        self._register_procedure(name)  # its arguments are the new version's params
-        app.send_down(Event("", "procedure", self.clock.now(), {"name": name, "params": [p.name for p in spec.params]}),
-                      PRIORITY_REPORT)
-
-    def _register_procedure(self, name: str) -> None:
-        """Procedure ``name`` runs as command ``name``, its params as the command's arguments."""
-        def params() -> dict[str, Any]:
-            return {p.name: p for p in self.procedures.spec(name).params}
-
-        def check(args: dict[str, Any]) -> str | None:
-            problem = self._check_idle(args)
-            declared = params()
-            for key, value in args.items():
-                if key == "autonomy" or problem:
-                    continue
-                if key not in declared:
-                    return f"{name} has no parameter {key!r} (known: {', '.join(declared) or 'none'})"
-                try:
-                    declared[key].check(value)
-                except ValueError as exc:
-                    return str(exc)
-            missing = [p for p in declared.values() if p.required and p.default is None and p.name not in args]
-            return problem or (f"{name} needs {', '.join(p.name for p in missing)}" if missing else None)
-
-        def run(command: Command, app: FlightApp) -> None:
-            given = {k: v for k, v in command.args.items() if k != "autonomy"}
-            self._run_mission(name, given, command.args.get("autonomy", AutonomyLevel.HIGH.label))
-
-        args = {p.name: ANY_ARG if p.type is object else p.type for p in params().values()}
-        self.app.dispatcher.register(name, run, args={**args, "autonomy": str}, check=check, replace=True)
 
     def _cmd_step(self, command: Command, app: FlightApp) -> None:
         name = command.args["name"]

@@ -11,7 +11,6 @@ event like any other and a Block used inside another looks exactly like a Task.
 
 from __future__ import annotations
 
-import re
 import sys
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Iterator
