@@ -185,6 +185,7 @@ class Autonomy:
         with self.app.store.transaction():  # a restarted flight rebuilds the same mission
             self.app.store.put("mission.procedure", name)
             self.app.store.put("mission.params", params)
+            self.app.store.put("mission.time", {"compute_s": 0.0, "waiting_s": 0.0})
         if self._on_mission_start is not None:
             self._on_mission_start(self.clock.now())
 
@@ -326,6 +327,9 @@ class Autonomy:
         interrupted Task that is not safe to repeat)."""
         params = self.app.store.get("mission.params") or {}
         name = self.app.store.get("mission.procedure") or BUILTIN_MISSION
+        spent = self.app.store.get("mission.time") or {}
+        self.compute.total_s = float(spent.get("compute_s", 0.0))
+        self.waiting_s = float(spent.get("waiting_s", 0.0))
         try:
             root = build(self.procedures.spec(name), name, self.procedures.registry, params)
         except (KeyError, DefinitionError) as exc:  # the procedure is gone or no longer builds
@@ -372,6 +376,8 @@ class Autonomy:
         if force or now >= self._batch_opened + REPORT_PERIOD_S:
             self.reporter.flush()
             self._batch_opened = None
+            # what the robot computed and waited goes on after a restart (kept as reports go down)
+            self.app.store.put("mission.time", {"compute_s": self.compute.total_s, "waiting_s": self.waiting_s})
 
     def _on_help(self, req: TaskHelp) -> None:
         self._ask(req.id, req.element, req.reason, req.context, list(req.responses))

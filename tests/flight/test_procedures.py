@@ -97,7 +97,7 @@ def test_the_flight_sends_its_library_keeps_an_uplinked_procedure_and_runs_it_by
     from flight.simhost import SimHost
     from scenarios.bench._linksim import offline_endpoint
     from shared.procedure import Manifest
-    from shared.protocol import Command, Event, decode
+    from shared.protocol import Command, Event, FinalReport, decode
 
     clock = ManualClock()
     app = FlightApp(offline_endpoint(tmp_path, clock), clock, {})
@@ -131,6 +131,22 @@ def test_the_flight_sends_its_library_keeps_an_uplinked_procedure_and_runs_it_by
                 clock.advance(0.05)
         assert auto.engine.outcome == "succeeded"
         assert app.store.get("mission.procedure") == "wait_a_bit"
+        final = [m for m in sent if isinstance(m, FinalReport)]
+        assert final and final[-1].figures["compute_s"] > 0.0
+    finally:
+        auto.close()
+        host.close()
+        app.endpoint.store.close()  # the flight process is gone: its key lock with it
+        app.endpoint.seal.close()
+    # the flight restarts: the kept procedure is a command again, the mission is rebuilt from its
+    # journal, and what the robot computed so far still counts
+    again = FlightApp(offline_endpoint(tmp_path, clock), clock, {})
+    host = SimHost(tmp_path, clock, seed=1)
+    auto = Autonomy(again, host.robot, clock, tmp_path, "test", planner_wrapper=host.planner)
+    try:
+        assert "wait_a_bit" in again.dispatcher.names()
+        assert auto.engine is not None and auto.engine.root.name == "wait_a_bit" and auto.engine.finished
+        assert auto.compute.total_s == pytest.approx(final[-1].figures["compute_s"], abs=2e-3)
     finally:
         auto.close()
         host.close()
