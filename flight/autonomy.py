@@ -48,6 +48,7 @@ from flight.tasks.services import Services
 from flight.topics import TopicBus
 from shared.clock import Clock, SharedClock
 from shared.operator_vocabulary import AUTONOMY_LEVELS, ESTOP_RESPONSES, Action, AutonomyLevel
+from shared.params import Param
 from shared.protocol import CameraView, Command, Event, FinalReport, HelpRequest, OperatorAction
 from shared.states import ElementState
 
@@ -64,7 +65,8 @@ PERCEPTION = {"rate_hz": 2.5, "window": 8, "max_age": 2.5, "min_samples": 3, "st
 SNAPSHOT_QUALITY = 55
 REPORT_PERIOD_S = 2.0  # a batch of state changes goes down this long after its first change
 
-# The teleoperation baseline's steps: the mission's pieces, commanded one at a time from the ground.
+# The teleoperation baseline's steps: the mission's pieces, commanded one at a time from the ground
+# ("$slot": the bay the step command names, as the mission's command does).
 _PRESS = {"step": "press", "object": "restraint", "waypoint_set": "press_button"}
 _GRASP = {"step": "grasp", "object": "ctb", "waypoint_set": "front_handle_right", "last": 1}
 
@@ -75,7 +77,7 @@ def _act(plan: dict[str, Any], step: str) -> tuple[str, dict[str, Any]]:
 
 
 TELEOP_STEPS: dict[str, tuple[str, dict[str, Any]]] = {
-    "move_to_rack": ("move_to_station", {"station": "rack_front"}),
+    "move_to_rack": ("move_near_object", {"station": "rack_front", "slot": "$slot", "stand_off": [0.5, -0.25, 180.0]}),
     "look": ("wait_for_templates", {"objects": ["restraint", "ctb"], "timeout_s": 20.0}),
     "approach": ("move_near_object", {"station": "rack_front", "object": "ctb", "stand_off": [0.825, -0.25, 180.0],
                                       "max_move_m": 0.5}),
@@ -90,7 +92,8 @@ TELEOP_STEPS: dict[str, tuple[str, dict[str, Any]]] = {
     "verify_bag_moved": ("verify_moved", {"object": "ctb", "step": "grasp", "min_move_m": 0.3, "axis": [1.0, 0.0, 0.0],
                                           "axis_frame": "object"}),
     "carry_clear": ("move_near_object", {"station": "carry_clear", "object": "ctb", "reference_step": "grasp",
-                                         "stand_off": [1.625, -0.25, 180.0]}),
+                                         "stand_off": [1.625, -0.25, 180.0], "speed": 0.4, "square_to": "$slot",
+                                         "turn_about": [0.17, 0.0]}),
 }
 
 
@@ -156,9 +159,9 @@ class Autonomy:
         d.register("snapshot", self._cmd_snapshot, args={"camera": str},
                    check=lambda a: None if a.get("camera", "head_left") in self.robot.camera_names()
                    else f"no camera {a.get('camera')!r}")
-        d.register("step", self._cmd_step, args={"name": str}, required=("name",),
-                   check=lambda a: self._check_idle(a) or (None if a["name"] in TELEOP_STEPS
-                                                          else f"no step {a['name']!r}; known: {', '.join(TELEOP_STEPS)}"))
+        d.register("step", self._cmd_step, args={"name": str, "slot": str}, required=("name",),
+                   check=lambda a: self._check_idle(a) or self._check_slot(a) or (
+                       None if a["name"] in TELEOP_STEPS else f"no step {a['name']!r}; known: {', '.join(TELEOP_STEPS)}"))
         self.app.on_action = self._on_action
 
     def _check_idle(self, args: dict[str, Any]) -> str | None:
@@ -192,10 +195,11 @@ class Autonomy:
     def _cmd_step(self, command: Command, app: FlightApp) -> None:
         name = command.args["name"]
         type_name, params = TELEOP_STEPS[name]
-        spec = BlockSpec(f"teleop_{name}").add("step", type_name, **params)
+        spec = BlockSpec(f"teleop_{name}", params=(Param("slot", str, DEFAULT_SLOT),)).add("step", type_name, **params)
         ok = "succeeded" if type_name.endswith("_step") else "done"
         spec.connect("self.start", "step.start").connect(f"step.{ok}", "self.succeeded").connect("step.failed", "self.failed")
-        self._start(build(spec, name, REGISTRY), f"step:{name}", AutonomyLevel.HIGH.label)
+        root = build(spec, name, REGISTRY, {"slot": command.args.get("slot", DEFAULT_SLOT)})
+        self._start(root, f"step:{name}", AutonomyLevel.HIGH.label)
         if self._on_mission_start is not None:
             self._on_mission_start(self.clock.now())
 

@@ -56,6 +56,7 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
     wall_end = time.monotonic() + wall_wait
     steps: list[dict[str, Any]] = []
     stall = ClockStall(clock)
+    slot = ((stack.world or {}).get("bag") or {}).get("slot")  # the bay the bag is in, as the mission's command names it
 
     def wait_for(what: str, found: Callable[[], Any]) -> Any:
         while True:
@@ -81,7 +82,7 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
     def run_step(name: str) -> dict[str, Any]:
         after = console.conn.execute("SELECT COALESCE(MAX(id), 0) FROM downlink").fetchone()[0]
         issued = clock.now()
-        cid = console.send("step", {"name": name})
+        cid = console.send("step", {"name": name, **({"slot": slot} if slot else {})})
         def answered() -> Any:
             answer = console.command(cid)
             return answer if answer.final else None
