@@ -87,6 +87,14 @@ def _wire_checked(message: Command | OperatorAction) -> Command | OperatorAction
     return message
 
 
+def _bytes_note(value: Any) -> str:
+    """How an argument of bytes (a procedure's deflated YAML) is recorded in the commands table;
+    the signed payload beside it holds the bytes themselves."""
+    if isinstance(value, bytes):
+        return f"<{len(value)} bytes>"
+    raise TypeError(f"{type(value).__name__} is not an argument the station records")
+
+
 class Console:
     def __init__(
         self,
@@ -279,7 +287,7 @@ class Console:
             self.conn.execute(
                 "INSERT INTO commands(id, kind, name, args, sender, key_id, seq, issued_at, lifetime, payload, status) "
                 "VALUES(?,?,?,?,?,?,?,?,?,?, 'new')",
-                (m.id, kind, name, json.dumps(args), m.sender, m.key_id, m.seq, m.issued_at, m.lifetime, payload),
+                (m.id, kind, name, json.dumps(args, default=_bytes_note), m.sender, m.key_id, m.seq, m.issued_at, m.lifetime, payload),
             )
         except sqlite3.IntegrityError as exc:
             raise ConsoleError(f"command id {m.id} was already used") from exc

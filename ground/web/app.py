@@ -3,7 +3,7 @@
 is checked, signed and sent exactly as from the command line.
 
 Pages (plain HTML and JavaScript, served from ``ground/web/static``, nothing from elsewhere):
-``/`` the mission, ``/help/<id>`` one help request, ``/login``. The JSON API under ``/api``
+``/`` the mission, ``/help/<id>`` one help request, ``/editor`` the Block editor, ``/login``. The JSON API under ``/api``
 feeds them; ``/api/stream`` pushes the mission's state as server-sent events when it changes.
 Every POST but the login needs the session's CSRF token (header ``X-CSRF-Token``)."""
 
@@ -28,6 +28,8 @@ from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
 from ground.console import Console, ConsoleError
+from ground.procedures import pack
+from ground.web import editor
 from ground.web.access import AccessError, Session, Sessions
 from ground.web.geometry import GeometryError, Surface, click_place, nudge_offset, outline
 from ground.web.views import help_message, help_state, mission_mark, mission_state
@@ -46,9 +48,10 @@ _CONTROLS = {Action.RETRY, Action.SKIP, Action.RESUME, Action.RESET, Action.ABOR
 class Refused(Exception):
     """An action or a request the page made that is refused; nothing was sent."""
 
-    def __init__(self, message: str, status: int = 400) -> None:
+    def __init__(self, message: str, status: int = 400, issues: list[dict[str, Any]] | None = None) -> None:
         super().__init__(message)
         self.status = status
+        self.issues = issues  # a composed Block's problems, each drawn on its node and field
 
 
 def _numbers(body: dict[str, Any], key: str, n: int) -> list[float]:
@@ -123,8 +126,10 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
             try:
                 return JSONResponse(await handler(request))
             except Refused as exc:
-                return JSONResponse({"error": str(exc), "login": exc.status == 401}, status_code=exc.status)
-            except (ConsoleError, GeometryError) as exc:
+                return JSONResponse({"error": str(exc), "login": exc.status == 401,
+                                     **({"issues": exc.issues} if exc.issues is not None else {})},
+                                    status_code=exc.status)
+            except (ConsoleError, GeometryError, editor.EditorError) as exc:
                 return JSONResponse({"error": str(exc)}, status_code=400)
         return endpoint
 
@@ -300,6 +305,65 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
             return {"id": cid, "status": console.command(cid).status, "already": bool(pending)}
         return await run(do)
 
+    # ------------------------------------------------------------ the Block editor
+    async def library(request: Request) -> dict[str, Any]:
+        session_of(request)
+        manifest, missions = await run(lambda: editor.library(console))
+        return {"elements": {n: e.to_dict() for n, e in sorted(manifest.elements.items())}, "missions": missions,
+                "examples": [m for m in missions if (editor.EXAMPLES / f"{m}.yaml").is_file()]}
+
+    async def example(request: Request) -> dict[str, Any]:
+        session_of(request)
+        _, missions = await run(lambda: editor.library(console))
+        return editor.example(request.path_params["name"], missions)
+
+    async def composed(request: Request, what: str) -> tuple[dict[str, Any], str, str, list[dict[str, Any]]]:
+        """The page's request, its Block's name, YAML and problems; if the Block is to be ``what``
+        (saved, sent), a refusal naming every problem."""
+        check_post(request)
+        body = await body_of(request)
+        name = editor.procedure_name(body.get("name"))
+        manifest, _ = await run(lambda: editor.library(console))
+        text = editor.compose(body.get("block"), manifest)
+        issues = editor.check_text(text, name, manifest)
+        if what and issues:
+            raise Refused(f"{len(issues)} problem{'s' * (len(issues) > 1)} in the block: nothing was {what}", 400, issues)
+        if what == "sent" and name in manifest.elements:
+            raise Refused(f"{name!r} is part of the flight's library: choose another name (nothing was sent)")
+        return body, name, text, issues
+
+    async def check_block(request: Request) -> dict[str, Any]:
+        _, _, text, issues = await composed(request, "")
+        return {"yaml": text, "issues": issues}
+
+    async def save_block(request: Request) -> dict[str, Any]:
+        body, name, text, _ = await composed(request, "saved")
+        path = await run(lambda: editor.save(console.run_dir, name, text, replace=body.get("replace") is True))
+        return {"yaml": text, "path": str(path)}
+
+    async def send_block(request: Request) -> dict[str, Any]:
+        """Uplink the Block as a procedure, checked, deflated and signed as `ground procedure send` does."""
+        _, name, text, _ = await composed(request, "sent")
+        try:
+            data = pack(text)
+        except ValueError as exc:
+            raise Refused(f"{exc} (nothing was sent)") from None
+
+        def do() -> dict[str, Any]:
+            cid = console.send("procedure", {"name": name, "data": data})
+            sent[0] += 1
+            return {"id": cid, "status": console.command(cid).status, "bytes": len(data)}
+        return await run(do)
+
+    async def ask_library(request: Request) -> dict[str, Any]:
+        check_post(request)
+
+        def do() -> dict[str, Any]:
+            cid = console.send("library", {})
+            sent[0] += 1
+            return {"id": cid, "status": console.command(cid).status}
+        return await run(do)
+
     async def command(request: Request) -> dict[str, Any]:
         session_of(request)
         status = await run(lambda: console.command(request.path_params["cid"]))
@@ -308,6 +372,7 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
     routes = [
         Route("/", page("mission.html")),
         Route("/help/{hid}", page("help.html")),
+        Route("/editor", page("editor.html")),
         Route("/login", login_page, methods=["GET"]),
         Route("/login", login, methods=["POST"]),
         Route("/api/logout", logout, methods=["POST"]),
@@ -321,6 +386,12 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
         Route("/api/act", api(act), methods=["POST"]),
         Route("/api/tree", api(ask_tree), methods=["POST"]),
         Route("/api/command/{cid}", api(command)),
+        Route("/api/editor/library", api(library)),
+        Route("/api/editor/example/{name}", api(example)),
+        Route("/api/editor/check", api(check_block), methods=["POST"]),
+        Route("/api/editor/save", api(save_block), methods=["POST"]),
+        Route("/api/editor/send", api(send_block), methods=["POST"]),
+        Route("/api/editor/ask-library", api(ask_library), methods=["POST"]),
         Mount("/static", StaticFiles(directory=STATIC)),
     ]
     return Starlette(routes=routes)

@@ -12,6 +12,7 @@ import json
 import subprocess
 import urllib.error
 import urllib.request
+import zlib
 from pathlib import Path
 
 import cv2
@@ -22,12 +23,17 @@ import yaml
 from scipy.spatial.transform import Rotation
 from typer.testing import CliRunner
 
+import flight.tasks  # noqa: F401  (the flight's library, for the manifest it sends down)
+from flight.taskforce import REGISTRY
+from flight.taskforce.manifest import library_manifest
+from flight.tasks import MISSION_FILE
 from ground.cli import app as cli
 from ground.web.access import AccessError, check_bind
 from ground.web.geometry import project, template_pose
 from ground.web.views import mission_mark
 from shared.auth import Verifier, load_keys
-from shared.protocol import Ack, FinalReport, OperatorAction, decode
+from shared.procedure import check_procedure, parse_procedure
+from shared.protocol import Ack, Command, Event, FinalReport, OperatorAction, decode
 from shared.states import ElementState as S
 from scenarios.bench._help_scene import HelpScene, help_scene
 from tests.ground.helpers import GroundDB
@@ -288,6 +294,73 @@ def test_the_page_asks_for_the_tree_once_and_an_expired_login_is_refused(browser
         page.click("#pause")
         _refused(page, "the login has expired: log in again")
         assert len(_commands(db)) == 1
+    finally:
+        served.stop()
+
+
+def _subscribe(page, source: str, event: str, target: str, handler: str) -> None:
+    for sel, value in (("#sub-source", source), ("#sub-event", event), ("#sub-target", target), ("#sub-handler", handler)):
+        page.select_option(sel, value)
+    page.click("#add-sub")
+
+
+def test_the_editor_builds_a_block_checks_it_on_the_field_saves_and_sends_it(browser, tmp_path):
+    db = GroundDB(tmp_path, now=90.0)
+    manifest = library_manifest(REGISTRY)
+    db.down(Event("", "library", 80.0, {"manifest": manifest.encode(), "missions": ["remove_ctb"]}))
+    served = serve(db.run_dir, db.console())
+    try:
+        page = _login(browser, served, "/editor")
+        page.wait_for_function("() => window.r2.checks > 0")
+        page.select_option("#element-type", "wait")
+        page.fill("#element-name", "pause")
+        page.click("#add-element")
+        _subscribe(page, "self", "start", "pause", "start")
+        _subscribe(page, "pause", "done", "self", "succeeded")
+        duration = page.locator('[data-field="children.pause.params.duration"]')
+        assert "float [0, 86400] = 1" in duration.locator(".hint").inner_text()  # the manifest's type, range, default
+        duration.locator("input").fill("100000")  # a day is 86400 s
+        page.wait_for_function("() => document.querySelector('[data-field=\"children.pause.params.duration\"]')"
+                               ".classList.contains('bad')")
+        assert "out of range [0.0, 86400.0]" in duration.locator(".issue").inner_text()
+        assert "bad" in page.locator('[data-node="pause"]').get_attribute("class")
+        page.screenshot(path=str(tmp_path / "editor-error.png"))
+        page.click("#save")
+        _refused(page, "1 problem in the block: nothing was saved")
+        page.click("#send")
+        _refused(page, "1 problem in the block: nothing was sent")
+        duration.locator("input").fill("5")
+        page.wait_for_function("() => document.getElementById('check-status').textContent === 'no problems'")
+        assert "bad" not in duration.get_attribute("class")
+        page.fill("#block-name", "../pause")
+        page.click("#save")
+        _refused(page, "save refused: the procedure's name '../pause' must be a word")
+        assert not (tmp_path / "procedures").exists() or not list((tmp_path / "procedures").iterdir())
+        page.fill("#block-name", "short_pause")
+        page.click("#save")
+        _refused(page, "saved ")
+        path = tmp_path / "procedures" / "short_pause.yaml"
+        text = path.read_text()
+        doc = parse_procedure(text, str(path), "short_pause")
+        assert check_procedure(doc, manifest) == []
+        assert doc.children["pause"].type == "wait" and doc.children["pause"].params == {"duration": 5.0}
+        assert [(s.source, s.event, s.target, s.handler) for s in doc.subscriptions] == [
+            ("self", "start", "pause", "start"), ("pause", "done", "self", "succeeded")]
+        assert _commands(db) == []  # nothing went up while a problem stood
+        page.click("#send")
+        page.wait_for_function("() => document.getElementById('messages').textContent.includes('procedure short_pause')")
+        (cid, kind, name, args, payload), = _commands(db)
+        command = decode(payload)
+        assert isinstance(command, Command) and command.name == "procedure" and command.args["name"] == "short_pause"
+        Verifier(load_keys(db.keys)).verify(command, command.issued_at + 1.0)
+        assert zlib.decompress(command.args["data"]).decode() == text  # the saved Block, as the CLI packs it
+        # the built-in mission, read-only
+        page.click("#open-example")
+        press = page.locator('[data-node="press_buckle"]')
+        press.wait_for()
+        assert press.locator('[data-field="children.press_buckle.params.plan_type"] input').is_disabled()
+        assert page.locator("#save").is_disabled()
+        assert page.locator("#yaml").inner_text().strip() == MISSION_FILE.read_text().strip()
     finally:
         served.stop()
 
