@@ -28,6 +28,7 @@ from flight.taskforce import REGISTRY
 from flight.taskforce.manifest import library_manifest
 from flight.tasks import MISSION_FILE
 from ground.cli import app as cli
+from ground.web import editor
 from ground.web.access import AccessError, check_bind
 from ground.web.geometry import project, template_pose
 from ground.web.views import mission_mark
@@ -363,6 +364,28 @@ def test_the_editor_builds_a_block_checks_it_on_the_field_saves_and_sends_it(bro
         assert page.locator("#yaml").inner_text().strip() == MISSION_FILE.read_text().strip()
     finally:
         served.stop()
+
+
+def test_the_editor_writes_only_a_named_file_under_the_run_folder(tmp_path):
+    manifest = library_manifest(REGISTRY)
+    with pytest.raises(editor.EditorError, match="must be a word"):
+        editor.save(tmp_path, "../x", "outcomes: [succeeded]\n", replace=True)
+    assert editor.save(tmp_path, "x", "a: 1\n", replace=False).read_text() == "a: 1\n"
+    with pytest.raises(editor.EditorError, match="exists: tick 'replace'"):
+        editor.save(tmp_path, "x", "a: 2\n", replace=False)
+    assert (tmp_path / "procedures" / "x.yaml").read_text() == "a: 1\n"
+    run, outside = tmp_path / "run", tmp_path / "elsewhere"
+    run.mkdir(), outside.mkdir()
+    (run / "procedures").symlink_to(outside)
+    with pytest.raises(editor.EditorError, match="leads out of the run folder"):
+        editor.save(run, "x", "a: 1\n", replace=True)
+    assert list(outside.iterdir()) == []
+    with pytest.raises(editor.EditorError, match="subscription must be"):
+        editor.compose({"children": {}, "subscriptions": [{"source": "self"}]}, manifest)
+    with pytest.raises(editor.EditorError, match="no mission the flight listed"):
+        editor.example("../../ops/map", ["remove_ctb"])
+    unknown = editor.compose({"children": {"w": {"type": "waitt", "params": {"duration": "5"}}}}, manifest)
+    assert [i["field"] for i in editor.check_text(unknown, "b", manifest)] == ["children.w.type"]
 
 
 def _post(url: str, body: dict, headers: dict[str, str]) -> tuple[int, dict]:
