@@ -339,7 +339,7 @@ def test_the_editor_builds_a_block_checks_it_on_the_field_saves_and_sends_it(bro
         assert not (tmp_path / "procedures").exists() or not list((tmp_path / "procedures").iterdir())
         page.fill("#block-name", "short_pause")
         page.click("#save")
-        _refused(page, "saved ")
+        page.wait_for_function("() => document.getElementById('messages').textContent.includes('saved ')")
         path = tmp_path / "procedures" / "short_pause.yaml"
         text = path.read_text()
         doc = parse_procedure(text, str(path), "short_pause")
