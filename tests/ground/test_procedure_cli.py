@@ -71,3 +71,32 @@ def test_a_crew_procedure_without_steps_is_refused(tmp_path: Path, manifest_file
     bad.write_text("title: nothing to do\n")
     res = CliRunner().invoke(app, ["procedure", "import", str(bad), "--manifest", str(manifest_file)])
     assert res.exit_code == 2 and "steps" in res.output, res.output
+
+
+def test_send_signs_the_checked_procedure_and_refuses_a_wrong_one(tmp_path: Path, manifest_file: Path) -> None:
+    # a procedure with a problem sends nothing; a right one goes as ONE signed `procedure`
+    # command whose data inflates to the file
+    import zlib
+
+    from shared.auth import Verifier, load_keys
+    from shared.protocol import decode
+    from tests.ground.helpers import GroundDB
+
+    db = GroundDB(tmp_path)
+    good = tmp_path / "wait_a_bit.yaml"
+    good.write_text("children:\n  hold: {type: wait, params: {duration: 0.5}}\n"
+                    "subscriptions:\n  - self.start -> hold.start\n  - hold.done -> self.succeeded\n")
+    bad = tmp_path / "wait_wrong.yaml"
+    bad.write_text(good.read_text().replace("duration: 0.5", "duration: -1"))
+    runner = CliRunner()
+    args = ["--run-dir", str(tmp_path), "--keys", str(db.keys), "--manifest", str(manifest_file), "--no-wait"]
+    refused = runner.invoke(app, ["procedure", "send", str(bad), *args])
+    assert refused.exit_code == 1 and "children.hold.params.duration" in refused.output, refused.output
+    assert db.store.conn.execute("SELECT COUNT(*) FROM commands").fetchone()[0] == 0
+    sent = runner.invoke(app, ["procedure", "send", str(good), *args])
+    assert sent.exit_code == 0, sent.output
+    [(name, payload)] = db.store.conn.execute("SELECT name, payload FROM commands").fetchall()
+    command = decode(payload)
+    assert name == "procedure" and command.args["name"] == "wait_a_bit"
+    assert zlib.decompress(command.args["data"]).decode() == good.read_text()
+    Verifier(load_keys(db.keys)).verify(command, now=command.issued_at + 1)  # signed with the operator's key
