@@ -20,6 +20,8 @@ layout), and a concrete world is itself a valid section (it draws to itself).
 
 from __future__ import annotations
 
+import json
+
 import math
 import zlib
 from dataclasses import dataclass
@@ -111,7 +113,15 @@ def draw_world(section: WorldSection, seed: int, source: str, prefix: str = "wor
 def load_world_file(path: Path, seed: int) -> dict[str, Any]:
     """A ``scenarios run --world FILE`` (YAML or JSON, the section's layout), drawn with ``seed``."""
     source = str(path)
-    raw = read_yaml(path, WorldError, "YAML or JSON")
+    if Path(path).suffix == ".json":  # JSON as JSON: YAML 1.1 reads a number like -8e-06 as text
+        try:
+            raw = json.loads(Path(path).read_text())
+        except OSError as exc:
+            raise WorldError(source, "file", f"cannot read: {exc.strerror or exc}") from exc
+        except ValueError as exc:
+            raise WorldError(source, "file", f"not valid JSON: {exc}") from exc
+    else:
+        raw = read_yaml(path, WorldError, "YAML or JSON")
     return draw_world(parse_world(raw, source, ""), seed, source, "")
 
 

@@ -121,3 +121,12 @@ def test_a_world_the_flight_cannot_build_fails_the_trial_with_that_reason(tmp_pa
         with pytest.raises(RuntimeError) as info:
             stack.start_all()
     assert "flight exited with code 2" in str(info.value) and "bag.mass_kg: must be in [1.8, 15] kg" in str(info.value)
+
+
+def test_a_drawn_world_written_as_json_reads_back_with_its_tiny_values(tmp_path: Path) -> None:
+    # a sweep writes each trial's world as JSON; a marker error of a few micrometres comes out
+    # as -8e-06, which YAML 1.1 reads as text: the trial then could not start
+    path = tmp_path / "7062.json"
+    path.write_text(json.dumps({"markers": {"8": {"dx_m": -8e-06, "dy_m": 3e-06, "rot_deg": 0.1}}}))
+    world = load_world_file(path, seed=7062)
+    assert world["markers"]["8"]["dx_m"] == -8e-06 and world["markers"]["8"]["dy_m"] == 3e-06
