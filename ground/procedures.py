@@ -26,6 +26,7 @@ from typing import Any
 
 import yaml
 
+from ground.console import ConsoleError
 from shared.errors import FileFieldError
 from shared.procedure import NAME, Manifest, ManifestError, ProcedureError, check_procedure, parse_procedure
 from shared.protocol import MAX_COMMAND_BYTES
@@ -46,11 +47,10 @@ def latest_manifest(console: Any) -> Manifest | None:
     """The newest library manifest the flight sent down (None if it never did)."""
     rows = [r for r in console.downlink(kind="Event") if r["body"].get("name") == "library"]
     for row in reversed(rows):
-        event = console.message(row["id"])
-        data = getattr(event, "data", None) or {}
         try:
-            return Manifest.decode(data.get("manifest"))
-        except ManifestError:
+            data = getattr(console.message(row["id"]), "data", None)
+            return Manifest.decode(data.get("manifest") if isinstance(data, dict) else None)
+        except (ConsoleError, ManifestError):
             continue  # a damaged one: an older one may do
     return None
 
