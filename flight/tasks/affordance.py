@@ -18,6 +18,7 @@ from flight.planning.trajectory import time_parameterize
 from flight.robot.interface import HandPreset, JointState, Pose
 from flight.taskforce import Event, Param, Task, register_task
 from flight.tasks.memory import ContactPath, memory_of
+from flight.tasks.sightings import Sightings
 from shared.states import ElementState
 
 __all__ = ["PlanStep", "ExecuteStep", "VerifyTouch", "plan_first", "pose_dict"]
@@ -64,6 +65,9 @@ class PlanStep(Task):
               "filter's window must hold only new sightings); 0: plan with the template as it is"),
     )
 
+    def setup(self) -> None:
+        self._seen = Sightings(self.services.bus, self.p["object"])
+
     def on_start(self, event: Event) -> str | None:
         self._since = self.now
         self._began = self.parent.start_event.t if self.parent is not None and self.parent.start_event is not None else None
@@ -79,7 +83,9 @@ class PlanStep(Task):
             self.finish("failed", reason="no_plan", detail=f"no template for {self.p['object']} in the scene")
             return None
         if self._replan and self.p["fresh_s"] > 0:
-            seen = s.scene.get(self.p["object"]).stamp
+            # a still object's template keeps the stamp of its last move: seen is perception's
+            # newest pose of it, or the operator's placement
+            seen = max(self._seen.newest, s.scene.get(self.p["object"]).stamp)
             if seen < self._since + self.p["fresh_s"]:
                 if self.now - self._since < self.p["wait_s"] + self.p["fresh_s"]:
                     return None

@@ -10,13 +10,13 @@ from typing import Any
 import numpy as np
 
 from flight.geometry import rotation_of
-from flight.perception.messages import MARKERS_TOPIC, MarkerDetections, ObjectPose, object_pose_topic
 from flight.taskforce import Event, HelpRequest, Param, Task, register_task
 from flight.tasks.affordance import pose_dict
 from flight.tasks.memory import memory_of
+from flight.tasks.sightings import Sightings
 from shared.operator_vocabulary import Action
 
-__all__ = ["WaitForTemplates", "VerifyMoved", "Sightings"]
+__all__ = ["WaitForTemplates", "VerifyMoved"]
 
 
 @register_task("wait_for_templates")
@@ -48,38 +48,6 @@ class WaitForTemplates(Task):
                                        "estimates": {o: pose_dict(i.pose) for o, i in sorted(seen.items())}},
                               responses=(Action.PLACE, Action.RETRY, Action.SKIP, Action.ABORT))
         return None
-
-
-class Sightings:
-    """What perception has said lately about one object: its newest filtered pose, and the
-    newest frame in which any marker was seen (so "not seen" can tell a swung-away object
-    from a blind camera)."""
-
-    def __init__(self, bus: Any, obj: str) -> None:
-        self.latest: ObjectPose | None = None
-        self.last_sight = -np.inf
-        bus.subscribe(object_pose_topic(obj), self._on_pose)
-        bus.subscribe(MARKERS_TOPIC, self._on_markers)
-
-    def _on_pose(self, msg: ObjectPose) -> None:
-        self.latest = msg
-
-    def _on_markers(self, msg: MarkerDetections) -> None:
-        if msg.detections:
-            self.last_sight = max(self.last_sight, msg.stamp)
-
-    def move(self, since: float, ref: np.ndarray, axis: list[float] | None = None) -> float | None:
-        """How far the object is from ``ref`` in poses captured after ``since`` (None: not seen)."""
-        if self.latest is None or self.latest.stamp < since:
-            return None
-        delta = np.asarray(self.latest.pose.position, dtype=float) - ref
-        if axis:
-            return float(np.dot(delta, np.asarray(axis, dtype=float) / np.linalg.norm(axis)))
-        return float(np.linalg.norm(delta))
-
-    def vanished(self, since: float) -> bool:
-        """Not seen after ``since`` although other markers were."""
-        return (self.latest is None or self.latest.stamp < since) and self.last_sight >= since
 
 
 @register_task("verify_moved")

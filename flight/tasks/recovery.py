@@ -22,7 +22,7 @@ from flight.taskforce import Event, Param, Task, register_task
 from flight.taskforce.watchers import _COMMON, RetryWatcher
 from flight.tasks.affordance import plan_first
 from flight.tasks.memory import memory_of
-from flight.tasks.perception import Sightings
+from flight.tasks.sightings import Sightings
 
 __all__ = ["RecoverWatcher", "TactileSearch", "probe_offsets"]
 

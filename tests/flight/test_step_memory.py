@@ -274,7 +274,7 @@ def test_a_grasp_counts_as_held_only_when_its_pads_feel_what_the_waypoint_expect
 
 
 class _Scene:
-    """One object's template, last sighted at ``stamp``."""
+    """One object's template, placed (its pose last moved) at ``stamp``."""
 
     def __init__(self, stamp: float) -> None:
         self.inst = SimpleNamespace(pose=Pose(np.array(P1), np.array(Q)), stamp=stamp)
@@ -298,7 +298,7 @@ def _planning_services(clock: ManualClock, scene: _Scene) -> tuple[SimpleNamespa
 
     robot = SimpleNamespace(joint_state=lambda: None)
     return SimpleNamespace(scene=scene, planner=SimpleNamespace(plan_set=plan_set), robot=robot, recorder=None,
-                           clock=clock), planned
+                           clock=clock, bus=TopicBus()), planned
 
 
 def _replan_block(fresh_s: float) -> BlockSpec:
@@ -312,11 +312,13 @@ def _replan_block(fresh_s: float) -> BlockSpec:
     return spec
 
 
+@pytest.mark.parametrize("moved", [False, True], ids=["still", "moved"])
 @pytest.mark.parametrize("sighted_at", [None, 1.5, 0.5])
-def test_a_replan_waits_for_the_object_seen_after_the_failed_motion(sighted_at: float | None):
+def test_a_replan_waits_for_the_object_seen_after_the_failed_motion(sighted_at: float | None, moved: bool):
     # the bag was last seen before the replan began (a failed grasp may have dragged it): the
     # replan plans only on a sighting >= fresh_s after it began; with none it fails, never
-    # planning on where the bag was
+    # planning on where the bag was. A bag that did not move keeps its template's stamp (the
+    # scene is told only of moves): perception's filtered poses are the sightings
     clock = ManualClock(0.0)
     scene = _Scene(stamp=-0.2)
     services, planned = _planning_services(clock, scene)
@@ -325,14 +327,30 @@ def test_a_replan_waits_for_the_object_seen_after_the_failed_motion(sighted_at: 
     while not eng.finished and clock.now() < 10.0:
         eng.tick()
         clock.advance(0.05)
-        if sighted_at is not None and clock.now() >= sighted_at:
-            scene.inst.stamp = clock.now()  # perception keeps seeing it from then on
+        if sighted_at is not None and clock.now() >= sighted_at:  # perception keeps seeing it from then on
+            services.bus.publish(object_pose_topic("ctb"), ObjectPose("ctb", scene.inst.pose, clock.now(), 5))
+            if moved:
+                scene.inst.stamp = clock.now()
     if sighted_at is None:
         assert eng.outcome == "failed" and planned == [], (eng.outcome, planned)
         assert clock.now() == pytest.approx(3.05, abs=0.1)  # wait_s + fresh_s
     else:
         assert eng.outcome == "succeeded", eng.outcome
         assert planned[0] >= max(1.0, sighted_at) - 0.06 and planned[0] < max(1.0, sighted_at) + 0.2, planned
+
+
+def test_a_replan_plans_on_the_operators_placement_made_after_it_began():
+    clock = ManualClock(0.0)
+    scene = _Scene(stamp=-0.2)
+    services, planned = _planning_services(clock, scene)
+    eng = Engine(build(_replan_block(1.0), "grasp_like", REG), clock, services=services, memory=StepMemory())
+    eng.start()
+    while not eng.finished and clock.now() < 10.0:
+        eng.tick()
+        clock.advance(0.05)
+        if clock.now() >= 1.2 and scene.inst.stamp < 0:
+            scene.inst.stamp = clock.now()  # placed by the operator: perception never sees its marker
+    assert eng.outcome == "succeeded" and planned and planned[0] < 1.4, (eng.outcome, planned)
 
 
 def test_a_replan_without_fresh_s_plans_on_the_template_as_it_is():
