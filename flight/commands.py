@@ -1,0 +1,73 @@
+"""The flight's command catalogue on the dispatcher: the built-in missions (:data:`MISSIONS`),
+the teleoperation steps (``step``, from :data:`flight.teleop_steps.TELEOP_STEPS`), the
+procedures' commands (:mod:`flight.procedure_commands`), ``tree`` and ``snapshot``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from flight.app import PRIORITY_BULK, FlightApp
+from flight.dispatcher import Rejected
+from flight.downlink import Downlink
+from flight.procedure_commands import ProcedureCommands
+from flight.robot.interface import Pose, RobotInterface
+from flight.runner import Runner
+from flight.taskforce.report import snapshot_of
+from flight.teleop_steps import DEFAULT_SLOT, TELEOP_STEPS
+from shared.clock import Clock
+from shared.operator_vocabulary import AutonomyLevel
+from shared.protocol import Command
+
+__all__ = ["BUILTIN_MISSION", "MISSIONS", "MissionCommand", "register_commands"]
+
+
+@dataclass(frozen=True)
+class MissionCommand:
+    """A built-in mission run by one command, with the bag's ``slot`` and an ``autonomy`` level."""
+
+    block: str  # the mission's Block in the procedure library
+
+
+MISSIONS: dict[str, MissionCommand] = {"remove-ctb": MissionCommand("remove_ctb")}
+BUILTIN_MISSION = MISSIONS["remove-ctb"].block  # what a store of an older flight was running
+
+
+def register_commands(app: FlightApp, runner: Runner, downlink: Downlink, robot: RobotInterface,
+                      slots: dict[str, Pose], clock: Clock) -> None:
+    """Every command of the catalogue on ``app``'s dispatcher."""
+    d = app.dispatcher
+
+    def check_slot(args: dict[str, Any]) -> str | None:
+        slot = args.get("slot", DEFAULT_SLOT)
+        if slot not in slots:
+            return f"no slot {slot!r} in the map; slots: {', '.join(sorted(slots))}"
+        return None
+
+    def check_step(args: dict[str, Any]) -> str | None:
+        if args["name"] not in TELEOP_STEPS:
+            return f"no step {args['name']!r}; known: {', '.join(TELEOP_STEPS)}"
+        return None
+
+    def mission(block: str) -> Any:
+        def run(command: Command, app: FlightApp) -> None:
+            runner.run_mission(block, {"slot": command.args.get("slot", DEFAULT_SLOT)},
+                               command.args.get("autonomy", AutonomyLevel.HIGH.label))
+        return run
+
+    def tree(command: Command, app: FlightApp) -> None:
+        if runner.engine is None:
+            raise Rejected("unsupported", "nothing has run yet")
+        app.send_down(snapshot_of(runner.engine), PRIORITY_BULK)
+
+    for name, entry in MISSIONS.items():
+        d.register(name, mission(entry.block), args={"autonomy": str, "slot": str},
+                   check=lambda a: runner.check_idle(a) or check_slot(a))
+    ProcedureCommands(runner.procedures, app, clock, runner.check_idle, runner.run_mission).register()
+    d.register("tree", tree)
+    d.register("snapshot", lambda c, a: downlink.send_snapshot(c.args.get("camera", "head_left")),
+               args={"camera": str}, check=lambda a: None if a.get("camera", "head_left") in robot.camera_names()
+               else f"no camera {a.get('camera')!r}")
+    d.register("step", lambda c, a: runner.run_step(c.args["name"], c.args.get("slot", DEFAULT_SLOT)),
+               args={"name": str, "slot": str}, required=("name",),
+               check=lambda a: runner.check_idle(a) or check_slot(a) or check_step(a))
