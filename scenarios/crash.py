@@ -27,7 +27,7 @@ from shared.states import ElementState
 
 __all__ = ["FlightCrash", "refuse_in_teleop", "JOURNAL"]
 
-JOURNAL = "taskforce.jsonl"  # the flight's TaskForce journal in the run folder (flight.autonomy)
+JOURNAL = "taskforce.jsonl"  # the flight's TaskForce journal in the run folder (flight.runner)
 
 
 def refuse_in_teleop(faults: list[tuple[str, dict[str, Any]]], mode: str) -> None:

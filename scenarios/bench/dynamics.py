@@ -129,7 +129,8 @@ def motion_figures() -> dict[str, Any]:
     auto = Autonomy(app, host.robot, clock, run_dir, "bench", planner_wrapper=host.planner,
                     on_mission_start=host.on_mission_start)
     try:
-        auto._cmd_mission(Command("remove-ctb", {}), app)
+        mission = Command("remove-ctb", {})
+        app.dispatcher.resolve(mission)(mission, app)
         assert auto.engine is not None
         while not auto.engine.finished and clock.now() < MAX_SIM_S and auto.tick():
             host.tick()

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flight.autonomy import load_stations
+from flight.stations import load_stations
 from flight.control.checks import WristTare
 from tests.flight.task_rig import TaskRig, payload
 from tests.planning.flight_world import PlanningWorldFixture

@@ -14,7 +14,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from flight.app import FlightApp
-from flight.autonomy import REPORT_PERIOD_S, Autonomy
+from flight.autonomy import Autonomy
+from flight.downlink import REPORT_PERIOD_S
 from flight.dispatcher import Rejected
 from flight.robot.sim.model import HAND_JOINTS
 from flight.simhost import SimHost
@@ -83,7 +84,8 @@ def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]], answer: 
 
     app.endpoint.send = record  # type: ignore[method-assign]
     try:
-        auto._cmd_mission(Command("remove-ctb", {}), app)
+        mission = Command("remove-ctb", {})
+        app.dispatcher.resolve(mission)(mission, app)
         assert auto.engine is not None
         recovered: list[str] = []
         failures: list[str] = []
@@ -96,26 +98,26 @@ def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]], answer: 
             if auto.tick():
                 busy += 1
             else:
-                if auto._estop_request is None:
+                if auto.estop.pending is None:
                     if answer is None or not auto.engine.pending_help():
                         break  # idle: a help request waits for the operator
                     clock.advance(RESET_AFTER_S)
-                    auto._on_action(answer(auto, host, auto.engine.pending_help()[0]), app)
+                    auto.actions.answer(answer(auto, host, auto.engine.pending_help()[0]), app)
                     continue
                 before = (_body_joints(host), host.oracle.object_pose("ctb").position.copy())
                 clock.advance(RESET_AFTER_S)
                 host.robot.advance(0.5)  # the world goes on while the robot holds
                 bag = host.oracle.object_pose("ctb").position
                 holds.append(float(max(np.max(np.abs(_body_joints(host) - before[0])), np.max(np.abs(bag - before[1])))))
-                auto._on_action(OperatorAction("reset", request=auto._estop_request), app)
+                auto.actions.answer(OperatorAction("reset", request=auto.estop.pending), app)
                 continue
             host.tick()
         sim_s = clock.now()
         truth = host.truth()
         host.robot.advance(3.0)  # still held 3 s later: carried, not balanced on a falling path
         return MissionRun(auto.engine.outcome, sim_s, truth, host.oracle.object_pose("ctb").position[2],
-                          dict(auto.services.counters), auto._help_count, recovered, failures, holds, reports,
-                          auto.compute.total_s, auto.waiting_s, busy)
+                          dict(auto.services.counters), auto.downlink.help_count, recovered, failures, holds, reports,
+                          auto.compute.total_s, auto.time.waiting_s, busy)
     finally:
         auto.close()
         host.close()
@@ -175,16 +177,16 @@ def test_a_hidden_marker_is_placed_by_the_operator_who_also_judges_the_press(tmp
         scene = auto.services.scene
         # a correction the request does not accept is refused whole: the bag's template keeps no offset
         with pytest.raises(Rejected, match="accepts"):
-            auto._on_action(OperatorAction("adjust", request=req.id, params={"object": "ctb", "dz": 0.01}), auto.app)
+            auto.actions.answer(OperatorAction("adjust", request=req.id, params={"object": "ctb", "dz": 0.01}), auto.app)
         assert float(np.linalg.norm(scene.offset("ctb").translation)) == 0.0
         with pytest.raises(Rejected, match="from perception"):  # the bag has perception's template
             bag = {"object": "ctb", "position": [2.0, 0.0, 1.2]}
-            auto._on_action(OperatorAction("place", request=req.id, params=bag), auto.app)
+            auto.actions.answer(OperatorAction("place", request=req.id, params=bag), auto.app)
         for params, words in (({"object": "drill", "position": [2.0, 0, 1.2]}, "one of ctb, restraint"),
                               ({"object": "restraint", "position": "2,0,1.2"}, "params.position"),
                               ({"object": "restraint", "position": [2000.0, 0, 1200.0]}, "beyond the 3 m")):
             with pytest.raises(Rejected, match=words):
-                auto._on_action(OperatorAction("place", request=req.id, params=params), auto.app)
+                auto.actions.answer(OperatorAction("place", request=req.id, params=params), auto.app)
         assert "restraint" not in scene and req.id in auto.engine.help  # still asking
         true = host.truth()["objects"]["restraint"]
         w, x, y, z = true["quaternion"]

@@ -53,7 +53,8 @@ class Snag:
 
 def _step(auto: Autonomy, host: SimHost, clock: ManualClock, name: str) -> tuple[str | None, list[Event]]:
     """Run one named step to its end: (the engine's outcome, its events)."""
-    auto._cmd_step(Command("step", {"name": name}), auto.app)
+    command = Command("step", {"name": name})
+    auto.app.dispatcher.resolve(command)(command, auto.app)
     assert auto.engine is not None
     events: list[Event] = []
     auto.engine.on_event(events.append)
