@@ -40,6 +40,7 @@ from flight.stations import MAP_FILE, load_stations
 from flight.taskforce import Engine
 from flight.tasks import MISSION_FILE
 from flight.tasks.services import Services
+from flight.teleop_steps import load_teleop_steps
 from flight.topics import TopicBus
 from shared.clock import Clock
 
@@ -78,7 +79,8 @@ class Autonomy:
         self.estop = EStop(robot, clock, app.send_down, self.downlink.ask)
         self.procedures = ProcedureLibrary(app.store, {BUILTIN_MISSION: MISSION_FILE})
         self.runner = Runner(app, robot, clock, self.run_dir, self.services, self.procedures, self.downlink,
-                             self.estop, self.time, self.compute, self.recorder, on_mission_start)
+                             self.estop, self.time, self.compute, self.recorder, load_teleop_steps(),
+                             on_mission_start)
         self.actions = OperatorActions(lambda: self.runner.engine, self.estop, scene, self.dictionary,
                                        self.recorder, clock)
         register_commands(app, self.runner, self.downlink, robot, self.services.slots, clock)

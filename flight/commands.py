@@ -1,5 +1,5 @@
 """The flight's command catalogue on the dispatcher: the built-in missions (:data:`MISSIONS`),
-the teleoperation steps (``step``, from :data:`flight.teleop_steps.TELEOP_STEPS`), the
+the teleoperation steps (``step``: the runner's, from ``flight/tasks/teleop_steps.yaml``), the
 procedures' commands (:mod:`flight.procedure_commands`), ``tree`` and ``snapshot``."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from flight.procedure_commands import ProcedureCommands
 from flight.robot.interface import Pose, RobotInterface
 from flight.runner import Runner
 from flight.taskforce.report import snapshot_of
-from flight.teleop_steps import DEFAULT_SLOT, TELEOP_STEPS
+from flight.teleop_steps import DEFAULT_SLOT
 from shared.clock import Clock
 from shared.operator_vocabulary import AutonomyLevel
 from shared.protocol import Command
@@ -45,8 +45,8 @@ def register_commands(app: FlightApp, runner: Runner, downlink: Downlink, robot:
         return None
 
     def check_step(args: dict[str, Any]) -> str | None:
-        if args["name"] not in TELEOP_STEPS:
-            return f"no step {args['name']!r}; known: {', '.join(TELEOP_STEPS)}"
+        if args["name"] not in runner.steps:
+            return f"no step {args['name']!r}; known: {', '.join(runner.steps)}"
         return None
 
     def mission(block: str) -> Any:

@@ -21,7 +21,7 @@ from flight.taskforce import REGISTRY, Block, Engine, build
 from flight.taskforce.block import DefinitionError
 from flight.tasks.memory import StepMemory
 from flight.tasks.services import Services
-from flight.teleop_steps import TELEOP_STEPS
+from flight.teleop_steps import TeleopStep
 from shared.clock import Clock
 from shared.operator_vocabulary import AUTONOMY_LEVELS, AutonomyLevel
 from shared.protocol import Event
@@ -37,10 +37,12 @@ class Runner:
 
     def __init__(self, app: FlightApp, robot: RobotInterface, clock: Clock, run_dir: Path, services: Services,
                  procedures: ProcedureLibrary, downlink: Downlink, estop: EStop, time: MissionTime,
-                 compute: ComputeMeter, recorder: FlightRecorder, on_start: Callable[[float], Any] | None) -> None:
+                 compute: ComputeMeter, recorder: FlightRecorder, steps: dict[str, TeleopStep],
+                 on_start: Callable[[float], Any] | None) -> None:
         self.app, self.robot, self.clock, self.services, self.procedures = app, robot, clock, services, procedures
         self.downlink, self.estop, self.time, self.compute, self.recorder = downlink, estop, time, compute, recorder
         self.journal = Path(run_dir) / JOURNAL
+        self.steps = steps  # the teleoperation steps, by name
         self._on_start = on_start
         self.engine: Engine | None = None
         self.mode = ""  # "mission" or "step:<name>"
@@ -65,7 +67,7 @@ class Runner:
             self._on_start(self.clock.now())
 
     def run_step(self, name: str, slot: str) -> None:
-        root = build(TELEOP_STEPS[name].spec(name), name, REGISTRY, {"slot": slot})
+        root = build(self.steps[name].spec(name), name, REGISTRY, {"slot": slot})
         self._start(root, f"step:{name}", AutonomyLevel.HIGH.label)
         if self._on_start is not None:
             self._on_start(self.clock.now())

@@ -1,19 +1,27 @@
-"""The teleoperation baseline's steps: the mission's pieces, commanded one at a time from the
-ground (``step NAME``), each one library element with its params ("$slot": the bay the step
-command names, as the mission's command does). Each runs as a Block of its own."""
+"""The teleoperation baseline's steps (``step NAME``), read from ``flight/tasks/teleop_steps.yaml``:
+each one element of the flight's library with its params, run as a Block of its own. The file is
+checked whole when it is read (every element known, every step builds); a bad one names the
+file, the field and why."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
-from flight.taskforce import BlockSpec
+from flight.taskforce import REGISTRY, BlockSpec, DefinitionError, Registry, build
+from flight.tasks import TELEOP_STEPS_FILE
+from shared.errors import FileFieldError, read_yaml
 from shared.params import Param
 
-__all__ = ["DEFAULT_SLOT", "TELEOP_STEPS", "TeleopStep"]
+__all__ = ["DEFAULT_SLOT", "TeleopStep", "TeleopStepsError", "load_teleop_steps"]
 
 DEFAULT_SLOT = "lower-middle"  # a step without a slot: the paper's bag, as remove-ctb's
+
+
+class TeleopStepsError(FileFieldError):
+    """A teleoperation step file that does not load: its file, field and why."""
 
 
 @dataclass(frozen=True)
@@ -32,31 +40,27 @@ class TeleopStep:
                 .connect("step.failed", "self.failed"))
 
 
-def _supervised(plan: dict[str, Any], step: str) -> TeleopStep:
-    """An Affordance Task step, planned then executed (no check: the operator looks)."""
-    return TeleopStep("supervised_step", {"plan_type": "plan_step", "plan_params": plan,
-                                          "execute_type": "execute_step", "execute_params": {"step": step}})
-
-
-TELEOP_STEPS: dict[str, TeleopStep] = {
-    "move_to_rack": TeleopStep("move_near_object", {"station": "rack_front", "slot": "$slot",
-                                                    "stand_off": [0.5, -0.25, 180.0]}),
-    "look": TeleopStep("wait_for_templates", {"objects": ["restraint", "ctb"], "timeout_s": 20.0}),
-    "approach": TeleopStep("move_near_object", {"station": "rack_front", "object": "ctb",
-                                                "stand_off": [0.825, -0.25, 180.0], "max_move_m": 0.5}),
-    "press_buckle": _supervised({"step": "press", "object": "restraint", "waypoint_set": "press_button"}, "press"),
-    "verify_release": TeleopStep("verify_moved", {"object": "restraint", "step": "press", "min_move_m": 0.05,
-                                                  "vanish_ok": True}),
-    "grasp_handle": _supervised({"step": "grasp", "object": "ctb", "waypoint_set": "front_handle_right", "last": 1},
-                                "grasp"),
-    "verify_grasp": TeleopStep("verify_touch", {"side": "right", "pads": ["index", "middle", "ring", "little", "palm"],
-                                                "min_n": 1.0, "min_pads": 2}),
-    "pull_bag": TeleopStep("pull_near_object", {"station": "pull_out", "object": "ctb", "reference_step": "grasp",
-                                                "stand_off": [1.275, -0.25, 180.0], "template": "ctb",
-                                                "waypoint_set": "front_handle_right"}),
-    "verify_bag_moved": TeleopStep("verify_moved", {"object": "ctb", "step": "grasp", "min_move_m": 0.3,
-                                                    "axis": [1.0, 0.0, 0.0], "axis_frame": "object"}),
-    "carry_clear": TeleopStep("move_near_object", {"station": "carry_clear", "object": "ctb", "reference_step": "grasp",
-                                                   "stand_off": [1.625, -0.25, 180.0], "speed": 0.4,
-                                                   "square_to": "$slot", "turn_about": [0.17, 0.0]}),
-}
+def load_teleop_steps(path: Path = TELEOP_STEPS_FILE, registry: Registry = REGISTRY) -> dict[str, TeleopStep]:
+    """Step name -> step, in the file's order; :class:`TeleopStepsError` if any entry is wrong."""
+    source = str(path)
+    doc = read_yaml(path, TeleopStepsError)
+    steps = doc.get("steps") if isinstance(doc, dict) else None
+    if not isinstance(steps, dict) or not steps:
+        raise TeleopStepsError(source, "steps", "must be a mapping of step name -> {type, params}")
+    out: dict[str, TeleopStep] = {}
+    for name, entry in steps.items():
+        where = f"steps.{name}"
+        if not isinstance(entry, dict) or set(entry) - {"type", "params"}:
+            raise TeleopStepsError(source, where, "must be a mapping with type and params (nothing else)")
+        element, params = entry.get("type"), entry.get("params", {})
+        if not isinstance(element, str) or element not in registry.names():
+            raise TeleopStepsError(source, f"{where}.type", f"{element!r} is not an element of the flight's library")
+        if not isinstance(params, dict):
+            raise TeleopStepsError(source, f"{where}.params", "must be a mapping")
+        step = TeleopStep(element, params)
+        try:
+            build(step.spec(str(name)), str(name), registry, {"slot": DEFAULT_SLOT})
+        except DefinitionError as exc:
+            raise TeleopStepsError(source, f"{where}.params", exc.message) from None
+        out[str(name)] = step
+    return out

@@ -8,4 +8,5 @@ from flight.tasks import affordance, holding, motion, perception, recovery, stan
 
 LIBRARY_FOLDER = Path(__file__).resolve().parent / "library"
 MISSION_FILE = LIBRARY_FOLDER / "remove_ctb.yaml"  # the remove-ctb mission Block
+TELEOP_STEPS_FILE = Path(__file__).resolve().parent / "teleop_steps.yaml"  # the `step` command's steps
 REGISTRY.add_folder(LIBRARY_FOLDER)
