@@ -16,7 +16,7 @@ import mujoco
 from flight.affordance.scene import PlanningScene
 from flight.affordance.template import TemplateLibrary
 from flight.app import FlightApp
-from flight.commands import BUILTIN_MISSION, register_commands
+from flight.commands import BUILTIN_MISSION, builtin_missions, register_commands
 from flight.compute import ComputeMeter
 from flight.downlink import Downlink
 from flight.estop import EStop
@@ -38,7 +38,6 @@ from flight.runner import Runner
 from flight.slots import load_slots
 from flight.stations import MAP_FILE, load_stations
 from flight.taskforce import Engine
-from flight.tasks import MISSION_FILE
 from flight.tasks.services import Services
 from flight.teleop_steps import load_teleop_steps
 from flight.topics import TopicBus
@@ -77,7 +76,7 @@ class Autonomy:
         self.downlink = Downlink(app, clock, robot, self.recorder, scene, self.dictionary, self.services.counters,
                                  self.time)
         self.estop = EStop(robot, clock, app.send_down, self.downlink.ask)
-        self.procedures = ProcedureLibrary(app.store, {BUILTIN_MISSION: MISSION_FILE})
+        self.procedures = ProcedureLibrary(app.store, builtin_missions())
         self.runner = Runner(app, robot, clock, self.run_dir, self.services, self.procedures, self.downlink,
                              self.estop, self.time, self.compute, self.recorder, load_teleop_steps(),
                              on_mission_start)

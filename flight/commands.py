@@ -5,6 +5,7 @@ procedures' commands (:mod:`flight.procedure_commands`), ``tree`` and ``snapshot
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from flight.app import PRIORITY_BULK, FlightApp
@@ -14,12 +15,13 @@ from flight.procedure_commands import ProcedureCommands
 from flight.robot.interface import Pose, RobotInterface
 from flight.runner import Runner
 from flight.taskforce.report import snapshot_of
+from flight.tasks import MISSION_FILE
 from flight.teleop_steps import DEFAULT_SLOT
 from shared.clock import Clock
 from shared.operator_vocabulary import AutonomyLevel
 from shared.protocol import Command
 
-__all__ = ["BUILTIN_MISSION", "MISSIONS", "MissionCommand", "register_commands"]
+__all__ = ["BUILTIN_MISSION", "MISSIONS", "MissionCommand", "builtin_missions", "register_commands"]
 
 
 @dataclass(frozen=True)
@@ -27,10 +29,16 @@ class MissionCommand:
     """A built-in mission run by one command, with the bag's ``slot`` and an ``autonomy`` level."""
 
     block: str  # the mission's Block in the procedure library
+    file: Path  # its Block file
 
 
-MISSIONS: dict[str, MissionCommand] = {"remove-ctb": MissionCommand("remove_ctb")}
+MISSIONS: dict[str, MissionCommand] = {"remove-ctb": MissionCommand("remove_ctb", MISSION_FILE)}
 BUILTIN_MISSION = MISSIONS["remove-ctb"].block  # what a store of an older flight was running
+
+
+def builtin_missions() -> dict[str, Path]:
+    """The procedure library's built-in Blocks: name -> file."""
+    return {m.block: m.file for m in MISSIONS.values()}
 
 
 def register_commands(app: FlightApp, runner: Runner, downlink: Downlink, robot: RobotInterface,
