@@ -22,8 +22,6 @@ HOME = ROOT / "shared" / "operator_vocabulary.py"
 _NAMES = {"actions": set(OPERATOR_ACTIONS), "autonomy levels": set(AUTONOMY_LEVELS)}
 # Lists that only look like the vocabulary: (file, words) -> why they are something else.
 _NOT_THE_VOCABULARY = {
-    ("flight/taskforce/operator.py", frozenset({"pause", "resume", "abort", "skip"})):
-        "the engine's own commands that take a path (its OPS)",
     ("scenarios/scenario_file.py", frozenset({"low", "high"})): "the bounds of a uniform distribution",
 }
 

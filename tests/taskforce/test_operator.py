@@ -5,7 +5,6 @@ from __future__ import annotations
 import pytest
 
 from flight.taskforce import BlockSpec, OperatorError
-from flight.taskforce.operator import apply
 from shared.operator_vocabulary import AutonomyLevel
 from shared.states import ElementState as S
 from tests.taskforce.helpers import engine_for, states
@@ -129,17 +128,19 @@ def test_bad_operator_commands_change_nothing():
     eng.start()
     eng.tick()
     before = states(eng)
-    assert apply(eng, {"op": "resume", "path": "job"}) == {"ok": False, "error": "cannot resume job: it is RUNNING, not PAUSED"}
-    assert apply(eng, {"op": "pause", "path": "job.nope"})["ok"] is False
-    assert apply(eng, {"op": "fly"})["ok"] is False
-    assert apply(eng, {"op": "respond", "help_id": "h9", "response": "retry"})["ok"] is False
-    assert apply(eng, {"op": "respond", "help_id": "h9", "response": "dance"})["ok"] is False
-    assert apply(eng, {"op": "confirm", "id": "x"})["ok"] is False
-    assert apply(eng, {"op": "autonomy", "level": "max"})["ok"] is False
-    assert apply(eng, "pause")["ok"] is False
+    with pytest.raises(OperatorError, match="cannot resume job: it is RUNNING, not PAUSED"):
+        eng.resume("job")
+    with pytest.raises(OperatorError, match="no element 'job.nope'"):
+        eng.pause("job.nope")
+    with pytest.raises(OperatorError, match="no pending help request 'h9'"):
+        eng.respond("h9", "retry")
+    with pytest.raises(OperatorError, match="no pending confirmation 7"):
+        eng.confirm(7)
+    with pytest.raises(ValueError, match="unknown autonomy level 'max'"):
+        eng.set_autonomy("max")
     assert states(eng) == before
-    assert apply(eng, {"op": "pause", "path": "job"}) == {"ok": True}
-    assert apply(eng, {"op": "resume", "path": "job"}) == {"ok": True}
+    eng.pause("job")
+    eng.resume("job")
     with pytest.raises(OperatorError):
         eng.skip("job.c")  # idle: nothing to skip
 
@@ -164,7 +165,7 @@ def test_autonomy_low_holds_a_marked_transition_until_confirmed():
     assert grasp.starts == 0 and grasp.state is S.WAITING_OPERATOR and eng.outcome is None
     (pc,) = eng.pending_confirmations()
     assert asked == [pc] and pc.describe()["target"] == "auto.grasp.start" and pc.describe()["required"] == "low"
-    assert apply(eng, {"op": "confirm", "id": pc.id}) == {"ok": True}
+    eng.confirm(pc.id)
     eng.run_until_idle(20)
     assert grasp.starts == 1 and eng.outcome == "succeeded"
 
