@@ -83,7 +83,7 @@ class FlightRecorder:
             for g in self._body_geoms(b):
                 size = m.geom_size[g]
                 rgba = (np.clip(m.geom_rgba[g], 0, 1) * 255).astype(np.uint8)
-                kind = m.geom_type[g]
+                kind = int(m.geom_type[g])  # a numpy int is never `in` a tuple of mujoco's enum members
                 centre = m.geom_pos[g].astype(float)
                 quat = _xyzw(m.geom_quat[g])
                 if kind == mujoco.mjtGeom.mjGEOM_BOX:

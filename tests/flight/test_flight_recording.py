@@ -24,6 +24,13 @@ def _rows(rrd: Path, entity: str) -> int:
     return sum(int(n) for n in re.findall(rf"with (\d+) rows \([^)]*\) - {re.escape(entity)} ", out.stdout))
 
 
+def _shapes(rrd: Path) -> dict[str, str]:
+    """Each robot geom's entity in the file and the archetype drawn there."""
+    exe = Path(sys.executable).with_name("rerun")
+    out = subprocess.run([str(exe), "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=120)
+    return dict(re.findall(r" - (/world/robot/[\w]+/g\d+) - data columns: \[(\w+):", out.stdout))
+
+
 def test_every_kept_body_pose_is_recorded_the_last_batch_on_close(tmp_path: Path) -> None:
     model = mujoco.MjModel.from_xml_string(robot_mjcf())
     names = tuple(model.joint(j).name for j in range(model.njnt))
@@ -43,3 +50,10 @@ def test_every_kept_body_pose_is_recorded_the_last_batch_on_close(tmp_path: Path
     assert _rows(rec.file, "/world/robot/head") == 25
     assert len(read) == 50  # both wrists, at the kept samples only
     assert _rows(rec.file, "/robot/wrist_force/right") == 25 and _rows(rec.file, "/robot/wrist_force/left") == 25
+    # the whole body is drawn: every visible geom of the model as its shape (the arms are capsules and cylinders)
+    shapes = _shapes(rec.file)
+    kinds = {mujoco.mjtGeom.mjGEOM_BOX: "Boxes3D", mujoco.mjtGeom.mjGEOM_CAPSULE: "Capsules3D",
+             mujoco.mjtGeom.mjGEOM_CYLINDER: "Cylinders3D", mujoco.mjtGeom.mjGEOM_SPHERE: "Ellipsoids3D"}
+    expected = {f"/world/robot/{model.body(model.geom_bodyid[g]).name}/g{g}": kinds[int(model.geom_type[g])]
+                for g in range(model.ngeom) if model.geom_group[g] < 3 and model.geom_bodyid[g] > 0}
+    assert shapes == expected and {"Capsules3D", "Cylinders3D"} <= set(shapes.values())
