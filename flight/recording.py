@@ -31,6 +31,10 @@ _STATE_COLOURS = {
 
 
 _SIDES: tuple[Side, ...] = ("right", "left")
+_SHAPES: dict[str, tuple[Any, dict[str, str]]] = {  # a body's geoms of one kind, drawn as one batch
+    "boxes": (rr.Boxes3D, {"fill_mode": "solid"}), "capsules": (rr.Capsules3D, {}),
+    "cylinders": (rr.Cylinders3D, {}), "ellipsoids": (rr.Ellipsoids3D, {"fill_mode": "solid"}),
+}
 
 
 def _xyzw(q_wxyz: Sequence[float]) -> rr.Quaternion:
@@ -78,35 +82,37 @@ class FlightRecorder:
         return f"world/robot/{self.model.body(body).name or f'body{body}'}"
 
     def _log_robot_geometry(self) -> None:
+        """Each body's geoms, one batch per shape (an entity per body and shape, not per geom:
+        rerun's viewer takes each entity on its own, and a few dozen open far faster than hundreds)."""
         m = self.model
         for b in self._bodies:
+            batches: dict[str, dict[str, list[Any]]] = {}
             for g in self._body_geoms(b):
                 size = m.geom_size[g]
-                rgba = (np.clip(m.geom_rgba[g], 0, 1) * 255).astype(np.uint8)
                 kind = int(m.geom_type[g])  # a numpy int is never `in` a tuple of mujoco's enum members
                 centre = m.geom_pos[g].astype(float)
-                quat = _xyzw(m.geom_quat[g])
                 if kind == mujoco.mjtGeom.mjGEOM_BOX:
-                    arch: Any = rr.Boxes3D(half_sizes=[size], centers=[centre], quaternions=[quat], colors=[rgba],
-                                           fill_mode="solid")
-                elif kind in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
-                    # rerun's capsules and cylinders run along their local +z from the origin / centre
+                    shape, fields = "boxes", {"half_sizes": size, "centers": centre}
+                elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                    # rerun's capsules run along their local +z from their origin
                     axis = np.empty(9)
                     mujoco.mju_quat2Mat(axis, m.geom_quat[g])
-                    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-                        start = centre - axis.reshape(3, 3)[:, 2] * size[1]
-                        arch = rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]], translations=[start],
-                                             quaternions=[quat], colors=[rgba])
-                    else:
-                        arch = rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], centers=[centre],
-                                              quaternions=[quat], colors=[rgba])
+                    start = centre - axis.reshape(3, 3)[:, 2] * size[1]
+                    shape, fields = "capsules", {"lengths": 2 * size[1], "radii": size[0], "translations": start}
+                elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+                    shape, fields = "cylinders", {"lengths": 2 * size[1], "radii": size[0], "centers": centre}
                 elif kind in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ELLIPSOID):
                     half = [size[0]] * 3 if kind == mujoco.mjtGeom.mjGEOM_SPHERE else size
-                    arch = rr.Ellipsoids3D(half_sizes=[half], centers=[centre], quaternions=[quat], colors=[rgba],
-                                           fill_mode="solid")
+                    shape, fields = "ellipsoids", {"half_sizes": half, "centers": centre}
                 else:
                     continue
-                self.rec.log(f"{self._entity(b)}/g{g}", arch, static=True)
+                fields |= {"quaternions": _xyzw(m.geom_quat[g]),
+                           "colors": (np.clip(m.geom_rgba[g], 0, 1) * 255).astype(np.uint8)}
+                for key, value in fields.items():
+                    batches.setdefault(shape, {}).setdefault(key, []).append(value)
+            for shape, batch in batches.items():
+                archetype, solid = _SHAPES[shape]
+                self.rec.log(f"{self._entity(b)}/{shape}", archetype(**batch, **solid), static=True)
 
     def robot_state(self, state: JointState, *, force: bool = False,
                     wrench: Callable[[Side], Wrench] | None = None) -> None:

@@ -25,10 +25,11 @@ def _rows(rrd: Path, entity: str) -> int:
 
 
 def _shapes(rrd: Path) -> dict[str, str]:
-    """Each robot geom's entity in the file and the archetype drawn there."""
+    """The robot's shape entities in the file (one per body and kind of geom), each with its archetype."""
     exe = Path(sys.executable).with_name("rerun")
     out = subprocess.run([str(exe), "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=120)
-    return dict(re.findall(r" - (/world/robot/[\w]+/g\d+) - data columns: \[(\w+):", out.stdout))
+    assert out.returncode == 0, out.stderr
+    return dict(re.findall(r" - (/world/robot/\w+/\w+) - data columns: \[(\w+):", out.stdout))
 
 
 def test_every_kept_body_pose_is_recorded_the_last_batch_on_close(tmp_path: Path) -> None:
@@ -52,8 +53,10 @@ def test_every_kept_body_pose_is_recorded_the_last_batch_on_close(tmp_path: Path
     assert _rows(rec.file, "/robot/wrist_force/right") == 25 and _rows(rec.file, "/robot/wrist_force/left") == 25
     # the whole body is drawn: every visible geom of the model as its shape (the arms are capsules and cylinders)
     shapes = _shapes(rec.file)
-    kinds = {mujoco.mjtGeom.mjGEOM_BOX: "Boxes3D", mujoco.mjtGeom.mjGEOM_CAPSULE: "Capsules3D",
-             mujoco.mjtGeom.mjGEOM_CYLINDER: "Cylinders3D", mujoco.mjtGeom.mjGEOM_SPHERE: "Ellipsoids3D"}
-    expected = {f"/world/robot/{model.body(model.geom_bodyid[g]).name}/g{g}": kinds[int(model.geom_type[g])]
-                for g in range(model.ngeom) if model.geom_group[g] < 3 and model.geom_bodyid[g] > 0}
+    kinds = {mujoco.mjtGeom.mjGEOM_BOX: ("boxes", "Boxes3D"), mujoco.mjtGeom.mjGEOM_CAPSULE: ("capsules", "Capsules3D"),
+             mujoco.mjtGeom.mjGEOM_CYLINDER: ("cylinders", "Cylinders3D"),
+             mujoco.mjtGeom.mjGEOM_SPHERE: ("ellipsoids", "Ellipsoids3D")}
+    expected = {f"/world/robot/{model.body(model.geom_bodyid[g]).name}/{kinds[int(model.geom_type[g])][0]}":
+                kinds[int(model.geom_type[g])][1] for g in range(model.ngeom)
+                if model.geom_group[g] < 3 and model.geom_bodyid[g] > 0}
     assert shapes == expected and {"Capsules3D", "Cylinders3D"} <= set(shapes.values())
