@@ -473,6 +473,8 @@ def review(
     viewer: bool = typer.Option(True, "--viewer/--print", help="open the viewer if a display is available"),
 ) -> None:
     """Open the run's flight.rrd and ground.rrd together in the rerun viewer (or print the command)."""
+    from ground.recording import review_files
+
     run_dir = Path(run)
     if not run_dir.is_dir():
         run_dir = ROOT / "runs" / run
@@ -492,13 +494,6 @@ def review(
         return
     out.print("no display for the viewer here; to review the run, run:" if viewer else "to review the run, run:")
     out.print(" ".join(argv), soft_wrap=True)
-
-
-def review_files(run_dir: Path) -> list[Path]:
-    """flight.rrd first, then the ground's (ground.rrd and any written after a restart)."""
-    flight = sorted(run_dir.glob("flight*.rrd"))
-    ground = sorted(run_dir.glob("ground*.rrd"), key=lambda p: (len(p.name), p.name))
-    return [*flight, *ground]
 
 
 @keys_app.command("generate")

@@ -21,7 +21,7 @@ from shared.recording import Recording
 from shared.states import element_id
 from shared.tree_mirror import MirrorError, TreeMirror
 
-__all__ = ["GroundRecorder", "recording_path"]
+__all__ = ["GroundRecorder", "recording_path", "review_files"]
 
 _COLOURS = {
     "IDLE": (150, 150, 150), "RUNNING": (60, 140, 255), "SUCCEEDED": (40, 180, 80), "FAILED": (220, 50, 50),
@@ -39,6 +39,14 @@ def recording_path(run_dir: Path) -> Path:
         path = Path(run_dir) / f"ground-{n}.rrd"
         n += 1
     return path
+
+
+def review_files(run_dir: Path) -> list[Path]:
+    """The run's recordings to open together: flight.rrd first, then the ground's (ground.rrd
+    and any written after a restart)."""
+    flight = sorted(Path(run_dir).glob("flight*.rrd"))
+    ground = sorted(Path(run_dir).glob("ground*.rrd"), key=lambda p: (len(p.name), p.name))
+    return [*flight, *ground]
 
 
 class GroundRecorder:

@@ -99,6 +99,20 @@ class Sessions:
         if not sent or not hmac.compare_digest(sent.encode(), session.csrf.encode()):
             raise AccessError("the action carries no valid CSRF token: reload the page")
 
+    def file_key(self, session: Session) -> str:
+        """The key in the URLs of files a browser fetches without its cookie (rerun's web viewer
+        fetches .rrd files with credentials omitted): derived from the session, dies with it."""
+        return hmac.new(session.csrf.encode(), b"files", "sha256").hexdigest()[:32]
+
+    def by_file_key(self, key: str) -> Session:
+        """The live session whose :meth:`file_key` is ``key``, or AccessError."""
+        with self._lock:
+            live = [s for s in self._sessions.values() if s.expires > self._clock()]
+        for s in live:
+            if hmac.compare_digest(key.encode(), self.file_key(s).encode()):
+                return s
+        raise AccessError("the link to this file has expired with its login: reload the run's page")
+
     def logout(self, session_id: str | None) -> None:
         with self._lock:
             self._sessions.pop(session_id or "", None)

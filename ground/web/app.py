@@ -3,7 +3,8 @@
 is checked, signed and sent exactly as from the command line.
 
 Pages (plain HTML and JavaScript, served from ``ground/web/static``, nothing from elsewhere):
-``/`` the mission, ``/help/<id>`` one help request, ``/editor`` the Block editor, ``/login``. The JSON API under ``/api``
+``/`` the mission, ``/help/<id>`` one help request, ``/editor`` the Block editor, ``/run`` the run's review (its
+summary, plots and recordings in rerun's web viewer, ``/review``), ``/login``. The JSON API under ``/api``
 feeds them; ``/api/stream`` pushes the mission's state as server-sent events when it changes.
 Every POST but the login needs the session's CSRF token (header ``X-CSRF-Token``)."""
 
@@ -14,7 +15,8 @@ import json
 import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import AsyncIterator, Callable
+from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
 from urllib.parse import quote
@@ -32,6 +34,7 @@ from ground.procedures import pack
 from ground.web import editor
 from ground.web.access import AccessError, Session, Sessions
 from ground.web.geometry import GeometryError, Surface, click_place, nudge_offset, outline
+from ground.web.review import ViewerAssets, ViewerError, recording_file, run_review
 from ground.web.views import help_message, help_state, mission_mark, mission_state
 from shared.operator_vocabulary import MAX_OFFSET_M, MAX_ROTATION_DEG, Action
 
@@ -42,6 +45,9 @@ COOKIE = "r2_session"
 _STREAM_POLL_S = 0.1  # how often the stream looks for changes (bounds the page's lag behind the ground)
 _STREAM_REFRESH_S = 1.0  # the state is sent again at least this often (the link's figures move with the clock)
 _AXES = ("dx", "dy", "dz", "droll", "dpitch", "dyaw")
+# rerun's viewer would fetch from the internet (its usage analytics): the browser lets it reach this station only
+_VIEWER_CSP = ("default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; style-src 'self' 'unsafe-inline'; "
+               "img-src 'self' data: blob:; worker-src 'self' blob:; connect-src 'self'")
 _CONTROLS = {Action.RETRY, Action.SKIP, Action.RESUME, Action.RESET, Action.ABORT, Action.PAUSE}
 
 
@@ -83,8 +89,11 @@ def _offset_within(offset: list[float]) -> None:
         raise Refused(f"the turn is {angle:.1f} deg, beyond the {MAX_ROTATION_DEG:g} deg an adjust may turn a template")
 
 
-def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, secure_cookie: bool = False) -> Starlette:
-    """The web app over one console (its calls serialised by a lock: one SQLite connection)."""
+def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, secure_cookie: bool = False,
+             viewer: ViewerAssets | None = None) -> Starlette:
+    """The web app over one console (its calls serialised by a lock: one SQLite connection).
+    The viewer's server (``viewer``, started on first use) stops when the app does."""
+    viewer = viewer or ViewerAssets()
     lock = threading.Lock()
     sent = [0]  # actions this app sent (its own writes do not change the database's data_version)
 
@@ -133,13 +142,13 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
                 return JSONResponse({"error": str(exc)}, status_code=400)
         return endpoint
 
-    def page(name: str) -> Callable[[Request], Any]:
+    def page(name: str, headers: dict[str, str] | None = None) -> Callable[[Request], Any]:
         async def endpoint(request: Request) -> Response:
             try:
                 session_of(request)
             except Refused:
                 return RedirectResponse(f"/login?next={_quote(request.url.path)}", status_code=303)
-            return FileResponse(STATIC / name, headers={"Cache-Control": "no-store"})
+            return FileResponse(STATIC / name, headers={"Cache-Control": "no-store", **(headers or {})})
         return endpoint
 
     # ------------------------------------------------------------ login
@@ -369,8 +378,51 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
         status = await run(lambda: console.command(request.path_params["cid"]))
         return {f: getattr(status, f) for f in status.__dataclass_fields__}
 
+    # ------------------------------------------------------------ the run's review
+    async def run_json(request: Request) -> dict[str, Any]:
+        key = sessions.file_key(session_of(request))
+        review = await run(lambda: run_review(console))
+        for f in review["recordings"]:
+            f["url"] = f"/run/recordings/{key}/{_quote(f['name'])}"
+        return review
+
+    async def recording(request: Request) -> Response:
+        """One of the run's .rrd files, for the web viewer, which fetches without the session's
+        cookie: the URL's key (:meth:`Sessions.file_key`) stands for the login."""
+        try:
+            sessions.by_file_key(request.path_params["key"])
+            path = recording_file(Path(console.run_dir), request.path_params["name"])
+        except AccessError as exc:
+            return JSONResponse({"error": str(exc), "login": True}, status_code=401)
+        except ViewerError as exc:
+            return JSONResponse({"error": str(exc)}, status_code=404)
+        return FileResponse(path, media_type="application/octet-stream", headers={"Cache-Control": "no-store"})
+
+    async def viewer_file(request: Request) -> Response:
+        """The web viewer's program (from rerun's own server on loopback, see ground.web.review)."""
+        try:
+            session_of(request)
+            body, media_type = await asyncio.to_thread(viewer.file, request.path_params["name"])
+        except Refused as exc:
+            return JSONResponse({"error": str(exc), "login": True}, status_code=401)
+        except ViewerError as exc:
+            return JSONResponse({"error": str(exc)}, status_code=404)
+        return Response(body, media_type=media_type, headers={"Cache-Control": "private, max-age=3600"})
+
+    @asynccontextmanager
+    async def lifespan(app: Starlette) -> AsyncIterator[None]:
+        try:
+            yield
+        finally:
+            await asyncio.to_thread(viewer.stop)
+
     routes = [
         Route("/", page("mission.html")),
+        Route("/run", page("run.html")),
+        Route("/review", page("viewer.html", {"Content-Security-Policy": _VIEWER_CSP})),
+        Route("/api/run", api(run_json)),
+        Route("/run/recordings/{key}/{name}", recording),
+        Route("/review/files/{name}", viewer_file),
         Route("/help/{hid}", page("help.html")),
         Route("/editor", page("editor.html")),
         Route("/login", login_page, methods=["GET"]),
@@ -394,7 +446,7 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
         Route("/api/editor/ask-library", api(ask_library), methods=["POST"]),
         Mount("/static", StaticFiles(directory=STATIC)),
     ]
-    return Starlette(routes=routes)
+    return Starlette(routes=routes, lifespan=lifespan)
 
 
 def _quote(text: str) -> str:

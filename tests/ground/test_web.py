@@ -2,8 +2,9 @@
 station's database fed with a mission that asked for help (the flight's own help requests from
 a rendered world with the restraint's marker 2 cm low), served in this process over the real
 Console. The pages must show the tree live, draw the robot's templates on the snapshot, send
-a nudge and a click as signed actions the board verifies, and refuse bad input on the page
-with nothing sent. Screenshots of each page go to the test's folder."""
+a nudge and a click as signed actions the board verifies, refuse bad input on the page with
+nothing sent, and open a finished run's recordings in rerun's web viewer, served by the station.
+Screenshots of each page go to the test's folder."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import zlib
 from pathlib import Path
 
 import cv2
+import mujoco
 import numpy as np
 import playwright.sync_api as playwright_api
 import pytest
@@ -26,7 +28,11 @@ from typer.testing import CliRunner
 import flight.tasks  # noqa: F401  (the flight's library, for the manifest it sends down)
 from flight.taskforce import REGISTRY
 from flight.taskforce.manifest import library_manifest
+from flight.recording import FlightRecorder
+from flight.robot.interface import JointState
+from flight.robot.sim.model import robot_mjcf
 from flight.tasks import MISSION_FILE
+from ground.recording import GroundRecorder
 from ground.cli import app as cli
 from ground.web import editor
 from ground.web.access import AccessError, check_bind
@@ -36,6 +42,7 @@ from shared.auth import Verifier, load_keys
 from shared.procedure import check_procedure, parse_procedure
 from shared.protocol import Ack, Command, Event, FinalReport, OperatorAction, decode
 from shared.states import ElementState as S
+from shared.tree_mirror import TreeMirror
 from scenarios.bench._help_scene import HelpScene, help_scene
 from tests.ground.helpers import GroundDB
 from tests.ground.web_station import TOKEN, Mission, Served, asking_for_help, lunar, serve
@@ -81,8 +88,8 @@ def station(tmp_path, scene):
     served.stop()
 
 
-def _login(browser, served: Served, path: str = "/"):
-    context = browser.new_context(viewport={"width": 1500, "height": 1000})
+def _login(browser, served: Served, path: str = "/", viewport: tuple[int, int] = (1500, 1000)):
+    context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
     served.browsers.append(context)
     context.set_default_timeout(60_000)  # a loaded machine (the suite runs on 2 cores)
     page = context.new_page()
@@ -411,6 +418,15 @@ def test_actions_need_a_login_a_csrf_token_and_this_origin(station):
     assert _commands(db) == []
     with pytest.raises(AccessError, match="wrong login token"):
         served.sessions.login("guess")
+    # the run's recordings and the viewer's program: only for a login (the .rrd by its session's key)
+    for path in ("/run/recordings/0123456789abcdef0123456789abcdef/ground.rrd", "/review/files/re_viewer.js"):
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(served.url + path, timeout=5)
+        assert refused.value.code == 401
+    key = served.sessions.file_key(session)
+    with pytest.raises(urllib.error.HTTPError) as refused:
+        urllib.request.urlopen(f"{served.url}/run/recordings/{key}/ground.db", timeout=5)
+    assert refused.value.code == 404  # nothing of the run folder but its recordings
 
 
 def test_ground_web_listens_beyond_loopback_only_with_tls(tmp_path):
@@ -431,3 +447,90 @@ def test_ground_web_listens_beyond_loopback_only_with_tls(tmp_path):
 
 def _words(text: str) -> str:
     return " ".join(text.split())  # rich wraps long lines
+
+
+def _finished_run(db: GroundDB) -> str:
+    """A finished run's folder as the harness leaves it: the station's records of the pass, its
+    summary, and both recordings written by the project's own recorders (the robot's body posed
+    by its encoders, the block tree; the ground's view of the downlink)."""
+    mission = Mission(db)
+    mission.snapshot()
+    for i, step in enumerate(("move_to_rack", "look", "approach", "press_buckle")):
+        mission.state(f"remove_ctb.{step}", S.RUNNING, 11.0 + 10 * i)
+        mission.state(f"remove_ctb.{step}", S.SUCCEEDED, 19.0 + 10 * i)
+    mission.down(FinalReport("succeeded", 60.0, {"compute_s": 4.2}))
+    run_id = "web-review"
+    rows = db.store.conn.execute("SELECT type, created, received_at, payload FROM downlink ORDER BY id").fetchall()
+    model = mujoco.MjModel.from_xml_string(robot_mjcf())
+    names = tuple(model.joint(j).name for j in range(model.njnt))
+    flight = FlightRecorder(db.run_dir, run_id, model)
+    tree = TreeMirror()
+    for kind, created, _, payload in rows:  # the block tree as the board had it, each change at its time
+        if kind in ("TreeSnapshot", "StateReport"):
+            tree.apply(decode(payload))
+            flight.block_graph(created, tree.graph())
+    for t in np.linspace(10.0, 60.0, 6):  # the right arm raised through the pass
+        q = np.zeros(len(names))
+        q[names.index("r_joint1")] = -0.3 * (t - 10.0) / 50.0
+        flight.robot_state(JointState(names, q, np.zeros_like(q), np.zeros_like(q), float(t)))
+    flight.close()
+    ground = GroundRecorder(db.run_dir, run_id)
+    for kind, created, received, payload in rows:
+        ground.received(received, decode(payload) if payload else None, created=created, size=len(payload or b""),
+                        kind=kind)
+    ground.close()
+    (db.run_dir / "summary.json").write_text(json.dumps({
+        "run_id": run_id, "mission": "remove-ctb", "link": "lunar", "outcome": "success", "help_requests": 0,
+        "sim_time_s": 60.0, "bytes_up": 0, "bytes_down": 1234, "final_report": {"figures": {"compute_s": 4.2}}}))
+    return run_id
+
+
+def _viewer_state(frame) -> bytes:  # noqa: ANN001 - a Playwright Frame
+    """The viewer's own account of itself (Viewer Control's GetStateResponse, protobuf: its
+    recordings, its views by name, and the data sources still loading, each as plain text)."""
+    return bytes(frame.evaluate("() => window.r2viewer.state()") or [])
+
+
+def test_a_finished_runs_recordings_open_in_the_web_viewer_beside_its_summary(browser, tmp_path):
+    db = GroundDB(tmp_path, now=130.0)
+    lunar(db)
+    run_id = _finished_run(db)
+    served = serve(db.run_dir, db.console())
+    try:
+        page = _login(browser, served, "/run", viewport=(1280, 760))  # rerun draws in software here: fewer pixels
+        elsewhere, rrd = [], {}
+        page.context.on("request", lambda r: None if r.url.startswith(served.url) else elsewhere.append(r.url))
+        page.context.on("requestfinished", lambda r: rrd.__setitem__(r.url.rsplit("/", 1)[1], r.response().status)
+                        if r.url.endswith(".rrd") else None)
+        page.wait_for_function("() => !document.getElementById('open-recordings').disabled")
+        summary = page.locator("#summary").inner_text()
+        assert "outcome\tsuccess" in summary and "final report: compute_s\t4.200" in summary
+        assert page.locator('#plot-bytes path[data-series="down (messages)"]').count() == 1
+        assert page.locator('#plot-age circle').count() == len(db.store.conn.execute("SELECT id FROM downlink").fetchall())
+        page.click("#open-recordings")
+        frame = page.locator("#viewer").element_handle().content_frame()
+        frame.wait_for_function("() => window.r2viewer && (window.r2viewer.started || window.r2viewer.error)")
+        assert frame.evaluate("() => window.r2viewer.error") is None
+        # both files fetched from the station and ingested: no data source is left loading
+        frame.wait_for_function("() => !new TextDecoder().decode(new Uint8Array(window.r2viewer.state()))"
+                                ".includes('Waiting for data')", polling=500)
+        assert rrd == {"flight.rrd": 200, "ground.rrd": 200}
+        state = _viewer_state(frame)
+        assert f"Recording:r2:{run_id}".encode() in state  # flight's and ground's, one recording
+        for view in (b"robot, templates and plans", b"block tree", b"help requests and operator actions"):
+            assert view in state  # the review blueprint's layout, not rerun's default
+        assert elsewhere == []  # nothing fetched from beyond the station (rerun's analytics refused by its CSP)
+        page.wait_for_timeout(1000)  # a few frames to draw what came in last
+        page.screenshot(path=str(tmp_path / "run-review.png"))
+        shot = cv2.imdecode(np.frombuffer(page.locator("#viewer").screenshot(), np.uint8), cv2.IMREAD_COLOR)
+        b, g, r = (shot[..., i].astype(int) for i in range(3))
+        h, w = b.shape
+        left, top = np.zeros_like(b, bool), np.zeros_like(b, bool)
+        left[: int(0.58 * h), : int(0.58 * w)] = True  # the 3D view (the blueprint's top left)
+        top[: int(0.5 * h), int(0.62 * w):] = True  # the block tree (top right)
+        torso = (r > 150) & (g > 120) & (b < 140) & (r - b > 50)  # the robot's torso, shaded from (242, 217, 140)
+        succeeded = (g > 120) & (g - r > 40) & (g - b > 30)  # the tree's succeeded steps, labelled in green
+        assert (torso & left).sum() > 200, (torso & left).sum()
+        assert (succeeded & top).sum() > 20, (succeeded & top).sum()
+    finally:
+        served.stop()

@@ -92,7 +92,7 @@ def serve(run_dir: Path, console: Console, *, session_clock: Callable[[], float]
     sock = socket.socket()
     sock.bind(("127.0.0.1", 0))
     port = sock.getsockname()[1]
-    server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="off",
+    server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="on",
                                                  timeout_graceful_shutdown=0.2))
     thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
     thread.start()
