@@ -22,6 +22,11 @@ async function openRecordings() {
   const run = await r.json().catch(() => ({ error: `the station answered ${r.status}` }));
   if (!r.ok) throw new Error(run.error || `the station answered ${r.status}`);
   if (!run.recordings.length) throw new Error(`no .rrd recordings in ${run.run_dir}`);
+  if (typeof wasm_bindgen === "undefined") {  // its program did not load: the station says why
+    const r = await fetch("/review/files/re_viewer.js", { credentials: "same-origin", cache: "no-store" });
+    const why = await r.json().catch(() => ({ error: `the station answered ${r.status}` }));
+    throw new Error(why.error || "the viewer's program did not load");
+  }
   statusLine.textContent = "loading the viewer's program…";
   await wasm_bindgen({ module_or_path: "/review/files/re_viewer_bg.wasm" });
   const urls = run.recordings.map((f) => location.origin + f.url);
