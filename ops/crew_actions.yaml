@@ -52,13 +52,25 @@ actions:
     fields: [object]
     params:
       execute_type: pull_near_object
-      execute_params: {station: pull_out, object: "{object}", reference_step: grasp, stand_off: [1.275, -0.25, 180.0],
+      execute_params: {station: pull_out, object: "{object}", reference_step: grasp, stand_off: [1.125, -0.25, 180.0],
                        template: "{object}", waypoint_set: front_handle_right}
       check_type: verify_moved
-      check_params: {object: "{object}", step: grasp, min_move_m: 0.3, axis: [1.0, 0.0, 0.0], axis_frame: object}
+      check_params: {object: "{object}", step: grasp, min_move_m: 0.2, axis: [1.0, 0.0, 0.0], axis_frame: object}
   verify held:
     type: supervised_step
     params:
+      check_type: verify_held
+      check_params: {side: right}
+      max_check_retries: 0
+  lift:
+    type: supervised_step
+    fields: [object]
+    params:
+      plan_type: plan_hand_line
+      plan_params: {step: lift, side: right, offset: [0.0, 0.0, 0.15], holding: "{object}", force_max: 150.0,
+                    tolerance_m: 0.08, tolerance_deg: 15.0}
+      execute_type: execute_step
+      execute_params: {step: lift}
       check_type: verify_held
       check_params: {side: right}
       max_check_retries: 0

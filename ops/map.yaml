@@ -31,7 +31,8 @@ stations:
     arms:
       right_ready: {r_joint0: -0.435, r_joint1: -0.16, r_joint2: -1.278, r_joint3: -2.224,
                     r_joint4: 1.878, r_wrist_pitch: 0.13, r_wrist_yaw: -0.261}
-      left_ready: {l_joint0: -0.3, l_joint1: 0.3, l_joint2: -1.5708, l_joint3: -2.0,
+      # the left arm hangs at the side, out of the cameras' view and 0.1 m clear of the body
+      left_ready: {l_joint0: -0.9, l_joint1: 0.2, l_joint2: -1.0, l_joint3: -1.6,
                    l_joint4: 1.5708, l_wrist_pitch: 0.0, l_wrist_yaw: 0.0}
   # the pull: the carriage backs 0.45 m with the hand closed on the CTB's front handle (the arm
   # holds its grasp posture, so no arm joints here); the bag comes ~0.35 m out onto the ledge

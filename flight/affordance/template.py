@@ -63,8 +63,8 @@ __all__ = [
 ]
 
 LIBRARY_DIR = Path(__file__).resolve().parent / "library"
-Motion = Literal["free", "approach", "pull", "retreat"]
-MOTIONS: tuple[str, ...] = ("free", "approach", "pull", "retreat")
+Motion = Literal["free", "approach", "pull", "retreat", "lift"]
+MOTIONS: tuple[str, ...] = ("free", "approach", "pull", "retreat", "lift")
 # End-effector sites of docs/contracts.md; the planner checks them against the model too.
 END_EFFECTOR_SITES = {"r_palm": "right", "l_palm": "left", "r_point": "right", "l_point": "left"}
 TOUCH_PADS = ("palm", "thumb", "index", "middle", "ring", "little")
@@ -129,6 +129,12 @@ class Waypoint:
     @property
     def cartesian(self) -> bool:
         return self.motion != "free"
+
+    @property
+    def compliant(self) -> bool:
+        """A contact motion, run soft; a ``lift`` is a straight line too, but the arm must hold
+        up what the hand carries at its full stiffness."""
+        return self.cartesian and self.motion != "lift"
 
 
 @dataclass(frozen=True)

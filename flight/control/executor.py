@@ -179,7 +179,7 @@ class Execution:
         positions = traj.positions.copy()
         positions[0] = q  # start exactly where the arm is (the gap is small)
         self._traj = JointTrajectory(traj.joint_names, traj.times, positions)
-        stiffness = self.config.contact_stiffness if seg.waypoint.cartesian else 1.0
+        stiffness = self.config.contact_stiffness if seg.waypoint.compliant else 1.0
         self.robot.set_arm_stiffness(seg.waypoint.side, stiffness)
         self.robot.start_trajectory(self._traj)
         self._phase, self._t_start = "move", now

@@ -17,7 +17,7 @@ import numpy as np
 
 from flight.geometry import compose, rot_z
 from flight.affordance.scene import PlanningScene
-from flight.affordance.template import Waypoint
+from flight.affordance.template import Tolerance, Waypoint, WrenchRange
 from flight.control.outcome import Outcome, Reason
 from flight.planning.cartesian import plan_line
 from flight.planning.collision import CollisionChecker
@@ -28,6 +28,7 @@ from flight.planning.trajectory import JointLimits, time_parameterize
 from flight.planning.world import PlanningWorld
 from flight.robot.description import command_speeds
 from flight.robot.interface import HandPreset, JointState, JointTrajectory, Pose, Side
+from flight.robot.joints import PALM_SITES
 
 __all__ = ["ARM_JOINTS", "MAX_PUSH_DEEPER", "PlannerConfig", "Segment", "Plan", "MotionPlanner", "HandPose"]
 
@@ -172,6 +173,43 @@ class MotionPlanner:
             q = seg.q_goal
         plan.outcome = Outcome("plan", Reason.SUCCESS, f"{len(plan.segments)} segments", object, waypoint_set, None, stamp, figures)
         return plan
+
+    def site_pose(self, side: Side, state: JointState) -> Pose:
+        """Where the ``side`` hand's palm is (odom) at the joints of ``state``."""
+        group = ARM_JOINTS[side]
+        self.world.set_state(state)
+        q = np.array([state.position[state.names.index(n)] for n in group])
+        return self.kin.site_pose(self._full(group, q), PALM_SITES[side])
+
+    def plan_hand_line(
+        self,
+        side: Side,
+        goal: Pose,
+        state: JointState,
+        *,
+        holding: str,
+        force_max: float,
+        tolerance: Tolerance,
+        stamp: float = 0.0,
+    ) -> Plan:
+        """A straight line of the palm from where it is to ``goal`` (odom) with the hand closed on
+        ``holding`` (what it may touch on the way): a lift of what it holds, where no template
+        waypoint applies because the object moves with the hand."""
+        wp = Waypoint("hand_line", PALM_SITES[side], Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])),
+                      HandPreset.POWER, "lift", tolerance, wrench=WrenchRange(force_max=force_max))
+        self.world.sync()
+        group = ARM_JOINTS[side]
+        self.world.set_state(state)
+        q = np.array([state.position[state.names.index(n)] for n in group])
+        if self.hand_pose is not None:
+            self.world.set_joints(self.hand_pose(side, HandPreset.POWER))
+        seg = self._plan_waypoint(holding, wp, goal, group, q)
+        if isinstance(seg, Outcome):
+            return Plan(Outcome("plan", seg.reason, seg.detail, holding, "hand_line", wp.name, stamp, seg.figures),
+                        holding, "hand_line", side)
+        figures = {"ik_ms": [seg.ik_ms], "plan_ms": [seg.plan_ms], "exact": [float(seg.exact)]}
+        return Plan(Outcome("plan", Reason.SUCCESS, "1 segments", holding, "hand_line", None, stamp, figures),
+                    holding, "hand_line", side, [seg])
 
     # -- one waypoint -------------------------------------------------------------------
     def _fail(self, reason: Reason, wp: Waypoint, detail: str, **figures: float) -> Outcome:

@@ -6,7 +6,7 @@ the autonomy never needs the model to know them.
 
 from __future__ import annotations
 
-__all__ = ["ARM_JOINTS", "CAMERAS", "CARRIAGE_JOINTS", "HAND_JOINTS", "JOINT_NAMES", "NECK_JOINTS", "ROBOT_SITES",
+__all__ = ["ARM_JOINTS", "CAMERAS", "CARRIAGE_JOINTS", "HAND_JOINTS", "JOINT_NAMES", "NECK_JOINTS", "PALM_SITES", "ROBOT_SITES",
            "TOUCH_PADS", "WAIST_JOINT"]
 
 CARRIAGE_JOINTS: tuple[str, ...] = ("carriage_x", "carriage_y", "carriage_yaw")
@@ -32,5 +32,6 @@ JOINT_NAMES: tuple[str, ...] = (
     + HAND_JOINTS["right"] + HAND_JOINTS["left"]
 )
 ROBOT_SITES: tuple[str, ...] = ("r_palm", "l_palm", "r_point", "l_point", "r_wrist_ft", "l_wrist_ft")
+PALM_SITES: dict[str, str] = {"right": "r_palm", "left": "l_palm"}  # where a hand holds what it grasps
 CAMERAS: tuple[str, ...] = ("head_left", "head_right")
 TOUCH_PADS: tuple[str, ...] = ("palm", "thumb", "index", "middle", "ring", "little")

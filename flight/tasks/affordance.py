@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from flight.affordance.template import Tolerance
 from flight.control.executor import Execution
 from flight.planning.motion import Plan
 from flight.planning.trajectory import time_parameterize
@@ -21,8 +22,9 @@ from flight.tasks.memory import ContactPath, memory_of
 from flight.tasks.sightings import Sightings
 from shared.states import ElementState
 
-__all__ = ["PlanStep", "ExecuteStep", "VerifyTouch", "plan_first", "pose_dict"]
+__all__ = ["MAX_HAND_LINE_M", "PlanStep", "PlanHandLine", "ExecuteStep", "VerifyTouch", "plan_first", "pose_dict"]
 
+MAX_HAND_LINE_M = 0.3  # a longer straight move of a loaded hand is a carry, not a lift
 
 def pose_dict(pose: Pose) -> dict[str, list[float]]:
     """A pose as plain, short data for events, journals and help requests."""
@@ -107,6 +109,59 @@ class PlanStep(Task):
             self.finish("failed", reason=plan.outcome.reason.value, detail=plan.outcome.detail,
                         waypoint=plan.outcome.waypoint, estimates=used)
         return None
+
+
+@register_task("plan_hand_line")
+class PlanHandLine(Task):
+    """Plans a straight line of a closed hand by ``offset`` (odom) from where it was when the
+    step first planned in its block's run, for ``execute_step``: lifting what it holds (a bag's
+    front off the shelf before its back leaves the ledge), where a template's waypoints do not
+    apply as the object moves with the hand. A re-plan (the loaded arm stopped short) goes to
+    the same end, never ``offset`` further (after a restart of the flight process the end is
+    taken afresh from where the hand is)."""
+
+    outcomes = ("done", "failed")
+    params = (
+        Param("step", str, required=True, doc="name under which the plan is kept for execute_step"),
+        Param("side", str, "right", choices=("right", "left")),
+        Param("offset", list, required=True, doc="[dx, dy, dz] m in odom"),
+        Param("holding", str, required=True, doc="the object in the hand (its template may be touched)"),
+        Param("force_max", float, 150.0, (1.0, 400.0), doc="N at the wrist: the held weight and more stops it"),
+        Param("tolerance_m", float, 0.03, (0.001, 0.2), doc="how near the line's end the loaded arm must come"),
+        Param("tolerance_deg", float, 6.0, (0.1, 30.0), doc="and how little turned from its start orientation"),
+    )
+
+    def setup(self) -> None:
+        self._goal: tuple[float | None, Pose] | None = None  # the line's end, per run of the block
+
+    def update(self) -> str | None:
+        s = self.services
+        offset = self.p["offset"]
+        if len(offset) != 3 or not all(isinstance(v, (int, float)) and np.isfinite(v) for v in offset) \
+                or float(np.linalg.norm(offset)) > MAX_HAND_LINE_M:
+            self.finish("failed", reason="bad_params", detail=f"offset must be [dx, dy, dz] within "
+                        f"{MAX_HAND_LINE_M:g} m, got {offset!r}")
+            return None
+        memory, began = memory_of(self), self._began()
+        if self._goal is None or self._goal[0] != began:
+            start = s.planner.site_pose(self.p["side"], s.robot.joint_state())
+            self._goal = (began, Pose(np.asarray(start.position, dtype=float) + np.asarray(offset, dtype=float),
+                                      start.quaternion))
+        plan = s.planner.plan_hand_line(self.p["side"], self._goal[1], s.robot.joint_state(), holding=self.p["holding"],
+                                        force_max=self.p["force_max"], stamp=self.now,
+                                        tolerance=Tolerance(self.p["tolerance_m"], np.deg2rad(self.p["tolerance_deg"])))
+        estimates = {name: inst.pose for name, inst in s.scene.instances().items()}
+        memory.planned(self.p["step"], plan, estimates, began)
+        if plan.ok:
+            self.finish("done", segments=len(plan.segments))
+        else:
+            self.finish("failed", reason=plan.outcome.reason.value, detail=plan.outcome.detail,
+                        waypoint=plan.outcome.waypoint)
+        return None
+
+    def _began(self) -> float | None:
+        parent = self.parent
+        return parent.start_event.t if parent is not None and parent.start_event is not None else None
 
 
 @register_task("execute_step")

@@ -34,11 +34,19 @@ steps:
     params: {side: right, pads: [index, middle, ring, little, palm], min_n: 1.0, min_pads: 2}
   pull_bag:
     type: pull_near_object
-    params: {station: pull_out, object: ctb, reference_step: grasp, stand_off: [1.275, -0.25, 180.0], template: ctb,
+    params: {station: pull_out, object: ctb, reference_step: grasp, stand_off: [1.125, -0.25, 180.0], template: ctb,
              waypoint_set: front_handle_right}
   verify_bag_moved:
     type: verify_moved
-    params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [1.0, 0.0, 0.0], axis_frame: object}
+    params: {object: ctb, step: grasp, min_move_m: 0.2, axis: [1.0, 0.0, 0.0], axis_frame: object}
+  lift_bag:
+    type: supervised_step
+    params:
+      plan_type: plan_hand_line
+      plan_params: {step: lift, side: right, offset: [0.0, 0.0, 0.15], holding: ctb, force_max: 150.0,
+                    tolerance_m: 0.08, tolerance_deg: 15.0}
+      execute_type: execute_step
+      execute_params: {step: lift}
   carry_clear:
     type: move_near_object
     params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0], speed: 0.4,

@@ -12,4 +12,5 @@ steps:
   - {step: 7, action: pull out, object: ctb, check: the bag is 30 cm out}
   - {step: 8, action: verify held, object: ctb}
   - {step: 9, action: log stowage change, object: ctb}
-  - {step: 10, action: carry clear, object: ctb, slot: lower-left, check: the bag hangs in the hand}
+  - {step: 10, action: lift, object: ctb, check: the bag's front raised off the shelf}
+  - {step: 11, action: carry clear, object: ctb, slot: lower-left, check: the bag hangs in the hand}

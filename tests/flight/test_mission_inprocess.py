@@ -135,25 +135,6 @@ def _assert_success(run: MissionRun) -> None:
 
 
 @pytest.mark.slow
-def test_nominal_mission_succeeds_without_help(tmp_path: Path) -> None:
-    run = run_mission(tmp_path, seed=3, faults=[])
-    _assert_success(run)
-    assert run.help_requests == 0
-    assert run.sim_s <= NOMINAL_LIMIT_S, run.sim_s
-    # the robot's thinking is mission time: every working turn let tick_dt pass, and its
-    # computing on top (planning, IK, perception: a few seconds of CPU)
-    assert run.compute_s > 0.5 and run.waiting_s == 0.0, (run.compute_s, run.waiting_s)
-    assert run.sim_s == pytest.approx(run.busy_ticks * 0.05 + run.compute_s, abs=0.1), (run.sim_s, run.busy_ticks)
-    # state changes wait REPORT_PERIOD_S after the first of their batch (only the last batch, sent
-    # with the final report, goes early), so a step's end and the next one's start share a bundle
-    *batches, _ = run.reports
-    assert batches and len(run.reports) <= 8, [(round(t, 1), len(r.changes)) for t, r in run.reports]
-    for sent, report in batches:
-        oldest = min(c.dt for c in report.changes) * TIME_UNIT_S
-        assert sent - oldest >= REPORT_PERIOD_S - 0.2, (sent, oldest)
-
-
-@pytest.mark.slow
 def test_displaced_marker_is_saved_by_the_tactile_search(tmp_path: Path) -> None:
     # the press misses, the check fails, the step is redone once, then the tactile search finds
     # the button; no help needed
@@ -218,6 +199,18 @@ def test_bag_estimate_off_5mm_and_2deg_and_two_dropped_motions_still_hooks_and_c
     assert run.help_requests == 0
     assert sum("drive_fault" in f for f in run.failures) == 2, run.failures
     assert run.sim_s <= NOMINAL_LIMIT_S, run.sim_s
+    # the robot's thinking is mission time: every working turn let tick_dt pass, and its
+    # computing on top (planning, IK, perception: a few seconds of CPU); nothing waited
+    assert run.compute_s > 0.5 and run.waiting_s == 0.0, (run.compute_s, run.waiting_s)
+    assert run.sim_s == pytest.approx(run.busy_ticks * 0.05 + run.compute_s, abs=0.1), (run.sim_s, run.busy_ticks)
+    # state changes wait REPORT_PERIOD_S after the first of their batch (only the last batch, sent
+    # with the final report, goes early), so a step's end and the next one's start share a bundle
+    *batches, _ = run.reports
+    changes = sum(len(r.changes) for _, r in run.reports)
+    assert batches and 3 * len(run.reports) <= changes, [(round(t, 1), len(r.changes)) for t, r in run.reports]
+    for sent, report in batches:
+        oldest = min(c.dt for c in report.changes) * TIME_UNIT_S
+        assert sent - oldest >= REPORT_PERIOD_S - 0.2, (sent, oldest)
 
 
 @pytest.mark.slow

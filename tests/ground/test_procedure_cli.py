@@ -57,12 +57,12 @@ def test_a_crew_procedure_becomes_a_block_and_the_unknown_step_is_named(tmp_path
     doc = parse_procedure(text, str(out), "crew_remove_ctb")
     assert check_procedure(doc, Manifest.decode(manifest_file.read_bytes())) == []
     assert list(doc.children) == ["s1_go_to", "s2_locate", "s3_position_at", "s4_release", "s5_tare_wrist", "s6_grasp",
-                                  "s7_pull_out", "s8_verify_held", "s10_carry_clear"]
+                                  "s7_pull_out", "s8_verify_held", "s10_lift", "s11_carry_clear"]
     assert doc.children["s1_go_to"].params["execute_params"]["slot"] == "lower-left"
     # one step after the other; any failure fails the whole
     subs = {(s.source, s.event, s.target) for s in doc.subscriptions}
-    assert ("s8_verify_held", "succeeded", "s10_carry_clear") in subs and ("s5_tare_wrist", "done", "s6_grasp") in subs
-    assert ("s10_carry_clear", "succeeded", "self") in subs and ("s4_release", "failed", "self") in subs
+    assert ("s8_verify_held", "succeeded", "s10_lift") in subs and ("s5_tare_wrist", "done", "s6_grasp") in subs
+    assert ("s11_carry_clear", "succeeded", "self") in subs and ("s4_release", "failed", "self") in subs
     assert len(pack(text)) < 3584  # it fits one command
 
 

@@ -136,8 +136,10 @@ def test_flight_killed_mid_grasp_and_restarted_finishes_the_task_without_help(tm
 
 
 def test_teleop_baseline_runs_the_same_task_step_by_step(tmp_path, keys):
+    # every step waits a round trip and the operator: idle mission time, here at 4x wall speed
+    # (the robot's working time is the physics' either way)
     s = run_remove_ctb(link="lunar", seed=1, mode="teleop", time_limit=600.0, out=tmp_path / "teleop", keys_dir=keys,
-                       operator=quick_operator(tmp_path), say=lambda text: None)
+                       operator=quick_operator(tmp_path), say=lambda text: None, clock_rate=4.0)
     assert all(k in s for k in SUMMARY_KEYS) and s["mode"] == "teleop"
     names = [st["step"] for st in s["steps"]]
     assert names[:2] == ["move_to_rack", "look"], why(s)

@@ -75,15 +75,32 @@ children:
       # force against the template's pull wrench, and the check looks that the bag came out
       # along that axis (reference: the grasp's estimate)
       execute_type: pull_near_object
-      execute_params: {station: pull_out, object: ctb, reference_step: grasp, stand_off: [1.275, -0.25, 180.0],
+      execute_params: {station: pull_out, object: ctb, reference_step: grasp, stand_off: [1.125, -0.25, 180.0],
                        template: ctb, waypoint_set: front_handle_right}
       check_type: verify_moved
-      check_params: {object: ctb, step: grasp, min_move_m: 0.3, axis: [1.0, 0.0, 0.0], axis_frame: object}
+      check_params: {object: ctb, step: grasp, min_move_m: 0.2, axis: [1.0, 0.0, 0.0], axis_frame: object}
   # the bag rests on the ledge: the fingers must still be closed on its handle (a hand that
   # came away closes on nothing); asked at once, as a redo cannot grasp again
   hold_after_pull:
     type: supervised_step
     params:
+      check_type: verify_held
+      check_params: {side: right}
+      max_check_retries: 0
+  # the bag's back still rests on the ledge: the arm lifts its front first, so the bag turns to
+  # how it hangs in the hook while its back is still supported. Carried off the ledge level, a
+  # heavy bag swings down ~50 deg as its back leaves the edge and prises the hook open. The arm
+  # sags and tilts under the load (its controller compensates its own weight, not the bag's): a
+  # lift that ends 8 cm short and 15 deg turned has done its work (lifted again, the hanging bag
+  # would only be shaken), and the check is the grip
+  lift_bag:
+    type: supervised_step
+    params:
+      plan_type: plan_hand_line
+      plan_params: {step: lift, side: right, offset: [0.0, 0.0, 0.15], holding: ctb, force_max: 150.0,
+                    tolerance_m: 0.08, tolerance_deg: 15.0}
+      execute_type: execute_step
+      execute_params: {step: lift}
       check_type: verify_held
       check_params: {side: right}
       max_check_retries: 0
@@ -113,7 +130,8 @@ subscriptions:
   - tare_wrist.failed -> grasp_handle.start
   - grasp_handle.succeeded -> pull_bag.start
   - pull_bag.succeeded -> hold_after_pull.start
-  - hold_after_pull.succeeded -> carry_clear.start
+  - hold_after_pull.succeeded -> lift_bag.start
+  - lift_bag.succeeded -> carry_clear.start
   - carry_clear.succeeded -> self.succeeded
   - move_to_rack.failed -> self.failed
   - look.failed -> self.failed
@@ -122,4 +140,5 @@ subscriptions:
   - grasp_handle.failed -> self.failed
   - pull_bag.failed -> self.failed
   - hold_after_pull.failed -> self.failed
+  - lift_bag.failed -> self.failed
   - carry_clear.failed -> self.failed
