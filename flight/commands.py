@@ -11,7 +11,7 @@ from typing import Any
 from flight.app import PRIORITY_BULK, FlightApp
 from flight.dispatcher import Rejected
 from flight.downlink import Downlink
-from flight.procedure_commands import ProcedureCommands
+from flight.procedure_commands import ProcedureCommands, check_params, command_args
 from flight.robot.interface import Pose, RobotInterface
 from flight.runner import Runner
 from flight.taskforce.report import snapshot_of
@@ -26,7 +26,8 @@ __all__ = ["BUILTIN_MISSION", "MISSIONS", "MissionCommand", "builtin_missions", 
 
 @dataclass(frozen=True)
 class MissionCommand:
-    """A built-in mission run by one command, with the bag's ``slot`` and an ``autonomy`` level."""
+    """A built-in mission run by one command: its Block's params (the bag's ``slot``, ...) and an
+    ``autonomy`` level as the command's arguments."""
 
     block: str  # the mission's Block in the procedure library
     file: Path  # its Block file
@@ -59,8 +60,8 @@ def register_commands(app: FlightApp, runner: Runner, downlink: Downlink, robot:
 
     def mission(block: str) -> Any:
         def run(command: Command, app: FlightApp) -> None:
-            runner.run_mission(block, {"slot": command.args.get("slot", DEFAULT_SLOT)},
-                               command.args.get("autonomy", AutonomyLevel.HIGH.label))
+            given = {k: v for k, v in command.args.items() if k != "autonomy"}
+            runner.run_mission(block, {"slot": DEFAULT_SLOT, **given}, command.args.get("autonomy", AutonomyLevel.HIGH.label))
         return run
 
     def tree(command: Command, app: FlightApp) -> None:
@@ -69,8 +70,9 @@ def register_commands(app: FlightApp, runner: Runner, downlink: Downlink, robot:
         app.send_down(snapshot_of(runner.engine), PRIORITY_BULK)
 
     for name, entry in MISSIONS.items():
-        d.register(name, mission(entry.block), args={"autonomy": str, "slot": str},
-                   check=lambda a: runner.check_idle(a) or check_slot(a))
+        declared = {p.name: p for p in runner.procedures.spec(entry.block).params}
+        d.register(name, mission(entry.block), args=command_args(declared),
+                   check=lambda a, n=name, dec=declared: runner.check_idle(a) or check_slot(a) or check_params(n, dec, a))
     ProcedureCommands(runner.procedures, app, clock, runner.check_idle, runner.run_mission).register()
     d.register("tree", tree)
     d.register("snapshot", lambda c, a: downlink.send_snapshot(c.args.get("camera", "head_left")),

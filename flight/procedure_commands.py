@@ -16,11 +16,31 @@ from shared.operator_vocabulary import AutonomyLevel
 from shared.params import Param
 from shared.protocol import Command, Event
 
-__all__ = ["ProcedureCommands"]
+__all__ = ["ProcedureCommands", "check_params", "command_args"]
 
 ANY_ARG = (str, int, float, bool, list, dict)  # what an argument for an ``any`` parameter may be
 Check = Callable[[dict[str, Any]], str | None]
 Run = Callable[[str, dict[str, Any], str], None]  # (mission, params, autonomy level)
+
+
+def check_params(name: str, declared: dict[str, Param], args: dict[str, Any]) -> str | None:
+    """Why a command's arguments do not fit the Block ``name``'s declared params, or None."""
+    for key, value in args.items():
+        if key == "autonomy":
+            continue
+        if key not in declared:
+            return f"{name} has no parameter {key!r} (known: {', '.join(declared) or 'none'})"
+        try:
+            declared[key].check(value)
+        except ValueError as exc:
+            return str(exc)
+    missing = [p.name for p in declared.values() if p.required and p.default is None and p.name not in args]
+    return f"{name} needs {', '.join(missing)}" if missing else None
+
+
+def command_args(declared: dict[str, Param]) -> dict[str, Any]:
+    """The command's argument types: the Block's params and the autonomy level."""
+    return {**{p.name: ANY_ARG if p.type is object else p.type for p in declared.values()}, "autonomy": str}
 
 
 class ProcedureCommands:
@@ -60,25 +80,10 @@ class ProcedureCommands:
     def _register(self, name: str) -> None:
         """Procedure ``name`` runs as command ``name``."""
         def check(args: dict[str, Any]) -> str | None:
-            problem = self._check_idle(args)
-            if problem:
-                return problem
-            declared = self._params(name)
-            for key, value in args.items():
-                if key == "autonomy":
-                    continue
-                if key not in declared:
-                    return f"{name} has no parameter {key!r} (known: {', '.join(declared) or 'none'})"
-                try:
-                    declared[key].check(value)
-                except ValueError as exc:
-                    return str(exc)
-            missing = [p.name for p in declared.values() if p.required and p.default is None and p.name not in args]
-            return f"{name} needs {', '.join(missing)}" if missing else None
+            return self._check_idle(args) or check_params(name, self._params(name), args)
 
         def run(command: Command, app: FlightApp) -> None:
             given = {k: v for k, v in command.args.items() if k != "autonomy"}
             self._run(name, given, command.args.get("autonomy", AutonomyLevel.HIGH.label))
 
-        args = {p.name: ANY_ARG if p.type is object else p.type for p in self._params(name).values()}
-        self.app.dispatcher.register(name, run, args={**args, "autonomy": str}, check=check, replace=True)
+        self.app.dispatcher.register(name, run, args=command_args(self._params(name)), check=check, replace=True)

@@ -67,7 +67,8 @@ def wait_limits(stack: Any, time_limit: float, wall_limit_s: float | None) -> tu
 
 def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit: float, seed: int,
               say: Callable[[str], None] = print, wall_limit_s: float | None = None,
-              on_tick: Callable[[Any, Console], None] | None = None) -> dict[str, Any]:
+              on_tick: Callable[[Any, Console], None] | None = None,
+              params: dict[str, Any] | None = None) -> dict[str, Any]:
     clock = stack.clock
     watch = TruthWatch(stack.run_dir / "truth.json")
     operator = ScriptedOperator(console, model, clock, truth=watch.poll, seed=seed, say=say)
@@ -75,8 +76,9 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     t0 = clock.now()
     # the operator names the slot the bag is in (the manifest says so); the robot finds it there
     slot = ((stack.world or {}).get("bag") or {}).get("slot")
-    cid = console.send("remove-ctb", {"slot": slot} if slot else {})
-    say(f"sent {cid} remove-ctb{f' slot={slot}' if slot else ''} at t={t0:.2f}")
+    args = {**({"slot": slot} if slot else {}), **(params or {})}
+    cid = console.send("remove-ctb", args)
+    say(f"sent {cid} remove-ctb{''.join(f' {k}={v}' for k, v in args.items())} at t={t0:.2f}")
     wall_end = time.monotonic() + wall_wait
     stopped: str | None = None
     final = None

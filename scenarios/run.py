@@ -365,8 +365,11 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
                    time_limit: float | None = None, mode: str = "supervisory", operator: Path | None = None,
                    out: Path | None = None, keys_dir: Path = DEFAULT_KEYS_DIR, say=print,
                    wall_limit_s: float | None = None, on_tick=None, clock_rate: float | None = None,
-                   compute_scale: float = 1.0) -> dict[str, Any]:
+                   compute_scale: float = 1.0, mission_params: dict[str, Any] | None = None) -> dict[str, Any]:
     """The main job: one trial of remove-ctb; returns the summary (also in summary.json).
+
+    ``mission_params``: more of the mission's params for its command (e.g. ``search_budget_s``),
+    supervisory mode only; the flight checks them against the mission's declarations.
 
     ``clock_rate``: mission seconds per wall second (default: the link's round trip lasts
     TARGET_RTT_WALL_S of wall time). Every wall millisecond of scheduling noise is ``clock_rate``
@@ -388,6 +391,8 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
 
     if mode not in ("supervisory", "teleop"):
         raise ValueError(f"mode must be supervisory or teleop, not {mode!r}")
+    if mission_params and mode != "supervisory":
+        raise ValueError("mission params are for the supervisory mission's command, not teleop steps")
     fault_specs = [parse_fault_arg(f) for f in faults or []]  # ScenarioError before anything starts
     refuse_in_teleop(fault_specs, mode)
     model = load_operator(operator) if operator else OperatorModel()
@@ -418,9 +423,12 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
             stack.start_all()
             console = Console(run_dir, keys_dir=keys_dir, clock=stack.clock)
             try:
-                play = supervise if mode == "supervisory" else teleoperate
-                summary.update(play(stack, console, model, time_limit=limit, seed=seed, say=say,
-                                    wall_limit_s=wall_limit_s, on_tick=on_tick))
+                if mode == "supervisory":
+                    summary.update(supervise(stack, console, model, time_limit=limit, seed=seed, say=say,
+                                             wall_limit_s=wall_limit_s, on_tick=on_tick, params=mission_params))
+                else:
+                    summary.update(teleoperate(stack, console, model, time_limit=limit, seed=seed, say=say,
+                                               wall_limit_s=wall_limit_s, on_tick=on_tick))
             finally:
                 console.close()
     except RuntimeError as exc:

@@ -39,8 +39,11 @@ def test_check_passes_the_built_in_mission_and_names_each_error(tmp_path: Path, 
     assert bad.exit_code == 1, bad.output
     lines = [line for line in bad.output.splitlines() if line.startswith(str(broken))]
     assert len(lines) == 2, bad.output
-    assert ":23: children.look.params.timeout_s:" in lines[0] and "out of range" in lines[0], bad.output
-    assert ":56: children.tare_wrist.type: unknown task type 'tare_wrists'" in lines[1], bad.output
+    text = broken.read_text().splitlines()
+    look = next(i for i, line in enumerate(text, 1) if "timeout_s: -3" in line)
+    tare = next(i for i, line in enumerate(text, 1) if "type: tare_wrists" in line)
+    assert f":{look}: children.look.params.timeout_s:" in lines[0] and "out of range" in lines[0], bad.output
+    assert f":{tare}: children.tare_wrist.type: unknown task type 'tare_wrists'" in lines[1], bad.output
 
 
 def test_check_without_a_manifest_says_how_to_get_one(tmp_path: Path) -> None:

@@ -43,7 +43,7 @@ from shared.procedure import check_procedure, parse_procedure
 from shared.protocol import Ack, Command, Event, FinalReport, OperatorAction, decode
 from shared.states import ElementState as S
 from shared.tree_mirror import TreeMirror
-from scenarios.bench._help_scene import HelpScene, help_scene
+from scenarios.bench._help_scene import HelpScene, help_scene, mission_tree
 from tests.ground.helpers import GroundDB
 from tests.ground.web_station import TOKEN, Mission, Served, asking_for_help, lunar, serve
 
@@ -148,7 +148,7 @@ def test_the_mission_page_mirrors_the_tree_and_the_link_live(browser, station, s
     assert node.get_attribute("data-state") == "waiting_operator"
     assert "step" in node.get_attribute("class")  # the running step highlighted
     assert page.locator('[data-path="remove_ctb.approach"]').get_attribute("data-state") == "succeeded"
-    assert page.locator(".node").count() == 54  # the whole remove-ctb Block
+    assert page.locator(".node").count() == len(mission_tree()[0])  # the whole remove-ctb Block
     assert page.locator("#autonomy").inner_text() == "high"
     link = page.locator("#link").inner_text()
     assert "lunar" in link and "1.28 s / 1.28 s" in link and "1.0 %" in link

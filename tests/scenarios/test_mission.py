@@ -38,10 +38,10 @@ def quick_operator(tmp_path: Path, extra: str = "") -> Path:
 
 
 def trial(tmp_path: Path, keys: Path, *, link: str = "lunar", seed: int = 0, faults=(), on_tick=None,
-          time_limit: float = TIME_LIMIT_S, operator_extra: str = "") -> dict:
+          time_limit: float = TIME_LIMIT_S, operator_extra: str = "", params: dict | None = None) -> dict:
     summary = run_remove_ctb(link=link, seed=seed, faults=list(faults), time_limit=time_limit,
                              operator=quick_operator(tmp_path, operator_extra), out=tmp_path / f"run-{seed}", keys_dir=keys,
-                             say=lambda text: None, on_tick=on_tick)
+                             say=lambda text: None, on_tick=on_tick, mission_params=params)
     assert all(k in summary for k in SUMMARY_KEYS)
     assert not summary.get("could_not_run"), summary["failure_reason"]
     assert summary["transport"] == {"tls": True, "access_control": True, "routers": 2}  # secure by default
@@ -65,8 +65,9 @@ def why(summary: dict) -> str:
 def test_restraint_marker_beyond_the_search_asks_once_and_the_operators_adjust_finishes_it(tmp_path, keys):
     # the marker 3.5 cm to the side and 2.5 cm low (4.3 cm): past the tactile search's 3 cm ring
     # (which finds a marker 2 cm low on its own: tests/flight/test_mission_inprocess.py)
+    # the search's budget cut to 60 s by the command (its default, 150 s, is for a patient robot)
     s = trial(tmp_path, keys, faults=["marker_displaced:object=restraint,offset_m=[0,0.035,-0.025]"],
-              time_limit=HELP_TIME_LIMIT_S)
+              time_limit=HELP_TIME_LIMIT_S, params={"search_budget_s": 60.0})
     assert s["outcome"] == "success_with_help", why(s)
     events = [r[0] for r in downlink(s, "SELECT json_extract(body, '$.name') FROM downlink WHERE type='Event'")]
     assert "recover" in events  # the press missed, the check caught it, the robot tried on its own first

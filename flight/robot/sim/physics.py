@@ -8,8 +8,16 @@ they report robot faults through :meth:`Simulation.report_fault`.
 
 from __future__ import annotations
 
-import mujoco
-import numpy as np
+import os
+
+# The cameras render in software (Mesa's llvmpipe) where there is no GPU. Its default of one
+# thread per core only contends with the flight's own work on a small machine: one render
+# thread took 10 ms of CPU and 21 ms of wall per 640x480 frame, against 12 and 45 ms with its
+# threads, with a sweep beside it. Set before the first GL context; a caller's value is kept.
+os.environ.setdefault("LP_NUM_THREADS", "1")
+
+import mujoco  # noqa: E402  (after the renderer's setting)
+import numpy as np  # noqa: E402
 
 from flight.robot.sim import model as robot_model
 from flight.robot.sim.restraint import RELEASE_TRAVEL

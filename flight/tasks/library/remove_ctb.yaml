@@ -11,6 +11,8 @@ outcomes: [succeeded, failed]
 params:
   side: {type: str, default: right}
   slot: {type: str, default: lower-middle}
+  # how long the robot may search the buckle's button by touch before it asks for help
+  search_budget_s: {type: float, default: 150.0, range: [10.0, 600.0]}
 children:
   # station moves are watched too: a motion the controller dropped is tried again from where
   # the robot stopped (twice), then the operator is asked
@@ -50,7 +52,7 @@ children:
       # the rings around the estimate press as deep as the deepest that was not
       recover_type: tactile_search
       recover_params: {step: press, waypoint_set: probe_button, alternates: [probe_button_from_above], rings: 3,
-                       max_probes: 27, time_budget_s: 150, deeper_m: [0.004, 0.008, 0.012]}
+                       max_probes: 27, time_budget_s: $search_budget_s, deeper_m: [0.004, 0.008, 0.012]}
   # the wrist read with the hand free and still (after the press): what the held checks measure
   # the bag's weight from; without it they use the sensor's model tare of the hand
   tare_wrist: {type: tare_wrist, params: {side: right}}
