@@ -49,7 +49,7 @@ __all__ = [
     "MAX_COMMAND_BYTES",
 ]
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2  # 2: HelpRequest carries the snapshot camera's view
 TIME_UNIT_S = 0.1  # a state change's time: whole 0.1 s since its tree's epoch (small ints on the wire)
 SEQ_MOD = 1 << 16  # state changes are numbered on 16 bits, wrapping (see shared.tree_mirror)
 MAX_COMMAND_BYTES = 4096  # uplink messages larger than this are rejected as oversized

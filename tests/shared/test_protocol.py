@@ -10,7 +10,8 @@ from shared.bundle import AckBundle, DataBundle, StreamAck, decode_bundle, encod
 from shared.codec import DecodeError, Limits, pack, unpack
 from shared.protocol import (
     Ack, CameraView, Command, Event, FinalReport, HelpRequest, OperatorAction, Rejection, StateChange,
-    StateReport, TemplateShape, TemplateView, TreeEdge, TreeElement, TreeSnapshot, decode, encode,
+    PROTOCOL_VERSION as V, StateReport, TemplateShape, TemplateView, TreeEdge, TreeElement, TreeSnapshot, decode,
+    encode,
 )
 from shared.states import ElementState, element_id
 
@@ -54,24 +55,24 @@ def test_command_protocol_overhead_is_small():
 
 
 @pytest.mark.parametrize("bad, why", [
-    (pack([1, 1, "ping"]), "expected 8 fields"),
-    (pack([1, 2, "ping", {}, 1.0, 1.0, "op", "k", 1, b""]), "version"),
-    (pack([99, 1]), "unknown message type"),
-    (pack([1, 1, "pi ng", {}, 1.0, 1.0, "op", "k", 1, b""]), "not a name"),
-    (pack([1, 1, "ping", {"a": 1}, "soon", 1.0, "op", "k", 1, b""]), "Command.issued_at"),
-    (pack([2, 1, "explode", "", "", {}, 1.0, 1.0, "op", "k", 1, b""]), "not one of"),
-    (pack([7, 1, [[1, 99, 10, 1]]]), "state"),
-    (pack([7, 1, [[1, 2, 1.5, 1]]]), "dt"),
-    (pack([7, 1, [[1, 2, 10, 70000]]]), "seq"),
+    (pack([1, V, "ping"]), "expected 8 fields"),
+    (pack([1, V + 1, "ping", {}, 1.0, 1.0, "op", "k", 1, b""]), "version"),
+    (pack([99, V]), "unknown message type"),
+    (pack([1, V, "pi ng", {}, 1.0, 1.0, "op", "k", 1, b""]), "not a name"),
+    (pack([1, V, "ping", {"a": 1}, "soon", 1.0, "op", "k", 1, b""]), "Command.issued_at"),
+    (pack([2, V, "explode", "", "", {}, 1.0, 1.0, "op", "k", 1, b""]), "not one of"),
+    (pack([7, V, [[1, 99, 10, 1]]]), "state"),
+    (pack([7, V, [[1, 2, 1.5, 1]]]), "dt"),
+    (pack([7, V, [[1, 2, 10, 70000]]]), "seq"),
     (pack({"type": 1}), "array"),
     (b"\x91" * 50 + b"\x01", "nesting"),
-    (pack([1, 1, "ping", {1: 2}, 1.0, 1.0, "op", "k", 1, b""]), "msgpack"),
+    (pack([1, V, "ping", {1: 2}, 1.0, 1.0, "op", "k", 1, b""]), "msgpack"),
     (b"\xcb\x7f\xf8\x00\x00\x00\x00\x00\x00", "non-finite"),
     (b"", "empty"),
-    (pack([6, 1, "h", "e", "r", {}, [], None, 1.0, ["cam", [640, 480], [0, 1, 2, 3], [0] * 7, []]]), "focal"),
-    (pack([6, 1, "h", "e", "r", {}, [], None, 1.0, ["cam", [640, 480], [1, 1, 2, 3], [0] * 6, []]]),
+    (pack([6, V, "h", "e", "r", {}, [], None, 1.0, ["cam", [640, 480], [0, 1, 2, 3], [0] * 7, []]]), "focal"),
+    (pack([6, V, "h", "e", "r", {}, [], None, 1.0, ["cam", [640, 480], [1, 1, 2, 3], [0] * 6, []]]),
      "HelpRequest.view.pose: expected 7"),
-    (pack([6, 1, "h", "e", "r", {}, [], None, 1.0, ["cam", [640, 480], [1, 1, 2, 3], [0] * 7,
+    (pack([6, V, "h", "e", "r", {}, [], None, 1.0, ["cam", [640, 480], [1, 1, 2, 3], [0] * 7,
                                                    [["o", "t", None, [0] * 6, [["cone", [1], [0] * 3, [1, 0, 0, 0]]]]]]]),
      "not one of box"),
 ])
