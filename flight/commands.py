@@ -15,7 +15,7 @@ from flight.procedure_commands import ProcedureCommands, check_params, command_a
 from flight.robot.interface import Pose, RobotInterface
 from flight.runner import Runner
 from flight.taskforce.report import snapshot_of
-from flight.tasks import MISSION_FILE
+from flight.tasks import INSPECT_FILE, MISSION_FILE
 from flight.teleop_steps import DEFAULT_SLOT
 from shared.clock import Clock
 from shared.operator_vocabulary import AutonomyLevel
@@ -33,7 +33,8 @@ class MissionCommand:
     file: Path  # its Block file
 
 
-MISSIONS: dict[str, MissionCommand] = {"remove-ctb": MissionCommand("remove_ctb", MISSION_FILE)}
+MISSIONS: dict[str, MissionCommand] = {"remove-ctb": MissionCommand("remove_ctb", MISSION_FILE),
+                                       "inspect-rack": MissionCommand("inspect_rack", INSPECT_FILE)}
 BUILTIN_MISSION = MISSIONS["remove-ctb"].block  # what a store of an older flight was running
 
 
@@ -58,10 +59,12 @@ def register_commands(app: FlightApp, runner: Runner, downlink: Downlink, robot:
             return f"no step {args['name']!r}; known: {', '.join(runner.steps)}"
         return None
 
-    def mission(block: str) -> Any:
+    def mission(block: str, declared: dict[str, Any]) -> Any:
+        defaults = {"slot": DEFAULT_SLOT} if "slot" in declared else {}
+
         def run(command: Command, app: FlightApp) -> None:
             given = {k: v for k, v in command.args.items() if k != "autonomy"}
-            runner.run_mission(block, {"slot": DEFAULT_SLOT, **given}, command.args.get("autonomy", AutonomyLevel.HIGH.label))
+            runner.run_mission(block, {**defaults, **given}, command.args.get("autonomy", AutonomyLevel.HIGH.label))
         return run
 
     def tree(command: Command, app: FlightApp) -> None:
@@ -71,7 +74,7 @@ def register_commands(app: FlightApp, runner: Runner, downlink: Downlink, robot:
 
     for name, entry in MISSIONS.items():
         declared = {p.name: p for p in runner.procedures.spec(entry.block).params}
-        d.register(name, mission(entry.block), args=command_args(declared),
+        d.register(name, mission(entry.block, declared), args=command_args(declared),
                    check=lambda a, n=name, dec=declared: runner.check_idle(a) or check_slot(a) or check_params(n, dec, a))
     ProcedureCommands(runner.procedures, app, clock, runner.check_idle, runner.run_mission).register()
     d.register("tree", tree)

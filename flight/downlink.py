@@ -18,6 +18,7 @@ from flight.taskforce import Engine
 from flight.taskforce.help import HelpRequest as TaskHelp
 from flight.taskforce.render import graph
 from flight.taskforce.report import StateReporter
+from flight.tasks.memory import StepMemory
 from shared.clock import Clock
 from shared.protocol import CameraView, Event, FinalReport, HelpRequest
 
@@ -111,6 +112,9 @@ class Downlink:
                                    **self.time.figures()}
         if reason:
             figures["reason"] = reason
+        findings = engine.memory.findings() if isinstance(engine.memory, StepMemory) else {}
+        if findings:  # an inspection's table: slot -> what was found there
+            figures["inspection"] = findings
         if self.mode.startswith("step:"):
             step = self.mode.split(":", 1)[1]
             self.app.send_down(Event(engine.root.path, "step_done", self.clock.now(),

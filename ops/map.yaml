@@ -34,6 +34,11 @@ stations:
       # the left arm hangs at the side, out of the cameras' view and 0.1 m clear of the body
       left_ready: {l_joint0: -0.9, l_joint1: 0.2, l_joint2: -1.0, l_joint3: -1.6,
                    l_joint4: 1.5708, l_wrist_pitch: 0.0, l_wrist_yaw: 0.0}
+  # looking into an upper slot (its shelf at 1.83 m) from the place in front of it: the head
+  # tilted up as far as the neck goes
+  rack_look_upper:
+    joints: {carriage_x: 1.35, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
+             neck_0: 0.17, neck_1: -0.305, neck_2: 0.17}
   # the pull: the carriage backs 0.45 m with the hand closed on the CTB's front handle (the arm
   # holds its grasp posture, so no arm joints here); the bag comes ~0.35 m out onto the ledge
   pull_out:

@@ -45,3 +45,71 @@ objects:
         object_in_marker:
           position: [0.0, -0.035, -0.0155]
           rpy_deg: [-90, -90, 0]
+  # the other bags of the rack, one object per slot's bag (a bag that is not the mission's target;
+  # `inspect-rack` reports them): the same template and marker places as the ctb's front face
+  bag_lower_left:
+    template: ctb
+    markers:
+      - id: 10
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 11
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  bag_lower_middle:
+    template: ctb
+    markers:
+      - id: 12
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 13
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  bag_lower_right:
+    template: ctb
+    markers:
+      - id: 14
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 15
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  bag_upper_left:
+    template: ctb
+    markers:
+      - id: 16
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 17
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  bag_upper_middle:
+    template: ctb
+    markers:
+      - id: 18
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 19
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  bag_upper_right:
+    template: ctb
+    markers:
+      - id: 20
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 21
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}

@@ -91,6 +91,7 @@ class StepMemory(JournaledMemory):
     def __init__(self) -> None:
         super().__init__()
         self._steps: dict[str, StepRecord] = {}
+        self._findings: dict[str, dict[str, Any]] = {}
 
     # ---- what the Tasks record
     def planned(self, step: str, plan: Plan, estimates: dict[str, Pose], began: float | None) -> None:
@@ -104,7 +105,15 @@ class StepMemory(JournaledMemory):
             change["began"] = began
         self.changed(change)
 
+    def found(self, slot: str, row: dict[str, Any]) -> None:
+        """What an inspection of ``slot`` found (plain data: it goes down in the final report)."""
+        self.changed({"finding": slot, "row": dict(row)})
+
     # ---- what the Tasks read
+    def findings(self) -> dict[str, dict[str, Any]]:
+        """Every slot inspected, in the order they were, with what was found there."""
+        return {slot: dict(row) for slot, row in self._findings.items()}
+
     def plan(self, step: str) -> Plan | None:
         rec = self._steps.get(step)
         return rec.plan if rec is not None else None
@@ -131,6 +140,12 @@ class StepMemory(JournaledMemory):
 
     # ---- journal
     def apply(self, change: Change) -> None:
+        if "finding" in change:
+            row = change.get("row")
+            if not isinstance(row, dict):
+                raise ValueError(f"step memory finding of {change['finding']!r} has no row mapping")
+            self._findings[_str(change, "finding")] = dict(row)
+            return
         rec = self._record(_str(change, "step"))
         poses = change.get("estimates")
         if not isinstance(poses, dict):
@@ -142,6 +157,8 @@ class StepMemory(JournaledMemory):
             rec.reference = Reference(None if began is None else float(began), dict(rec.estimates))
 
     def snapshot(self) -> Iterator[Change]:
+        for slot, row in self._findings.items():
+            yield {"finding": slot, "row": dict(row)}
         for step, rec in self._steps.items():
             if rec.reference is not None:
                 yield {"step": step, "estimates": {n: _pose_out(p) for n, p in rec.reference.poses.items()},

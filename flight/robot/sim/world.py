@@ -44,6 +44,7 @@ __all__ = [
     "World",
     "build_world",
     "load_markers",
+    "other_bag_object",
 ]
 
 OPS_DIR = Path(__file__).resolve().parents[3] / "ops"
@@ -239,9 +240,16 @@ def _handles(bag: ET.Element, half: tuple[float, float, float], prefix: str) -> 
 _CLUTTER_BOX = (0.14, 0.17, 0.14)  # half extents of a clutter box
 
 
-def _others(world: ET.Element, spec: WorldSpec, rack: tuple[np.ndarray, np.ndarray]) -> list[str]:
-    """What stands in the other slots: bags without markers, or boxes, fixed to the rack (the
-    robot does not handle them); returns their bodies' names."""
+def other_bag_object(slot: str) -> str:
+    """The object dictionary's name of the bag another slot holds (its markers' object)."""
+    return f"bag_{slot.replace('-', '_')}"
+
+
+def _others(world: ET.Element, spec: WorldSpec, rack: tuple[np.ndarray, np.ndarray],
+            markers: dict[str, list[MarkerSpec]]) -> list[str]:
+    """What stands in the other slots, fixed to the rack (the robot does not handle them): bags
+    carrying their slot's bag object's markers (placed as the ctb's, a half bag's as a half
+    CTB's), or boxes without markers; returns their bodies' names."""
     rot, shift = rack
     names = []
     r_quat = _f(*_quat_wxyz(Rotation.from_matrix(rot) * Rotation.from_euler("z", 180, degrees=True)))
@@ -261,6 +269,9 @@ def _others(world: ET.Element, spec: WorldSpec, rack: tuple[np.ndarray, np.ndarr
                       friction="0.3 0.01 0.001", **_WORLD_CONTACT)
         if kind != "box":
             _handles(body, half, f"{name}_")
+            lift = np.array([0.0, 0.0, half[2] - BAG_HALF[2]])
+            for marker in markers.get(other_bag_object(slot_name), []):
+                _marker_geom(body, _printed(marker, spec, lift))
     return names
 
 
@@ -294,7 +305,7 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     by_object: dict[str, list[MarkerSpec]] = {}
     for marker in markers.values():
         by_object.setdefault(marker.object, []).append(marker)
-    unknown = set(by_object) - {"ctb", "restraint"}
+    unknown = set(by_object) - {"ctb", "restraint", *(other_bag_object(s) for s in SLOTS)}
     if unknown:
         raise ValueError(f"{objects_yaml}: the world has no object(s) {sorted(unknown)}")
 
@@ -322,7 +333,7 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     rack_front = _rack(world, Path(map_yaml), rack)
     bag_pose = _bag_pose(spec, rack)
     _bag(world, by_object.get("ctb", []), spec, bag_pose)
-    _others(world, spec, rack)
+    _others(world, spec, rack, by_object)
     root.extend(sections)
     bag_half = BAG_SIZES[spec.bag.size]
     try:
@@ -342,7 +353,8 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     xml = ET.tostring(root, encoding="unicode")
     compiled = mujoco.MjModel.from_xml_string(xml, assets)
     out = World(compiled, xml, markers, {}, [], spec, bag_pose, rack, rack_front)
-    out.marker_geom = {mid: out.geom(f"marker_{mid}") for mid in markers}
+    # the markers printed on something in this world (a slot's bag object only where it stands)
+    out.marker_geom = {mid: g for mid in markers if (g := out.geom(f"marker_{mid}")) >= 0}
     if CameraEffects.needed(spec.sensing):
         out.hooks.append(CameraEffects.of(spec.sensing))
     out.hooks.extend(faults)

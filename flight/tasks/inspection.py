@@ -1,0 +1,99 @@
+"""Looking into a slot of the rack and saying what is there: a bag (its estimated pose, and how
+sure the robot is of it) or no bag seen.
+
+It reads only what perception publishes (filtered object poses on the flight bus) and the
+templates it placed: a bag is an object whose template is a bag's, and it is in the slot when its
+estimate lies inside the slot's bay (the map's slot frame). Seeing nothing is an answer, not a
+reason to ask for help: a box, or nothing at all, carries no bag's markers."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from flight.geometry import rotation_of
+from flight.perception.messages import ObjectPose
+from flight.taskforce import Event, Param, Task, register_task
+from flight.tasks.memory import memory_of
+from flight.tasks.standing import heading_of
+
+__all__ = ["InspectSlot", "in_bay", "finding"]
+
+# the bay of a slot in its own frame (origin at the bay's open front on the shelf, +x out of the
+# rack): what lies within these bounds of the slot frame is in that slot
+BAY_DEPTH_M = (-0.9, 0.2)  # x: from the back panel to a bag drawn a little out
+BAY_HALF_WIDTH_M = 0.42  # |y|: between the dividers
+BAY_HEIGHT_M = (-0.15, 0.8)  # z: a template frame may sit below a half bag's centre
+
+
+def in_bay(slot_pose: Any, position: np.ndarray) -> bool:
+    """Whether ``position`` (odom) lies in the bay of the slot at ``slot_pose``."""
+    x, y, z = rotation_of(slot_pose).inv().apply(np.asarray(position, float) - np.asarray(slot_pose.position, float))
+    return BAY_DEPTH_M[0] <= x <= BAY_DEPTH_M[1] and abs(y) <= BAY_HALF_WIDTH_M and BAY_HEIGHT_M[0] <= z <= BAY_HEIGHT_M[1]
+
+
+def finding(obj: str, poses: list[ObjectPose]) -> dict[str, Any]:
+    """One slot's row from the filtered poses of the bag seen there: the median position, the
+    newest heading, how many filtered poses (``sightings``), the most window samples one of them
+    used, and ``spread_mm``: the farthest of those poses from the median."""
+    positions = np.array([p.pose.position for p in poses], dtype=float)
+    middle = np.median(positions, axis=0)
+    spread = float(np.max(np.linalg.norm(positions - middle, axis=1)))
+    return {"bag": obj, "position": [round(float(v), 4) for v in middle],
+            "yaw_deg": round(math.degrees(heading_of(poses[-1].pose)), 1), "sightings": len(poses),
+            "samples": max(p.samples for p in poses), "spread_mm": round(spread * 1000, 1)}
+
+
+@register_task("inspect_slot")
+class InspectSlot(Task):
+    """Watches perception for ``observe_s`` (after ``settle_s``, so the filter holds only what was
+    seen from here) and records the slot's finding in the step memory: the bag whose template
+    estimate lies in the slot's bay and was seen most often (at least ``min_sightings`` filtered
+    poses), or ``bag: null`` when none was."""
+
+    outcomes = ("done", "failed")
+    params = (
+        Param("slot", str, required=True, doc="a slot of the map"),
+        Param("template", str, "ctb", doc="the template that makes an object a bag"),
+        Param("settle_s", float, 1.0, (0.0, 30.0)),
+        Param("observe_s", float, 3.0, (0.5, 60.0)),
+        Param("min_sightings", int, 3, (1, 1000)),
+    )
+
+    def setup(self) -> None:
+        self._poses: dict[str, list[ObjectPose]] = {}
+        self._since = math.inf
+        self.services.bus.subscribe("object_pose/*", self._on_pose)
+
+    def _on_pose(self, msg: ObjectPose) -> None:
+        if msg.stamp >= self._since + self.p["settle_s"]:
+            self._poses.setdefault(msg.object, []).append(msg)
+
+    def on_start(self, event: Event) -> str | None:
+        self._slot = self.services.slots.get(self.p["slot"])
+        if self._slot is None:
+            self.finish("failed", reason="bad_params",
+                        detail=f"no slot {self.p['slot']!r} in the map (slots: {', '.join(sorted(self.services.slots))})")
+            return None
+        self._since, self._poses = self.now, {}
+        return None
+
+    def update(self) -> str | None:
+        if self.now - self._since < self.p["settle_s"] + self.p["observe_s"]:
+            return None
+        scene = self.services.scene
+        bags = {obj: [p for p in poses if in_bay(self._slot, p.pose.position)] for obj, poses in self._poses.items()
+                if obj in scene and scene.get(obj).template.name == self.p["template"]}
+        bags = {obj: poses for obj, poses in bags.items() if len(poses) >= self.p["min_sightings"]}
+        if bags:
+            obj = max(bags, key=lambda o: len(bags[o]))
+            row = finding(obj, bags[obj])
+            if len(bags) > 1:
+                row["others"] = sorted(set(bags) - {obj})
+        else:
+            row = {"bag": None}
+        memory_of(self).found(self.p["slot"], row)
+        self.finish("done", **row)
+        return None
