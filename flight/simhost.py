@@ -166,6 +166,7 @@ class SimHost:
             "objects": {n: {"position": [round(float(v), 5) for v in o.object_pose(n).position],
                             "quaternion": [round(float(v), 5) for v in o.object_pose(n).quaternion]}
                         for n in o.object_names()},
+            "slot_bags": {slot: [round(v, 5) for v in p] for slot, p in o.slot_bags().items()},
             "strap_released": bool(o.strap_released()),
             "bag_out_m": round(bag_out, 4),
             "bag_clear": o.bag_clear(),

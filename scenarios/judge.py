@@ -1,4 +1,4 @@
-"""The judge of a remove-ctb trial: the world's truth decides, never what the robot reports.
+"""The judge of a trial: the world's truth decides, never what the robot reports.
 
 Success (as the issue defines it): the strap released, the bag at least :data:`MIN_BAG_OUT_M`
 out of its bay and clear of the rack, held in the robot's hand and never on the floor, no
@@ -7,7 +7,12 @@ start of the mission on board. The outcome is ``success`` without help requests,
 ``success_with_help`` with some, else ``failed`` with the first reason that failed. An e-stop
 the operator cleared (it asked for help: the robot cannot reset itself) is therefore at best
 ``success_with_help``; the paper counted its e-stop as a failed attempt because it had to
-start again, which an operator model with ``estop_response: abort`` reproduces. Truth comes from the sim host's
+start again, which an operator model with ``estop_response: abort`` reproduces.
+
+An inspect-rack trial (:func:`judge_inspection`) succeeds when the flight's final report says,
+for every slot of the rack, whether it holds a bag as the world does (0 missed, 0 phantom), each
+bag's position within :data:`INSPECT_TOLERANCE_M` of the truth, no e-stop standing, in time.
+Truth comes from the sim host's
 ``DIR/truth.json`` (harness side); :class:`TruthWatch` follows that file during the run so the
 moment success first held, and any e-stop on the way, are known even if the world changes later.
 """
@@ -15,13 +20,16 @@ moment success first held, and any e-stop on the way, are known even if the worl
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-__all__ = ["MIN_BAG_OUT_M", "Verdict", "bag_held", "success_conditions", "judge", "TruthWatch", "read_truth"]
+__all__ = ["INSPECT_TOLERANCE_M", "MIN_BAG_OUT_M", "Verdict", "bag_held", "inspection_errors", "judge",
+           "judge_inspection", "success_conditions", "TruthWatch", "read_truth"]
 
 MIN_BAG_OUT_M = 0.3
+INSPECT_TOLERANCE_M = 0.02  # a reported bag's position against the truth
 
 
 @dataclass(frozen=True)
@@ -81,6 +89,48 @@ def judge(truth: dict[str, Any] | None, *, help_requests: int, time_limit_s: flo
     if time_limit_s is not None and (task_time is None or task_time > time_limit_s):
         when = "unknown" if task_time is None else f"{task_time:.1f} s"
         return Verdict("failed", f"time limit: success after {when} > {time_limit_s:g} s", task_time)
+    return Verdict("success_with_help" if help_requests > 0 else "success", None, task_time)
+
+
+def inspection_errors(findings: dict[str, Any], slot_bags: dict[str, Any], slots: list[str],
+                      tolerance_m: float = INSPECT_TOLERANCE_M) -> list[str]:
+    """What an inspection's table got wrong against the truth (``slot_bags``: slot -> the bag's
+    true position), per slot of ``slots``: not inspected, a bag missed, a phantom, a pose off."""
+    errors = []
+    for slot in slots:
+        row, true = findings.get(slot), slot_bags.get(slot)
+        if not isinstance(row, dict):
+            errors.append(f"{slot}: not inspected")
+        elif row.get("bag") is None and true is not None:
+            errors.append(f"{slot}: a bag missed")
+        elif row.get("bag") is not None and true is None:
+            errors.append(f"{slot}: a phantom bag ({row['bag']})")
+        elif true is not None:
+            off = math.dist(row.get("position") or [math.inf] * 3, true)
+            if off > tolerance_m:
+                errors.append(f"{slot}: the bag reported {off * 100:.1f} cm from where it is")
+    return errors
+
+
+def judge_inspection(truth: dict[str, Any] | None, final: dict[str, Any] | None, slots: list[str], *,
+                     help_requests: int, time_limit_s: float | None) -> Verdict:
+    """The verdict of an inspect-rack trial from the final truth and the flight's final report
+    (``final``: its outcome, ``t`` and figures)."""
+    if truth is None:
+        return Verdict("failed", "no truth file from the simulation", None)
+    if truth.get("estop"):
+        return Verdict("failed", "e-stop", None)
+    if final is None:
+        return Verdict("failed", "no final report", None)
+    if final.get("outcome") != "succeeded":
+        return Verdict("failed", f"the flight's outcome: {final.get('outcome')}", None)
+    errors = inspection_errors((final.get("figures") or {}).get("inspection") or {}, truth.get("slot_bags") or {}, slots)
+    if errors:
+        return Verdict("failed", "; ".join(errors), None)
+    started = truth.get("mission_started")
+    task_time = float(final["t"]) - float(started) if started is not None and final.get("t") is not None else None
+    if time_limit_s is not None and (task_time is None or task_time > time_limit_s):
+        return Verdict("failed", f"time limit: the report after {task_time} s > {time_limit_s:g} s", task_time)
     return Verdict("success_with_help" if help_requests > 0 else "success", None, task_time)
 
 

@@ -3,7 +3,7 @@ sure the robot is of it) or no bag seen.
 
 It reads only what perception publishes (filtered object poses on the flight bus) and the
 templates it placed: a bag is an object whose template is a bag's, and it is in the slot when its
-estimate lies inside the slot's bay (the map's slot frame). Seeing nothing is an answer, not a
+estimate lies inside the slot's bay (the map's slot frame), facing out of it. Seeing nothing is an answer, not a
 reason to ask for help: a box, or nothing at all, carries no bag's markers."""
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import numpy as np
 
 from flight.geometry import rotation_of
 from flight.perception.messages import ObjectPose
+from flight.robot.interface import Pose
 from flight.taskforce import Event, Param, Task, register_task
 from flight.tasks.memory import memory_of
 from flight.tasks.standing import heading_of
@@ -26,12 +27,20 @@ __all__ = ["InspectSlot", "in_bay", "finding"]
 BAY_DEPTH_M = (-0.9, 0.2)  # x: from the back panel to a bag drawn a little out
 BAY_HALF_WIDTH_M = 0.42  # |y|: between the dividers
 BAY_HEIGHT_M = (-0.15, 0.8)  # z: a template frame may sit below a half bag's centre
+MAX_TURN_DEG = 30.0  # a bag stands in its bay facing out of it: turned more, an estimate is no bag's
 
 
-def in_bay(slot_pose: Any, position: np.ndarray) -> bool:
-    """Whether ``position`` (odom) lies in the bay of the slot at ``slot_pose``."""
-    x, y, z = rotation_of(slot_pose).inv().apply(np.asarray(position, float) - np.asarray(slot_pose.position, float))
-    return BAY_DEPTH_M[0] <= x <= BAY_DEPTH_M[1] and abs(y) <= BAY_HALF_WIDTH_M and BAY_HEIGHT_M[0] <= z <= BAY_HEIGHT_M[1]
+def in_bay(slot_pose: Pose, pose: Pose) -> bool:
+    """Whether a bag's estimate ``pose`` (odom) lies in the bay of the slot at ``slot_pose`` and
+    faces out of it (a marker misread in a frame's clutter gives an estimate turned anyhow)."""
+    x, y, z = rotation_of(slot_pose).inv().apply(np.asarray(pose.position, float) - np.asarray(slot_pose.position, float))
+    if not (BAY_DEPTH_M[0] <= x <= BAY_DEPTH_M[1] and abs(y) <= BAY_HALF_WIDTH_M and BAY_HEIGHT_M[0] <= z <= BAY_HEIGHT_M[1]):
+        return False
+    try:
+        turn = math.remainder(heading_of(pose) - heading_of(slot_pose), 2 * math.pi)
+    except ValueError:  # tilted off the floor plane
+        return False
+    return abs(math.degrees(turn)) <= MAX_TURN_DEG
 
 
 def finding(obj: str, poses: list[ObjectPose]) -> dict[str, Any]:
@@ -84,7 +93,7 @@ class InspectSlot(Task):
         if self.now - self._since < self.p["settle_s"] + self.p["observe_s"]:
             return None
         scene = self.services.scene
-        bags = {obj: [p for p in poses if in_bay(self._slot, p.pose.position)] for obj, poses in self._poses.items()
+        bags = {obj: [p for p in poses if in_bay(self._slot, p.pose)] for obj, poses in self._poses.items()
                 if obj in scene and scene.get(obj).template.name == self.p["template"]}
         bags = {obj: poses for obj, poses in bags.items() if len(poses) >= self.p["min_sightings"]}
         if bags:

@@ -83,6 +83,16 @@ class WorldOracle:
         half_t = float(self.sim.model.geom_size[g][2])
         return Pose(self.sim.data.geom_xpos[g] + r[:, 2] * half_t, _quat(r))
 
+    def slot_bags(self) -> dict[str, list[float]]:
+        """Slot -> where the bag in it really is (its template's frame: what its markers place)."""
+        self.sim.sync_kinematics()
+        out = {}
+        for slot, (body, lift) in self.sim.world.slot_bags.items():
+            b = self.sim.world.body(body)
+            r = self.sim.data.xmat[b].reshape(3, 3)
+            out[slot] = [float(v) for v in self.sim.data.xpos[b] + r @ lift]
+        return out
+
     def marker_ids(self) -> tuple[int, ...]:
         return tuple(sorted(self.sim.world.marker_geom))
 

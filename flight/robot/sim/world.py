@@ -5,7 +5,7 @@ markers are placed from the object dictionary (``ops/objects.yaml``) so that a f
 marker away from where the dictionary says it is. The bag is a free body: only contact moves it.
 
 What varies from trial to trial (the rack against the map, the bag's slot, pose, size, mass and
-friction, the other slots' contents, the restraint's forces and crossing, the markers' print
+friction, the other slots' contents (bags with their slot's markers, or unmarked boxes), the restraint's forces and crossing, the markers' print
 errors, light and sensor noise) comes from a :class:`~flight.robot.sim.world_spec.WorldSpec`;
 the default spec is the nominal world. A half CTB carries the dictionary's markers at the same
 place relative to its front handle as a single one does, so one template fits both. The
@@ -91,6 +91,9 @@ class World:
     bag_start: tuple[np.ndarray, np.ndarray] = BAG_POSE  # the bag's pose as built (position, quaternion)
     rack: tuple[np.ndarray, np.ndarray] = (np.eye(3), np.zeros(3))  # (R, t): p_true = R @ p_map + t
     rack_front_x: float = 0.0  # the rack's front (its ledge), map frame
+    # slot -> (body, the bag template's frame in that body): every bag the rack holds, the frame
+    # its markers place (a half bag's sits lower than its centre, as its handle does)
+    slot_bags: dict[str, tuple[str, np.ndarray]] = field(default_factory=dict)
 
     def body(self, name: str) -> int:
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
@@ -208,7 +211,7 @@ def _bag(world: ET.Element, markers: Sequence[MarkerSpec], spec: WorldSpec,
     ET.SubElement(bag, "geom", name="ctb_box", type="box", size=_f(*half), mass=_f(spec.bag.mass_kg - 0.1),
                   rgba="0.86 0.84 0.76 1", friction=fr, **_WORLD_CONTACT)
     _handles(bag, half, "ctb_")
-    lift = np.array([0.0, 0.0, half[2] - BAG_HALF[2]])
+    lift = _template_lift(spec.bag.size)
     for marker in markers:
         _marker_geom(bag, _printed(marker, spec, lift))
 
@@ -245,13 +248,18 @@ def other_bag_object(slot: str) -> str:
     return f"bag_{slot.replace('-', '_')}"
 
 
+def _template_lift(size: str) -> np.ndarray:
+    """Where a bag's template frame sits in its body (its markers keep their place by the handle)."""
+    return np.array([0.0, 0.0, BAG_SIZES[size][2] - BAG_HALF[2]])
+
+
 def _others(world: ET.Element, spec: WorldSpec, rack: tuple[np.ndarray, np.ndarray],
-            markers: dict[str, list[MarkerSpec]]) -> list[str]:
+            markers: dict[str, list[MarkerSpec]]) -> dict[str, tuple[str, np.ndarray]]:
     """What stands in the other slots, fixed to the rack (the robot does not handle them): bags
     carrying their slot's bag object's markers (placed as the ctb's, a half bag's as a half
-    CTB's), or boxes without markers; returns their bodies' names."""
+    CTB's), or boxes without markers; returns the bags' slots, bodies and template frames."""
     rot, shift = rack
-    names = []
+    bags: dict[str, tuple[str, np.ndarray]] = {}
     r_quat = _f(*_quat_wxyz(Rotation.from_matrix(rot) * Rotation.from_euler("z", 180, degrees=True)))
     for slot_name, kind in sorted(spec.others.items()):
         if kind == "empty":
@@ -263,16 +271,16 @@ def _others(world: ET.Element, spec: WorldSpec, rack: tuple[np.ndarray, np.ndarr
         pos = rot @ np.array([x, slot.y, slot.shelf_top + half[2]]) + shift
         name = f"slot_{slot_name.replace('-', '_')}"
         body = ET.SubElement(world, "body", name=name, pos=_f(*pos), quat=r_quat)
-        names.append(name)
         rgba = "0.55 0.45 0.35 1" if kind == "box" else "0.82 0.80 0.72 1"
         ET.SubElement(body, "geom", name=f"{name}_{kind}", type="box", size=_f(*half), rgba=rgba,
                       friction="0.3 0.01 0.001", **_WORLD_CONTACT)
         if kind != "box":
             _handles(body, half, f"{name}_")
-            lift = np.array([0.0, 0.0, half[2] - BAG_HALF[2]])
+            lift = _template_lift(kind)
             for marker in markers.get(other_bag_object(slot_name), []):
                 _marker_geom(body, _printed(marker, spec, lift))
-    return names
+            bags[slot_name] = (name, lift)
+    return bags
 
 
 def _bay(spec: WorldSpec, rack: tuple[np.ndarray, np.ndarray]) -> Bay:
@@ -333,7 +341,7 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     rack_front = _rack(world, Path(map_yaml), rack)
     bag_pose = _bag_pose(spec, rack)
     _bag(world, by_object.get("ctb", []), spec, bag_pose)
-    _others(world, spec, rack, by_object)
+    slot_bags = {spec.bag.slot: ("ctb", _template_lift(spec.bag.size)), **_others(world, spec, rack, by_object)}
     root.extend(sections)
     bag_half = BAG_SIZES[spec.bag.size]
     try:
@@ -352,7 +360,7 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     ET.indent(root)
     xml = ET.tostring(root, encoding="unicode")
     compiled = mujoco.MjModel.from_xml_string(xml, assets)
-    out = World(compiled, xml, markers, {}, [], spec, bag_pose, rack, rack_front)
+    out = World(compiled, xml, markers, {}, [], spec, bag_pose, rack, rack_front, slot_bags)
     # the markers printed on something in this world (a slot's bag object only where it stands)
     out.marker_geom = {mid: g for mid in markers if (g := out.geom(f"marker_{mid}")) >= 0}
     if CameraEffects.needed(spec.sensing):
