@@ -1,4 +1,4 @@
-"""``ground``: the operator's command line (station, send, watch, status, keys, procedure;
+"""``ground``: the operator's command line (station, send, watch, status, report, keys, procedure;
 during a mission: help, adjust, place, resume, abort, pause, retry, skip, autonomy, tree, or all
 of it in a browser: web; after it: review)."""
 
@@ -22,6 +22,7 @@ from rich.progress import BarColumn, Progress, TextColumn
 from rich.table import Table
 
 from ground.console import Console, ConsoleError, CommandStatus, parse_args
+from ground.inspection import inspection_table
 from ground.procedures import ProcedureFileError, check_file, import_crew, latest_manifest, pack
 from shared.auth import DEFAULT_KEYS_DIR, generate_key, rotate_key
 from shared.bus import BusError, router_config, transport_of
@@ -209,6 +210,25 @@ def status(run_dir: Path = RunDir) -> None:
     last = s["last_report"]
     if last:
         out.print(f"last report: #{last['id']} {last['type']} {last['body']}, age {s['now'] - last['created']:.2f} s")
+
+
+@app.command()
+def report(run_dir: Path = RunDir) -> None:
+    """The last final report: its outcome and figures, and an inspection's table (inspect-rack)."""
+    console = _console(run_dir)
+    final = console.final_report()
+    if final is None:
+        err.print("no final report has come down yet")
+        raise typer.Exit(1)
+    body = final["body"]
+    figures = dict(body.get("figures") or {})
+    out.print(f"final report #{final['id']}: [bold]{body.get('outcome')}[/] at t={body.get('t', 0.0):.2f}, "
+              f"age {console.clock.now() - final['created']:.2f} s")
+    table = inspection_table(figures)
+    figures.pop("inspection", None)
+    out.print(f"figures: {figures}")
+    if table is not None:
+        out.print(table)
 
 
 # ---------------------------------------------------------------- the mission's operator actions

@@ -37,7 +37,7 @@ def bench(
 
 @app.command()
 def run(
-    mission: str = typer.Argument(..., help="mission: ping (issue 2), remove-ctb (issue 7)"),
+    mission: str = typer.Argument(..., help="mission: ping (issue 2), remove-ctb (issue 7), inspect-rack (issue 14)"),
     link: str = typer.Option("lunar", "--link", help="link profile name or file"),
     seed: int = typer.Option(0, "--seed", help="seed of the link emulator, the world and the operator model"),
     fault: list[str] = typer.Option(None, "--fault", help="NAME[:key=value,...] (remove-ctb; repeatable)"),
@@ -58,12 +58,15 @@ def run(
     from scenarios.run import print_summary, run_ping, run_remove_ctb
     from flight.robot.sim.world_spec import WorldError
     from scenarios.crash import refuse_in_teleop
-    from scenarios.scenario_file import ScenarioError, load_operator, parse_fault_arg
+    from scenarios.scenario_file import MISSIONS, ScenarioError, load_operator, parse_fault_arg
     from scenarios.world_draw import load_world_file
     from shared.link_profile import ProfileError, load_profile
 
-    if mission not in ("ping", "remove-ctb"):
-        typer.echo(f"unknown mission {mission!r}; known: ping, remove-ctb", err=True)
+    if mission not in MISSIONS:
+        typer.echo(f"unknown mission {mission!r}; known: {', '.join(MISSIONS)}", err=True)
+        raise typer.Exit(2)
+    if mission == "inspect-rack" and mode != "supervisory":
+        typer.echo("inspect-rack runs only in supervisory mode (one command)", err=True)
         raise typer.Exit(2)
     if mode not in ("supervisory", "teleop"):
         typer.echo(f"--mode must be supervisory or teleop, not {mode!r}", err=True)
@@ -94,7 +97,7 @@ def run(
             raise typer.Exit(2) from exc
         summary = run_remove_ctb(link=link, seed=seed, faults=list(fault or []), world=world, time_limit=time_limit,
                                  mode=mode, operator=operator, out=out, say=say, compute_scale=compute_scale,
-                                 keys_dir=keys_dir)
+                                 keys_dir=keys_dir, mission=mission)
     if as_json:
         typer.echo(json.dumps(summary, default=str))
     else:

@@ -1,8 +1,9 @@
-"""Supervisory control of one remove-ctb trial: ONE command, then only the operator's answers.
+"""Supervisory control of one trial of a task: ONE command, then only the operator's answers.
 
-The runner sends ``remove-ctb`` through the ground Console, lets the scripted operator answer
-help requests, and waits for the flight's FinalReport (or the time limit in mission seconds,
-or a process that died); the judge then decides on the world's truth."""
+The runner sends the task's command (``remove-ctb``, ``inspect-rack``) through the ground
+Console, lets the scripted operator answer help requests, and waits for the flight's
+FinalReport (or the time limit in mission seconds, or a process that died); the judge then
+decides on the world's truth."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ from collections.abc import Callable
 from typing import Any
 
 from ground.console import Console
-from scenarios.judge import TruthWatch, bag_held, judge
+from flight.robot.sim.world_spec import SLOTS
+from scenarios.judge import TruthWatch, Verdict, bag_held, judge, judge_inspection
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 from shared.operator_vocabulary import Action
@@ -68,17 +70,18 @@ def wait_limits(stack: Any, time_limit: float, wall_limit_s: float | None) -> tu
 def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit: float, seed: int,
               say: Callable[[str], None] = print, wall_limit_s: float | None = None,
               on_tick: Callable[[Any, Console], None] | None = None,
-              params: dict[str, Any] | None = None) -> dict[str, Any]:
+              params: dict[str, Any] | None = None, mission: str = "remove-ctb") -> dict[str, Any]:
     clock = stack.clock
     watch = TruthWatch(stack.run_dir / "truth.json")
     operator = ScriptedOperator(console, model, clock, truth=watch.poll, seed=seed, say=say)
     mission_wait, wall_wait = wait_limits(stack, time_limit, wall_limit_s)
     t0 = clock.now()
-    # the operator names the slot the bag is in (the manifest says so); the robot finds it there
-    slot = ((stack.world or {}).get("bag") or {}).get("slot")
+    # remove-ctb: the operator names the slot the bag is in (the manifest says so); the robot
+    # finds it there. inspect-rack looks into every slot: it is told none
+    slot = ((stack.world or {}).get("bag") or {}).get("slot") if mission == "remove-ctb" else None
     args = {**({"slot": slot} if slot else {}), **(params or {})}
-    cid = console.send("remove-ctb", args)
-    say(f"sent {cid} remove-ctb{''.join(f' {k}={v}' for k, v in args.items())} at t={t0:.2f}")
+    cid = console.send(mission, args)
+    say(f"sent {cid} {mission}{''.join(f' {k}={v}' for k, v in args.items())} at t={t0:.2f}")
     wall_end = time.monotonic() + wall_wait
     stopped: str | None = None
     final = None
@@ -89,7 +92,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
         operator.poll()
         status = console.command(cid)
         if status.status in ("rejected", "expired"):
-            stopped = f"remove-ctb {status.status}: {status.code} {status.detail or ''}".strip()
+            stopped = f"{mission} {status.status}: {status.code} {status.detail or ''}".strip()
             break
         final = console.final_report()
         if final is not None:
@@ -112,8 +115,13 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
         time.sleep(_POLL_WALL_S)
     truth = watch.poll()
     figures = mission_figures(console, t0, final)
-    verdict = judge(truth, help_requests=figures["help_requests"], time_limit_s=time_limit,
-                    success_at=watch.success_at, estop_seen=watch.estop_seen)
+    verdict: Verdict
+    if mission == "inspect-rack":
+        verdict = judge_inspection(truth, figures["final_report"], list(SLOTS), help_requests=figures["help_requests"],
+                                   time_limit_s=time_limit)
+    else:
+        verdict = judge(truth, help_requests=figures["help_requests"], time_limit_s=time_limit,
+                        success_at=watch.success_at, estop_seen=watch.estop_seen)
     reason = verdict.failure_reason
     flight_reason = (final or {}).get("body", {}).get("figures", {}).get("reason")
     if reason and flight_reason:

@@ -12,6 +12,7 @@ scripted operator answering help requests, the judge on the world's truth, the s
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import signal
@@ -26,8 +27,12 @@ from typing import Any
 
 import yaml
 
+from rich.console import Console as RichConsole
+
 from ground.console import Console
+from ground.inspection import inspection_table
 from scenarios.crash import FlightCrash, refuse_in_teleop
+from scenarios.scenario_file import TASKS
 from shared.auth import DEFAULT_KEYS_DIR, generate_key, load_keys, rotate_key
 from shared.clock import SharedClock
 from shared.link_profile import LINKS_DIR, LinkProfile, load_profile
@@ -40,6 +45,7 @@ __all__ = ["Stack", "run_ping", "run_remove_ctb", "free_port", "clock_rate_for",
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_RTT_WALL_S = 2.0
+INSPECT_SCENARIO = ROOT / "scenarios" / "inspect-rack.yaml"  # inspect-rack's worlds
 
 
 def free_port() -> int:
@@ -365,8 +371,10 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
                    time_limit: float | None = None, mode: str = "supervisory", operator: Path | None = None,
                    out: Path | None = None, keys_dir: Path = DEFAULT_KEYS_DIR, say=print,
                    wall_limit_s: float | None = None, on_tick=None, clock_rate: float | None = None,
-                   compute_scale: float = 1.0, mission_params: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The main job: one trial of remove-ctb; returns the summary (also in summary.json).
+                   compute_scale: float = 1.0, mission_params: dict[str, Any] | None = None,
+                   mission: str = "remove-ctb") -> dict[str, Any]:
+    """The main job: one trial of remove-ctb (or of ``mission``: ``inspect-rack``, supervisory
+    only); returns the summary (also in summary.json).
 
     ``mission_params``: more of the mission's params for its command (e.g. ``search_budget_s``),
     supervisory mode only; the flight checks them against the mission's declarations.
@@ -393,13 +401,16 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
         raise ValueError(f"mode must be supervisory or teleop, not {mode!r}")
     if mission_params and mode != "supervisory":
         raise ValueError("mission params are for the supervisory mission's command, not teleop steps")
+    if mission not in TASKS or (mission != "remove-ctb" and mode != "supervisory"):
+        raise ValueError(f"mission must be one of {', '.join(TASKS)} (only remove-ctb is teleoperated), "
+                         f"not {mission!r} in {mode}")
     fault_specs = [parse_fault_arg(f) for f in faults or []]  # ScenarioError before anything starts
     refuse_in_teleop(fault_specs, mode)
     model = load_operator(operator) if operator else OperatorModel()
-    drawn = load_world_file(world, seed) if world else None  # WorldError before anything starts
+    drawn = load_world_file(world, seed) if world else default_world(mission, seed)  # WorldError before anything starts
     limit = float(time_limit) if time_limit else 300.0
     wall0 = time.monotonic()
-    run_id, run_dir = run_folder("remove-ctb", out)
+    run_id, run_dir = run_folder(mission, out)
     ensure_key(keys_dir, say)
     outages = [p for n, p in fault_specs if FAULTS[n].applies is Applies.LINK]
     if outages:  # the link emulator carries them: a profile of this run with the windows added
@@ -410,12 +421,12 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     crashes = [FlightCrash(run_dir, say=say, **p) for n, p in fault_specs if FAULTS[n].applies is Applies.RUNNER]
     if crashes:
         on_tick = _with_crashes(crashes, on_tick)
-    summary = base_summary(run_id, "remove-ctb", mode, stack.link, seed, list(faults or []), run_dir, stack.rate)
+    summary = base_summary(run_id, mission, mode, stack.link, seed, list(faults or []), run_dir, stack.rate)
     say_tls(stack, say)
     summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default",
                    compute_scale=compute_scale,
                    world=drawn if drawn is not None else WorldSpec().to_dict(), world_file=str(world) if world else None)
-    say(f"run {run_id}: remove-ctb ({mode}) over {stack.link.name} (RTT {stack.link.rtt_s:.2f} s), seed {seed}, "
+    say(f"run {run_id}: {mission} ({mode}) over {stack.link.name} (RTT {stack.link.rtt_s:.2f} s), seed {seed}, "
         f"faults {faults or 'none'}, clock x{stack.rate:.1f}, in {run_dir}")
     previous = {sig: signal.signal(sig, _raise_interrupted) for sig in (signal.SIGTERM, signal.SIGINT)}
     try:
@@ -425,7 +436,8 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
             try:
                 if mode == "supervisory":
                     summary.update(supervise(stack, console, model, time_limit=limit, seed=seed, say=say,
-                                             wall_limit_s=wall_limit_s, on_tick=on_tick, params=mission_params))
+                                             wall_limit_s=wall_limit_s, on_tick=on_tick, params=mission_params,
+                                             mission=mission))
                 else:
                     summary.update(teleoperate(stack, console, model, time_limit=limit, seed=seed, say=say,
                                                wall_limit_s=wall_limit_s, on_tick=on_tick))
@@ -443,6 +455,14 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     if crashes:
         summary["flight_crashes"] = [c.figures() for c in crashes]
     return finish_summary(summary, stack, wall0, verify=True)
+
+
+def default_world(mission: str, seed: int) -> dict[str, Any] | None:
+    """A trial's world without ``--world``: remove-ctb's is the nominal world (None); inspect-rack's
+    is drawn with ``seed`` from ``scenarios/inspect-rack.yaml``'s (a rack of bags, boxes and gaps)."""
+    from scenarios.scenario_file import load_scenario, trial_world
+
+    return trial_world(load_scenario(INSPECT_SCENARIO), seed) if mission == "inspect-rack" else None
 
 
 def _with_crashes(crashes: list[FlightCrash], on_tick: Any) -> Any:
@@ -585,6 +605,11 @@ def print_summary(summary: dict[str, Any], say=print) -> None:
                    if summary.get("added_time_s") is not None else ""))
         say(f"operator commands sent: {summary['operator_commands']}; help requests: {summary['help_requests']}"
             + (f"; self-recoveries: {summary['recoveries']}" if summary.get("recoveries") else ""))
+        inspection = inspection_table(final.get("figures") or {})
+        if inspection is not None:
+            text = RichConsole(file=io.StringIO(), width=110)
+            text.print(inspection)
+            say(text.file.getvalue().rstrip())
         for d in summary.get("operator_decisions") or []:
             say(f"  {d['request']} {d['element']}: {d['reason']} -> {d['action']} {d['params'] or ''} "
                 f"(after {d['waited_s']:.1f} s)")

@@ -6,7 +6,7 @@ reproduce it or vary it. Layout (``scenarios/remove-ctb-paper.yaml`` is a worked
 
     name: remove-ctb-paper            # optional, default: the file's stem
     description: free text
-    mission: remove-ctb               # ping | remove-ctb
+    mission: remove-ctb               # ping | remove-ctb | inspect-rack
     mode: supervisory                 # or a list: [supervisory, teleop]
     link: lunar                       # or links: [lunar, iss]; a name in ops/links or a path
     trials: 20
@@ -61,6 +61,7 @@ from shared.operator_vocabulary import ESTOP_RESPONSES, Action
 
 __all__ = [
     "MISSIONS",
+    "TASKS",
     "MODES",
     "ScenarioError",
     "Uniform",
@@ -78,7 +79,8 @@ __all__ = [
     "load_operator",
 ]
 
-MISSIONS = ("ping", "remove-ctb")
+TASKS = ("remove-ctb", "inspect-rack")  # the robot's tasks a trial runs in the simulated world
+MISSIONS = ("ping", *TASKS)
 MODES = ("supervisory", "teleop")
 RESPONSE_DISTRIBUTIONS = {
     "fixed": ("value",),
