@@ -75,6 +75,9 @@ def test_scene_rests_still_for_ten_seconds(rig) -> None:
 def test_markers_sit_where_the_dictionary_says(rig) -> None:
     doc = yaml.safe_load((OPS_DIR / "objects.yaml").read_text())
     for obj, entry in doc["objects"].items():
+        if obj not in rig.oracle.object_names():  # another slot's bag: not in the nominal world
+            assert not any(mk["id"] in rig.sim.world.marker_geom for mk in entry["markers"]), obj
+            continue
         true_obj = rig.oracle.object_pose(obj)
         r_obj = Rotation.from_quat(np.roll(true_obj.quaternion, -1))
         for mk in entry["markers"]:
@@ -87,6 +90,35 @@ def test_markers_sit_where_the_dictionary_says(rig) -> None:
             assert (r_pred.inv() * r_obj).magnitude() < 1e-6
             # the marker faces the robot (-x odom)
             assert r_m.apply([0, 0, 1]) @ np.array([-1.0, 0, 0]) > 0.99
+
+
+def test_the_other_slots_bags_carry_their_slots_markers_where_the_truth_says() -> None:
+    from flight.robot.sim.oracle import WorldOracle
+    from flight.robot.sim.physics import Simulation
+    from flight.robot.sim.world import other_bag_object
+    from flight.robot.sim.world_spec import BagSpec, WorldSpec
+
+    spec = WorldSpec(bag=BagSpec(slot="upper-middle", size="half"),
+                     others={"lower-left": "single", "lower-right": "half", "upper-left": "box", "lower-middle": "empty"})
+    sim = Simulation(build_world(spec=spec))
+    try:
+        oracle = WorldOracle(sim)
+        doc = yaml.safe_load((OPS_DIR / "objects.yaml").read_text())
+        bags = oracle.slot_bags()
+        assert set(bags) == {"upper-middle", "lower-left", "lower-right"}  # a box is no bag
+        printed = {other_bag_object(s) for s in ("lower-left", "lower-right")}
+        for slot, true in bags.items():
+            obj = "ctb" if slot == "upper-middle" else other_bag_object(slot)
+            for mk in doc["objects"][obj]["markers"]:
+                pose = oracle.marker_pose(mk["id"])
+                predicted = pose.position + Rotation.from_quat(np.roll(pose.quaternion, -1)).apply(
+                    mk["object_in_marker"]["position"])
+                assert np.linalg.norm(predicted - np.asarray(true)) < 1e-6, (slot, mk["id"])
+        for obj, entry in doc["objects"].items():  # the slots without a bag print no bag markers
+            if obj.startswith("bag_") and obj not in printed:
+                assert not any(mk["id"] in sim.world.marker_geom for mk in entry["markers"]), obj
+    finally:
+        sim.close()
 
 
 def test_rack_is_built_from_the_map(rig) -> None:

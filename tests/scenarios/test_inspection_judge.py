@@ -44,7 +44,9 @@ def test_missed_phantom_off_and_uninspected_slots_are_each_named() -> None:
 
 
 def test_the_ground_shows_the_report_as_a_table_one_row_per_slot() -> None:
-    rows = inspection_rows({"inspection": {**GOOD, "upper-left": {**GOOD["upper-left"], "position": "bad"}}})
+    shuffled = {"upper-left": {**GOOD["upper-left"], "position": "bad"}, "lower-middle": GOOD["lower-middle"],
+                "lower-left": GOOD["lower-left"]}  # as the wire carries it: a map, in no order of ours
+    rows = inspection_rows({"inspection": shuffled})
     assert [r[0] for r in rows] == ["lower-left", "lower-middle", "upper-left"]
     assert rows[0] == ("lower-left", "bag_x", "2.176", "0.871", "1.209", "180.0", "9", "8", "0.4")
     assert rows[1][1] == "no bag seen" and rows[2][2:5] == ("?", "?", "?")
