@@ -6,7 +6,7 @@ fresh run folder, with one SharedClock whose rate makes the profile's round trip
 :data:`TARGET_RTT_WALL_S` of wall time, and stops them by PID. :func:`run_ping` is the ``ping``
 mission: one command through the ground Console, its acknowledgement and its ``pong``, the
 measured round trip against the profile's. :func:`run_remove_ctb` is the main job: the one
-command ``remove-ctb`` (or, in teleop mode, the steps one by one, :mod:`scenarios.teleop`), the
+command ``remove-ctb`` or ``inspect-rack`` (or, in teleop mode, remove-ctb's steps one by one, :mod:`scenarios.teleop`), the
 scripted operator answering help requests, the judge on the world's truth, the summary.
 """
 

@@ -27,6 +27,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
     (["remove-ctb", "--mode", "manual"], "supervisory or teleop"),
     (["remove-ctb", "--time-limit", "-5"], "positive"),
     (["fly-to-mars"], "unknown mission"),
+    (["inspect-rack", "--mode", "teleop"], "only in supervisory mode"),
     (["ping", "--fault", "estop_fault:at_s=1"], "takes no --fault"),
     (["remove-ctb", "--link", "venus"], "no profile named 'venus'"),
     (["ping", "--link", "EMPTY"], "the file is empty"),
