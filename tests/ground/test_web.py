@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
 import urllib.error
 import urllib.request
 import zlib
@@ -45,23 +44,11 @@ from shared.states import ElementState as S
 from shared.tree_mirror import TreeMirror
 from scenarios.bench._help_scene import HelpScene, help_scene, mission_tree
 from tests.ground.helpers import GroundDB
-from tests.ground.web_station import TOKEN, Mission, Served, asking_for_help, lunar, serve
+from tests.ground.web_station import (CHROMIUM_ARGS, TOKEN, Mission, Served, asking_for_help, chromium, login, lunar,
+                                      serve)
 
-CHROMIUM = "/usr/bin/chromium"
 ROOT = Path(__file__).resolve().parents[2]
 TEMPLATE_RGB = (0x33, 0xD6, 0xFF)  # the page's colour of the robot's templates
-
-
-def _chromium() -> str:
-    """Debian's chromium, installed with apt-get when missing (Playwright's download cannot be used here)."""
-    if not Path(CHROMIUM).exists():
-        subprocess.run(["apt-get", "install", "-y", "-qq", "chromium"], check=False, capture_output=True)
-    if not Path(CHROMIUM).exists():
-        subprocess.run(["sh", "-c", "apt-get update -qq && apt-get install -y -qq chromium"], check=False,
-                       capture_output=True)
-    if not Path(CHROMIUM).exists():
-        pytest.fail("no /usr/bin/chromium and `apt-get install chromium` failed: install it (README, Tests)")
-    return CHROMIUM
 
 
 @pytest.fixture(scope="module")
@@ -72,8 +59,7 @@ def scene() -> HelpScene:
 @pytest.fixture(scope="module")
 def browser():
     with playwright_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=_chromium(), args=["--no-sandbox", "--use-gl=angle",
-                                                                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
+        b = p.chromium.launch(executable_path=chromium(), args=CHROMIUM_ARGS)
         yield b
         b.close()
 
@@ -86,18 +72,6 @@ def station(tmp_path, scene):
     served = serve(db.run_dir, db.console())
     yield db, mission, served
     served.stop()
-
-
-def _login(browser, served: Served, path: str = "/", viewport: tuple[int, int] = (1500, 1000)):
-    context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
-    served.browsers.append(context)
-    context.set_default_timeout(60_000)  # a loaded machine (the suite runs on 2 cores)
-    page = context.new_page()
-    page.goto(served.url + path)
-    page.fill("#token", TOKEN)
-    page.click("button[type=submit]")
-    page.wait_for_url(served.url + path)
-    return page
 
 
 def _commands(db: GroundDB) -> list[tuple]:
@@ -142,7 +116,7 @@ def _housing_px(outline: list) -> np.ndarray:
 
 def test_the_mission_page_mirrors_the_tree_and_the_link_live(browser, station, scene, tmp_path):
     db, mission, served = station
-    page = _login(browser, served)
+    page = login(browser, served)
     node = page.locator('[data-path="remove_ctb.press_buckle"]')
     node.wait_for()
     assert node.get_attribute("data-state") == "waiting_operator"
@@ -163,7 +137,7 @@ def test_the_mission_page_mirrors_the_tree_and_the_link_live(browser, station, s
 
 def test_help_shows_the_templates_and_a_nudge_goes_up_signed(browser, station, scene, tmp_path):
     db, mission, served = station
-    page = _login(browser, served, "/help/h1")
+    page = login(browser, served, "/help/h1")
     page.wait_for_function("() => window.r2.drawn !== null")
     info = json.loads(page.evaluate("() => JSON.stringify(req)"))
     assert "tactile search" in page.locator("#request").inner_text()
@@ -212,7 +186,7 @@ def test_help_shows_the_templates_and_a_nudge_goes_up_signed(browser, station, s
 def test_place_by_clicking_lands_on_the_object(browser, station, scene, tmp_path):
     db, mission, served = station
     mission.down(scene.place)
-    page = _login(browser, served, "/help/h2")
+    page = login(browser, served, "/help/h2")
     page.wait_for_function("() => window.r2.drawn !== null")
     page.select_option("#place-object", "restraint")
     truth = scene.oracle.object_pose("restraint")
@@ -239,7 +213,7 @@ def _refused(page, text: str) -> None:
 def test_bad_input_is_refused_on_the_page_and_nothing_is_sent(browser, station, scene, tmp_path):
     db, mission, served = station
     mission.down(scene.place)
-    page = _login(browser, served, "/help/h1")
+    page = login(browser, served, "/help/h1")
     page.wait_for_function("() => window.r2.drawn !== null")
     page.fill("#nudge-dz", "0.5")  # metres where centimetres were meant
     page.click("#adjust-send")
@@ -292,7 +266,7 @@ def test_the_page_asks_for_the_tree_once_and_an_expired_login_is_refused(browser
     hours = [0.0]
     served = serve(db.run_dir, db.console(), session_clock=lambda: hours[0] * 3600.0)
     try:
-        page = _login(browser, served)
+        page = login(browser, served)
         page.wait_for_function("() => document.getElementById('messages').textContent.includes('block tree')")
         page.reload()
         page.wait_for_function("() => !document.getElementById('ask-tree').hidden")
@@ -318,7 +292,7 @@ def test_the_editor_builds_a_block_checks_it_on_the_field_saves_and_sends_it(bro
     db.down(Event("", "library", 80.0, {"manifest": manifest.encode(), "missions": ["remove_ctb"]}))
     served = serve(db.run_dir, db.console())
     try:
-        page = _login(browser, served, "/editor")
+        page = login(browser, served, "/editor")
         page.wait_for_function("() => window.r2.checks > 0")
         page.select_option("#element-type", "wait")
         page.fill("#element-name", "pause")
@@ -497,7 +471,7 @@ def test_a_finished_runs_recordings_open_in_the_web_viewer_beside_its_summary(br
     run_id = _finished_run(db)
     served = serve(db.run_dir, db.console())
     try:
-        page = _login(browser, served, "/run", viewport=(1280, 760))  # rerun draws in software here: fewer pixels
+        page = login(browser, served, "/run", viewport=(1280, 760))  # rerun draws in software here: fewer pixels
         elsewhere, rrd = [], {}
         page.context.on("request", lambda r: None if r.url.startswith(served.url) else elsewhere.append(r.url))
         page.context.on("requestfinished", lambda r: rrd.__setitem__(r.url.rsplit("/", 1)[1], r.response().status)

@@ -6,12 +6,14 @@ in this process for a real browser."""
 from __future__ import annotations
 
 import socket
+import subprocess
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import pytest
 import uvicorn
 
 from ground.console import Console
@@ -27,6 +29,20 @@ from tests.ground.helpers import GroundDB
 
 ROOT = Path(__file__).resolve().parents[2]
 TOKEN = "a-login-token-for-the-tests-0123456789"
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+
+
+def chromium() -> str:
+    """Debian's chromium, installed with apt-get when missing (Playwright's download cannot be used here)."""
+    if not Path(CHROMIUM).exists():
+        subprocess.run(["apt-get", "install", "-y", "-qq", "chromium"], check=False, capture_output=True)
+    if not Path(CHROMIUM).exists():
+        subprocess.run(["sh", "-c", "apt-get update -qq && apt-get install -y -qq chromium"], check=False,
+                       capture_output=True)
+    if not Path(CHROMIUM).exists():
+        pytest.fail("no /usr/bin/chromium and `apt-get install chromium` failed: install it (README, Tests)")
+    return CHROMIUM
 EPOCH = 10.0
 
 
@@ -109,3 +125,16 @@ def lunar(db: GroundDB) -> None:
         db.store.put("delivery", {"t": db.clock.now(), "link_present": True, "pending": 1, "in_outage": False,
                                   "srtt": 2.61, "rtt_samples": 12, "loss_out": 0.01, "loss_in": 0.012,
                                   "payload_bytes": 3120, "overhead_bytes": 410, "ack_bytes": 900})
+
+
+def login(browser, served: Served, path: str = "/", viewport: tuple[int, int] = (1500, 1000)):
+    """A page of ``served`` at ``path`` in a new browser context, logged in with the token."""
+    context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
+    served.browsers.append(context)
+    context.set_default_timeout(60_000)  # a loaded machine (the suite runs on 2 cores)
+    page = context.new_page()
+    page.goto(served.url + path)
+    page.fill("#token", TOKEN)
+    page.click("button[type=submit]")
+    page.wait_for_url(served.url + path)
+    return page
