@@ -488,6 +488,10 @@ def test_a_finished_runs_recordings_open_in_the_web_viewer_beside_its_summary(br
         # both files fetched from the station and ingested: no data source is left loading
         frame.wait_for_function("() => !new TextDecoder().decode(new Uint8Array(window.r2viewer.state()))"
                                 ".includes('Waiting for data')", polling=500)
+        for _ in range(50):  # the requests' events reach this side while it waits on the page
+            if len(rrd) == 2:
+                break
+            page.wait_for_timeout(200)
         assert rrd == {"flight.rrd": 200, "ground.rrd": 200}
         state = _viewer_state(frame)
         assert f"Recording:r2:{run_id}".encode() in state  # flight's and ground's, one recording
