@@ -48,6 +48,12 @@ def plan_first(planner: Any, object: str, waypoint_sets: Sequence[str], state: J
     return first
 
 
+def block_began(task: Task) -> float | None:
+    """When the task's block started its current run (what the step memory's reference keys on)."""
+    parent = task.parent
+    return parent.start_event.t if parent is not None and parent.start_event is not None else None
+
+
 @register_task("plan_step")
 class PlanStep(Task):
     """Plans waypoints ``first..last`` of a template's waypoint set from the current joints."""
@@ -72,7 +78,7 @@ class PlanStep(Task):
 
     def on_start(self, event: Event) -> str | None:
         self._since = self.now
-        self._began = self.parent.start_event.t if self.parent is not None and self.parent.start_event is not None else None
+        self._began = block_began(self)
         self._replan = memory_of(self).planned_since(self.p["step"], self._began)
         return None
 
@@ -142,7 +148,7 @@ class PlanHandLine(Task):
             self.finish("failed", reason="bad_params", detail=f"offset must be [dx, dy, dz] within "
                         f"{MAX_HAND_LINE_M:g} m, got {offset!r}")
             return None
-        memory, began = memory_of(self), self._began()
+        memory, began = memory_of(self), block_began(self)
         if self._goal is None or self._goal[0] != began:
             start = s.planner.site_pose(self.p["side"], s.robot.joint_state())
             self._goal = (began, Pose(np.asarray(start.position, dtype=float) + np.asarray(offset, dtype=float),
@@ -158,11 +164,6 @@ class PlanHandLine(Task):
             self.finish("failed", reason=plan.outcome.reason.value, detail=plan.outcome.detail,
                         waypoint=plan.outcome.waypoint)
         return None
-
-    def _began(self) -> float | None:
-        parent = self.parent
-        return parent.start_event.t if parent is not None and parent.start_event is not None else None
-
 
 @register_task("execute_step")
 class ExecuteStep(Task):

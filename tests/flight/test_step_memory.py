@@ -4,6 +4,7 @@ found again by a flight restarted after a crash (the journal cut where a SIGKILL
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -312,13 +313,9 @@ def _replan_block(fresh_s: float) -> BlockSpec:
     return spec
 
 
-@pytest.mark.parametrize("moved", [False, True], ids=["still", "moved"])
-@pytest.mark.parametrize("sighted_at", [None, 1.5, 0.5])
-def test_a_replan_waits_for_the_object_seen_after_the_failed_motion(sighted_at: float | None, moved: bool):
-    # the bag was last seen before the replan began (a failed grasp may have dragged it): the
-    # replan plans only on a sighting >= fresh_s after it began; with none it fails, never
-    # planning on where the bag was. A bag that did not move keeps its template's stamp (the
-    # scene is told only of moves): perception's filtered poses are the sightings
+def _run_replan(world: Callable[[ManualClock, _Scene, SimpleNamespace], None]) -> tuple[Engine, ManualClock, list[float]]:
+    """The replan block with fresh_s 1 s, the bag last placed before it began; ``world`` changes
+    what perception or the operator says after each tick."""
     clock = ManualClock(0.0)
     scene = _Scene(stamp=-0.2)
     services, planned = _planning_services(clock, scene)
@@ -327,10 +324,24 @@ def test_a_replan_waits_for_the_object_seen_after_the_failed_motion(sighted_at: 
     while not eng.finished and clock.now() < 10.0:
         eng.tick()
         clock.advance(0.05)
+        world(clock, scene, services)
+    return eng, clock, planned
+
+
+@pytest.mark.parametrize("moved", [False, True], ids=["still", "moved"])
+@pytest.mark.parametrize("sighted_at", [None, 1.5, 0.5])
+def test_a_replan_waits_for_the_object_seen_after_the_failed_motion(sighted_at: float | None, moved: bool):
+    # the bag was last seen before the replan began (a failed grasp may have dragged it): the
+    # replan plans only on a sighting >= fresh_s after it began; with none it fails, never
+    # planning on where the bag was. A bag that did not move keeps its template's stamp (the
+    # scene is told only of moves): perception's filtered poses are the sightings
+    def perceive(clock: ManualClock, scene: _Scene, services: SimpleNamespace) -> None:
         if sighted_at is not None and clock.now() >= sighted_at:  # perception keeps seeing it from then on
             services.bus.publish(object_pose_topic("ctb"), ObjectPose("ctb", scene.inst.pose, clock.now(), 5))
             if moved:
                 scene.inst.stamp = clock.now()
+
+    eng, clock, planned = _run_replan(perceive)
     if sighted_at is None:
         assert eng.outcome == "failed" and planned == [], (eng.outcome, planned)
         assert clock.now() == pytest.approx(3.05, abs=0.1)  # wait_s + fresh_s
@@ -340,16 +351,11 @@ def test_a_replan_waits_for_the_object_seen_after_the_failed_motion(sighted_at: 
 
 
 def test_a_replan_plans_on_the_operators_placement_made_after_it_began():
-    clock = ManualClock(0.0)
-    scene = _Scene(stamp=-0.2)
-    services, planned = _planning_services(clock, scene)
-    eng = Engine(build(_replan_block(1.0), "grasp_like", REG), clock, services=services, memory=StepMemory())
-    eng.start()
-    while not eng.finished and clock.now() < 10.0:
-        eng.tick()
-        clock.advance(0.05)
+    def place(clock: ManualClock, scene: _Scene, services: SimpleNamespace) -> None:
         if clock.now() >= 1.2 and scene.inst.stamp < 0:
             scene.inst.stamp = clock.now()  # placed by the operator: perception never sees its marker
+
+    eng, clock, planned = _run_replan(place)
     assert eng.outcome == "succeeded" and planned and planned[0] < 1.4, (eng.outcome, planned)
 
 
