@@ -15,7 +15,7 @@ from flight.procedure_commands import ProcedureCommands, check_params, command_a
 from flight.robot.interface import Pose, RobotInterface
 from flight.runner import Runner
 from flight.taskforce.report import snapshot_of
-from flight.tasks import INSPECT_FILE, MISSION_FILE
+from flight.tasks import INSPECT_FILE, MISSION_FILE, STOW_FILE, TRANSFER_FILE
 from flight.teleop_steps import DEFAULT_SLOT
 from shared.clock import Clock
 from shared.operator_vocabulary import AutonomyLevel
@@ -31,10 +31,15 @@ class MissionCommand:
 
     block: str  # the mission's Block in the procedure library
     file: Path  # its Block file
+    slots: tuple[str, ...] = ()  # its params that name a slot of the map, each a different one
 
 
-MISSIONS: dict[str, MissionCommand] = {"remove-ctb": MissionCommand("remove_ctb", MISSION_FILE),
-                                       "inspect-rack": MissionCommand("inspect_rack", INSPECT_FILE)}
+MISSIONS: dict[str, MissionCommand] = {
+    "remove-ctb": MissionCommand("remove_ctb", MISSION_FILE, ("slot",)),
+    "inspect-rack": MissionCommand("inspect_rack", INSPECT_FILE),
+    "stow-ctb": MissionCommand("stow_ctb", STOW_FILE, ("slot",)),
+    "transfer-ctb": MissionCommand("transfer_ctb", TRANSFER_FILE, ("from", "to")),
+}
 BUILTIN_MISSION = MISSIONS["remove-ctb"].block  # what a store of an older flight was running
 
 
@@ -54,13 +59,24 @@ def register_commands(app: FlightApp, runner: Runner, downlink: Downlink, robot:
             return f"no slot {slot!r} in the map; slots: {', '.join(sorted(slots))}"
         return None
 
+    def check_slots(entry: MissionCommand, declared: dict[str, Any], args: dict[str, Any]) -> str | None:
+        """The mission's slot params name slots of the map, each a different one."""
+        named = {k: args.get(k, declared[k].default) for k in entry.slots}
+        for key, slot in named.items():
+            if slot not in slots:
+                return f"{key}: no slot {slot!r} in the map; slots: {', '.join(sorted(slots))}"
+        if len(set(named.values())) < len(named):
+            return f"{' and '.join(named)} name the same slot ({next(iter(named.values()))}): they must differ"
+        return None
+
     def check_step(args: dict[str, Any]) -> str | None:
         if args["name"] not in runner.steps:
             return f"no step {args['name']!r}; known: {', '.join(runner.steps)}"
         return None
 
-    def mission(block: str, declared: dict[str, Any]) -> Any:
-        defaults = {"slot": DEFAULT_SLOT} if "slot" in declared else {}
+    def mission(entry: MissionCommand, declared: dict[str, Any]) -> Any:
+        block = entry.block
+        defaults = {k: declared[k].default for k in entry.slots}  # the slots it works on, named in its journal
 
         def run(command: Command, app: FlightApp) -> None:
             given = {k: v for k, v in command.args.items() if k != "autonomy"}
@@ -74,8 +90,9 @@ def register_commands(app: FlightApp, runner: Runner, downlink: Downlink, robot:
 
     for name, entry in MISSIONS.items():
         declared = {p.name: p for p in runner.procedures.spec(entry.block).params}
-        d.register(name, mission(entry.block, declared), args=command_args(declared),
-                   check=lambda a, n=name, dec=declared: runner.check_idle(a) or check_slot(a) or check_params(n, dec, a))
+        d.register(name, mission(entry, declared), args=command_args(declared),
+                   check=lambda a, n=name, e=entry, dec=declared: runner.check_idle(a) or check_params(n, dec, a)
+                   or check_slots(e, dec, a))
     ProcedureCommands(runner.procedures, app, clock, runner.check_idle, runner.run_mission).register()
     d.register("tree", tree)
     d.register("snapshot", lambda c, a: downlink.send_snapshot(c.args.get("camera", "head_left")),

@@ -109,7 +109,7 @@ class Downlink:
         self.flush(force=True)
         outcome = engine.outcome or ("aborted" if engine.root.state.name == "ABORTED" else "failed")
         figures: dict[str, Any] = {"mode": self.mode, "help_requests": self.help_count, **self.counters,
-                                   **self.time.figures()}
+                                   **self.time.figures(), "started": self.started_at}
         if reason:
             figures["reason"] = reason
         findings = engine.memory.findings() if isinstance(engine.memory, StepMemory) else {}

@@ -159,6 +159,7 @@ class SimHost:
         o = self.oracle
         bag_out = o.bag_displacement()
         in_hand, on_floor = o.bag_in_hand(), o.bag_on_floor()
+        bay = o.bag_bay()
         self._dropped = self._dropped or on_floor
         fault = self.robot.fault_state()
         return {
@@ -174,6 +175,8 @@ class SimHost:
             "bag_on_floor": on_floor,
             "bag_dropped": self._dropped,
             "bag_held": in_hand and not self._dropped,
+            "bag_bay": bay,
+            "bag_on_shelf": bool(bay is not None and o.bag_on_shelf(bay)),
             "estop": bool(fault.estop),
             "estop_reasons": list(fault.faults),
             "faults": self.faults,
@@ -183,7 +186,8 @@ class SimHost:
     def write_truth(self, *, force: bool = False) -> None:
         truth = self.truth()
         key = (truth["strap_released"], round(truth["bag_out_m"], 2), truth["bag_clear"], truth["estop"],
-               truth["mission_started"], truth["bag_held"], truth["bag_dropped"])
+               truth["mission_started"], truth["bag_held"], truth["bag_dropped"], truth["bag_in_hand"],
+               truth["bag_bay"], truth["bag_on_shelf"])
         if not force and key == self._last_truth:
             return
         self._last_truth = key

@@ -47,6 +47,16 @@ stations:
   carry_clear:
     joints: {carriage_x: 0.55, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
              neck_0: -0.262, neck_1: -0.305, neck_2: -0.262}
+  # standing back from a slot after a stow (the base placed by the slot): the arms go back to
+  # their ready postures out of the bay, before the robot steps up to look at what it stowed
+  stow_back:
+    joints: {carriage_x: 0.85, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
+             neck_0: -0.262, neck_1: -0.305, neck_2: -0.262}
+    arms:
+      right_ready: {r_joint0: -0.435, r_joint1: -0.16, r_joint2: -1.278, r_joint3: -2.224,
+                    r_joint4: 1.878, r_wrist_pitch: 0.13, r_wrist_yaw: -0.261}
+      left_ready: {l_joint0: -0.9, l_joint1: 0.2, l_joint2: -1.0, l_joint3: -1.6,
+                   l_joint4: 1.5708, l_wrist_pitch: 0.0, l_wrist_yaw: 0.0}
 
 # The rack's slots: each bay's open front, centred, on its shelf's top; +x out of the rack (the
 # way a bag in it faces). The robot stands and looks by them first (flight/slots.py); what it

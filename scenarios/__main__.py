@@ -37,7 +37,8 @@ def bench(
 
 @app.command()
 def run(
-    mission: str = typer.Argument(..., help="mission: ping (issue 2), remove-ctb (issue 7), inspect-rack (issue 14)"),
+    mission: str = typer.Argument(..., help="mission: ping (issue 2), remove-ctb (issue 7), inspect-rack, stow-ctb, "
+                                                 "transfer-ctb (issue 14)"),
     link: str = typer.Option("lunar", "--link", help="link profile name or file"),
     seed: int = typer.Option(0, "--seed", help="seed of the link emulator, the world and the operator model"),
     fault: list[str] = typer.Option(None, "--fault", help="NAME[:key=value,...] (remove-ctb; repeatable)"),
@@ -55,7 +56,7 @@ def run(
                                   "and its link epoch are set up there on first use)"),
 ) -> None:
     """Run one trial of a mission with the three processes, and summarise it."""
-    from scenarios.run import print_summary, run_ping, run_remove_ctb
+    from scenarios.run import default_world, print_summary, run_ping, run_remove_ctb, stow_params
     from flight.robot.sim.world_spec import WorldError
     from scenarios.crash import refuse_in_teleop
     from scenarios.scenario_file import MISSIONS, ScenarioError, load_operator, parse_fault_arg
@@ -65,8 +66,8 @@ def run(
     if mission not in MISSIONS:
         typer.echo(f"unknown mission {mission!r}; known: {', '.join(MISSIONS)}", err=True)
         raise typer.Exit(2)
-    if mission == "inspect-rack" and mode != "supervisory":
-        typer.echo("inspect-rack runs only in supervisory mode (one command)", err=True)
+    if mission not in ("ping", "remove-ctb") and mode != "supervisory":
+        typer.echo(f"{mission} runs only in supervisory mode (one command)", err=True)
         raise typer.Exit(2)
     if mode not in ("supervisory", "teleop"):
         typer.echo(f"--mode must be supervisory or teleop, not {mode!r}", err=True)
@@ -90,8 +91,8 @@ def run(
             refuse_in_teleop([parse_fault_arg(f) for f in fault or []], mode)
             if operator is not None:
                 load_operator(operator)
-            if world is not None:
-                load_world_file(world, seed)
+            drawn = load_world_file(world, seed) if world is not None else default_world(mission, seed)
+            stow_params(mission, drawn, str(world) if world is not None else None)  # the stow's slot left free
         except (ScenarioError, WorldError) as exc:
             typer.echo(f"scenarios run: {exc}", err=True)
             raise typer.Exit(2) from exc

@@ -12,7 +12,9 @@ start again, which an operator model with ``estop_response: abort`` reproduces.
 An inspect-rack trial (:func:`judge_inspection`) succeeds when the flight's final report says,
 for every slot of the rack, whether it holds a bag as the world does (0 missed, 0 phantom), each
 bag's position within :data:`INSPECT_TOLERANCE_M` of the truth, no e-stop standing, in time.
-Truth comes from the sim host's
+A stow-ctb or transfer-ctb trial (:func:`stow_conditions`) succeeds when the whole bag is inside
+the bay of the slot it was to go to, resting on that bay's shelf, out of the robot's hand, never
+on the floor, no e-stop standing, in time. Truth comes from the sim host's
 ``DIR/truth.json`` (harness side); :class:`TruthWatch` follows that file during the run so the
 moment success first held, and any e-stop on the way, are known even if the world changes later.
 """
@@ -21,12 +23,13 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 __all__ = ["INSPECT_TOLERANCE_M", "MIN_BAG_OUT_M", "Verdict", "bag_held", "inspection_errors", "judge",
-           "judge_inspection", "success_conditions", "TruthWatch", "read_truth"]
+           "judge_inspection", "stow_conditions", "success_conditions", "TruthWatch", "read_truth"]
 
 MIN_BAG_OUT_M = 0.3
 INSPECT_TOLERANCE_M = 0.02  # a reported bag's position against the truth
@@ -72,18 +75,39 @@ def success_conditions(truth: dict[str, Any]) -> str | None:
     return None
 
 
+def stow_conditions(truth: dict[str, Any], slot: str) -> str | None:
+    """None when the bag is stowed in ``slot`` (inside its bay, on its shelf, let go, never on
+    the floor, no e-stop), else what is missing."""
+    if truth.get("estop"):
+        reasons = truth.get("estop_reasons") or []
+        return "e-stop" + (f": {'; '.join(map(str, reasons))}" if reasons else "")
+    if truth.get("bag_dropped") or truth.get("bag_on_floor"):
+        return "the bag was dropped: it is on the floor"
+    bay = truth.get("bag_bay")
+    if bay != slot:
+        return f"the bag is not inside the bay of {slot} ({f'it is in {bay}' if bay else 'in no bay'})"
+    if not truth.get("bag_on_shelf"):
+        return f"the bag is not resting on {slot}'s shelf"
+    if truth.get("bag_in_hand"):
+        return "the bag is still in the robot's hand"
+    return None
+
+
 def judge(truth: dict[str, Any] | None, *, help_requests: int, time_limit_s: float | None,
-          success_at: float | None = None, estop_seen: bool = False) -> Verdict:
+          success_at: float | None = None, estop_seen: bool = False,
+          conditions: Callable[[dict[str, Any]], str | None] | None = None, started: float | None = None) -> Verdict:
     """The verdict from the final truth; ``success_at`` is the mission time success first held
-    (from :class:`TruthWatch`; default: the final truth's time if it holds there)."""
+    (from :class:`TruthWatch`; default: the final truth's time if it holds there);
+    ``conditions``: the task's success state (default: remove-ctb's, :func:`success_conditions`);
+    ``started``: when the task began on board (default: the truth's ``mission_started``)."""
     if truth is None:
         return Verdict("failed", "no truth file from the simulation", None)
     if estop_seen and help_requests == 0:  # a cleared e-stop went through the operator
         return Verdict("failed", "e-stop during the run, cleared without a help request", None)
-    missing = success_conditions(truth)
+    missing = (conditions or success_conditions)(truth)
     if missing:
         return Verdict("failed", missing, None)
-    started = truth.get("mission_started")
+    started = started if started is not None else truth.get("mission_started")
     at = success_at if success_at is not None else truth.get("t")
     task_time = (float(at) - float(started)) if started is not None and at is not None else None
     if time_limit_s is not None and (task_time is None or task_time > time_limit_s):
@@ -137,8 +161,9 @@ def judge_inspection(truth: dict[str, Any] | None, final: dict[str, Any] | None,
 class TruthWatch:
     """Follows ``truth.json`` during a run: first time the success state held, e-stop seen."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, conditions: Callable[[dict[str, Any]], str | None] | None = None) -> None:
         self.path = Path(path)
+        self.conditions = conditions or success_conditions  # the task's success state
         self.last: dict[str, Any] | None = None
         self.success_at: float | None = None
         self.estop_seen = False
@@ -159,6 +184,6 @@ class TruthWatch:
         self.last = truth
         if truth.get("estop") and not self.estop_seen:
             self.estop_seen, self.estop_truth = True, truth
-        if self.success_at is None and success_conditions(truth) is None and truth.get("t") is not None:
+        if self.success_at is None and self.conditions(truth) is None and truth.get("t") is not None:
             self.success_at = float(truth["t"])
         return truth

@@ -15,13 +15,13 @@ from typing import Any
 
 from ground.console import Console
 from flight.robot.sim.world_spec import SLOTS
-from scenarios.judge import TruthWatch, Verdict, bag_held, judge, judge_inspection
+from scenarios.judge import TruthWatch, Verdict, bag_held, judge, judge_inspection, stow_conditions
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 from shared.operator_vocabulary import Action
 
-__all__ = ["ClockStall", "added_time", "after_abort", "ground_counts", "mission_figures", "supervise", "time_split",
-           "wait_limits"]
+__all__ = ["SETUP", "STOWS", "ClockStall", "added_time", "after_abort", "ground_counts", "mission_args", "mission_figures",
+           "supervise", "target_slot", "time_split", "wait_limits"]
 
 _POLL_WALL_S = 0.05
 STALL_WALL_S = 60.0  # the mission clock standing still this long (wall) means the flight is stuck
@@ -67,61 +67,119 @@ def wait_limits(stack: Any, time_limit: float, wall_limit_s: float | None) -> tu
     return mission, wall
 
 
+# a task whose robot must first hold a bag: the command run before it to get there (judged apart)
+SETUP = {"stow-ctb": "remove-ctb"}
+STOWS = ("stow-ctb", "transfer-ctb")  # judged by where the bag ends: in the bay of its `to` slot
+
+
+def mission_args(mission: str, world: dict[str, Any] | None, params: dict[str, Any] | None) -> dict[str, Any]:
+    """The task's command arguments: the operator names the slot the bag is in (the manifest
+    says so; the robot finds it there) as remove-ctb's ``slot`` and transfer-ctb's ``from``;
+    inspect-rack is told no slot; stow-ctb's ``slot`` and transfer-ctb's ``to`` come with
+    ``params``."""
+    slot = ((world or {}).get("bag") or {}).get("slot")
+    named = {"remove-ctb": "slot", "transfer-ctb": "from"}.get(mission)
+    return {**({named: slot} if named and slot else {}), **(params or {})}
+
+
+def target_slot(mission: str, args: dict[str, Any]) -> str | None:
+    """The slot a stow task puts the bag in."""
+    return args.get("slot" if mission == "stow-ctb" else "to") if mission in STOWS else None
+
+
+class _Trial:
+    """One command's wait for its final report, the scripted operator answering on the way."""
+
+    def __init__(self, stack: Any, console: Console, operator: ScriptedOperator, watch: TruthWatch,
+                 on_tick: Callable[[Any, Console], None] | None) -> None:
+        self.stack, self.console, self.operator, self.watch, self.on_tick = stack, console, operator, watch, on_tick
+
+    def run(self, mission: str, args: dict[str, Any], mission_wait: float, wall_wait: float,
+            say: Callable[[str], None], after_row: int = 0) -> tuple[str, float, dict[str, Any] | None, str | None]:
+        """(command id, mission time sent, its final report row or None, why the wait stopped)."""
+        stack, console, clock = self.stack, self.console, self.stack.clock
+        t0 = clock.now()
+        cid = console.send(mission, args)
+        say(f"sent {cid} {mission}{''.join(f' {k}={v}' for k, v in args.items())} at t={t0:.2f}")
+        wall_end = time.monotonic() + wall_wait
+        grace = 2 * stack.link.rtt_s + 30.0
+        stall = ClockStall(clock, started=stack.started)
+        while True:
+            self.watch.poll()
+            self.operator.poll()
+            status = console.command(cid)
+            if status.status in ("rejected", "expired"):
+                return cid, t0, None, f"{mission} {status.status}: {status.code} {status.detail or ''}".strip()
+            finals = console.downlink(after=after_row, kind="FinalReport")
+            if finals:
+                return cid, t0, finals[-1], None
+            if clock.now() - t0 > mission_wait:
+                return cid, t0, None, f"no final report {mission_wait:.0f} mission s after the command"
+            if time.monotonic() > wall_end:
+                return cid, t0, None, f"no final report after {wall_wait:.0f} s of wall time"
+            dead = [f"{n} exited with code {p.returncode}" for n, p in stack.procs.items() if p.poll() is not None]
+            if dead:
+                return cid, t0, None, "; ".join(dead)
+            stopped = after_abort(self.operator, clock, grace) or stall.poll()
+            if stopped:
+                return cid, t0, None, stopped
+            if self.on_tick is not None:
+                self.on_tick(stack, console)
+            time.sleep(_POLL_WALL_S)
+
+
 def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit: float, seed: int,
               say: Callable[[str], None] = print, wall_limit_s: float | None = None,
               on_tick: Callable[[Any, Console], None] | None = None,
               params: dict[str, Any] | None = None, mission: str = "remove-ctb") -> dict[str, Any]:
+    """One trial: the task's one command (after its setup command, if it has one: stow-ctb first
+    runs remove-ctb so the robot holds a bag; the setup is reported apart and not judged), the
+    operator's answers, the judge's verdict."""
     clock = stack.clock
-    watch = TruthWatch(stack.run_dir / "truth.json")
+    args = mission_args(mission, stack.world, params)
+    target = target_slot(mission, args)
+    watch = TruthWatch(stack.run_dir / "truth.json",
+                       conditions=(lambda truth: stow_conditions(truth, target)) if target else None)
     operator = ScriptedOperator(console, model, clock, truth=watch.poll, seed=seed, say=say)
     mission_wait, wall_wait = wait_limits(stack, time_limit, wall_limit_s)
-    t0 = clock.now()
-    # remove-ctb: the operator names the slot the bag is in (the manifest says so); the robot
-    # finds it there. inspect-rack looks into every slot: it is told none
-    slot = ((stack.world or {}).get("bag") or {}).get("slot") if mission == "remove-ctb" else None
-    args = {**({"slot": slot} if slot else {}), **(params or {})}
-    cid = console.send(mission, args)
-    say(f"sent {cid} {mission}{''.join(f' {k}={v}' for k, v in args.items())} at t={t0:.2f}")
-    wall_end = time.monotonic() + wall_wait
-    stopped: str | None = None
-    final = None
-    grace = 2 * stack.link.rtt_s + 30.0
-    stall = ClockStall(clock, started=stack.started)
-    while True:
-        watch.poll()
-        operator.poll()
-        status = console.command(cid)
-        if status.status in ("rejected", "expired"):
-            stopped = f"{mission} {status.status}: {status.code} {status.detail or ''}".strip()
-            break
-        final = console.final_report()
-        if final is not None:
-            break
-        if clock.now() - t0 > mission_wait:
-            stopped = f"no final report {mission_wait:.0f} mission s after the command"
-            break
-        if time.monotonic() > wall_end:
-            stopped = f"no final report after {wall_wait:.0f} s of wall time"
-            break
-        dead = [f"{n} exited with code {p.returncode}" for n, p in stack.procs.items() if p.poll() is not None]
-        if dead:
-            stopped = "; ".join(dead)
-            break
-        stopped = after_abort(operator, clock, grace) or stall.poll()
-        if stopped:
-            break
-        if on_tick is not None:
-            on_tick(stack, console)
-        time.sleep(_POLL_WALL_S)
+    trial = _Trial(stack, console, operator, watch, on_tick)
+    setup: dict[str, Any] | None = None
+    after_row = 0
+    if mission in SETUP:
+        name = SETUP[mission]
+        setup_args = mission_args(name, stack.world, None)
+        scid, st0, sfinal, sstopped = trial.run(name, setup_args, mission_wait, wall_wait, say)
+        setup = {"mission": name, "args": setup_args, "command_id": scid, "stopped": sstopped,
+                 "outcome": (sfinal or {}).get("body", {}).get("outcome"),
+                 "help_requests": ground_counts(console.conn)["help_requests"]}
+        if sfinal is not None:
+            setup["sim_time_s"] = sfinal["received_at"] - st0
+            after_row = sfinal["id"]
+        if setup["outcome"] != "succeeded":
+            figures = mission_figures(console, st0, None)
+            figures.update(outcome="failed", failure_reason=f"the setup ({name}) did not succeed: "
+                           f"{setup['outcome'] or sstopped}", task_time_s=None, runner_stop=sstopped, setup=setup,
+                           operator_interactions=operator.interactions, operator_decisions=operator.decisions,
+                           command_id=scid, truth=watch.poll(), truth_at_estop=watch.estop_truth,
+                           bag_held=bag_held(watch.last))
+            figures.update(time_split(None, None, None))
+            figures.update(added_time(figures["sim_time_s"], None, stack.link.rtt_s))
+            return figures
+        watch.success_at = None  # the stow's success is what counts from here
+    cid, t0, final, stopped = trial.run(mission, args, mission_wait, wall_wait, say, after_row)
     truth = watch.poll()
-    figures = mission_figures(console, t0, final)
+    figures = mission_figures(console, t0, final, setup_help=(setup or {}).get("help_requests", 0))
+    started = (truth or {}).get("mission_started")
+    if setup is not None:  # the stow's own start on board, not the setup's
+        started = ((final or {}).get("body", {}).get("figures") or {}).get("started", started)
     verdict: Verdict
     if mission == "inspect-rack":
         verdict = judge_inspection(truth, figures["final_report"], list(SLOTS), help_requests=figures["help_requests"],
                                    time_limit_s=time_limit)
     else:
         verdict = judge(truth, help_requests=figures["help_requests"], time_limit_s=time_limit,
-                        success_at=watch.success_at, estop_seen=watch.estop_seen)
+                        success_at=watch.success_at, estop_seen=watch.estop_seen, conditions=watch.conditions,
+                        started=started)
     reason = verdict.failure_reason
     flight_reason = (final or {}).get("body", {}).get("figures", {}).get("reason")
     if reason and flight_reason:
@@ -133,7 +191,10 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
         operator_interactions=operator.interactions, operator_decisions=operator.decisions, command_id=cid,
         truth=truth, truth_at_estop=watch.estop_truth, bag_held=bag_held(truth),
     )
-    started = (truth or {}).get("mission_started")
+    if setup is not None:
+        figures["setup"] = setup
+    if target is not None:
+        figures["to_slot"] = target
     if figures.get("task_time_s") is None and started is not None and final:
         figures["task_time_s"] = final["body"]["t"] - started
     figures.update(time_split(final, started, figures["task_time_s"]))
@@ -178,8 +239,9 @@ def after_abort(operator: ScriptedOperator, clock: Any, grace: float) -> str | N
     return f"the operator aborted at t={last['t']:.1f} and no final report came down within {grace:.0f} s"
 
 
-def mission_figures(console: Console, t0: float, final: dict[str, Any] | None) -> dict[str, Any]:
-    """What the ground's records say about the trial."""
+def mission_figures(console: Console, t0: float, final: dict[str, Any] | None, setup_help: int = 0) -> dict[str, Any]:
+    """What the ground's records say about the trial (``setup_help``: the help requests of a
+    setup command before it, not the task's)."""
     conn = console.conn
     by_name = dict(conn.execute("SELECT name, COUNT(*) FROM commands GROUP BY name").fetchall())
     rejected = [dict(zip(("id", "name", "code", "detail"), r)) for r in conn.execute(
@@ -190,6 +252,7 @@ def mission_figures(console: Console, t0: float, final: dict[str, Any] | None) -
         "commands_refused": rejected, "sim_time_s": (final["received_at"] if final else now) - t0,
         "final_report": None, "final_delay_s": None, "recoveries": 0,
     }
+    out["help_requests"] -= setup_help
     if final is not None:
         body = final["body"]
         figures = body.get("figures") or {}

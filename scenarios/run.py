@@ -46,6 +46,9 @@ __all__ = ["Stack", "run_ping", "run_remove_ctb", "free_port", "clock_rate_for",
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_RTT_WALL_S = 2.0
 INSPECT_SCENARIO = ROOT / "scenarios" / "inspect-rack.yaml"  # inspect-rack's worlds
+# the tasks whose trials draw their world (and a stow's slot) from their scenario file
+TASK_SCENARIOS = {"inspect-rack": INSPECT_SCENARIO, "stow-ctb": ROOT / "scenarios" / "stow-ctb.yaml",
+                  "transfer-ctb": ROOT / "scenarios" / "transfer-ctb.yaml"}
 
 
 def free_port() -> int:
@@ -408,6 +411,7 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     refuse_in_teleop(fault_specs, mode)
     model = load_operator(operator) if operator else OperatorModel()
     drawn = load_world_file(world, seed) if world else default_world(mission, seed)  # WorldError before anything starts
+    mission_params = {**stow_params(mission, drawn, str(world) if world else None), **(mission_params or {})}
     limit = float(time_limit) if time_limit else 300.0
     wall0 = time.monotonic()
     run_id, run_dir = run_folder(mission, out)
@@ -458,11 +462,25 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
 
 
 def default_world(mission: str, seed: int) -> dict[str, Any] | None:
-    """A trial's world without ``--world``: remove-ctb's is the nominal world (None); inspect-rack's
-    is drawn with ``seed`` from ``scenarios/inspect-rack.yaml``'s (a rack of bags, boxes and gaps)."""
+    """A trial's world without ``--world``: remove-ctb's is the nominal world (None); the other
+    tasks' are drawn with ``seed`` from their scenario file's (inspect-rack: a rack of bags, boxes
+    and gaps; stow-ctb, transfer-ctb: the same with their ``to_slot`` left free)."""
     from scenarios.scenario_file import load_scenario, trial_world
 
-    return trial_world(load_scenario(INSPECT_SCENARIO), seed) if mission == "inspect-rack" else None
+    return trial_world(load_scenario(TASK_SCENARIOS[mission]), seed) if mission in TASK_SCENARIOS else None
+
+
+def stow_params(mission: str, world: dict[str, Any] | None, world_file: str | None) -> dict[str, Any]:
+    """A stow task's slot for the bag (its scenario file's ``to_slot``) as its command's param;
+    a world that fills that slot is refused (ScenarioError) before anything starts."""
+    from scenarios.scenario_file import STOW_TASKS, check_slot_free, load_scenario
+
+    if mission not in STOW_TASKS:
+        return {}
+    to = load_scenario(TASK_SCENARIOS[mission]).to_slot
+    assert to is not None  # a stow task's scenario file must name it
+    check_slot_free(world, to, world_file or str(TASK_SCENARIOS[mission]))
+    return {"slot" if mission == "stow-ctb" else "to": to}
 
 
 def _with_crashes(crashes: list[FlightCrash], on_tick: Any) -> Any:

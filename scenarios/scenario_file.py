@@ -53,7 +53,7 @@ import numpy as np
 
 from flight.compute import MAX_COMPUTE_SCALE
 from flight.robot.sim.fault_catalogue import FAULTS, Param
-from flight.robot.sim.world_spec import WorldError
+from flight.robot.sim.world_spec import SLOTS, BagSpec, WorldError
 from scenarios.world_draw import WorldSection, draw_world, parse_world
 from shared.errors import FileFieldError, read_yaml
 from shared.link_profile import LINKS_DIR, ProfileError, load_profile
@@ -79,7 +79,9 @@ __all__ = [
     "load_operator",
 ]
 
-TASKS = ("remove-ctb", "inspect-rack")  # the robot's tasks a trial runs in the simulated world
+TASKS = ("remove-ctb", "inspect-rack", "stow-ctb", "transfer-ctb")  # the robot's tasks a trial runs in the simulated world
+DEFAULT_BAG_SLOT = BagSpec().slot  # where a world that names no slot has the bag
+STOW_TASKS = ("stow-ctb", "transfer-ctb")  # tasks that put the bag in a slot: `to_slot`, which the world leaves free
 MISSIONS = ("ping", *TASKS)
 MODES = ("supervisory", "teleop")
 RESPONSE_DISTRIBUTIONS = {
@@ -92,7 +94,7 @@ RESPONSE_DISTRIBUTIONS = {
 
 _TOP_KEYS = {
     "name", "description", "mission", "mode", "link", "links", "trials", "seed", "time_limit_s",
-    "trial_timeout_s", "operator", "faults", "reference", "compute_scale", "world",
+    "trial_timeout_s", "operator", "faults", "reference", "compute_scale", "world", "to_slot",
 }
 
 
@@ -157,6 +159,7 @@ class Scenario:
     reference: dict[str, Any] | None = None
     compute_scale: float = 1.0  # the flight computer's slowness against this machine
     world: WorldSection | None = None  # None: the nominal world
+    to_slot: str | None = None  # a stow task's slot for the bag (every trial's world leaves it free)
 
     @property
     def seeds(self) -> list[int]:
@@ -218,11 +221,16 @@ def parse_scenario(
         world = parse_world(data["world"], source) if "world" in data else None
     except WorldError as exc:
         raise ScenarioError(exc.source, exc.where, exc.problem) from None
+    to_slot = data.get("to_slot")
+    if mission in STOW_TASKS and to_slot not in SLOTS:
+        err.fail("to_slot", f"{mission} needs the slot to put the bag in, one of {', '.join(SLOTS)}; got {to_slot!r}")
+    if mission not in STOW_TASKS and to_slot is not None:
+        err.fail("to_slot", f"only for {', '.join(STOW_TASKS)}, not {mission}")
     return Scenario(
         source=source, name=name, description=description.strip(), mission=mission,
         modes=tuple(modes), links=tuple(links), link_paths=link_paths, trials=trials, seed=seed,
         time_limit_s=time_limit, trial_timeout_s=trial_timeout, operator=operator, faults=faults,
-        reference=reference, compute_scale=compute_scale, world=world,
+        reference=reference, compute_scale=compute_scale, world=world, to_slot=to_slot,
     )
 
 
@@ -251,11 +259,29 @@ def trial_world(scenario: Scenario, seed: int) -> dict[str, Any] | None:
     A draw that cannot stand in the rack (a bag through its bay's wall) is refused naming the
     file and the field."""
     if scenario.world is None:
-        return None
-    try:
-        return draw_world(scenario.world, seed, scenario.source)
-    except WorldError as exc:
-        raise ScenarioError(exc.source, exc.where, f"{exc.problem} (drawn for seed {seed})") from None
+        world = None
+    else:
+        try:
+            world = draw_world(scenario.world, seed, scenario.source)
+        except WorldError as exc:
+            raise ScenarioError(exc.source, exc.where, f"{exc.problem} (drawn for seed {seed})") from None
+    if scenario.to_slot is not None:
+        check_slot_free(world, scenario.to_slot, scenario.source, f" (drawn for seed {seed})")
+    return world
+
+
+def check_slot_free(world: dict[str, Any] | None, slot: str, source: str, drawn: str = "") -> None:
+    """Refuse a world that fills ``slot``, where a stow task is to put the bag: the target bag
+    in it, or something else (``others``)."""
+    world = world or {}
+    bag_slot = (world.get("bag") or {}).get("slot", DEFAULT_BAG_SLOT)
+    if bag_slot == slot:
+        raise ScenarioError(source, "world.bag.slot", f"is {slot}, the slot the bag is to be stowed in "
+                            f"(to_slot): the bag must start elsewhere{drawn}")
+    kind = (world.get("others") or {}).get(slot, "empty")
+    if kind != "empty":
+        raise ScenarioError(source, f"world.others.{slot}", f"is {kind!r}: {slot} is where the bag is to be stowed "
+                            f"(to_slot) and must be empty{drawn}")
 
 
 def format_fault_arg(name: str, params: dict[str, Any]) -> str:

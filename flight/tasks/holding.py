@@ -19,13 +19,13 @@ from flight.control.checks import WristTare, carried_weight, finger_strain
 from flight.robot.joints import HAND_JOINTS
 from flight.taskforce import Event, Param, Task, register_task
 
-__all__ = ["TARE_NOISE_FACTOR", "TareWrist", "VerifyHeld"]
+__all__ = ["SIDES", "TARE_NOISE_FACTOR", "TareWrist", "VerifyHeld", "WristWindow"]
 
 SIDES = ("right", "left")
 TARE_NOISE_FACTOR = 6.0  # a weight must stand this many tare standard deviations clear of it
 
 
-class _WristWindow:
+class WristWindow:
     """Wrist force samples over a window of mission time, restarted while the arm moves."""
 
     def __init__(self, task: Task, side: str, window_s: float) -> None:
@@ -63,7 +63,7 @@ class TareWrist(Task):
     )
 
     def on_start(self, event: Event) -> str | None:
-        self._window = _WristWindow(self, self.p["side"], self.p["window_s"])
+        self._window = WristWindow(self, self.p["side"], self.p["window_s"])
         self._deadline = self.now + self.p["timeout_s"]
         return None
 
@@ -106,14 +106,14 @@ class VerifyHeld(Task):
             self.finish("failed", reason="bad_params", detail=f"no fingers {unknown} in the {self.p['side']} hand")
             return None
         self._since = self.now
-        self._window: _WristWindow | None = None
+        self._window: WristWindow | None = None
         return None
 
     def update(self) -> str | None:
         if self.now - self._since < self.p["settle_s"]:
             return None
         if self._window is None:
-            self._window = _WristWindow(self, self.p["side"], self.p["window_s"])
+            self._window = WristWindow(self, self.p["side"], self.p["window_s"])
         if not self._window.sample():
             return None
         strain = finger_strain(self.services.robot.joint_state(), self._fingers)

@@ -15,6 +15,7 @@ import numpy as np
 from flight.robot.interface import FaultState, Pose, RobotInterface
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.restraint import WOUND_SLACK
+from flight.robot.sim.world_spec import BAY_HALF_WIDTH, RACK_BACK_X, RACK_FRONT_X, SLOTS
 
 __all__ = ["WorldOracle", "descends_from"]
 
@@ -22,6 +23,8 @@ _OBJECT_BODIES = {"ctb": "ctb", "restraint": "restraint"}
 _CLEAR_MARGIN = 0.01  # m: the bag's rearmost point this far in front of the rack's front
 _FLOOR_Z = 0.05  # m: a bag whose lowest point is below this is on the floor
 _HANDS = ("r_hand", "l_hand")
+_SHELVES = {"lower": "rack_shelf", "upper": "rack_upper_shelf"}  # the geom each shelf's bays stand on
+_BAY_MARGIN = 0.01  # m: a bag corner this far outside a bay's walls (or under its shelf's top) still counts in it
 
 
 def _quat(mat: np.ndarray) -> np.ndarray:
@@ -61,6 +64,7 @@ class WorldOracle:
         hands = {w.body(h) for h in _HANDS}
         self._hand_geoms = {g for g in range(m.ngeom) if descends_from(m, int(m.geom_bodyid[g]), hands)}
         self._floor = w.geom("floor")
+        self._shelves = {shelf: w.geom(name) for shelf, name in _SHELVES.items()}
 
     # ------------------------------------------------------------------ poses
     def object_names(self) -> tuple[str, ...]:
@@ -136,6 +140,23 @@ class WorldOracle:
         """The whole bag is in front of the true rack's front (its ledge)."""
         in_rack = (self.bag_corners() - self._rack_shift) @ self._rack_rot  # the map's frame
         return bool(in_rack[:, 0].max() < self.sim.world.rack_front_x - _CLEAR_MARGIN)
+
+    def bag_bay(self) -> str | None:
+        """The slot whose bay holds the whole bag body (every corner between its walls, its
+        shelf and the shelf above, behind the rack's front), or None."""
+        in_rack = (self.bag_corners() - self._rack_shift) @ self._rack_rot  # the map's frame
+        if in_rack[:, 0].min() < RACK_FRONT_X - _BAY_MARGIN or in_rack[:, 0].max() > RACK_BACK_X + _BAY_MARGIN:
+            return None
+        for name, slot in SLOTS.items():
+            if (np.all(np.abs(in_rack[:, 1] - slot.y) <= BAY_HALF_WIDTH + _BAY_MARGIN)
+                    and in_rack[:, 2].min() >= slot.shelf_top - _BAY_MARGIN
+                    and in_rack[:, 2].max() <= slot.shelf_top + slot.headroom + _BAY_MARGIN):
+                return name
+        return None
+
+    def bag_on_shelf(self, slot: str) -> bool:
+        """The bag touches the shelf slot ``slot``'s bay stands on."""
+        return self._touching({self._shelves[slot.split("-")[0]]})
 
     def bag_in_hand(self) -> bool:
         """A hand's geom touches the bag."""

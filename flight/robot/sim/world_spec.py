@@ -28,6 +28,7 @@ __all__ = [
     "Field",
     "MARKER_FIELDS",
     "OTHER_KINDS",
+    "RACK_BACK_X",
     "RACK_FRONT_X",
     "SLOTS",
     "SLOT_X",

@@ -1,0 +1,108 @@
+doc: >
+  "Stow the CTB in a slot", from one operator command, the bag held in the right hand's hook on
+  its front handle (as remove-ctb leaves it): carry it in front of the slot (the base placed so
+  the hand lands at a place of the slot's frame, from the map), raise it so its lowest corner
+  clears the shelf's edge, carry it into the bay, lower it onto the shelf (its back corner lands
+  first and slides in as it lies down), push it in along the shelf, let go (the hand opens and
+  retreats up), check that the hand let go, stand back and step up to the slot, and check by
+  looking that the bag is seated and retained: its markers' pose inside the bay within the
+  tolerances, flat on the shelf, not drifting. Every step is watched; each carriage move with
+  the bag is bounded on the wrist force.
+outcomes: [succeeded, failed]
+params:
+  slot: {type: str, default: lower-right}
+children:
+  carry_to_slot:
+    type: supervised_step
+    params:
+      # 0.45 m out of the bay's front: the hanging bag's far side (0.25 m past the hand) stays
+      # clear of the shelf's ledge (0.15 m out); at 0.4 of the carriage's speed, as it was carried
+      execute_type: carry_to_slot
+      execute_params: {station: carry_clear, slot: $slot, hand_at: [0.45, 0.0], speed: 0.4, max_move_m: 2.5,
+                       template: ctb, waypoint_set: stow_front_handle_right, waypoint: carry}
+      check_type: verify_held
+      check_params: {side: right, min_weight_n: 8.0}
+      max_check_retries: 0
+  # the bag hangs in the hook, its back-bottom corner lowest (~0.53 m under the hand): raised,
+  # that corner passes over the shelf's edge
+  raise_bag:
+    type: supervised_step
+    params:
+      plan_type: plan_hand_line
+      plan_params: {step: raise, side: right, offset: [0.0, 0.0, 0.1], holding: ctb, force_max: 150.0,
+                    tolerance_m: 0.04, tolerance_deg: 15.0}
+      execute_type: execute_step
+      execute_params: {step: raise}
+      check_type: verify_held
+      check_params: {side: right, min_weight_n: 8.0}
+      max_check_retries: 0
+  insert_bag:
+    type: supervised_step
+    params:
+      # the hand just inside the bay's front: the hanging bag's lowest corner over the shelf
+      execute_type: carry_to_slot
+      execute_params: {station: carry_clear, slot: $slot, hand_at: [-0.02, 0.0], speed: 0.3, max_move_m: 1.0,
+                       template: ctb, waypoint_set: stow_front_handle_right, waypoint: carry}
+      check_type: verify_held
+      check_params: {side: right, min_weight_n: 8.0}
+      max_check_retries: 0
+  # lowered, the bag's back corner lands on the shelf and slides in as the bag lies down; the
+  # hand stops with the bag flat (its palm ~0.45 m over the shelf), the fingers still on the bar
+  lower_bag:
+    type: supervised_step
+    params:
+      plan_type: plan_hand_line
+      plan_params: {step: lower, side: right, offset: [0.0, 0.0, -0.15], holding: ctb, force_max: 150.0,
+                    tolerance_m: 0.05, tolerance_deg: 15.0}
+      execute_type: execute_step
+      execute_params: {step: lower}
+      check_type: verify_held
+      check_params: {side: right}
+      max_check_retries: 0
+  push_bag:
+    type: supervised_step
+    params:
+      # slid along the shelf into its bay, bounded as a pull is (a bag caught on something)
+      execute_type: carry_to_slot
+      execute_params: {station: carry_clear, slot: $slot, hand_at: [-0.12, 0.0], speed: 0.3, max_move_m: 0.5,
+                       template: ctb, waypoint_set: stow_front_handle_right, waypoint: push}
+  release_bag:
+    type: supervised_step
+    params:
+      plan_type: plan_step
+      plan_params: {step: release, object: ctb, waypoint_set: stow_front_handle_right, first: 2, fresh_s: 1.5}
+      execute_type: execute_step
+      execute_params: {step: release}
+      check_type: verify_released
+      check_params: {side: right}
+  stand_back:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: stow_back, slot: $slot, stand_off: [1.0, -0.25, 180.0]}
+  look_at_slot:
+    type: supervised_step
+    params:
+      # where remove-ctb first looks into a slot: the bag's markers in both cameras' views
+      execute_type: move_near_object
+      execute_params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0]}
+      check_type: verify_seated
+      check_params: {slot: $slot, object: ctb}
+subscriptions:
+  - self.start -> carry_to_slot.start
+  - carry_to_slot.succeeded -> raise_bag.start
+  - raise_bag.succeeded -> insert_bag.start
+  - insert_bag.succeeded -> lower_bag.start
+  - lower_bag.succeeded -> push_bag.start
+  - push_bag.succeeded -> release_bag.start
+  - release_bag.succeeded -> stand_back.start
+  - stand_back.succeeded -> look_at_slot.start
+  - look_at_slot.succeeded -> self.succeeded
+  - carry_to_slot.failed -> self.failed
+  - raise_bag.failed -> self.failed
+  - insert_bag.failed -> self.failed
+  - lower_bag.failed -> self.failed
+  - push_bag.failed -> self.failed
+  - release_bag.failed -> self.failed
+  - stand_back.failed -> self.failed
+  - look_at_slot.failed -> self.failed

@@ -1,0 +1,235 @@
+"""Stowing a held bag in a slot: carrying it there by where the hand holds it, checking that the
+hand let it go, and checking by looking that it sits in the slot's bay and stays there.
+
+The slot's frame comes from the map (structure, where the bay is); where the base stands is
+found from where the robot's own kinematics put its hand, so the bag, not the base, lands at
+the place asked for. The seated check reads only perception's filtered poses of the bag, the
+released check only the wrist and the finger servos: no simulator truth."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from flight.geometry import rotation_of
+from flight.perception.messages import ObjectPose
+from flight.robot.interface import Pose
+from flight.robot.joints import CARRIAGE_JOINTS, HAND_JOINTS
+from flight.control.checks import carried_weight, finger_strain
+from flight.taskforce import Event, Param, Task, register_task
+from flight.tasks.holding import SIDES, WristWindow
+from flight.tasks.standing import PullNearObject, heading_of
+
+__all__ = ["CarryToSlot", "VerifyReleased", "VerifySeated", "base_for_hand", "in_slot_frame", "seated_errors"]
+
+
+def base_for_hand(slot: Pose, hand_at: Sequence[float], base: Sequence[float], hand: Sequence[float],
+                  dyaw_deg: float = 180.0) -> dict[str, float]:
+    """Carriage joint targets (odom x, y, yaw) that bring the hand, held as it is now relative to
+    the base (``base``: the carriage's x, y, yaw now; ``hand``: the palm's odom x, y now), to
+    ``hand_at`` = [x, y] in the slot's floor frame, the base turned ``dyaw_deg`` from the slot's
+    heading (180: facing the rack)."""
+    bx, by, byaw = (float(v) for v in base)
+    c, s = math.cos(byaw), math.sin(byaw)
+    dx, dy = float(hand[0]) - bx, float(hand[1]) - by
+    local = (c * dx + s * dy, -s * dx + c * dy)  # the palm in the carriage's frame
+    psi = heading_of(slot)
+    cs, ss = math.cos(psi), math.sin(psi)
+    tx = float(slot.position[0]) + cs * float(hand_at[0]) - ss * float(hand_at[1])
+    ty = float(slot.position[1]) + ss * float(hand_at[0]) + cs * float(hand_at[1])
+    yaw = math.remainder(psi + math.radians(dyaw_deg), 2 * math.pi)
+    c2, s2 = math.cos(yaw), math.sin(yaw)
+    x_name, y_name, yaw_name = CARRIAGE_JOINTS
+    return {x_name: tx - (c2 * local[0] - s2 * local[1]), y_name: ty - (s2 * local[0] + c2 * local[1]), yaw_name: yaw}
+
+
+def in_slot_frame(slot: Pose, pose: Pose) -> tuple[np.ndarray, float, float]:
+    """``pose`` (odom) in the slot's frame: its position, its heading against the slot's (deg) and
+    its tilt off the floor plane (deg: the angle of its up axis from the vertical)."""
+    position = rotation_of(slot).inv().apply(np.asarray(pose.position, float) - np.asarray(slot.position, float))
+    up = rotation_of(pose).apply([0.0, 0.0, 1.0])
+    tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(up[2])))))
+    x_axis = rotation_of(pose).apply([1.0, 0.0, 0.0])
+    turn = math.remainder(math.atan2(float(x_axis[1]), float(x_axis[0])) - heading_of(slot), 2 * math.pi)
+    return position, math.degrees(turn), tilt
+
+
+def seated_errors(slot: Pose, poses: Sequence[Pose], *, depth_m: Sequence[float], max_sideways_m: float,
+                  height_m: Sequence[float], max_turn_deg: float, max_tilt_deg: float,
+                  max_drift_m: float) -> tuple[dict[str, float], list[str]]:
+    """How a bag seen at ``poses`` (in time order) sits in the slot: the figures of the median
+    estimate in the slot's frame, and what is out of tolerance (empty: seated and still). Depth
+    counts into the bay (the slot frame's -x); drift is how far the last third of the estimates
+    lies from the first third (a bag sliding off the shelf after the hand let go)."""
+    positions = np.array([in_slot_frame(slot, p)[0] for p in poses], dtype=float)
+    middle = np.median(positions, axis=0)
+    _, turn, tilt = in_slot_frame(slot, poses[-1])
+    third = max(1, len(poses) // 3)
+    drift = float(np.linalg.norm(np.median(positions[-third:], axis=0) - np.median(positions[:third], axis=0)))
+    figures = {"depth_m": round(-float(middle[0]), 4), "sideways_m": round(float(middle[1]), 4),
+               "height_m": round(float(middle[2]), 4), "turn_deg": round(turn, 1), "tilt_deg": round(tilt, 1),
+               "drift_mm": round(drift * 1000, 1), "sightings": len(poses)}
+    errors = []
+    if not depth_m[0] <= figures["depth_m"] <= depth_m[1]:
+        errors.append(f"its centre is {figures['depth_m']:.3f} m into the bay (needs {depth_m[0]:g}..{depth_m[1]:g})")
+    if abs(figures["sideways_m"]) > max_sideways_m:
+        errors.append(f"it is {figures['sideways_m']:+.3f} m off the bay's middle (max {max_sideways_m:g})")
+    if not height_m[0] <= figures["height_m"] <= height_m[1]:
+        errors.append(f"its frame is {figures['height_m']:.3f} m over the shelf (needs {height_m[0]:g}..{height_m[1]:g}: "
+                      f"resting on it)")
+    if abs(turn) > max_turn_deg:
+        errors.append(f"it is turned {turn:+.1f} deg from the slot (max {max_turn_deg:g})")
+    if tilt > max_tilt_deg:
+        errors.append(f"it is tilted {tilt:.1f} deg (max {max_tilt_deg:g}: not flat on the shelf)")
+    if drift > max_drift_m:
+        errors.append(f"it moved {drift * 1000:.0f} mm while the robot looked (max {max_drift_m * 1000:.0f}): not retained")
+    return figures, errors
+
+
+@register_task("carry_to_slot")
+class CarryToSlot(PullNearObject):
+    """Moves the base, the arm held, so that the ``side`` hand (and what it holds) lands at
+    ``hand_at`` in the frame of the map's slot ``slot``, the base facing the rack; watched on the
+    wrist force as a pull is (the template's waypoint bounds it: a bag caught on the shelf's edge
+    stops the move)."""
+
+    params = tuple(p for p in PullNearObject.params if p.name != "stand_off") + (
+        Param("hand_at", list, required=True, doc="[x, y]: where the palm goes in the slot's floor frame (+x out of the bay)"),
+        Param("facing_deg", float, 180.0, (-360.0, 360.0), doc="the base's heading from the slot's (180: facing the rack)"),
+        Param("side", str, "right", choices=SIDES),
+    )
+
+    def goal_joints(self) -> dict[str, float] | None:
+        station = self.services.stations.get(self.p["station"])
+        if station is None:
+            self.finish("failed", reason="bad_station", detail=f"no station {self.p['station']!r} "
+                        f"(known: {', '.join(sorted(self.services.stations))})")
+            return None
+        slot = self.services.slots.get(self.p["slot"])
+        at = self.p["hand_at"]
+        if slot is None or len(at) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in at):
+            self.finish("failed", reason="bad_params", detail=f"slot must be a slot of the map "
+                        f"({', '.join(sorted(self.services.slots))}) and hand_at [x, y], got {self.p['slot']!r}, {at!r}")
+            return None
+        state = self.services.robot.joint_state()
+        base = [state.get(n) for n in CARRIAGE_JOINTS]
+        hand = self.services.planner.site_pose(self.p["side"], state).position
+        goal = base_for_hand(slot, at, base, hand, self.p["facing_deg"])
+        move = math.hypot(goal[CARRIAGE_JOINTS[0]] - base[0], goal[CARRIAGE_JOINTS[1]] - base[1])
+        if move > self.p["max_move_m"]:
+            self.finish("failed", reason="no_standing_place",
+                        detail=f"the place that puts the hand at {at} of {self.p['slot']} is {move:.2f} m away "
+                               f"(> {self.p['max_move_m']:g} m)")
+            return None
+        return {**station, **goal}
+
+
+@register_task("verify_released")
+class VerifyReleased(Task):
+    """Checks that a hand has let go: none of its hooking fingers strains on anything and the
+    wrist carries less than ``max_weight_n`` over its tare (a bag still hooked hangs on it)."""
+
+    outcomes = ("done", "failed")
+    params = (
+        Param("side", str, "right", choices=SIDES),
+        Param("fingers", list, ["index", "middle", "ring", "little"]),
+        Param("max_strain_nm", float, 0.1, (0.01, 10.0), doc="a finger straining this much still holds"),
+        Param("max_weight_n", float, 8.0, (0.5, 500.0), doc="the lightest bag's weight, less margin"),
+        Param("settle_s", float, 0.5, (0.0, 10.0)),
+        Param("window_s", float, 0.5, (0.05, 10.0)),
+    )
+
+    def on_start(self, event: Event) -> str | None:
+        prefix = "r_" if self.p["side"] == "right" else "l_"
+        self._fingers = {f: tuple(n for n in HAND_JOINTS[self.p["side"]] if n.startswith(f"{prefix}{f}_"))
+                         for f in self.p["fingers"]}
+        unknown = [f for f, names in self._fingers.items() if not names]
+        if unknown:
+            self.finish("failed", reason="bad_params", detail=f"no fingers {unknown} in the {self.p['side']} hand")
+            return None
+        self._since, self._window = self.now, None
+        return None
+
+    def update(self) -> str | None:
+        if self.now - self._since < self.p["settle_s"]:
+            return None
+        if self._window is None:
+            self._window = WristWindow(self, self.p["side"], self.p["window_s"])
+        if not self._window.sample():
+            return None
+        strain = finger_strain(self.services.robot.joint_state(), self._fingers)
+        on = [f for f, nm in strain.items() if nm >= self.p["max_strain_nm"]]
+        tare = self.services.tares.get(self.p["side"])
+        weight = carried_weight(self._window.mean(), tare.force if tare is not None else np.zeros(3))
+        figures = {"weight_n": round(weight, 1), "fingers_on": on, "tare": "wrist" if tare is not None else "model"}
+        problems = []
+        if on:
+            problems.append(f"fingers {on} still strain on something")
+        if weight >= self.p["max_weight_n"]:
+            problems.append(f"the wrist still carries {weight:.1f} N over its tare (max {self.p['max_weight_n']:g} N)")
+        if problems:
+            self.finish("failed", reason="still_held", detail="the hand has not let go: " + "; ".join(problems), **figures)
+        else:
+            self.finish("done", **figures)
+        return None
+
+
+@register_task("verify_seated")
+class VerifySeated(Task):
+    """Checks by looking that ``object`` sits in slot ``slot``'s bay and stays there: its filtered
+    poses from perception, taken ``settle_s`` after the start for ``observe_s``, lie inside the
+    bay within the tolerances, flat on the shelf, facing out, and do not drift (the slot's own
+    retention: a bag that slides after the hand let go is not stowed)."""
+
+    outcomes = ("done", "failed")
+    params = (
+        Param("slot", str, required=True, doc="a slot of the map"),
+        Param("object", str, "ctb"),
+        Param("settle_s", float, 1.0, (0.0, 30.0)),
+        Param("observe_s", float, 3.0, (0.5, 60.0)),
+        Param("min_sightings", int, 3, (1, 1000)),
+        Param("depth_m", list, [0.15, 0.6], doc="[min, max]: the centre this far into the bay (m)"),
+        Param("max_sideways_m", float, 0.12, (0.0, 0.4)),
+        Param("height_m", list, [0.0, 0.25], doc="[min, max]: the template frame over the shelf (m)"),
+        Param("max_turn_deg", float, 10.0, (0.0, 90.0)),
+        Param("max_tilt_deg", float, 5.0, (0.0, 90.0)),
+        Param("max_drift_m", float, 0.01, (0.001, 0.2)),
+    )
+
+    def setup(self) -> None:
+        self._poses: list[ObjectPose] = []
+        self._since = math.inf
+        self.services.bus.subscribe(f"object_pose/{self.p['object']}", self._on_pose)
+
+    def _on_pose(self, msg: ObjectPose) -> None:
+        if msg.stamp >= self._since + self.p["settle_s"]:
+            self._poses.append(msg)
+
+    def on_start(self, event: Event) -> str | None:
+        self._slot = self.services.slots.get(self.p["slot"])
+        if self._slot is None:
+            self.finish("failed", reason="bad_params",
+                        detail=f"no slot {self.p['slot']!r} in the map (slots: {', '.join(sorted(self.services.slots))})")
+            return None
+        self._since, self._poses = self.now, []
+        return None
+
+    def update(self) -> str | None:
+        if self.now - self._since < self.p["settle_s"] + self.p["observe_s"]:
+            return None
+        if len(self._poses) < self.p["min_sightings"]:
+            self.finish("failed", reason="not_seen", detail=f"{self.p['object']} seen {len(self._poses)} times in "
+                        f"{self.p['observe_s']:g} s (needs {self.p['min_sightings']})", sightings=len(self._poses))
+            return None
+        figures, errors = seated_errors(
+            self._slot, [p.pose for p in self._poses], depth_m=self.p["depth_m"], max_sideways_m=self.p["max_sideways_m"],
+            height_m=self.p["height_m"], max_turn_deg=self.p["max_turn_deg"], max_tilt_deg=self.p["max_tilt_deg"],
+            max_drift_m=self.p["max_drift_m"])
+        if errors:
+            self.finish("failed", reason="not_seated", detail=f"{self.p['object']} is not seated in {self.p['slot']}: "
+                        + "; ".join(errors), **figures)
+        else:
+            self.finish("done", **figures)
+        return None

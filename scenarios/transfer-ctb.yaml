@@ -1,0 +1,43 @@
+# "Transfer the CTB" (issue 14): one operator command; the robot takes the bag out of its slot
+# (remove-ctb's steps) and stows it in `to_slot` of the same rack, checking by looking that it is
+# seated and retained. The judge: the whole bag inside to_slot's bay, resting on its shelf, out
+# of the hand, never on the floor. Every trial's world leaves to_slot empty (a world that fills it
+# is refused). `scenarios run transfer-ctb` without --world draws its world from this file's.
+# to_slot is the bag's right-hand neighbour: the simulated restraint's released strap is drawn
+# 0.53 m to the robot's left, into the left neighbour's bay.
+name: transfer-ctb
+description: Transfer the bag from lower-middle to lower-right over the lunar link, on a varied world.
+mission: transfer-ctb
+mode: supervisory
+link: lunar
+trials: 20
+seed: 1
+time_limit_s: 600
+to_slot: lower-right
+operator:
+  response_time_s: {distribution: lognormal, median: 20, sigma: 0.4}
+  correction_error_mm: 3.0
+  max_interactions: 3
+faults: []
+world:
+  rack: {dx_m: {uniform: [-0.02, 0.02]}, dy_m: {uniform: [-0.02, 0.02]}, yaw_deg: {uniform: [-1, 1]}}
+  bag:
+    slot: lower-middle
+    sideways_m: {uniform: [-0.03, 0.03]}
+    depth_m: {uniform: [-0.02, 0.02]}
+    yaw_deg: {uniform: [-3, 3]}
+  # the upper slots hold anything; lower-left is behind the strap's way; lower-right is to_slot
+  others:
+    lower-left: empty
+    lower-right: empty
+    upper-left: {choice: [empty, box, single, half]}
+    upper-middle: {choice: [empty, box, single, half]}
+    upper-right: {choice: [empty, box, single, half]}
+  markers: {dx_m: {uniform: [-0.002, 0.002]}, dy_m: {uniform: [-0.002, 0.002]}, rot_deg: {uniform: [-1, 1]}}
+  sensing:
+    light_intensity: {uniform: [0.8, 1.2]}
+    light_tilt_deg: {uniform: [5, 35]}
+    light_azimuth_deg: {uniform: [-180, 180]}
+    pixel_noise: {uniform: [0, 2]}
+    encoder_noise_rad: 0.0003
+    odometry_noise_m: 0.0005
