@@ -19,10 +19,11 @@ from flight.robot.interface import Pose
 from flight.robot.joints import CARRIAGE_JOINTS, HAND_JOINTS
 from flight.control.checks import carried_weight, finger_strain
 from flight.taskforce import Event, Param, Task, register_task
+from flight.tasks.affordance import PlanHandLine
 from flight.tasks.holding import SIDES, WristWindow
 from flight.tasks.standing import PullNearObject, heading_of
 
-__all__ = ["CarryToSlot", "VerifyReleased", "VerifySeated", "base_for_hand", "in_slot_frame", "seated_errors"]
+__all__ = ["CarryToSlot", "PlanHandOverSlot", "VerifyReleased", "VerifySeated", "base_for_hand", "in_slot_frame", "seated_errors"]
 
 
 def base_for_hand(slot: Pose, hand_at: Sequence[float], base: Sequence[float], hand: Sequence[float],
@@ -124,6 +125,28 @@ class CarryToSlot(PullNearObject):
                                f"(> {self.p['max_move_m']:g} m)")
             return None
         return {**station, **goal}
+
+
+@register_task("plan_hand_over_slot")
+class PlanHandOverSlot(PlanHandLine):
+    """A straight vertical line of the closed hand to ``height_m`` over the shelf of slot
+    ``slot`` (the map's): where a held bag's lowest corner clears the shelf's edge, or where the
+    bag lies flat on it, whatever height the carry left the hand at."""
+
+    params = tuple(p for p in PlanHandLine.params if p.name != "offset") + (
+        Param("slot", str, required=True, doc="a slot of the map"),
+        Param("height_m", float, required=True, range=(0.0, 0.8), doc="the palm over the slot's shelf (m)"),
+    )
+
+    def update(self) -> str | None:
+        slot = self.services.slots.get(self.p["slot"])
+        if slot is None:
+            self.finish("failed", reason="bad_params",
+                        detail=f"no slot {self.p['slot']!r} in the map (slots: {', '.join(sorted(self.services.slots))})")
+            return None
+        palm = self.services.planner.site_pose(self.p["side"], self.services.robot.joint_state()).position
+        self.p["offset"] = [0.0, 0.0, float(slot.position[2]) + self.p["height_m"] - float(palm[2])]
+        return super().update()
 
 
 @register_task("verify_released")

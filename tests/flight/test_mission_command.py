@@ -42,6 +42,22 @@ def test_a_wrong_argument_is_refused_and_nothing_starts(flight, args: dict, word
     assert auto.engine is None
 
 
+@pytest.mark.parametrize(("mission", "args", "words"), [
+    ("stow-ctb", {"slot": "cellar"}, "slot: no slot 'cellar' in the map"),
+    ("transfer-ctb", {"to": "attic"}, "to: no slot 'attic' in the map"),
+    ("transfer-ctb", {"from": "lower-left", "to": "lower-left"}, "from and to name the same slot (lower-left)"),
+    ("transfer-ctb", {"from": "lower-right"}, "from and to name the same slot (lower-right)"),  # `to`'s default
+    ("transfer-ctb", {"search_budget_s": 1.0}, "search_budget_s"),
+])
+def test_a_stow_or_transfer_with_a_wrong_slot_is_refused_and_nothing_starts(flight, mission: str, args: dict,
+                                                                            words: str) -> None:
+    app, auto = flight
+    with pytest.raises(Rejected) as err:
+        app.dispatcher.resolve(Command(mission, args))
+    assert err.value.code == "bad_args" and words in err.value.detail, err.value.detail
+    assert auto.engine is None
+
+
 def test_a_declared_param_goes_to_the_mission(flight) -> None:
     app, auto = flight
     command = Command("remove-ctb", {"search_budget_s": 60.0, "slot": "lower-left"})

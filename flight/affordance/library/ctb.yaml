@@ -65,8 +65,7 @@ waypoint_sets:
     description: >-
       right hand, hooked on the front handle, carries the bag into a bay and lets it go: the
       carriage moves of the stow are bounded by `carry` (the bag hanging in the hook: the heaviest
-      bag's 147 N swinging) and `push` (the bag slid on the shelf, as the pull), then the hand opens
-      and retreats straight up to the grasp's pregrasp
+      bag's 147 N swinging), then the hand opens and retreats straight up to the grasp's pregrasp
     waypoints:
       - name: carry
         site: r_palm
@@ -77,15 +76,6 @@ waypoint_sets:
         motion: lift
         tolerance: {position: 0.08, angle_deg: 15}
         wrench: {force_max: 300}
-      - name: push
-        site: r_palm
-        position: [0.255, 0, 0.2415]
-        rpy_deg: [0, 180, 10]
-        hand: power
-        effort: 1.0
-        motion: pull
-        tolerance: {position: 0.03, angle_deg: 6}
-        wrench: {force_max: 80}
       - name: release
         site: r_palm
         position: [0.255, 0, 0.3215]
@@ -93,7 +83,7 @@ waypoint_sets:
         hand: open
         motion: retreat
         tolerance: {position: 0.02, angle_deg: 5}
-        wrench: {force_max: 30}
+        wrench: {force_max: 60}
   front_handle_left:
     description: left hand wraps the front handle from above and pulls the bag out
     waypoints:

@@ -3,8 +3,7 @@ doc: >
   its front handle (as remove-ctb leaves it): carry it in front of the slot (the base placed so
   the hand lands at a place of the slot's frame, from the map), raise it so its lowest corner
   clears the shelf's edge, carry it into the bay, lower it onto the shelf (its back corner lands
-  first and slides in as it lies down), push it in along the shelf, let go (the hand opens and
-  retreats up), check that the hand let go, stand back and step up to the slot, and check by
+  first and slides in as it lies down), let go (the hand opens and retreats up), check that the hand let go, stand back and step up to the slot, and check by
   looking that the bag is seated and retained: its markers' pose inside the bay within the
   tolerances, flat on the shelf, not drifting. Every step is watched; each carriage move with
   the bag is bounded on the wrist force.
@@ -23,13 +22,13 @@ children:
       check_type: verify_held
       check_params: {side: right, min_weight_n: 8.0}
       max_check_retries: 0
-  # the bag hangs in the hook, its back-bottom corner lowest (~0.53 m under the hand): raised,
-  # that corner passes over the shelf's edge
+  # the bag hangs in the hook, its back-bottom corner lowest (~0.55 m under the palm): raised to
+  # 0.62 m over the shelf, that corner passes over the shelf's edge
   raise_bag:
     type: supervised_step
     params:
-      plan_type: plan_hand_line
-      plan_params: {step: raise, side: right, offset: [0.0, 0.0, 0.1], holding: ctb, force_max: 150.0,
+      plan_type: plan_hand_over_slot
+      plan_params: {step: raise, side: right, slot: $slot, height_m: 0.62, holding: ctb, force_max: 150.0,
                     tolerance_m: 0.04, tolerance_deg: 15.0}
       execute_type: execute_step
       execute_params: {step: raise}
@@ -39,38 +38,32 @@ children:
   insert_bag:
     type: supervised_step
     params:
-      # the hand just inside the bay's front: the hanging bag's lowest corner over the shelf
+      # the hand 0.3 m into the bay: the whole hanging bag (0.23 m either side of the hand) over
+      # the shelf, so it lies down inside the bay
       execute_type: carry_to_slot
-      execute_params: {station: carry_clear, slot: $slot, hand_at: [-0.02, 0.0], speed: 0.3, max_move_m: 1.0,
+      execute_params: {station: carry_clear, slot: $slot, hand_at: [-0.3, 0.0], speed: 0.3, max_move_m: 1.0,
                        template: ctb, waypoint_set: stow_front_handle_right, waypoint: carry}
       check_type: verify_held
       check_params: {side: right, min_weight_n: 8.0}
       max_check_retries: 0
   # lowered, the bag's back corner lands on the shelf and slides in as the bag lies down; the
-  # hand stops with the bag flat (its palm ~0.45 m over the shelf), the fingers still on the bar
+  # hand stops with the bag flat (a flat bag's handle puts the palm 0.45 m over the shelf)
   lower_bag:
     type: supervised_step
     params:
-      plan_type: plan_hand_line
-      plan_params: {step: lower, side: right, offset: [0.0, 0.0, -0.15], holding: ctb, force_max: 150.0,
-                    tolerance_m: 0.05, tolerance_deg: 15.0}
+      plan_type: plan_hand_over_slot
+      plan_params: {step: lower, side: right, slot: $slot, height_m: 0.46, holding: ctb, force_max: 150.0,
+                    tolerance_m: 0.04, tolerance_deg: 15.0}
       execute_type: execute_step
       execute_params: {step: lower}
       check_type: verify_held
       check_params: {side: right}
       max_check_retries: 0
-  push_bag:
-    type: supervised_step
-    params:
-      # slid along the shelf into its bay, bounded as a pull is (a bag caught on something)
-      execute_type: carry_to_slot
-      execute_params: {station: carry_clear, slot: $slot, hand_at: [-0.12, 0.0], speed: 0.3, max_move_m: 0.5,
-                       template: ctb, waypoint_set: stow_front_handle_right, waypoint: push}
   release_bag:
     type: supervised_step
     params:
       plan_type: plan_step
-      plan_params: {step: release, object: ctb, waypoint_set: stow_front_handle_right, first: 2, fresh_s: 1.5}
+      plan_params: {step: release, object: ctb, waypoint_set: stow_front_handle_right, first: 1, fresh_s: 1.5}
       execute_type: execute_step
       execute_params: {step: release}
       check_type: verify_released
@@ -93,8 +86,7 @@ subscriptions:
   - carry_to_slot.succeeded -> raise_bag.start
   - raise_bag.succeeded -> insert_bag.start
   - insert_bag.succeeded -> lower_bag.start
-  - lower_bag.succeeded -> push_bag.start
-  - push_bag.succeeded -> release_bag.start
+  - lower_bag.succeeded -> release_bag.start
   - release_bag.succeeded -> stand_back.start
   - stand_back.succeeded -> look_at_slot.start
   - look_at_slot.succeeded -> self.succeeded
@@ -102,7 +94,6 @@ subscriptions:
   - raise_bag.failed -> self.failed
   - insert_bag.failed -> self.failed
   - lower_bag.failed -> self.failed
-  - push_bag.failed -> self.failed
   - release_bag.failed -> self.failed
   - stand_back.failed -> self.failed
   - look_at_slot.failed -> self.failed

@@ -1,0 +1,111 @@
+"""The stow Tasks' logic without the robot: the stow and transfer Blocks check against the
+flight's library, the base is placed so the hand (not the base) lands at the slot's place, and
+the seated check by looking (perception's filtered poses on the bus) accepts a bag resting in
+its bay and refuses one out of it, tilted, sliding, or not seen."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from flight.geometry import pose_from
+from flight.perception.messages import ObjectPose, object_pose_topic
+from flight.robot.joints import CARRIAGE_JOINTS
+from flight.slots import load_slots
+from flight.taskforce import REGISTRY, BlockSpec, Engine, build
+from flight.taskforce.manifest import library_manifest
+from flight.tasks import STOW_FILE, TRANSFER_FILE
+from flight.tasks.memory import StepMemory
+from flight.tasks.services import Services
+from flight.tasks.stowing import base_for_hand
+from flight.topics import TopicBus
+from shared.clock import ManualClock
+from shared.procedure import check_procedure, parse_procedure
+
+OPS = Path(__file__).resolve().parents[2] / "ops"
+SLOTS = load_slots(OPS / "map.yaml")
+SEATED = [2.20, -0.87, 1.21]  # a single bag resting in lower-right's bay, 0.35 m in (its template frame)
+
+
+@pytest.mark.parametrize("path", [STOW_FILE, TRANSFER_FILE])
+def test_the_stow_and_transfer_blocks_check_against_the_library(path: Path) -> None:
+    doc = parse_procedure(path.read_text(), path.name, path.stem)
+    assert check_procedure(doc, library_manifest(REGISTRY)) == []
+    spec = REGISTRY.lookup(path.stem)
+    assert isinstance(spec, BlockSpec)
+    root = build(spec, path.stem, REGISTRY, {"slot": "lower-left"} if path == STOW_FILE else {"from": "lower-left",
+                                                                                             "to": "upper-right"})
+    # the slot the command names reaches the carry and the seated check
+    carries = [el for el in root.walk() if el.name == "execute" and el.parent.name == "carry_to_slot"]
+    seated = [el for el in root.walk() if el.name == "check" and el.parent.name == "look_at_slot"]
+    want = "lower-left" if path == STOW_FILE else "upper-right"
+    assert [el.p["slot"] for el in carries + seated] == [want, want]
+
+
+@pytest.mark.parametrize(("base", "hand", "slot"), [
+    ((0.55, 0.25, 0.0), (1.40, 0.0), "lower-right"),
+    ((1.0, -0.3, 0.3), (1.7, 0.2), "upper-left"),
+])
+def test_the_base_is_placed_so_the_hand_lands_at_the_slot_place(base, hand, slot) -> None:
+    pose = SLOTS[slot]
+    goal = base_for_hand(pose, [0.45, 0.05], base, hand)
+    x, y, yaw = (goal[n] for n in CARRIAGE_JOINTS)
+    assert math.isclose(math.remainder(yaw - math.pi - math.radians(180.0), 2 * math.pi), 0.0, abs_tol=1e-9)  # faces the rack
+    # the hand keeps its place on the base: where it lands once the base stands at the goal
+    c, s = math.cos(base[2]), math.sin(base[2])
+    local = (c * (hand[0] - base[0]) + s * (hand[1] - base[1]), -s * (hand[0] - base[0]) + c * (hand[1] - base[1]))
+    landed = (x + math.cos(yaw) * local[0] - math.sin(yaw) * local[1], y + math.sin(yaw) * local[0] + math.cos(yaw) * local[1])
+    # 0.45 m out of the bay's front (the slot frame's +x points out of the rack: -x odom), 5 cm to its +y
+    want = Rotation.from_quat(np.roll(pose.quaternion, -1)).apply([0.45, 0.05, 0.0])[:2] + pose.position[:2]
+    assert np.allclose(landed, want, atol=1e-9), (landed, want)
+
+
+def _seated(slot: str, seen: Callable[[float], tuple[list[float], float, float]] | None) -> tuple[str | None, dict]:
+    """Run verify_seated on ``slot`` while ``seen(t)`` gives the bag's estimate (position, yaw
+    deg, tilt deg about its y axis) each tick; None: nothing seen."""
+    clock, bus = ManualClock(), TopicBus()
+    services = Services(None, clock, bus, None, None, None, {}, SLOTS)  # type: ignore[arg-type]
+    spec = BlockSpec("rig")
+    spec.add("check", "verify_seated", slot=slot, settle_s=0.5, observe_s=2.0)
+    spec.connect("self.start", "check.start").connect("check.done", "self.succeeded").connect("check.failed", "self.failed")
+    engine = Engine(build(spec, "rig", REGISTRY), clock, services=services, memory=StepMemory())
+    events: list = []
+    engine.on_event(events.append)
+    rng = np.random.default_rng(5)
+    engine.start()
+    while not engine.finished and clock.now() < 10.0:
+        if seen is not None:
+            position, yaw, tilt = seen(clock.now())
+            rot = Rotation.from_euler("zy", [yaw, tilt], degrees=True)
+            p = np.asarray(position) + rng.uniform(-0.001, 0.001, 3)
+            bus.publish(object_pose_topic("ctb"), ObjectPose("ctb", pose_from(p, rot), clock.now(), 8))
+        engine.tick()
+        clock.advance(0.05)
+    [end] = [e for e in events if e.source == "rig.check" and e.name in ("done", "failed")]
+    return engine.outcome, dict(end.payload)
+
+
+def test_a_bag_resting_in_its_bay_is_seated() -> None:
+    outcome, figures = _seated("lower-right", lambda t: (SEATED, 178.0, 1.0))
+    assert outcome == "succeeded", figures
+    assert math.isclose(figures["depth_m"], 0.35, abs_tol=0.002) and abs(figures["sideways_m"]) < 0.002, figures
+    assert math.isclose(figures["height_m"], 0.21, abs_tol=0.002) and figures["drift_mm"] < 2.0, figures
+
+
+@pytest.mark.parametrize(("slot", "seen", "words"), [
+    ("lower-middle", lambda t: (SEATED, 180.0, 0.0), "off the bay's middle"),  # in the next bay
+    ("lower-right", lambda t: ([1.95, -0.87, 1.21], 180.0, 0.0), "into the bay"),  # on the ledge, half out
+    ("lower-right", lambda t: ([2.2, -0.87, 1.3], 180.0, 25.0), "tilted"),  # propped on something
+    ("lower-right", lambda t: (SEATED, 160.0, 0.0), "turned"),
+    # sliding out of the bay after the hand let go: 1.5 cm/s over the 2 s look
+    ("lower-right", lambda t: ([2.2 - 0.015 * t, -0.87, 1.21], 180.0, 0.0), "not retained"),
+    ("lower-right", None, "seen 0 times"),
+])
+def test_a_bag_out_of_its_bay_tilted_sliding_or_unseen_is_not_seated(slot, seen, words) -> None:
+    outcome, figures = _seated(slot, seen)
+    assert outcome == "failed" and words in figures["detail"], figures

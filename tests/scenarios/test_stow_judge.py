@@ -1,0 +1,82 @@
+"""The stow judge (stow-ctb, transfer-ctb) on synthetic truth: the whole bag inside the bay of
+the slot it was to go to, on that bay's shelf, out of the hand, never on the floor; and a
+scenario whose world fills that slot is refused, naming the file and the field."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from scenarios.judge import TruthWatch, judge, stow_conditions
+from scenarios.run import TASK_SCENARIOS, default_world
+from scenarios.scenario_file import ScenarioError, check_slot_free, load_scenario, parse_scenario, trial_world
+
+STOWED = {"t": 400.0, "mission_started": 10.0, "estop": False, "estop_reasons": [], "bag_bay": "lower-right",
+          "bag_on_shelf": True, "bag_in_hand": False, "bag_on_floor": False, "bag_dropped": False}
+
+
+def _judge(truth: dict, slot: str = "lower-right", **kw) -> tuple[str, str | None]:
+    v = judge(truth, help_requests=kw.pop("help_requests", 0), time_limit_s=kw.pop("limit", 600.0),
+              conditions=lambda t: stow_conditions(t, slot), **kw)
+    return v.outcome, v.failure_reason
+
+
+def test_a_bag_resting_in_its_slots_bay_out_of_the_hand_is_stowed() -> None:
+    assert stow_conditions(STOWED, "lower-right") is None
+    assert _judge(STOWED) == ("success", None)
+    assert _judge(STOWED, help_requests=1)[0] == "success_with_help"
+    # the task time counts from the stow's own start on board when it is given (after a setup)
+    assert judge(STOWED, help_requests=0, time_limit_s=100.0, conditions=lambda t: stow_conditions(t, "lower-right"),
+                 started=320.0).task_time_s == 80.0
+    assert _judge(STOWED, limit=300.0)[0] == "failed"
+
+
+@pytest.mark.parametrize(("changes", "words"), [
+    ({"bag_bay": "lower-middle"}, "not inside the bay of lower-right (it is in lower-middle)"),
+    ({"bag_bay": None}, "in no bay"),
+    ({"bag_on_shelf": False}, "not resting on lower-right's shelf"),
+    ({"bag_in_hand": True}, "still in the robot's hand"),
+    ({"bag_dropped": True, "bag_on_floor": False}, "on the floor"),  # it fell once, even if put back
+    ({"estop": True, "estop_reasons": ["wrist overload"]}, "e-stop: wrist overload"),
+])
+def test_each_condition_of_a_stow_fails_with_its_reason(changes: dict, words: str) -> None:
+    outcome, reason = _judge({**STOWED, **changes})
+    assert outcome == "failed" and words in (reason or ""), reason
+
+
+def test_the_truth_watch_times_the_stow_by_its_own_conditions(tmp_path: Path) -> None:
+    import json
+    path = tmp_path / "truth.json"
+    watch = TruthWatch(path, conditions=lambda t: stow_conditions(t, "lower-right"))
+    path.write_text(json.dumps({**STOWED, "t": 50.0, "bag_bay": "lower-middle", "bag_in_hand": True}))
+    watch.poll()
+    assert watch.success_at is None  # the bag still in its first slot (remove-ctb's success is not a stow's)
+    path.write_text(json.dumps({**STOWED, "t": 390.5}))
+    watch.poll()
+    assert watch.success_at == 390.5
+
+
+def test_a_world_that_fills_the_stows_slot_is_refused_naming_the_field() -> None:
+    with pytest.raises(ScenarioError, match=r"x.yaml: world.others.lower-right: is 'box'.*must be empty"):
+        check_slot_free({"bag": {"slot": "lower-middle"}, "others": {"lower-right": "box"}}, "lower-right", "x.yaml")
+    with pytest.raises(ScenarioError, match=r"world.bag.slot: is lower-middle.*must start elsewhere"):
+        check_slot_free(None, "lower-middle", "x.yaml")  # the nominal world's bag is in lower-middle
+    check_slot_free({"bag": {"slot": "lower-middle"}, "others": {"lower-right": "empty"}}, "lower-right", "x.yaml")
+
+
+def test_a_stow_scenario_names_its_slot_and_every_trial_leaves_it_free() -> None:
+    base = {"mission": "transfer-ctb", "trials": 3}
+    with pytest.raises(ScenarioError, match="to_slot: transfer-ctb needs the slot"):
+        parse_scenario(base, source="s.yaml")
+    with pytest.raises(ScenarioError, match="to_slot: only for stow-ctb, transfer-ctb"):
+        parse_scenario({"mission": "remove-ctb", "to_slot": "lower-left"}, source="s.yaml")
+    filled = parse_scenario({**base, "to_slot": "lower-right", "world": {"others": {"choice": ["box"]}}}, source="s.yaml")
+    with pytest.raises(ScenarioError, match=r"world.others.lower-right: is 'box'.*\(drawn for seed 4\)"):
+        trial_world(filled, 4)
+    for mission in ("stow-ctb", "transfer-ctb"):
+        scenario = load_scenario(TASK_SCENARIOS[mission])
+        assert default_world(mission, 1) == trial_world(scenario, 1)  # what `scenarios run` draws
+        for seed in range(2, 12):
+            world = trial_world(scenario, seed)
+            assert world["others"][scenario.to_slot] == "empty" and world["bag"]["slot"] != scenario.to_slot
