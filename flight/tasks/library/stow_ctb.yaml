@@ -22,13 +22,13 @@ children:
       check_type: verify_held
       check_params: {side: right, min_weight_n: 8.0}
       max_check_retries: 0
-  # the bag hangs in the hook, its back-bottom corner lowest (~0.55 m under the palm): raised to
-  # 0.62 m over the shelf, that corner passes over the shelf's edge
+  # the bag hangs in the hook, its back-bottom corner lowest (~0.59 m under the palm): raised to
+  # 0.7 m over the shelf, that corner passes over the shelf's edge
   raise_bag:
     type: supervised_step
     params:
       plan_type: plan_hand_over_slot
-      plan_params: {step: raise, side: right, slot: $slot, height_m: 0.62, holding: ctb, force_max: 150.0,
+      plan_params: {step: raise, side: right, slot: $slot, height_m: 0.7, holding: ctb, force_max: 150.0,
                     tolerance_m: 0.04, tolerance_deg: 15.0}
       execute_type: execute_step
       execute_params: {step: raise}
@@ -38,10 +38,11 @@ children:
   insert_bag:
     type: supervised_step
     params:
-      # the hand 0.3 m into the bay: the whole hanging bag (0.23 m either side of the hand) over
-      # the shelf, so it lies down inside the bay
+      # the hand 0.2 m into the bay, as deep as the carriage goes (its platform stops 0.35 m in
+      # front of the base, at the rack's lower panel, less a margin for the rack's place): the
+      # hanging bag (0.25 m either side of the hand) over the shelf and its ledge
       execute_type: carry_to_slot
-      execute_params: {station: carry_clear, slot: $slot, hand_at: [-0.3, 0.0], speed: 0.3, max_move_m: 1.0,
+      execute_params: {station: carry_clear, slot: $slot, hand_at: [-0.2, 0.0], speed: 0.3, max_move_m: 1.0,
                        template: ctb, waypoint_set: stow_front_handle_right, waypoint: carry}
       check_type: verify_held
       check_params: {side: right, min_weight_n: 8.0}
