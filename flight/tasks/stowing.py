@@ -15,7 +15,7 @@ import numpy as np
 
 from flight.geometry import rotation_of
 from flight.perception.messages import ObjectPose
-from flight.robot.interface import Pose
+from flight.robot.interface import HandPreset, Pose
 from flight.robot.joints import CARRIAGE_JOINTS, HAND_JOINTS
 from flight.control.checks import carried_weight, finger_strain
 from flight.taskforce import Event, Param, Task, register_task
@@ -23,7 +23,7 @@ from flight.tasks.affordance import PlanHandLine
 from flight.tasks.holding import SIDES, WristWindow
 from flight.tasks.standing import PullNearObject, heading_of
 
-__all__ = ["CarryToSlot", "PlanHandOverSlot", "VerifyReleased", "VerifySeated", "base_for_hand", "in_slot_frame", "seated_errors"]
+__all__ = ["CarryToSlot", "OpenHand", "PlanHandOverSlot", "VerifyReleased", "VerifySeated", "base_for_hand", "in_slot_frame", "seated_errors"]
 
 
 def base_for_hand(slot: Pose, hand_at: Sequence[float], base: Sequence[float], hand: Sequence[float],
@@ -129,13 +129,15 @@ class CarryToSlot(PullNearObject):
 
 @register_task("plan_hand_over_slot")
 class PlanHandOverSlot(PlanHandLine):
-    """A straight vertical line of the closed hand to ``height_m`` over the shelf of slot
-    ``slot`` (the map's): where a held bag's lowest corner clears the shelf's edge, or where the
-    bag lies flat on it, whatever height the carry left the hand at."""
+    """A straight line of the closed hand to ``height_m`` over the shelf of slot ``slot`` (the
+    map's), ``out_m`` out of its bay on the way: where a held bag's lowest corner clears the
+    shelf's edge, or lands on the shelf, or (drawn out as it goes down) where the bag, turning
+    about that corner, lies down on the shelf, whatever height the carry left the hand at."""
 
     params = tuple(p for p in PlanHandLine.params if p.name != "offset") + (
         Param("slot", str, required=True, doc="a slot of the map"),
         Param("height_m", float, required=True, range=(0.0, 0.8), doc="the palm over the slot's shelf (m)"),
+        Param("out_m", float, 0.0, (-0.3, 0.3), doc="and this far out of the bay (the slot frame's +x; m)"),
     )
 
     def update(self) -> str | None:
@@ -145,8 +147,30 @@ class PlanHandOverSlot(PlanHandLine):
                         detail=f"no slot {self.p['slot']!r} in the map (slots: {', '.join(sorted(self.services.slots))})")
             return None
         palm = self.services.planner.site_pose(self.p["side"], self.services.robot.joint_state()).position
-        self.p["offset"] = [0.0, 0.0, float(slot.position[2]) + self.p["height_m"] - float(palm[2])]
+        out = self.p["out_m"] * rotation_of(slot).apply([1.0, 0.0, 0.0])
+        self.p["offset"] = [float(out[0]), float(out[1]), float(slot.position[2]) + self.p["height_m"] - float(palm[2])]
         return super().update()
+
+
+@register_task("open_hand")
+class OpenHand(Task):
+    """Opens a hand where it is (letting go of what it holds, the arm still) and waits
+    ``settle_s`` for the fingers to open and what it held to come to rest."""
+
+    outcomes = ("done", "failed")
+    params = (
+        Param("side", str, "right", choices=SIDES),
+        Param("settle_s", float, 1.5, (0.1, 10.0)),
+    )
+    repeat_safe = True  # an open hand opened again does nothing
+
+    def on_start(self, event: Event) -> str | None:
+        self.services.robot.set_hand(self.p["side"], HandPreset.OPEN)
+        self._since = self.now
+        return None
+
+    def update(self) -> str | None:
+        return "done" if self.now - self._since >= self.p["settle_s"] else None
 
 
 @register_task("verify_released")
@@ -213,10 +237,11 @@ class VerifySeated(Task):
         Param("settle_s", float, 1.0, (0.0, 30.0)),
         Param("observe_s", float, 3.0, (0.5, 60.0)),
         Param("min_sightings", int, 3, (1, 1000)),
-        Param("depth_m", list, [0.15, 0.6], doc="[min, max]: the centre this far into the bay (m)"),
+        Param("depth_m", list, [0.15, 0.72], doc="[min, max]: the centre this far into the bay (m): its front "
+              "inside the bay's front, its back before the back panel (0.84 m in)"),
         Param("max_sideways_m", float, 0.12, (0.0, 0.4)),
         Param("height_m", list, [0.0, 0.25], doc="[min, max]: the template frame over the shelf (m)"),
-        Param("max_turn_deg", float, 10.0, (0.0, 90.0)),
+        Param("max_turn_deg", float, 20.0, (0.0, 90.0), doc="as far as a bay holds bags turned (the world's)"),
         Param("max_tilt_deg", float, 5.0, (0.0, 90.0)),
         Param("max_drift_m", float, 0.01, (0.001, 0.2)),
     )

@@ -101,7 +101,7 @@ def test_a_bag_resting_in_its_bay_is_seated() -> None:
     ("lower-middle", lambda t: (SEATED, 180.0, 0.0), "off the bay's middle"),  # in the next bay
     ("lower-right", lambda t: ([1.95, -0.87, 1.21], 180.0, 0.0), "into the bay"),  # on the ledge, half out
     ("lower-right", lambda t: ([2.2, -0.87, 1.3], 180.0, 25.0), "tilted"),  # propped on something
-    ("lower-right", lambda t: (SEATED, 160.0, 0.0), "turned"),
+    ("lower-right", lambda t: (SEATED, 150.0, 0.0), "turned"),  # 30 deg: more than a bay holds
     # sliding out of the bay after the hand let go: 1.5 cm/s over the 2 s look
     ("lower-right", lambda t: ([2.2 - 0.015 * t, -0.87, 1.21], 180.0, 0.0), "not retained"),
     ("lower-right", None, "seen 0 times"),

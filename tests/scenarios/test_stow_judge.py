@@ -80,3 +80,13 @@ def test_a_stow_scenario_names_its_slot_and_every_trial_leaves_it_free() -> None
         for seed in range(2, 12):
             world = trial_world(scenario, seed)
             assert world["others"][scenario.to_slot] == "empty" and world["bag"]["slot"] != scenario.to_slot
+
+
+def test_the_stow_commands_name_the_bags_slot_and_the_target() -> None:
+    from scenarios.mission import mission_args, target_slot
+    world = {"bag": {"slot": "lower-left"}}
+    args = mission_args("transfer-ctb", world, {"to": "lower-right"})
+    assert args == {"from": "lower-left", "to": "lower-right"} and target_slot("transfer-ctb", args) == "lower-right"
+    args = mission_args("stow-ctb", world, {"slot": "upper-left"})
+    assert args == {"slot": "upper-left"} and target_slot("stow-ctb", args) == "upper-left"
+    assert mission_args("remove-ctb", world, None) == {"slot": "lower-left"} and target_slot("remove-ctb", {}) is None

@@ -63,9 +63,8 @@ waypoint_sets:
         wrench: {force_max: 80}
   stow_front_handle_right:
     description: >-
-      right hand, hooked on the front handle, carries the bag into a bay and lets it go: the
-      carriage moves of the stow are bounded by `carry` (the bag hanging in the hook: the heaviest
-      bag's 147 N swinging), then the hand opens and retreats straight up to the grasp's pregrasp
+      right hand, hooked on the front handle, carries the bag into a bay: the carriage moves of
+      the stow are bounded by `carry` (the bag hanging in the hook: the heaviest bag's 147 N swinging)
     waypoints:
       - name: carry
         site: r_palm
@@ -76,14 +75,6 @@ waypoint_sets:
         motion: lift
         tolerance: {position: 0.08, angle_deg: 15}
         wrench: {force_max: 300}
-      - name: release
-        site: r_palm
-        position: [0.255, 0, 0.3215]
-        rpy_deg: [0, 180, 10]
-        hand: open
-        motion: retreat
-        tolerance: {position: 0.02, angle_deg: 5}
-        wrench: {force_max: 60}
   front_handle_left:
     description: left hand wraps the front handle from above and pulls the bag out
     waypoints:

@@ -47,28 +47,48 @@ children:
       check_type: verify_held
       check_params: {side: right, min_weight_n: 8.0}
       max_check_retries: 0
-  # lowered, the bag's back corner lands on the shelf and slides in as the bag lies down; the
-  # hand stops with the bag flat (a flat bag's handle puts the palm 0.45 m over the shelf)
+  # lowered, the bag's back-bottom corner (under the hand as it hangs) lands on the shelf
   lower_bag:
     type: supervised_step
     params:
       plan_type: plan_hand_over_slot
-      plan_params: {step: lower, side: right, slot: $slot, height_m: 0.46, holding: ctb, force_max: 150.0,
+      plan_params: {step: lower, side: right, slot: $slot, height_m: 0.6, holding: ctb, force_max: 150.0,
                     tolerance_m: 0.04, tolerance_deg: 15.0}
       execute_type: execute_step
       execute_params: {step: lower}
       check_type: verify_held
       check_params: {side: right}
       max_check_retries: 0
+  # the hand drawn 0.14 m out of the bay as it goes down: the corner drags on the shelf behind
+  # it and the bag turns a little towards lying on its bottom (straight down, the hanging bag is
+  # a strut on its corner and jams), so that, let go, it tips forward onto its bottom
+  lay_bag:
+    type: supervised_step
+    params:
+      plan_type: plan_hand_over_slot
+      plan_params: {step: lay, side: right, slot: $slot, height_m: 0.54, out_m: 0.14, holding: ctb, force_max: 150.0,
+                    tolerance_m: 0.05, tolerance_deg: 20.0}
+      execute_type: execute_step
+      execute_params: {step: lay}
+      check_type: verify_held
+      check_params: {side: right}
+      max_check_retries: 0
+  # the hand opens where it is: the bag tips forward onto its bottom about its back corner and
+  # slides into the bay (the arm, folded so far in, has no room to lift the hand; the open
+  # fingers lie over the bag's top)
   release_bag:
     type: supervised_step
     params:
-      plan_type: plan_step
-      plan_params: {step: release, object: ctb, waypoint_set: stow_front_handle_right, first: 1, fresh_s: 1.5}
-      execute_type: execute_step
-      execute_params: {step: release}
+      execute_type: open_hand
+      execute_params: {side: right}
       check_type: verify_released
       check_params: {side: right}
+  # the carriage backs off, the arm held: the open hand slides out over the bag's top
+  back_off:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: carry_clear, slot: $slot, stand_off: [1.0, -0.25, 180.0], speed: 0.3}
   stand_back:
     type: supervised_step
     params:
@@ -87,14 +107,18 @@ subscriptions:
   - carry_to_slot.succeeded -> raise_bag.start
   - raise_bag.succeeded -> insert_bag.start
   - insert_bag.succeeded -> lower_bag.start
-  - lower_bag.succeeded -> release_bag.start
-  - release_bag.succeeded -> stand_back.start
+  - lower_bag.succeeded -> lay_bag.start
+  - lay_bag.succeeded -> release_bag.start
+  - release_bag.succeeded -> back_off.start
+  - back_off.succeeded -> stand_back.start
   - stand_back.succeeded -> look_at_slot.start
   - look_at_slot.succeeded -> self.succeeded
   - carry_to_slot.failed -> self.failed
   - raise_bag.failed -> self.failed
   - insert_bag.failed -> self.failed
   - lower_bag.failed -> self.failed
+  - lay_bag.failed -> self.failed
   - release_bag.failed -> self.failed
+  - back_off.failed -> self.failed
   - stand_back.failed -> self.failed
   - look_at_slot.failed -> self.failed
