@@ -129,15 +129,13 @@ class CarryToSlot(PullNearObject):
 
 @register_task("plan_hand_over_slot")
 class PlanHandOverSlot(PlanHandLine):
-    """A straight line of the closed hand to ``height_m`` over the shelf of slot ``slot`` (the
-    map's), ``out_m`` out of its bay on the way: where a held bag's lowest corner clears the
-    shelf's edge, or lands on the shelf, or (drawn out as it goes down) where the bag, turning
-    about that corner, lies down on the shelf, whatever height the carry left the hand at."""
+    """A straight vertical line of the closed hand to ``height_m`` over the shelf of slot
+    ``slot`` (the map's): where a held bag's lowest corner clears the shelf's edge, or where it
+    lands on the shelf, whatever height the carry left the hand at."""
 
     params = tuple(p for p in PlanHandLine.params if p.name != "offset") + (
         Param("slot", str, required=True, doc="a slot of the map"),
         Param("height_m", float, required=True, range=(0.0, 0.8), doc="the palm over the slot's shelf (m)"),
-        Param("out_m", float, 0.0, (-0.3, 0.3), doc="and this far out of the bay (the slot frame's +x; m)"),
     )
 
     def update(self) -> str | None:
@@ -147,8 +145,7 @@ class PlanHandOverSlot(PlanHandLine):
                         detail=f"no slot {self.p['slot']!r} in the map (slots: {', '.join(sorted(self.services.slots))})")
             return None
         palm = self.services.planner.site_pose(self.p["side"], self.services.robot.joint_state()).position
-        out = self.p["out_m"] * rotation_of(slot).apply([1.0, 0.0, 0.0])
-        self.p["offset"] = [float(out[0]), float(out[1]), float(slot.position[2]) + self.p["height_m"] - float(palm[2])]
+        self.p["offset"] = [0.0, 0.0, float(slot.position[2]) + self.p["height_m"] - float(palm[2])]
         return super().update()
 
 

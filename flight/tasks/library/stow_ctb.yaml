@@ -47,29 +47,17 @@ children:
       check_type: verify_held
       check_params: {side: right, min_weight_n: 8.0}
       max_check_retries: 0
-  # lowered, the bag's back-bottom corner (under the hand as it hangs) lands on the shelf
+  # lowered, the bag's back-bottom corner (under the hand as it hangs) lands on the shelf and the
+  # bag turns ~15 deg towards lying on its bottom, the hand pressing it onto that corner; lower
+  # still, the bag is a strut on its corner and jams
   lower_bag:
     type: supervised_step
     params:
       plan_type: plan_hand_over_slot
-      plan_params: {step: lower, side: right, slot: $slot, height_m: 0.6, holding: ctb, force_max: 150.0,
-                    tolerance_m: 0.04, tolerance_deg: 15.0}
+      plan_params: {step: lower, side: right, slot: $slot, height_m: 0.54, holding: ctb, force_max: 150.0,
+                    tolerance_m: 0.04, tolerance_deg: 20.0}
       execute_type: execute_step
       execute_params: {step: lower}
-      check_type: verify_held
-      check_params: {side: right}
-      max_check_retries: 0
-  # the hand drawn 0.14 m out of the bay as it goes down: the corner drags on the shelf behind
-  # it and the bag turns a little towards lying on its bottom (straight down, the hanging bag is
-  # a strut on its corner and jams), so that, let go, it tips forward onto its bottom
-  lay_bag:
-    type: supervised_step
-    params:
-      plan_type: plan_hand_over_slot
-      plan_params: {step: lay, side: right, slot: $slot, height_m: 0.54, out_m: 0.14, holding: ctb, force_max: 150.0,
-                    tolerance_m: 0.05, tolerance_deg: 20.0}
-      execute_type: execute_step
-      execute_params: {step: lay}
       check_type: verify_held
       check_params: {side: right}
       max_check_retries: 0
@@ -107,8 +95,7 @@ subscriptions:
   - carry_to_slot.succeeded -> raise_bag.start
   - raise_bag.succeeded -> insert_bag.start
   - insert_bag.succeeded -> lower_bag.start
-  - lower_bag.succeeded -> lay_bag.start
-  - lay_bag.succeeded -> release_bag.start
+  - lower_bag.succeeded -> release_bag.start
   - release_bag.succeeded -> back_off.start
   - back_off.succeeded -> stand_back.start
   - stand_back.succeeded -> look_at_slot.start
@@ -117,7 +104,6 @@ subscriptions:
   - raise_bag.failed -> self.failed
   - insert_bag.failed -> self.failed
   - lower_bag.failed -> self.failed
-  - lay_bag.failed -> self.failed
   - release_bag.failed -> self.failed
   - back_off.failed -> self.failed
   - stand_back.failed -> self.failed
