@@ -234,8 +234,8 @@ class VerifySeated(Task):
         Param("settle_s", float, 1.0, (0.0, 30.0)),
         Param("observe_s", float, 3.0, (0.5, 60.0)),
         Param("min_sightings", int, 3, (1, 1000)),
-        Param("depth_m", list, [0.15, 0.72], doc="[min, max]: the centre this far into the bay (m): its front "
-              "inside the bay's front, its back before the back panel (0.84 m in)"),
+        Param("depth_m", list, [0.15, 0.75], doc="[min, max]: the centre this far into the bay (m): its front "
+              "inside the bay's front, its back at most at the back panel (0.84 m in), with the estimate's error"),
         Param("max_sideways_m", float, 0.12, (0.0, 0.4)),
         Param("height_m", list, [0.0, 0.25], doc="[min, max]: the template frame over the shelf (m)"),
         Param("max_turn_deg", float, 20.0, (0.0, 90.0), doc="as far as a bay holds bags turned (the world's)"),
