@@ -126,6 +126,12 @@ class StepMemory(JournaledMemory):
         rec = self._steps.get(step)
         return dict(rec.reference.poses) if rec is not None and rec.reference is not None else {}
 
+    def reference_began(self, step: str) -> float | None:
+        """When the block whose first plan is ``step``'s reference began (None: no reference,
+        or a block with no start time)."""
+        rec = self._steps.get(step)
+        return rec.reference.began if rec is not None and rec.reference is not None else None
+
     def contact_paths(self, step: str) -> list[ContactPath]:
         rec = self._steps.get(step)
         return list(rec.contact_paths) if rec is not None else []

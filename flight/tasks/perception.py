@@ -59,7 +59,9 @@ class VerifyMoved(Task):
     restart of the flight process, do not move it); after
     ``settle_s`` (so the filter window holds only new samples) it compares the newest filtered
     pose. ``vanish_ok``: an object no longer seen while other markers still are counts as moved
-    (a released strap swings out of view; a blind camera proves nothing). An object whose
+    (a released strap swings out of view; a blind camera proves nothing), if it was seen
+    steadily before its step began (an object seen in few frames then proves nothing by not
+    being seen now; with no record of before, as in a restarted flight, the vanish counts). An object whose
     template the operator placed (perception never saw its marker) cannot be judged by the
     robot's looking, and the next step cannot tell either (a bag can be dragged out under a
     latched strap): the check asks the operator, who sees the snapshot. ``skip``: it moved, go
@@ -114,7 +116,14 @@ class VerifyMoved(Task):
                               responses=(Action.SKIP, Action.RETRY, Action.ABORT))
             return None
         if moved is None and self.p["vanish_ok"] and self._seen.vanished(fresh_after):
-            self.finish("done", moved_m=None, vanished=True)
+            began = memory_of(self).reference_began(self.p["step"])
+            if self._seen.steady_before(began):
+                self.finish("done", moved_m=None, vanished=True)
+                return None
+            seen, frames = self._seen.seen_before(began)
+            self._not_moved(None, detail=f"{self.p['object']} not seen since the action, but it was seen in only "
+                                         f"{seen} of {frames} frames before its step began: not seeing it now "
+                                         "proves nothing")
             return None
         self._not_moved(moved)
         return None

@@ -177,7 +177,9 @@ class TactileSearch(Task):
                 self._backing_out = True
             return None
         moved = self._seen.move(self._observe_from + 0.5, self._ref)
-        if (moved is not None and moved >= self.p["min_move_m"]) or self._seen.vanished(self._observe_from + 0.5):
+        gone = (self._seen.vanished(self._observe_from + 0.5)
+                and self._seen.steady_before(memory_of(self).reference_began(self.p["step"])))
+        if (moved is not None and moved >= self.p["min_move_m"]) or gone:
             self._tried.append({**self._probe, "result": "released"})
             self.services.count("recoveries_tactile")
             self.finish("done", probe=self._probe, probes=len(self._tried))
