@@ -118,6 +118,14 @@ class TactileSearch(Task):
         """Plan the next probe (skipping probes that cannot be planned) or give up."""
         s = self.services
         while self._probes and self.now < self._deadline:
+            if self.p["object"] not in s.scene:
+                # perception took the template out (its marker unseen for a while): there is
+                # nothing left to search around
+                self._run = None
+                self.finish("failed", reason="no_template",
+                            detail=f"the {self.p['object']}'s template left the scene (its marker not seen) "
+                                   f"after {len(self._tried)} probes", tried_probes=self._tried[-12:])
+                return
             lateral, vertical, harder = self._probes.pop(0)
             deeper = self._ring_deeper if harder is None else harder
             s.scene.set_offset(self.p["object"], self._shift(lateral, vertical), self._base_rpy)
@@ -131,12 +139,17 @@ class TactileSearch(Task):
             self._tried.append({**self._probe, "result": plan.outcome.reason.value})
         self._give_up()
 
+    def _restore_offset(self) -> None:
+        """The template's offset as the search found it (if perception has not taken it out)."""
+        if self.p["object"] in self.services.scene:
+            self.services.scene.set_offset(self.p["object"], self._base_t, self._base_rpy)
+
     def _fail_on_fault(self, detail: str) -> None:
-        self.services.scene.set_offset(self.p["object"], self._base_t, self._base_rpy)
+        self._restore_offset()
         self.finish("failed", reason="fault", detail=detail)
 
     def _give_up(self) -> None:
-        self.services.scene.set_offset(self.p["object"], self._base_t, self._base_rpy)
+        self._restore_offset()
         self._run = None
         self.finish("failed", reason="search_exhausted",
                     detail=f"{len(self._tried)} probes around the estimate; the {self.p['object']} did not move",

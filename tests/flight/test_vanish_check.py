@@ -9,7 +9,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from flight.perception.messages import MARKERS_TOPIC, MarkerDetection, MarkerDetections, ObjectPose, object_pose_topic
+from flight.affordance.scene import PlanningScene
+from flight.affordance.template import TemplateLibrary
+from flight.control.outcome import Outcome, Reason
+from flight.perception.messages import (MARKERS_TOPIC, MarkerDetection, MarkerDetections, ObjectPose, TemplatePlacement,
+                                        object_pose_topic)
+from flight.planning.motion import Plan
 from flight.robot.interface import Pose
 from flight.taskforce import BlockSpec, Engine, build
 from flight.tasks.memory import StepMemory
@@ -95,3 +100,43 @@ def test_steady_means_four_in_five_frames_of_the_window_before(seen: int, share_
     assert sight.seen_before(began) == (seen, 15)
     assert sight.steady_before(began) is share_ok
     assert sight.seen_before(began + 2 * STEADY_WINDOW_S) == (0, 0)  # frames older than the window do not count
+
+
+class _PlannerLosingTheTemplate:
+    """Each probe's plan cannot be made, and while the first is tried perception takes the
+    template out (its marker not seen for a while)."""
+
+    def __init__(self, scene: PlanningScene) -> None:
+        self.scene, self.calls = scene, 0
+
+    def plan_set(self, obj: str, waypoint_set: str, state: object, **kw: object) -> Plan:
+        self.calls += 1
+        self.scene.on_remove(obj)
+        return Plan(Outcome("plan", Reason.NO_IK, "no pose reaches it", obj, waypoint_set), obj, waypoint_set, "right")
+
+
+def test_a_search_whose_template_leaves_the_scene_fails_saying_so() -> None:
+    spec = BlockSpec("search_like")
+    spec.add("plan", "record_plan", step="press", object="restraint", position=P1)
+    spec.add("search", "tactile_search", step="press", object="restraint", rings=2, max_probes=8)
+    spec.chain("plan", "search")
+    spec.connect("search.done", "self.succeeded")
+    spec.connect("search.failed", "self.failed")
+    clock = ManualClock(10.0)
+    scene = PlanningScene(TemplateLibrary())
+    scene.on_upsert(TemplatePlacement("restraint", "restraint_buckle", RESTRAINT, clock.now()))
+    planner = _PlannerLosingTheTemplate(scene)
+    robot = SimpleNamespace(joint_state=lambda: None)
+    services = SimpleNamespace(bus=TopicBus(), scene=scene, planner=planner, robot=robot, clock=clock)
+    eng = Engine(build(spec, "search_like", REG), clock, services=services, memory=StepMemory())
+    events = []
+    eng.on_event(events.append)
+    eng.start()
+    for _ in range(20):
+        eng.tick()
+        clock.advance(0.05)
+        if eng.finished:
+            break
+    failed = [e.payload for e in events if e.source.endswith("search") and e.name == "failed"]
+    assert eng.outcome == "failed" and failed and failed[0].get("reason") == "no_template", failed
+    assert planner.calls == 1  # no probe planned on a template that is gone
