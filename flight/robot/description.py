@@ -6,6 +6,11 @@ them, the planner plans within them and the benchmark measures against them. The
 the arm with a 15 kg bag at the palm in the mission's postures (R2 carries ~9 kg per arm; the
 bag rests partly on the shelf while it is drawn out); tests/robot checks that against gravity.
 
+The rig also lifts: ARGOS follows the robot in three dimensions, so the carriage has a vertical
+slide whose drive carries the whole robot (243 kg, 2.4 kN) and a bag in its hand; its range,
+from the floor-standing height up to the upper shelf's working height and a little beyond, is
+the one figure both the simulation's joint and the autonomy's standing places use.
+
 Names follow docs/contracts.md ("The robot model"). Units: rad/s and N m for hinges, m/s and N
 for the carriage's slides.
 """
@@ -15,12 +20,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["COMMAND_FRACTION", "JointLimit", "LIMITS", "command_speeds", "limit"]
+__all__ = ["CARRIAGE_Z_RANGE", "COMMAND_FRACTION", "JointLimit", "LIMITS", "command_speeds", "limit"]
 
 # The planner and the station moves command at most this share of a joint's speed limit; the
 # controller's rate limit sits at the same share, so the servo's lag and overshoot (and a
 # contact letting go) have headroom below the limit itself.
 COMMAND_FRACTION = 0.9
+
+# m: the carriage's vertical slide, 0 where the robot stands on the floor (its waist 1.0 m up);
+# the upper shelf is 0.83 m above the lower one
+CARRIAGE_Z_RANGE = (0.0, 0.9)
 
 
 @dataclass(frozen=True)
@@ -61,6 +70,7 @@ def _table() -> dict[str, JointLimit]:
     out = {
         "carriage_x": JointLimit(0.1, 3000.0),
         "carriage_y": JointLimit(0.1, 3000.0),
+        "carriage_z": JointLimit(0.1, 6000.0),  # the robot's weight, a held bag's and the headroom of x and y
         "carriage_yaw": _dps(10, 2000.0),
         "waist": _dps(10, 400.0),
         "neck_0": _dps(30, 40.0), "neck_1": _dps(30, 40.0), "neck_2": _dps(30, 40.0),

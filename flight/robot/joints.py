@@ -6,10 +6,13 @@ the autonomy never needs the model to know them.
 
 from __future__ import annotations
 
-__all__ = ["ARM_JOINTS", "CAMERAS", "CARRIAGE_JOINTS", "HAND_JOINTS", "JOINT_NAMES", "NECK_JOINTS", "PALM_SITES", "ROBOT_SITES",
+__all__ = ["ARM_JOINTS", "CAMERAS", "CARRIAGE_JOINTS", "CARRIAGE_SLIDES", "HAND_JOINTS", "JOINT_NAMES", "NECK_JOINTS", "PALM_SITES", "ROBOT_SITES",
            "TOUCH_PADS", "WAIST_JOINT"]
 
-CARRIAGE_JOINTS: tuple[str, ...] = ("carriage_x", "carriage_y", "carriage_yaw")
+# the rig the robot hangs in: floor slides x and y and the vertical slide z (read by odometry),
+# then the turn about z
+CARRIAGE_SLIDES: tuple[str, ...] = ("carriage_x", "carriage_y", "carriage_z")
+CARRIAGE_JOINTS: tuple[str, ...] = CARRIAGE_SLIDES + ("carriage_yaw",)
 WAIST_JOINT = "waist"
 NECK_JOINTS: tuple[str, ...] = ("neck_0", "neck_1", "neck_2")
 _ARM_SUFFIXES = ("joint0", "joint1", "joint2", "joint3", "joint4", "wrist_pitch", "wrist_yaw")

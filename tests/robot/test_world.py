@@ -17,7 +17,7 @@ from flight.robot.sim import model as robot_model
 from flight.robot.sim.world import OPS_DIR, build_world
 
 CONTRACT_JOINTS = (
-    ["carriage_x", "carriage_y", "carriage_yaw", "waist", "neck_0", "neck_1", "neck_2"]
+    ["carriage_x", "carriage_y", "carriage_z", "carriage_yaw", "waist", "neck_0", "neck_1", "neck_2"]
     + [f"r_{s}" for s in ("joint0", "joint1", "joint2", "joint3", "joint4", "wrist_pitch", "wrist_yaw")]
     + [f"l_{s}" for s in ("joint0", "joint1", "joint2", "joint3", "joint4", "wrist_pitch", "wrist_yaw")]
     + [f"r_{s}" for s in ("thumb_0", "thumb_1", "thumb_2", "thumb_3", "index_0", "index_1", "index_2",

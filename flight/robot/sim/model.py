@@ -1,6 +1,7 @@
-"""The robot's MJCF: an R2-like upper body on a planar carriage, written by the project.
+"""The robot's MJCF: an R2-like upper body on a carriage that drives, lifts and turns, written by the project.
 
-One root body, ``carriage`` (slide x, slide y, hinge yaw: the paper's gravity-offload rig),
+One root body, ``carriage`` (slide x, slide y, slide z, hinge yaw: the paper's gravity-offload
+rig, which follows the robot in three dimensions),
 carries the pedestal, the waist, the torso, a 3-DoF neck with a stereo camera pair, and two
 7-DoF arms with R2's joint order, limits and segment lengths (upper arm and forearm 0.36 m),
 each ending in a 12-joint hand. The same text serves MuJoCo (the world adds the rack and bag)
@@ -55,7 +56,7 @@ UPPER_ARM = 0.36
 FOREARM = 0.36
 SHOULDER_Y = 0.22  # shoulder centre off the torso's mid-plane
 SHOULDER_Z = 0.45  # above the waist joint
-WAIST_Z = 1.0  # waist joint above the floor (the carriage pedestal)
+WAIST_Z = 1.0  # waist joint above the floor (the carriage pedestal), the carriage lowered
 
 # Robot geoms collide with the world (contype 2 meets the world's conaffinity 3) but never
 # with each other or the floor (conaffinity 0).
@@ -99,6 +100,7 @@ _WAIST_DYN = (_deg(-160, 160), 4000.0, 1.0, 10.0)
 _CARRIAGE_DYN = {
     "carriage_x": ((-3.0, 3.0), 40000.0, 0.0, 500.0),
     "carriage_y": ((-3.0, 3.0), 40000.0, 0.0, 500.0),
+    "carriage_z": (description.CARRIAGE_Z_RANGE, 40000.0, 0.0, 500.0),
     "carriage_yaw": (_deg(-180, 180), 20000.0, 0.0, 300.0),
 }
 # Hand joints: limits and a small stiff-enough servo; grip effort scales the torque limit.
@@ -330,7 +332,7 @@ def robot_element() -> ET.Element:
     """The ``carriage`` body with the whole robot under it."""
     carriage = ET.Element("body", name="carriage", pos="0 0 0")
     for name, axis, jtype in (("carriage_x", "1 0 0", "slide"), ("carriage_y", "0 1 0", "slide"),
-                              ("carriage_yaw", "0 0 1", "hinge")):
+                              ("carriage_z", "0 0 1", "slide"), ("carriage_yaw", "0 0 1", "hinge")):
         lim, _, arm, damp = _CARRIAGE_DYN[name]
         _joint(carriage, name, axis, lim, arm, damp, jtype)
     _geom(carriage, name="carriage_platform", type="box", pos="0 0 0.07", size="0.35 0.3 0.05",

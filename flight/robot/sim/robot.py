@@ -26,6 +26,7 @@ from flight.robot.interface import (
     TrajectoryStatus,
     Wrench,
 )
+from flight.robot.joints import CARRIAGE_SLIDES
 from flight.robot.sim import model as robot_model
 from flight.robot.sim.controller import CONTROL_DT, JointController
 from flight.robot.sim.pacer import Pacer
@@ -69,7 +70,7 @@ class MujocoRobot:
         self._ft_site = {side: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{p}wrist_ft")
                          for side, p in _PREFIX.items()}
         self._hand_body = {side: sim.world.body(f"{p}hand") for side, p in _PREFIX.items()}
-        self._encoders = EncoderNoise(sim.world.spec.sensing, self._names, robot_model.CARRIAGE_JOINTS[:2])
+        self._encoders = EncoderNoise(sim.world.spec.sensing, self._names, CARRIAGE_SLIDES)
         self._sim_offset = 0.0
         self._debt = 0.0
 
@@ -94,8 +95,8 @@ class MujocoRobot:
 
     def base_in_odom(self) -> Pose:
         joints = robot_model.CARRIAGE_JOINTS
-        x, y, yaw = self._encoders.read(joints, self._ctl.q(joints))
-        return Pose(np.array([x, y, 0.0]), np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]))
+        x, y, z, yaw = self._encoders.read(joints, self._ctl.q(joints))
+        return Pose(np.array([x, y, z]), np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]))
 
     # ------------------------------------------------------------------ cameras
     def camera_names(self) -> tuple[str, ...]:
