@@ -20,13 +20,15 @@ boxes:
 # bag's front face is 0.70 m in front of the shoulders, both CTB markers and the buckle marker
 # are in both head cameras' views, and the right hand reaches the buckle button (POINT preset,
 # pushing along +x odom) and the CTB's top-edge front handle (palm down, fingers forward) within R2's
-# limits (checked by tests/robot/test_reachability.py).
+# limits (checked by tests/robot/test_reachability.py). Every station stands on the floor
+# (carriage_z 0): the standing places by an object lift the carriage for one above the arms'
+# reach (flight/tasks/standing.py, remove-ctb on the upper shelf).
 stations:
   start:
-    joints: {carriage_x: 0.0, carriage_y: 0.0, carriage_yaw: 0.0, waist: 0.0,
+    joints: {carriage_x: 0.0, carriage_y: 0.0, carriage_z: 0.0, carriage_yaw: 0.0, waist: 0.0,
              neck_0: 0.0, neck_1: 0.0, neck_2: 0.0}
   rack_front:
-    joints: {carriage_x: 1.35, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
+    joints: {carriage_x: 1.35, carriage_y: 0.25, carriage_z: 0.0, carriage_yaw: 0.0, waist: 0.0,
              neck_0: -0.262, neck_1: -0.305, neck_2: -0.262}
     arms:
       right_ready: {r_joint0: -0.435, r_joint1: -0.16, r_joint2: -1.278, r_joint3: -2.224,
@@ -37,15 +39,15 @@ stations:
   # looking into an upper slot (its shelf at 1.83 m) from the place in front of it: the head
   # tilted up as far as the neck goes
   rack_look_upper:
-    joints: {carriage_x: 1.35, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
+    joints: {carriage_x: 1.35, carriage_y: 0.25, carriage_z: 0.0, carriage_yaw: 0.0, waist: 0.0,
              neck_0: 0.17, neck_1: -0.305, neck_2: 0.17}
   # the pull: the carriage backs 0.45 m with the hand closed on the CTB's front handle (the arm
   # holds its grasp posture, so no arm joints here); the bag comes ~0.35 m out onto the ledge
   pull_out:
-    joints: {carriage_x: 0.90, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
+    joints: {carriage_x: 0.90, carriage_y: 0.25, carriage_z: 0.0, carriage_yaw: 0.0, waist: 0.0,
              neck_0: -0.262, neck_1: -0.305, neck_2: -0.262}
   carry_clear:
-    joints: {carriage_x: 0.55, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
+    joints: {carriage_x: 0.55, carriage_y: 0.25, carriage_z: 0.0, carriage_yaw: 0.0, waist: 0.0,
              neck_0: -0.262, neck_1: -0.305, neck_2: -0.262}
 
 # The rack's slots: each bay's open front, centred, on its shelf's top; +x out of the rack (the

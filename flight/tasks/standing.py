@@ -3,8 +3,9 @@
 Where the robot stands to work on a bag, and where it backs off to when it pulls the bag out
 and carries it clear, are fixed relations to the bag's template (its pose as perception
 placed it, or as a step planned with it), never fixed points in the map: a bag shifted,
-turned or in another slot moves the standing places with it. The map only says where the
-rack's bays are, so the robot knows where to look first.
+turned or in another slot moves the standing places with it, up to the upper shelf (the
+carriage lifts the robot until the object is within its arms' working height). The map only
+says where the rack's bays are, so the robot knows where to look first.
 """
 
 from __future__ import annotations
@@ -17,13 +18,15 @@ from scipy.spatial.transform import Rotation
 
 from flight.control.checks import force_magnitude
 from flight.geometry import pose_from, rotation_of
+from flight.robot.description import CARRIAGE_Z_RANGE
 from flight.robot.interface import Pose, Side
 from flight.robot.joints import CARRIAGE_JOINTS
 from flight.taskforce import Event, Param, register_task
 from flight.tasks.memory import memory_of
 from flight.tasks.motion import MoveToStation
 
-__all__ = ["FORCE_DEBOUNCE_S", "MoveNearObject", "PullNearObject", "base_pose_near", "heading_of", "turned_to"]
+__all__ = ["FORCE_DEBOUNCE_S", "MoveNearObject", "PullNearObject", "base_pose_near", "heading_of", "standing_height",
+           "turned_to"]
 
 FORCE_DEBOUNCE_S = 0.05  # a wrist force must stay above its limit this long to count
 MAX_BASE_TILT_DEG = 20.0  # an object tilted more than this has no floor heading to stand by
@@ -39,16 +42,28 @@ def heading_of(pose: Pose) -> float:
     return math.atan2(float(x_axis[1]), float(x_axis[0]))
 
 
-def base_pose_near(object_pose: Pose, stand_off: Sequence[float]) -> dict[str, float]:
+def standing_height(object_pose: Pose, reach_top: float) -> float:
+    """The carriage's height (m) for working on an object: lowered while the object's frame is
+    at most ``reach_top`` above the floor (what the arms reach with the carriage down), lifted
+    by the excess above it, within the slide's range (a higher object stays out of reach)."""
+    lo, hi = CARRIAGE_Z_RANGE
+    return min(hi, max(lo, float(object_pose.position[2]) - reach_top))
+
+
+def base_pose_near(object_pose: Pose, stand_off: Sequence[float], reach_top: float | None = None) -> dict[str, float]:
     """Carriage joint targets (odom x, y, yaw) that put the base at ``stand_off`` = (x, y,
-    yaw_deg) in the object's floor frame (its heading, origin under its centre)."""
+    yaw_deg) in the object's floor frame (its heading, origin under its centre); with
+    ``reach_top``, its height too (:func:`standing_height`)."""
     dx, dy, dyaw_deg = (float(v) for v in stand_off)
     psi = heading_of(object_pose)
     c, s = math.cos(psi), math.sin(psi)
     px, py = float(object_pose.position[0]), float(object_pose.position[1])
     yaw = math.remainder(psi + math.radians(dyaw_deg), 2 * math.pi)
-    x_name, y_name, yaw_name = CARRIAGE_JOINTS
-    return {x_name: px + c * dx - s * dy, y_name: py + s * dx + c * dy, yaw_name: yaw}
+    x_name, y_name, z_name, yaw_name = CARRIAGE_JOINTS
+    out = {x_name: px + c * dx - s * dy, y_name: py + s * dx + c * dy, yaw_name: yaw}
+    if reach_top is not None:
+        out[z_name] = standing_height(object_pose, reach_top)
+    return out
 
 
 def turned_to(pose: Pose, heading: float, about: Sequence[float]) -> Pose:
@@ -72,6 +87,9 @@ class MoveNearObject(MoveToStation):
         Param("object", str, "", doc="the template the base is placed by"),
         Param("slot", str, "", doc="or a slot of the map (where to stand and look before anything is seen)"),
         Param("stand_off", list, required=True, doc="[x, y, yaw_deg]: the base in the object's floor frame"),
+        Param("reach_top_m", float, 0.0, (0.0, 3.0), doc="the highest the object's frame may be above the floor "
+              "for the arms to work it with the carriage lowered: a higher object lifts the carriage by the "
+              "excess (0: the carriage keeps the station's height)"),
         Param("reference_step", str, "", doc="use the object's pose of this step's first plan, not the live template"),
         Param("max_move_m", float, 3.0, (0.05, 5.0), doc="refuse a standing place farther than this from the base"),
         Param("wait_s", float, 5.0, (0.0, 120.0), doc="how long to wait for the object's template"),
@@ -116,7 +134,7 @@ class MoveNearObject(MoveToStation):
             self.finish("failed", reason="bad_params", detail=f"stand_off must be [x, y, yaw_deg], got {offset!r}")
             return None
         try:
-            base = base_pose_near(pose, offset)
+            base = base_pose_near(pose, offset, self.p["reach_top_m"] or None)
         except ValueError as exc:
             self.finish("failed", reason="no_standing_place", detail=str(exc))
             return None

@@ -19,18 +19,23 @@ children:
   move_to_rack:
     type: supervised_step
     params:
-      # in front of the slot the command names (the map's), looking into it
+      # in front of the slot the command names (the map's), looking into it: for a slot of the
+      # upper shelf (0.83 m above the lower one) the carriage lifts the robot 0.81 m, so the
+      # head sees into it as into a lower slot from the floor
       execute_type: move_near_object
-      execute_params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0]}
+      execute_params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0], reach_top_m: 1.02}
   look: {type: wait_for_templates, params: {objects: [restraint, ctb], timeout_s: 20.0}}
   # where the robot works is a relation to the bag it sees, not a point of the map: the base
-  # stands 0.825 m out from the bag's centre, 0.25 m to the bag's left, facing it
+  # stands 0.825 m out from the bag's centre, 0.25 m to the bag's left, facing it; the arms work a
+  # bag's template up to 1.23 m over the floor (a single CTB on the lower shelf is at 1.21 m, a
+  # half one at 1.03 m: the carriage stays down), a higher one lifts the carriage by the excess
   approach:
     type: supervised_step
     params:
       execute_type: move_near_object
       # a bag seen more than 0.5 m from where the slot put the robot is not the bag of that slot
-      execute_params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0], max_move_m: 0.5}
+      execute_params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0], max_move_m: 0.5,
+                       reach_top_m: 1.23}
   press_buckle:
     type: recovering_step
     params:
@@ -78,7 +83,7 @@ children:
       # along that axis (reference: the grasp's estimate)
       execute_type: pull_near_object
       execute_params: {station: pull_out, object: ctb, reference_step: grasp, stand_off: [1.125, -0.25, 180.0],
-                       template: ctb, waypoint_set: front_handle_right}
+                       reach_top_m: 1.23, template: ctb, waypoint_set: front_handle_right}
       check_type: verify_moved
       check_params: {object: ctb, step: grasp, min_move_m: 0.2, axis: [1.0, 0.0, 0.0], axis_frame: object}
   # the bag rests on the ledge: the fingers must still be closed on its handle (a hand that
@@ -115,7 +120,7 @@ children:
       # turned on the way about the hooked bar to face the way its slot does: a bag turned in its
       # bay would leave the ledge one back corner first, roll off it and twist out of the hook
       execute_params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0],
-                       speed: 0.4, square_to: $slot, turn_about: [0.17, 0.0]}
+                       reach_top_m: 1.23, speed: 0.4, square_to: $slot, turn_about: [0.17, 0.0]}
       # off the ledge the bag hangs in the hook: the wrist carries its weight (1.8-15 kg bags:
       # 18-147 N; 8 N or more over the tare) and the fingers stay closed on the handle. A
       # dropped bag also moved, so only this tells it: asked at once, never a success
