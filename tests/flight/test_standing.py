@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import math
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+import yaml
 from scipy.spatial.transform import Rotation
 
 from flight.geometry import compose, inverse, pose_from
+from flight.robot.description import CARRIAGE_Z_RANGE
 from flight.robot.interface import Pose
-from flight.tasks.standing import base_pose_near, heading_of, turned_to
+from flight.tasks.standing import base_pose_near, heading_of, standing_height, turned_to
+
+MISSION = Path(__file__).resolve().parents[2] / "flight" / "tasks" / "library" / "remove_ctb.yaml"
 
 STAND_OFF = (0.825, -0.25, 180.0)  # the mission's: 0.825 m out of the bag's front, 0.25 m to its left
 
@@ -60,3 +66,36 @@ def test_a_turned_bag_is_squared_to_its_slot_about_the_hooked_bar(dyaw: float) -
     # the base placed by the squared bag holds it, as planned, squared to the slot
     joints = base_pose_near(squared, STAND_OFF)
     assert joints["carriage_yaw"] == pytest.approx(0.0, abs=1e-9)
+
+
+def _mission_reach_tops() -> dict[str, float]:
+    """The reach_top_m of each standing place of the remove-ctb mission file."""
+    doc = yaml.safe_load(MISSION.read_text())
+    return {name: child["params"]["execute_params"]["reach_top_m"] for name, child in doc["children"].items()
+            if "reach_top_m" in (child.get("params") or {}).get("execute_params", {})}
+
+
+def test_the_carriage_lifts_to_a_bag_on_the_upper_shelf_and_stays_down_for_the_lower() -> None:
+    tops = _mission_reach_tops()
+    assert set(tops) == {"move_to_rack", "approach", "pull_bag", "carry_clear"}
+    by_bag = tops["approach"]
+    assert {tops["pull_bag"], tops["carry_clear"]} == {by_bag}
+    # the templates' frames as perception places them: a single CTB's 0.21 m over its shelf, a
+    # half one's 0.03 m (its markers keep their place by the handle); a few mm of estimate error
+    for shelf in (1.0, 1.83):
+        for frame_over_shelf in (0.21, 0.03):
+            for err in (-0.005, 0.0, 0.005):
+                bag = pose_from([2.175, 0.0, shelf + frame_over_shelf + err], Rotation.from_euler("z", 180, degrees=True))
+                z = base_pose_near(bag, STAND_OFF, by_bag)["carriage_z"]
+                if shelf == 1.0:
+                    assert z == 0.0  # the lower shelf: where the robot stood before the carriage could lift
+                else:
+                    # the bag's frame as far over the lowered robot's reach as the lower single one's
+                    assert z == pytest.approx(shelf + frame_over_shelf + err - by_bag, abs=1e-9) and z > 0.6
+    # the first look, by the slot's frame (on its shelf's top), stands at the single bag's height
+    for shelf, lift in ((1.0, 0.0), (1.83, 0.81)):
+        slot = pose_from([1.85, 0.0, shelf], Rotation.from_euler("z", 180, degrees=True))
+        assert standing_height(slot, tops["move_to_rack"]) == pytest.approx(lift, abs=1e-9)
+    # the slide's range bounds it; without a reach the carriage keeps the station's height
+    assert standing_height(pose_from([2.0, 0.0, 3.5], Rotation.identity()), by_bag) == CARRIAGE_Z_RANGE[1]
+    assert "carriage_z" not in base_pose_near(_bag(2.175, 0.0, 0.0), STAND_OFF)
