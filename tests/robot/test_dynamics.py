@@ -1,5 +1,6 @@
 """R2-like drives: no joint moves faster than its speed limit whatever it is commanded, the
-fingers take at least half a second to close, the arm links carry their own weight and hold
+fingers take at least half a second to close, the carriage lifts the whole robot within its
+slide's speed and range, the arm links carry their own weight and hold
 their posture through the controller's gravity feed-forward (even with a soft arm), the drives'
 torque stays within its limits, and those limits hold the arm with a 15 kg bag."""
 
@@ -10,7 +11,7 @@ import pytest
 
 from flight.planning.kinematics import Kinematics
 from flight.robot.hands import preset_targets
-from flight.robot.description import LIMITS
+from flight.robot.description import CARRIAGE_Z_RANGE, LIMITS
 from flight.robot.interface import HandPreset, JointTrajectory
 from flight.robot.sim import model as robot_model
 from flight.robot.sim.controller import CONTROL_DT
@@ -147,3 +148,23 @@ def test_the_torque_limits_hold_the_arm_with_a_15_kg_bag(posture: str) -> None:
     limits = np.array([LIMITS[n].torque for n in ARM])
     assert np.all(need < limits), dict(zip(ARM, need.round(1)))
     assert need.max() > 50.0  # a real load (not a posture that hangs on the joints' axes)
+
+
+def test_the_carriage_lifts_and_lowers_the_robot_within_its_slide_limits() -> None:
+    rig = make_rig()
+    robot = rig.robot
+    lift = ("carriage_z",)
+    spec = robot_model.joint_specs()["carriage_z"]
+    assert (spec.lower, spec.upper) == CARRIAGE_Z_RANGE and spec.speed == LIMITS["carriage_z"].speed
+    robot.command_positions(lift, np.array([0.3]))
+    up = _peak_speeds(robot, lift, 4.0)
+    state = robot.joint_state()
+    assert state.get("carriage_z") == pytest.approx(0.3, abs=0.003)  # the drive carries the robot's weight
+    weight = float(rig.sim.model.body_subtreemass[rig.sim.world.body("carriage")] * 9.81)
+    assert state.effort[state.names.index("carriage_z")] == pytest.approx(weight, rel=0.02)
+    assert robot.base_in_odom().position[2] == pytest.approx(0.3, abs=0.003)  # the cameras' base rose with it
+    robot.command_positions(lift, np.array([-0.5]))  # below the slide's range: to its bottom, going down with gravity
+    down = _peak_speeds(robot, lift, 4.0)
+    limit = LIMITS["carriage_z"].speed
+    assert 0.8 * limit <= up[0] <= limit and 0.8 * limit <= down[0] <= limit, (up, down)
+    assert robot.joint_state().get("carriage_z") == pytest.approx(CARRIAGE_Z_RANGE[0], abs=0.003)
