@@ -13,6 +13,10 @@ Figures come in groups, each one function returning a dict of measured figures (
   ``max_base_yaw_deg_s``), and ``finger_close_s``, the shortest time any POWER close took from
   the command until the fingers stopped (on the handle or at the preset); plus the mission's
   ``mission_outcome`` and on-board ``task_time_s``.
+* ``lift_figures``: the carriage's vertical slide driven through its whole range and back by the
+  controller (the robot alone, on a ManualClock): ``max_lift_m_s`` its peak speed either way,
+  ``lift_stroke_s`` the time up the range, ``lift_hold_mm`` how far it sags at the top holding
+  the robot's weight, ``lift_effort_of_weight`` its drive's force there over that weight.
 * ``hold_figures`` (:mod:`scenarios.bench._restraint_hold`): ``latched_hold_n``, the worst case
   over handles and outward directions of the largest pull the latched strap holds (no hand:
   a force applied at the handle), and ``released_hold_n``, what the released restraint adds to
@@ -30,10 +34,13 @@ import numpy as np
 
 from flight.app import FlightApp
 from flight.autonomy import Autonomy
+from flight.robot.description import CARRIAGE_Z_RANGE
 from flight.robot.interface import HandPreset
 from flight.robot.sim import model as robot_model
 from flight.robot.sim.oracle import descends_from
+from flight.robot.sim.controller import CONTROL_DT
 from flight.robot.sim.physics import Simulation
+from flight.robot.sim.robot import MujocoRobot
 from flight.simhost import SimHost
 from scenarios.bench._restraint_hold import hold_figures
 from scenarios.bench._linksim import offline_endpoint
@@ -57,6 +64,8 @@ TARGETS: dict[str, tuple[str, float]] = {
     "max_waist_deg_s": ("<=", 10.0),
     "max_base_m_s": ("<=", 0.1),
     "max_base_yaw_deg_s": ("<=", 10.0),
+    "max_lift_m_s": ("<=", 0.1),
+    "lift_hold_mm": ("<=", 3.0),
     "finger_close_s": (">=", 0.5),
     "gravcomp_arm_links": ("<=", 0),
     "task_time_s": ("<=", 180.0),
@@ -152,7 +161,36 @@ def motion_figures() -> dict[str, Any]:
         host.close()
 
 
-GROUPS: list[FigureGroup] = [model_figures, motion_figures, hold_figures]
+def lift_figures() -> dict[str, Any]:
+    sim = Simulation()
+    try:
+        robot = MujocoRobot(sim, ManualClock())
+        lift = ("carriage_z",)
+        lo, hi = CARRIAGE_Z_RANGE
+        dof = int(sim.model.jnt_dofadr[sim.model.joint("carriage_z").id])
+        peak, stroke = 0.0, None
+        for goal in (hi, lo):
+            robot.command_positions(lift, np.array([goal]))
+            t0 = robot.now()
+            while robot.now() - t0 < 2 * (hi - lo) / 0.1 + 5:  # twice the stroke at the slide's limit
+                robot.advance(CONTROL_DT)
+                peak = max(peak, abs(float(sim.data.qvel[dof])))
+                if goal == hi and stroke is None and robot.joint_state().get("carriage_z") >= hi - 0.001:
+                    stroke = robot.now() - t0
+                    robot.advance(2.0)
+                    state = robot.joint_state()
+                    sag = hi - state.get("carriage_z")
+                    weight = float(sim.model.body_subtreemass[sim.world.body("carriage")] * -sim.model.opt.gravity[2])
+                    effort = float(state.effort[state.names.index("carriage_z")]) / weight
+                    break
+        return {"max_lift_m_s": round(peak, 4), "lift_stroke_s": None if stroke is None else round(stroke, 2),
+                "lift_hold_mm": None if stroke is None else round(sag * 1000, 2),
+                "lift_effort_of_weight": None if stroke is None else round(effort, 3)}
+    finally:
+        sim.close()
+
+
+GROUPS: list[FigureGroup] = [model_figures, lift_figures, motion_figures, hold_figures]
 
 
 def _meets(value: Any, target: tuple[str, float]) -> str:
