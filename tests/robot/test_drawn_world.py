@@ -118,7 +118,7 @@ def test_buckle_force_strap_tension_and_sensor_noise() -> None:
     q = np.array([noisy.joint_state().position for _ in range(200)])
     std = q.std(axis=0)
     names = noisy.joint_names()
-    assert 0.0015 < float(np.median(std[3:])) < 0.0025 and 0.003 < std[names.index("carriage_x")] < 0.005
+    assert 0.0015 < float(np.median(std[names.index("waist"):])) < 0.0025 and 0.003 < std[names.index("carriage_x")] < 0.005
     assert np.allclose(q.mean(axis=0), clean.joint_state().position, atol=1e-3)
     a, b = noisy.capture("head_left").image, clean.capture("head_left").image
     assert a.shape == b.shape and 2.0 < float(np.abs(a.astype(float) - b).mean()) < 40.0
