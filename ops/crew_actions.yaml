@@ -8,7 +8,7 @@ actions:
     fields: [slot]
     params:
       execute_type: move_near_object
-      execute_params: {station: rack_front, slot: "{slot}", stand_off: [0.5, -0.25, 180.0]}
+      execute_params: {station: rack_front, slot: "{slot}", stand_off: [0.5, -0.25, 180.0], reach_top_m: 1.02}
   locate:
     type: wait_for_templates
     fields: [objects]
@@ -18,7 +18,8 @@ actions:
     fields: [object]
     params:
       execute_type: move_near_object
-      execute_params: {station: rack_front, object: "{object}", stand_off: [0.825, -0.25, 180.0], max_move_m: 0.5}
+      execute_params: {station: rack_front, object: "{object}", stand_off: [0.825, -0.25, 180.0], max_move_m: 0.5,
+                       reach_top_m: 1.23}
   release:
     type: recovering_step
     fields: [object]
@@ -53,7 +54,7 @@ actions:
     params:
       execute_type: pull_near_object
       execute_params: {station: pull_out, object: "{object}", reference_step: grasp, stand_off: [1.125, -0.25, 180.0],
-                       template: "{object}", waypoint_set: front_handle_right}
+                       reach_top_m: 1.23, template: "{object}", waypoint_set: front_handle_right}
       check_type: verify_moved
       check_params: {object: "{object}", step: grasp, min_move_m: 0.2, axis: [1.0, 0.0, 0.0], axis_frame: object}
   verify held:
@@ -80,7 +81,7 @@ actions:
     params:
       execute_type: move_near_object
       execute_params: {station: carry_clear, object: "{object}", reference_step: grasp, stand_off: [1.625, -0.25, 180.0],
-                       speed: 0.4, square_to: "{slot}", turn_about: [0.17, 0.0]}
+                       reach_top_m: 1.23, speed: 0.4, square_to: "{slot}", turn_about: [0.17, 0.0]}
       check_type: verify_held
       check_params: {side: right, min_weight_n: 8.0}
       max_check_retries: 0

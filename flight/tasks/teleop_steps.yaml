@@ -5,13 +5,14 @@
 steps:
   move_to_rack:
     type: move_near_object
-    params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0]}
+    params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0], reach_top_m: 1.02}
   look:
     type: wait_for_templates
     params: {objects: [restraint, ctb], timeout_s: 20.0}
   approach:
     type: move_near_object
-    params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0], max_move_m: 0.5}
+    params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0], max_move_m: 0.5,
+             reach_top_m: 1.23}
   press_buckle:
     type: supervised_step
     params:
@@ -34,7 +35,7 @@ steps:
     params: {side: right, pads: [index, middle, ring, little, palm], min_n: 1.0, min_pads: 2}
   pull_bag:
     type: pull_near_object
-    params: {station: pull_out, object: ctb, reference_step: grasp, stand_off: [1.125, -0.25, 180.0], template: ctb,
+    params: {station: pull_out, object: ctb, reference_step: grasp, stand_off: [1.125, -0.25, 180.0], reach_top_m: 1.23, template: ctb,
              waypoint_set: front_handle_right}
   verify_bag_moved:
     type: verify_moved
@@ -49,5 +50,5 @@ steps:
       execute_params: {step: lift}
   carry_clear:
     type: move_near_object
-    params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0], speed: 0.4,
+    params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0], reach_top_m: 1.23, speed: 0.4,
              square_to: $slot, turn_about: [0.17, 0.0]}
