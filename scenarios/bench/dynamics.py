@@ -168,24 +168,24 @@ def lift_figures() -> dict[str, Any]:
         lift = ("carriage_z",)
         lo, hi = CARRIAGE_Z_RANGE
         dof = int(sim.model.jnt_dofadr[sim.model.joint("carriage_z").id])
-        peak, stroke = 0.0, None
+        peak, strokes = 0.0, []
         for goal in (hi, lo):
             robot.command_positions(lift, np.array([goal]))
             t0 = robot.now()
             while robot.now() - t0 < 2 * (hi - lo) / 0.1 + 5:  # twice the stroke at the slide's limit
                 robot.advance(CONTROL_DT)
                 peak = max(peak, abs(float(sim.data.qvel[dof])))
-                if goal == hi and stroke is None and robot.joint_state().get("carriage_z") >= hi - 0.001:
-                    stroke = robot.now() - t0
-                    robot.advance(2.0)
-                    state = robot.joint_state()
-                    sag = hi - state.get("carriage_z")
-                    weight = float(sim.model.body_subtreemass[sim.world.body("carriage")] * -sim.model.opt.gravity[2])
-                    effort = float(state.effort[state.names.index("carriage_z")]) / weight
+                if abs(robot.joint_state().get("carriage_z") - goal) < 0.001:
+                    strokes.append(robot.now() - t0)
                     break
-        return {"max_lift_m_s": round(peak, 4), "lift_stroke_s": None if stroke is None else round(stroke, 2),
-                "lift_hold_mm": None if stroke is None else round(sag * 1000, 2),
-                "lift_effort_of_weight": None if stroke is None else round(effort, 3)}
+            if goal == hi:  # held at the top: the drive carries the robot
+                robot.advance(2.0)
+                state = robot.joint_state()
+                sag = hi - state.get("carriage_z")
+                weight = float(sim.model.body_subtreemass[sim.world.body("carriage")] * -sim.model.opt.gravity[2])
+                effort = float(state.effort[state.names.index("carriage_z")]) / weight
+        return {"max_lift_m_s": round(peak, 4), "lift_stroke_s": round(strokes[0], 2) if strokes else None,
+                "lift_hold_mm": round(sag * 1000, 2), "lift_effort_of_weight": round(effort, 3)}
     finally:
         sim.close()
 
