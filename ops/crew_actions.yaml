@@ -8,7 +8,7 @@ actions:
     fields: [slot]
     params:
       execute_type: move_near_object
-      execute_params: {station: rack_front, slot: "{slot}", stand_off: [0.5, -0.25, 180.0], reach_top_m: 1.02}
+      execute_params: {station: rack_front, slot: "{slot}", stand_off: [0.5, -0.25, 180.0], reach_top_m: 1.20}
   locate:
     type: wait_for_templates
     fields: [objects]

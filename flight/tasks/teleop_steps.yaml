@@ -5,7 +5,7 @@
 steps:
   move_to_rack:
     type: move_near_object
-    params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0], reach_top_m: 1.02}
+    params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0], reach_top_m: 1.20}
   look:
     type: wait_for_templates
     params: {objects: [restraint, ctb], timeout_s: 20.0}

@@ -92,8 +92,10 @@ def test_the_carriage_lifts_to_a_bag_on_the_upper_shelf_and_stays_down_for_the_l
                 else:
                     # the bag's frame as far over the lowered robot's reach as the lower single one's
                     assert z == pytest.approx(shelf + frame_over_shelf + err - by_bag, abs=1e-9) and z > 0.6
-    # the first look, by the slot's frame (on its shelf's top), stands at the single bag's height
-    for shelf, lift in ((1.0, 0.0), (1.83, 0.81)):
+    # the first look, by the slot's frame (on its shelf's top): down for the lower shelf; for the
+    # upper one at the height a half CTB is worked from (the head below the rack top's line)
+    half_upper = pose_from([2.175, 0.0, 1.83 + 0.03], Rotation.from_euler("z", 180, degrees=True))
+    for shelf, lift in ((1.0, 0.0), (1.83, standing_height(half_upper, by_bag))):
         slot = pose_from([1.85, 0.0, shelf], Rotation.from_euler("z", 180, degrees=True))
         assert standing_height(slot, tops["move_to_rack"]) == pytest.approx(lift, abs=1e-9)
     # the slide's range bounds it; without a reach the carriage keeps the station's height

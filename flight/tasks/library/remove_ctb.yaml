@@ -20,10 +20,11 @@ children:
     type: supervised_step
     params:
       # in front of the slot the command names (the map's), looking into it: for a slot of the
-      # upper shelf (0.83 m above the lower one) the carriage lifts the robot 0.81 m, so the
-      # head sees into it as into a lower slot from the floor
+      # upper shelf (0.83 m above the lower one) the carriage lifts the robot 0.63 m, the head
+      # under the line from the rack's top past a single CTB's markers (lifted as far as the
+      # shelf, 0.83 m, the rack's top hides them)
       execute_type: move_near_object
-      execute_params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0], reach_top_m: 1.02}
+      execute_params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0], reach_top_m: 1.20}
   look: {type: wait_for_templates, params: {objects: [restraint, ctb], timeout_s: 20.0}}
   # where the robot works is a relation to the bag it sees, not a point of the map: the base
   # stands 0.825 m out from the bag's centre, 0.25 m to the bag's left, facing it; the arms work a
