@@ -48,11 +48,11 @@ def test_robot_mjcf_is_one_root_body_for_pinocchio(tmp_path: Path) -> None:
     bodies = root.find("worldbody").findall("body")
     assert [b.get("name") for b in bodies] == ["carriage"]
     m = mujoco.MjModel.from_xml_string(xml)
-    assert m.nq == 45
+    assert m.nq == 46  # 4 carriage joints, waist, 3 neck, 2 x 7 arm, 2 x 12 hand
     path = tmp_path / "robot.xml"
     path.write_text(xml)
     pm = pin.buildModelFromMJCF(str(path))
-    assert pm.nq == 45
+    assert pm.nq == 46
     # arm segment lengths: shoulder centre -> elbow -> wrist, 0.36 m each
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
