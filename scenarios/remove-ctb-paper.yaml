@@ -34,7 +34,8 @@ reference:
   failed: 0.05
 # The world each trial draws from its seed (scenarios/world_draw.py; ranges: world_spec.py FIELDS).
 # The bag sits in any slot of the lower shelf: the robot stands where its templates say. The
-# upper shelf (1.83 m) is not drawn: remove-ctb does not reach it yet.
+# upper shelf (1.83 m) is not drawn: the carriage lifts the robot to it, but a single CTB there is
+# 3 cm under the rack's top, no room for the hand over its front handle (remove-ctb-upper.yaml).
 world:
   rack: {dx_m: {uniform: [-0.02, 0.02]}, dy_m: {uniform: [-0.02, 0.02]}, yaw_deg: {uniform: [-1, 1]}}
   bag:
