@@ -6,8 +6,8 @@ the autonomy never needs the model to know them.
 
 from __future__ import annotations
 
-__all__ = ["ARM_JOINTS", "CAMERAS", "CARRIAGE_JOINTS", "CARRIAGE_SLIDES", "HAND_JOINTS", "JOINT_NAMES", "NECK_JOINTS", "PALM_SITES", "ROBOT_SITES",
-           "TOUCH_PADS", "WAIST_JOINT"]
+__all__ = ["ARM_JOINTS", "CAMERAS", "CARRIAGE_JOINTS", "CARRIAGE_SLIDES", "HAND_JOINTS", "JOINT_NAMES", "NECK_JOINTS",
+           "PALM_SITES", "ROBOT_SITES", "TOUCH_PADS", "WAIST_JOINT"]
 
 # the rig the robot hangs in: floor slides x and y and the vertical slide z (read by odometry),
 # then the turn about z

@@ -85,13 +85,14 @@ def test_the_carriage_lifts_to_a_bag_on_the_upper_shelf_and_stays_down_for_the_l
     for shelf in (1.0, 1.83):
         for frame_over_shelf in (0.21, 0.03):
             for err in (-0.005, 0.0, 0.005):
-                bag = pose_from([2.175, 0.0, shelf + frame_over_shelf + err], Rotation.from_euler("z", 180, degrees=True))
+                height = shelf + frame_over_shelf + err
+                bag = pose_from([2.175, 0.0, height], Rotation.from_euler("z", 180, degrees=True))
                 z = base_pose_near(bag, STAND_OFF, by_bag)["carriage_z"]
                 if shelf == 1.0:
                     assert z == 0.0  # the lower shelf: where the robot stood before the carriage could lift
                 else:
                     # the bag's frame as far over the lowered robot's reach as the lower single one's
-                    assert z == pytest.approx(shelf + frame_over_shelf + err - by_bag, abs=1e-9) and z > 0.6
+                    assert z == pytest.approx(height - by_bag, abs=1e-9) and z > 0.6
     # the first look, by the slot's frame (on its shelf's top): down for the lower shelf; for the
     # upper one at the height a half CTB is worked from (the head below the rack top's line)
     half_upper = pose_from([2.175, 0.0, 1.83 + 0.03], Rotation.from_euler("z", 180, degrees=True))

@@ -1,4 +1,4 @@
-"""The robot's MJCF: an R2-like upper body on a carriage that drives, lifts and turns, written by the project.
+"""The robot's MJCF: an R2-like upper body on a lifting carriage, written by the project.
 
 One root body, ``carriage`` (slide x, slide y, slide z, hinge yaw: the paper's gravity-offload
 rig, which follows the robot in three dimensions),
