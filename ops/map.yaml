@@ -52,7 +52,7 @@ stations:
   # standing back from a slot after a stow (the base placed by the slot): the arms go back to
   # their ready postures out of the bay, before the robot steps up to look at what it stowed
   stow_back:
-    joints: {carriage_x: 0.85, carriage_y: 0.25, carriage_yaw: 0.0, waist: 0.0,
+    joints: {carriage_x: 0.85, carriage_y: 0.25, carriage_z: 0.0, carriage_yaw: 0.0, waist: 0.0,
              neck_0: -0.262, neck_1: -0.305, neck_2: -0.262}
     arms:
       right_ready: {r_joint0: -0.435, r_joint1: -0.16, r_joint2: -1.278, r_joint3: -2.224,

@@ -42,7 +42,7 @@ def base_for_hand(slot: Pose, hand_at: Sequence[float], base: Sequence[float], h
     ty = float(slot.position[1]) + ss * float(hand_at[0]) + cs * float(hand_at[1])
     yaw = math.remainder(psi + math.radians(dyaw_deg), 2 * math.pi)
     c2, s2 = math.cos(yaw), math.sin(yaw)
-    x_name, y_name, yaw_name = CARRIAGE_JOINTS
+    x_name, y_name, _, yaw_name = CARRIAGE_JOINTS
     return {x_name: tx - (c2 * local[0] - s2 * local[1]), y_name: ty - (s2 * local[0] + c2 * local[1]), yaw_name: yaw}
 
 
@@ -115,10 +115,11 @@ class CarryToSlot(PullNearObject):
                         f"({', '.join(sorted(self.services.slots))}) and hand_at [x, y], got {self.p['slot']!r}, {at!r}")
             return None
         state = self.services.robot.joint_state()
-        base = [state.get(n) for n in CARRIAGE_JOINTS]
+        x_name, y_name, _, yaw_name = CARRIAGE_JOINTS  # the carriage stands at the station's height
+        base = [state.get(x_name), state.get(y_name), state.get(yaw_name)]
         hand = self.services.planner.site_pose(self.p["side"], state).position
         goal = base_for_hand(slot, at, base, hand, self.p["facing_deg"])
-        move = math.hypot(goal[CARRIAGE_JOINTS[0]] - base[0], goal[CARRIAGE_JOINTS[1]] - base[1])
+        move = math.hypot(goal[x_name] - base[0], goal[y_name] - base[1])
         if move > self.p["max_move_m"]:
             self.finish("failed", reason="no_standing_place",
                         detail=f"the place that puts the hand at {at} of {self.p['slot']} is {move:.2f} m away "

@@ -54,7 +54,8 @@ def test_the_stow_and_transfer_blocks_check_against_the_library(path: Path) -> N
 def test_the_base_is_placed_so_the_hand_lands_at_the_slot_place(base, hand, slot) -> None:
     pose = SLOTS[slot]
     goal = base_for_hand(pose, [0.45, 0.05], base, hand)
-    x, y, yaw = (goal[n] for n in CARRIAGE_JOINTS)
+    x_name, y_name, _, yaw_name = CARRIAGE_JOINTS
+    x, y, yaw = goal[x_name], goal[y_name], goal[yaw_name]
     assert math.isclose(math.remainder(yaw - math.pi - math.radians(180.0), 2 * math.pi), 0.0, abs_tol=1e-9)  # faces the rack
     # the hand keeps its place on the base: where it lands once the base stands at the goal
     c, s = math.cos(base[2]), math.sin(base[2])
