@@ -19,7 +19,7 @@ from flight.geometry import pose_from
 from flight.robot.interface import Pose
 from shared.errors import FileFieldError
 
-__all__ = ["SlotError", "load_slots", "parse_slots"]
+__all__ = ["SlotError", "find_slot", "load_slots", "parse_slots"]
 
 
 class SlotError(FileFieldError):
@@ -48,3 +48,10 @@ def parse_slots(doc: Any, source: str) -> dict[str, Pose]:
 
 def load_slots(path: str | Path) -> dict[str, Pose]:
     return parse_slots(yaml.safe_load(Path(path).read_text()), str(path))
+
+
+def find_slot(slots: dict[str, Pose], name: str) -> tuple[Pose | None, str]:
+    """The slot's frame, or None and why (naming the slots the map has)."""
+    if name in slots:
+        return slots[name], ""
+    return None, f"no slot {name!r} in the map (slots: {', '.join(sorted(slots))})"

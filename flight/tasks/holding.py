@@ -19,10 +19,26 @@ from flight.control.checks import WristTare, carried_weight, finger_strain
 from flight.robot.joints import HAND_JOINTS
 from flight.taskforce import Event, Param, Task, register_task
 
-__all__ = ["SIDES", "TARE_NOISE_FACTOR", "TareWrist", "VerifyHeld", "WristWindow"]
+__all__ = ["SIDES", "TARE_NOISE_FACTOR", "TareWrist", "VerifyHeld", "WristWindow", "finger_joints", "hand_reading"]
 
 SIDES = ("right", "left")
 TARE_NOISE_FACTOR = 6.0  # a weight must stand this many tare standard deviations clear of it
+
+
+def finger_joints(side: str, fingers: list[str]) -> dict[str, tuple[str, ...]]:
+    """Each named finger's joints in ``side``'s hand (an empty tuple: no such finger)."""
+    prefix = "r_" if side == "right" else "l_"
+    return {f: tuple(n for n in HAND_JOINTS[side] if n.startswith(f"{prefix}{f}_")) for f in fingers}
+
+
+def hand_reading(task: Task, fingers: dict[str, tuple[str, ...]],
+                 window: WristWindow) -> tuple[dict[str, float], float, WristTare | None]:
+    """What the hand feels now: each finger's strain, the weight the wrist carries over its tare
+    (the model's tare without one), and that tare."""
+    strain = finger_strain(task.services.robot.joint_state(), fingers)
+    tare = task.services.tares.get(task.p["side"])
+    weight = carried_weight(window.mean(), tare.force if tare is not None else np.zeros(3))
+    return strain, weight, tare
 
 
 class WristWindow:
@@ -98,9 +114,7 @@ class VerifyHeld(Task):
     )
 
     def on_start(self, event: Event) -> str | None:
-        prefix = "r_" if self.p["side"] == "right" else "l_"
-        joints = HAND_JOINTS[self.p["side"]]
-        self._fingers = {f: tuple(n for n in joints if n.startswith(f"{prefix}{f}_")) for f in self.p["fingers"]}
+        self._fingers = finger_joints(self.p["side"], self.p["fingers"])
         unknown = [f for f, names in self._fingers.items() if not names]
         if unknown:
             self.finish("failed", reason="bad_params", detail=f"no fingers {unknown} in the {self.p['side']} hand")
@@ -116,10 +130,8 @@ class VerifyHeld(Task):
             self._window = WristWindow(self, self.p["side"], self.p["window_s"])
         if not self._window.sample():
             return None
-        strain = finger_strain(self.services.robot.joint_state(), self._fingers)
+        strain, weight, tare = hand_reading(self, self._fingers, self._window)
         on = [f for f, nm in strain.items() if nm >= self.p["min_strain_nm"]]
-        tare = self.services.tares.get(self.p["side"])
-        weight = carried_weight(self._window.mean(), tare.force if tare is not None else np.zeros(3))
         need = self.p["min_weight_n"]
         if need > 0 and tare is not None:
             need = max(need, TARE_NOISE_FACTOR * tare.noise)

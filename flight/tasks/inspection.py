@@ -16,6 +16,7 @@ import numpy as np
 from flight.geometry import rotation_of
 from flight.perception.messages import ObjectPose
 from flight.robot.interface import Pose
+from flight.slots import find_slot
 from flight.taskforce import Event, Param, Task, register_task
 from flight.tasks.memory import memory_of
 from flight.tasks.standing import heading_of
@@ -81,10 +82,9 @@ class InspectSlot(Task):
             self._poses.setdefault(msg.object, []).append(msg)
 
     def on_start(self, event: Event) -> str | None:
-        self._slot = self.services.slots.get(self.p["slot"])
+        self._slot, why = find_slot(self.services.slots, self.p["slot"])
         if self._slot is None:
-            self.finish("failed", reason="bad_params",
-                        detail=f"no slot {self.p['slot']!r} in the map (slots: {', '.join(sorted(self.services.slots))})")
+            self.finish("failed", reason="bad_params", detail=why)
             return None
         self._since, self._poses = self.now, {}
         return None

@@ -21,6 +21,7 @@ from flight.geometry import pose_from, rotation_of
 from flight.robot.description import CARRIAGE_Z_RANGE
 from flight.robot.interface import Pose, Side
 from flight.robot.joints import CARRIAGE_JOINTS
+from flight.slots import find_slot
 from flight.taskforce import Event, Param, register_task
 from flight.tasks.memory import memory_of
 from flight.tasks.motion import MoveToStation
@@ -173,10 +174,9 @@ class MoveNearObject(MoveToStation):
             self.finish("failed", reason="bad_params", detail="give one of object and slot")
             return None
         if self.p["slot"]:
-            pose = s.slots.get(self.p["slot"])
+            pose, why = find_slot(s.slots, self.p["slot"])
             if pose is None:
-                self.finish("failed", reason="bad_params",
-                            detail=f"no slot {self.p['slot']!r} in the map (slots: {', '.join(sorted(s.slots))})")
+                self.finish("failed", reason="bad_params", detail=why)
             return pose
         if step:
             pose = memory_of(self).reference(step).get(obj)

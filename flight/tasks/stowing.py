@@ -16,11 +16,11 @@ import numpy as np
 from flight.geometry import rotation_of
 from flight.perception.messages import ObjectPose
 from flight.robot.interface import HandPreset, Pose
-from flight.robot.joints import CARRIAGE_JOINTS, HAND_JOINTS
-from flight.control.checks import carried_weight, finger_strain
+from flight.robot.joints import CARRIAGE_JOINTS
+from flight.slots import find_slot
 from flight.taskforce import Event, Param, Task, register_task
 from flight.tasks.affordance import PlanHandLine
-from flight.tasks.holding import SIDES, WristWindow
+from flight.tasks.holding import SIDES, WristWindow, finger_joints, hand_reading
 from flight.tasks.standing import PullNearObject, heading_of
 
 __all__ = ["CarryToSlot", "OpenHand", "PlanHandOverSlot", "VerifyReleased", "VerifySeated", "base_for_hand", "in_slot_frame", "seated_errors"]
@@ -140,10 +140,9 @@ class PlanHandOverSlot(PlanHandLine):
     )
 
     def update(self) -> str | None:
-        slot = self.services.slots.get(self.p["slot"])
+        slot, why = find_slot(self.services.slots, self.p["slot"])
         if slot is None:
-            self.finish("failed", reason="bad_params",
-                        detail=f"no slot {self.p['slot']!r} in the map (slots: {', '.join(sorted(self.services.slots))})")
+            self.finish("failed", reason="bad_params", detail=why)
             return None
         palm = self.services.planner.site_pose(self.p["side"], self.services.robot.joint_state()).position
         self.p["offset"] = [0.0, 0.0, float(slot.position[2]) + self.p["height_m"] - float(palm[2])]
@@ -187,9 +186,7 @@ class VerifyReleased(Task):
     )
 
     def on_start(self, event: Event) -> str | None:
-        prefix = "r_" if self.p["side"] == "right" else "l_"
-        self._fingers = {f: tuple(n for n in HAND_JOINTS[self.p["side"]] if n.startswith(f"{prefix}{f}_"))
-                         for f in self.p["fingers"]}
+        self._fingers = finger_joints(self.p["side"], self.p["fingers"])
         unknown = [f for f, names in self._fingers.items() if not names]
         if unknown:
             self.finish("failed", reason="bad_params", detail=f"no fingers {unknown} in the {self.p['side']} hand")
@@ -204,10 +201,8 @@ class VerifyReleased(Task):
             self._window = WristWindow(self, self.p["side"], self.p["window_s"])
         if not self._window.sample():
             return None
-        strain = finger_strain(self.services.robot.joint_state(), self._fingers)
+        strain, weight, tare = hand_reading(self, self._fingers, self._window)
         on = [f for f, nm in strain.items() if nm >= self.p["max_strain_nm"]]
-        tare = self.services.tares.get(self.p["side"])
-        weight = carried_weight(self._window.mean(), tare.force if tare is not None else np.zeros(3))
         figures = {"weight_n": round(weight, 1), "fingers_on": on, "tare": "wrist" if tare is not None else "model"}
         problems = []
         if on:
@@ -254,10 +249,9 @@ class VerifySeated(Task):
             self._poses.append(msg)
 
     def on_start(self, event: Event) -> str | None:
-        self._slot = self.services.slots.get(self.p["slot"])
+        self._slot, why = find_slot(self.services.slots, self.p["slot"])
         if self._slot is None:
-            self.finish("failed", reason="bad_params",
-                        detail=f"no slot {self.p['slot']!r} in the map (slots: {', '.join(sorted(self.services.slots))})")
+            self.finish("failed", reason="bad_params", detail=why)
             return None
         self._since, self._poses = self.now, []
         return None
