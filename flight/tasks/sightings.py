@@ -70,7 +70,7 @@ class Sightings:
         if began is None:
             return 0, 0
         frames = [t for t in self._frames if began - STEADY_WINDOW_S <= t < began]
-        poses = set(self._poses)
+        poses = {t for t in self._poses if began - STEADY_WINDOW_S <= t < began}
         return sum(1 for t in frames if t in poses), len(frames)
 
     def steady_before(self, began: float | None) -> bool:
