@@ -4,7 +4,7 @@ Affordance Task steps (plan, execute, verify), holding checks, recovery. Importi
 from pathlib import Path
 
 from flight.taskforce import REGISTRY
-from flight.tasks import affordance, holding, inspection, motion, perception, recovery, standing, stowing  # noqa: F401  (register the Tasks)
+from flight.tasks import affordance, holding, inspection, lifting, motion, perception, recovery, standing, stowing  # noqa: F401  (register the Tasks)
 
 LIBRARY_FOLDER = Path(__file__).resolve().parent / "library"
 MISSION_FILE = LIBRARY_FOLDER / "remove_ctb.yaml"  # the remove-ctb mission Block

@@ -99,6 +99,8 @@ class MoveNearObject(MoveToStation):
               "and rolls off it; squared, its back leaves the edge all at once)"),
         Param("turn_about", list, [0.0, 0.0], doc="[x, y] in the object's floor frame: the point it turns about "
               "(where the hand holds it)"),
+        Param("keep_height", bool, False, doc="the carriage stays no lower than it is (a bag the slide lifted "
+              "until it hung in the hook is not let down onto the ledge it is leaving)"),
     )
 
     def on_start(self, event: Event) -> str | None:
@@ -139,6 +141,10 @@ class MoveNearObject(MoveToStation):
         except ValueError as exc:
             self.finish("failed", reason="no_standing_place", detail=str(exc))
             return None
+        z_name = CARRIAGE_JOINTS[2]
+        if self.p["keep_height"]:
+            here_z = self.services.robot.joint_state().get(z_name)
+            base[z_name] = max(base.get(z_name, joints.get(z_name, here_z)), here_z)
         here = self.services.robot.base_in_odom().position
         move = float(np.hypot(base[CARRIAGE_JOINTS[0]] - here[0], base[CARRIAGE_JOINTS[1]] - here[1]))
         if move > self.p["max_move_m"]:

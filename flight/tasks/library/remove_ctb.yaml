@@ -112,6 +112,15 @@ children:
       check_type: verify_held
       check_params: {side: right}
       max_check_retries: 0
+  # where the loaded arm sagged short of the lift's end (a heavy bag), the carriage's slide
+  # lifts the robot by what is missing, read again from the encoders as more of the bag's
+  # weight comes onto the hand, so the bag hangs in the hook before its back leaves the ledge;
+  # the carry then keeps that height
+  finish_lift:
+    type: supervised_step
+    params:
+      execute_type: make_up_lift
+      execute_params: {step: lift, side: right}
   carry_clear:
     type: supervised_step
     params:
@@ -121,7 +130,8 @@ children:
       # turned on the way about the hooked bar to face the way its slot does: a bag turned in its
       # bay would leave the ledge one back corner first, roll off it and twist out of the hook
       execute_params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0],
-                       reach_top_m: 1.23, speed: 0.4, square_to: $slot, turn_about: [0.17, 0.0]}
+                       reach_top_m: 1.23, speed: 0.4, square_to: $slot, turn_about: [0.17, 0.0],
+                       keep_height: true}
       # off the ledge the bag hangs in the hook: the wrist carries its weight (1.8-15 kg bags:
       # 18-147 N; 8 N or more over the tare) and the fingers stay closed on the handle. A
       # dropped bag also moved, so only this tells it: asked at once, never a success
@@ -139,7 +149,8 @@ subscriptions:
   - grasp_handle.succeeded -> pull_bag.start
   - pull_bag.succeeded -> hold_after_pull.start
   - hold_after_pull.succeeded -> lift_bag.start
-  - lift_bag.succeeded -> carry_clear.start
+  - lift_bag.succeeded -> finish_lift.start
+  - finish_lift.succeeded -> carry_clear.start
   - carry_clear.succeeded -> self.succeeded
   - move_to_rack.failed -> self.failed
   - look.failed -> self.failed
@@ -149,4 +160,5 @@ subscriptions:
   - pull_bag.failed -> self.failed
   - hold_after_pull.failed -> self.failed
   - lift_bag.failed -> self.failed
+  - finish_lift.failed -> self.failed
   - carry_clear.failed -> self.failed

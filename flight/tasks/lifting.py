@@ -1,0 +1,121 @@
+"""Finishing a lift the loaded arm fell short of, with the carriage's vertical slide.
+
+The arm's controller compensates its own weight, not the bag's: under a heavy bag it sags, and
+a hand line planned to lift the bag's front until the bag hangs in the hook may end centimetres
+short, with the bag's back still on the ledge. Carried off the ledge then, the bag swings down
+to its hanging pitch as its back leaves the edge and can prise the hook open. The slide lifts
+the whole robot, arm posture and all, so the hand rises by what the slide does; more of the
+bag's weight comes onto the hand as it rises and the arm sags further, so the shortfall is read
+again from the encoders after each rise until it is made up. The hand's height is the robot's
+own forward kinematics; the bag's mass is never known."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flight.control.checks import carried_weight
+from flight.robot.description import CARRIAGE_Z_RANGE, command_speeds
+from flight.robot.joints import CARRIAGE_JOINTS
+from flight.taskforce import Event, Param, Task, register_task
+from flight.tasks.holding import SIDES
+from flight.tasks.memory import memory_of
+from flight.tasks.motion import MIN_JERK_PEAK, min_jerk_trajectory
+
+__all__ = ["MakeUpLift"]
+
+Z_JOINT = CARRIAGE_JOINTS[2]
+
+
+@register_task("make_up_lift")
+class MakeUpLift(Task):
+    """Raises the carriage by the height the hand fell short of the end of step ``step``'s
+    plan (a ``plan_hand_line`` lift), read from the encoders, in up to ``max_rounds`` rises of
+    at most ``max_rise_m`` in all; done once within ``tolerance_m``, or at once if the arm got
+    there. Watched on the wrist: a load above ``max_weight_n`` over the tare is the bag caught
+    on the rack above, not its weight, and stops the rise."""
+
+    outcomes = ("done", "failed")
+    params = (
+        Param("step", str, required=True, doc="the step whose plan's end the hand should have reached"),
+        Param("side", str, "right", choices=SIDES),
+        Param("tolerance_m", float, 0.01, (0.001, 0.1), doc="a shortfall this small is left alone"),
+        Param("max_rise_m", float, 0.12, (0.0, 0.5), doc="the most the carriage rises in all"),
+        Param("max_rounds", int, 3, (1, 10), doc="rises, each read again from the encoders"),
+        Param("speed", float, 0.5, (0.05, 1.0), doc="share of the slide's command speed"),
+        Param("max_weight_n", float, 200.0, (10.0, 1000.0), doc="N over the wrist's tare: more stops the rise"),
+        Param("settle_s", float, 0.5, (0.0, 5.0), doc="after each rise, for the arm to settle under the load"),
+    )
+    repeat_safe = True  # it reads the shortfall afresh: run again, it rises only by what is missing
+
+    def on_start(self, event: Event) -> str | None:
+        plan = memory_of(self).plan(self.p["step"])
+        if plan is None or not plan.segments:
+            self.finish("failed", reason="no_plan", detail=f"no plan of step {self.p['step']!r} to finish")
+            return None
+        self._target_z = float(plan.segments[-1].target.position[2])
+        self._z0 = self._slide_z()
+        self._rounds, self._moving, self._since, self._rises = 0, False, self.now, []
+        return None
+
+    def update(self) -> str | None:
+        robot = self.services.robot
+        if robot.fault_state().estop:
+            self.finish("failed", reason="fault", detail="; ".join(robot.fault_state().faults) or "software e-stop")
+            return None
+        if self._moving:
+            status = robot.trajectory_status()
+            if status.aborted_reason:
+                self.finish("failed", reason="fault", detail=status.aborted_reason)
+                return None
+            weight = self._weight()
+            if weight > self.p["max_weight_n"]:
+                robot.stop()
+                self.finish("failed", reason="unexpected_force", detail=f"the wrist carries {weight:.0f} N over its "
+                            f"tare while the carriage rises (> {self.p['max_weight_n']:g} N): caught on something",
+                            weight_n=round(weight, 1))
+                return None
+            if status.active:
+                return None
+            self._moving, self._since = False, self.now
+        if self.now - self._since < self.p["settle_s"]:
+            return None
+        short = self._target_z - self._palm_z()
+        risen = self._slide_z() - self._z0
+        figures = {"short_mm": round(short * 1e3, 1), "risen_mm": round(risen * 1e3, 1), "rounds": self._rounds}
+        if short <= self.p["tolerance_m"]:
+            self.finish("done", **figures)
+            return None
+        room = min(self.p["max_rise_m"] - risen, CARRIAGE_Z_RANGE[1] - self._slide_z())
+        if self._rounds >= self.p["max_rounds"] or room <= 1e-3:
+            # the bag hangs higher than it did; the carry's own check looks that it is held
+            self.finish("done", limited=True, **figures)
+            return None
+        self._rise(min(short, room))
+        return None
+
+    def on_pause(self) -> None:
+        self.services.robot.stop()
+
+    def on_resume(self) -> None:
+        self._moving, self._since = False, self.now  # read the shortfall again, then rise by it
+
+    def _rise(self, dz: float) -> None:
+        z = self._slide_z()
+        speed = self.p["speed"] * command_speeds((Z_JOINT,))[0]
+        duration = max(1.0, MIN_JERK_PEAK * dz / speed)
+        self.services.robot.start_trajectory(
+            min_jerk_trajectory((Z_JOINT,), np.array([z]), np.array([z + dz]), duration))
+        self._rounds += 1
+        self._moving = True
+
+    def _slide_z(self) -> float:
+        return float(self.services.robot.joint_state().get(Z_JOINT))
+
+    def _palm_z(self) -> float:
+        s = self.services
+        return float(s.planner.site_pose(self.p["side"], s.robot.joint_state()).position[2])
+
+    def _weight(self) -> float:
+        tare = self.services.tares.get(self.p["side"])
+        force = np.asarray(self.services.robot.wrist_wrench(self.p["side"]).force, dtype=float)
+        return carried_weight(force, tare.force if tare is not None else np.zeros(3))

@@ -1,0 +1,90 @@
+"""Finishing a lift with the carriage's slide (`make_up_lift`) on the simulated robot: where the
+hand stands short of the lift's end, the carriage rises until the encoders put it there; where
+the arm got there, nothing moves; a load on the wrist far above any bag's weight stops the rise."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import flight.tasks  # noqa: F401  (registers the robot's library Tasks)
+from flight.affordance.template import Tolerance
+from flight.robot.interface import Pose, Wrench
+from flight.robot.joints import CARRIAGE_JOINTS
+from tests.flight.task_rig import TaskRig, payload
+from tests.planning.flight_world import PlanningWorldFixture, station_joints
+
+Z = CARRIAGE_JOINTS[2]
+
+
+def _rig_with_lift_planned(dz: float) -> tuple[TaskRig, float]:
+    """The hand at the rack with a lift of ``dz`` planned (kept as step ``lift``) and not run:
+    the hand stands ``dz`` short of the plan's end, as a loaded arm that sagged would."""
+    f = PlanningWorldFixture()
+    f.go_to_station("rack_front")
+    f.place_from_truth("ctb", "restraint")
+    rig = TaskRig(f)
+    state = f.robot.joint_state()
+    start = f.planner.site_pose("right", state)
+    goal = Pose(np.asarray(start.position) + [0.0, 0.0, dz], start.quaternion)
+    plan = f.planner.plan_hand_line("right", goal, state, holding="ctb", force_max=150.0,
+                                    tolerance=Tolerance(0.08, np.deg2rad(15.0)))
+    assert plan.ok, plan.outcome
+    rig.memory.planned("lift", plan, {}, None)
+    return rig, float(goal.position[2])
+
+
+def _palm_z(rig: TaskRig) -> float:
+    return float(rig.world.planner.site_pose("right", rig.world.robot.joint_state()).position[2])
+
+
+def test_a_hand_short_of_the_lift_end_is_raised_there_and_the_carry_keeps_that_height_when_told() -> None:
+    rig, target_z = _rig_with_lift_planned(0.045)
+    rig.services.stations["carry_clear"] = station_joints("carry_clear")
+    z0 = rig.world.robot.joint_state().get(Z)
+    outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=30.0)
+    assert outcome == "succeeded", events
+    done = payload(events, "finish", "done")
+    assert done["short_mm"] <= 10.0 and done["rounds"] >= 1
+    assert abs(target_z - _palm_z(rig)) <= 0.01  # read again after the run: the encoders agree
+    assert rig.world.robot.joint_state().get(Z) - z0 == pytest.approx(0.045, abs=0.012)  # the slide did it
+    # the carry off a lower shelf stands the carriage down, unless told to keep the height
+    carry = {"station": "carry_clear", "object": "ctb", "stand_off": [1.625, -0.25, 180.0], "reach_top_m": 1.23}
+    for keep, want in ((True, z0 + 0.045), (False, 0.0)):
+        outcome, events = rig.run(("carry", "move_near_object", {**carry, "keep_height": keep}), max_s=60.0)
+        assert outcome == "succeeded", events
+        assert rig.world.robot.joint_state().get(Z) == pytest.approx(want, abs=0.012), keep
+
+
+def test_a_hand_at_the_lift_end_is_left_where_it_is() -> None:
+    rig, _ = _rig_with_lift_planned(0.005)
+    z0 = rig.world.robot.joint_state().get(Z)
+    outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=30.0)
+    assert outcome == "succeeded", events
+    assert payload(events, "finish", "done")["rounds"] == 0
+    assert rig.world.robot.joint_state().get(Z) == pytest.approx(z0, abs=1e-3)
+
+
+def test_a_wrist_load_far_over_any_bag_stops_the_rise() -> None:
+    rig, _ = _rig_with_lift_planned(0.08)
+    robot = rig.world.robot
+    real = robot.wrist_wrench
+
+    def caught(side: str) -> Wrench:  # the bag jammed under the shelf above as the robot rises
+        w = real(side)
+        return Wrench(np.asarray(w.force) + [0.0, 0.0, 400.0], w.torque, w.stamp) if robot.trajectory_status().active else w
+
+    robot.wrist_wrench = caught  # type: ignore[method-assign]
+    z0 = robot.joint_state().get(Z)
+    outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=30.0)
+    assert outcome == "failed", events
+    assert payload(events, "finish", "failed")["reason"] == "unexpected_force"
+    assert robot.joint_state().get(Z) - z0 < 0.03  # stopped early in the rise
+
+
+def test_no_lift_on_record_fails_with_a_reason() -> None:
+    f = PlanningWorldFixture()
+    rig = TaskRig(f)
+    outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=5.0)
+    assert outcome == "failed"
+    assert payload(events, "finish", "failed")["reason"] == "no_plan"
