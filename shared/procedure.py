@@ -39,6 +39,7 @@ import msgpack
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
+from shared import values
 from shared.operator_vocabulary import AutonomyLevel
 from shared.params import Param
 
@@ -221,8 +222,8 @@ def _param(ctx: _Ctx, knode: Node, vnode: Node) -> Param:
     try:
         ptype = Param.type_from_name(fields.get("type", "any"))
         rng = fields.get("range")
-        if rng is not None and (not isinstance(rng, list) or len(rng) != 2):
-            raise ValueError(f"range of {name!r} must be [low, high]")
+        if rng is not None:
+            rng = values.numbers(rng, "range", 2)
         choices = fields.get("choices")
         p = Param(name, ptype, fields.get("default"), tuple(rng) if rng else None,
                   tuple(choices) if choices else None, str(fields.get("doc", "")), bool(fields.get("required", False)))

@@ -120,7 +120,7 @@ def test_the_flight_sends_its_library_keeps_an_uplinked_procedure_and_runs_it_by
         with pytest.raises(Rejected, match="no command 'wait_a_bit'"):
             app.dispatcher.resolve(Command("wait_a_bit", {}))
         run("procedure", name="wait_a_bit", data=zlib.compress(SHORT.encode()))
-        with pytest.raises(Rejected, match="out of range"):
+        with pytest.raises(Rejected, match=r"parameter 'pause_s': must be in \[0, 5\], got 60.0"):
             app.dispatcher.resolve(Command("wait_a_bit", {"pause_s": 60.0}))
         with pytest.raises(Rejected, match="unknown arguments"):
             app.dispatcher.resolve(Command("wait_a_bit", {"slot": "x"}))

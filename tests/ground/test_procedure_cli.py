@@ -42,7 +42,7 @@ def test_check_passes_the_built_in_mission_and_names_each_error(tmp_path: Path, 
     text = broken.read_text().splitlines()
     look = next(i for i, line in enumerate(text, 1) if "timeout_s: -3" in line)
     tare = next(i for i, line in enumerate(text, 1) if "type: tare_wrists" in line)
-    assert f":{look}: children.look.params.timeout_s:" in lines[0] and "out of range" in lines[0], bad.output
+    assert f":{look}: children.look.params.timeout_s:" in lines[0] and "must be in [0.1, 3600], got -3" in lines[0], bad.output
     assert f":{tare}: children.tare_wrist.type: unknown task type 'tare_wrists'" in lines[1], bad.output
 
 

@@ -304,7 +304,7 @@ def test_the_editor_builds_a_block_checks_it_on_the_field_saves_and_sends_it(bro
         duration.locator("input").fill("100000")  # a day is 86400 s
         page.wait_for_function("() => document.querySelector('[data-field=\"children.pause.params.duration\"]')"
                                ".classList.contains('bad')")
-        assert "out of range [0.0, 86400.0]" in duration.locator(".issue").inner_text()
+        assert "must be in [0, 86400], got 100000" in duration.locator(".issue").inner_text()
         assert "bad" in page.locator('[data-node="pause"]').get_attribute("class")
         page.screenshot(path=str(tmp_path / "editor-error.png"))
         page.click("#save")

@@ -64,7 +64,7 @@ def test_a_value_out_of_its_range_is_named(manifest: Manifest) -> None:
     broken = TEXT.replace("move_to_rack:\n    type: supervised_step\n    params:\n",
                           "move_to_rack:\n    type: supervised_step\n    params:\n      max_plan_failures: 500\n")
     issues = check_procedure(parse_procedure(broken, "b.yaml", "remove_ctb"), manifest)
-    assert [(i.field, "out of range" in i.message) for i in issues] == [
+    assert [(i.field, "must be in [1, 100], got 500" in i.message) for i in issues] == [
         ("children.move_to_rack.params.max_plan_failures", True)], issues
 
 

@@ -51,8 +51,8 @@ def test_a_valid_file_loads(tmp_path: Path):
         ("call: self.succeeded", "call: self.won", 8, "'self.won' is not an outcome"),
         ("b: relay", "b: relay\n  a: relay", 5, "duplicate name 'a'"),
         ("{ticks: 3}", "{ticks: 3, speed: 2}", 3, "unknown parameter 'speed'"),
-        ("{ticks: 3}", "{ticks: three}", 3, "must be int"),
-        ("{ticks: 3}", "{ticks: 0}", 3, "out of range"),
+        ("{ticks: 3}", "{ticks: three}", 3, "must be an integer"),
+        ("{ticks: 3}", "{ticks: 0}", 3, "must be in [1, 10000000], got 0"),
         ("a.done -> b.start @high", "a.done -> b.start @max", 7, "unknown autonomy level"),
         ("doc: a valid block", "doc: a valid block\ncolour: red", 2, "unknown key 'colour'"),
         ("  - self.start -> a.start", "  - self.start => a.start", 6, "source.event -> target.handler"),
@@ -79,7 +79,7 @@ def test_bad_parameter_inside_a_nested_block_points_at_the_inner_file(tmp_path: 
     reg.add_folder(tmp_path)
     with pytest.raises(DefinitionError) as info:
         reg.lookup("outer")
-    assert info.value.where == f"{tmp_path / 'outer.yaml'}:2" and "out of range" in info.value.message
+    assert info.value.where == f"{tmp_path / 'outer.yaml'}:2" and "must be in [1, 9], got 42" in info.value.message
 
 
 def test_a_block_that_contains_itself_is_refused(tmp_path: Path):
@@ -102,5 +102,5 @@ def test_python_definitions_are_checked_the_same_way_with_their_line():
         spec.add("a", "relay")
     with pytest.raises(DefinitionError, match="unknown task type 'nothing'"):
         build(BlockSpec("x").add("n", "nothing"), "x", REG)
-    with pytest.raises(DefinitionError, match="out of range"):
+    with pytest.raises(DefinitionError, match=r"parameter 'max_failures': must be in \[1, 100\], got 0"):
         build(BlockSpec("x").add("w", "plan_watcher", max_failures=0), "x", REG)
