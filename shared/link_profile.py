@@ -46,8 +46,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-
-from shared.errors import FileFieldError, read_yaml
+from shared import values
+from shared.errors import FileFieldError, in_file, read_yaml
 from shared.outage import ContactPlan, PlannedGap
 
 __all__ = [
@@ -226,173 +226,123 @@ def load_profile(name_or_path: str | Path) -> LinkProfile:
 
 def parse_profile(data: Any, *, name: str, source: str = "<memory>") -> LinkProfile:
     """Validate a profile's parsed YAML; raises :class:`ProfileError` on the first fault."""
+    with in_file(source, ProfileError):
+        return _profile(data, name, source)
+
+
+def _profile(data: Any, name: str, source: str) -> LinkProfile:
     if data is None:
-        raise ProfileError(source, "(top level)", "the file is empty; a profile gives at least each direction's delay_s")
-    _require_map(data, source, "(top level)")
-    _refuse_unknown(data, _TOP_KEYS, source, "")
-    description = data.get("description", "")
-    if not isinstance(description, str):
-        raise ProfileError(source, "description", "must be text")
-    outages_from = data.get("outages_from", "start")
-    if outages_from not in OUTAGE_ORIGINS:
-        raise ProfileError(source, "outages_from", f"must be one of {OUTAGE_ORIGINS}, got {outages_from!r}")
-    defaults = data.get("defaults", {}) or {}
-    _require_map(defaults, source, "defaults")
-    _refuse_unknown(defaults, _DIRECTION_KEYS, source, "defaults.")
+        values.fail("(top level)", "the file is empty; a profile gives at least each direction's delay_s")
+    values.known(values.mapping(data, "(top level)"), _TOP_KEYS)
+    description = values.text(data.get("description", ""), "description", empty=True)
+    outages_from = values.choice(data.get("outages_from", "start"), "outages_from", OUTAGE_ORIGINS)
+    defaults = values.mapping(data.get("defaults", {}) or {}, "defaults")
+    values.known(defaults, _DIRECTION_KEYS, "defaults.")
     directions = {}
     for direction in ("up", "down"):
-        own = data.get(direction, {}) or {}
-        _require_map(own, source, direction)
-        _refuse_unknown(own, _DIRECTION_KEYS, source, f"{direction}.")
+        own = values.mapping(data.get(direction, {}) or {}, direction)
+        values.known(own, _DIRECTION_KEYS, f"{direction}.")
         merged = {**defaults, **own}
         # Name a fault by where the user wrote it: the direction, or the defaults section.
         origin = {key: (direction if key in own else "defaults") for key in merged}
-        directions[direction] = _direction(merged, origin, source)
+        directions[direction] = _direction(merged, origin)
     for direction in ("up", "down"):  # after the fields that are there: a fault written is named first
         if "delay_s" not in {**defaults, **(data.get(direction) or {})}:
-            raise ProfileError(source, f"{direction}.delay_s", "missing (give it under defaults or under the direction)")
+            values.fail(f"{direction}.delay_s", "missing (give it under defaults or under the direction)")
     return LinkProfile(
         name=name, source=source, up=directions["up"], down=directions["down"],
         description=description.strip(), outages_from=outages_from,
-        contact_plan=_contact_plan(data.get("contact_plan"), source),
+        contact_plan=_contact_plan(data.get("contact_plan")),
     )
 
 
-def _direction(raw: dict[str, Any], origin: dict[str, str], source: str) -> DirectionProfile:
+def _direction(raw: dict[str, Any], origin: dict[str, str]) -> DirectionProfile:
     def where(key: str) -> str:
         return f"{origin.get(key, 'defaults')}.{key}"
 
     bandwidth = raw.get("bandwidth_bps")
     if bandwidth is not None:
-        bandwidth = _number(bandwidth, source, where("bandwidth_bps"), low=0.0, open_low=True)
-    queue = raw.get("queue_bytes", DEFAULT_QUEUE_BYTES)
-    if isinstance(queue, bool) or not isinstance(queue, int) or queue <= 0:
-        raise ProfileError(source, where("queue_bytes"), f"must be a positive integer, got {queue!r}")
+        bandwidth = values.number(bandwidth, where("bandwidth_bps"), low=0.0, open_low=True)
     return DirectionProfile(
-        delay_s=_number(raw.get("delay_s", 0.0), source, where("delay_s"), low=0.0),
-        jitter=_jitter(raw.get("jitter"), source, where("jitter")),
-        loss=_loss(raw.get("loss"), source, where("loss")),
-        duplicate_p=_prob(raw.get("duplicate_p", 0.0), source, where("duplicate_p")),
-        reorder_p=_prob(raw.get("reorder_p", 0.0), source, where("reorder_p")),
-        reorder_delay_s=_number(
-            raw.get("reorder_delay_s", 0.1), source, where("reorder_delay_s"), low=0.0
-        ),
+        delay_s=values.number(raw.get("delay_s", 0.0), where("delay_s"), low=0.0),
+        jitter=_jitter(raw.get("jitter"), where("jitter")),
+        loss=_loss(raw.get("loss"), where("loss")),
+        duplicate_p=_probability(raw.get("duplicate_p", 0.0), where("duplicate_p")),
+        reorder_p=_probability(raw.get("reorder_p", 0.0), where("reorder_p")),
+        reorder_delay_s=values.number(raw.get("reorder_delay_s", 0.1), where("reorder_delay_s"), low=0.0),
         bandwidth_bps=bandwidth,
-        queue_bytes=queue,
-        outages=_outages(raw.get("outages"), source, where("outages")),
+        queue_bytes=values.integer(raw.get("queue_bytes", DEFAULT_QUEUE_BYTES), where("queue_bytes"), low=1),
+        outages=_outages(raw.get("outages"), where("outages")),
     )
 
 
-def _jitter(raw: Any, source: str, where: str) -> Jitter:
+def _jitter(raw: Any, where: str) -> Jitter:
     if raw is None:
         return Jitter()
-    _require_map(raw, source, where)
-    _refuse_unknown(raw, {"distribution", "scale", "sigma"}, source, f"{where}.")
-    dist = raw.get("distribution", "none")
-    if dist not in JITTER_DISTRIBUTIONS:
-        raise ProfileError(
-            source, f"{where}.distribution", f"must be one of {JITTER_DISTRIBUTIONS}, got {dist!r}"
-        )
-    scale = _number(raw.get("scale", 0.0), source, f"{where}.scale", low=0.0)
-    sigma = _number(raw.get("sigma", 0.5), source, f"{where}.sigma", low=0.0)
+    values.known(values.mapping(raw, where), {"distribution", "scale", "sigma"}, f"{where}.")
+    dist = values.choice(raw.get("distribution", "none"), f"{where}.distribution", JITTER_DISTRIBUTIONS)
+    scale = values.number(raw.get("scale", 0.0), f"{where}.scale", low=0.0)
+    sigma = values.number(raw.get("sigma", 0.5), f"{where}.sigma", low=0.0)
     if dist != "none" and scale == 0.0:
-        raise ProfileError(source, f"{where}.scale", f"a {dist} jitter needs a scale > 0")
+        values.fail(f"{where}.scale", f"a {dist} jitter needs a scale > 0")
     return Jitter(distribution=dist, scale=scale, sigma=sigma)
 
 
-def _loss(raw: Any, source: str, where: str) -> Loss:
+def _loss(raw: Any, where: str) -> Loss:
     if raw is None:
         return Loss()
     if not isinstance(raw, dict):
-        return Loss(p=_prob(raw, source, where))
-    model = raw.get("model", "independent")
-    if model not in LOSS_MODELS:
-        raise ProfileError(source, f"{where}.model", f"must be one of {LOSS_MODELS}, got {model!r}")
+        return Loss(p=_probability(raw, where))
+    model = values.choice(raw.get("model", "independent"), f"{where}.model", LOSS_MODELS)
     if model == "independent":
-        _refuse_unknown(raw, {"model", "p"}, source, f"{where}.")
-        return Loss(p=_prob(raw.get("p", 0.0), source, f"{where}.p"))
+        values.known(raw, {"model", "p"}, f"{where}.")
+        return Loss(p=_probability(raw.get("p", 0.0), f"{where}.p"))
     keys = ("p_good_to_bad", "p_bad_to_good", "loss_in_good", "loss_in_bad")
-    _refuse_unknown(raw, {"model", *keys}, source, f"{where}.")
+    values.known(raw, {"model", *keys}, f"{where}.")
     missing = [k for k in keys if k not in raw]
     if missing:
-        raise ProfileError(source, f"{where}.{missing[0]}", "required by the gilbert_elliott model")
-    values = {k: _prob(raw[k], source, f"{where}.{k}") for k in keys}
-    if values["p_bad_to_good"] == 0.0:
-        raise ProfileError(
-            source, f"{where}.p_bad_to_good", "must be > 0 (else the bad state never ends)"
-        )
-    return Loss(model=model, **values)
+        values.fail(f"{where}.{missing[0]}", "required by the gilbert_elliott model")
+    chain = {k: _probability(raw[k], f"{where}.{k}") for k in keys}
+    if chain["p_bad_to_good"] == 0.0:
+        values.fail(f"{where}.p_bad_to_good", "must be > 0 (else the bad state never ends)")
+    return Loss(model=model, **chain)
 
 
-def _outages(raw: Any, source: str, where: str) -> tuple[Outage, ...]:
+def _windows(raw: Any, where: str, keys: set[str], shape: str) -> list[tuple[str, dict[str, Any], float, float]]:
+    """Each window's path, fields, start and duration (> 0): outages and the contact plan's gaps."""
     if raw is None:
-        return ()
+        return []
     if not isinstance(raw, list):
-        raise ProfileError(source, where, "must be a list of {start_s, duration_s}")
-    outages = []
+        values.fail(where, f"must be a list of {shape}")
+    out = []
     for i, item in enumerate(raw):
         here = f"{where}[{i}]"
-        _require_map(item, source, here)
-        _refuse_unknown(item, {"start_s", "duration_s"}, source, f"{here}.")
-        for key in ("start_s", "duration_s"):
-            if key not in item:
-                raise ProfileError(source, f"{here}.{key}", "required")
-        start = _number(item["start_s"], source, f"{here}.start_s", low=0.0)
-        duration = _number(item["duration_s"], source, f"{here}.duration_s", low=0.0, open_low=True)
-        outages.append(Outage(start, duration))
+        values.known(values.mapping(item, here), keys, f"{here}.")
+        start = values.number(values.required(item, "start_s", f"{here}."), f"{here}.start_s", low=0.0)
+        duration = values.number(values.required(item, "duration_s", f"{here}."), f"{here}.duration_s",
+                                 low=0.0, open_low=True)
+        out.append((here, item, start, duration))
+    return out
+
+
+def _outages(raw: Any, where: str) -> tuple[Outage, ...]:
+    outages = [Outage(start, duration) for _, _, start, duration in _windows(raw, where, {"start_s", "duration_s"},
+                                                                        "{start_s, duration_s}")]
     return tuple(sorted(outages, key=lambda o: o.start_s))
 
 
-def _contact_plan(raw: Any, source: str) -> ContactPlan:
-    if raw is None:
-        return ContactPlan()
-    if not isinstance(raw, list):
-        raise ProfileError(source, "contact_plan", "must be a list of {start_s, duration_s[, every_s]}")
+def _contact_plan(raw: Any) -> ContactPlan:
     gaps = []
-    for i, item in enumerate(raw):
-        here = f"contact_plan[{i}]"
-        _require_map(item, source, here)
-        _refuse_unknown(item, {"start_s", "duration_s", "every_s"}, source, f"{here}.")
-        for key in ("start_s", "duration_s"):
-            if key not in item:
-                raise ProfileError(source, f"{here}.{key}", "required")
-        start = _number(item["start_s"], source, f"{here}.start_s", low=0.0)
-        duration = _number(item["duration_s"], source, f"{here}.duration_s", low=0.0, open_low=True)
+    for here, item, start, duration in _windows(raw, "contact_plan", {"start_s", "duration_s", "every_s"},
+                                                "{start_s, duration_s[, every_s]}"):
         every = item.get("every_s")
         if every is not None:
-            every = _number(every, source, f"{here}.every_s", low=0.0, open_low=True)
+            every = values.number(every, f"{here}.every_s", low=0.0, open_low=True)
             if every <= duration:
-                raise ProfileError(
-                    source, f"{here}.every_s", f"must be > duration_s ({duration:g}), else the link is never up"
-                )
+                values.fail(f"{here}.every_s", f"must be > duration_s ({duration:g}), else the link is never up")
         gaps.append(PlannedGap(start, duration, every))
     return ContactPlan(tuple(sorted(gaps, key=lambda g: g.start_s)))
 
 
-def _number(value: Any, source: str, where: str, *, low: float, open_low: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ProfileError(source, where, f"must be a finite number, got {value!r}")
-    if value < low or (open_low and value == low):
-        bound = f"> {low:g}" if open_low else f">= {low:g}"
-        raise ProfileError(source, where, f"must be {bound}, got {value!r}")
-    return float(value)
-
-
-def _prob(value: Any, source: str, where: str) -> float:
-    p = _number(value, source, where, low=0.0)
-    if p > 1.0:
-        raise ProfileError(source, where, f"must be a probability in [0, 1], got {value!r}")
-    return p
-
-
-def _require_map(value: Any, source: str, where: str) -> None:
-    if not isinstance(value, dict):
-        raise ProfileError(source, where, f"must be a mapping, got {type(value).__name__}")
-
-
-def _refuse_unknown(value: dict, allowed: set[str], source: str, prefix: str) -> None:
-    for key in value:
-        if key not in allowed:
-            raise ProfileError(
-                source, f"{prefix}{key}", f"unknown field (allowed: {', '.join(sorted(allowed))})"
-            )
+def _probability(value: Any, where: str) -> float:
+    return values.number(value, where, low=0.0, high=1.0)
