@@ -78,7 +78,7 @@ def _checked(faults: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         kind = fault_kind(f["name"])
         params = dict(f.get("params") or {})
         unknown = sorted(set(params) - set(kind.params))
-        missing = [k for k, spec in kind.params.items() if k not in params and not spec.optional]
+        missing = [k for k, spec in kind.params.items() if k not in params and spec.required]
         if unknown or missing:
             raise FaultError(f"fault {kind.name}: unknown parameter(s) {unknown}, missing {missing} "
                              f"(it takes {', '.join(kind.params)})")

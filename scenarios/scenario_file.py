@@ -43,21 +43,22 @@ world; with one, :func:`trial_world` draws each trial's from its seed.
 
 from __future__ import annotations
 
-import math
 import zlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from flight.compute import MAX_COMPUTE_SCALE
-from flight.robot.sim.fault_catalogue import FAULTS, Param
+from flight.robot.sim.fault_catalogue import FAULTS
 from flight.robot.sim.world_spec import SLOTS, BagSpec, WorldError
 from scenarios.world_draw import WorldSection, draw_world, parse_world
-from shared.errors import FileFieldError, read_yaml
+from shared import values
+from shared.errors import FileFieldError, in_file, read_yaml
 from shared.link_profile import LINKS_DIR, ProfileError, load_profile
 from shared.operator_vocabulary import ESTOP_RESPONSES, Action
+from shared.params import Param
 
 __all__ = [
     "MISSIONS",
@@ -177,55 +178,51 @@ def parse_scenario(
     data: Any, *, source: str = "<memory>", default_name: str = "scenario", base_dir: Path | None = None
 ) -> Scenario:
     """Validate a scenario's parsed YAML; raises :class:`ScenarioError` on the first fault."""
-    err = _Errors(source)
-    err.mapping(data, "(top level)")
-    err.unknown(data, _TOP_KEYS, "")
+    with in_file(source, ScenarioError):
+        return _scenario(data, source, default_name, base_dir)
+
+
+def _scenario(data: Any, source: str, default_name: str, base_dir: Path | None) -> Scenario:
+    values.known(values.mapping(data, "(top level)"), _TOP_KEYS)
     name = data.get("name", default_name)
     if not isinstance(name, str) or not name or any(c in name for c in "/\\ "):
-        err.fail("name", f"must be a non-empty word without slashes or spaces, got {name!r}")
-    description = data.get("description", "")
-    if not isinstance(description, str):
-        err.fail("description", "must be text")
-    mission = err.required(data, "mission", "")
-    if mission not in MISSIONS:
-        err.fail("mission", f"must be one of {', '.join(MISSIONS)}, got {mission!r}")
-    modes = _str_list(data.get("mode", "supervisory"), "mode", err)
+        values.fail("name", f"must be a non-empty word without slashes or spaces, got {name!r}")
+    description = values.text(data.get("description", ""), "description", empty=True)
+    mission = values.choice(values.required(data, "mission"), "mission", MISSIONS)
+    modes = _str_list(data.get("mode", "supervisory"), "mode")
     for i, mode in enumerate(modes):
-        if mode not in MODES:
-            err.fail(f"mode[{i}]" if isinstance(data.get("mode"), list) else "mode",
-                     f"must be one of {', '.join(MODES)}, got {mode!r}")
+        values.choice(mode, f"mode[{i}]" if isinstance(data.get("mode"), list) else "mode", MODES)
     if "link" in data and "links" in data:
-        err.fail("links", "give either link or links, not both")
+        values.fail("links", "give either link or links, not both")
     key = "links" if "links" in data else "link"
-    links = _str_list(data.get(key, "lunar"), key, err)
-    link_paths = tuple(_link_path(ref, i, key, base_dir, err) for i, ref in enumerate(links))
-    trials = err.integer(data.get("trials", 1), "trials", low=1, high=100_000)
-    seed = err.integer(data.get("seed", 0), "seed", low=0, high=2**31 - 1)
-    time_limit = err.number(data.get("time_limit_s", 300.0), "time_limit_s", low=0.0, open_low=True)
+    links = _str_list(data.get(key, "lunar"), key)
+    link_paths = tuple(_link_path(ref, i, key, base_dir) for i, ref in enumerate(links))
+    trials = values.integer(data.get("trials", 1), "trials", low=1, high=100_000)
+    seed = values.integer(data.get("seed", 0), "seed", low=0, high=2**31 - 1)
+    time_limit = values.number(data.get("time_limit_s", 300.0), "time_limit_s", low=0.0, open_low=True)
     timeout_default = max(120.0, 3.0 * time_limit + 60.0)
-    trial_timeout = err.number(
-        data.get("trial_timeout_s", timeout_default), "trial_timeout_s", low=0.0, open_low=True
-    )
-    operator = _operator(data.get("operator", {}), err)
+    trial_timeout = values.number(data.get("trial_timeout_s", timeout_default), "trial_timeout_s", low=0.0,
+                                  open_low=True)
+    operator = _operator(data.get("operator", {}))
     faults_raw = data.get("faults", []) or []
     if not isinstance(faults_raw, list):
-        err.fail("faults", "must be a list of {name, probability, params}")
-    faults = tuple(_fault(item, f"faults[{i}]", err) for i, item in enumerate(faults_raw))
+        values.fail("faults", "must be a list of {name, probability, params}")
+    faults = tuple(_fault(item, f"faults[{i}]") for i, item in enumerate(faults_raw))
     for i, f in enumerate(faults):
         if f.name == "flight_crash" and "teleop" in modes:
-            err.fail(f"faults[{i}]", "flight_crash needs supervisory mode only (a restarted flight resumes the "
-                                     "mission Block, not a teleoperated step)")
-    reference = _reference(data.get("reference"), err)
-    compute_scale = err.number(data.get("compute_scale", 1.0), "compute_scale", low=0.0, high=MAX_COMPUTE_SCALE)
+            values.fail(f"faults[{i}]", "flight_crash needs supervisory mode only (a restarted flight resumes the "
+                                        "mission Block, not a teleoperated step)")
+    reference = _reference(data.get("reference"))
+    compute_scale = values.number(data.get("compute_scale", 1.0), "compute_scale", low=0.0, high=MAX_COMPUTE_SCALE)
     try:
         world = parse_world(data["world"], source) if "world" in data else None
     except WorldError as exc:
         raise ScenarioError(exc.source, exc.where, exc.problem) from None
     to_slot = data.get("to_slot")
     if mission in STOW_TASKS and to_slot not in SLOTS:
-        err.fail("to_slot", f"{mission} needs the slot to put the bag in, one of {', '.join(SLOTS)}; got {to_slot!r}")
+        values.fail("to_slot", f"{mission} needs the slot to put the bag in, one of {', '.join(SLOTS)}; got {to_slot!r}")
     if mission not in STOW_TASKS and to_slot is not None:
-        err.fail("to_slot", f"only for {', '.join(STOW_TASKS)}, not {mission}")
+        values.fail("to_slot", f"only for {', '.join(STOW_TASKS)}, not {mission}")
     return Scenario(
         source=source, name=name, description=description.strip(), mission=mission,
         modes=tuple(modes), links=tuple(links), link_paths=link_paths, trials=trials, seed=seed,
@@ -248,7 +245,7 @@ def trial_faults(scenario: Scenario, seed: int) -> list[tuple[str, dict[str, Any
         if rng.random() >= spec.probability:
             continue
         params = {
-            key: _draw(value, FAULTS[spec.name].params[key].kind, rng) for key, value in spec.params.items()
+            key: _draw(value, FAULTS[spec.name].params[key].type, rng) for key, value in spec.params.items()
         }
         chosen.append((spec.name, params))
     return chosen
@@ -308,18 +305,17 @@ def parse_fault_arg(text: str) -> tuple[str, dict[str, Any]]:
         if not eq or not key:
             raise ScenarioError(source, item or "(empty)", "expected key=value")
         params[key] = _parse_value(value, source, key)
-    checked = _fault({"name": name, "probability": 1.0, "params": params}, "fault", _Errors(source))
+    with in_file(source, ScenarioError):
+        checked = _fault({"name": name, "probability": 1.0, "params": params}, "fault")
     return checked.name, checked.params
 
 
 def load_operator(path: str | Path) -> OperatorModel:
     """Read an operator model file (what ``scenarios run --operator PATH`` takes; the sweep
     writes one per sweep with :func:`operator_to_dict`)."""
-    source = str(path)
     data = read_yaml(path, ScenarioError)
-    errors = _Errors(source)
-    errors.mapping(data, "(top level)")
-    return _operator(data, errors, prefix="")
+    with in_file(str(path), ScenarioError):
+        return _operator(values.mapping(data, "(top level)"), prefix="")
 
 
 def operator_to_dict(model: OperatorModel) -> dict[str, Any]:
@@ -336,59 +332,17 @@ def operator_to_dict(model: OperatorModel) -> dict[str, Any]:
 # --- validation helpers -------------------------------------------------------------------
 
 
-class _Errors:
-    """Raises ScenarioError for one source; typed field checks."""
-
-    def __init__(self, source: str) -> None:
-        self.source = source
-
-    def fail(self, where: str, problem: str) -> None:
-        raise ScenarioError(self.source, where, problem)
-
-    def mapping(self, value: Any, where: str) -> None:
-        if not isinstance(value, dict):
-            self.fail(where, f"must be a mapping, got {type(value).__name__}")
-
-    def unknown(self, value: dict, allowed: set[str], prefix: str) -> None:
-        for key in value:
-            if key not in allowed:
-                self.fail(f"{prefix}{key}", f"unknown field (allowed: {', '.join(sorted(allowed))})")
-
-    def required(self, value: dict, key: str, prefix: str) -> Any:
-        if key not in value:
-            self.fail(f"{prefix}{key}", "required")
-        return value[key]
-
-    def number(self, value: Any, where: str, *, low: float = -math.inf, high: float = math.inf,
-               open_low: bool = False) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            self.fail(where, f"must be a finite number, got {value!r}")
-        if value < low or value > high or (open_low and value == low):
-            lo = f"> {low:g}" if open_low else f">= {low:g}"
-            rng = lo if high == math.inf else f"{lo} and <= {high:g}"
-            self.fail(where, f"must be {rng}, got {value!r}")
-        return float(value)
-
-    def integer(self, value: Any, where: str, *, low: int, high: int) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(where, f"must be an integer, got {value!r}")
-        if not low <= value <= high:
-            self.fail(where, f"must be in [{low}, {high}], got {value!r}")
-        return int(value)
-
-
-def _str_list(value: Any, where: str, err: _Errors) -> list[str]:
+def _str_list(value: Any, where: str) -> list[str]:
+    """One string or a list of them (each named ``where[i]``)."""
     items = value if isinstance(value, list) else [value]
     if not items:
-        err.fail(where, "must not be empty")
+        values.fail(where, "must not be empty")
     for i, item in enumerate(items):
-        if not isinstance(item, str) or not item:
-            err.fail(f"{where}[{i}]" if isinstance(value, list) else where,
-                     f"must be a non-empty string, got {item!r}")
+        values.text(item, f"{where}[{i}]" if isinstance(value, list) else where)
     return list(items)
 
 
-def _link_path(ref: str, index: int, key: str, base_dir: Path | None, err: _Errors) -> Path:
+def _link_path(ref: str, index: int, key: str, base_dir: Path | None) -> Path:
     """Resolve a profile reference (name in ops/links, or a path relative to the file)."""
     where = f"{key}[{index}]" if key == "links" else key
     is_path = "/" in ref or ref.endswith((".yaml", ".yml"))
@@ -403,14 +357,13 @@ def _link_path(ref: str, index: int, key: str, base_dir: Path | None, err: _Erro
     except ProfileError as exc:
         known = ", ".join(sorted(p.stem for p in LINKS_DIR.glob("*.yaml")))
         hint = f" (known profiles: {known})" if not is_path else ""
-        err.fail(where, f"link profile {ref!r} is not usable: {exc}{hint}")
+        values.fail(where, f"link profile {ref!r} is not usable: {exc}{hint}")
     return path.resolve()
 
 
-def _operator(raw: Any, err: _Errors, prefix: str = "operator.") -> OperatorModel:
-    raw = raw or {}
-    err.mapping(raw, prefix.rstrip(".") or "(top level)")
-    err.unknown(raw, {"response_time_s", "correction_error_mm", "max_interactions", "estop_response"}, prefix)
+def _operator(raw: Any, prefix: str = "operator.") -> OperatorModel:
+    raw = values.mapping(raw or {}, prefix.rstrip(".") or "(top level)")
+    values.known(raw, {"response_time_s", "correction_error_mm", "max_interactions", "estop_response"}, prefix)
     default = OperatorModel()
     response = default.response_time_s
     if "response_time_s" in raw:
@@ -418,101 +371,75 @@ def _operator(raw: Any, err: _Errors, prefix: str = "operator.") -> OperatorMode
         where = f"{prefix}response_time_s"
         if not isinstance(rt, dict):  # a bare number: a fixed response time
             rt = {"distribution": "fixed", "value": rt}
-        dist = rt.get("distribution")
-        if dist not in RESPONSE_DISTRIBUTIONS:
-            err.fail(f"{where}.distribution",
-                     f"must be one of {', '.join(RESPONSE_DISTRIBUTIONS)}, got {dist!r}")
+        dist = values.choice(rt.get("distribution"), f"{where}.distribution", RESPONSE_DISTRIBUTIONS)
         keys = RESPONSE_DISTRIBUTIONS[dist]
-        err.unknown(rt, {"distribution", *keys}, f"{where}.")
-        params = {}
-        for key in keys:
-            params[key] = err.number(err.required(rt, key, f"{where}."), f"{where}.{key}",
-                                     low=0.0, high=3600.0, open_low=key == "median")
+        values.known(rt, {"distribution", *keys}, f"{where}.")
+        params = {key: values.number(values.required(rt, key, f"{where}."), f"{where}.{key}",
+                                     low=0.0, high=3600.0, open_low=key == "median") for key in keys}
         if dist == "uniform" and params["low"] > params["high"]:
-            err.fail(f"{where}.high", f"must be >= low ({params['low']:g})")
+            values.fail(f"{where}.high", f"must be >= low ({params['low']:g})")
         response = ResponseTime(dist, params)
-    error_mm = err.number(raw.get("correction_error_mm", default.correction_error_mm),
-                          f"{prefix}correction_error_mm", low=0.0, high=100.0)
-    max_i = err.integer(raw.get("max_interactions", default.max_interactions),
-                        f"{prefix}max_interactions", low=0, high=1000)
-    estop = raw.get("estop_response", default.estop_response)
-    if estop not in ESTOP_RESPONSES:
-        err.fail(f"{prefix}estop_response", f"must be one of {', '.join(ESTOP_RESPONSES)}, got {estop!r}")
+    error_mm = values.number(raw.get("correction_error_mm", default.correction_error_mm),
+                             f"{prefix}correction_error_mm", low=0.0, high=100.0)
+    max_i = values.integer(raw.get("max_interactions", default.max_interactions),
+                           f"{prefix}max_interactions", low=0, high=1000)
+    estop = values.choice(raw.get("estop_response", default.estop_response), f"{prefix}estop_response",
+                          ESTOP_RESPONSES)
     return OperatorModel(response, error_mm, max_i, estop)
 
 
-def _fault(item: Any, where: str, err: _Errors) -> FaultSpec:
-    err.mapping(item, where)
-    err.unknown(item, {"name", "probability", "params"}, f"{where}.")
-    name = err.required(item, "name", f"{where}.")
-    if name not in FAULTS:
-        err.fail(f"{where}.name", f"unknown fault {name!r}; known: {', '.join(FAULTS)}")
-    probability = err.number(item.get("probability", 1.0), f"{where}.probability", low=0.0, high=1.0)
-    params_raw = item.get("params", {}) or {}
-    err.mapping(params_raw, f"{where}.params")
+def _fault(item: Any, where: str) -> FaultSpec:
+    values.known(values.mapping(item, where), {"name", "probability", "params"}, f"{where}.")
+    name = values.choice(values.required(item, "name", f"{where}."), f"{where}.name", FAULTS)
+    probability = values.number(item.get("probability", 1.0), f"{where}.probability", low=0.0, high=1.0)
+    params_raw = values.mapping(item.get("params", {}) or {}, f"{where}.params")
     table = FAULTS[name].params
-    err.unknown(params_raw, set(table), f"{where}.params.")
+    values.known(params_raw, set(table), f"{where}.params.")
     params = {}
     for key, spec in table.items():
         here = f"{where}.params.{key}"
-        if key not in params_raw:
-            if spec.optional:
-                continue
-            err.fail(here, f"required by {name} ({spec.kind})")
-        params[key] = _param(params_raw[key], spec, here, err)
+        if key in params_raw:
+            params[key] = _param(params_raw[key], spec, here)
+        elif spec.required:
+            values.fail(here, f"required by {name} ({values.type_words(spec.type)})")
     return FaultSpec(name, probability, params)
 
 
-def _param(value: Any, spec: Param, where: str, err: _Errors) -> Any:
-    if spec.kind == "str":
-        if not isinstance(value, str) or not value:
-            err.fail(where, f"must be a non-empty string, got {value!r}")
-        known = spec.choices() if spec.choices is not None else None
-        if known is not None and value not in known:
-            err.fail(where, f"unknown {value!r}; one of {', '.join(known)}")
-        return value
-    if spec.kind == "vec3":
-        if not isinstance(value, (list, tuple)) or len(value) != 3:
-            err.fail(where, f"must be a list of 3 numbers [x, y, z], got {value!r}")
-        scalar = Param("float", spec.low, spec.high)
-        return [_param(v, scalar, f"{where}[{i}]", err) for i, v in enumerate(value)]
-    if isinstance(value, dict):
-        err.unknown(value, {"uniform"}, f"{where}.")
-        bounds = err.required(value, "uniform", f"{where}.")
-        if not isinstance(bounds, list) or len(bounds) != 2:
-            err.fail(f"{where}.uniform", f"must be [low, high], got {bounds!r}")
-        low, high = (_scalar(b, spec, f"{where}.uniform[{i}]", err) for i, b in enumerate(bounds))
+def _param(value: Any, spec: Param, where: str) -> Any:
+    """A fault parameter as a file gives it: a value of the catalogue's rule or, for a number,
+    ``{uniform: [low, high]}`` drawn per trial; a list of numbers item by item, each either."""
+    if spec.length is not None:
+        items = values.sequence(value, where, spec.length, of="numbers")
+        item = replace(spec, type=float, length=None)
+        return [_param(v, item, f"{where}[{i}]") for i, v in enumerate(items)]
+    if spec.type in (int, float) and isinstance(value, dict):
+        values.known(value, {"uniform"}, f"{where}.")
+        bounds = values.sequence(values.required(value, "uniform", f"{where}."), f"{where}.uniform", 2, of="numbers")
+        low, high = (spec.check(b, f"{where}.uniform[{i}]") for i, b in enumerate(bounds))
         if low > high:
-            err.fail(f"{where}.uniform", f"low must be <= high, got {bounds!r}")
+            values.fail(f"{where}.uniform", f"low must be <= high, got {bounds!r}")
         return Uniform(low, high)
-    return _scalar(value, spec, where, err)
+    return spec.check(value, where)
 
 
-def _scalar(value: Any, spec: Param, where: str, err: _Errors) -> float | int:
-    if spec.kind == "int":
-        return err.integer(value, where, low=int(spec.low), high=int(spec.high))
-    return err.number(value, where, low=spec.low, high=spec.high, open_low=spec.open_low)
-
-
-def _reference(raw: Any, err: _Errors) -> dict[str, Any] | None:
+def _reference(raw: Any) -> dict[str, Any] | None:
     if raw is None:
         return None
-    err.mapping(raw, "reference")
     keys = ("success", "success_with_help", "failed")
-    err.unknown(raw, {"source", *keys}, "reference.")
+    values.known(values.mapping(raw, "reference"), {"source", *keys}, "reference.")
     ref: dict[str, Any] = {"source": str(raw.get("source", ""))}
     for key in keys:
-        ref[key] = err.number(err.required(raw, key, "reference."), f"reference.{key}", low=0.0, high=1.0)
+        ref[key] = values.number(values.required(raw, key, "reference."), f"reference.{key}", low=0.0, high=1.0)
     if abs(sum(ref[k] for k in keys) - 1.0) > 1e-6:
-        err.fail("reference", "the three shares must add up to 1")
+        values.fail("reference", "the three shares must add up to 1")
     return ref
 
 
-def _draw(value: Any, kind: str, rng: np.random.Generator) -> Any:
+def _draw(value: Any, kind: type, rng: np.random.Generator) -> Any:
     if isinstance(value, list):
-        return [_draw(v, "float", rng) for v in value]
+        return [_draw(v, float, rng) for v in value]
     if isinstance(value, Uniform):
-        if kind == "int":
+        if kind is int:
             return int(rng.integers(int(value.low), int(value.high), endpoint=True))
         return round(float(rng.uniform(value.low, value.high)), 6)
     return value

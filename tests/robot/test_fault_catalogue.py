@@ -68,7 +68,7 @@ def test_the_sim_host_refuses_what_the_catalogue_does_not_have() -> None:
 
 def test_a_fault_added_to_the_catalogue_is_accepted_by_the_command_line(monkeypatch) -> None:
     """parse_fault_arg checks against the catalogue itself (no list of its own)."""
-    with pytest.raises(ScenarioError, match="unknown fault"):
+    with pytest.raises(ScenarioError, match="fault.name: must be one of marker_displaced"):
         parse_fault_arg("gremlins:count=5")
     monkeypatch.setitem(FAULTS, "gremlins", dataclasses.replace(FAULTS["plan_failures"], name="gremlins"))
     assert parse_fault_arg("gremlins:count=5") == ("gremlins", {"count": 5})

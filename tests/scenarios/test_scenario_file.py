@@ -51,15 +51,15 @@ def test_nominal_file_loads() -> None:
 @pytest.mark.parametrize(
     "change, where, words",
     [
-        ({"faults": [{"name": "marker_moved", "params": {}}]}, "faults[0].name", "unknown fault"),
+        ({"faults": [{"name": "marker_moved", "params": {}}]}, "faults[0].name", "must be one of marker_displaced, marker_noise"),
         ({"faults": [{"name": "marker_displaced", "params": {"object": "ctb", "offset_m": [0, 0, -3]}}]},
-         "faults[0].params.offset_m[2]", "<= 0.5"),
+         "faults[0].params.offset_m[2]", "must be in [-0.5, 0.5], got -3"),
         ({"faults": [{"name": "plan_failures", "params": {"count": 2.5}}]},
          "faults[0].params.count", "integer"),
         ({"faults": [{"name": "camera_dropout", "params": {"start_s": 3}}]},
          "faults[0].params.duration_s", "required"),
         ({"faults": [{"name": "bag_friction", "probability": 1.5, "params": {"mu": 0.3}}]},
-         "faults[0].probability", "<= 1"),
+         "faults[0].probability", "must be in [0, 1], got 1.5"),
         ({"faults": [{"name": "stiff_buckle", "params": {"force_n": {"uniform": [30, 10]}}}]},
          "faults[0].params.force_n.uniform", "low must be <= high"),
         ({"faults": [{"name": "estop_fault", "params": {"at_s": 5, "when": 3}}]},
@@ -75,11 +75,11 @@ def test_nominal_file_loads() -> None:
         ({"operator": {"estop_response": "ignore"}}, "operator.estop_response", "reset, abort"),
         ({"faults": [{"name": "marker_displaced",
                       "params": {"object": "ctb", "offset_m": [0, 0, 0], "rot_deg": [0, 90, 0]}}]},
-         "faults[0].params.rot_deg[1]", "<= 45"),
+         "faults[0].params.rot_deg[1]", "must be in [-45, 45], got 90"),
         ({"faults": [{"name": "flight_crash", "params": {"step": "pull", "restart_after_s": 10}}]},
-         "faults[0].params.step", "unknown 'pull'; one of move_to_rack, look, approach, press_buckle"),
+         "faults[0].params.step", "must be one of move_to_rack, look, approach, press_buckle"),
         ({"faults": [{"name": "flight_crash", "params": {"step": "pull_bag", "restart_after_s": -1}}]},
-         "faults[0].params.restart_after_s", ">= 0"),
+         "faults[0].params.restart_after_s", "must be in [0, 3600], got -1"),
         ({"mode": ["supervisory", "teleop"],
           "faults": [{"name": "flight_crash", "params": {"step": "pull_bag", "restart_after_s": 10}}]},
          "faults[0]", "supervisory mode only"),
@@ -127,7 +127,7 @@ def test_fault_argument_round_trip_and_errors() -> None:
     assert parse_fault_arg("plan_failures:count=5") == ("plan_failures", {"count": 5})
     tilted = "marker_displaced:object=ctb,offset_m=[0,0,0],rot_deg=[0,0,2]"  # rot_deg may be left out, or given
     assert parse_fault_arg(tilted)[1]["rot_deg"] == [0.0, 0.0, 2.0]
-    with pytest.raises(ScenarioError, match="unknown fault"):
+    with pytest.raises(ScenarioError, match="fault.name: must be one of marker_displaced"):
         parse_fault_arg("gremlins:count=5")
     with pytest.raises(ScenarioError, match="params.count"):
         parse_fault_arg("plan_failures:count=lots")
@@ -138,11 +138,11 @@ def test_flight_crash_argument_and_its_bad_input() -> None:
     assert parse_fault_arg(crash) == ("flight_crash", {"step": "pull_bag", "restart_after_s": 10.0})
     assert parse_fault_arg(crash + ",after_s=4.5")[1]["after_s"] == 4.5  # how far into the step's motion
     for bad, where, words in [
-        ("flight_crash:step=pul_bag,restart_after_s=10", "params.step", "unknown 'pul_bag'; one of move_to_rack"),
-        ("flight_crash:step=pull_bag,restart_after_s=-10", "params.restart_after_s", "must be >= 0"),
+        ("flight_crash:step=pul_bag,restart_after_s=10", "params.step", "must be one of move_to_rack"),
+        ("flight_crash:step=pull_bag,restart_after_s=-10", "params.restart_after_s", "must be in [0, 3600], got -10"),
         ("flight_crash:step=pull_bag,restart_after_s=inf", "params.restart_after_s", "finite"),
         ("flight_crash:step=pull_bag", "params.restart_after_s", "required"),
-        ("flight_crash:step=pull_bag,restart_after_s=10,after_s=-1", "params.after_s", "must be >= 0"),
+        ("flight_crash:step=pull_bag,restart_after_s=10,after_s=-1", "params.after_s", "must be in [0, 3600], got -1"),
         ("flight_crash:step=pull_bag,restart_s=10", "params.restart_s", "unknown field"),
     ]:
         with pytest.raises(ScenarioError) as info:

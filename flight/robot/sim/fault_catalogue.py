@@ -12,17 +12,17 @@ autonomy never imports it (a test enforces it).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any, Literal
+from typing import Any
 
 from flight.robot.sim.faults import (
     BagFriction, BuckleStiff, CameraDropoutFault, DriveDropout, JointFault, MarkerDisplaced, MarkerNoise,
 )
+from shared.params import Param
 
-__all__ = ["FAULTS", "Applies", "FaultContext", "FaultError", "FaultKind", "Param", "fault_kind", "mission_steps"]
+__all__ = ["FAULTS", "Applies", "FaultContext", "FaultError", "FaultKind", "fault_kind", "mission_steps"]
 
 
 class FaultError(ValueError):
@@ -44,18 +44,6 @@ class Applies(StrEnum):
 
 
 @dataclass(frozen=True)
-class Param:
-    """One fault parameter's type and allowed range."""
-
-    kind: Literal["float", "int", "str", "vec3"]
-    low: float = -math.inf
-    high: float = math.inf
-    open_low: bool = False  # low itself is refused
-    optional: bool = False  # may be left out (the fault's default applies)
-    choices: Callable[[], tuple[str, ...]] | None = None  # a str's allowed values (read when checked)
-
-
-@dataclass(frozen=True)
 class FaultContext:
     """What a factory needs besides the fault's parameters."""
 
@@ -69,13 +57,26 @@ Factory = Callable[[dict[str, Any], FaultContext], list[Any]]
 
 @dataclass(frozen=True)
 class FaultKind:
-    """One fault of the catalogue. ``build`` (for the sim host's faults) makes the simulation's
-    fault objects from checked parameters; the others are played by their ``applies``."""
+    """One fault of the catalogue. ``params``: its parameters by name (:class:`shared.params.Param`,
+    ``required`` unless the fault's default applies); ``build`` (for the sim host's faults) makes
+    the simulation's fault objects from checked parameters; the others are played by their ``applies``."""
 
     name: str
     applies: Applies
     params: Mapping[str, Param]
     build: Factory | None = None
+
+
+def _kind(name: str, applies: Applies, params: Sequence[Param], build: Factory | None = None) -> FaultKind:
+    return FaultKind(name, applies, {p.name: p for p in params}, build)
+
+
+def _number(name: str, low: float, high: float, *, open_low: bool = False, required: bool = True) -> Param:
+    return Param(name, float, range=(low, high), open_low=open_low, required=required)
+
+
+def _vec3(name: str, limit: float, *, required: bool = True) -> Param:
+    return Param(name, list, range=(-limit, limit), length=3, required=required)
 
 
 def mission_steps() -> tuple[str, ...]:
@@ -100,45 +101,46 @@ def _marker_displaced(p: dict[str, Any], ctx: FaultContext) -> list[Any]:
     return [MarkerDisplaced(mid, offset_m=_vec(p["offset_m"]), rot_deg=rot, seed=ctx.seed) for mid in ctx.markers[obj]]
 
 
-_SECONDS = Param("float", 0.0, 1e6)
-_DURATION = Param("float", 0.0, 1e6, open_low=True)
-_COUNT = Param("int", 0, 1000)
+_SECONDS_MAX = 1e6
+_COUNT = Param("count", int, range=(0, 1000), required=True)
 
 FAULTS: dict[str, FaultKind] = {k.name: k for k in (
     # the object's markers stuck offset_m (m, object frame) off where the dictionary says, tilted rot_deg
-    FaultKind("marker_displaced", Applies.WORLD,
-              {"object": Param("str"), "offset_m": Param("vec3", -0.5, 0.5),
-               "rot_deg": Param("vec3", -45.0, 45.0, optional=True)}, _marker_displaced),
+    _kind("marker_displaced", Applies.WORLD,
+          (Param("object", str, required=True, nonempty=True), _vec3("offset_m", 0.5),
+           _vec3("rot_deg", 45.0, required=False)), _marker_displaced),
     # per-frame jitter of every marker's rendered pose
-    FaultKind("marker_noise", Applies.WORLD, {"std_m": Param("float", 0.0, 0.1), "std_deg": Param("float", 0.0, 30.0)},
-              lambda p, c: [MarkerNoise(std_m=float(p["std_m"]), std_deg=float(p["std_deg"]), share=0.0, seed=c.seed)]),
+    _kind("marker_noise", Applies.WORLD, (_number("std_m", 0.0, 0.1), _number("std_deg", 0.0, 30.0)),
+          lambda p, c: [MarkerNoise(std_m=float(p["std_m"]), std_deg=float(p["std_deg"]), share=0.0, seed=c.seed)]),
     # that share of marker frames jumps far off
-    FaultKind("errant_detections", Applies.WORLD, {"share": Param("float", 0.0, 1.0)},
-              lambda p, c: [MarkerNoise(std_m=0.0, std_deg=0.0, share=float(p["share"]), seed=c.seed)]),
+    _kind("errant_detections", Applies.WORLD, (_number("share", 0.0, 1.0),),
+          lambda p, c: [MarkerNoise(std_m=0.0, std_deg=0.0, share=float(p["share"]), seed=c.seed)]),
     # the buckle's button needs force_n to release instead of the world's own force
-    FaultKind("stiff_buckle", Applies.WORLD, {"force_n": Param("float", 0.0, 500.0, open_low=True)},
-              lambda p, c: [BuckleStiff(force_n=float(p["force_n"]), seed=c.seed)]),
+    _kind("stiff_buckle", Applies.WORLD, (_number("force_n", 0.0, 500.0, open_low=True),),
+          lambda p, c: [BuckleStiff(force_n=float(p["force_n"]), seed=c.seed)]),
     # the bag's friction on the shelf
-    FaultKind("bag_friction", Applies.WORLD, {"mu": Param("float", 0.0, 5.0)},
-              lambda p, c: [BagFriction(mu=float(p["mu"]), seed=c.seed)]),
+    _kind("bag_friction", Applies.WORLD, (_number("mu", 0.0, 5.0),),
+          lambda p, c: [BagFriction(mu=float(p["mu"]), seed=c.seed)]),
     # the first count plans fail
-    FaultKind("plan_failures", Applies.PLANNER, {"count": _COUNT}),
+    _kind("plan_failures", Applies.PLANNER, (_COUNT,)),
     # the controller drops that many trajectories part-way (a drive faulting out)
-    FaultKind("exec_failures", Applies.WORLD, {"count": _COUNT},
-              lambda p, c: [DriveDropout(count=int(p["count"]), seed=c.seed)]),
+    _kind("exec_failures", Applies.WORLD, (_COUNT,),
+          lambda p, c: [DriveDropout(count=int(p["count"]), seed=c.seed)]),
     # a joint faults at_s after the mission's start; the e-stop trips
-    FaultKind("estop_fault", Applies.MISSION, {"at_s": _SECONDS},
-              lambda p, c: [JointFault(at_s=float(p["at_s"]), since=c.since, seed=c.seed)]),
+    _kind("estop_fault", Applies.MISSION, (_number("at_s", 0.0, _SECONDS_MAX),),
+          lambda p, c: [JointFault(at_s=float(p["at_s"]), since=c.since, seed=c.seed)]),
     # the cameras deliver nothing for duration_s from start_s after the mission's start
-    FaultKind("camera_dropout", Applies.MISSION, {"start_s": _SECONDS, "duration_s": _DURATION},
-              lambda p, c: [CameraDropoutFault(start_s=float(p["start_s"]), duration_s=float(p["duration_s"]),
-                                               since=c.since, seed=c.seed)]),
+    _kind("camera_dropout", Applies.MISSION,
+          (_number("start_s", 0.0, _SECONDS_MAX), _number("duration_s", 0.0, _SECONDS_MAX, open_low=True)),
+          lambda p, c: [CameraDropoutFault(start_s=float(p["start_s"]), duration_s=float(p["duration_s"]),
+                                           since=c.since, seed=c.seed)]),
     # the link carries nothing either way for duration_s from start_s after the command went up
-    FaultKind("link_outage", Applies.LINK, {"start_s": _SECONDS, "duration_s": _DURATION}),
+    _kind("link_outage", Applies.LINK,
+          (_number("start_s", 0.0, _SECONDS_MAX), _number("duration_s", 0.0, _SECONDS_MAX, open_low=True))),
     # SIGKILL of the flight after_s after the step's motion began, started again restart_after_s later
-    FaultKind("flight_crash", Applies.RUNNER,
-              {"step": Param("str", choices=mission_steps), "restart_after_s": Param("float", 0.0, 3600.0),
-               "after_s": Param("float", 0.0, 3600.0, optional=True)}),
+    _kind("flight_crash", Applies.RUNNER,
+          (Param("step", str, required=True, choices=mission_steps), _number("restart_after_s", 0.0, 3600.0),
+           _number("after_s", 0.0, 3600.0, required=False))),
 )}
 
 
