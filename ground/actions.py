@@ -4,73 +4,85 @@ On a link with minutes of delay a typo costs a round trip (or worse, moves the r
 offset in centimetres typed as metres, an angle in radians typed as degrees, an unknown
 autonomy level. These checks refuse such input on the ground with a message that says what to
 fix; the flight side checks again (it never trusts the ground). Names and limits are
-:mod:`shared.operator_vocabulary`'s."""
+:mod:`shared.operator_vocabulary`'s, the rules and their wording :mod:`shared.values`'."""
 
 from __future__ import annotations
 
+import functools
 import math
-from typing import Any
+from collections.abc import Callable, Mapping
+from typing import Any, ParamSpec
 
+from shared import values
+from shared.errors import FieldError
 from shared.operator_vocabulary import AUTONOMY_LEVELS, MAX_OFFSET_M, MAX_PLACE_M, MAX_PLACE_RPY_DEG, MAX_ROTATION_DEG
 
-__all__ = ["ActionError", "adjust_params", "place_params", "autonomy_params"]
+__all__ = ["OFFSET_AXES", "ActionError", "adjust_params", "autonomy_params", "offsets", "place_params"]
 
 _LINEAR = ("dx", "dy", "dz")
 _ANGULAR = ("droll", "dpitch", "dyaw")
+OFFSET_AXES = _LINEAR + _ANGULAR  # an adjust's offset: metres, then degrees
+_P = ParamSpec("_P")
 
 
-class ActionError(ValueError):
+class ActionError(FieldError):
     """An operator action refused locally; nothing was sent."""
+
+
+def _local(make: Callable[_P, dict[str, Any]]) -> Callable[_P, dict[str, Any]]:
+    """The checked values, or :class:`ActionError` for the one that breaks its rule."""
+    @functools.wraps(make)
+    def checked(*args: _P.args, **kw: _P.kwargs) -> dict[str, Any]:
+        try:
+            return make(*args, **kw)
+        except FieldError as exc:
+            raise ActionError(exc.where, exc.problem) from None
+    return checked
 
 
 def _name(obj: str) -> str:
     if not obj or len(obj) > 64 or not all(c.isalnum() or c in "_-." for c in obj):
-        raise ActionError(f"object {obj!r} is not a name (letters, digits, _ - .), e.g. restraint or ctb")
+        values.fail("object", f"{obj!r} is not a name (letters, digits, _ - .), e.g. restraint or ctb")
     return obj
 
 
-def adjust_params(obj: str, **offsets: float) -> dict[str, Any]:
+@_local
+def offsets(given: Mapping[str, Any]) -> dict[str, float]:
+    """An offset by :data:`OFFSET_AXES` (an axis left out is 0), each axis within
+    :data:`MAX_OFFSET_M` / :data:`MAX_ROTATION_DEG`."""
+    values.known(given, OFFSET_AXES)
+    out = {}
+    for key in _LINEAR:
+        out[key] = values.number(given.get(key, 0.0) or 0.0, key, low=-MAX_OFFSET_M, high=MAX_OFFSET_M, unit="m",
+                                 hint="the most an adjust may move a template; metres: 2 cm is 0.02")
+    for key in _ANGULAR:
+        out[key] = values.number(given.get(key, 0.0) or 0.0, key, low=-MAX_ROTATION_DEG, high=MAX_ROTATION_DEG,
+                                 unit="deg", hint="the most an adjust may turn a template; degrees, not radians")
+    return out
+
+
+@_local
+def adjust_params(obj: str, **offset: float) -> dict[str, Any]:
     """The ``params`` of an ``adjust`` action: the object and its template offset in odom axes
-    (metres, degrees), each within :data:`MAX_OFFSET_M` / :data:`MAX_ROTATION_DEG`. The offset
-    is *set*, not added (all zero puts the template back where perception sees it)."""
-    unknown = sorted(set(offsets) - set(_LINEAR + _ANGULAR))
-    if unknown:
-        raise ActionError(f"unknown offset(s) {unknown}: use {', '.join(_LINEAR + _ANGULAR)}")
-    params: dict[str, Any] = {"object": _name(obj)}
-    for key in _LINEAR + _ANGULAR:
-        value = offsets.get(key, 0.0) or 0.0
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ActionError(f"{key} must be a finite number, got {value!r}")
-        limit, unit = (MAX_OFFSET_M, "m") if key in _LINEAR else (MAX_ROTATION_DEG, "deg")
-        if abs(value) > limit:
-            hint = " (metres: 2 cm is 0.02)" if unit == "m" else " (degrees, not radians)"
-            raise ActionError(f"{key}={value:g} {unit} is beyond the {limit:g} {unit} an adjust may move a template{hint}")
-        params[key] = float(value)
-    return params
+    (metres, degrees), see :func:`offsets`. The offset is *set*, not added (all zero puts the
+    template back where perception sees it)."""
+    return {"object": _name(obj), **offsets(offset)}
 
 
-def _numbers(name: str, values: object, n: int) -> list[float]:
-    if not isinstance(values, (list, tuple)) or len(values) != n or any(
-            isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in values):
-        raise ActionError(f"{name} must be {n} finite numbers, got {values!r}")
-    return [float(v) for v in values]
-
-
+@_local
 def place_params(obj: str, position: object, rpy_deg: object = (0.0, 0.0, 0.0)) -> dict[str, Any]:
     """The ``params`` of a ``place`` action: where the operator sees an object that has no
     template (perception never found its marker), in odom (metres) with roll, pitch, yaw
     (degrees, extrinsic x-y-z), within :data:`MAX_PLACE_M` of odom's origin."""
-    pos = _numbers("position", position, 3)
-    rpy = _numbers("rpy_deg", rpy_deg, 3)
+    pos = values.numbers(position, "position", 3)
+    rpy = values.numbers(rpy_deg, "rpy_deg", 3, low=-MAX_PLACE_RPY_DEG, high=MAX_PLACE_RPY_DEG, unit="deg",
+                         hint="degrees, not radians")
     if math.hypot(*pos) > MAX_PLACE_M:
-        raise ActionError(f"position {pos} is {math.hypot(*pos):.2f} m from odom's origin, beyond the "
-                          f"{MAX_PLACE_M:g} m of the work site (metres, not millimetres)")
-    if any(abs(a) > MAX_PLACE_RPY_DEG for a in rpy):
-        raise ActionError(f"rpy_deg {rpy} must be within +-{MAX_PLACE_RPY_DEG:g} degrees (degrees, not radians)")
+        values.fail("position", f"{pos} is {math.hypot(*pos):.2f} m from odom's origin, beyond the "
+                                f"{MAX_PLACE_M:g} m of the work site (metres, not millimetres)")
     return {"object": _name(obj), "position": pos, "rpy_deg": rpy}
 
 
+@_local
 def autonomy_params(level: str) -> dict[str, Any]:
-    if level not in AUTONOMY_LEVELS:
-        raise ActionError(f"autonomy level {level!r} is not one of {', '.join(AUTONOMY_LEVELS)}")
-    return {"level": level}
+    return {"level": values.choice(level, "autonomy level", AUTONOMY_LEVELS)}

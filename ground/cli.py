@@ -5,7 +5,6 @@ of it in a browser: web; after it: review)."""
 from __future__ import annotations
 
 import logging
-import math
 import os
 import shutil
 import signal
@@ -24,9 +23,11 @@ from rich.table import Table
 from ground.console import Console, ConsoleError, CommandStatus, parse_args
 from ground.inspection import inspection_table
 from ground.procedures import ProcedureFileError, check_file, import_crew, latest_manifest, pack
+from shared import values
 from shared.auth import DEFAULT_KEYS_DIR, generate_key, rotate_key
 from shared.bus import BusError, router_config, transport_of
 from shared.clock import clock_from_spec
+from shared.errors import FieldError
 from shared.link_profile import ProfileError, load_profile
 from shared.operator_vocabulary import AUTONOMY_LEVELS, MAX_OFFSET_M, MAX_ROTATION_DEG, Action
 from shared.procedure import Manifest, ManifestError
@@ -338,14 +339,11 @@ def adjust(
                                                 dpitch=dpitch, dyaw=dyaw), no_wait, timeout, keys_dir)
 
 
-def _triple(text: str) -> list[float]:
+def _triple(text: str, option: str) -> list[float]:
     try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise typer.BadParameter(f"{text!r}: three numbers separated by commas, e.g. 0,0,180") from None
-    if len(values) != 3:
-        raise typer.BadParameter(f"{text!r}: three numbers separated by commas, e.g. 0,0,180")
-    return values
+        return values.numbers([values.from_text(v) for v in text.split(",")], option, 3)
+    except FieldError as exc:
+        raise typer.BadParameter(f"{exc} (three numbers separated by commas, e.g. 0,0,180)") from None
 
 
 @app.command()
@@ -360,7 +358,7 @@ def place(
     snapshot shows it. Refused while perception has a template of it (use adjust).
 
     With --request it answers that help request and the robot looks again, then goes on."""
-    position, angles = _triple(at), _triple(rpy)
+    position, angles = _triple(at, "--at"), _triple(rpy, "--rpy")
     _act(run_dir, "place", lambda c: c.place(obj, position, angles, request=request), no_wait, timeout, keys_dir)
 
 
@@ -463,15 +461,14 @@ def web(
 
     from ground.web.access import AccessError, Sessions, check_bind, read_token
     from ground.web.app import make_app
-    from ground.web.geometry import MapError, load_surfaces
+    from ground.web.geometry import load_surfaces
 
     try:
         check_bind(host, tls_cert, tls_key)
         token = read_token(keys_dir)
         surfaces = load_surfaces(rack_map)
-        if not math.isfinite(session_hours) or session_hours <= 0:
-            raise AccessError(f"--session-hours must be a positive number, got {session_hours}")
-    except (AccessError, MapError) as exc:
+        values.number(session_hours, "--session-hours", low=0.0, open_low=True, unit="h")
+    except (AccessError, FieldError) as exc:
         err.print(f"[red]ground web:[/] {exc}")
         raise typer.Exit(2) from exc
     console = _console(run_dir, keys_dir, key_id, sender)

@@ -12,7 +12,6 @@ is mirrored from the TreeSnapshot and StateReports that came down.
 from __future__ import annotations
 
 import json
-import math
 import sqlite3
 import time
 from collections.abc import Callable
@@ -23,12 +22,14 @@ from typing import Any
 from ground.actions import ActionError, adjust_params, autonomy_params, place_params
 from ground.help import HelpInfo, help_requests
 from ground.records import FINAL_STATUSES, PENDING_STATUSES
+from shared import values
 from shared.auth import DEFAULT_KEYS_DIR, Key, load_keys, sign
 from shared.clock import Clock, clock_from_spec
 from shared.link import store_path
 from shared.link_profile import LinkProfile, load_profile
 from shared.operator_vocabulary import Action
 from shared.codec import DecodeError
+from shared.errors import FieldError
 from shared.protocol import MAX_COMMAND_BYTES, Command, OperatorAction, decode, encode
 from shared.store import connect
 from shared.tree_mirror import MirrorError, TreeMirror
@@ -247,9 +248,11 @@ class Console:
 
     def _submit(self, build: Callable[[int, Key, float, float], Any], lifetime: float | None) -> str:
         key = self.key()
-        life = float(lifetime if lifetime is not None else default_lifetime(self.profile))
-        if not math.isfinite(life) or life <= 0:
-            raise ConsoleError(f"lifetime must be a positive number of seconds, got {lifetime!r}")
+        try:
+            life = values.number(lifetime if lifetime is not None else default_lifetime(self.profile), "lifetime",
+                                 low=0.0, open_low=True, unit="s")
+        except FieldError as exc:
+            raise ConsoleError(str(exc)) from None
         slot = f"{key.key_id}/{self.sender}"
         self.conn.execute("BEGIN IMMEDIATE")
         try:

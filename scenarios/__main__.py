@@ -59,8 +59,10 @@ def run(
     from scenarios.run import default_world, print_summary, run_ping, run_remove_ctb, stow_params
     from flight.robot.sim.world_spec import WorldError
     from scenarios.crash import refuse_in_teleop
-    from scenarios.scenario_file import MISSIONS, ScenarioError, load_operator, parse_fault_arg
+    from scenarios.scenario_file import MISSIONS, MODES, ScenarioError, load_operator, parse_fault_arg
     from scenarios.world_draw import load_world_file
+    from shared import values
+    from shared.errors import FieldError
     from shared.link_profile import ProfileError, load_profile
 
     if mission not in MISSIONS:
@@ -69,15 +71,12 @@ def run(
     if mission not in ("ping", "remove-ctb") and mode != "supervisory":
         typer.echo(f"{mission} runs only in supervisory mode (one command)", err=True)
         raise typer.Exit(2)
-    if mode not in ("supervisory", "teleop"):
-        typer.echo(f"--mode must be supervisory or teleop, not {mode!r}", err=True)
-        raise typer.Exit(2)
-    if time_limit is not None and time_limit <= 0:
-        typer.echo("--time-limit must be positive (mission seconds)", err=True)
-        raise typer.Exit(2)
     try:
+        values.choice(mode, "--mode", MODES)
+        if time_limit is not None:
+            values.number(time_limit, "--time-limit", low=0.0, open_low=True, unit="s (mission time)")
         load_profile(link)
-    except ProfileError as exc:
+    except FieldError as exc:
         typer.echo(f"scenarios run: {exc}", err=True)
         raise typer.Exit(2) from exc
     say = (lambda text: typer.echo(text, err=True)) if as_json else typer.echo

@@ -304,7 +304,7 @@ def parse_fault_arg(text: str) -> tuple[str, dict[str, Any]]:
         key, eq, value = item.partition("=")
         if not eq or not key:
             raise ScenarioError(source, item or "(empty)", "expected key=value")
-        params[key] = _parse_value(value, source, key)
+        params[key] = _parse_value(value)
     with in_file(source, ScenarioError):
         checked = _fault({"name": name, "probability": 1.0, "params": params}, "fault")
     return checked.name, checked.params
@@ -464,14 +464,7 @@ def _split_top(text: str) -> list[str]:
     return parts
 
 
-def _parse_value(text: str, source: str, key: str) -> Any:
+def _parse_value(text: str) -> Any:
     if text.startswith("[") and text.endswith("]"):
-        return [_parse_value(v.strip(), source, key) for v in text[1:-1].split(",")]
-    try:
-        return int(text)
-    except ValueError:
-        pass
-    try:
-        return float(text)
-    except ValueError:
-        return text
+        return [_parse_value(v.strip()) for v in text[1:-1].split(",")]
+    return values.from_text(text)

@@ -38,6 +38,7 @@ from scenarios.scenario_file import (
     trial_faults,
     trial_world,
 )
+from shared import values
 from shared.link_profile import load_profile, parse_profile
 
 __all__ = [
@@ -461,18 +462,10 @@ def write_report(out: Path, title: str, rows: Sequence[dict[str, Any]],
 def _floats(text: str | None, option: str, low: float, high: float) -> list[float] | None:
     if text is None:
         return None
-    values = []
-    for item in text.split(","):
-        try:
-            value = float(item)
-        except ValueError:
-            raise ValueError(f"{option}: {item!r} is not a number") from None
-        if not (low <= value <= high):
-            raise ValueError(f"{option}: {value:g} is outside [{low:g}, {high:g}]")
-        values.append(value)
-    if len(set(values)) != len(values):
-        raise ValueError(f"{option}: a value is repeated in {text!r}")
-    return values
+    numbers = [values.number(values.from_text(item), option, low=low, high=high) for item in text.split(",")]
+    if len(set(numbers)) != len(numbers):
+        values.fail(option, f"a value is repeated in {text!r}")
+    return numbers
 
 
 def cli(
@@ -498,9 +491,7 @@ def cli(
         scenario = load_scenario(file)
         latencies = _floats(latency, "--latency", 0.0, 1e5)
         losses = _floats(loss, "--loss", 0.0, 1.0)
-        modes = None if mode is None else [m.strip() for m in mode.split(",")]
-        if modes is not None and (not modes or any(m not in MODES for m in modes)):
-            raise ValueError(f"--mode: each of {mode!r} must be one of {', '.join(MODES)}")
+        modes = None if mode is None else [values.choice(m.strip(), "--mode", MODES) for m in mode.split(",")]
         if seed is not None:
             scenario = replace(scenario, seed=seed)
         out_dir = out or ROOT / "runs" / "sweeps" / scenario.name

@@ -18,7 +18,7 @@ from typing import Any, NoReturn
 from shared.errors import FieldError
 
 __all__ = [
-    "choice", "fail", "integer", "known", "mapping", "number", "numbers", "of_type", "required", "sequence",
+    "choice", "fail", "from_text", "integer", "known", "mapping", "number", "numbers", "of_type", "required", "sequence",
     "shown", "span", "text", "type_words", "within",
 ]
 
@@ -27,6 +27,17 @@ _TYPE_WORDS: dict[type, str] = {
     bytes: "bytes", object: "anything",
 }
 _SHOWN_MAX = 80  # characters of a refused value a message repeats
+
+
+def from_text(text: str) -> int | float | str:
+    """What a person typed on a command line as a value: an integer, else a number, else the
+    text itself (which a number's rule then refuses with the rest of its wording)."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
 
 
 def fail(where: str, problem: str) -> NoReturn:

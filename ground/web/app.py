@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import math
 import threading
 import time
 from collections.abc import AsyncIterator, Callable
@@ -29,6 +28,7 @@ from starlette.responses import FileResponse, JSONResponse, RedirectResponse, Re
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
+from ground.actions import OFFSET_AXES, offsets
 from ground.console import Console, ConsoleError
 from ground.procedures import pack
 from ground.web import editor
@@ -36,6 +36,8 @@ from ground.web.access import AccessError, Session, Sessions
 from ground.web.geometry import GeometryError, Surface, click_place, nudge_offset, outline
 from ground.web.review import ViewerAssets, ViewerError, recording_file, run_review
 from ground.web.views import help_message, help_state, mission_mark, mission_state
+from shared import values
+from shared.errors import FieldError
 from shared.operator_vocabulary import MAX_OFFSET_M, MAX_ROTATION_DEG, Action
 
 __all__ = ["make_app", "COOKIE"]
@@ -44,7 +46,6 @@ STATIC = Path(__file__).resolve().parent / "static"
 COOKIE = "r2_session"
 _STREAM_POLL_S = 0.1  # how often the stream looks for changes (bounds the page's lag behind the ground)
 _STREAM_REFRESH_S = 1.0  # the state is sent again at least this often (the link's figures move with the clock)
-_AXES = ("dx", "dy", "dz", "droll", "dpitch", "dyaw")
 # rerun's viewer would fetch from the internet (its usage analytics): the browser lets it reach this station only
 _VIEWER_CSP = ("default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; style-src 'self' 'unsafe-inline'; "
                "img-src 'self' data: blob:; worker-src 'self' blob:; connect-src 'self'")
@@ -60,22 +61,9 @@ class Refused(Exception):
         self.issues = issues  # a composed Block's problems, each drawn on its node and field
 
 
-def _numbers(body: dict[str, Any], key: str, n: int) -> list[float]:
-    value = body.get(key)
-    if not isinstance(value, list) or len(value) != n or any(
-            isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in value):
-        raise Refused(f"{key} must be {n} finite numbers, got {value!r}")
-    return [float(v) for v in value]
-
-
 def _nudge(body: dict[str, Any]) -> list[float]:
     """The nudge of the form (object frame), each axis within the correction's limits."""
-    nudge = _numbers(body, "nudge", 6)
-    for axis, value in zip(_AXES, nudge):
-        limit, unit = (MAX_OFFSET_M, "m") if axis in _AXES[:3] else (MAX_ROTATION_DEG, "deg")
-        if abs(value) > limit:
-            raise Refused(f"{axis} = {value:g} {unit} is beyond the {limit:g} {unit} an adjust may move a template")
-    return nudge
+    return list(offsets(dict(zip(OFFSET_AXES, values.numbers(body.get("nudge"), "nudge", 6)))).values())
 
 
 def _offset_within(offset: list[float]) -> None:
@@ -138,7 +126,7 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
                 return JSONResponse({"error": str(exc), "login": exc.status == 401,
                                      **({"issues": exc.issues} if exc.issues is not None else {})},
                                     status_code=exc.status)
-            except (ConsoleError, GeometryError, editor.EditorError) as exc:
+            except (ConsoleError, FieldError, GeometryError, editor.EditorError) as exc:
                 return JSONResponse({"error": str(exc)}, status_code=400)
         return endpoint
 
@@ -253,7 +241,7 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
         """The pose a click on the picture proposes for an object, drawn (nothing is sent)."""
         check_post(request)
         body = await body_of(request)
-        u, v = _numbers(body, "pixel", 2)
+        u, v = values.numbers(body.get("pixel"), "pixel", 2)
 
         def do() -> dict[str, Any]:
             view, tv = template_of(request.path_params["hid"], body.get("object"))
@@ -290,10 +278,9 @@ def make_app(console: Console, sessions: Sessions, surfaces: list[Surface], *, s
                 _, tv = template_of(hid, body.get("object"))
                 offset = nudge_offset(tv, _nudge(body))
                 _offset_within(offset)
-                cid = console.adjust(tv.object, request=hid, **dict(zip(_AXES, offset)))
+                cid = console.adjust(tv.object, request=hid, **dict(zip(OFFSET_AXES, offset)))
             elif action == Action.PLACE:
-                cid = console.place(str(body.get("object")), _numbers(body, "position", 3),
-                                    _numbers(body, "rpy_deg", 3), request=hid)
+                cid = console.place(str(body.get("object")), body.get("position"), body.get("rpy_deg"), request=hid)
             else:  # autonomy
                 cid = console.autonomy(str(body.get("level")))
             sent[0] += 1

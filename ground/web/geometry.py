@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from shared.errors import FileFieldError, read_yaml
+from shared import values
+from shared.errors import FileFieldError, in_file, read_yaml
 from shared.protocol import CameraView, TemplateView
 
 __all__ = ["GeometryError", "MapError", "Surface", "load_surfaces", "template_pose", "outline", "nudge_offset",
@@ -43,33 +44,24 @@ class Surface:
     half: np.ndarray  # (3,) half extents
 
 
-def _vec(value: object, n: int, source: str, where: str) -> np.ndarray:
-    if not isinstance(value, list) or len(value) != n or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
-        raise MapError(source, where, f"expected {n} numbers, got {value!r}")
-    return np.asarray(value, dtype=float)
-
-
 def load_surfaces(path: str | Path) -> list[Surface]:
     """The ``boxes`` of the rack map (docs/contracts.md: name, full ``size``, ``pose`` with
     ``position`` and ``rpy_deg`` extrinsic x-y-z, odom)."""
-    source = str(path)
     data = read_yaml(path, MapError)
-    if not isinstance(data, dict) or not isinstance(data.get("boxes"), list):
-        raise MapError(source, "boxes", "expected a list of boxes")
-    out = []
-    for i, box in enumerate(data["boxes"]):
-        where = f"boxes[{i}]"
-        if not isinstance(box, dict) or not isinstance(box.get("pose"), dict):
-            raise MapError(source, where, "expected {name, size, pose: {position, rpy_deg}}")
-        size = _vec(box.get("size"), 3, source, f"{where}.size")
-        if np.any(size <= 0):
-            raise MapError(source, f"{where}.size", f"extents must be positive, got {size.tolist()}")
-        pose = box["pose"]
-        centre = _vec(pose.get("position"), 3, source, f"{where}.pose.position")
-        rpy = _vec(pose.get("rpy_deg", [0, 0, 0]), 3, source, f"{where}.pose.rpy_deg")
-        out.append(Surface(str(box.get("name", where)), centre, Rotation.from_euler("xyz", rpy, degrees=True),
-                           size / 2))
+    with in_file(str(path), MapError):
+        if not isinstance(data, dict) or not isinstance(data.get("boxes"), list):
+            values.fail("boxes", "expected a list of boxes")
+        out = []
+        for i, box in enumerate(data["boxes"]):
+            where = f"boxes[{i}]"
+            if not isinstance(box, dict) or not isinstance(box.get("pose"), dict):
+                values.fail(where, "expected {name, size, pose: {position, rpy_deg}}")
+            size = np.asarray(values.numbers(box.get("size"), f"{where}.size", 3, low=0.0, open_low=True, unit="m"))
+            pose = box["pose"]
+            centre = values.numbers(pose.get("position"), f"{where}.pose.position", 3)
+            rpy = values.numbers(pose.get("rpy_deg", [0, 0, 0]), f"{where}.pose.rpy_deg", 3)
+            out.append(Surface(str(box.get("name", where)), np.asarray(centre),
+                               Rotation.from_euler("xyz", rpy, degrees=True), size / 2))
     return out
 
 

@@ -34,11 +34,11 @@ def _sent(db: GroundDB) -> list[tuple]:
 
 
 @pytest.mark.parametrize("offsets, words", [
-    ({"dz": 0.2}, "beyond the 0.1 m"),
+    ({"dz": 0.2}, r"dz: must be in \[-0.1, 0.1\] m, got 0.2 \(the most an adjust may move a template"),
     ({"dx": -0.11}, "metres"),
     ({"dyaw": 25.0}, "degrees, not radians"),
     ({"dx": float("nan")}, "finite"),
-    ({"dq": 0.01}, "unknown offset"),
+    ({"dq": 0.01}, r"dq: unknown field \(allowed: dpitch, droll, dx, dy, dyaw, dz\)"),
 ])
 def test_out_of_range_adjust_is_refused_locally_and_nothing_is_sent(tmp_path, offsets, words):
     db = GroundDB(tmp_path)
@@ -52,9 +52,9 @@ def test_out_of_range_adjust_is_refused_locally_and_nothing_is_sent(tmp_path, of
 
 
 @pytest.mark.parametrize("name, args, lifetime, words", [
-    ("ping", {}, float("nan"), "lifetime must be a positive"),
-    ("ping", {}, float("inf"), "lifetime must be a positive"),
-    ("ping", {}, -5.0, "lifetime must be a positive"),
+    ("ping", {}, float("nan"), "lifetime: must be a finite number > 0 s, got nan"),
+    ("ping", {}, float("inf"), "lifetime: must be a finite number > 0 s, got inf"),
+    ("ping", {}, -5.0, "lifetime: must be > 0 s, got -5.0"),
     ("pi ng", {}, None, "not a name"),
     ("ping", {"x": float("nan")}, None, "non-finite"),
     ("ping", {"p": [1.0, float("-inf")]}, None, "non-finite"),
@@ -70,8 +70,8 @@ def test_a_command_the_board_would_refuse_is_refused_before_signing(tmp_path, na
 
 @pytest.mark.parametrize("position, rpy, words", [
     ([2030.0, -200.0, 1160.0], [0, 0, 180], "metres, not millimetres"),
-    ([2.0, 0.0], [0, 0, 0], "3 finite numbers"),
-    ([2.0, float("inf"), 1.1], [0, 0, 0], "3 finite numbers"),
+    ([2.0, 0.0], [0, 0, 0], r"position: must be a list of 3 numbers, got \[2.0, 0.0\]"),
+    ([2.0, float("inf"), 1.1], [0, 0, 0], r"position\[1\]: must be a finite number, got inf"),
     ([2.0, 0.0, 1.1], [0, 0, 3.14e3], "degrees, not radians"),
 ])
 def test_out_of_range_place_is_refused_locally_and_nothing_is_sent(tmp_path, position, rpy, words):
@@ -211,7 +211,7 @@ def test_cli_help_adjust_and_review(tmp_path, monkeypatch):
     db.down(missing)
     assert "ground place OBJECT --at X,Y,Z" in run(app, ["help", "--run-dir", str(tmp_path)]).output.replace("\n", "")
     bad = run(app, ["place", "restraint", "--at", "2.03,-0.2", "--run-dir", str(tmp_path), "--no-wait"])
-    assert bad.exit_code == 2 and "three numbers" in bad.output
+    assert bad.exit_code == 2 and "--at: must be a list of 3 numbers, got [2.03, -0.2]" in bad.output, bad.output
     ok = run(app, ["place", "restraint", "--at", "-2.03,-0.2,1.16", "--rpy", "0,0,-90", "--request", "h2",
                    "--run-dir", str(tmp_path), "--no-wait", "--keys", str(db.keys)])
     assert ok.exit_code == 0, ok.output

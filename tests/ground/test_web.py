@@ -217,7 +217,7 @@ def test_bad_input_is_refused_on_the_page_and_nothing_is_sent(browser, station, 
     page.wait_for_function("() => window.r2.drawn !== null")
     page.fill("#nudge-dz", "0.5")  # metres where centimetres were meant
     page.click("#adjust-send")
-    _refused(page, "dz = 0.5 m is beyond the 0.1 m")
+    _refused(page, "dz: must be in [-0.1, 0.1] m, got 0.5")
     page.fill("#nudge-dz", "0.08")
     page.fill("#nudge-dy", "0.08")  # each axis within, the whole move not
     page.click("#adjust-send")

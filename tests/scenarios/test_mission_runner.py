@@ -24,8 +24,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 @pytest.mark.parametrize("argv, words", [
     (["remove-ctb", "--fault", "plan_failures:count=-1"], "plan_failures"),
     (["remove-ctb", "--fault", "no_such_fault"], "no_such_fault"),
-    (["remove-ctb", "--mode", "manual"], "supervisory or teleop"),
-    (["remove-ctb", "--time-limit", "-5"], "positive"),
+    (["remove-ctb", "--mode", "manual"], "--mode: must be one of supervisory, teleop, got 'manual'"),
+    (["remove-ctb", "--time-limit", "-5"], "--time-limit: must be > 0 s (mission time), got -5.0"),
     (["fly-to-mars"], "unknown mission"),
     (["inspect-rack", "--mode", "teleop"], "only in supervisory mode"),
     (["ping", "--fault", "estop_fault:at_s=1"], "takes no --fault"),

@@ -242,9 +242,9 @@ def test_cli_refuses_bad_input_with_exit_2(tmp_path: Path) -> None:
     good = tmp_path / "good.yaml"
     good.write_text("mission: ping\n")
     result = runner.invoke(app, ["sweep", str(good), "--latency", "1,x", "--out", str(tmp_path / "o")])
-    assert result.exit_code == 2 and "'x' is not a number" in result.output
+    assert result.exit_code == 2 and "--latency: must be a finite number in [0, 100000], got 'x'" in result.output
     result = runner.invoke(app, ["sweep", str(good), "--mode", "remote", "--out", str(tmp_path / "o")])
-    assert result.exit_code == 2 and "--mode" in result.output
+    assert result.exit_code == 2 and "--mode: must be one of supervisory, teleop, got 'remote'" in result.output
 
 
 def _run_exists() -> bool:

@@ -85,7 +85,7 @@ def test_levels_and_actions_read_as_the_wire_writes_them() -> None:
     with pytest.raises(ValueError, match="unknown autonomy level 7"):
         AutonomyLevel.parse(7)
     assert Action.RETRY == "retry" and f"{Action.RESET}" == "reset"
-    with pytest.raises(ActionError, match="not one of full, high, low, off"):
+    with pytest.raises(ActionError, match="autonomy level: must be one of full, high, low, off"):
         autonomy_params("sometimes")
 
 
@@ -104,7 +104,7 @@ def test_ground_and_flight_refuse_a_correction_at_the_same_limits() -> None:
         adjust_params("restraint", **{key: limit})
         scene.set_offset("restraint", offset[:3], offset[3:])
         offset[axis] = 1.01 * limit
-        with pytest.raises(ActionError, match=f"{key}=.* is beyond the {limit:g}"):
+        with pytest.raises(ActionError, match=rf"{key}: must be in \[-{limit:g}, {limit:g}\]"):
             adjust_params("restraint", **{key: 1.01 * limit})
         with pytest.raises(OffsetRejected, match="exceeds"):
             scene.set_offset("restraint", offset[:3], offset[3:])
