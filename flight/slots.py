@@ -7,7 +7,6 @@ know where to stand and look first; what it works on is what it then sees there.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +16,8 @@ from scipy.spatial.transform import Rotation
 
 from flight.geometry import pose_from
 from flight.robot.interface import Pose
-from shared.errors import FileFieldError
+from shared import values
+from shared.errors import FileFieldError, in_file
 
 __all__ = ["SlotError", "find_slot", "load_slots", "parse_slots"]
 
@@ -32,17 +32,14 @@ def parse_slots(doc: Any, source: str) -> dict[str, Pose]:
     if not isinstance(raw, dict) or not raw:
         raise SlotError(source, "slots", "must map slot names to {position: [x, y, z], yaw_deg}")
     out: dict[str, Pose] = {}
-    for name, entry in raw.items():
-        where = f"slots.{name}"
-        if not isinstance(entry, dict) or set(entry) != {"position", "yaw_deg"}:
-            raise SlotError(source, where, "must be {position: [x, y, z], yaw_deg: angle}")
-        pos, yaw = entry["position"], entry["yaw_deg"]
-        if (not isinstance(pos, list) or len(pos) != 3
-                or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in pos)):
-            raise SlotError(source, f"{where}.position", f"must be 3 finite numbers (m), got {pos!r}")
-        if isinstance(yaw, bool) or not isinstance(yaw, (int, float)) or not -360.0 <= yaw <= 360.0:
-            raise SlotError(source, f"{where}.yaw_deg", f"must be a number in [-360, 360], got {yaw!r}")
-        out[str(name)] = pose_from(np.asarray(pos, float), Rotation.from_euler("z", float(yaw), degrees=True))
+    with in_file(source, SlotError):
+        for name, entry in raw.items():
+            where = f"slots.{name}"
+            if not isinstance(entry, dict) or set(entry) != {"position", "yaw_deg"}:
+                values.fail(where, "must be {position: [x, y, z], yaw_deg: angle}")
+            pos = values.numbers(entry["position"], f"{where}.position", 3, unit="m")
+            yaw = values.number(entry["yaw_deg"], f"{where}.yaw_deg", low=-360.0, high=360.0, unit="deg")
+            out[str(name)] = pose_from(np.asarray(pos), Rotation.from_euler("z", yaw, degrees=True))
     return out
 
 

@@ -31,10 +31,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from flight.robot.sim.world_spec import (
-    FIELDS, MARKER_FIELDS, SLOTS, Field, WorldError, check_known as _unknown, check_mapping as _mapping, world_from_dict,
-)
-from shared.errors import read_yaml
+from flight.robot.sim.world_spec import FIELDS, MARKER_FIELDS, SLOTS, Field, WorldError, world_from_dict
+from shared import values
+from shared.errors import in_file, read_yaml
 
 __all__ = ["Draw", "WorldSection", "draw_world", "load_world_file", "marker_ids", "parse_world"]
 
@@ -62,28 +61,28 @@ def marker_ids(objects_yaml: Path = OBJECTS_YAML) -> tuple[int, ...]:
 
 def parse_world(raw: Any, source: str, prefix: str = "world.") -> WorldSection:
     """Validate a world section; raises :class:`WorldError` naming ``source``, the field and its range."""
-    raw = {} if raw is None else raw
-    where = prefix.rstrip(".") or "(top level)"
-    _mapping(raw, source, where)
-    _unknown(raw, {*_SECTIONS, "others", "markers"}, source, prefix)
+    with in_file(source, WorldError):
+        return _section(raw, prefix)
+
+
+def _section(raw: Any, prefix: str) -> WorldSection:
+    raw = values.mapping({} if raw is None else raw, prefix.rstrip(".") or "(top level)")
+    values.known(raw, {*_SECTIONS, "others", "markers"}, prefix)
     out: WorldSection = {}
     for section in _SECTIONS:
-        body = raw.get(section) or {}
-        _mapping(body, source, f"{prefix}{section}")
+        body = values.mapping(raw.get(section) or {}, f"{prefix}{section}")
         allowed = {p.split(".", 1)[1] for p in FIELDS if p.startswith(f"{section}.")}
-        _unknown(body, allowed | ({"seed"} if section == "sensing" else set()), source, f"{prefix}{section}.")
+        values.known(body, allowed | ({"seed"} if section == "sensing" else set()), f"{prefix}{section}.")
         for key, value in body.items():
             here = f"{prefix}{section}.{key}"
             if key == "seed":
-                if isinstance(value, bool) or not isinstance(value, int):
-                    raise WorldError(source, here, f"must be an integer, got {value!r}")
-                out["sensing.seed"] = value
+                out["sensing.seed"] = values.integer(value, here)
             else:
-                out[f"{section}.{key}"] = _leaf(value, FIELDS[f"{section}.{key}"], source, here)
+                out[f"{section}.{key}"] = _leaf(value, FIELDS[f"{section}.{key}"], here)
     if "others" in raw:
-        out["others"] = _others(raw["others"], source, f"{prefix}others")
+        out["others"] = _others(raw["others"], f"{prefix}others")
     if "markers" in raw:
-        out["markers"] = _markers(raw["markers"], source, f"{prefix}markers")
+        out["markers"] = _markers(raw["markers"], f"{prefix}markers")
     return out
 
 
@@ -125,59 +124,56 @@ def load_world_file(path: Path, seed: int) -> dict[str, Any]:
     return draw_world(parse_world(raw, source, ""), seed, source, "")
 
 
-def _leaf(value: Any, spec: Field, source: str, where: str) -> Any:
+def _leaf(value: Any, spec: Field, where: str) -> Any:
     if not isinstance(value, dict):
-        return spec.check(value, source, where)
+        return spec.check(value, where)
     if len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
-        raise WorldError(source, where, f"a drawn value has one key of {', '.join(DISTRIBUTIONS)}, got {value!r}")
+        values.fail(where, f"a drawn value has one key of {', '.join(DISTRIBUTIONS)}, got {value!r}")
     kind, args = next(iter(value.items()))
     here = f"{where}.{kind}"
     if not isinstance(args, list) or not args:
-        raise WorldError(source, here, f"must be a non-empty list, got {args!r}")
+        values.fail(here, f"must be a non-empty list, got {args!r}")
     if kind == "choice":
-        return Draw(kind, tuple(spec.check(a, source, f"{here}[{i}]") for i, a in enumerate(args)))
+        return Draw(kind, tuple(spec.check(a, f"{here}[{i}]") for i, a in enumerate(args)))
     if spec.choices:
-        raise WorldError(source, here, f"a named value is fixed or drawn with choice ({spec.describe()})")
-    if len(args) != 2:
-        raise WorldError(source, here, f"must be a list of two numbers, got {args!r}")
-    first = spec.check(args[0], source, f"{here}[0]")
+        values.fail(here, f"a named value is fixed or drawn with choice ({spec.describe()})")
+    values.sequence(args, here, 2, of="numbers")
+    first = spec.check(args[0], f"{here}[0]")
     if kind == "uniform":
-        second = spec.check(args[1], source, f"{here}[1]")
+        second = spec.check(args[1], f"{here}[1]")
         if first > second:
-            raise WorldError(source, here, f"low must be <= high, got {args!r}")
+            values.fail(here, f"low must be <= high, got {args!r}")
     else:
-        second = Field(0.0, math.inf).check(args[1], source, f"{here}[1]")
+        second = values.number(args[1], f"{here}[1]", low=0.0)
         if kind == "lognormal" and first <= 0:
-            raise WorldError(source, f"{here}[0]", f"the median must be > 0, got {first!r}")
+            values.fail(f"{here}[0]", f"the median must be > 0, got {first!r}")
     return Draw(kind, (first, second))
 
 
-def _others(raw: Any, source: str, where: str) -> Any:
+def _others(raw: Any, where: str) -> Any:
     if isinstance(raw, dict) and not (len(raw) == 1 and next(iter(raw)) in DISTRIBUTIONS):
         for slot in raw:
             if slot not in SLOTS:
-                raise WorldError(source, f"{where}.{slot}", f"no such slot; slots: {', '.join(SLOTS)}")
-        return {slot: _leaf(v, FIELDS["others"], source, f"{where}.{slot}") for slot, v in raw.items()}
-    return _leaf(raw, FIELDS["others"], source, where)
+                values.fail(f"{where}.{slot}", f"no such slot; slots: {', '.join(SLOTS)}")
+        return {slot: _leaf(v, FIELDS["others"], f"{where}.{slot}") for slot, v in raw.items()}
+    return _leaf(raw, FIELDS["others"], where)
 
 
-def _markers(raw: Any, source: str, where: str) -> dict[Any, Any]:
-    _mapping(raw, source, where)
+def _markers(raw: Any, where: str) -> dict[Any, Any]:
+    values.mapping(raw, where)
     if all(k in MARKER_FIELDS for k in raw):
-        return {k: _leaf(v, FIELDS[f"markers.{k}"], source, f"{where}.{k}") for k, v in raw.items()}
+        return {k: _leaf(v, FIELDS[f"markers.{k}"], f"{where}.{k}") for k, v in raw.items()}
     known = marker_ids()
     out: dict[Any, Any] = {}
     for key, body in raw.items():
         try:
             mid = int(key)
         except (TypeError, ValueError):
-            raise WorldError(source, f"{where}.{key}", f"must be one of {', '.join(MARKER_FIELDS)} "
-                             "(every marker) or a marker id") from None
+            values.fail(f"{where}.{key}", f"must be one of {', '.join(MARKER_FIELDS)} (every marker) or a marker id")
         if mid not in known:
-            raise WorldError(source, f"{where}.{key}", f"no marker {mid} in {OBJECTS_YAML.name} (ids: {list(known)})")
-        _mapping(body, source, f"{where}.{key}")
-        _unknown(body, set(MARKER_FIELDS), source, f"{where}.{key}.")
-        out[mid] = {k: _leaf(v, FIELDS[f"markers.{k}"], source, f"{where}.{key}.{k}") for k, v in body.items()}
+            values.fail(f"{where}.{key}", f"no marker {mid} in {OBJECTS_YAML.name} (ids: {list(known)})")
+        values.known(values.mapping(body, f"{where}.{key}"), set(MARKER_FIELDS), f"{where}.{key}.")
+        out[mid] = {k: _leaf(v, FIELDS[f"markers.{k}"], f"{where}.{key}.{k}") for k, v in body.items()}
     return out
 
 

@@ -57,16 +57,17 @@ def type_words(types: type | tuple[type, ...]) -> str:
     return " or ".join(_TYPE_WORDS.get(t, t.__name__) for t in kinds)
 
 
-def span(low: float = -math.inf, high: float = math.inf, *, open_low: bool = False, unit: str = "") -> str:
-    """A range as the messages write it: ``in [0, 1]``, ``in (0, 500] N``, ``>= 0``, ``> 0``, ``<= 5``."""
+def span(low: float = -math.inf, high: float = math.inf, *, open_low: bool = False, open_high: bool = False,
+         unit: str = "") -> str:
+    """A range as the messages write it: ``in [0, 1]``, ``in (0, 500] N``, ``>= 0``, ``> 0``, ``< 5``."""
     if math.isinf(low) and math.isinf(high):
         return "any number"
     if math.isinf(high):
         text = f"{'>' if open_low else '>='} {_bound(low)}"
     elif math.isinf(low):
-        text = f"<= {_bound(high)}"
+        text = f"{'<' if open_high else '<='} {_bound(high)}"
     else:
-        text = f"in {'(' if open_low else '['}{_bound(low)}, {_bound(high)}]"
+        text = f"in {'(' if open_low else '['}{_bound(low)}, {_bound(high)}{')' if open_high else ']'}"
     return f"{text} {unit}" if unit else text
 
 
@@ -80,21 +81,21 @@ def _bounded(low: float, high: float) -> bool:
 
 
 def within(value: float, where: str, low: float = -math.inf, high: float = math.inf, *, open_low: bool = False,
-           unit: str = "", hint: str = "") -> None:
-    """Refuse a number outside [low, high] (or (low, high] with ``open_low``); ``hint`` says how
-    the person may have slipped (``metres, not millimetres``)."""
-    if value < low or value > high or (open_low and value == low):
-        fail(where, f"must be {span(low, high, open_low=open_low, unit=unit)}, got {shown(value)}"
-             + (f" ({hint})" if hint else ""))
+           open_high: bool = False, unit: str = "", hint: str = "") -> None:
+    """Refuse a number outside [low, high] (an open end refuses the end itself); ``hint`` says
+    how the person may have slipped (``metres, not millimetres``)."""
+    if value < low or value > high or (open_low and value == low) or (open_high and value == high):
+        fail(where, f"must be {span(low, high, open_low=open_low, open_high=open_high, unit=unit)}, "
+                    f"got {shown(value)}" + (f" ({hint})" if hint else ""))
 
 
 def number(value: Any, where: str, *, low: float = -math.inf, high: float = math.inf, open_low: bool = False,
-           unit: str = "", hint: str = "") -> float:
+           open_high: bool = False, unit: str = "", hint: str = "") -> float:
     """A finite number (not a bool) within the range, as a float."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        bounds = f" {span(low, high, open_low=open_low, unit=unit)}" if _bounded(low, high) else ""
+        bounds = f" {span(low, high, open_low=open_low, open_high=open_high, unit=unit)}" if _bounded(low, high) else ""
         fail(where, f"must be a finite number{bounds}, got {shown(value)}")
-    within(value, where, low, high, open_low=open_low, unit=unit, hint=hint)
+    within(value, where, low, high, open_low=open_low, open_high=open_high, unit=unit, hint=hint)
     return float(value)
 
 

@@ -27,7 +27,7 @@ def test_the_map_names_the_slots_with_frames_facing_out_of_the_rack() -> None:
 @pytest.mark.parametrize("doc,where", [
     ({}, "slots"),
     ({"slots": {"a": {"position": [1, 2], "yaw_deg": 0}}}, "slots.a.position"),
-    ({"slots": {"a": {"position": [1, 2, float("nan")], "yaw_deg": 0}}}, "slots.a.position"),
+    ({"slots": {"a": {"position": [1, 2, float("nan")], "yaw_deg": 0}}}, "slots.a.position[2]"),
     ({"slots": {"a": {"position": [1, 2, 3], "yaw_deg": "left"}}}, "slots.a.yaw_deg"),
     ({"slots": {"a": {"position": [1, 2, 3]}}}, "slots.a"),
 ])

@@ -133,7 +133,7 @@ def test_rack_is_built_from_the_map(rig) -> None:
 def test_bad_object_dictionary_is_rejected(tmp_path: Path) -> None:
     bad = tmp_path / "objects.yaml"
     bad.write_text("aruco_dictionary: DICT_4X4_50\nobjects:\n  ctb:\n    markers:\n      - {id: 7, size: 0.06}\n")
-    with pytest.raises(DictionaryError, match="objects.ctb.template: missing") as err:  # the file's own parser names the field
+    with pytest.raises(DictionaryError, match="objects.ctb.template: required") as err:  # the file's own parser names the field
         build_world(objects_yaml=bad)
     assert err.value.source == str(bad)
     bad.write_text("aruco_dictionary: DICT_4X4_50\nobjects:\n  ctb: null\n")

@@ -64,7 +64,7 @@ def test_no_world_section_is_the_nominal_world() -> None:
     ({"bag": {"mass": 5}}, "world.bag.mass", "unknown field"),
     ({"others": {"cellar": "box"}}, "world.others.cellar", "no such slot"),
     ({"markers": {"dx_m": {"uniform": [0, 0.02]}}}, "world.markers.dx_m.uniform[1]", "in [-0.01, 0.01] m"),
-    ({"restraint": {"buckle_force_n": {"normal": [15, -1]}}}, "world.restraint.buckle_force_n.normal[1]", "in [0, inf]"),
+    ({"restraint": {"buckle_force_n": {"normal": [15, -1]}}}, "world.restraint.buckle_force_n.normal[1]", "must be >= 0, got -1"),
     ({"sensing": {"blur_px": {"gauss": [1, 2]}}}, "world.sensing.blur_px", "one key of uniform, normal"),
     ({"rack": {"yaw_deg": 10}}, "world.rack.yaw_deg", "in [-3, 3] deg"),
 ])

@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 
 from flight.robot.sim.restraint import BUCKLE_FORCE_RANGE, STRAP_TENSION_RANGE, RestraintSpec, nominal_cross_z
-from shared.errors import FileFieldError
+from shared import values
+from shared.errors import FileFieldError, in_file
 
 __all__ = [
     "BAG_SIZES",
@@ -41,8 +42,6 @@ __all__ = [
     "WorldError",
     "WorldSpec",
     "bag_footprint_y",
-    "check_known",
-    "check_mapping",
     "bag_front_x",
     "rack_transform",
     "world_from_dict",
@@ -90,18 +89,13 @@ class Field:
     def describe(self) -> str:
         if self.choices:
             return "one of " + ", ".join(self.choices)
-        return f"in [{self.low:g}, {self.high:g}]" + (f" {self.unit}" if self.unit else "")
+        return values.span(self.low, self.high, unit=self.unit)
 
-    def check(self, value: Any, source: str, where: str) -> Any:
+    def check(self, value: Any, where: str) -> Any:
+        """The value (a number as a float), or :class:`~shared.errors.FieldError` naming ``where``."""
         if self.choices:
-            if value not in self.choices:
-                raise WorldError(source, where, f"must be {self.describe()}, got {value!r}")
-            return value
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise WorldError(source, where, f"must be a number {self.describe()}, got {value!r}")
-        if not self.low <= value <= self.high:
-            raise WorldError(source, where, f"must be {self.describe()}, got {value!r}")
-        return float(value)
+            return values.choice(value, where, self.choices)
+        return values.number(value, where, low=self.low, high=self.high, unit=self.unit)
 
 
 # Every world value, by its path in the scenario file's ``world:`` section (``others.<slot>`` and
@@ -222,37 +216,37 @@ class WorldSpec:
 def world_from_dict(data: Any, source: str = "<world>", prefix: str = "world.") -> WorldSpec:
     """Validate a concrete world (missing values take the nominal world's); refuses a value out
     of :data:`FIELDS` or a bag that does not fit its bay, naming ``source`` and the field."""
-    data = {} if data is None else data
-    check_mapping(data, source, prefix.rstrip(".") or "world")
-    check_known(data, {"rack", "bag", "others", "restraint", "markers", "sensing"}, source, prefix)
-    rack = _section(RackSpec, data.get("rack"), "rack", source, prefix)
-    bag = _section(BagSpec, data.get("bag"), "bag", source, prefix)
-    restraint = _section(RestraintSection, data.get("restraint"), "restraint", source, prefix, rename={"cross_z": "cross_z_m"})
-    sensing = _section(SensingSpec, data.get("sensing"), "sensing", source, prefix, extra={"seed"})
-    others_raw = data.get("others") or {}
-    check_mapping(others_raw, source, f"{prefix}others")
+    with in_file(source, WorldError):
+        return _world(data, prefix)
+
+
+def _world(data: Any, prefix: str) -> WorldSpec:
+    data = values.mapping({} if data is None else data, prefix.rstrip(".") or "world")
+    values.known(data, {"rack", "bag", "others", "restraint", "markers", "sensing"}, prefix)
+    rack = _section(RackSpec, data.get("rack"), "rack", prefix)
+    bag = _section(BagSpec, data.get("bag"), "bag", prefix)
+    restraint = _section(RestraintSection, data.get("restraint"), "restraint", prefix, rename={"cross_z": "cross_z_m"})
+    sensing = _section(SensingSpec, data.get("sensing"), "sensing", prefix, extra={"seed"})
     others = {}
-    for slot, kind in others_raw.items():
+    for slot, kind in values.mapping(data.get("others") or {}, f"{prefix}others").items():
         if slot not in SLOTS:
-            raise WorldError(source, f"{prefix}others.{slot}", f"no such slot; slots: {', '.join(SLOTS)}")
+            values.fail(f"{prefix}others.{slot}", f"no such slot; slots: {', '.join(SLOTS)}")
         if slot == bag.slot and kind != "empty":
-            raise WorldError(source, f"{prefix}others.{slot}", f"is the bag's slot ({bag.slot})")
-        others[slot] = FIELDS["others"].check(kind, source, f"{prefix}others.{slot}")
-    markers_raw = data.get("markers") or {}
-    check_mapping(markers_raw, source, f"{prefix}markers")
+            values.fail(f"{prefix}others.{slot}", f"is the bag's slot ({bag.slot})")
+        others[slot] = FIELDS["others"].check(kind, f"{prefix}others.{slot}")
     markers = {}
-    for key, err in markers_raw.items():
+    for key, err in values.mapping(data.get("markers") or {}, f"{prefix}markers").items():
         try:
             mid = int(key)
         except (TypeError, ValueError):
-            raise WorldError(source, f"{prefix}markers.{key}", "must be a marker id (an integer)") from None
-        markers[mid] = _section(MarkerError, err, f"markers.{key}", source, prefix, table="markers")
+            values.fail(f"{prefix}markers.{key}", "must be a marker id (an integer)")
+        markers[mid] = _section(MarkerError, err, f"markers.{key}", prefix, table="markers")
     spec = WorldSpec(rack, bag, others, restraint, markers, sensing)
-    _check_fit(spec, source, prefix)
+    _check_fit(spec, prefix)
     try:
         restraint.builder_spec(BAG_SIZES[bag.size]).validate(BAG_SIZES[bag.size])
     except ValueError as exc:
-        raise WorldError(source, f"{prefix}restraint", f"cannot cross a {bag.size} bag so: {exc}") from None
+        values.fail(f"{prefix}restraint", f"cannot cross a {bag.size} bag so: {exc}")
     return spec
 
 
@@ -270,15 +264,15 @@ def bag_front_x(bag: BagSpec) -> float:
     return SLOT_X + bag.depth_m - hx * math.cos(yaw) - hy * math.sin(yaw)
 
 
-def _check_fit(spec: WorldSpec, source: str, prefix: str) -> None:
+def _check_fit(spec: WorldSpec, prefix: str) -> None:
     bag = spec.bag
     slot = SLOTS[bag.slot]
     reach = bag_footprint_y(bag.size, bag.yaw_deg)
     room = BAY_HALF_WIDTH - _WALL_CLEARANCE - reach
     if abs(bag.sideways_m) > room:
-        raise WorldError(source, f"{prefix}bag.sideways_m",
-                         f"{bag.sideways_m:+.3f} m puts the {bag.size} bag (yaw {bag.yaw_deg:g} deg) through its bay's "
-                         f"wall: must be in [{-room:.3f}, {room:.3f}] m")
+        values.fail(f"{prefix}bag.sideways_m",
+                    f"{bag.sideways_m:+.3f} m puts the {bag.size} bag (yaw {bag.yaw_deg:g} deg) through its bay's "
+                    f"wall: must be in [{-room:.3f}, {room:.3f}] m")
     hx, hy, hz = BAG_SIZES[bag.size]
     yaw = math.radians(abs(bag.yaw_deg))
     back = SLOT_X + bag.depth_m + hx * math.cos(yaw) + hy * math.sin(yaw)
@@ -286,46 +280,29 @@ def _check_fit(spec: WorldSpec, source: str, prefix: str) -> None:
     if back > RACK_BACK_X - _WALL_CLEARANCE or front < RACK_FRONT_X:
         lo = RACK_FRONT_X + 0.02 - (bag_front_x(bag) - bag.depth_m)
         hi = RACK_BACK_X - _WALL_CLEARANCE - (back - bag.depth_m)
-        raise WorldError(source, f"{prefix}bag.depth_m",
-                         f"{bag.depth_m:+.3f} m puts the bag (or its strap) outside its bay: must be in "
-                         f"[{lo:.3f}, {hi:.3f}] m")
+        values.fail(f"{prefix}bag.depth_m",
+                    f"{bag.depth_m:+.3f} m puts the bag (or its strap) outside its bay: must be in [{lo:.3f}, {hi:.3f}] m")
     if 2 * hz > slot.headroom - 0.02:
-        raise WorldError(source, f"{prefix}bag.size", f"a {bag.size} bag does not fit under the shelf above {bag.slot}")
+        values.fail(f"{prefix}bag.size", f"a {bag.size} bag does not fit under the shelf above {bag.slot}")
     if spec.restraint.cross_z is not None and spec.restraint.cross_z > 2 * hz - 0.03:
-        raise WorldError(source, f"{prefix}restraint.cross_z_m",
-                         f"{spec.restraint.cross_z:g} m is above the {bag.size} bag's top: must be in "
-                         f"[{FIELDS['restraint.cross_z_m'].low:g}, {2 * hz - 0.03:.3f}] m")
+        values.fail(f"{prefix}restraint.cross_z_m",
+                    f"{spec.restraint.cross_z:g} m is above the {bag.size} bag's top: must be in "
+                    f"[{FIELDS['restraint.cross_z_m'].low:g}, {2 * hz - 0.03:.3f}] m")
 
 
-def _section(cls: type, raw: Any, name: str, source: str, prefix: str, *, rename: dict[str, str] | None = None,
+def _section(cls: type, raw: Any, name: str, prefix: str, *, rename: dict[str, str] | None = None,
              extra: set[str] = frozenset(), table: str | None = None) -> Any:
-    raw = {} if raw is None else raw
-    check_mapping(raw, source, f"{prefix}{name}")
+    raw = values.mapping({} if raw is None else raw, f"{prefix}{name}")
     rename = rename or {}
     keys = {rename.get(f, f): f for f in cls.__dataclass_fields__ if f not in extra}
-    check_known(raw, set(keys) | extra, source, f"{prefix}{name}.")
-    values: dict[str, Any] = {}
+    values.known(raw, set(keys) | extra, f"{prefix}{name}.")
+    fields: dict[str, Any] = {}
     for key, attr in keys.items():
         if key in raw:
-            values[attr] = FIELDS[f"{table or name}.{key}"].check(raw[key], source, f"{prefix}{name}.{key}")
+            fields[attr] = FIELDS[f"{table or name}.{key}"].check(raw[key], f"{prefix}{name}.{key}")
     for key in extra & set(raw):
-        if isinstance(raw[key], bool) or not isinstance(raw[key], int):
-            raise WorldError(source, f"{prefix}{name}.{key}", f"must be an integer, got {raw[key]!r}")
-        values[key] = int(raw[key])
-    return cls(**values)
-
-
-def check_mapping(value: Any, source: str, where: str) -> None:
-    """Refuse a non-mapping where a section belongs."""
-    if not isinstance(value, dict):
-        raise WorldError(source, where, f"must be a mapping, got {type(value).__name__}")
-
-
-def check_known(value: dict, allowed: set[str], source: str, prefix: str) -> None:
-    """Refuse a key the section does not have (a typo would otherwise leave the default)."""
-    for key in value:
-        if key not in allowed:
-            raise WorldError(source, f"{prefix}{key}", f"unknown field (allowed: {', '.join(sorted(allowed))})")
+        fields[key] = values.integer(raw[key], f"{prefix}{name}.{key}")
+    return cls(**fields)
 
 
 def rack_transform(rack: RackSpec) -> tuple[np.ndarray, np.ndarray]:
