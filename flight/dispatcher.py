@@ -11,6 +11,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from shared import values
+from shared.errors import FieldError
 from shared.protocol import Command
 
 if TYPE_CHECKING:
@@ -77,14 +79,11 @@ class Dispatcher:
         missing = entry.required - set(command.args)
         if missing:
             raise Rejected("bad_args", f"{command.name}: missing arguments {sorted(missing)}")
-        for key, value in command.args.items():
-            expected = entry.args[key]
-            types = expected if isinstance(expected, tuple) else (expected,)
-            if float in types and isinstance(value, int) and not isinstance(value, bool):
-                continue
-            if isinstance(value, bool) and bool not in types or not isinstance(value, types):
-                names = "/".join(t.__name__ for t in types)
-                raise Rejected("bad_args", f"{command.name}: {key} must be {names}, got {type(value).__name__}")
+        try:
+            for key, value in command.args.items():
+                values.of_type(value, key, entry.args[key])
+        except FieldError as exc:
+            raise Rejected("bad_args", f"{command.name}: {exc}") from None
         if entry.check:
             problem = entry.check(command.args)
             if problem:

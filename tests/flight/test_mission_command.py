@@ -30,7 +30,7 @@ def flight(tmp_path_factory: pytest.TempPathFactory):
 
 @pytest.mark.parametrize(("args", "words"), [
     ({"search_budget_s": 5.0}, "search_budget_s"),            # below its range [10, 600]
-    ({"search_budget_s": "60"}, "search_budget_s must be float"),
+    ({"search_budget_s": "60"}, "search_budget_s: must be a number, got '60'"),
     ({"hurry": True}, "unknown arguments ['hurry']"),
     ({"slot": "attic"}, "no slot 'attic'"),
 ])
