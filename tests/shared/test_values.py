@@ -45,6 +45,20 @@ def test_a_range_takes_its_ends_refuses_beyond_them_and_says_the_range(kw, ok, b
         assert words in _refused(values.number, value, "f", **kw).problem
 
 
+def test_an_open_high_end_refuses_the_end_itself() -> None:
+    assert values.number(0.999, "size", low=0.0, high=1.0, open_low=True, open_high=True) == 0.999
+    err = _refused(values.number, 1.0, "size", low=0.0, high=1.0, open_low=True, open_high=True, unit="m")
+    assert err.problem == "must be in (0, 1) m, got 1.0"
+    assert _refused(values.number, 5, "x", high=5.0, open_high=True).problem == "must be < 5, got 5"
+
+
+def test_a_typed_value_is_read_as_a_number_when_it_is_one() -> None:
+    assert [values.from_text(t) for t in ("5", "-2.5", "1e3", "inf", "abc", "")] == [5, -2.5, 1000.0, math.inf, "abc", ""]
+    assert isinstance(values.from_text("5"), int)
+    err = _refused(values.number, values.from_text("x"), "--latency", low=0.0, high=1e5)
+    assert str(err) == "--latency: must be a finite number in [0, 100000], got 'x'"
+
+
 def test_a_hint_says_how_the_person_may_have_slipped() -> None:
     err = _refused(values.number, 2030.0, "position[0]", low=-3.0, high=3.0, unit="m", hint="metres, not millimetres")
     assert err.problem == "must be in [-3, 3] m, got 2030.0 (metres, not millimetres)"
