@@ -345,4 +345,4 @@ def _contact_plan(raw: Any) -> ContactPlan:
 
 
 def _probability(value: Any, where: str) -> float:
-    return values.number(value, where, low=0.0, high=1.0)
+    return values.number(value, where, low=0.0, high=1.0, hint="a probability")

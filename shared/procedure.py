@@ -223,7 +223,7 @@ def _param(ctx: _Ctx, knode: Node, vnode: Node) -> Param:
         ptype = Param.type_from_name(fields.get("type", "any"))
         rng = fields.get("range")
         if rng is not None:
-            rng = values.numbers(rng, "range", 2)
+            values.numbers(rng, "range", 2)
         choices = fields.get("choices")
         p = Param(name, ptype, fields.get("default"), tuple(rng) if rng else None,
                   tuple(choices) if choices else None, str(fields.get("doc", "")), bool(fields.get("required", False)))
