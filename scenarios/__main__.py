@@ -63,15 +63,12 @@ def run(
     from scenarios.world_draw import load_world_file
     from shared import values
     from shared.errors import FieldError
-    from shared.link_profile import ProfileError, load_profile
+    from shared.link_profile import load_profile
 
-    if mission not in MISSIONS:
-        typer.echo(f"unknown mission {mission!r}; known: {', '.join(MISSIONS)}", err=True)
-        raise typer.Exit(2)
-    if mission not in ("ping", "remove-ctb") and mode != "supervisory":
-        typer.echo(f"{mission} runs only in supervisory mode (one command)", err=True)
-        raise typer.Exit(2)
     try:
+        values.choice(mission, "mission", MISSIONS)
+        if mission not in ("ping", "remove-ctb") and mode != "supervisory":
+            values.fail("--mode", f"{mission} runs only in supervisory mode (one command)")
         values.choice(mode, "--mode", MODES)
         if time_limit is not None:
             values.number(time_limit, "--time-limit", low=0.0, open_low=True, unit="s (mission time)")

@@ -26,7 +26,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
     (["remove-ctb", "--fault", "no_such_fault"], "no_such_fault"),
     (["remove-ctb", "--mode", "manual"], "--mode: must be one of supervisory, teleop, got 'manual'"),
     (["remove-ctb", "--time-limit", "-5"], "--time-limit: must be > 0 s (mission time), got -5.0"),
-    (["fly-to-mars"], "unknown mission"),
+    (["fly-to-mars"], "mission: must be one of ping, remove-ctb"),
     (["inspect-rack", "--mode", "teleop"], "only in supervisory mode"),
     (["ping", "--fault", "estop_fault:at_s=1"], "takes no --fault"),
     (["remove-ctb", "--link", "venus"], "no profile named 'venus'"),
