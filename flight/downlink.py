@@ -15,7 +15,7 @@ from flight.perception.dictionary import ObjectDictionary
 from flight.recording import FlightRecorder
 from flight.robot.interface import RobotInterface
 from flight.taskforce import Engine
-from flight.taskforce.help import HelpRequest as TaskHelp
+from flight.taskforce.help import PendingHelp
 from flight.taskforce.render import graph
 from flight.taskforce.report import StateReporter
 from flight.tasks.memory import StepMemory
@@ -72,7 +72,7 @@ class Downlink:
             self._batch_opened = None
             self.time.save()  # what the robot computed and waited goes on after a restart
 
-    def on_help(self, req: TaskHelp) -> None:
+    def on_help(self, req: PendingHelp) -> None:
         self.ask(req.id, req.element, req.reason, req.context, list(req.responses))
 
     def ask(self, help_id: str, element: str, reason: str, context: dict[str, Any], responses: list[str]) -> None:

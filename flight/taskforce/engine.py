@@ -20,7 +20,7 @@ from typing import Any, Callable
 
 from flight.taskforce.block import Block
 from flight.taskforce.events import SELF, Event, Route
-from flight.taskforce.help import HelpRequest
+from flight.taskforce.help import PendingHelp
 from flight.taskforce.journal import Journal, read_journal, repair
 from flight.taskforce.memory import JournaledMemory
 from flight.taskforce.task import Element, Task
@@ -87,14 +87,14 @@ class Engine:
         self._confirms: dict[int, PendingConfirm] = {}
         self._confirm_ids = itertools.count(1)
         self._help_ids = itertools.count(1)
-        self.help: dict[str, HelpRequest] = {}
+        self.help: dict[str, PendingHelp] = {}
         self.outcome: str | None = None
         self.events_dispatched = 0
         self.state_seq = 0  # state changes so far (orders the downlink's reports)
         self.ticks = 0
         self.epoch = clock.now()
         self._state_hooks: list[StateHook] = []
-        self._help_hooks: list[Callable[[HelpRequest], None]] = []
+        self._help_hooks: list[Callable[[PendingHelp], None]] = []
         self._confirm_hooks: list[Callable[[PendingConfirm], None]] = []
         self._event_hooks: list[Callable[[Event], None]] = []
         self._j({"k": "hdr", "root": root.type_name, "paths": list(self.by_path), "t": self.epoch,
@@ -129,7 +129,7 @@ class Engine:
         """``fn(element, state, t)`` after every state change (the downlink's state reports)."""
         self._state_hooks.append(fn)
 
-    def on_help_request(self, fn: Callable[[HelpRequest], None]) -> None:
+    def on_help_request(self, fn: Callable[[PendingHelp], None]) -> None:
         """``fn(request)`` whenever a help request is raised (the flight app sends it down)."""
         self._help_hooks.append(fn)
 
@@ -502,10 +502,10 @@ class Engine:
     def request_help(
         self, asker: Task, reason: str, context: dict[str, Any], responses: tuple[str, ...],
         *, pause: str | None = None, about: str | None = None,
-    ) -> HelpRequest:
+    ) -> PendingHelp:
         if pause is not None:
             self._get(pause)
-        req = HelpRequest(f"h{next(self._help_ids)}", about or asker.path, asker.path, reason, context,
+        req = PendingHelp(f"h{next(self._help_ids)}", about or asker.path, asker.path, reason, context,
                           responses, self.clock.now(), pause)
         self._wait(asker)
         self.help[req.id] = req
@@ -523,10 +523,10 @@ class Engine:
             self._ticking.pop(task.path, None)
             self._set(task, S.WAITING_OPERATOR)
 
-    def pending_help(self) -> list[HelpRequest]:
+    def pending_help(self) -> list[PendingHelp]:
         return list(self.help.values())
 
-    def answerable(self, help_id: str, response: str) -> HelpRequest:
+    def answerable(self, help_id: str, response: str) -> PendingHelp:
         """The pending request ``help_id`` if it accepts ``response`` (else OperatorError), so a
         caller can check before it applies a correction the answer stands for."""
         req = self.help.get(help_id)
@@ -557,7 +557,7 @@ class Engine:
         except Exception as exc:
             self._crash(asker, exc)
 
-    def _resolve(self, req: HelpRequest, response: str, data: dict[str, Any]) -> None:
+    def _resolve(self, req: PendingHelp, response: str, data: dict[str, Any]) -> None:
         self.help.pop(req.id, None)
         self._j({"k": "resp", "id": req.id, "r": response, "d": data, "t": self.clock.now()})
 

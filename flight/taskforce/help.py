@@ -1,4 +1,5 @@
-"""Help requests: what the robot asks the operator when its own corrections ran out."""
+"""Pending help: what the engine asks the operator when a Task's own corrections ran out, kept
+(and journaled) until answered. The downlink sends each one as a :class:`shared.protocol.HelpRequest`."""
 
 from __future__ import annotations
 
@@ -7,12 +8,12 @@ from typing import Any
 
 from shared.operator_vocabulary import DEFAULT_RESPONSES, TASK_RESPONSES
 
-__all__ = ["HelpRequest"]
+__all__ = ["PendingHelp"]
 
 
 @dataclass
-class HelpRequest:
-    """One question to the operator. ``element`` is the path the request is about, ``asker``
+class PendingHelp:
+    """One open question to the operator. ``element`` is the path the request is about, ``asker``
     the Task that waits for the answer, ``paused`` the element it paused meanwhile."""
 
     id: str
@@ -36,5 +37,5 @@ class HelpRequest:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> HelpRequest:
+    def from_dict(cls, d: dict[str, Any]) -> PendingHelp:
         return cls(**{**d, "responses": tuple(d.get("responses", DEFAULT_RESPONSES))})

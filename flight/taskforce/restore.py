@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 from flight.taskforce.block import Block
 from flight.taskforce.engine import PendingConfirm
 from flight.taskforce.events import Event, Route
-from flight.taskforce.help import HelpRequest
+from flight.taskforce.help import PendingHelp
 from flight.taskforce.task import Task
 from shared.operator_vocabulary import Action, AutonomyLevel
 from shared.states import ElementState as S
@@ -102,7 +102,7 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
         if isinstance(el, Task):
             el.memory.update(values)
     for hid, d in helps.items():
-        engine.help[hid] = HelpRequest.from_dict(d)
+        engine.help[hid] = PendingHelp.from_dict(d)
     table = _route_table(engine)
     for cid, (q, b, i, t) in holds.items():
         r = table[(b, i)]

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     from flight.taskforce.block import Block
     from flight.taskforce.engine import Engine
     from flight.taskforce.events import Event
-    from flight.taskforce.help import HelpRequest
+    from flight.taskforce.help import PendingHelp
 
 __all__ = ["Param", "Element", "Task", "handler", "RUNNING", "STANDARD_EVENTS"]
 
@@ -175,7 +175,7 @@ class Task(Element):
         asks the operator."""
         return None
 
-    def on_help_response(self, request: HelpRequest, response: str, data: dict[str, Any]) -> None:
+    def on_help_response(self, request: PendingHelp, response: str, data: dict[str, Any]) -> None:
         """The operator answered this Task's help request. The default handles the generic cases."""
         eng = self._eng()
         if response in (Action.RETRY, Action.ADJUST, Action.PLACE):
@@ -204,7 +204,7 @@ class Task(Element):
         responses: tuple[str, ...] = DEFAULT_RESPONSES,
         pause: str | None = None,
         about: str | None = None,
-    ) -> HelpRequest:
+    ) -> PendingHelp:
         """Ask the operator; the Task waits (WAITING_OPERATOR) until answered.
 
         ``pause``: a path to pause while waiting (e.g. the enclosing block); ``about``: the

@@ -22,7 +22,7 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 from flight.taskforce.events import Event
-from flight.taskforce.help import HelpRequest
+from flight.taskforce.help import PendingHelp
 from flight.taskforce.registry import register_task
 from flight.taskforce.task import Param, Task, handler
 from shared.operator_vocabulary import DEFAULT_RESPONSES, Action
@@ -83,7 +83,7 @@ class RetryWatcher(Task):
         if self.memory.get("failures"):
             self.remember(failures=0, tried=[])
 
-    def on_help_response(self, request: HelpRequest, response: str, data: dict[str, Any]) -> None:
+    def on_help_response(self, request: PendingHelp, response: str, data: dict[str, Any]) -> None:
         self.remember(asking=False)
         eng = self._eng()
         if response in (Action.RETRY, Action.ADJUST):

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from flight.geometry import rotation_of
-from flight.taskforce import Event, HelpRequest, Param, Task, register_task
+from flight.taskforce import Event, Param, PendingHelp, Task, register_task
 from flight.tasks.affordance import pose_dict
 from flight.tasks.memory import memory_of
 from flight.tasks.sightings import Sightings
@@ -134,7 +134,7 @@ class VerifyMoved(Task):
         scene = self.services.scene
         return self.p["object"] in scene and scene.get(self.p["object"]).source == "operator"
 
-    def on_help_response(self, request: HelpRequest, response: str, data: dict[str, Any]) -> None:
+    def on_help_response(self, request: PendingHelp, response: str, data: dict[str, Any]) -> None:
         if response == Action.SKIP:  # the operator saw it move
             self.finish("done", moved_m=None, seen_by="operator")
         elif response == Action.RETRY:  # the operator saw it where it was

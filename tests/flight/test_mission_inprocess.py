@@ -20,7 +20,7 @@ from flight.downlink import REPORT_PERIOD_S
 from flight.dispatcher import Rejected
 from flight.robot.sim.model import HAND_JOINTS
 from flight.simhost import SimHost
-from flight.taskforce import HelpRequest
+from flight.taskforce import PendingHelp
 from scenarios.bench._linksim import offline_endpoint
 from shared.clock import ManualClock
 from shared.protocol import TIME_UNIT_S, Command, OperatorAction, StateReport, decode
@@ -64,7 +64,7 @@ def _body_joints(host: SimHost) -> np.ndarray:
     return np.array([q for n, q in zip(state.names, state.position) if n not in FINGERS])
 
 
-Answer = Callable[[Autonomy, SimHost, HelpRequest], OperatorAction]
+Answer = Callable[[Autonomy, SimHost, PendingHelp], OperatorAction]
 
 
 def run_mission(run_dir: Path, seed: int, faults: list[dict[str, Any]], answer: Answer | None = None,
@@ -161,9 +161,9 @@ def test_displaced_marker_is_saved_by_the_tactile_search(tmp_path: Path) -> None
 
 @pytest.mark.slow
 def test_a_hidden_marker_is_placed_by_the_operator_who_also_judges_the_press(tmp_path: Path) -> None:
-    asked: list[HelpRequest] = []
+    asked: list[PendingHelp] = []
 
-    def place(auto: Autonomy, host: SimHost, req: HelpRequest) -> OperatorAction:
+    def place(auto: Autonomy, host: SimHost, req: PendingHelp) -> OperatorAction:
         asked.append(req)
         if "place" not in req.responses:  # the press's check cannot see the strap: the person can
             ref = np.asarray(req.context["estimates"]["restraint"]["position"])
