@@ -14,7 +14,7 @@ from flight.mission_time import MissionTime
 from flight.perception.dictionary import ObjectDictionary
 from flight.recording import FlightRecorder
 from flight.robot.interface import RobotInterface
-from flight.taskforce import Engine
+from flight.taskforce import ElementEvent, Engine
 from flight.taskforce.help import PendingHelp
 from flight.taskforce.render import graph
 from flight.taskforce.report import StateReporter
@@ -125,7 +125,7 @@ class Downlink:
             self.app.send_down(FinalReport(outcome, self.clock.now(), figures), PRIORITY_CONTROL)
         log.info("%s ended: %s %s", self.mode, outcome, figures)
 
-    def _on_event(self, ev: Any) -> None:
+    def _on_event(self, ev: ElementEvent) -> None:
         """Failures (with their reasons) go down as events; the states travel as StateReports."""
         if ev.name in ("failed", "timeout") or ev.name in ("recover", "replan", "retry"):
             data = {k: ev.payload[k] for k in ("reason", "detail", "attempt") if k in ev.payload}

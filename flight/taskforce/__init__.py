@@ -17,7 +17,7 @@ Writing a robot Task (issue 7)::
 
 from flight.taskforce.block import Block, BlockSpec, DefinitionError, build
 from flight.taskforce.engine import Engine, OperatorError, PendingConfirm
-from flight.taskforce.events import Event
+from flight.taskforce.events import ElementEvent
 from flight.taskforce.help import PendingHelp
 from flight.taskforce.journal import Journal, read_journal
 from flight.taskforce.library import FOLDER as LIBRARY_FOLDER
@@ -32,6 +32,6 @@ REGISTRY.add_folder(LIBRARY_FOLDER)
 __all__ = [
     "Task", "Param", "handler", "register_task", "register_block", "discover", "Registry", "REGISTRY",
     "BlockSpec", "Block", "build", "DefinitionError", "load_spec", "load_block",
-    "Engine", "OperatorError", "PendingConfirm", "Event", "PendingHelp",
+    "Engine", "OperatorError", "PendingConfirm", "ElementEvent", "PendingHelp",
     "Journal", "read_journal", "LIBRARY_FOLDER",
 ]

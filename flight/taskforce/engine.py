@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from flight.taskforce.block import Block
-from flight.taskforce.events import SELF, Event, Route
+from flight.taskforce.events import SELF, ElementEvent, Route
 from flight.taskforce.help import PendingHelp
 from flight.taskforce.journal import Journal, read_journal, repair
 from flight.taskforce.memory import JournaledMemory
@@ -46,7 +46,7 @@ class PendingConfirm:
     """A transition held by the autonomy level until the operator confirms it."""
 
     id: int
-    event: Event
+    event: ElementEvent
     route: Route
     block: str  # path of the Block whose subscription it is
     t: float
@@ -78,12 +78,12 @@ class Engine:
         self.by_path: dict[str, Element] = {}
         self.by_eid: dict[int, Element] = {}
         self._index(root, None)
-        self._queue: deque[tuple[Event, list[Route], str]] = deque()
+        self._queue: deque[tuple[ElementEvent, list[Route], str]] = deque()
         self._seq = itertools.count(1)
         self._ticking: dict[str, Task] = {}
         self._deadlines: dict[str, float] = {}
         self._remaining: dict[str, float] = {}  # frozen timeouts of paused/waiting elements
-        self._held: list[tuple[Event, Route, str]] = []  # deliveries into paused elements
+        self._held: list[tuple[ElementEvent, Route, str]] = []  # deliveries into paused elements
         self._confirms: dict[int, PendingConfirm] = {}
         self._confirm_ids = itertools.count(1)
         self._help_ids = itertools.count(1)
@@ -96,7 +96,7 @@ class Engine:
         self._state_hooks: list[StateHook] = []
         self._help_hooks: list[Callable[[PendingHelp], None]] = []
         self._confirm_hooks: list[Callable[[PendingConfirm], None]] = []
-        self._event_hooks: list[Callable[[Event], None]] = []
+        self._event_hooks: list[Callable[[ElementEvent], None]] = []
         self._j({"k": "hdr", "root": root.type_name, "paths": list(self.by_path), "t": self.epoch,
                  "aut": int(self.autonomy)})
         # what the steps learn (poses planned with, references of checks): this engine owns it and
@@ -137,7 +137,7 @@ class Engine:
         """``fn(pending)`` whenever the autonomy level holds a transition."""
         self._confirm_hooks.append(fn)
 
-    def on_event(self, fn: Callable[[Event], None]) -> None:
+    def on_event(self, fn: Callable[[ElementEvent], None]) -> None:
         self._event_hooks.append(fn)
 
     # ------------------------------------------------------------------ running
@@ -191,17 +191,17 @@ class Engine:
         return max_ticks
 
     # ------------------------------------------------------------------ events
-    def _event(self, source: str, name: str, payload: dict[str, Any]) -> Event:
-        return Event(next(self._seq), source, name, payload, self.clock.now())
+    def _event(self, source: str, name: str, payload: dict[str, Any]) -> ElementEvent:
+        return ElementEvent(next(self._seq), source, name, payload, self.clock.now())
 
-    def emit(self, el: Element, name: str, payload: dict[str, Any]) -> Event:
+    def emit(self, el: Element, name: str, payload: dict[str, Any]) -> ElementEvent:
         """Queue ``el``'s event ``name`` to the subscribers its Block declared."""
         ev = self._event(el.path, name, payload)
         self._j({"k": "ev", "q": ev.seq, "src": ev.source, "n": name, "p": payload, "t": ev.t})
         self._enqueue(ev, el)
         return ev
 
-    def _enqueue(self, ev: Event, el: Element) -> None:
+    def _enqueue(self, ev: ElementEvent, el: Element) -> None:
         parent = el.parent
         if parent is None:
             return
@@ -222,7 +222,7 @@ class Engine:
         self.events_dispatched += n
         return n
 
-    def _route(self, ev: Event, r: Route, block: str) -> None:
+    def _route(self, ev: ElementEvent, r: Route, block: str) -> None:
         if r.autonomy.holds(self.autonomy):
             self._hold(ev, r, block)
         else:
@@ -235,7 +235,7 @@ class Engine:
             el = el.parent
         return False
 
-    def _deliver(self, ev: Event, r: Route, block: str) -> None:
+    def _deliver(self, ev: ElementEvent, r: Route, block: str) -> None:
         target = r.target
         if self._paused_at(target):
             self._held.append((ev, r, block))
@@ -263,7 +263,7 @@ class Engine:
         else:
             self._j({"k": "drop", "q": ev.seq, "p": target.path, "h": r.handler, "s": int(target.state)})
 
-    def _hold(self, ev: Event, r: Route, block: str) -> None:
+    def _hold(self, ev: ElementEvent, r: Route, block: str) -> None:
         pc = PendingConfirm(next(self._confirm_ids), ev, r, block, self.clock.now())
         self._confirms[pc.id] = pc
         self._j({"k": "hold", "id": pc.id, "q": ev.seq, "b": block, "i": r.index})
@@ -286,7 +286,7 @@ class Engine:
     def _active(self, el: Element) -> bool:
         return el.state in _ACTIVE and not el._confirm_wait
 
-    def _start(self, el: Element, ev: Event) -> None:
+    def _start(self, el: Element, ev: ElementEvent) -> None:
         if self._active(el):
             self._stop(el, None)  # a start while running restarts it
         el._confirm_wait = False

@@ -1,5 +1,6 @@
-"""Events and the routes a Block resolves them to (after FlexBE); a route carries the autonomy
-level (:class:`shared.operator_vocabulary.AutonomyLevel`) its transition needs."""
+"""Element events (what a Task or Block emits inside the engine) and the routes a Block resolves
+them to (after FlexBE); a route carries the autonomy level
+(:class:`shared.operator_vocabulary.AutonomyLevel`) its transition needs."""
 
 from __future__ import annotations
 
@@ -12,12 +13,13 @@ from shared.procedure import SELF  # inside a Block definition: the Block itself
 if TYPE_CHECKING:
     from flight.taskforce.task import Element
 
-__all__ = ["Event", "Route", "SELF"]
+__all__ = ["ElementEvent", "Route", "SELF"]
 
 
 @dataclass(slots=True)
-class Event:
-    """A named event from an element, with a small payload. ``seq`` orders all events."""
+class ElementEvent:
+    """A named event from an element, with a small payload. ``seq`` orders all events. It stays on
+    board: the downlink reports the ones the ground needs as :class:`shared.protocol.Event`."""
 
     seq: int
     source: str  # path of the emitting element

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 from flight.taskforce.block import Block
 from flight.taskforce.engine import PendingConfirm
-from flight.taskforce.events import Event, Route
+from flight.taskforce.events import ElementEvent, Route
 from flight.taskforce.help import PendingHelp
 from flight.taskforce.task import Task
 from shared.operator_vocabulary import Action, AutonomyLevel
@@ -42,7 +42,7 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
     engine.epoch = hdrs[0]["t"]
     states: dict[str, dict[str, Any]] = {}
     started: dict[str, dict[str, Any]] = {}
-    events: dict[int, Event] = {}
+    events: dict[int, ElementEvent] = {}
     delivered: set[tuple[int, str, int]] = set()
     holds: dict[int, tuple[int, str, int, float]] = {}
     memory: dict[str, dict[str, Any]] = {}
@@ -56,9 +56,9 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
             if "in" in rec:
                 started[rec["p"]] = rec
             if "ev" in rec:
-                events[rec["ev"]["q"]] = Event(rec["ev"]["q"], rec["p"], rec["o"], rec["ev"]["p"], rec["t"])
+                events[rec["ev"]["q"]] = ElementEvent(rec["ev"]["q"], rec["p"], rec["o"], rec["ev"]["p"], rec["t"])
         elif k == "ev":
-            events[rec["q"]] = Event(rec["q"], rec["src"], rec["n"], rec["p"], rec["t"])
+            events[rec["q"]] = ElementEvent(rec["q"], rec["src"], rec["n"], rec["p"], rec["t"])
         elif k == "dl":
             delivered.add((rec["q"], rec["b"], rec["i"]))
         elif k == "hold":
@@ -96,7 +96,7 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
         if "o" in rec:
             el.outcome = rec["o"]
     for path, rec in started.items():
-        engine.by_path[path].start_event = Event(rec.get("q", 0), "journal", "start", rec["in"], rec["t"])
+        engine.by_path[path].start_event = ElementEvent(rec.get("q", 0), "journal", "start", rec["in"], rec["t"])
     for path, values in memory.items():
         el = engine.by_path[path]
         if isinstance(el, Task):
@@ -155,8 +155,8 @@ def replay(engine: Engine, records: list[dict[str, Any]], *, autonomy_given: boo
             engine._queue.append((ev, todo, src.parent.path))
 
 
-def _restart(engine: Engine, task: Task, paused: bool, hook: Callable[[Event], str | None]) -> None:
-    ev = task.start_event or Event(0, "journal", "start", {}, engine.clock.now())
+def _restart(engine: Engine, task: Task, paused: bool, hook: Callable[[ElementEvent], str | None]) -> None:
+    ev = task.start_event or ElementEvent(0, "journal", "start", {}, engine.clock.now())
     engine._j({"k": "st", "p": task.path, "s": int(task.state), "t": engine.clock.now(), "in": ev.payload,
                "q": ev.seq, "restart": 1})
     try:

@@ -28,7 +28,7 @@ from shared.states import ElementState
 if TYPE_CHECKING:
     from flight.taskforce.block import Block
     from flight.taskforce.engine import Engine
-    from flight.taskforce.events import Event
+    from flight.taskforce.events import ElementEvent
     from flight.taskforce.help import PendingHelp
 
 __all__ = ["Param", "Element", "Task", "handler", "RUNNING", "STANDARD_EVENTS"]
@@ -38,7 +38,7 @@ STANDARD_EVENTS = ("timeout", "aborted", "error")  # every element may emit thes
 
 
 def handler(name: str | None = None) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
-    """Mark a method as an event handler (``@handler("plan_failed")``); it takes the Event."""
+    """Mark a method as an event handler (``@handler("plan_failed")``); it takes the ElementEvent."""
 
     def mark(fn: Callable[..., Any]) -> Callable[..., Any]:
         fn.__tf_handler__ = name or fn.__name__  # type: ignore[attr-defined]
@@ -65,7 +65,7 @@ class Element:
         self.state = ElementState.IDLE
         self.engine: Engine | None = None
         self.timeout: float | None = None
-        self.start_event: Event | None = None
+        self.start_event: ElementEvent | None = None
         self.outcome: str | None = None
         self._before_pause: ElementState | None = None
         self._confirm_wait = False  # WAITING_OPERATOR because an autonomy hold keeps its start back
@@ -150,7 +150,7 @@ class Task(Element):
     def setup(self) -> None:
         """Once, when the tree is built (acquire resources that last the whole run)."""
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         """A start event arrived. Return an outcome to finish at once, or None to run."""
         return None
 
@@ -167,7 +167,7 @@ class Task(Element):
     def on_resume(self) -> None:
         """The operator resumed the Task: continue from where it stopped."""
 
-    def on_restore(self, event: Event) -> str | None:
+    def on_restore(self, event: ElementEvent) -> str | None:
         """The flight process was killed while this Task ran (it is RUNNING again, ``event`` its
         last start, ``self.memory`` as journaled). Override it in a Task that can tell how to go
         on better than by starting over (end failed so its watcher plans again; keep a count);

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-from flight.taskforce.events import Event
+from flight.taskforce.events import ElementEvent
 from flight.taskforce.help import PendingHelp
 from flight.taskforce.registry import register_task
 from flight.taskforce.task import Param, Task, handler
@@ -38,11 +38,11 @@ class RetryWatcher(Task):
     what: ClassVar[str] = "attempts"
     repeat_safe = True
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self.remember(failures=0, tried=[], asking=False)
         return None
 
-    def on_restore(self, event: Event) -> str | None:
+    def on_restore(self, event: ElementEvent) -> str | None:
         """After a crash the count goes on from the journal: a restart is no fresh budget."""
         return None
 
@@ -55,7 +55,7 @@ class RetryWatcher(Task):
         return self.retry_event
 
     @handler("failed")
-    def failed(self, event: Event) -> None:
+    def failed(self, event: ElementEvent) -> None:
         if self.memory.get("asking"):
             return
         n = self.memory.get("failures", 0) + 1
@@ -79,7 +79,7 @@ class RetryWatcher(Task):
         )
 
     @handler("succeeded")
-    def succeeded(self, event: Event) -> None:
+    def succeeded(self, event: ElementEvent) -> None:
         if self.memory.get("failures"):
             self.remember(failures=0, tried=[])
 

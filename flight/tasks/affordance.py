@@ -17,7 +17,7 @@ from flight.control.executor import Execution
 from flight.planning.motion import Plan
 from flight.planning.trajectory import time_parameterize
 from flight.robot.interface import HandPreset, JointState, Pose
-from flight.taskforce import Event, Param, Task, register_task
+from flight.taskforce import ElementEvent, Param, Task, register_task
 from flight.tasks.memory import ContactPath, memory_of
 from flight.tasks.sightings import Sightings
 from shared.states import ElementState
@@ -76,7 +76,7 @@ class PlanStep(Task):
     def setup(self) -> None:
         self._seen = Sightings(self.services.bus, self.p["object"])
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._since = self.now
         self._began = block_began(self)
         self._replan = memory_of(self).planned_since(self.p["step"], self._began)
@@ -175,7 +175,7 @@ class ExecuteStep(Task):
     _run: Execution | None = None  # none after a restart: the plan is gone
     _resumed: str | None = None  # after a restart: backing out of the contact motion it was in
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         s = self.services
         plan = memory_of(self).plan(self.p["step"])
         self._failure: dict[str, Any] | None = None  # reported once the back-out has ended
@@ -185,7 +185,7 @@ class ExecuteStep(Task):
         self._run = Execution(s.robot, s.planner.kin, plan, s.clock)
         return None
 
-    def on_restore(self, event: Event) -> str | None:
+    def on_restore(self, event: ElementEvent) -> str | None:
         """The flight process stopped during this motion and started again: the arm stopped
         where it was (the robot's controller held it), and the plan is gone. What to do is read
         from the arm's joints and the hand's touch, against the plan's journaled contact paths:
@@ -323,7 +323,7 @@ class VerifyTouch(Task):
         Param("settle_s", float, 0.3, (0.0, 10.0)),
     )
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._since = self.now
         return None
 

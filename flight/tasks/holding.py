@@ -17,7 +17,7 @@ import numpy as np
 
 from flight.control.checks import WristTare, carried_weight, finger_strain
 from flight.robot.joints import HAND_JOINTS
-from flight.taskforce import Event, Param, Task, register_task
+from flight.taskforce import ElementEvent, Param, Task, register_task
 
 __all__ = ["SIDES", "TARE_NOISE_FACTOR", "TareWrist", "VerifyHeld", "WristWindow", "finger_joints", "hand_reading"]
 
@@ -78,7 +78,7 @@ class TareWrist(Task):
         Param("timeout_s", float, 10.0, (0.1, 120.0), doc="fail if the arm has not stood still that long by then"),
     )
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._window = WristWindow(self, self.p["side"], self.p["window_s"])
         self._deadline = self.now + self.p["timeout_s"]
         return None
@@ -113,7 +113,7 @@ class VerifyHeld(Task):
         Param("window_s", float, 0.5, (0.05, 10.0)),
     )
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._fingers = finger_joints(self.p["side"], self.p["fingers"])
         unknown = [f for f, names in self._fingers.items() if not names]
         if unknown:

@@ -17,7 +17,7 @@ from flight.geometry import rotation_of
 from flight.perception.messages import ObjectPose
 from flight.robot.interface import Pose
 from flight.slots import find_slot
-from flight.taskforce import Event, Param, Task, register_task
+from flight.taskforce import ElementEvent, Param, Task, register_task
 from flight.tasks.memory import memory_of
 from flight.tasks.standing import heading_of
 
@@ -81,7 +81,7 @@ class InspectSlot(Task):
         if msg.stamp >= self._since + self.p["settle_s"]:
             self._poses.setdefault(msg.object, []).append(msg)
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._slot, why = find_slot(self.services.slots, self.p["slot"])
         if self._slot is None:
             self.finish("failed", reason="bad_params", detail=why)

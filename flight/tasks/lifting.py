@@ -16,7 +16,7 @@ import numpy as np
 from flight.control.checks import carried_weight
 from flight.robot.description import CARRIAGE_Z_RANGE, command_speeds
 from flight.robot.joints import CARRIAGE_JOINTS
-from flight.taskforce import Event, Param, Task, register_task
+from flight.taskforce import ElementEvent, Param, Task, register_task
 from flight.tasks.holding import SIDES
 from flight.tasks.memory import memory_of
 from flight.tasks.motion import MIN_JERK_PEAK, min_jerk_trajectory
@@ -47,7 +47,7 @@ class MakeUpLift(Task):
     )
     repeat_safe = True  # it reads the shortfall afresh: run again, it rises only by what is missing
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         plan = memory_of(self).plan(self.p["step"])
         if plan is None or not plan.segments:
             self.finish("failed", reason="no_plan", detail=f"no plan of step {self.p['step']!r} to finish")

@@ -10,7 +10,7 @@ import numpy as np
 
 from flight.robot.description import command_speeds
 from flight.robot.interface import JointTrajectory
-from flight.taskforce import Event, Param, Task, register_task
+from flight.taskforce import ElementEvent, Param, Task, register_task
 from shared.states import ElementState
 
 __all__ = ["MIN_JERK_PEAK", "MoveToStation", "min_jerk_trajectory"]
@@ -40,7 +40,7 @@ class MoveToStation(Task):
     )
     repeat_safe = True  # going to a posture again from wherever the robot is does no harm
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         goal = self.goal_joints()
         if goal is None:
             return None

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from flight.geometry import rotation_of
-from flight.taskforce import Event, Param, PendingHelp, Task, register_task
+from flight.taskforce import ElementEvent, Param, PendingHelp, Task, register_task
 from flight.tasks.affordance import pose_dict
 from flight.tasks.memory import memory_of
 from flight.tasks.sightings import Sightings
@@ -31,7 +31,7 @@ class WaitForTemplates(Task):
         Param("timeout_s", float, 15.0, (0.1, 3600.0)),
     )
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._since = self.now
         return None
 
@@ -83,7 +83,7 @@ class VerifyMoved(Task):
     def setup(self) -> None:
         self._seen = Sightings(self.services.bus, self.p["object"])
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._since = self.now
         ref = memory_of(self).reference(self.p["step"]).get(self.p["object"])
         if ref is None:

@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation
 from flight.control.executor import Execution
 from flight.control.outcome import Reason
 from flight.planning.motion import MAX_PUSH_DEEPER
-from flight.taskforce import Event, Param, Task, register_task
+from flight.taskforce import ElementEvent, Param, Task, register_task
 from flight.taskforce.watchers import _COMMON, RetryWatcher
 from flight.tasks.affordance import plan_first
 from flight.tasks.memory import memory_of
@@ -81,7 +81,7 @@ class TactileSearch(Task):
     def setup(self) -> None:
         self._seen = Sightings(self.services.bus, self.p["object"])
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         s = self.services
         ref = memory_of(self).estimates(self.p["step"]).get(self.p["object"])
         if ref is None or self.p["object"] not in s.scene:

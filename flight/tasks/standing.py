@@ -22,7 +22,7 @@ from flight.robot.description import CARRIAGE_Z_RANGE
 from flight.robot.interface import Pose, Side
 from flight.robot.joints import CARRIAGE_JOINTS
 from flight.slots import find_slot
-from flight.taskforce import Event, Param, register_task
+from flight.taskforce import ElementEvent, Param, register_task
 from flight.tasks.memory import memory_of
 from flight.tasks.motion import MoveToStation
 
@@ -103,7 +103,7 @@ class MoveNearObject(MoveToStation):
               "until it hung in the hook is not let down onto the ledge it is leaving)"),
     )
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._since, self._started, self._event = self.now, False, event
         return self.update()
 
@@ -212,7 +212,7 @@ class PullNearObject(MoveNearObject):
     def setup(self) -> None:
         self._side: Side | None = None  # the pulling hand, once the template named it
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         try:
             wset = self.services.scene.library.get(self.p["template"]).waypoint_set(self.p["waypoint_set"])
             wp = next(w for w in wset.waypoints if w.name == self.p["waypoint"])

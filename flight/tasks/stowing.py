@@ -18,7 +18,7 @@ from flight.perception.messages import ObjectPose
 from flight.robot.interface import HandPreset, Pose
 from flight.robot.joints import CARRIAGE_JOINTS
 from flight.slots import find_slot
-from flight.taskforce import Event, Param, Task, register_task
+from flight.taskforce import ElementEvent, Param, Task, register_task
 from flight.tasks.affordance import PlanHandLine
 from flight.tasks.holding import SIDES, WristWindow, finger_joints, hand_reading
 from flight.tasks.standing import PullNearObject, heading_of
@@ -161,7 +161,7 @@ class OpenHand(Task):
     )
     repeat_safe = True  # an open hand opened again does nothing
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self.services.robot.set_hand(self.p["side"], HandPreset.OPEN)
         self._since = self.now
         return None
@@ -185,7 +185,7 @@ class VerifyReleased(Task):
         Param("window_s", float, 0.5, (0.05, 10.0)),
     )
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._fingers = finger_joints(self.p["side"], self.p["fingers"])
         unknown = [f for f, names in self._fingers.items() if not names]
         if unknown:
@@ -248,7 +248,7 @@ class VerifySeated(Task):
         if msg.stamp >= self._since + self.p["settle_s"]:
             self._poses.append(msg)
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._slot, why = find_slot(self.services.slots, self.p["slot"])
         if self._slot is None:
             self.finish("failed", reason="bad_params", detail=why)

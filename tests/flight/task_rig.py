@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from flight.perception.messages import ObjectPose, object_pose_topic
-from flight.taskforce import REGISTRY, BlockSpec, Engine, Event, build
+from flight.taskforce import REGISTRY, BlockSpec, ElementEvent, Engine, build
 from flight.tasks.memory import StepMemory
 from flight.tasks.services import Services
 from flight.topics import TopicBus
@@ -31,7 +31,7 @@ class TaskRig:
         self.peak_force_n = 0.0  # the right wrist's, over the last run
 
     def run(self, *steps: tuple[str, str, dict[str, Any]], max_s: float = 300.0,
-            on_tick: Callable[[list[Event]], None] | None = None) -> tuple[str | None, list[Event]]:
+            on_tick: Callable[[list[ElementEvent]], None] | None = None) -> tuple[str | None, list[ElementEvent]]:
         """Run ``(name, type, params)`` steps in turn (each on the one before's end: a Task's
         ``done``, a Block's ``succeeded``); the block's outcome and the events. ``on_tick(events so far)`` after every tick (a test's
         change to the world at a moment of the run)."""
@@ -45,7 +45,7 @@ class TaskRig:
             spec.connect(f"{a}.{end}", f"{b}.start")
         spec.connect("self.start", f"{steps[0][0]}.start").connect(f"{steps[-1][0]}.{ends[-1]}", "self.succeeded")
         engine = Engine(build(spec, "rig", REGISTRY), self.world.clock, services=self.services, memory=self.memory)
-        events: list[Event] = []
+        events: list[ElementEvent] = []
         engine.on_event(events.append)
         engine.start()
         t0 = self.world.clock.now()
@@ -62,7 +62,7 @@ class TaskRig:
         return engine.outcome, events
 
 
-def payload(events: list[Event], source: str, name: str) -> dict[str, Any]:
+def payload(events: list[ElementEvent], source: str, name: str) -> dict[str, Any]:
     """The payload of the last ``name`` event of ``source`` (a path ending)."""
     found = [e for e in events if e.source.endswith(source) and e.name == name]
     assert found, [(e.source, e.name) for e in events]

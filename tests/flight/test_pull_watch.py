@@ -17,7 +17,7 @@ import pytest
 from flight.app import FlightApp
 from flight.autonomy import Autonomy
 from flight.simhost import SimHost
-from flight.taskforce import Event
+from flight.taskforce import ElementEvent
 from scenarios.bench._linksim import offline_endpoint
 from shared.clock import ManualClock
 from shared.protocol import Command
@@ -51,12 +51,12 @@ class Snag:
         d.xfrc_applied[b, 3:] = np.clip(torque, -SNAG_HOLD_N * 0.2, SNAG_HOLD_N * 0.2)
 
 
-def _step(auto: Autonomy, host: SimHost, clock: ManualClock, name: str) -> tuple[str | None, list[Event]]:
+def _step(auto: Autonomy, host: SimHost, clock: ManualClock, name: str) -> tuple[str | None, list[ElementEvent]]:
     """Run one named step to its end: (the engine's outcome, its events)."""
     command = Command("step", {"name": name})
     auto.app.dispatcher.resolve(command)(command, auto.app)
     assert auto.engine is not None
-    events: list[Event] = []
+    events: list[ElementEvent] = []
     auto.engine.on_event(events.append)
     t0 = clock.now()
     while not auto.engine.finished and clock.now() - t0 < MAX_STEP_S:

@@ -21,7 +21,7 @@ from flight.robot.sim.model import ARM_JOINTS
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot
 from flight.robot.sim.world import OPS_DIR, build_world
-from flight.taskforce import BlockSpec, Engine, Event, Param, Registry, Task, build, read_journal
+from flight.taskforce import BlockSpec, ElementEvent, Engine, Param, Registry, Task, build, read_journal
 from flight.tasks.affordance import _holding
 from flight.tasks.memory import ContactPath, StepMemory, memory_of
 from flight.topics import TopicBus
@@ -53,7 +53,7 @@ class RecordPlan(Task):
     def setup(self) -> None:
         self.starts = 0
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self.starts += 1
         plan = Plan(Outcome("plan", Reason.SUCCESS, "", self.p["object"], "front_handle_right"),
                     self.p["object"], "front_handle_right", "right")

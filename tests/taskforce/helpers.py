@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from typing import Any
 
-from flight.taskforce import REGISTRY, Engine, Event, Param, Registry, Task, build, handler
+from flight.taskforce import REGISTRY, ElementEvent, Engine, Param, Registry, Task, build, handler
 from shared.clock import ManualClock
 
 REG = Registry(parent=REGISTRY)
@@ -21,7 +21,7 @@ class Flaky(Task):
     def setup(self) -> None:
         self.starts = 0
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self.starts += 1
         self.last_payload = dict(event.payload)
         if self.starts <= self.p["fail_times"]:
@@ -41,7 +41,7 @@ class Counter(Task):
         self.starts = 0
         self.terminated: list[Any] = []
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self.starts += 1
         self.progress = 0
         return None
@@ -62,11 +62,11 @@ class Echo(Task):
     events = ("poked",)
 
     @handler("poke")
-    def poke(self, event: Event) -> None:
+    def poke(self, event: ElementEvent) -> None:
         self.emit("poked", n=event.payload.get("n", 0))
 
     @handler("stop")
-    def stop(self, event: Event) -> None:
+    def stop(self, event: ElementEvent) -> None:
         self.finish("done")
 
 
@@ -78,7 +78,7 @@ class LoggedStep(Task):
     params = (Param("log", str, ""), Param("ticks", int, 2, (1, 10_000_000)))
     repeat_safe = True
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         with open(self.p["log"], "a") as f:
             f.write(f"{self.path} start\n")
             f.flush()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from flight.taskforce.events import Event
+from flight.taskforce.events import ElementEvent
 from flight.taskforce.registry import register_task
 from flight.taskforce.task import Param, Task, handler
 from shared.states import ElementState
@@ -19,7 +19,7 @@ class Relay(Task):
     outcomes = ("done", "failed")
     params = (Param("outcome", str, "done", choices=("done", "failed")),)
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         return self.p["outcome"]
 
 
@@ -30,7 +30,7 @@ class Wait(Task):
     outcomes = ("done",)
     params = (Param("duration", float, 1.0, (0.0, 86400.0)),)
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._elapsed = 0.0
         self._since = self.now
         return None
@@ -57,12 +57,12 @@ class Join(Task):
     outcomes = ("done",)
     params = (Param("count", int, 2, (1, 1000)),)
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self.remember(arrived=[])
         return None
 
     @handler("arrive")
-    def arrive(self, event: Event) -> None:
+    def arrive(self, event: ElementEvent) -> None:
         self.remember(arrived=[*self.memory.get("arrived", []), event.source])
         if len(self.memory["arrived"]) >= self.p["count"]:
             self.finish("done", arrived=self.memory["arrived"])
@@ -77,12 +77,12 @@ class Caller(Task):
     events = ("call",)
     params = (Param("payload", dict, None, doc="sent with the call"),)
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self.emit("call", **(self.p["payload"] or {}), **event.payload)
         return None
 
     @handler("returned")
-    def returned(self, event: Event) -> None:
+    def returned(self, event: ElementEvent) -> None:
         failed = event.name in ("failed", "timeout", "aborted", "error")
         payload: dict[str, Any] = {"returned": event.source, "event": event.name}
         self.finish("failed" if failed else "done", **payload)
@@ -97,13 +97,13 @@ class Repeat(Task):
     events = ("again",)
     params = (Param("times", int, 1, (1, 10_000_000)),)
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self.count = 1
         self.emit("again", i=1)
         return None
 
     @handler("next")
-    def next_(self, event: Event) -> None:
+    def next_(self, event: ElementEvent) -> None:
         if self.count >= self.p["times"]:
             self.finish("done", count=self.count)
         else:
