@@ -27,7 +27,7 @@ from ground.records import command_of, create_tables, to_jsonable
 from shared import keys as kx
 from shared.clock import Clock
 from shared.codec import DecodeError, Limits, unpack
-from shared.delivery import Delivery, Outcome
+from shared.delivery import Delivery, DeliveryOutcome
 from shared.link import LinkEnd, open_link_end, store_path
 from shared.link_profile import LinkProfile
 from shared.protocol import Ack, Message, Rejection, decode
@@ -119,7 +119,7 @@ class Station:
             if self.recorder is not None:
                 self.recorder.sent(now, kind, name, cid, json.loads(args), len(payload))
 
-    def _on_outcome(self, outcome: Outcome) -> None:
+    def _on_outcome(self, outcome: DeliveryOutcome) -> None:
         """Called by the endpoint inside its transaction when one of our bundles ends."""
         if outcome.stream != COMMAND_STREAM:
             return

@@ -49,7 +49,7 @@ from shared.ratelimit import LimitedLog
 from shared.seal import LinkSeal, SealRefused, SealSetupError
 from shared.store import InboxRow, OutRow, Store
 
-__all__ = ["Endpoint", "LinkEstimate", "LossEstimator", "copies_for", "Delivery", "Outcome"]
+__all__ = ["Endpoint", "LinkEstimate", "LossEstimator", "copies_for", "Delivery", "DeliveryOutcome"]
 
 log = logging.getLogger(__name__)
 refusals_log = LimitedLog(log)
@@ -132,7 +132,7 @@ class LinkEstimate:
 
 
 @dataclass(frozen=True)
-class Outcome:
+class DeliveryOutcome:
     """How one sent bundle ended (for the application and the benchmark)."""
 
     stream: int
@@ -216,7 +216,7 @@ class Endpoint:
         loss_out_seed: float = 0.0,
         loss_in_seed: float = 0.0,
         default_lifetime: int | None = None,
-        on_outcome: Callable[[Outcome], None] | None = None,
+        on_outcome: Callable[[DeliveryOutcome], None] | None = None,
         contact_plan: ContactPlan | None = None,
         leads: bool = False,
     ) -> None:
@@ -418,7 +418,7 @@ class Endpoint:
                     with self.store.transaction():
                         r.status = "skip"
                         self.store.set_status(r.stream, r.seq, "skip", now)
-                        self._report(Outcome(r.stream, r.seq, "expired", r.first_tx, now, r.tx))
+                        self._report(DeliveryOutcome(r.stream, r.seq, "expired", r.first_tx, now, r.tx))
                     self.counters.expired_sent += 1
                     o.next_tx = now
                     log.warning("bundle %s/%d/%d expired unacknowledged; sending a skip", self.name, r.stream, r.seq)
@@ -532,11 +532,11 @@ class Endpoint:
                     if r.tx == 1 and o.round_start is not None:
                         self.estimate.add_rtt(now - o.round_start)  # Karn: single-round only
                     self.counters.acked += 1
-                    self._report(Outcome(r.stream, r.seq, "acked", r.first_tx, now, r.tx))
+                    self._report(DeliveryOutcome(r.stream, r.seq, "acked", r.first_tx, now, r.tx))
                 else:  # the skip of an expired bundle arrived
                     self.store.set_status(r.stream, r.seq, "expired", now)
 
-    def _report(self, outcome: Outcome) -> None:
+    def _report(self, outcome: DeliveryOutcome) -> None:
         if self.on_outcome:
             self.on_outcome(outcome)
 

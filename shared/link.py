@@ -12,7 +12,7 @@ from typing import Any
 import zenoh
 
 from shared.clock import Clock
-from shared.delivery import Endpoint, Outcome
+from shared.delivery import DeliveryOutcome, Endpoint
 from shared.link_profile import LinkProfile
 from shared.outage import LEADING_DIRECTION
 from shared.seal import LinkSeal
@@ -63,7 +63,7 @@ def open_link_end(
     clock: Clock,
     profile: LinkProfile | None,
     outbound: str,
-    on_outcome: Callable[[Outcome], None] | None = None,
+    on_outcome: Callable[[DeliveryOutcome], None] | None = None,
 ) -> LinkEnd:
     """Publisher, endpoint and subscriber, in the order that loses nothing. ``outbound`` is
     ``"up"`` or ``"down"``: which direction of the profile this end sends on (for its seeds)."""

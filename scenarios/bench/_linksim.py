@@ -14,7 +14,7 @@ from pathlib import Path
 from link_emulator.channel import Channel
 from shared.auth import generate_key, load_keys
 from shared.clock import Clock, ManualClock
-from shared.delivery import Delivery, Endpoint, Outcome
+from shared.delivery import Delivery, DeliveryOutcome, Endpoint
 from shared.link_profile import DirectionProfile, LinkProfile
 from shared.outage import LEADING_DIRECTION
 from shared.seal import LinkSeal
@@ -30,7 +30,7 @@ class LinkSim:
         self.seed = seed
         self.up = Channel(profile.up, self.clock, f"{seed}:up", contact_plan=profile.contact_plan)
         self.down = Channel(profile.down, self.clock, f"{seed}:down", contact_plan=profile.contact_plan)
-        self.outcomes: dict[str, list[Outcome]] = {"g": [], "f": []}
+        self.outcomes: dict[str, list[DeliveryOutcome]] = {"g": [], "f": []}
         self.received: dict[str, list[Delivery]] = {"g": [], "f": []}
         self.auto_consume = {"g": True, "f": True}  # False: the test's own application consumes
         self.keys_dir = keys_dir or folder / "link-keys"  # another run under the same key: the same folder
