@@ -37,8 +37,8 @@ from flight.robot.sim.model import robot_mjcf
 from flight.runner import Runner
 from flight.slots import load_slots
 from flight.stations import MAP_FILE, load_stations
+from flight.task_library.services import Services
 from flight.taskforce import Engine
-from flight.tasks.services import Services
 from flight.teleop_steps import load_teleop_steps
 from flight.topics import TopicBus
 from shared.clock import Clock

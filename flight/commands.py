@@ -1,5 +1,5 @@
 """The flight's command catalogue on the dispatcher: the built-in missions (:data:`MISSIONS`),
-the teleoperation steps (``step``: the runner's, from ``flight/tasks/teleop_steps.yaml``), the
+the teleoperation steps (``step``: the runner's, from ``flight/task_library/teleop_steps.yaml``), the
 procedures' commands (:mod:`flight.procedure_commands`), ``tree`` and ``snapshot``."""
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from flight.downlink import Downlink
 from flight.procedure_commands import ProcedureCommands, check_params, command_args
 from flight.robot.interface import Pose, RobotInterface
 from flight.runner import Runner
+from flight.task_library import INSPECT_FILE, MISSION_FILE, STOW_FILE, TRANSFER_FILE
 from flight.taskforce.report import snapshot_of
-from flight.tasks import INSPECT_FILE, MISSION_FILE, STOW_FILE, TRANSFER_FILE
 from flight.teleop_steps import DEFAULT_SLOT
 from shared.clock import Clock
 from shared.operator_vocabulary import AutonomyLevel

@@ -14,11 +14,11 @@ from flight.mission_time import MissionTime
 from flight.perception.dictionary import ObjectDictionary
 from flight.recording import FlightRecorder
 from flight.robot.interface import RobotInterface
+from flight.task_library.memory import StepMemory
 from flight.taskforce import ElementEvent, Engine
 from flight.taskforce.help import PendingHelp
 from flight.taskforce.render import graph
 from flight.taskforce.report import StateReporter
-from flight.tasks.memory import StepMemory
 from shared.clock import Clock
 from shared.protocol import CameraView, Event, FinalReport, HelpRequest
 

@@ -17,10 +17,10 @@ from flight.mission_time import MissionTime
 from flight.procedures import ProcedureLibrary
 from flight.recording import FlightRecorder
 from flight.robot.interface import RobotInterface
+from flight.task_library.memory import StepMemory
+from flight.task_library.services import Services
 from flight.taskforce import REGISTRY, Block, Engine, build
 from flight.taskforce.block import DefinitionError
-from flight.tasks.memory import StepMemory
-from flight.tasks.services import Services
 from flight.teleop_steps import TeleopStep
 from shared.clock import Clock
 from shared.operator_vocabulary import AUTONOMY_LEVELS, AutonomyLevel

@@ -1,4 +1,4 @@
-"""The teleoperation baseline's steps (``step NAME``), read from ``flight/tasks/teleop_steps.yaml``:
+"""The teleoperation baseline's steps (``step NAME``), read from ``flight/task_library/teleop_steps.yaml``:
 each one element of the flight's library with its params, run as a Block of its own. The file is
 checked whole when it is read (every element known, every step builds); a bad one names the
 file, the field and why."""
@@ -10,8 +10,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from flight.task_library import TELEOP_STEPS_FILE
 from flight.taskforce import REGISTRY, BlockSpec, DefinitionError, Registry, build
-from flight.tasks import TELEOP_STEPS_FILE
 from shared.errors import FileFieldError, read_yaml
 from shared.params import Param
 

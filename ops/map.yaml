@@ -22,7 +22,7 @@ boxes:
 # pushing along +x odom) and the CTB's top-edge front handle (palm down, fingers forward) within R2's
 # limits (checked by tests/robot/test_reachability.py). Every station stands on the floor
 # (carriage_z 0): the standing places by an object lift the carriage for one above the arms'
-# reach (flight/tasks/standing.py, remove-ctb on the upper shelf).
+# reach (flight/task_library/standing.py, remove-ctb on the upper shelf).
 stations:
   start:
     joints: {carriage_x: 0.0, carriage_y: 0.0, carriage_z: 0.0, carriage_yaw: 0.0, waist: 0.0,

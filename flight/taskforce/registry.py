@@ -136,7 +136,7 @@ def register_block(spec: BlockSpec, registry: Registry | None = None) -> BlockSp
 
 
 def discover(package: str) -> list[str]:
-    """Import every module of ``package`` (e.g. ``flight.tasks``) so their Tasks register."""
+    """Import every module of ``package`` (e.g. ``flight.task_library``) so their Tasks register."""
     pkg = importlib.import_module(package)
     mods = [package]
     for m in pkgutil.walk_packages(pkg.__path__, prefix=f"{package}."):

@@ -223,7 +223,7 @@ class Task(Element):
     @property
     def step_memory(self) -> Any:
         """The engine's step memory (its type is the library's, e.g.
-        :class:`flight.tasks.memory.StepMemory`), or None if the engine was given none."""
+        :class:`flight.task_library.memory.StepMemory`), or None if the engine was given none."""
         return self._eng().memory
 
     @property

@@ -8,7 +8,7 @@ A composed Block comes as JSON: ``{"doc", "children": {NAME: {"type", "params": 
 parameter's text is read as the manifest declares it (a ``str`` stays text, a number is read
 as one, lists and dicts as YAML), so a value the check refuses is refused for what it is.
 The examples are the Block files of the missions the flight listed, read from the repository's
-``flight/tasks/library/`` (the ground never imports the flight; it reads the files as text)."""
+``flight/task_library/blocks/`` (the ground never imports the flight; it reads the files as text)."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ from shared.procedure import NAME, Manifest, ProcedureError, check_procedure, pa
 
 __all__ = ["EXAMPLES", "EditorError", "check_text", "compose", "example", "library", "procedure_name", "save"]
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "flight" / "tasks" / "library"
+EXAMPLES = Path(__file__).resolve().parents[2] / "flight" / "task_library" / "blocks"
 FOLDER = "procedures"  # under the run folder
 MAX_NAME = 64  # the flight's limit of a procedure's name
 

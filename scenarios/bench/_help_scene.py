@@ -15,10 +15,10 @@ from flight.autonomy import PERCEPTION
 from flight.downlink import SNAPSHOT_QUALITY
 from flight.help_view import camera_view, snapshot_jpeg
 from flight.perception.chain import PerceptionChain
+from flight.task_library import MISSION_FILE
 from flight.taskforce import REGISTRY, build, load_spec
 from flight.taskforce.block import Block
 from flight.stations import load_stations
-from flight.tasks import MISSION_FILE
 from flight.robot.sim.faults import MarkerDisplaced
 from flight.robot.sim.oracle import WorldOracle
 from flight.topics import TopicBus

@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 
 from flight.perception.messages import ObjectPose, object_pose_topic
+from flight.task_library.memory import StepMemory
+from flight.task_library.services import Services
 from flight.taskforce import REGISTRY, BlockSpec, ElementEvent, Engine, build
-from flight.tasks.memory import StepMemory
-from flight.tasks.services import Services
 from flight.topics import TopicBus
 from tests.planning.flight_world import PlanningWorldFixture
 

@@ -9,13 +9,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import flight.tasks  # noqa: F401  (registers the robot's library Tasks)
+import flight.task_library  # noqa: F401  (registers the robot's library Tasks)
 from flight.affordance.template import Tolerance
 from flight.control.outcome import Outcome, Reason
 from flight.planning.motion import Plan
 from flight.robot.interface import Pose
+from flight.task_library.memory import StepMemory
 from flight.taskforce import REGISTRY, BlockSpec, Engine, build
-from flight.tasks.memory import StepMemory
 from shared.clock import ManualClock
 from tests.planning.flight_world import PlanningWorldFixture
 

@@ -17,9 +17,9 @@ from flight.perception.at_supervisor import ATSupervisor
 from flight.perception.dictionary import load_dictionary
 from flight.perception.messages import ObjectPose, object_pose_topic
 from flight.slots import load_slots
+from flight.task_library.memory import StepMemory
+from flight.task_library.services import Services
 from flight.taskforce import REGISTRY, BlockSpec, Engine, build
-from flight.tasks.memory import StepMemory
-from flight.tasks.services import Services
 from flight.topics import TopicBus
 from shared.clock import ManualClock
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import flight.tasks  # noqa: F401  (registers the robot's library Tasks)
+import flight.task_library  # noqa: F401  (registers the robot's library Tasks)
 from flight.affordance.template import Tolerance
 from flight.robot.interface import Pose, Wrench
 from flight.robot.joints import CARRIAGE_JOINTS

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-import flight.tasks  # noqa: F401  (registers the robot's library)
+import flight.task_library  # noqa: F401  (registers the robot's library)
 from flight.procedures import ProcedureLibrary, ProcedureRefused
+from flight.task_library import MISSION_FILE
 from flight.taskforce import Engine, build
-from flight.tasks import MISSION_FILE
 from shared.clock import ManualClock
 from shared.store import Store
 

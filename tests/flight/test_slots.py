@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import flight.tasks  # noqa: F401  (registers the robot Tasks)
+import flight.task_library  # noqa: F401  (registers the robot Tasks)
 from flight.slots import SlotError, load_slots, parse_slots
 from flight.taskforce import REGISTRY, BlockSpec, Param, build
 from flight.taskforce.block import DefinitionError

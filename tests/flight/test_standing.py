@@ -14,9 +14,9 @@ from scipy.spatial.transform import Rotation
 from flight.geometry import compose, inverse, pose_from
 from flight.robot.description import CARRIAGE_Z_RANGE
 from flight.robot.interface import Pose
-from flight.tasks.standing import base_pose_near, heading_of, standing_height, turned_to
+from flight.task_library.standing import base_pose_near, heading_of, standing_height, turned_to
 
-MISSION = Path(__file__).resolve().parents[2] / "flight" / "tasks" / "library" / "remove_ctb.yaml"
+MISSION = Path(__file__).resolve().parents[2] / "flight" / "task_library" / "blocks" / "remove_ctb.yaml"
 
 STAND_OFF = (0.825, -0.25, 180.0)  # the mission's: 0.825 m out of the bag's front, 0.25 m to its left
 

@@ -1,4 +1,4 @@
-"""The step memory (flight/tasks/memory.py): owned by the engine, journaled with its Block, and
+"""The step memory (flight/task_library/memory.py): owned by the engine, journaled with its Block, and
 found again by a flight restarted after a crash (the journal cut where a SIGKILL would cut it)."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import flight.tasks  # noqa: F401  (registers the robot's library Tasks)
+import flight.task_library  # noqa: F401  (registers the robot's library Tasks)
 from flight.control.outcome import Outcome, Reason
 from flight.perception.messages import ObjectPose, object_pose_topic
 from flight.affordance.template import TemplateLibrary
@@ -21,9 +21,9 @@ from flight.robot.sim.model import ARM_JOINTS
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot
 from flight.robot.sim.world import OPS_DIR, build_world
+from flight.task_library.affordance import _holding
+from flight.task_library.memory import ContactPath, StepMemory, memory_of
 from flight.taskforce import BlockSpec, ElementEvent, Engine, Param, Registry, Task, build, read_journal
-from flight.tasks.affordance import _holding
-from flight.tasks.memory import ContactPath, StepMemory, memory_of
 from flight.topics import TopicBus
 from shared.clock import ManualClock
 from shared.states import ElementState as S

@@ -17,12 +17,12 @@ from flight.geometry import pose_from
 from flight.perception.messages import ObjectPose, object_pose_topic
 from flight.robot.joints import CARRIAGE_JOINTS
 from flight.slots import load_slots
+from flight.task_library import STOW_FILE, TRANSFER_FILE
+from flight.task_library.memory import StepMemory
+from flight.task_library.services import Services
+from flight.task_library.stowing import base_for_hand
 from flight.taskforce import REGISTRY, BlockSpec, Engine, build
 from flight.taskforce.manifest import library_manifest
-from flight.tasks import STOW_FILE, TRANSFER_FILE
-from flight.tasks.memory import StepMemory
-from flight.tasks.services import Services
-from flight.tasks.stowing import base_for_hand
 from flight.topics import TopicBus
 from shared.clock import ManualClock
 from shared.procedure import check_procedure, parse_procedure

@@ -16,9 +16,9 @@ from flight.perception.messages import (MARKERS_TOPIC, MarkerDetection, MarkerDe
                                         object_pose_topic)
 from flight.planning.motion import Plan
 from flight.robot.interface import Pose
+from flight.task_library.memory import StepMemory
+from flight.task_library.sightings import STEADY_WINDOW_S, Sightings
 from flight.taskforce import BlockSpec, Engine, build
-from flight.tasks.memory import StepMemory
-from flight.tasks.sightings import STEADY_WINDOW_S, Sightings
 from flight.topics import TopicBus
 from shared.clock import ManualClock
 from tests.flight.test_step_memory import P1, Q, REG

@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-import flight.tasks  # noqa: F401  (the flight's library, for its manifest)
+import flight.task_library  # noqa: F401  (the flight's library, for its manifest)
+from flight.task_library import MISSION_FILE
 from flight.taskforce import REGISTRY
 from flight.taskforce.manifest import library_manifest
-from flight.tasks import MISSION_FILE
 from ground.cli import app
 from ground.procedures import pack
 from shared.procedure import Manifest, check_procedure, parse_procedure

@@ -24,13 +24,13 @@ import yaml
 from scipy.spatial.transform import Rotation
 from typer.testing import CliRunner
 
-import flight.tasks  # noqa: F401  (the flight's library, for the manifest it sends down)
+import flight.task_library  # noqa: F401  (the flight's library, for the manifest it sends down)
+from flight.task_library import MISSION_FILE
 from flight.taskforce import REGISTRY
 from flight.taskforce.manifest import library_manifest
 from flight.recording import FlightRecorder
 from flight.robot.interface import JointState
 from flight.robot.sim.model import robot_mjcf
-from flight.tasks import MISSION_FILE
 from ground.recording import GroundRecorder
 from ground.cli import app as cli
 from ground.web import editor

@@ -14,7 +14,7 @@ from flight.control.outcome import Reason
 from flight.planning.collision import CollisionChecker
 from flight.planning.motion import ARM_JOINTS, MotionPlanner, Plan, PlannerConfig
 from flight.planning.trajectory import finite_difference_peaks
-from flight.tasks.affordance import plan_first
+from flight.task_library.affordance import plan_first
 from tests.planning.conftest import CTB_POSE, Planning, place
 
 

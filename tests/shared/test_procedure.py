@@ -10,10 +10,10 @@ from pathlib import Path
 import msgpack
 import pytest
 
-import flight.tasks  # noqa: F401  (registers the robot's library)
+import flight.task_library  # noqa: F401  (registers the robot's library)
+from flight.task_library import MISSION_FILE
 from flight.taskforce import REGISTRY
 from flight.taskforce.manifest import library_manifest
-from flight.tasks import MISSION_FILE
 from shared.procedure import Manifest, ManifestError, ProcedureError, check_procedure, parse_procedure
 
 TEXT = Path(MISSION_FILE).read_text()

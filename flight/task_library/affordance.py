@@ -1,7 +1,7 @@
 """Affordance Task steps: plan a template's waypoint set, execute the plan, check touch.
 
 A step's plan goes from ``plan_step`` to ``execute_step`` through the engine's step memory
-(:mod:`flight.tasks.memory`; events carry only small data). Each ends with the outcome reasons the Plan and Execute
+(:mod:`flight.task_library.memory`; events carry only small data). Each ends with the outcome reasons the Plan and Execute
 watchers count (docs/contracts.md, "Outcomes")."""
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ from flight.control.executor import Execution
 from flight.planning.motion import Plan
 from flight.planning.trajectory import time_parameterize
 from flight.robot.interface import HandPreset, JointState, Pose
+from flight.task_library.memory import ContactPath, memory_of
+from flight.task_library.sightings import Sightings
 from flight.taskforce import ElementEvent, Param, Task, register_task
-from flight.tasks.memory import ContactPath, memory_of
-from flight.tasks.sightings import Sightings
 from shared.states import ElementState
 
 __all__ = ["MAX_HAND_LINE_M", "PlanStep", "PlanHandLine", "ExecuteStep", "VerifyTouch", "plan_first", "pose_dict"]

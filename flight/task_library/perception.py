@@ -10,10 +10,10 @@ from typing import Any
 import numpy as np
 
 from flight.geometry import rotation_of
+from flight.task_library.affordance import pose_dict
+from flight.task_library.memory import memory_of
+from flight.task_library.sightings import Sightings
 from flight.taskforce import ElementEvent, Param, PendingHelp, Task, register_task
-from flight.tasks.affordance import pose_dict
-from flight.tasks.memory import memory_of
-from flight.tasks.sightings import Sightings
 from shared.operator_vocabulary import Action
 
 __all__ = ["WaitForTemplates", "VerifyMoved"]

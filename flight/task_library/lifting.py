@@ -16,10 +16,10 @@ import numpy as np
 from flight.control.checks import carried_weight
 from flight.robot.description import CARRIAGE_Z_RANGE, command_speeds
 from flight.robot.joints import CARRIAGE_JOINTS
+from flight.task_library.holding import SIDES
+from flight.task_library.memory import memory_of
+from flight.task_library.motion import MIN_JERK_PEAK, min_jerk_trajectory
 from flight.taskforce import ElementEvent, Param, Task, register_task
-from flight.tasks.holding import SIDES
-from flight.tasks.memory import memory_of
-from flight.tasks.motion import MIN_JERK_PEAK, min_jerk_trajectory
 
 __all__ = ["MakeUpLift"]
 

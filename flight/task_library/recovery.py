@@ -18,11 +18,11 @@ from scipy.spatial.transform import Rotation
 from flight.control.executor import Execution
 from flight.control.outcome import Reason
 from flight.planning.motion import MAX_PUSH_DEEPER
+from flight.task_library.affordance import plan_first
+from flight.task_library.memory import memory_of
+from flight.task_library.sightings import Sightings
 from flight.taskforce import ElementEvent, Param, Task, register_task
 from flight.taskforce.watchers import _COMMON, RetryWatcher
-from flight.tasks.affordance import plan_first
-from flight.tasks.memory import memory_of
-from flight.tasks.sightings import Sightings
 
 __all__ = ["RecoverWatcher", "TactileSearch", "probe_offsets"]
 

@@ -17,9 +17,9 @@ from flight.geometry import rotation_of
 from flight.perception.messages import ObjectPose
 from flight.robot.interface import Pose
 from flight.slots import find_slot
+from flight.task_library.memory import memory_of
+from flight.task_library.standing import heading_of
 from flight.taskforce import ElementEvent, Param, Task, register_task
-from flight.tasks.memory import memory_of
-from flight.tasks.standing import heading_of
 
 __all__ = ["InspectSlot", "in_bay", "finding"]
 

@@ -18,10 +18,10 @@ from flight.perception.messages import ObjectPose
 from flight.robot.interface import HandPreset, Pose
 from flight.robot.joints import CARRIAGE_JOINTS
 from flight.slots import find_slot
+from flight.task_library.affordance import PlanHandLine
+from flight.task_library.holding import SIDES, WristWindow, finger_joints, hand_reading
+from flight.task_library.standing import PullNearObject, heading_of
 from flight.taskforce import ElementEvent, Param, Task, register_task
-from flight.tasks.affordance import PlanHandLine
-from flight.tasks.holding import SIDES, WristWindow, finger_joints, hand_reading
-from flight.tasks.standing import PullNearObject, heading_of
 
 __all__ = ["CarryToSlot", "OpenHand", "PlanHandOverSlot", "VerifyReleased", "VerifySeated", "base_for_hand", "in_slot_frame", "seated_errors"]
 

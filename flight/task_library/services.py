@@ -2,7 +2,7 @@
 
 TaskForce knows nothing of robots; the flight wiring (``flight.autonomy``) builds this and
 gives it to the engine, and robot Tasks reach it as ``self.services``. What the steps learn
-(poses planned with, references) is not here: the engine owns it (:mod:`flight.tasks.memory`)."""
+(poses planned with, references) is not here: the engine owns it (:mod:`flight.task_library.memory`)."""
 
 from __future__ import annotations
 

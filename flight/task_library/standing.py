@@ -22,9 +22,9 @@ from flight.robot.description import CARRIAGE_Z_RANGE
 from flight.robot.interface import Pose, Side
 from flight.robot.joints import CARRIAGE_JOINTS
 from flight.slots import find_slot
+from flight.task_library.memory import memory_of
+from flight.task_library.motion import MoveToStation
 from flight.taskforce import ElementEvent, Param, register_task
-from flight.tasks.memory import memory_of
-from flight.tasks.motion import MoveToStation
 
 __all__ = ["FORCE_DEBOUNCE_S", "MoveNearObject", "PullNearObject", "base_pose_near", "heading_of", "standing_height",
            "turned_to"]
