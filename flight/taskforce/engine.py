@@ -19,8 +19,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from flight.taskforce.block import Block
-from flight.taskforce.events import SELF, Event, Route
-from flight.taskforce.help import HelpRequest
+from flight.taskforce.events import SELF, ElementEvent, Route
+from flight.taskforce.help import PendingHelp
 from flight.taskforce.journal import Journal, read_journal, repair
 from flight.taskforce.memory import JournaledMemory
 from flight.taskforce.task import Element, Task
@@ -46,7 +46,7 @@ class PendingConfirm:
     """A transition held by the autonomy level until the operator confirms it."""
 
     id: int
-    event: Event
+    event: ElementEvent
     route: Route
     block: str  # path of the Block whose subscription it is
     t: float
@@ -78,25 +78,25 @@ class Engine:
         self.by_path: dict[str, Element] = {}
         self.by_eid: dict[int, Element] = {}
         self._index(root, None)
-        self._queue: deque[tuple[Event, list[Route], str]] = deque()
+        self._queue: deque[tuple[ElementEvent, list[Route], str]] = deque()
         self._seq = itertools.count(1)
         self._ticking: dict[str, Task] = {}
         self._deadlines: dict[str, float] = {}
         self._remaining: dict[str, float] = {}  # frozen timeouts of paused/waiting elements
-        self._held: list[tuple[Event, Route, str]] = []  # deliveries into paused elements
+        self._held: list[tuple[ElementEvent, Route, str]] = []  # deliveries into paused elements
         self._confirms: dict[int, PendingConfirm] = {}
         self._confirm_ids = itertools.count(1)
         self._help_ids = itertools.count(1)
-        self.help: dict[str, HelpRequest] = {}
+        self.help: dict[str, PendingHelp] = {}
         self.outcome: str | None = None
         self.events_dispatched = 0
         self.state_seq = 0  # state changes so far (orders the downlink's reports)
         self.ticks = 0
         self.epoch = clock.now()
         self._state_hooks: list[StateHook] = []
-        self._help_hooks: list[Callable[[HelpRequest], None]] = []
+        self._help_hooks: list[Callable[[PendingHelp], None]] = []
         self._confirm_hooks: list[Callable[[PendingConfirm], None]] = []
-        self._event_hooks: list[Callable[[Event], None]] = []
+        self._event_hooks: list[Callable[[ElementEvent], None]] = []
         self._j({"k": "hdr", "root": root.type_name, "paths": list(self.by_path), "t": self.epoch,
                  "aut": int(self.autonomy)})
         # what the steps learn (poses planned with, references of checks): this engine owns it and
@@ -129,7 +129,7 @@ class Engine:
         """``fn(element, state, t)`` after every state change (the downlink's state reports)."""
         self._state_hooks.append(fn)
 
-    def on_help_request(self, fn: Callable[[HelpRequest], None]) -> None:
+    def on_help_request(self, fn: Callable[[PendingHelp], None]) -> None:
         """``fn(request)`` whenever a help request is raised (the flight app sends it down)."""
         self._help_hooks.append(fn)
 
@@ -137,7 +137,7 @@ class Engine:
         """``fn(pending)`` whenever the autonomy level holds a transition."""
         self._confirm_hooks.append(fn)
 
-    def on_event(self, fn: Callable[[Event], None]) -> None:
+    def on_event(self, fn: Callable[[ElementEvent], None]) -> None:
         self._event_hooks.append(fn)
 
     # ------------------------------------------------------------------ running
@@ -191,17 +191,17 @@ class Engine:
         return max_ticks
 
     # ------------------------------------------------------------------ events
-    def _event(self, source: str, name: str, payload: dict[str, Any]) -> Event:
-        return Event(next(self._seq), source, name, payload, self.clock.now())
+    def _event(self, source: str, name: str, payload: dict[str, Any]) -> ElementEvent:
+        return ElementEvent(next(self._seq), source, name, payload, self.clock.now())
 
-    def emit(self, el: Element, name: str, payload: dict[str, Any]) -> Event:
+    def emit(self, el: Element, name: str, payload: dict[str, Any]) -> ElementEvent:
         """Queue ``el``'s event ``name`` to the subscribers its Block declared."""
         ev = self._event(el.path, name, payload)
         self._j({"k": "ev", "q": ev.seq, "src": ev.source, "n": name, "p": payload, "t": ev.t})
         self._enqueue(ev, el)
         return ev
 
-    def _enqueue(self, ev: Event, el: Element) -> None:
+    def _enqueue(self, ev: ElementEvent, el: Element) -> None:
         parent = el.parent
         if parent is None:
             return
@@ -222,7 +222,7 @@ class Engine:
         self.events_dispatched += n
         return n
 
-    def _route(self, ev: Event, r: Route, block: str) -> None:
+    def _route(self, ev: ElementEvent, r: Route, block: str) -> None:
         if r.autonomy.holds(self.autonomy):
             self._hold(ev, r, block)
         else:
@@ -235,7 +235,7 @@ class Engine:
             el = el.parent
         return False
 
-    def _deliver(self, ev: Event, r: Route, block: str) -> None:
+    def _deliver(self, ev: ElementEvent, r: Route, block: str) -> None:
         target = r.target
         if self._paused_at(target):
             self._held.append((ev, r, block))
@@ -263,7 +263,7 @@ class Engine:
         else:
             self._j({"k": "drop", "q": ev.seq, "p": target.path, "h": r.handler, "s": int(target.state)})
 
-    def _hold(self, ev: Event, r: Route, block: str) -> None:
+    def _hold(self, ev: ElementEvent, r: Route, block: str) -> None:
         pc = PendingConfirm(next(self._confirm_ids), ev, r, block, self.clock.now())
         self._confirms[pc.id] = pc
         self._j({"k": "hold", "id": pc.id, "q": ev.seq, "b": block, "i": r.index})
@@ -286,7 +286,7 @@ class Engine:
     def _active(self, el: Element) -> bool:
         return el.state in _ACTIVE and not el._confirm_wait
 
-    def _start(self, el: Element, ev: Event) -> None:
+    def _start(self, el: Element, ev: ElementEvent) -> None:
         if self._active(el):
             self._stop(el, None)  # a start while running restarts it
         el._confirm_wait = False
@@ -502,10 +502,10 @@ class Engine:
     def request_help(
         self, asker: Task, reason: str, context: dict[str, Any], responses: tuple[str, ...],
         *, pause: str | None = None, about: str | None = None,
-    ) -> HelpRequest:
+    ) -> PendingHelp:
         if pause is not None:
             self._get(pause)
-        req = HelpRequest(f"h{next(self._help_ids)}", about or asker.path, asker.path, reason, context,
+        req = PendingHelp(f"h{next(self._help_ids)}", about or asker.path, asker.path, reason, context,
                           responses, self.clock.now(), pause)
         self._wait(asker)
         self.help[req.id] = req
@@ -523,10 +523,10 @@ class Engine:
             self._ticking.pop(task.path, None)
             self._set(task, S.WAITING_OPERATOR)
 
-    def pending_help(self) -> list[HelpRequest]:
+    def pending_help(self) -> list[PendingHelp]:
         return list(self.help.values())
 
-    def answerable(self, help_id: str, response: str) -> HelpRequest:
+    def answerable(self, help_id: str, response: str) -> PendingHelp:
         """The pending request ``help_id`` if it accepts ``response`` (else OperatorError), so a
         caller can check before it applies a correction the answer stands for."""
         req = self.help.get(help_id)
@@ -557,7 +557,7 @@ class Engine:
         except Exception as exc:
             self._crash(asker, exc)
 
-    def _resolve(self, req: HelpRequest, response: str, data: dict[str, Any]) -> None:
+    def _resolve(self, req: PendingHelp, response: str, data: dict[str, Any]) -> None:
         self.help.pop(req.id, None)
         self._j({"k": "resp", "id": req.id, "r": response, "d": data, "t": self.clock.now()})
 

@@ -10,10 +10,10 @@ from typing import Any
 import numpy as np
 
 from flight.geometry import rotation_of
-from flight.taskforce import Event, HelpRequest, Param, Task, register_task
-from flight.tasks.affordance import pose_dict
-from flight.tasks.memory import memory_of
-from flight.tasks.sightings import Sightings
+from flight.task_library.affordance import pose_dict
+from flight.task_library.memory import memory_of
+from flight.task_library.sightings import Sightings
+from flight.taskforce import ElementEvent, Param, PendingHelp, Task, register_task
 from shared.operator_vocabulary import Action
 
 __all__ = ["WaitForTemplates", "VerifyMoved"]
@@ -31,7 +31,7 @@ class WaitForTemplates(Task):
         Param("timeout_s", float, 15.0, (0.1, 3600.0)),
     )
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._since = self.now
         return None
 
@@ -83,7 +83,7 @@ class VerifyMoved(Task):
     def setup(self) -> None:
         self._seen = Sightings(self.services.bus, self.p["object"])
 
-    def on_start(self, event: Event) -> str | None:
+    def on_start(self, event: ElementEvent) -> str | None:
         self._since = self.now
         ref = memory_of(self).reference(self.p["step"]).get(self.p["object"])
         if ref is None:
@@ -134,7 +134,7 @@ class VerifyMoved(Task):
         scene = self.services.scene
         return self.p["object"] in scene and scene.get(self.p["object"]).source == "operator"
 
-    def on_help_response(self, request: HelpRequest, response: str, data: dict[str, Any]) -> None:
+    def on_help_response(self, request: PendingHelp, response: str, data: dict[str, Any]) -> None:
         if response == Action.SKIP:  # the operator saw it move
             self.finish("done", moved_m=None, seen_by="operator")
         elif response == Action.RETRY:  # the operator saw it where it was
