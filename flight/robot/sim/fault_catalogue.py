@@ -82,7 +82,7 @@ def _vec3(name: str, limit: float, *, required: bool = True) -> Param:
 def mission_steps() -> tuple[str, ...]:
     """The steps of the remove-ctb mission Block, the names a ``flight_crash`` may name."""
     from flight.taskforce.loader import load_spec
-    from flight.tasks import MISSION_FILE
+    from flight.task_library import MISSION_FILE
 
     return tuple(load_spec(MISSION_FILE, check=False).children)
 
