@@ -34,7 +34,7 @@ __all__ = ["MAX_RETRIES", "STEP_GROUPS", "teleoperate"]
 # An action and the check that tells the operator whether it worked are retried together.
 STEP_GROUPS: tuple[tuple[str, ...], ...] = (
     ("move_to_rack",), ("look",), ("approach",), ("press_buckle", "verify_release"), ("grasp_handle", "verify_grasp"),
-    ("pull_bag", "verify_bag_moved"), ("lift_bag",), ("carry_clear",),
+    ("pull_bag", "verify_bag_moved"), ("lift_bag", "finish_lift"), ("carry_clear",),
 )
 MAX_RETRIES = 2
 _POLL_WALL_S = 0.05

@@ -48,7 +48,10 @@ steps:
                     tolerance_m: 0.08, tolerance_deg: 15.0}
       execute_type: execute_step
       execute_params: {step: lift}
+  finish_lift:
+    type: make_up_lift
+    params: {step: lift, side: right}
   carry_clear:
     type: move_near_object
     params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0], reach_top_m: 1.23, speed: 0.4,
-             square_to: $slot, turn_about: [0.17, 0.0]}
+             square_to: $slot, turn_about: [0.17, 0.0], keep_height: true}

@@ -12,7 +12,7 @@ from flight.teleop_steps import TeleopStepsError, load_teleop_steps
 
 def test_the_shipped_steps_load_in_order() -> None:
     steps = load_teleop_steps()
-    assert list(steps)[:3] == ["move_to_rack", "look", "approach"] and len(steps) == 11
+    assert list(steps)[:3] == ["move_to_rack", "look", "approach"] and len(steps) == 12
     assert steps["press_buckle"].element == "supervised_step"
     assert steps["move_to_rack"].params["slot"] == "$slot"
 
