@@ -36,7 +36,7 @@ from flight.robot.joints import HAND_JOINTS
 from flight.robot.sim.model import robot_mjcf
 from flight.runner import Runner
 from flight.slots import load_slots
-from flight.stations import MAP_FILE, load_stations
+from flight.stations import load_stations
 from flight.task_library.services import Services
 from flight.taskforce import Engine
 from flight.teleop_steps import load_teleop_steps
@@ -64,13 +64,13 @@ class Autonomy:
         perception = PerceptionChain(self.bus, robot, clock, self.dictionary, PERCEPTION, work=self.compute.measure)
         scene = PlanningScene(TemplateLibrary(), self.bus)
         xml = robot_mjcf()
-        planner: Any = MotionPlanner(PlanningWorld(xml, load_map(MAP_FILE), scene), Kinematics(xml),
+        planner: Any = MotionPlanner(PlanningWorld(xml, load_map(), scene), Kinematics(xml),
                                      hand_pose=_hand_pose)
         if planner_wrapper is not None:
             planner = planner_wrapper(planner)
         self.recorder = FlightRecorder(self.run_dir, run_id, mujoco.MjModel.from_xml_string(xml))
         self.services = Services(robot, clock, self.bus, scene, planner, perception, load_stations(),
-                                 slots=load_slots(MAP_FILE), tick_dt=tick_dt, recorder=self.recorder)
+                                 slots=load_slots(), tick_dt=tick_dt, recorder=self.recorder)
         record_perception(self.bus, self.recorder, scene, clock)
         self.time = MissionTime(clock, app.store, self.compute, warp)
         self.downlink = Downlink(app, clock, robot, self.recorder, scene, self.dictionary, self.services.counters,

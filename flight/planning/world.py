@@ -14,13 +14,13 @@ from typing import Any
 
 import mujoco
 import numpy as np
-import yaml
 
 from flight.geometry import pose_from_rpy_deg
 from flight.affordance.scene import PlanningScene
 from flight.robot.interface import JointState, Pose
+from shared.rack_map import MAP_FILE, load_rack_map
 
-__all__ = ["MapBox", "load_map", "parse_map", "PlanningWorld", "ENV_PREFIX_MAP", "ENV_PREFIX_SCENE"]
+__all__ = ["MapBox", "load_map", "PlanningWorld", "ENV_PREFIX_MAP", "ENV_PREFIX_SCENE"]
 
 ENV_PREFIX_MAP = "map/"
 ENV_PREFIX_SCENE = "scene/"
@@ -34,34 +34,10 @@ class MapBox:
     pose: Pose  # odom
 
 
-def parse_map(data: Any, *, source: str = "map") -> list[MapBox]:
-    """The ``boxes`` of a map document (ops/map.yaml): ``{name, size: [x, y, z] full extents,
-    pose: {position, rpy_deg | quaternion}}``; raises ValueError naming the bad entry."""
-    if not isinstance(data, dict) or not isinstance(data.get("boxes"), list):
-        raise ValueError(f"{source}: expected a mapping with a list 'boxes'")
-    boxes = []
-    for i, b in enumerate(data["boxes"]):
-        where = f"{source}.boxes[{i}]"
-        try:
-            size = np.asarray(b["size"], dtype=float)
-            p = b.get("pose", b)
-            pos = np.asarray(p["position"], dtype=float)
-            if "quaternion" in p:
-                q = np.asarray(p["quaternion"], dtype=float)
-                pose = Pose(pos, q / np.linalg.norm(q))
-            else:
-                pose = pose_from_rpy_deg(pos, p.get("rpy_deg", [0, 0, 0]))
-            name = str(b["name"])
-        except (KeyError, TypeError, ValueError) as e:
-            raise ValueError(f"{where}: {e!r}") from None
-        if size.shape != (3,) or np.any(size <= 0) or pos.shape != (3,):
-            raise ValueError(f"{where}: size must be 3 positive extents and position 3 numbers")
-        boxes.append(MapBox(name, size / 2, pose))
-    return boxes
-
-
-def load_map(path: str | Path) -> list[MapBox]:
-    return parse_map(yaml.safe_load(Path(path).read_text()), source=str(path))
+def load_map(path: str | Path = MAP_FILE) -> list[MapBox]:
+    """The ``boxes`` of the map file (:mod:`shared.rack_map`), as the planner holds them."""
+    return [MapBox(b.name, np.asarray(b.size) / 2, pose_from_rpy_deg(np.asarray(b.position), list(b.rpy_deg)))
+            for b in load_rack_map(path).boxes]
 
 
 class PlanningWorld:

@@ -15,11 +15,10 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from shared import values
-from shared.errors import FileFieldError, in_file, read_yaml
 from shared.protocol import CameraView, TemplateView
+from shared.rack_map import MAP_FILE, load_rack_map
 
-__all__ = ["GeometryError", "MapError", "Surface", "load_surfaces", "template_pose", "outline", "nudge_offset",
+__all__ = ["GeometryError", "Surface", "load_surfaces", "template_pose", "outline", "nudge_offset",
            "offset_nudge", "click_place", "Placement", "project"]
 
 _NEAR_M = 0.05  # points closer to the camera than this are not drawn
@@ -28,10 +27,6 @@ _CIRCLE = 24  # segments of a drawn circle
 
 class GeometryError(ValueError):
     """A click or a view that gives no answer (it hits no surface, there is no picture)."""
-
-
-class MapError(FileFieldError):
-    """A rack map file that cannot be read as boxes."""
 
 
 @dataclass(frozen=True)
@@ -44,25 +39,11 @@ class Surface:
     half: np.ndarray  # (3,) half extents
 
 
-def load_surfaces(path: str | Path) -> list[Surface]:
-    """The ``boxes`` of the rack map (docs/contracts.md: name, full ``size``, ``pose`` with
-    ``position`` and ``rpy_deg`` extrinsic x-y-z, odom)."""
-    data = read_yaml(path, MapError)
-    with in_file(str(path), MapError):
-        if not isinstance(data, dict) or not isinstance(data.get("boxes"), list):
-            values.fail("boxes", "expected a list of boxes")
-        out = []
-        for i, box in enumerate(data["boxes"]):
-            where = f"boxes[{i}]"
-            if not isinstance(box, dict) or not isinstance(box.get("pose"), dict):
-                values.fail(where, "expected {name, size, pose: {position, rpy_deg}}")
-            size = np.asarray(values.numbers(box.get("size"), f"{where}.size", 3, low=0.0, open_low=True, unit="m"))
-            pose = box["pose"]
-            centre = values.numbers(pose.get("position"), f"{where}.pose.position", 3)
-            rpy = values.numbers(pose.get("rpy_deg", [0, 0, 0]), f"{where}.pose.rpy_deg", 3)
-            out.append(Surface(str(box.get("name", where)), np.asarray(centre),
-                               Rotation.from_euler("xyz", rpy, degrees=True), size / 2))
-    return out
+def load_surfaces(path: str | Path = MAP_FILE) -> list[Surface]:
+    """The ``boxes`` of the rack map (:mod:`shared.rack_map`; :class:`~shared.rack_map.MapError`
+    naming the file and the field) as surfaces a click may land on."""
+    return [Surface(b.name, np.asarray(b.position), Rotation.from_euler("xyz", b.rpy_deg, degrees=True),
+                    np.asarray(b.size) / 2) for b in load_rack_map(path).boxes]
 
 
 def _rot(q_wxyz: list[float]) -> Rotation:

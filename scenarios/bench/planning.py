@@ -6,11 +6,9 @@ station, with the templates placed at the nominal poses jittered by perception-s
 
 from __future__ import annotations
 
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
-import yaml
 
 from flight.geometry import compose, pose_from_rpy_deg
 from flight.affordance.scene import PlanningScene
@@ -23,18 +21,15 @@ from flight.robot.sim import model as robot_model
 from flight.robot.hands import preset_targets
 from flight.robot.sim.restraint import housing_pose
 from flight.robot.sim.world import BAG_HALF, BAG_POSE
+from flight.stations import load_stations
 
-OPS = Path(__file__).resolve().parents[2] / "ops"
 TASK = (("restraint", "restraint_buckle", "press_button"), ("ctb", "ctb", "front_handle_right"))
 TRIALS = 20
 
 
 def _station_state(kin: Kinematics) -> JointState:
-    doc = yaml.safe_load((OPS / "map.yaml").read_text())["stations"]["rack_front"]
     joints = dict(robot_model.HOME_POSTURE)
-    joints.update(doc["joints"])
-    for posture in (doc.get("arms") or {}).values():
-        joints.update(posture)
+    joints.update(load_stations()["rack_front"])
     q = np.array([joints[n] for n in kin.joint_names])
     return JointState(kin.joint_names, q, np.zeros_like(q), np.zeros_like(q), 0.0)
 
@@ -43,7 +38,7 @@ def run(quiet: bool) -> dict:
     xml = robot_model.robot_mjcf()
     kin = Kinematics(xml)
     scene = PlanningScene(TemplateLibrary())
-    world = PlanningWorld(xml, load_map(OPS / "map.yaml"), scene)
+    world = PlanningWorld(xml, load_map(), scene)
     planner = MotionPlanner(world, kin, hand_pose=lambda side, preset: preset_targets(preset, robot_model.HAND_JOINTS[side]))
     nominal = {"restraint": pose_from_rpy_deg(housing_pose(BAG_POSE, BAG_HALF)[0], [0, 0, 180]), "ctb": pose_from_rpy_deg(BAG_POSE[0], [0, 0, 180])}
     rng = np.random.default_rng(0)

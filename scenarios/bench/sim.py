@@ -41,14 +41,9 @@ def _realtime(robot: MujocoRobot, moving: bool) -> float:
 
 
 def _render_fps(robot: MujocoRobot) -> float:
-    import yaml
+    from flight.stations import load_stations
 
-    from flight.robot.sim.world import OPS_DIR
-
-    station = yaml.safe_load((OPS_DIR / "map.yaml").read_text())["stations"]["rack_front"]
-    targets = dict(station["joints"])
-    for posture in station["arms"].values():
-        targets.update(posture)
+    targets = load_stations()["rack_front"]
     robot.command_positions(tuple(targets), np.array(list(targets.values())))
     robot.advance(20.0)  # the carriage drives 1.4 m at its 0.1 m/s
     robot.capture("head_left")  # the first frame builds the GL context

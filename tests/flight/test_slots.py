@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 import flight.task_library  # noqa: F401  (registers the robot Tasks)
-from flight.slots import SlotError, load_slots, parse_slots
+from flight.slots import load_slots
 from flight.taskforce import REGISTRY, BlockSpec, Param, build
 from flight.taskforce.block import DefinitionError
 
@@ -22,19 +21,6 @@ def test_the_map_names_the_slots_with_frames_facing_out_of_the_rack() -> None:
     # +x of a slot points out of the rack, towards the robot (-x of odom)
     w, x, y, z = middle.quaternion
     assert abs(w) == pytest.approx(0.0, abs=1e-9) and abs(z) == pytest.approx(1.0)
-
-
-@pytest.mark.parametrize("doc,where", [
-    ({}, "slots"),
-    ({"slots": {"a": {"position": [1, 2], "yaw_deg": 0}}}, "slots.a.position"),
-    ({"slots": {"a": {"position": [1, 2, float("nan")], "yaw_deg": 0}}}, "slots.a.position[2]"),
-    ({"slots": {"a": {"position": [1, 2, 3], "yaw_deg": "left"}}}, "slots.a.yaw_deg"),
-    ({"slots": {"a": {"position": [1, 2, 3]}}}, "slots.a"),
-])
-def test_a_bad_slot_names_the_file_and_field(doc: dict, where: str) -> None:
-    with pytest.raises(SlotError) as info:
-        parse_slots(doc, "map.yaml")
-    assert info.value.source == "map.yaml" and info.value.where == where, str(info.value)
 
 
 def test_a_block_parameter_reaches_into_a_steps_nested_params() -> None:

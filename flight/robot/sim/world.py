@@ -23,7 +23,6 @@ from typing import Any, Sequence
 import cv2
 import mujoco
 import numpy as np
-import yaml
 from scipy.spatial.transform import Rotation
 
 from flight.geometry import rotation_of
@@ -31,6 +30,7 @@ from flight.perception.dictionary import DictionaryError, load_dictionary
 from flight.robot.sim import model as robot_model
 from flight.robot.sim.restraint import Bay, build_restraint
 from flight.robot.sim.sensing import CameraEffects
+from shared.rack_map import load_rack_map
 from flight.robot.sim.world_spec import (
     BAG_SIZES, BAY_HALF_WIDTH, RACK_FRONT_X, SLOT_X, SLOTS, WorldSpec, rack_transform,
 )
@@ -146,19 +146,11 @@ def marker_png(marker_id: int, size: float, quiet_zone: float) -> bytes:
 
 def _rack(world: ET.Element, map_yaml: Path, rack: tuple[np.ndarray, np.ndarray]) -> float:
     """The map's boxes at the true rack's pose; returns the rack's front x in the map frame."""
-    doc = yaml.safe_load(Path(map_yaml).read_text())
-    if not isinstance(doc, dict) or doc.get("frame") != "odom" or not doc.get("boxes"):
-        raise ValueError(f"{map_yaml}: expected frame: odom and a list of boxes")
     rot, shift = rack
     front = math.inf
-    for box in doc["boxes"]:
-        try:
-            size = np.asarray(box["size"], float) / 2
-            pos = np.asarray(box["pose"]["position"], float)
-            r_box = Rotation.from_euler("xyz", box["pose"]["rpy_deg"], degrees=True)
-            name = str(box["name"])
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ValueError(f"{map_yaml}: bad box {box!r} ({exc})") from exc
+    for box in load_rack_map(map_yaml).boxes:
+        size, pos, name = np.asarray(box.size) / 2, np.asarray(box.position), box.name
+        r_box = Rotation.from_euler("xyz", box.rpy_deg, degrees=True)
         if name.startswith("rack_"):
             front = min(front, float(pos[0] - size[0]))
         quat = _quat_wxyz(Rotation.from_matrix(rot) * r_box)
