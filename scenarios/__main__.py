@@ -42,6 +42,8 @@ def run(
     link: str = typer.Option("lunar", "--link", help="link profile name or file"),
     seed: int = typer.Option(0, "--seed", help="seed of the link emulator, the world and the operator model"),
     fault: list[str] = typer.Option(None, "--fault", help="NAME[:key=value,...] (remove-ctb; repeatable)"),
+    param: list[str] = typer.Option(None, "--param", help="NAME=VALUE: a param of the mission's Block, or "
+                                    "NAME=$world.bag.slot (repeatable; default: the task's scenario file's params)"),
     world: Path = typer.Option(None, "--world", help="world file, YAML or JSON, a scenario's world: section "
                                "(remove-ctb; drawn with --seed; default: the nominal world)"),
     time_limit: float = typer.Option(None, "--time-limit", help="mission seconds the task may take (default 300)"),
@@ -56,11 +58,11 @@ def run(
                                   "and its link epoch are set up there on first use)"),
 ) -> None:
     """Run one trial of a mission with the three processes, and summarise it."""
-    from scenarios.run import default_world, print_summary, run_ping, run_remove_ctb, stow_params
+    from scenarios.mission_params import parse_param_arg
+    from scenarios.run import print_summary, run_ping, run_remove_ctb, trial_setup
     from flight.robot.sim.world_spec import WorldError
     from scenarios.crash import refuse_in_teleop
     from scenarios.scenario_file import MISSIONS, MODES, ScenarioError, load_operator, parse_fault_arg
-    from scenarios.world_draw import load_world_file
     from shared import values
     from shared.errors import FieldError
     from shared.link_profile import load_profile
@@ -78,8 +80,8 @@ def run(
         raise typer.Exit(2) from exc
     say = (lambda text: typer.echo(text, err=True)) if as_json else typer.echo
     if mission == "ping":
-        if fault or world or mode != "supervisory":
-            typer.echo("the ping mission takes no --fault or --world and runs only in supervisory mode", err=True)
+        if fault or world or param or mode != "supervisory":
+            typer.echo("the ping mission takes no --fault, --world or --param and runs only in supervisory mode", err=True)
             raise typer.Exit(2)
         summary = run_ping(link=link, seed=seed, out=out, time_limit=time_limit, keys_dir=keys_dir, say=say)
     else:
@@ -87,14 +89,14 @@ def run(
             refuse_in_teleop([parse_fault_arg(f) for f in fault or []], mode)
             if operator is not None:
                 load_operator(operator)
-            drawn = load_world_file(world, seed) if world is not None else default_world(mission, seed)
-            stow_params(mission, drawn, str(world) if world is not None else None)  # the stow's slot left free
-        except (ScenarioError, WorldError) as exc:
+            given = dict(parse_param_arg(p, mission) for p in param or [])
+            trial_setup(mission, world, seed, given, mode)  # the world and the params fit
+        except (ScenarioError, WorldError, FieldError) as exc:
             typer.echo(f"scenarios run: {exc}", err=True)
             raise typer.Exit(2) from exc
         summary = run_remove_ctb(link=link, seed=seed, faults=list(fault or []), world=world, time_limit=time_limit,
                                  mode=mode, operator=operator, out=out, say=say, compute_scale=compute_scale,
-                                 keys_dir=keys_dir, mission=mission)
+                                 keys_dir=keys_dir, mission=mission, mission_params=given)
     if as_json:
         typer.echo(json.dumps(summary, default=str))
     else:

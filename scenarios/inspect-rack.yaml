@@ -14,6 +14,7 @@ operator:
   response_time_s: {distribution: lognormal, median: 20, sigma: 0.4}
   correction_error_mm: 3.0
   max_interactions: 3
+params: {observe_s: 3.0}   # the inspect_rack Block's: how long it looks into each slot
 faults: []
 # The target bag (the ctb, with its restraint) in any slot; every other slot empty, a box
 # (unmarked: no bag), or a single or half bag carrying its slot's markers (ops/objects.yaml).

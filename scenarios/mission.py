@@ -15,13 +15,14 @@ from typing import Any
 
 from ground.console import Console
 from flight.robot.sim.world_spec import SLOTS
+from scenarios.mission_params import draw_params, target_slot
 from scenarios.judge import TruthWatch, Verdict, bag_held, judge, judge_inspection, stow_conditions
 from scenarios.operator_model import ScriptedOperator
 from scenarios.scenario_file import OperatorModel
 from shared.operator_vocabulary import Action
 
-__all__ = ["SETUP", "STOWS", "ClockStall", "added_time", "after_abort", "ground_counts", "mission_args", "mission_figures",
-           "supervise", "target_slot", "time_split", "wait_limits"]
+__all__ = ["SETUP", "ClockStall", "added_time", "after_abort", "ground_counts", "mission_figures", "supervise",
+           "time_split", "wait_limits"]
 
 _POLL_WALL_S = 0.05
 STALL_WALL_S = 60.0  # the mission clock standing still this long (wall) means the flight is stuck
@@ -69,22 +70,6 @@ def wait_limits(stack: Any, time_limit: float, wall_limit_s: float | None) -> tu
 
 # a task whose robot must first hold a bag: the command run before it to get there (judged apart)
 SETUP = {"stow-ctb": "remove-ctb"}
-STOWS = ("stow-ctb", "transfer-ctb")  # judged by where the bag ends: in the bay of its `to` slot
-
-
-def mission_args(mission: str, world: dict[str, Any] | None, params: dict[str, Any] | None) -> dict[str, Any]:
-    """The task's command arguments: the operator names the slot the bag is in (the manifest
-    says so; the robot finds it there) as remove-ctb's ``slot`` and transfer-ctb's ``from``;
-    inspect-rack is told no slot; stow-ctb's ``slot`` and transfer-ctb's ``to`` come with
-    ``params``."""
-    slot = ((world or {}).get("bag") or {}).get("slot")
-    named = {"remove-ctb": "slot", "transfer-ctb": "from"}.get(mission)
-    return {**({named: slot} if named and slot else {}), **(params or {})}
-
-
-def target_slot(mission: str, args: dict[str, Any]) -> str | None:
-    """The slot a stow task puts the bag in."""
-    return args.get("slot" if mission == "stow-ctb" else "to") if mission in STOWS else None
 
 
 class _Trial:
@@ -136,7 +121,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     runs remove-ctb so the robot holds a bag; the setup is reported apart and not judged), the
     operator's answers, the judge's verdict."""
     clock = stack.clock
-    args = mission_args(mission, stack.world, params)
+    args = dict(params or {})
     target = target_slot(mission, args)
     watch = TruthWatch(stack.run_dir / "truth.json",
                        conditions=(lambda truth: stow_conditions(truth, target)) if target else None)
@@ -147,7 +132,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     after_row = 0
     if mission in SETUP:
         name = SETUP[mission]
-        setup_args = mission_args(name, stack.world, None)
+        setup_args = draw_params({}, name, stack.world, seed)  # its task file's: the bag's slot
         scid, st0, sfinal, sstopped = trial.run(name, setup_args, mission_wait, wall_wait, say)
         setup = {"mission": name, "args": setup_args, "command_id": scid, "stopped": sstopped,
                  "outcome": (sfinal or {}).get("body", {}).get("outcome"),
@@ -194,7 +179,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     if setup is not None:
         figures["setup"] = setup
     if target is not None:
-        figures["to_slot"] = target
+        figures["target_slot"] = target
     if figures.get("task_time_s") is None and started is not None and final:
         figures["task_time_s"] = final["body"]["t"] - started
     figures.update(time_split(final, started, figures["task_time_s"]))

@@ -8,6 +8,7 @@
 name: remove-ctb-faults
 description: Every fault type, in a share of the trials each, over the lunar link.
 mission: remove-ctb
+params: {slot: $world.bag.slot}   # the remove_ctb Block's: the operator names the bag's slot
 mode: supervisory
 link: lunar
 trials: 20

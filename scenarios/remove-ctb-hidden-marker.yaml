@@ -6,6 +6,7 @@
 name: remove-ctb-hidden-marker
 description: The restraint marker 3.0-3.1 cm low, hidden behind the button, in every trial.
 mission: remove-ctb
+params: {slot: $world.bag.slot}   # the remove_ctb Block's: the operator names the bag's slot
 mode: supervisory
 link: lunar
 trials: 6

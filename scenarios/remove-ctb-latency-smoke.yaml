@@ -8,6 +8,7 @@
 name: remove-ctb-latency-smoke
 description: Nominal remove-ctb over lunar, one seed, no faults.
 mission: remove-ctb
+params: {slot: $world.bag.slot}   # the remove_ctb Block's: the operator names the bag's slot
 mode: supervisory
 links: [lunar]
 trials: 1

@@ -4,6 +4,7 @@
 name: remove-ctb-nominal
 description: Nominal remove-ctb over the lunar link, no injected faults.
 mission: remove-ctb
+params: {slot: $world.bag.slot}   # the remove_ctb Block's: the operator names the bag's slot
 mode: supervisory
 link: lunar
 trials: 5

@@ -8,6 +8,7 @@
 name: remove-ctb-paper
 description: The paper's 20 trials over the lunar link, with its help and e-stop cases.
 mission: remove-ctb
+params: {slot: $world.bag.slot}   # the remove_ctb Block's: the operator names the bag's slot
 mode: supervisory
 link: lunar
 trials: 20

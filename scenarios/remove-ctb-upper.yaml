@@ -4,6 +4,7 @@
 name: remove-ctb-upper
 description: remove-ctb with the bag on the upper shelf, the paper's world, lunar link, no faults.
 mission: remove-ctb
+params: {slot: $world.bag.slot}   # the remove_ctb Block's: the operator names the bag's slot
 mode: supervisory
 link: lunar
 trials: 6

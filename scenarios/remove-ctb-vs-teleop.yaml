@@ -6,6 +6,7 @@
 name: remove-ctb-vs-teleop
 description: Nominal remove-ctb, supervisory and teleoperated, no injected faults.
 mission: remove-ctb
+params: {slot: $world.bag.slot}   # the remove_ctb Block's: the operator names the bag's slot
 mode: [supervisory, teleop]
 link: lunar
 trials: 2

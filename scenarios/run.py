@@ -45,10 +45,6 @@ __all__ = ["Stack", "run_ping", "run_remove_ctb", "free_port", "clock_rate_for",
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_RTT_WALL_S = 2.0
-INSPECT_SCENARIO = ROOT / "scenarios" / "inspect-rack.yaml"  # inspect-rack's worlds
-# the tasks whose trials draw their world (and a stow's slot) from their scenario file
-TASK_SCENARIOS = {"inspect-rack": INSPECT_SCENARIO, "stow-ctb": ROOT / "scenarios" / "stow-ctb.yaml",
-                  "transfer-ctb": ROOT / "scenarios" / "transfer-ctb.yaml"}
 
 
 def free_port() -> int:
@@ -379,8 +375,11 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     """The main job: one trial of remove-ctb (or of ``mission``: ``inspect-rack``, supervisory
     only); returns the summary (also in summary.json).
 
-    ``mission_params``: more of the mission's params for its command (e.g. ``search_budget_s``),
-    supervisory mode only; the flight checks them against the mission's declarations.
+    ``mission_params``: the mission's params by name, as a scenario file's ``params:`` gives them
+    (fixed, drawn with ``seed``, or ``$world.<field>``); those not given come from the task's own
+    file (:data:`scenarios.mission_params.TASK_FILES`), else the Block's defaults. Checked before
+    anything starts (:func:`trial_setup`); teleop mode takes only the steps' ``slot``. The summary's
+    ``params`` are the ones the command was sent with.
 
     ``clock_rate``: mission seconds per wall second (default: the link's round trip lasts
     TARGET_RTT_WALL_S of wall time). Every wall millisecond of scheduling noise is ``clock_rate``
@@ -402,16 +401,13 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
 
     if mode not in ("supervisory", "teleop"):
         raise ValueError(f"mode must be supervisory or teleop, not {mode!r}")
-    if mission_params and mode != "supervisory":
-        raise ValueError("mission params are for the supervisory mission's command, not teleop steps")
     if mission not in TASKS or (mission != "remove-ctb" and mode != "supervisory"):
         raise ValueError(f"mission must be one of {', '.join(TASKS)} (only remove-ctb is teleoperated), "
                          f"not {mission!r} in {mode}")
     fault_specs = [parse_fault_arg(f) for f in faults or []]  # ScenarioError before anything starts
     refuse_in_teleop(fault_specs, mode)
     model = load_operator(operator) if operator else OperatorModel()
-    drawn = load_world_file(world, seed) if world else default_world(mission, seed)  # WorldError before anything starts
-    mission_params = {**stow_params(mission, drawn, str(world) if world else None), **(mission_params or {})}
+    drawn, params = trial_setup(mission, world, seed, mission_params, mode)  # refused before anything starts
     limit = float(time_limit) if time_limit else 300.0
     wall0 = time.monotonic()
     run_id, run_dir = run_folder(mission, out)
@@ -429,7 +425,8 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
     say_tls(stack, say)
     summary.update(time_limit_s=limit, operator_model=str(operator) if operator else "default",
                    compute_scale=compute_scale,
-                   world=drawn if drawn is not None else WorldSpec().to_dict(), world_file=str(world) if world else None)
+                   world=drawn if drawn is not None else WorldSpec().to_dict(), world_file=str(world) if world else None,
+                   params=params)
     say(f"run {run_id}: {mission} ({mode}) over {stack.link.name} (RTT {stack.link.rtt_s:.2f} s), seed {seed}, "
         f"faults {faults or 'none'}, clock x{stack.rate:.1f}, in {run_dir}")
     previous = {sig: signal.signal(sig, _raise_interrupted) for sig in (signal.SIGTERM, signal.SIGINT)}
@@ -440,11 +437,11 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
             try:
                 if mode == "supervisory":
                     summary.update(supervise(stack, console, model, time_limit=limit, seed=seed, say=say,
-                                             wall_limit_s=wall_limit_s, on_tick=on_tick, params=mission_params,
+                                             wall_limit_s=wall_limit_s, on_tick=on_tick, params=params,
                                              mission=mission))
                 else:
                     summary.update(teleoperate(stack, console, model, time_limit=limit, seed=seed, say=say,
-                                               wall_limit_s=wall_limit_s, on_tick=on_tick))
+                                               wall_limit_s=wall_limit_s, on_tick=on_tick, slot=params.get("slot")))
             finally:
                 console.close()
     except RuntimeError as exc:
@@ -462,25 +459,36 @@ def run_remove_ctb(*, link: str = "lunar", seed: int = 0, faults: list[str] | No
 
 
 def default_world(mission: str, seed: int) -> dict[str, Any] | None:
-    """A trial's world without ``--world``: remove-ctb's is the nominal world (None); the other
-    tasks' are drawn with ``seed`` from their scenario file's (inspect-rack: a rack of bags, boxes
-    and gaps; stow-ctb, transfer-ctb: the same with their ``to_slot`` left free)."""
+    """A trial's world without ``--world``: drawn with ``seed`` from the task's own file's
+    (:data:`~scenarios.mission_params.TASK_FILES`; remove-ctb's is the nominal world: None)."""
+    from scenarios.mission_params import TASK_FILES
     from scenarios.scenario_file import load_scenario, trial_world
 
-    return trial_world(load_scenario(TASK_SCENARIOS[mission]), seed) if mission in TASK_SCENARIOS else None
+    return trial_world(load_scenario(TASK_FILES[mission]), seed) if mission in TASK_FILES else None
 
 
-def stow_params(mission: str, world: dict[str, Any] | None, world_file: str | None) -> dict[str, Any]:
-    """A stow task's slot for the bag (its scenario file's ``to_slot``) as its command's param;
-    a world that fills that slot is refused (ScenarioError) before anything starts."""
-    from scenarios.scenario_file import STOW_TASKS, check_slot_free, load_scenario
+def trial_setup(mission: str, world: Path | None, seed: int, given: dict[str, Any] | None,
+                mode: str = "supervisory") -> tuple[dict[str, Any] | None, dict[str, Any]]:
+    """One trial's world (``world`` drawn with ``seed``, else :func:`default_world`) and the
+    params its command gets (:func:`scenarios.mission_params.draw_params`: ``given`` over the
+    task file's); WorldError, FieldError (``--param NAME``) or ScenarioError (naming the world
+    file, or the task's, and the field) before anything starts."""
+    from scenarios.mission_params import STEP_PARAMS, TASK_FILES, draw_params, parse_params
+    from scenarios.scenario_file import ScenarioError
+    from scenarios.world_draw import load_world_file
+    from shared import values
+    from shared.errors import in_file
 
-    if mission not in STOW_TASKS:
-        return {}
-    to = load_scenario(TASK_SCENARIOS[mission]).to_slot
-    assert to is not None  # a stow task's scenario file must name it
-    check_slot_free(world, to, world_file or str(TASK_SCENARIOS[mission]))
-    return {"slot" if mission == "stow-ctb" else "to": to}
+    drawn = load_world_file(world, seed) if world else default_world(mission, seed)
+    section = parse_params(given or {}, mission, prefix="--param ")
+    with in_file(str(world or TASK_FILES[mission]), ScenarioError):
+        params = draw_params(section, mission, drawn, seed)
+    if mode != "supervisory":
+        for name in params:
+            if name not in STEP_PARAMS and name in (given or {}):
+                values.fail(f"--param {name}", f"teleop steps take only {', '.join(STEP_PARAMS)}")
+        params = {k: v for k, v in params.items() if k in STEP_PARAMS}
+    return drawn, params
 
 
 def _with_crashes(crashes: list[FlightCrash], on_tick: Any) -> Any:

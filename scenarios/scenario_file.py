@@ -6,7 +6,9 @@ reproduce it or vary it. Layout (``scenarios/remove-ctb-paper.yaml`` is a worked
 
     name: remove-ctb-paper            # optional, default: the file's stem
     description: free text
-    mission: remove-ctb               # ping | remove-ctb | inspect-rack
+    mission: remove-ctb               # ping | remove-ctb | inspect-rack | stow-ctb | transfer-ctb
+    params: {slot: $world.bag.slot}   # the mission Block's params: fixed, drawn like a world value, or
+                                      # $world.<field> (scenarios/mission_params.py)
     mode: supervisory                 # or a list: [supervisory, teleop]
     link: lunar                       # or links: [lunar, iss]; a name in ops/links or a path
     trials: 20
@@ -38,7 +40,9 @@ names, parameter types and ranges); a bad file
 raises :class:`ScenarioError` naming the file and the field. ``format_fault_arg`` and
 ``parse_fault_arg`` are the one encoding of a fault on the ``scenarios run --fault`` command line
 (``name:key=value,key=[x,y,z]``). Without a ``world:`` section every trial runs in the nominal
-world; with one, :func:`trial_world` draws each trial's from its seed.
+world; with one, :func:`trial_world` draws each trial's from its seed, and :func:`trial_params`
+the params its command gets (those the file does not name come from the task's own file,
+:data:`~scenarios.mission_params.TASK_FILES`, else the Block's defaults).
 """
 
 from __future__ import annotations
@@ -52,7 +56,8 @@ import numpy as np
 
 from flight.compute import MAX_COMPUTE_SCALE
 from flight.robot.sim.fault_catalogue import FAULTS
-from flight.robot.sim.world_spec import SLOTS, BagSpec, WorldError
+from flight.robot.sim.world_spec import WorldError
+from scenarios.mission_params import STEP_PARAMS, TASK_FILES, ParamsSection, draw_params, parse_params
 from scenarios.world_draw import WorldSection, draw_world, parse_world
 from shared import values
 from shared.errors import FileFieldError, in_file, read_yaml
@@ -73,6 +78,7 @@ __all__ = [
     "load_scenario",
     "parse_scenario",
     "trial_faults",
+    "trial_params",
     "trial_world",
     "format_fault_arg",
     "parse_fault_arg",
@@ -80,9 +86,7 @@ __all__ = [
     "load_operator",
 ]
 
-TASKS = ("remove-ctb", "inspect-rack", "stow-ctb", "transfer-ctb")  # the robot's tasks a trial runs in the simulated world
-DEFAULT_BAG_SLOT = BagSpec().slot  # where a world that names no slot has the bag
-STOW_TASKS = ("stow-ctb", "transfer-ctb")  # tasks that put the bag in a slot: `to_slot`, which the world leaves free
+TASKS = tuple(TASK_FILES)  # the robot's tasks a trial runs in the simulated world, each with its own file
 MISSIONS = ("ping", *TASKS)
 MODES = ("supervisory", "teleop")
 RESPONSE_DISTRIBUTIONS = {
@@ -95,7 +99,7 @@ RESPONSE_DISTRIBUTIONS = {
 
 _TOP_KEYS = {
     "name", "description", "mission", "mode", "link", "links", "trials", "seed", "time_limit_s",
-    "trial_timeout_s", "operator", "faults", "reference", "compute_scale", "world", "to_slot",
+    "trial_timeout_s", "operator", "faults", "reference", "compute_scale", "world", "params",
 }
 
 
@@ -160,7 +164,7 @@ class Scenario:
     reference: dict[str, Any] | None = None
     compute_scale: float = 1.0  # the flight computer's slowness against this machine
     world: WorldSection | None = None  # None: the nominal world
-    to_slot: str | None = None  # a stow task's slot for the bag (every trial's world leaves it free)
+    params: ParamsSection = field(default_factory=dict)  # the mission's params, fixed, drawn or $world
 
     @property
     def seeds(self) -> list[int]:
@@ -218,16 +222,16 @@ def _scenario(data: Any, source: str, default_name: str, base_dir: Path | None) 
         world = parse_world(data["world"], source) if "world" in data else None
     except WorldError as exc:
         raise ScenarioError(exc.source, exc.where, exc.problem) from None
-    to_slot = data.get("to_slot")
-    if mission in STOW_TASKS and to_slot not in SLOTS:
-        values.fail("to_slot", f"{mission} needs the slot to put the bag in, one of {', '.join(SLOTS)}; got {to_slot!r}")
-    if mission not in STOW_TASKS and to_slot is not None:
-        values.fail("to_slot", f"only for {', '.join(STOW_TASKS)}, not {mission}")
+    params = parse_params(data.get("params"), mission)
+    if "teleop" in modes:
+        for key in params:
+            if key not in STEP_PARAMS:
+                values.fail(f"params.{key}", f"teleop steps take only {', '.join(STEP_PARAMS)} (mode includes teleop)")
     return Scenario(
         source=source, name=name, description=description.strip(), mission=mission,
         modes=tuple(modes), links=tuple(links), link_paths=link_paths, trials=trials, seed=seed,
         time_limit_s=time_limit, trial_timeout_s=trial_timeout, operator=operator, faults=faults,
-        reference=reference, compute_scale=compute_scale, world=world, to_slot=to_slot,
+        reference=reference, compute_scale=compute_scale, world=world, params=params,
     )
 
 
@@ -256,29 +260,19 @@ def trial_world(scenario: Scenario, seed: int) -> dict[str, Any] | None:
     A draw that cannot stand in the rack (a bag through its bay's wall) is refused naming the
     file and the field."""
     if scenario.world is None:
-        world = None
-    else:
-        try:
-            world = draw_world(scenario.world, seed, scenario.source)
-        except WorldError as exc:
-            raise ScenarioError(exc.source, exc.where, f"{exc.problem} (drawn for seed {seed})") from None
-    if scenario.to_slot is not None:
-        check_slot_free(world, scenario.to_slot, scenario.source, f" (drawn for seed {seed})")
-    return world
+        return None
+    try:
+        return draw_world(scenario.world, seed, scenario.source)
+    except WorldError as exc:
+        raise ScenarioError(exc.source, exc.where, f"{exc.problem} (drawn for seed {seed})") from None
 
 
-def check_slot_free(world: dict[str, Any] | None, slot: str, source: str, drawn: str = "") -> None:
-    """Refuse a world that fills ``slot``, where a stow task is to put the bag: the target bag
-    in it, or something else (``others``)."""
-    world = world or {}
-    bag_slot = (world.get("bag") or {}).get("slot", DEFAULT_BAG_SLOT)
-    if bag_slot == slot:
-        raise ScenarioError(source, "world.bag.slot", f"is {slot}, the slot the bag is to be stowed in "
-                            f"(to_slot): the bag must start elsewhere{drawn}")
-    kind = (world.get("others") or {}).get(slot, "empty")
-    if kind != "empty":
-        raise ScenarioError(source, f"world.others.{slot}", f"is {kind!r}: {slot} is where the bag is to be stowed "
-                            f"(to_slot) and must be empty{drawn}")
+def trial_params(scenario: Scenario, seed: int, world: dict[str, Any] | None) -> dict[str, Any]:
+    """The mission params one trial's command gets (:func:`scenarios.mission_params.draw_params`:
+    the file's over its task file's, drawn with the seed, ``$world`` ones from ``world``, the
+    trial's :func:`trial_world`); a trial they do not fit is refused naming the file and the field."""
+    with in_file(scenario.source, ScenarioError):
+        return draw_params(scenario.params, scenario.mission, world, seed)
 
 
 def format_fault_arg(name: str, params: dict[str, Any]) -> str:

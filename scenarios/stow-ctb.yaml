@@ -1,8 +1,9 @@
 # "Stow the CTB" (issue 14): the robot must start holding a bag, so each trial first runs
-# remove-ctb (its setup command: the bag taken out of lower-middle; reported apart in the summary's
-# setup, not judged), then the task's one command, stow-ctb slot=to_slot, judged alone: the whole bag
-# inside to_slot's bay, resting on its shelf, out of the hand, never on the floor; its help requests
-# and task time are the stow's. Every trial's world leaves to_slot empty.
+# remove-ctb (its setup command: the bag taken out of the world's bag slot; reported apart in the
+# summary's setup, not judged), then the task's one command, stow-ctb slot=<params.slot>, judged
+# alone: the whole bag inside that slot's bay, resting on its shelf, out of the hand, never on the
+# floor; its help requests and task time are the stow's. Every trial's world leaves that slot empty
+# (a world that fills it is refused before any trial runs).
 name: stow-ctb
 description: Stow a held bag in lower-right over the lunar link (the setup, remove-ctb from lower-middle, judged apart).
 mission: stow-ctb
@@ -11,7 +12,7 @@ link: lunar
 trials: 20
 seed: 1
 time_limit_s: 600
-to_slot: lower-right
+params: {slot: lower-right}   # the stow_ctb Block's params (scenarios/mission_params.py)
 operator:
   response_time_s: {distribution: lognormal, median: 20, sigma: 0.4}
   correction_error_mm: 3.0
@@ -24,7 +25,7 @@ world:
     sideways_m: {uniform: [-0.03, 0.03]}
     depth_m: {uniform: [-0.02, 0.02]}
     yaw_deg: {uniform: [-3, 3]}
-  # the upper slots hold anything; lower-left is behind the strap's way; lower-right is to_slot
+  # the upper slots hold anything; lower-left is behind the strap's way; lower-right is params.slot
   others:
     lower-left: empty
     lower-right: empty

@@ -24,7 +24,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Self
 
@@ -36,8 +36,10 @@ from scenarios.scenario_file import (
     format_fault_arg,
     operator_to_dict,
     trial_faults,
+    trial_params,
     trial_world,
 )
+from scenarios.mission_params import STEP_PARAMS, format_param_arg
 from shared import values
 from shared.link_profile import load_profile, parse_profile
 
@@ -92,6 +94,7 @@ class Trial:
     faults: tuple[str, ...]  # as --fault arguments
     run_dir: Path
     argv: tuple[str, ...]  # without the command prefix
+    params: dict[str, Any] = field(default_factory=dict)  # the mission's params the trial's command gets
 
     @property
     def bookkeeping(self) -> Path:
@@ -172,12 +175,15 @@ def plan_trials(
     seeds: Sequence[int],
 ) -> list[Trial]:
     """Trials ordered seed-major, so an interrupted sweep has covered every condition evenly.
-    Each seed's world is drawn here (a draw that cannot be built refuses the sweep before any
-    trial starts) and written to ``OUT/worlds/<seed>.json`` for the trials to take."""
+    Each seed's world and mission params are drawn here (a draw that cannot be built, or params
+    that do not fit it, refuse the sweep before any trial starts); the world is written to
+    ``OUT/worlds/<seed>.json`` for the trials to take, the params go as ``--param`` (a teleop
+    condition's only those its steps take)."""
     trials = []
     for seed in seeds:
         faults = tuple(format_fault_arg(n, p) for n, p in trial_faults(scenario, seed))
         world = trial_world(scenario, seed)
+        params = trial_params(scenario, seed, world)
         world_path = None
         if world is not None:
             world_path = (out / "worlds" / f"{seed}.json").resolve()
@@ -188,12 +194,15 @@ def plan_trials(
             argv = [scenario.mission, "--link", str(cond.profile_path), "--seed", str(seed)]
             for fault in faults:
                 argv += ["--fault", fault]
+            sent = {k: v for k, v in params.items() if cond.mode == "supervisory" or k in STEP_PARAMS}
+            for name, value in sent.items():
+                argv += ["--param", format_param_arg(name, value)]
             if world_path is not None:
                 argv += ["--world", str(world_path)]
             argv += ["--time-limit", f"{scenario.time_limit_s:g}", "--mode", cond.mode,
                      "--compute-scale", f"{scenario.compute_scale:g}",
                      "--operator", str(operator_path), "--out", str(run_dir), "--json"]
-            trials.append(Trial(cond, seed, faults, run_dir, tuple(argv)))
+            trials.append(Trial(cond, seed, faults, run_dir, tuple(argv), sent))
     return trials
 
 
@@ -225,7 +234,7 @@ def _row(trial: Trial, summary: dict[str, Any], extra: dict[str, Any]) -> dict[s
 def _failed_row(trial: Trial, scenario: Scenario, reason: str) -> dict[str, Any]:
     summary = {key: None for key in SUMMARY_KEYS}
     summary.update(mission=scenario.mission, faults=list(trial.faults), outcome="failed",
-                   failure_reason=reason, recordings=[])
+                   failure_reason=reason, recordings=[], params=dict(trial.params))
     return _row(trial, summary, {"sweep_error": True})
 
 

@@ -46,7 +46,9 @@ class _Stop(Exception):
 
 def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limit: float, seed: int,
                 say: Callable[[str], None] = print, wall_limit_s: float | None = None,
-                on_tick: Callable[[Any, Console], None] | None = None) -> dict[str, Any]:
+                on_tick: Callable[[Any, Console], None] | None = None, slot: str | None = None) -> dict[str, Any]:
+    """remove-ctb step by step from the ground, each step in ``slot`` (the mission's ``slot``
+    param: the bay the bag is in; None: the steps' default)."""
     clock = stack.clock
     watch = TruthWatch(stack.run_dir / "truth.json")
     helper = ScriptedOperator(console, model, clock, truth=watch.poll, seed=seed, say=say)
@@ -56,7 +58,6 @@ def teleoperate(stack: Any, console: Console, model: OperatorModel, *, time_limi
     wall_end = time.monotonic() + wall_wait
     steps: list[dict[str, Any]] = []
     stall = ClockStall(clock)
-    slot = ((stack.world or {}).get("bag") or {}).get("slot")  # the bay the bag is in, as the mission's command names it
 
     def wait_for(what: str, found: Callable[[], Any]) -> Any:
         while True:

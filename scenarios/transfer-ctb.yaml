@@ -1,10 +1,11 @@
 # "Transfer the CTB" (issue 14): one operator command; the robot takes the bag out of its slot
-# (remove-ctb's steps) and stows it in `to_slot` of the same rack, checking by looking that it is
-# seated and retained. The judge: the whole bag inside to_slot's bay, resting on its shelf, out
-# of the hand, never on the floor. Every trial's world leaves to_slot empty (a world that fills it
-# is refused). `scenarios run transfer-ctb` without --world draws its world from this file's.
-# to_slot is the bag's right-hand neighbour: the simulated restraint's released strap is drawn
-# 0.53 m to the robot's left, into the left neighbour's bay.
+# (remove-ctb's steps) out of `from` (the slot the world drew for the bag) and stows it in `to` of
+# the same rack, checking by looking that it is seated and retained. The judge: the whole bag
+# inside to's bay, resting on its shelf, out of the hand, never on the floor. Every trial's world
+# leaves `to` empty (a world that fills it is refused). `scenarios run transfer-ctb` without
+# --world or --param draws its world and takes its params from this file's. `to` is the bag's
+# right-hand neighbour: the simulated restraint's released strap is drawn 0.53 m to the robot's
+# left, into the left neighbour's bay.
 name: transfer-ctb
 description: Transfer the bag from lower-middle to lower-right over the lunar link, on a varied world.
 mission: transfer-ctb
@@ -13,7 +14,7 @@ link: lunar
 trials: 20
 seed: 1
 time_limit_s: 600
-to_slot: lower-right
+params: {from: $world.bag.slot, to: lower-right}   # the transfer_ctb Block's params
 operator:
   response_time_s: {distribution: lognormal, median: 20, sigma: 0.4}
   correction_error_mm: 3.0
@@ -26,7 +27,7 @@ world:
     sideways_m: {uniform: [-0.03, 0.03]}
     depth_m: {uniform: [-0.02, 0.02]}
     yaw_deg: {uniform: [-3, 3]}
-  # the upper slots hold anything; lower-left is behind the strap's way; lower-right is to_slot
+  # the upper slots hold anything; lower-left is behind the strap's way; lower-right is params.to
   others:
     lower-left: empty
     lower-right: empty

@@ -26,16 +26,17 @@ import math
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import yaml
 
-from flight.robot.sim.world_spec import FIELDS, MARKER_FIELDS, SLOTS, Field, WorldError, world_from_dict
+from flight.robot.sim.world_spec import FIELDS, MARKER_FIELDS, SLOTS, WorldError, world_from_dict
 from shared import values
 from shared.errors import in_file, read_yaml
 
-__all__ = ["Draw", "WorldSection", "draw_world", "load_world_file", "marker_ids", "parse_world"]
+__all__ = ["Draw", "Rule", "WorldSection", "draw_leaf", "draw_world", "load_world_file", "marker_ids", "parse_leaf",
+           "parse_world"]
 
 DISTRIBUTIONS = ("uniform", "normal", "lognormal", "choice")
 _SECTIONS = ("rack", "bag", "restraint", "sensing")
@@ -78,7 +79,7 @@ def _section(raw: Any, prefix: str) -> WorldSection:
             if key == "seed":
                 out["sensing.seed"] = values.integer(value, here)
             else:
-                out[f"{section}.{key}"] = _leaf(value, FIELDS[f"{section}.{key}"], here)
+                out[f"{section}.{key}"] = parse_leaf(value, FIELDS[f"{section}.{key}"], here)
     if "others" in raw:
         out["others"] = _others(raw["others"], f"{prefix}others")
     if "markers" in raw:
@@ -94,17 +95,17 @@ def draw_world(section: WorldSection, seed: int, source: str, prefix: str = "wor
         if path in ("others", "markers"):
             continue
         head, key = path.split(".", 1)
-        world.setdefault(head, {})[key] = value if path == "sensing.seed" else _draw(value, FIELDS[path], seed, path)
+        world.setdefault(head, {})[key] = value if path == "sensing.seed" else draw_leaf(value, FIELDS[path], seed, path)
     world.setdefault("sensing", {}).setdefault("seed", seed)
     slot = world.get("bag", {}).get("slot", "lower-middle")
     others = section.get("others")
     if others is not None:
         per_slot = others if isinstance(others, dict) else {s: others for s in SLOTS if s != slot}
-        world["others"] = {s: _draw(v, FIELDS["others"], seed, f"others.{s}") for s, v in per_slot.items()}
+        world["others"] = {s: draw_leaf(v, FIELDS["others"], seed, f"others.{s}") for s, v in per_slot.items()}
     markers = section.get("markers")
     if markers is not None:
         per_id = markers if all(isinstance(k, int) for k in markers) else {i: markers for i in (ids or marker_ids())}
-        world["markers"] = {str(i): {k: _draw(v, FIELDS[f"markers.{k}"], seed, f"markers.{i}.{k}") for k, v in m.items()}
+        world["markers"] = {str(i): {k: draw_leaf(v, FIELDS[f"markers.{k}"], seed, f"markers.{i}.{k}") for k, v in m.items()}
                             for i, m in per_id.items()}
     return world_from_dict(world, source, prefix).to_dict()
 
@@ -124,7 +125,24 @@ def load_world_file(path: Path, seed: int) -> dict[str, Any]:
     return draw_world(parse_world(raw, source, ""), seed, source, "")
 
 
-def _leaf(value: Any, spec: Field, where: str) -> Any:
+class Rule(Protocol):
+    """What a drawn value is checked against: a world :class:`Field`, or a mission's param
+    (:mod:`scenarios.mission_params`). Non-empty ``choices``: a named value, fixed or drawn with
+    ``choice``; ``low``/``high`` clip a normal or lognormal draw."""
+
+    low: float
+    high: float
+
+    @property
+    def choices(self) -> tuple[Any, ...]: ...
+
+    def check(self, value: Any, where: str) -> Any: ...
+
+    def describe(self) -> str: ...
+
+
+def parse_leaf(value: Any, spec: Rule, where: str) -> Any:
+    """A value as a file gives it: fixed (checked) or a :class:`Draw` whose bounds are checked."""
     if not isinstance(value, dict):
         return spec.check(value, where)
     if len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
@@ -155,14 +173,14 @@ def _others(raw: Any, where: str) -> Any:
         for slot in raw:
             if slot not in SLOTS:
                 values.fail(f"{where}.{slot}", f"no such slot; slots: {', '.join(SLOTS)}")
-        return {slot: _leaf(v, FIELDS["others"], f"{where}.{slot}") for slot, v in raw.items()}
-    return _leaf(raw, FIELDS["others"], where)
+        return {slot: parse_leaf(v, FIELDS["others"], f"{where}.{slot}") for slot, v in raw.items()}
+    return parse_leaf(raw, FIELDS["others"], where)
 
 
 def _markers(raw: Any, where: str) -> dict[Any, Any]:
     values.mapping(raw, where)
     if all(k in MARKER_FIELDS for k in raw):
-        return {k: _leaf(v, FIELDS[f"markers.{k}"], f"{where}.{k}") for k, v in raw.items()}
+        return {k: parse_leaf(v, FIELDS[f"markers.{k}"], f"{where}.{k}") for k, v in raw.items()}
     known = marker_ids()
     out: dict[Any, Any] = {}
     for key, body in raw.items():
@@ -173,11 +191,12 @@ def _markers(raw: Any, where: str) -> dict[Any, Any]:
         if mid not in known:
             values.fail(f"{where}.{key}", f"no marker {mid} in {OBJECTS_YAML.name} (ids: {list(known)})")
         values.known(values.mapping(body, f"{where}.{key}"), set(MARKER_FIELDS), f"{where}.{key}.")
-        out[mid] = {k: _leaf(v, FIELDS[f"markers.{k}"], f"{where}.{key}.{k}") for k, v in body.items()}
+        out[mid] = {k: parse_leaf(v, FIELDS[f"markers.{k}"], f"{where}.{key}.{k}") for k, v in body.items()}
     return out
 
 
-def _draw(value: Any, spec: Field, seed: int, path: str) -> Any:
+def draw_leaf(value: Any, spec: Rule, seed: int, path: str) -> Any:
+    """One trial's value of a :func:`parse_leaf` result, from its own stream (seed, ``path``)."""
     if not isinstance(value, Draw):
         return value
     rng = np.random.default_rng([seed, zlib.crc32(b"world"), zlib.crc32(path.encode())])

@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 
 from scenarios.judge import TruthWatch, judge, stow_conditions
-from scenarios.run import TASK_SCENARIOS, default_world
-from scenarios.scenario_file import ScenarioError, check_slot_free, load_scenario, parse_scenario, trial_world
+from scenarios.mission_params import TASK_FILES, target_slot
+from scenarios.run import default_world
+from scenarios.scenario_file import ScenarioError, load_scenario, parse_scenario, trial_params, trial_world
 
 STOWED = {"t": 400.0, "mission_started": 10.0, "estop": False, "estop_reasons": [], "bag_bay": "lower-right",
           "bag_on_shelf": True, "bag_in_hand": False, "bag_on_floor": False, "bag_dropped": False}
@@ -58,35 +59,45 @@ def test_the_truth_watch_times_the_stow_by_its_own_conditions(tmp_path: Path) ->
 
 
 def test_a_world_that_fills_the_stows_slot_is_refused_naming_the_field() -> None:
-    with pytest.raises(ScenarioError, match=r"x.yaml: world.others.lower-right: is 'box'.*must be empty"):
-        check_slot_free({"bag": {"slot": "lower-middle"}, "others": {"lower-right": "box"}}, "lower-right", "x.yaml")
+    section = {"mission": "stow-ctb", "params": {"slot": "lower-right"}}
+    boxed = parse_scenario({**section, "world": {"others": {"lower-right": "box"}}}, source="x.yaml")
+    with pytest.raises(ScenarioError, match=r"x.yaml: world.others.lower-right: is 'box'.*\(params.slot\) and must be "
+                                            r"empty \(drawn for seed 3\)"):
+        trial_params(boxed, 3, trial_world(boxed, 3))
+    nominal = parse_scenario({**section, "params": {"slot": "lower-middle"}}, source="x.yaml")
     with pytest.raises(ScenarioError, match=r"world.bag.slot: is lower-middle.*must start elsewhere"):
-        check_slot_free(None, "lower-middle", "x.yaml")  # the nominal world's bag is in lower-middle
-    check_slot_free({"bag": {"slot": "lower-middle"}, "others": {"lower-right": "empty"}}, "lower-right", "x.yaml")
+        trial_params(nominal, 3, None)  # the nominal world's bag is in lower-middle
+    assert trial_params(parse_scenario(section, source="x.yaml"), 3, None) == {"slot": "lower-right"}
 
 
 def test_a_stow_scenario_names_its_slot_and_every_trial_leaves_it_free() -> None:
     base = {"mission": "transfer-ctb", "trials": 3}
-    with pytest.raises(ScenarioError, match="to_slot: transfer-ctb needs the slot"):
-        parse_scenario(base, source="s.yaml")
-    with pytest.raises(ScenarioError, match="to_slot: only for stow-ctb, transfer-ctb"):
-        parse_scenario({"mission": "remove-ctb", "to_slot": "lower-left"}, source="s.yaml")
-    filled = parse_scenario({**base, "to_slot": "lower-right", "world": {"others": {"choice": ["box"]}}}, source="s.yaml")
+    # without params, the task's own file's (from the world's bag slot to lower-right)
+    assert trial_params(parse_scenario(base, source="s.yaml"), 4, {"bag": {"slot": "lower-left"}}) == {
+        "from": "lower-left", "to": "lower-right"}
+    with pytest.raises(ScenarioError, match=r"s.yaml: params.to: names lower-left, as params.from does"):
+        parse_scenario({**base, "params": {"from": "lower-left", "to": "lower-left"}}, source="s.yaml")
+    filled = parse_scenario({**base, "params": {"to": "lower-right"}, "world": {"others": {"choice": ["box"]}}},
+                            source="s.yaml")
     with pytest.raises(ScenarioError, match=r"world.others.lower-right: is 'box'.*\(drawn for seed 4\)"):
-        trial_world(filled, 4)
+        trial_params(filled, 4, trial_world(filled, 4))
     for mission in ("stow-ctb", "transfer-ctb"):
-        scenario = load_scenario(TASK_SCENARIOS[mission])
+        scenario = load_scenario(TASK_FILES[mission])
         assert default_world(mission, 1) == trial_world(scenario, 1)  # what `scenarios run` draws
         for seed in range(2, 12):
             world = trial_world(scenario, seed)
-            assert world["others"][scenario.to_slot] == "empty" and world["bag"]["slot"] != scenario.to_slot
+            target = target_slot(mission, trial_params(scenario, seed, world))
+            assert target == "lower-right"
+            assert world["others"][target] == "empty" and world["bag"]["slot"] != target
 
 
 def test_the_stow_commands_name_the_bags_slot_and_the_target() -> None:
-    from scenarios.mission import mission_args, target_slot
-    world = {"bag": {"slot": "lower-left"}}
-    args = mission_args("transfer-ctb", world, {"to": "lower-right"})
+    world = {"bag": {"slot": "lower-left"}, "others": {"upper-left": "empty"}}
+    transfer = load_scenario(TASK_FILES["transfer-ctb"])
+    args = trial_params(transfer, 1, world)
     assert args == {"from": "lower-left", "to": "lower-right"} and target_slot("transfer-ctb", args) == "lower-right"
-    args = mission_args("stow-ctb", world, {"slot": "upper-left"})
+    args = trial_params(parse_scenario({"mission": "stow-ctb", "params": {"slot": "upper-left"}}), 1, world)
     assert args == {"slot": "upper-left"} and target_slot("stow-ctb", args) == "upper-left"
-    assert mission_args("remove-ctb", world, None) == {"slot": "lower-left"} and target_slot("remove-ctb", {}) is None
+    assert target_slot("stow-ctb", {}) == "lower-right"  # the Block's default
+    remove = load_scenario(TASK_FILES["remove-ctb"])
+    assert trial_params(remove, 1, world) == {"slot": "lower-left"} and target_slot("remove-ctb", {}) is None
