@@ -51,6 +51,10 @@ def trial(tmp_path: Path, keys: Path, *, link: str = "lunar", seed: int = 0, fau
     assert all(k in summary for k in SUMMARY_KEYS)
     assert not summary.get("could_not_run"), summary["failure_reason"]
     assert summary["transport"] == {"tls": True, "access_control": True, "routers": 2}  # secure by default
+    # the params the command was sent with: the bag's slot (the task file's $world.bag.slot), and the test's
+    assert summary["params"] == {"slot": summary["world"]["bag"]["slot"], **(params or {})}
+    sent = [json.loads(args) for name, args in downlink_commands(summary) if name == "remove-ctb"]
+    assert sent[0] == summary["params"], sent
     return summary
 
 
