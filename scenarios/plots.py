@@ -4,7 +4,7 @@ the link, both on log axes, and the time the link and operator add, in round tri
 
 Delays in a sweep often span orders of magnitude (0 s to 22 min), so the x axis is categorical:
 one evenly spaced slot per swept delay, labelled with its value. A series is one (mode, link,
-loss) combination.
+loss, task or file) combination.
 """
 
 from __future__ import annotations
@@ -32,19 +32,22 @@ def _delay_label(seconds: float) -> str:
     return f"{seconds / 60:.1f} min" if seconds >= 120 else f"{seconds:g} s"
 
 
-def _series(stats: Sequence[ConditionStats]) -> dict[tuple[str, str, float], list[ConditionStats]]:
-    series: dict[tuple[str, str, float], list[ConditionStats]] = {}
+Key = tuple[str, str, float, str]  # mode, link, loss, task or file
+
+
+def _series(stats: Sequence[ConditionStats]) -> dict[Key, list[ConditionStats]]:
+    series: dict[Key, list[ConditionStats]] = {}
     for s in stats:
-        series.setdefault((s.mode, s.link, s.loss), []).append(s)
+        series.setdefault((s.mode, s.link, s.loss, s.group), []).append(s)
     for members in series.values():
         members.sort(key=lambda s: s.latency_s)
     return series
 
 
-def _label(key: tuple[str, str, float], keys: Sequence[tuple[str, str, float]]) -> str:
+def _label(key: Key, keys: Sequence[Key]) -> str:
     """Name a series only by what varies between series."""
-    mode, link, loss = key
-    parts = []
+    mode, link, loss, group = key
+    parts = [group] if len({k[3] for k in keys}) > 1 else []
     if len({k[0] for k in keys}) > 1 or len(keys) == 1:
         parts.append(mode)
     if len({k[1] for k in keys}) > 1:

@@ -1,9 +1,11 @@
-"""Sweep results: one row per trial (CSV, JSON) and the paper's table per condition (markdown).
+"""Sweep results: one row per trial (CSV, JSON) and the paper's table per task and condition (markdown).
 
 The paper reports its 20 trials as three shares (no help, help, failed); results.md gives that
 table for every condition, the figures behind it (time to result, the robot's own working time and
-what the link and operator add to it, operator interactions, bytes on the link) and, when both
-modes were swept, supervisory against teleoperation by one-way delay.
+what the link and operator add to it, its split into moving, computing and waiting, operator
+interactions, why the robot asked for help, bytes on the link) and, when both modes were swept,
+supervisory against teleoperation by one-way delay. A sweep over several tasks (scenario files of
+different missions) groups the conditions by task, pooling a task's files; otherwise by file.
 """
 
 from __future__ import annotations
@@ -20,19 +22,19 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FIRST_COLUMNS", "ConditionStats", "condition_stats", "markdown", "write_results", "write_rows"]
+__all__ = ["FIRST_COLUMNS", "ConditionStats", "condition_stats", "grouping", "markdown", "write_results", "write_rows"]
 
 OUTCOME_LABELS = {
     "success": "Succeeded with no help",
     "success_with_help": "Succeeded with help",
     "failed": "Failed",
 }
-FIRST_COLUMNS = ("condition", "link", "mode", "latency_s", "loss", "seed")
+FIRST_COLUMNS = ("scenario", "mission", "condition", "link", "mode", "latency_s", "loss", "seed", "params")
 
 
 @dataclass
 class ConditionStats:
-    """The figures of one condition's trials."""
+    """The figures of one condition's trials (of one task or file: ``group``)."""
 
     condition: str
     link: str
@@ -59,6 +61,9 @@ class ConditionStats:
     bytes_down: list[float] = field(default_factory=list)
     bytes_total: list[float] = field(default_factory=list)  # trials with both directions counted
     failure_reasons: Counter = field(default_factory=Counter)
+    help_reasons: Counter = field(default_factory=Counter)  # "element: reason" of each help request answered
+    group: str = ""  # the task (a sweep over tasks) or the scenario file the trials are of
+    scenarios: set[str] = field(default_factory=set)  # the scenario files the trials came from
 
     def share(self, outcome: str) -> float:
         return self.counts.get(outcome, 0) / self.trials if self.trials else math.nan
@@ -70,19 +75,31 @@ def _num(value: Any) -> float | None:
     return float(value)
 
 
-def condition_stats(rows: Iterable[dict[str, Any]]) -> list[ConditionStats]:
-    """Group trial rows by condition (first-seen order) and collect their figures."""
-    stats: dict[str, ConditionStats] = {}
+def grouping(rows: Iterable[dict[str, Any]]) -> str:
+    """How the report groups its conditions: ``mission`` when the rows mix tasks, else ``scenario``."""
+    return "mission" if len({row.get("mission") for row in rows}) > 1 else "scenario"
+
+
+def condition_stats(rows: Sequence[dict[str, Any]]) -> list[ConditionStats]:
+    """Group trial rows by task or file (:func:`grouping`) and condition, first-seen order, and
+    collect their figures."""
+    by = grouping(rows)
+    stats: dict[tuple[str, str], ConditionStats] = {}
     for row in rows:
-        name = row["condition"]
-        if name not in stats:
-            stats[name] = ConditionStats(
-                condition=name, link=row.get("link", ""), mode=row.get("mode", ""),
+        key = (str(row.get(by) or ""), row["condition"])
+        if key not in stats:
+            stats[key] = ConditionStats(
+                condition=row["condition"], link=row.get("link", ""), mode=row.get("mode", ""),
                 latency_s=float(row["latency_s"]), loss=float(row["loss"]), trials=0,
-                counts={o: 0 for o in OUTCOME_LABELS},
+                counts={o: 0 for o in OUTCOME_LABELS}, group=key[0],
             )
-        s = stats[name]
+        s = stats[key]
         s.trials += 1
+        if row.get("scenario"):
+            s.scenarios.add(str(row["scenario"]))
+        for decision in row.get("operator_decisions") or []:
+            if isinstance(decision, dict) and decision.get("reason"):
+                s.help_reasons[_reason_class(f"{decision.get('element') or '?'}: {decision['reason']}")] += 1
         outcome = row.get("outcome") if row.get("outcome") in OUTCOME_LABELS else "failed"
         s.counts[outcome] += 1
         if outcome == "failed":
@@ -169,8 +186,8 @@ def _spread(values: Sequence[float], unit: str = "", digits: int = 1) -> str:
     return f"{_fmt(min(values), unit, digits)} - {_fmt(max(values), unit, digits)}"
 
 
-def _condition_section(s: ConditionStats, reference: dict[str, Any] | None) -> list[str]:
-    lines = [f"### {s.condition}", "",
+def _condition_section(s: ConditionStats, reference: dict[str, Any] | None, level: str = "###") -> list[str]:
+    lines = [f"{level} {s.condition}", "",
              (f"{s.link}, {s.mode}; one-way delay {_fmt_delay(s.latency_s)}, loss {s.loss:.0%}; "
               f"{s.trials} trials."), ""]
     ref_head = f" {reference.get('source') or 'Reference'} |" if reference else ""
@@ -179,6 +196,9 @@ def _condition_section(s: ConditionStats, reference: dict[str, Any] | None) -> l
     for outcome, label in OUTCOME_LABELS.items():
         ref = f" {reference[outcome]:.0%} |" if reference else ""
         lines.append(f"| {label} | {s.counts[outcome]} | {s.share(outcome):.0%} |{ref}")
+    if s.help_reasons:
+        lines += ["", "| Why the robot asked for help | Requests |", "|---|---:|"]
+        lines += [f"| {reason} | {n} |" for reason, n in s.help_reasons.most_common()]
     lines += ["", "| Figure | Median | Range |", "|---|---:|---:|",
               f"| Task time, simulated: command to result on the ground (successful trials) | {_fmt(_median(s.task_time_s), ' s')} | {_spread(s.task_time_s, ' s')} |",
               f"| Robot's working time, on board | {_fmt(_median(s.robot_time_s), ' s')} | {_spread(s.robot_time_s, ' s')} |",
@@ -219,13 +239,18 @@ def _time_split(s: ConditionStats) -> list[str]:
             f"| Waiting (link, operator, paused block) | {_percentiles(s.added_time_s)} |", ""]
 
 
-def _overview(stats: Sequence[ConditionStats]) -> list[str]:
-    lines = [("| Condition | Mode | One-way delay | Loss | Trials | No help | Help | Failed "
-              "| Median task time | Median bytes up | Median bytes down |"),
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+def _groups(stats: Sequence[ConditionStats]) -> list[str]:
+    return list(dict.fromkeys(s.group for s in stats))
+
+
+def _overview(stats: Sequence[ConditionStats], kind: str) -> list[str]:
+    grouped = len(_groups(stats)) > 1
+    lines = [(f"|{f' {kind} |' if grouped else ''} Condition | Mode | One-way delay | Loss | Trials | No help | Help "
+              "| Failed | Median task time | Median bytes up | Median bytes down |"),
+             "|" + ("---|" if grouped else "") + "---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for s in stats:
         lines.append(
-            f"| {s.condition} | {s.mode} | {_fmt_delay(s.latency_s)} | {s.loss:.0%} | {s.trials} "
+            f"|{f' {s.group} |' if grouped else ''} {s.condition} | {s.mode} | {_fmt_delay(s.latency_s)} | {s.loss:.0%} | {s.trials} "
             f"| {s.share('success'):.0%} | {s.share('success_with_help'):.0%} | {s.share('failed'):.0%} "
             f"| {_fmt(_median(s.task_time_s), ' s')} | {_fmt(_median(s.bytes_up), 'B')} "
             f"| {_fmt(_median(s.bytes_down), 'B')} |")
@@ -266,75 +291,88 @@ def _succeeded(s: ConditionStats) -> float:
     return s.share("success") + s.share("success_with_help")
 
 
-def _where(key: tuple[str, float, float]) -> str:
-    link, loss, latency = key
-    return f"| {link} | {loss:.0%} | {_fmt_delay(latency)} "
+def _where(key: tuple[str, str, float, float], grouped: bool) -> str:
+    group, link, loss, latency = key
+    return (f"| {group} " if grouped else "") + f"| {link} | {loss:.0%} | {_fmt_delay(latency)} "
 
 
 def _ratio(numerator: float | None, denominator: float | None) -> str:
     return f"{numerator / denominator:.0f}x" if numerator is not None and denominator else "-"
 
 
-def _modes_table(stats: Sequence[ConditionStats]) -> list[str]:
-    """Supervisory against teleop at each (link, loss, delay) where both were run: what the
-    operator waits and what the link carries, then, apart, this machine's wall time."""
+def _modes_table(stats: Sequence[ConditionStats], kind: str) -> list[str]:
+    """Supervisory against teleop at each (task or file, link, loss, delay) where both were run:
+    what the operator waits and what the link carries, then, apart, this machine's wall time."""
     by_key: dict[tuple, dict[str, ConditionStats]] = {}
     for s in stats:
-        by_key.setdefault((s.link, s.loss, s.latency_s), {})[s.mode] = s
+        by_key.setdefault((s.group, s.link, s.loss, s.latency_s), {})[s.mode] = s
     pairs = [(k, v["supervisory"], v["teleop"]) for k, v in sorted(by_key.items())
              if {"supervisory", "teleop"} <= set(v)]
     if not pairs:
         return []
+    grouped = len({k[0] for k, _, _ in pairs}) > 1
+    head, rule = (f"| {kind} ", "|---") if grouped else ("", "")
     lines = ["## Supervisory control against teleoperation", "",
              "Time on the mission clock (medians over successful trials):", "",
-             ("| Link | Loss | One-way delay | Round trip | Time to result, sup. | Time to result, teleop "
+             (head + "| Link | Loss | One-way delay | Round trip | Time to result, sup. | Time to result, teleop "
               "| Robot working, sup. | Robot working, teleop | Added, sup. | Added, teleop |"),
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             rule + "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for key, sup, tel in pairs:
         lines.append(
-            _where(key) + f"| {_fmt_s(_median(sup.rtt_s or tel.rtt_s))} "
+            _where(key, grouped) + f"| {_fmt_s(_median(sup.rtt_s or tel.rtt_s))} "
             f"| {_fmt_s(_median(sup.task_time_s))} | {_fmt_s(_median(tel.task_time_s))} "
             f"| {_fmt_s(_median(sup.robot_time_s))} | {_fmt_s(_median(tel.robot_time_s))} "
             f"| {_added(sup)} | {_added(tel)} |")
     lines += ["", "Operator commands and bytes on the link, both directions (medians over all trials):", "",
-              ("| Link | Loss | One-way delay | Commands, sup. | Steps, teleop | Bytes, sup. | Bytes, teleop "
+              (head + "| Link | Loss | One-way delay | Commands, sup. | Steps, teleop | Bytes, sup. | Bytes, teleop "
                "| Bytes teleop / sup. | Success, sup. | Success, teleop |"),
-              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+              rule + "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for key, sup, tel in pairs:
         sup_bytes, tel_bytes = _median(sup.bytes_total), _median(tel.bytes_total)
         lines.append(
-            _where(key) + f"| {_fmt(_median(sup.operator_commands), '', 0)} "
+            _where(key, grouped) + f"| {_fmt(_median(sup.operator_commands), '', 0)} "
             f"| {_fmt(_median(tel.steps), '', 0)} | {_fmt(sup_bytes, 'B')} | {_fmt(tel_bytes, 'B')} "
             f"| {_ratio(tel_bytes, sup_bytes)} | {_succeeded(sup):.0%} | {_succeeded(tel):.0%} |")
     lines += ["", ("This machine's wall time on the accelerated mission clock (not what an operator waits; "
                    "medians over successful trials):"), "",
-              "| Link | Loss | One-way delay | Clock rate | Wall time, sup. | Wall time, teleop |",
-              "|---|---:|---:|---:|---:|---:|"]
+              head + "| Link | Loss | One-way delay | Clock rate | Wall time, sup. | Wall time, teleop |",
+              rule + "|---|---:|---:|---:|---:|---:|"]
     for key, sup, tel in pairs:
         lines.append(
-            _where(key) + f"| {_fmt_rate(_median(sup.clock_rate or tel.clock_rate))} "
+            _where(key, grouped) + f"| {_fmt_rate(_median(sup.clock_rate or tel.clock_rate))} "
             f"| {_fmt_s(_median(sup.wall_time_s))} | {_fmt_s(_median(tel.wall_time_s))} |")
     lines += ["", _MODES_NOTE, ""]
     return lines
 
 
 def markdown(title: str, stats: Sequence[ConditionStats], reference: dict[str, Any] | None = None,
-             plots: Sequence[str] = ()) -> str:
-    """results.md: an overview, the mode comparison if any, then the paper's table per condition."""
-    lines = [f"# Sweep results: {title}", "", "## Overview", ""] + _overview(stats)
-    lines += _modes_table(stats)
-    lines += ["## Per condition", ""]
-    for s in stats:
-        lines += _condition_section(s, reference)
+             plots: Sequence[str] = (), *, references: dict[str, dict[str, Any] | None] | None = None,
+             kind: str = "File") -> str:
+    """results.md: an overview, the mode comparison if any, then the paper's table per condition,
+    under its task or file (``kind``) when there are several. A condition's reference figures
+    are its scenario file's (``references``, by file name) when its trials are of one file,
+    else ``reference``."""
+    groups = _groups(stats)
+    lines = [f"# Sweep results: {title}", "", "## Overview", ""] + _overview(stats, kind)
+    lines += _modes_table(stats, kind)
+    lines += [f"## Per {kind.lower()} and condition" if len(groups) > 1 else "## Per condition", ""]
+    for group in groups:
+        if len(groups) > 1:
+            lines += [f"### {group}", ""]
+        for s in (s for s in stats if s.group == group):
+            ref = (references or {}).get(next(iter(s.scenarios))) if len(s.scenarios) == 1 else None
+            lines += _condition_section(s, ref or reference, "####" if len(groups) > 1 else "###")
     if plots:
         lines += ["## Plots", ""] + [f"![{Path(p).stem}]({p})" for p in plots] + [""]
     return "\n".join(lines)
 
 
 def write_results(out: Path, rows: Sequence[dict[str, Any]], *, title: str,
-                  reference: dict[str, Any] | None = None, plots: Sequence[str] = ()) -> list[ConditionStats]:
+                  reference: dict[str, Any] | None = None, plots: Sequence[str] = (),
+                  references: dict[str, dict[str, Any] | None] | None = None) -> list[ConditionStats]:
     """Write results.json, results.csv and results.md into ``out``; returns the statistics."""
     write_rows(out, rows)
     stats = condition_stats(rows)
-    (out / "results.md").write_text(markdown(title, stats, reference, plots))
+    kind = "Task" if grouping(rows) == "mission" else "File"
+    (out / "results.md").write_text(markdown(title, stats, reference, plots, references=references, kind=kind))
     return stats

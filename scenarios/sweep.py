@@ -53,6 +53,7 @@ __all__ = [
     "plan_conditions",
     "plan_trials",
     "run_sweep",
+    "run_sweeps",
     "run_trial",
     "summary_complete",
     "write_report",
@@ -79,9 +80,10 @@ class Condition:
     mode: str
     latency_s: float  # nominal one-way delay (mean of both directions)
     loss: float  # nominal loss probability (mean of both directions)
+    scenario: str = ""  # the scenario file's name
 
     def as_dict(self) -> dict[str, Any]:
-        return {"condition": self.name, "link": self.link, "mode": self.mode,
+        return {"scenario": self.scenario, "condition": self.name, "link": self.link, "mode": self.mode,
                 "latency_s": self.latency_s, "loss": self.loss, "profile": str(self.profile_path)}
 
 
@@ -163,6 +165,7 @@ def plan_conditions(
                     conditions.append(Condition(
                         name=name, link=Path(link).stem, profile_path=path.resolve(), mode=mode,
                         latency_s=round(profile.rtt_s / 2, 9), loss=round(profile.nominal_loss, 9),
+                        scenario=scenario.name,
                     ))
     names = [c.name for c in conditions]
     if len(set(names)) != len(names):
@@ -457,14 +460,35 @@ class _Progress:
             self.progress.stop()
 
 
+def run_sweeps(scenarios: Sequence[Scenario], out: Path, *, trials: int | None = None,
+               seeds: Sequence[int] | None = None, **options: Any) -> list[dict[str, Any]]:
+    """Several scenario files (a sweep over tasks), one after another, each into ``OUT/<name>``
+    (one file: ``OUT`` itself) with :func:`run_sweep`'s ``options``; returns every file's rows.
+    Every file's worlds and params are drawn first, so one that does not fit refuses the sweep
+    before any trial runs."""
+    names = [s.name for s in scenarios]
+    if len(set(names)) != len(names):
+        raise ValueError(f"two scenario files share a name: {names}")
+    for scenario in scenarios:
+        for seed in seeds if seeds is not None else range(scenario.seed, scenario.seed + (trials or scenario.trials)):
+            trial_params(scenario, seed, trial_world(scenario, seed))
+    rows: list[dict[str, Any]] = []
+    for scenario in scenarios:
+        where = Path(out) if len(scenarios) == 1 else Path(out) / scenario.name
+        rows += run_sweep(scenario, where, trials=trials, seeds=seeds, **options)[1]
+    return rows
+
+
 def write_report(out: Path, title: str, rows: Sequence[dict[str, Any]],
-                 reference: dict[str, Any] | None = None) -> list[str]:
-    """results.md/.csv/.json and the plots; returns the files written (relative to ``out``)."""
+                 reference: dict[str, Any] | None = None,
+                 references: dict[str, dict[str, Any] | None] | None = None) -> list[str]:
+    """results.md/.csv/.json and the plots; returns the files written (relative to ``out``).
+    ``references``: each scenario file's reference figures, by its name (``reference``: for all)."""
     from scenarios.plots import write_plots
     from scenarios.results import condition_stats, write_results
 
     plots = write_plots(out, condition_stats(rows))
-    write_results(out, rows, title=title, reference=reference, plots=plots)
+    write_results(out, rows, title=title, reference=reference, plots=plots, references=references)
     return ["results.md", "results.csv", "results.json", *plots]
 
 
@@ -478,7 +502,8 @@ def _floats(text: str | None, option: str, low: float, high: float) -> list[floa
 
 
 def cli(
-    file: Path = typer.Argument(..., help="scenario YAML (e.g. scenarios/remove-ctb-paper.yaml)"),  # noqa: B008 -- typer declares options as defaults
+    files: list[Path] = typer.Argument(  # noqa: B008 -- typer declares options as defaults
+        ..., help="scenario YAML files (e.g. scenarios/remove-ctb-paper.yaml); several: a sweep over tasks"),
     latency: str | None = typer.Option(
         None, "--latency", help="one-way delays in s, comma-separated (replace the profile's delay)"),
     loss: str | None = typer.Option(
@@ -487,32 +512,37 @@ def cli(
     seed: int | None = typer.Option(None, "--seed", min=0, help="base seed (trial i uses BASE + i; default: the file's)"),
     workers: int = typer.Option(2, "--workers", min=1, help="trials run at once"),
     out: Path | None = typer.Option(  # noqa: B008
-        None, "--out", help="results folder (default runs/sweeps/<scenario name>); reuse it to resume"),
+        None, "--out", help="results folder (default runs/sweeps/<scenario name>[+<name>...]; several files: "
+        "one subfolder each); reuse it to resume"),
     mode: str | None = typer.Option(None, "--mode", help="supervisory, teleop or both, comma-separated"),
     trial_timeout: float | None = typer.Option(
         None, "--trial-timeout", min=1.0, help="wall-clock limit per trial, s (default from the file)"),
 ) -> None:
-    """Run every condition x trial of a scenario file and write results.md, CSV, JSON and plots."""
+    """Run every condition x trial of each scenario file and write results.md, CSV, JSON and plots
+    (the paper's table per task when the files are of several tasks, else per file)."""
     from scenarios.scenario_file import MODES, ScenarioError, load_scenario
     from shared.link_profile import ProfileError
 
     try:
-        scenario = load_scenario(file)
+        scenarios = [load_scenario(file) for file in files]
         latencies = _floats(latency, "--latency", 0.0, 1e5)
         losses = _floats(loss, "--loss", 0.0, 1.0)
         modes = None if mode is None else [values.choice(m.strip(), "--mode", MODES) for m in mode.split(",")]
         if seed is not None:
-            scenario = replace(scenario, seed=seed)
-        out_dir = out or ROOT / "runs" / "sweeps" / scenario.name
-        _, rows = run_sweep(scenario, out_dir, latencies=latencies, losses=losses, modes=modes,
-                            trials=trials, workers=workers, timeout_s=trial_timeout)
+            scenarios = [replace(s, seed=seed) for s in scenarios]
+        title = " + ".join(s.name for s in scenarios)
+        out_dir = out or ROOT / "runs" / "sweeps" / title.replace(" + ", "+")
+        rows = run_sweeps(scenarios, out_dir, latencies=latencies, losses=losses, modes=modes,
+                          trials=trials, workers=workers, timeout_s=trial_timeout)
     except (ScenarioError, ProfileError, ValueError) as exc:
         typer.echo(f"scenarios sweep: {exc}", err=True)
         raise typer.Exit(2) from None
-    files = write_report(out_dir, scenario.name, rows, scenario.reference)
+    written = write_report(out_dir, title, rows, references={s.name: s.reference for s in scenarios})
     from scenarios.results import condition_stats
 
-    for s in condition_stats(rows):
-        typer.echo(f"{s.condition}: {s.trials} trials, no help {s.share('success'):.0%}, "
-                   f"help {s.share('success_with_help'):.0%}, failed {s.share('failed'):.0%}")
-    typer.echo(f"wrote {', '.join(files)} in {out_dir}")
+    stats = condition_stats(rows)
+    for s in stats:
+        typer.echo(f"{s.group + ': ' if len({x.group for x in stats}) > 1 else ''}{s.condition}: {s.trials} trials, "
+                   f"no help {s.share('success'):.0%}, help {s.share('success_with_help'):.0%}, "
+                   f"failed {s.share('failed'):.0%}")
+    typer.echo(f"wrote {', '.join(written)} in {out_dir}")
