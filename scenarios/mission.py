@@ -118,8 +118,9 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
               on_tick: Callable[[Any, Console], None] | None = None,
               params: dict[str, Any] | None = None, mission: str = "remove-ctb") -> dict[str, Any]:
     """One trial: the task's one command (after its setup command, if it has one: stow-ctb first
-    runs remove-ctb so the robot holds a bag; the setup is reported apart and not judged), the
-    operator's answers, the judge's verdict."""
+    runs remove-ctb so the robot holds a bag, from the world's bag slot; the setup is reported apart
+    and not judged), the operator's answers, the judge's verdict. ``params``: the command's
+    arguments, already drawn (:func:`scenarios.mission_params.draw_params`)."""
     clock = stack.clock
     args = dict(params or {})
     target = target_slot(mission, args)

@@ -40,8 +40,8 @@ from shared.seal import SealSetupError, link_key
 from shared.seal_state import SIDES, epoch_used, state_problem
 from shared.tls import ensure_pki
 
-__all__ = ["Stack", "run_ping", "run_remove_ctb", "free_port", "clock_rate_for", "new_run_dir", "TARGET_RTT_WALL_S",
-           "RunInterrupted"]
+__all__ = ["Stack", "run_ping", "run_remove_ctb", "trial_setup", "default_world", "free_port", "clock_rate_for",
+           "new_run_dir", "TARGET_RTT_WALL_S", "RunInterrupted"]
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_RTT_WALL_S = 2.0
@@ -619,7 +619,8 @@ def print_summary(summary: dict[str, Any], say=print) -> None:
             + f"; issue->ack {summary['issue_to_ack_s']:.3f} s, issue->pong {summary['issue_to_pong_s']:.3f} s")
     if summary["mission"] != "ping":
         final = summary.get("final_report") or {}
-        say(f"mode {summary['mode']}, link {summary['link']}, seed {summary['seed']}, faults {summary['faults'] or 'none'}")
+        say(f"mode {summary['mode']}, link {summary['link']}, seed {summary['seed']}, faults {summary['faults'] or 'none'}"
+            + (f", params {' '.join(f'{k}={v}' for k, v in summary['params'].items())}" if summary.get("params") else ""))
         say(f"flight's final report: {final.get('outcome', 'none')}"
             + (f", task time on board {summary['task_time_s']:.1f} s" if summary.get("task_time_s") is not None else "")
             + (f", seen on the ground {summary['final_delay_s']:.2f} s after" if summary.get("final_delay_s") is not None else ""))

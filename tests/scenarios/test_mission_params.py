@@ -122,3 +122,18 @@ def test_the_run_checks_its_param_flags_before_anything_starts() -> None:
         trial_setup("transfer-ctb", None, 3, {"to": "lower-middle"})
     with pytest.raises(FieldError, match=r"--param search_budget_s: teleop steps take only slot"):
         trial_setup("remove-ctb", None, 3, {"search_budget_s": 100}, "teleop")
+
+
+def test_scenarios_run_refuses_a_bad_param_with_exit_2_before_anything_starts(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from scenarios.__main__ import app
+
+    runner = CliRunner()
+    for argv, words in ((["remove-ctb", "--param", "search_budget_s=5"], "--param search_budget_s: must be in [10, 600]"),
+                        (["stow-ctb", "--param", "slot=lower-middle"], "world.bag.slot: is lower-middle"),
+                        (["remove-ctb", "--param", "budget=5"], "--param budget: the remove_ctb Block declares no such"),
+                        (["ping", "--param", "slot=lower-left"], "takes no --fault, --world or --param")):
+        result = runner.invoke(app, ["run", *argv, "--out", str(tmp_path / "run")])
+        assert result.exit_code == 2 and words in result.output, result.output
+    assert not (tmp_path / "run").exists()
