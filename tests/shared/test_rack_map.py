@@ -94,7 +94,10 @@ def test_nothing_else_reads_the_map_file_itself() -> None:
         for path in (ROOT / folder).rglob("*.py"):
             if path == ROOT / "shared" / "rack_map.py":
                 continue
-            tree = ast.parse(path.read_text())
+            text = path.read_text()
+            if "map.yaml" not in text:
+                continue
+            tree = ast.parse(text)
             texts = [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)]
             parses = any(isinstance(n, ast.Attribute) and n.attr in ("safe_load", "compose") for n in ast.walk(tree))
             if parses and any(t == "map.yaml" for t in texts):
