@@ -140,8 +140,8 @@ def parse_params(raw: Any, mission: str, prefix: str = "params.") -> ParamsSecti
     for name, value in raw.items():
         where = f"{prefix}{name}"
         if name not in known:
-            values.fail(where, f"the {_block(mission)} Block declares no such param "
-                               f"(its params: {', '.join(known) or 'none'})")
+            values.fail(where, f"the {_block(mission)} Block declares no such param (its params: {', '.join(known)})"
+                        if known else f"{mission} has no mission Block: it takes no params")
         if isinstance(value, str) and value.startswith("$"):
             out[name] = _world_ref(value, where)
         else:
@@ -153,7 +153,7 @@ def parse_params(raw: Any, mission: str, prefix: str = "params.") -> ParamsSecti
 
 def _world_ref(text: str, where: str) -> WorldRef:
     path = text[len(WORLD_REF):] if text.startswith(WORLD_REF) else ""
-    if path not in FIELDS or "." not in path:
+    if path not in FIELDS or "." not in path or path.startswith("markers."):
         named = ", ".join(p for p in FIELDS if "." in p and not p.startswith("markers."))
         values.fail(where, f"a reference is {WORLD_REF}<field> of the trial's world (fields: {named}), got {text!r}")
     return WorldRef(path)

@@ -66,6 +66,7 @@ def test_world_bag_slot_is_the_slot_the_trials_world_drew(tmp_path: Path) -> Non
     ({"slot": {"uniform": [1, 2]}}, "params.slot.uniform", "a named value is fixed or drawn with choice"),
     ({"slot": "$world.bag.place"}, "params.slot", "a reference is $world.<field> of the trial's world"),
     ({"slot": "$bag.slot"}, "params.slot", "a reference is $world.<field>"),
+    ({"slot": "$world.markers.dx_m"}, "params.slot", "a reference is $world.<field>"),  # per marker: no one value
 ])
 def test_a_bad_param_names_the_file_the_field_and_the_rule(tmp_path: Path, params: dict, where: str,
                                                           words: str) -> None:
@@ -82,7 +83,7 @@ def test_a_world_value_that_does_not_fit_the_param_is_refused_before_any_trial(t
         plan_trials(s, plan_conditions(s, tmp_path / "out"), tmp_path / "out", tmp_path / "op.yaml", s.seeds)
     with pytest.raises(ScenarioError, match="params: must be a mapping"):
         _load(tmp_path, params=["slot"])
-    with pytest.raises(ScenarioError, match="params.slot: the ping Block declares no such param"):
+    with pytest.raises(ScenarioError, match="params.slot: ping has no mission Block: it takes no params"):
         _load(tmp_path, mission="ping", params={"slot": "lower-left"})
     with pytest.raises(ScenarioError, match=r"params.search_budget_s: teleop steps take only slot"):
         _load(tmp_path, mode=["supervisory", "teleop"], params={"search_budget_s": 100})
