@@ -27,7 +27,7 @@ from flight.control.outcome import Outcome, Reason
 from flight.planning.kinematics import Kinematics
 from flight.planning.motion import Plan, Segment
 from flight.planning.trajectory import JointLimits, sample, time_parameterize
-from flight.robot.interface import HandPreset, JointTrajectory, RobotInterface
+from flight.robot.interface import HandPreset, JointState, JointTrajectory, RobotInterface
 from shared.clock import Clock
 
 __all__ = ["ExecutorConfig", "Execution", "run"]
@@ -108,23 +108,35 @@ class Execution:
         current one is a retreat or stopped at its start), reversed from the arm's joints now to
         that segment's start (collision-checked when it was planned): a contact motion cut short
         (a press that felt too little or too much, a pause, a retreat stopped by the force the
-        press left) may leave the hand touching the object, and no plan may start there. None
-        when there is nothing to undo or the hand is closed (it would drag what it holds)."""
+        press left) may leave the hand touching the object, and no plan may start there. A free
+        motion cut short (it met something on the way) is backed out the same way: stopped
+        there, the arm may stand against what it met and between the cameras and the object's
+        markers, so the re-plan would find no template. None when there is nothing to undo or
+        the hand is closed (it would drag what it holds)."""
         state = self.robot.joint_state()
         before = self.plan.segments[self._k - 1] if self._k > 0 else None
         # a segment stopped at its start leaves the hand where the one before it ended (on the
         # button): that one is undone instead; so is the push a retreat leaves (reversed, a
         # retreat leads back into the contact)
         current = self.segment
+        if current is not None and not current.waypoint.cartesian:
+            return self._reversed(current, state, limits) if current.waypoint.hand is not HandPreset.POWER else None
         for seg in ((before,) if current is not None and current.waypoint.motion == "retreat" else (current, before)):
             if seg is None or not seg.waypoint.cartesian or seg.waypoint.hand is HandPreset.POWER:
                 return None
-            traj = seg.trajectory
-            q = np.array([state.get(n) for n in traj.joint_names])
-            k = int(np.argmin(np.linalg.norm(traj.positions - q, axis=1)))
-            if k > 0:
-                return time_parameterize(traj.joint_names, np.vstack([q, traj.positions[k::-1]]), limits)
+            back = self._reversed(seg, state, limits)
+            if back is not None:
+                return back
         return None
+
+    @staticmethod
+    def _reversed(seg: Segment, state: JointState, limits: JointLimits) -> JointTrajectory | None:
+        """The part of ``seg``'s path the arm has travelled, from where it is back to the start
+        (None when it has not left the start)."""
+        traj = seg.trajectory
+        q = np.array([state.get(n) for n in traj.joint_names])
+        k = int(np.argmin(np.linalg.norm(traj.positions - q, axis=1)))
+        return time_parameterize(traj.joint_names, np.vstack([q, traj.positions[k::-1]]), limits) if k > 0 else None
 
     def step(self, dt: float | None = None) -> Outcome | None:
         """Advance the robot by ``dt`` (if given), then look once; the outcome when done."""

@@ -100,3 +100,32 @@ def test_template_too_deep_gives_unexpected_force(world: PlanningWorldFixture) -
     outcome, _ = world.execute(_one(world, "restraint", "press_button", 1))
     assert outcome.reason is Reason.UNEXPECTED_FORCE, outcome.detail
     assert outcome.figures["force_n"] > 60
+
+
+def test_a_free_motion_cut_short_backs_out_to_where_it_started(world: PlanningWorldFixture) -> None:
+    # stopped on its way (it met something), the arm goes back along the path it came: where it
+    # stopped it may stand against what it met and between the cameras and the bag's markers
+    plan = _one(world, "ctb", "front_handle_right", 0)
+    seg = plan.segments[0]
+    assert not seg.waypoint.cartesian
+    names, start = seg.trajectory.joint_names, seg.trajectory.positions[0]
+
+    def arm() -> np.ndarray:
+        state = world.robot.joint_state()
+        return np.array([state.get(n) for n in names])
+
+    whole = float(np.max(np.abs(seg.trajectory.positions[-1] - start)))
+    execution = Execution(world.robot, world.kin, plan, world.clock)
+    for _ in range(int(0.5 * float(seg.trajectory.times[-1]) / 0.05)):
+        assert execution.step(0.05) is None
+    world.robot.stop()
+    assert 0.2 * whole < float(np.max(np.abs(arm() - start))) < 0.9 * whole  # part-way
+    back = execution.back_out(world.planner.limits("right"))
+    assert back is not None and np.allclose(back.positions[-1], start)
+    world.robot.start_trajectory(back)
+    for _ in range(400):
+        if not world.robot.trajectory_status().active:
+            break
+        world.robot.advance(0.05)
+    world.robot.advance(0.5)
+    assert float(np.max(np.abs(arm() - start))) < 0.02
