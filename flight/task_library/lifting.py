@@ -6,8 +6,11 @@ short, with the bag's back still on the ledge. Carried off the ledge then, the b
 to its hanging pitch as its back leaves the edge and can prise the hook open. The slide lifts
 the whole robot, arm posture and all, so the hand rises by what the slide does; more of the
 bag's weight comes onto the hand as it rises and the arm sags further, so the shortfall is read
-again from the encoders after each rise until it is made up. The hand's height is the robot's
-own forward kinematics; the bag's mass is never known."""
+again from the encoders after each rise until it is made up. Reaching the line's end is not
+proof that the bag hangs (a bag turned in its bay, or heavier, still rests on the ledge): the
+slide then rises on by small steps for as long as each puts more of the bag's weight on the
+wrist; once a step adds nothing, the bag's back has left the ledge. The hand's height is the
+robot's own forward kinematics, the load its wrist sensor; the bag's mass is never known."""
 
 from __future__ import annotations
 
@@ -16,7 +19,7 @@ import numpy as np
 from flight.control.checks import carried_weight
 from flight.robot.description import CARRIAGE_Z_RANGE, command_speeds
 from flight.robot.joints import CARRIAGE_JOINTS
-from flight.task_library.holding import SIDES
+from flight.task_library.holding import SIDES, WristWindow
 from flight.task_library.memory import memory_of
 from flight.task_library.motion import MIN_JERK_PEAK, min_jerk_trajectory
 from flight.taskforce import ElementEvent, Param, Task, register_task
@@ -29,10 +32,12 @@ Z_JOINT = CARRIAGE_JOINTS[2]
 @register_task("make_up_lift")
 class MakeUpLift(Task):
     """Raises the carriage by the height the hand fell short of the end of step ``step``'s
-    plan (a ``plan_hand_line`` lift), read from the encoders, in up to ``max_rounds`` rises of
-    at most ``max_rise_m`` in all; done once within ``tolerance_m``, or at once if the arm got
-    there. Watched on the wrist: a load above ``max_weight_n`` over the tare is the bag caught
-    on the rack above, not its weight, and stops the rise."""
+    plan (a ``plan_hand_line`` lift), read from the encoders, in up to ``max_rounds`` rises;
+    then on in steps of ``probe_m`` while each step puts more than ``gain_n`` more weight on
+    the wrist (the bag's back still rests on the ledge: rising takes more of its weight; once it
+    hangs, rising lifts no more), all within ``max_rise_m``. Watched on the wrist: a load above
+    ``max_weight_n`` over the tare is the bag caught on the rack above, not its weight, and
+    stops the rise."""
 
     outcomes = ("done", "failed")
     params = (
@@ -40,10 +45,13 @@ class MakeUpLift(Task):
         Param("side", str, "right", choices=SIDES),
         Param("tolerance_m", float, 0.01, (0.001, 0.1), doc="a shortfall this small is left alone"),
         Param("max_rise_m", float, 0.12, (0.0, 0.5), doc="the most the carriage rises in all"),
-        Param("max_rounds", int, 3, (1, 10), doc="rises, each read again from the encoders"),
+        Param("max_rounds", int, 3, (1, 10), doc="rises to make up the shortfall, each read again from the encoders"),
+        Param("probe_m", float, 0.01, (0.0, 0.1), doc="each further rise while the load grows (0: none)"),
+        Param("gain_n", float, 2.0, (0.1, 50.0), doc="a further rise that adds less weight than this: the bag hangs"),
         Param("speed", float, 0.5, (0.05, 1.0), doc="share of the slide's command speed"),
         Param("max_weight_n", float, 200.0, (10.0, 1000.0), doc="N over the wrist's tare: more stops the rise"),
         Param("settle_s", float, 0.5, (0.0, 5.0), doc="after each rise, for the arm to settle under the load"),
+        Param("window_s", float, 0.3, (0.05, 5.0), doc="the wrist's load is read over this window, the arm still"),
     )
     repeat_safe = True  # it reads the shortfall afresh: run again, it rises only by what is missing
 
@@ -54,7 +62,9 @@ class MakeUpLift(Task):
             return None
         self._target_z = float(plan.segments[-1].target.position[2])
         self._z0 = self._slide_z()
-        self._rounds, self._moving, self._since, self._rises = 0, False, self.now, []
+        self._rounds, self._probes, self._moving, self._since = 0, 0, False, self.now
+        self._window: WristWindow | None = None
+        self._loads: list[float] = []  # the wrist's load after each settle (N over the tare)
         return None
 
     def update(self) -> str | None:
@@ -67,7 +77,7 @@ class MakeUpLift(Task):
             if status.aborted_reason:
                 self.finish("failed", reason="fault", detail=status.aborted_reason)
                 return None
-            weight = self._weight()
+            weight = self._weight(np.asarray(robot.wrist_wrench(self.p["side"]).force, dtype=float))
             if weight > self.p["max_weight_n"]:
                 robot.stop()
                 self.finish("failed", reason="unexpected_force", detail=f"the wrist carries {weight:.0f} N over its "
@@ -76,28 +86,38 @@ class MakeUpLift(Task):
                 return None
             if status.active:
                 return None
-            self._moving, self._since = False, self.now
+            self._moving, self._since, self._window = False, self.now, None
         if self.now - self._since < self.p["settle_s"]:
             return None
+        if self._window is None:
+            self._window = WristWindow(self, self.p["side"], self.p["window_s"])
+        if not self._window.sample():
+            return None
+        self._loads.append(self._weight(self._window.mean()))
         short = self._target_z - self._palm_z()
         risen = self._slide_z() - self._z0
-        figures = {"short_mm": round(short * 1e3, 1), "risen_mm": round(risen * 1e3, 1), "rounds": self._rounds}
-        if short <= self.p["tolerance_m"]:
-            self.finish("done", **figures)
-            return None
         room = min(self.p["max_rise_m"] - risen, CARRIAGE_Z_RANGE[1] - self._slide_z())
-        if self._rounds >= self.p["max_rounds"] or room <= 1e-3:
-            # the bag hangs higher than it did; the carry's own check looks that it is held
-            self.finish("done", limited=True, **figures)
+        figures = {"short_mm": round(short * 1e3, 1), "risen_mm": round(risen * 1e3, 1), "rounds": self._rounds,
+                   "probes": self._probes, "weight_n": round(self._loads[-1], 1)}
+        if short > self.p["tolerance_m"] and self._rounds < self.p["max_rounds"] and room > 1e-3:
+            self._rise(min(short, room))
+            self._rounds += 1
             return None
-        self._rise(min(short, room))
+        growing = self._probes == 0 or self._loads[-1] - self._loads[-2] > self.p["gain_n"]
+        if growing and self.p["probe_m"] > 0 and room > 1e-3:
+            self._rise(min(self.p["probe_m"], room))
+            self._probes += 1
+            return None
+        # hanging (the last rise lifted no more), or out of room: the carry's own check looks
+        # that it is held
+        self.finish("done", limited=bool(growing and self.p["probe_m"] > 0), **figures)
         return None
 
     def on_pause(self) -> None:
         self.services.robot.stop()
 
     def on_resume(self) -> None:
-        self._moving, self._since = False, self.now  # read the shortfall again, then rise by it
+        self._moving, self._since, self._window = False, self.now, None  # read again, then rise by what is missing
 
     def _rise(self, dz: float) -> None:
         z = self._slide_z()
@@ -105,7 +125,6 @@ class MakeUpLift(Task):
         duration = max(1.0, MIN_JERK_PEAK * dz / speed)
         self.services.robot.start_trajectory(
             min_jerk_trajectory((Z_JOINT,), np.array([z]), np.array([z + dz]), duration))
-        self._rounds += 1
         self._moving = True
 
     def _slide_z(self) -> float:
@@ -115,7 +134,6 @@ class MakeUpLift(Task):
         s = self.services
         return float(s.planner.site_pose(self.p["side"], s.robot.joint_state()).position[2])
 
-    def _weight(self) -> float:
+    def _weight(self, force: np.ndarray) -> float:
         tare = self.services.tares.get(self.p["side"])
-        force = np.asarray(self.services.robot.wrist_wrench(self.p["side"]).force, dtype=float)
         return carried_weight(force, tare.force if tare is not None else np.zeros(3))

@@ -45,24 +45,46 @@ def test_a_hand_short_of_the_lift_end_is_raised_there_and_the_carry_keeps_that_h
     outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=30.0)
     assert outcome == "succeeded", events
     done = payload(events, "finish", "done")
-    assert done["short_mm"] <= 10.0 and done["rounds"] >= 1
-    assert abs(target_z - _palm_z(rig)) <= 0.01  # read again after the run: the encoders agree
-    assert rig.world.robot.joint_state().get(Z) - z0 == pytest.approx(0.045, abs=0.012)  # the slide did it
+    assert done["rounds"] >= 1 and done["probes"] == 1  # an empty hand: the first step up lifts no more
+    assert -0.01 <= _palm_z(rig) - target_z <= 0.02  # the line's end, and the one probing step over it
+    risen = rig.world.robot.joint_state().get(Z) - z0
+    assert risen == pytest.approx(0.045 + 0.01, abs=0.01)  # the slide did it
     # the carry off a lower shelf stands the carriage down, unless told to keep the height
     carry = {"station": "carry_clear", "object": "ctb", "stand_off": [1.625, -0.25, 180.0], "reach_top_m": 1.23}
-    for keep, want in ((True, z0 + 0.045), (False, 0.0)):
+    for keep, want in ((True, z0 + risen), (False, 0.0)):
         outcome, events = rig.run(("carry", "move_near_object", {**carry, "keep_height": keep}), max_s=60.0)
         assert outcome == "succeeded", events
         assert rig.world.robot.joint_state().get(Z) == pytest.approx(want, abs=0.012), keep
 
 
-def test_a_hand_at_the_lift_end_is_left_where_it_is() -> None:
+def test_a_hand_at_the_lift_end_is_left_where_it_is_when_rising_takes_no_more_weight() -> None:
     rig, _ = _rig_with_lift_planned(0.005)
     z0 = rig.world.robot.joint_state().get(Z)
-    outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=30.0)
+    outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift", "probe_m": 0.0}), max_s=30.0)
     assert outcome == "succeeded", events
     assert payload(events, "finish", "done")["rounds"] == 0
     assert rig.world.robot.joint_state().get(Z) == pytest.approx(z0, abs=1e-3)
+
+
+def test_the_slide_rises_on_while_each_step_takes_more_of_the_bags_weight() -> None:
+    # a bag whose back rests on the ledge until the hand is 35 mm higher: the wrist's load grows
+    # with the rise, then stays at the bag's weight
+    rig, _ = _rig_with_lift_planned(0.005)
+    robot = rig.world.robot
+    real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
+
+    def loaded(side: str) -> Wrench:
+        w = real(side)
+        load = 40.0 + 60.0 * min(1.0, max(0.0, robot.joint_state().get(Z) - z0) / 0.035)
+        return Wrench(np.asarray(w.force) + [0.0, 0.0, load], w.torque, w.stamp)
+
+    robot.wrist_wrench = loaded  # type: ignore[method-assign]
+    outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=60.0)
+    assert outcome == "succeeded", events
+    done = payload(events, "finish", "done")
+    risen = robot.joint_state().get(Z) - z0
+    assert 0.035 <= risen <= 0.035 + 0.021 and not done["limited"], done  # one step past the plateau, at most two
+    assert done["weight_n"] == pytest.approx(100.0, abs=3.0)
 
 
 def test_a_wrist_load_far_over_any_bag_stops_the_rise() -> None:
