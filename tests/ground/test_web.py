@@ -474,7 +474,9 @@ def test_a_finished_runs_recordings_open_in_the_web_viewer_beside_its_summary(br
         page = login(browser, served, "/run", viewport=(1280, 760))  # rerun draws in software here: fewer pixels
         elsewhere, rrd = [], {}
         page.context.on("request", lambda r: None if r.url.startswith(served.url) else elsewhere.append(r.url))
-        page.context.on("requestfinished", lambda r: rrd.__setitem__(r.url.rsplit("/", 1)[1], r.response().status)
+        # the response, not the request's end: the viewer reads a file as a stream and may end
+        # the event for its body late or never once it has what it needs
+        page.context.on("response", lambda r: rrd.__setitem__(r.url.rsplit("/", 1)[1], r.status)
                         if r.url.endswith(".rrd") else None)
         page.wait_for_function("() => !document.getElementById('open-recordings').disabled")
         summary = page.locator("#summary").inner_text()
