@@ -19,7 +19,8 @@ from flight.control.checks import WristTare, carried_weight, finger_strain
 from flight.robot.joints import HAND_JOINTS
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
-__all__ = ["SIDES", "TARE_NOISE_FACTOR", "TareWrist", "VerifyHeld", "WristWindow", "finger_joints", "hand_reading"]
+__all__ = ["SIDES", "TARE_NOISE_FACTOR", "TareWrist", "VerifyHeld", "WristWindow", "finger_joints", "hand_reading",
+           "hooking_fingers"]
 
 SIDES = ("right", "left")
 TARE_NOISE_FACTOR = 6.0  # a weight must stand this many tare standard deviations clear of it
@@ -29,6 +30,17 @@ def finger_joints(side: str, fingers: list[str]) -> dict[str, tuple[str, ...]]:
     """Each named finger's joints in ``side``'s hand (an empty tuple: no such finger)."""
     prefix = "r_" if side == "right" else "l_"
     return {f: tuple(n for n in HAND_JOINTS[side] if n.startswith(f"{prefix}{f}_")) for f in fingers}
+
+
+def hooking_fingers(task: Task) -> dict[str, tuple[str, ...]] | None:
+    """The joints of the fingers ``task`` names (its ``side`` and ``fingers`` params); None after
+    finishing the Task failed when one of them is not in that hand."""
+    fingers = finger_joints(task.p["side"], task.p["fingers"])
+    unknown = [f for f, names in fingers.items() if not names]
+    if unknown:
+        task.finish("failed", reason="bad_params", detail=f"no fingers {unknown} in the {task.p['side']} hand")
+        return None
+    return fingers
 
 
 def hand_reading(task: Task, fingers: dict[str, tuple[str, ...]],
@@ -42,12 +54,13 @@ def hand_reading(task: Task, fingers: dict[str, tuple[str, ...]],
 
 
 class WristWindow:
-    """Wrist force samples over a window of mission time, restarted while the arm moves."""
+    """Wrist force samples over a window of mission time that begins ``settle_s`` from now (for
+    what the hand holds to stop swinging), restarted while the arm moves."""
 
-    def __init__(self, task: Task, side: str, window_s: float) -> None:
+    def __init__(self, task: Task, side: str, window_s: float, settle_s: float = 0.0) -> None:
         self.task, self.side, self.window_s = task, side, window_s
         self.samples: list[np.ndarray] = []
-        self.since = task.now
+        self.since = task.now + settle_s
 
     def sample(self) -> bool:
         """Take one sample; True once the window is full."""
@@ -55,6 +68,8 @@ class WristWindow:
         if robot.trajectory_status().active:
             self.samples, self.since = [], self.task.now
             return False
+        if self.task.now < self.since:
+            return False  # still settling
         self.samples.append(np.asarray(robot.wrist_wrench(self.side).force, dtype=float))
         return self.task.now - self.since >= self.window_s and len(self.samples) >= 3
 
@@ -114,20 +129,13 @@ class VerifyHeld(Task):
     )
 
     def on_start(self, event: ElementEvent) -> str | None:
-        self._fingers = finger_joints(self.p["side"], self.p["fingers"])
-        unknown = [f for f, names in self._fingers.items() if not names]
-        if unknown:
-            self.finish("failed", reason="bad_params", detail=f"no fingers {unknown} in the {self.p['side']} hand")
-            return None
-        self._since = self.now
-        self._window: WristWindow | None = None
+        fingers = hooking_fingers(self)
+        if fingers is not None:
+            self._fingers = fingers
+            self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
         return None
 
     def update(self) -> str | None:
-        if self.now - self._since < self.p["settle_s"]:
-            return None
-        if self._window is None:
-            self._window = WristWindow(self, self.p["side"], self.p["window_s"])
         if not self._window.sample():
             return None
         strain, weight, tare = hand_reading(self, self._fingers, self._window)

@@ -62,8 +62,8 @@ class MakeUpLift(Task):
             return None
         self._target_z = float(plan.segments[-1].target.position[2])
         self._z0 = self._slide_z()
-        self._rounds, self._probes, self._moving, self._since = 0, 0, False, self.now
-        self._window: WristWindow | None = None
+        self._rounds, self._probes, self._moving = 0, 0, False
+        self._window = self._settled_window()
         self._loads: list[float] = []  # the wrist's load after each settle (N over the tare)
         return None
 
@@ -86,11 +86,7 @@ class MakeUpLift(Task):
                 return None
             if status.active:
                 return None
-            self._moving, self._since, self._window = False, self.now, None
-        if self.now - self._since < self.p["settle_s"]:
-            return None
-        if self._window is None:
-            self._window = WristWindow(self, self.p["side"], self.p["window_s"])
+            self._moving, self._window = False, self._settled_window()
         if not self._window.sample():
             return None
         self._loads.append(self._weight(self._window.mean()))
@@ -117,7 +113,11 @@ class MakeUpLift(Task):
         self.services.robot.stop()
 
     def on_resume(self) -> None:
-        self._moving, self._since, self._window = False, self.now, None  # read again, then rise by what is missing
+        self._moving, self._window = False, self._settled_window()  # read again, then rise by what is missing
+
+    def _settled_window(self) -> WristWindow:
+        """The wrist's load read once the arm has settled under it where it stands now."""
+        return WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
 
     def _rise(self, dz: float) -> None:
         z = self._slide_z()

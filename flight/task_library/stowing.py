@@ -19,7 +19,7 @@ from flight.robot.interface import HandPreset, Pose
 from flight.robot.joints import CARRIAGE_JOINTS
 from flight.slots import find_slot
 from flight.task_library.affordance import PlanHandLine
-from flight.task_library.holding import SIDES, WristWindow, finger_joints, hand_reading
+from flight.task_library.holding import SIDES, WristWindow, hand_reading, hooking_fingers
 from flight.task_library.standing import PullNearObject, heading_of
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
@@ -186,19 +186,13 @@ class VerifyReleased(Task):
     )
 
     def on_start(self, event: ElementEvent) -> str | None:
-        self._fingers = finger_joints(self.p["side"], self.p["fingers"])
-        unknown = [f for f, names in self._fingers.items() if not names]
-        if unknown:
-            self.finish("failed", reason="bad_params", detail=f"no fingers {unknown} in the {self.p['side']} hand")
-            return None
-        self._since, self._window = self.now, None
+        fingers = hooking_fingers(self)
+        if fingers is not None:
+            self._fingers = fingers
+            self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
         return None
 
     def update(self) -> str | None:
-        if self.now - self._since < self.p["settle_s"]:
-            return None
-        if self._window is None:
-            self._window = WristWindow(self, self.p["side"], self.p["window_s"])
         if not self._window.sample():
             return None
         strain, weight, tare = hand_reading(self, self._fingers, self._window)
