@@ -7,13 +7,14 @@ boxes:
   # two shelves of three bays (0.84 m inner width, 0.03 m dividers; bay centres y = +0.87, 0, -0.87)
   - {name: rack_left_wall,   size: [0.86, 0.03, 2.3],  pose: {position: [2.28, 1.305, 1.15],  rpy_deg: [0, 0, 0]}}
   - {name: rack_right_wall,  size: [0.86, 0.03, 2.3],  pose: {position: [2.28, -1.305, 1.15], rpy_deg: [0, 0, 0]}}
-  - {name: rack_left_divider,  size: [0.86, 0.03, 1.28], pose: {position: [2.28, 0.435, 1.64],  rpy_deg: [0, 0, 0]}}
-  - {name: rack_right_divider, size: [0.86, 0.03, 1.28], pose: {position: [2.28, -0.435, 1.64], rpy_deg: [0, 0, 0]}}
+  - {name: rack_left_divider,  size: [0.86, 0.03, 1.29], pose: {position: [2.28, 0.435, 1.645],  rpy_deg: [0, 0, 0]}}
+  - {name: rack_right_divider, size: [0.86, 0.03, 1.29], pose: {position: [2.28, -0.435, 1.645], rpy_deg: [0, 0, 0]}}
   - {name: rack_back,        size: [0.02, 2.64, 2.3],  pose: {position: [2.70, 0.0, 1.15],    rpy_deg: [0, 0, 0]}}
   # the lower shelf runs 0.15 m out of the rack as a ledge, so a bag drawn out stays supported
   - {name: rack_shelf,       size: [1.01, 2.64, 0.03], pose: {position: [2.205, 0.0, 0.985], rpy_deg: [0, 0, 0]}}
   - {name: rack_upper_shelf, size: [0.86, 2.64, 0.03], pose: {position: [2.28, 0.0, 1.815],  rpy_deg: [0, 0, 0]}}
-  - {name: rack_top,         size: [0.86, 2.64, 0.02], pose: {position: [2.28, 0.0, 2.29],   rpy_deg: [0, 0, 0]}}
+  # the upper bays are 0.46 m high (1.83 to 2.29): a single CTB with its front handle is 0.452 m
+  - {name: rack_top,         size: [0.86, 2.64, 0.01], pose: {position: [2.28, 0.0, 2.295],  rpy_deg: [0, 0, 0]}}
   - {name: rack_lower_panel, size: [0.02, 2.64, 0.97], pose: {position: [1.86, 0.0, 0.485],  rpy_deg: [0, 0, 0]}}
 
 # Standing poses for the mission's joint moves (joint values in rad / m). At rack_front the

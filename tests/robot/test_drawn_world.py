@@ -156,3 +156,15 @@ def test_clear_of_the_rack_is_judged_against_the_true_rack() -> None:
         sim.data.qpos[adr:adr + 3] = [rear - 0.125, 0.0, 1.3]
         assert oracle.bag_clear() is clear, rear
 
+
+
+@pytest.mark.parametrize("slot", ["upper-left", "upper-middle"])
+def test_a_single_bag_in_an_upper_bay_stands_free_of_the_rack_top(slot: str) -> None:
+    """The bay holds the bag with its front handle: nothing presses it down onto its shelf (a
+    handle touching the rack's top clamped the bag with ~600 N, so no pull could draw it)."""
+    sim, _ = _rig({"bag": {"slot": slot, "size": "single"}})
+    sim.step(250, 0.0)  # 0.5 s of settling
+    m, d = sim.model, sim.data
+    top = m.geom("rack_top").id
+    touching = [(m.geom(c.geom1).name, m.geom(c.geom2).name) for c in d.contact[: d.ncon] if top in (c.geom1, c.geom2)]
+    assert touching == []

@@ -64,12 +64,13 @@ RACK_BACK_X = 2.69  # inner face of the back panel
 SLOT_X = 2.175  # a bag's nominal centre, 0.2 m of bay in front of it
 SLOTS: dict[str, Slot] = {
     f"{shelf}-{bay}": Slot(y, top, room)
-    for shelf, top, room in (("lower", 1.0, 0.80), ("upper", 1.83, 0.45))
+    for shelf, top, room in (("lower", 1.0, 0.80), ("upper", 1.83, 0.46))
     for bay, y in (("left", 0.87), ("middle", 0.0), ("right", -0.87))
 }
 BAG_SIZES = {"single": (0.125, 0.25, 0.21), "half": (0.125, 0.215, 0.12)}  # half extents (deep, wide, high)
 OTHER_KINDS = ("empty", "single", "half", "box")
 _HANDLE_REACH = (0.057, 0.052)  # front handle and side handles stick out this far (x, y), m
+_HANDLE_TOP = 0.032  # the front handle's top above the bag's top, m
 _WALL_CLEARANCE = 0.005
 
 
@@ -282,8 +283,10 @@ def _check_fit(spec: WorldSpec, prefix: str) -> None:
         hi = RACK_BACK_X - _WALL_CLEARANCE - (back - bag.depth_m)
         values.fail(f"{prefix}bag.depth_m",
                     f"{bag.depth_m:+.3f} m puts the bag (or its strap) outside its bay: must be in [{lo:.3f}, {hi:.3f}] m")
-    if 2 * hz > slot.headroom - 0.02:
-        values.fail(f"{prefix}bag.size", f"a {bag.size} bag does not fit under the shelf above {bag.slot}")
+    if 2 * hz + _HANDLE_TOP > slot.headroom - _WALL_CLEARANCE:
+        # a bag whose handle presses on the shelf above is clamped in its bay, not standing in it
+        values.fail(f"{prefix}bag.size", f"a {bag.size} bag with its front handle does not fit under the shelf "
+                    f"above {bag.slot}")
     if spec.restraint.cross_z is not None and spec.restraint.cross_z > 2 * hz - 0.03:
         values.fail(f"{prefix}restraint.cross_z_m",
                     f"{spec.restraint.cross_z:g} m is above the {bag.size} bag's top: must be in "
