@@ -41,10 +41,11 @@ from pathlib import Path
 from typing import Any, Literal, Mapping
 
 import numpy as np
-import yaml
 
 from flight.geometry import pose_from_rpy_deg
 from flight.robot.interface import HandPreset, Pose, Side
+from shared import values
+from shared.errors import FileFieldError, in_file, read_yaml
 
 __all__ = [
     "TemplateError",
@@ -70,8 +71,8 @@ END_EFFECTOR_SITES = {"r_palm": "right", "l_palm": "left", "r_point": "right", "
 TOUCH_PADS = ("palm", "thumb", "index", "middle", "ring", "little")
 
 
-class TemplateError(ValueError):
-    """A template file that does not follow the schema; the message says where and why."""
+class TemplateError(FileFieldError):
+    """A template file that does not follow the schema: its file, the field and why."""
 
 
 @dataclass(frozen=True)
@@ -168,165 +169,131 @@ class Template:
 # ----------------------------------------------------------------------------- parsing
 
 
-def _keys(where: str, d: Any, required: set[str], optional: set[str]) -> Mapping[str, Any]:
-    if not isinstance(d, Mapping):
-        raise TemplateError(f"{where}: expected a mapping, got {type(d).__name__}")
-    missing = required - d.keys()
-    if missing:
-        raise TemplateError(f"{where}: missing {sorted(missing)}")
-    unknown = set(d) - required - optional
-    if unknown:
-        raise TemplateError(f"{where}: unknown keys {sorted(unknown)} (allowed: {sorted(required | optional)})")
+def _section(where: str, d: Any, required: set[str], optional: set[str]) -> Mapping[str, Any]:
+    """A mapping with its required keys and no key outside ``required | optional``."""
+    values.mapping(d, where)
+    values.known(d, required | optional, f"{where}.")
+    for key in sorted(required):
+        values.required(d, key, f"{where}.")
     return d
-
-
-def _vec(where: str, v: Any, n: int) -> np.ndarray:
-    try:
-        a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        raise TemplateError(f"{where}: expected {n} numbers, got {v!r}") from None
-    if a.shape != (n,) or not np.all(np.isfinite(a)):
-        raise TemplateError(f"{where}: expected {n} finite numbers, got {v!r}")
-    return a
-
-
-def _pos(where: str, v: Any, *, minimum: float = 0.0) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v <= minimum:
-        raise TemplateError(f"{where}: expected a number > {minimum}, got {v!r}")
-    return float(v)
 
 
 def _pose(where: str, d: Mapping[str, Any]) -> Pose:
     return pose_from_rpy_deg(
-        _vec(f"{where}.position", d.get("position", [0, 0, 0]), 3),
-        _vec(f"{where}.rpy_deg", d.get("rpy_deg", [0, 0, 0]), 3),
+        np.array(values.numbers(d.get("position", [0, 0, 0]), f"{where}.position", 3)),
+        np.array(values.numbers(d.get("rpy_deg", [0, 0, 0]), f"{where}.rpy_deg", 3)),
     )
 
 
 def _preset(where: str, v: Any) -> HandPreset:
-    try:
-        return HandPreset(v)
-    except ValueError:
-        raise TemplateError(f"{where}: unknown hand preset {v!r} (known: {[p.value for p in HandPreset]})") from None
+    return HandPreset(values.choice(v, where, [p.value for p in HandPreset]))
 
 
 def _shape(where: str, d: Any) -> Shape:
-    d = _keys(where, d, {"name", "shape"}, {"extents", "radius", "length", "position", "rpy_deg"})
-    kind = d["shape"]
+    kind = values.choice(_section(where, d, {"name", "shape"}, {"extents", "radius", "length", "position", "rpy_deg"})["shape"],
+                         f"{where}.shape", ("box", "cylinder", "sphere"))
+    dims = {"box": {"extents"}, "cylinder": {"radius", "length"}, "sphere": {"radius"}}[kind]
+    _section(where, d, {"name", "shape"} | dims, {"position", "rpy_deg"})
     if kind == "box":
-        _keys(where, d, {"name", "shape", "extents"}, {"position", "rpy_deg"})
-        ext = _vec(f"{where}.extents", d["extents"], 3)
-        if np.any(ext <= 0):
-            raise TemplateError(f"{where}.extents: must be > 0, got {d['extents']!r}")
-        size: tuple[float, ...] = tuple(float(e) / 2 for e in ext)
+        size: tuple[float, ...] = tuple(e / 2 for e in values.numbers(d["extents"], f"{where}.extents", 3, low=0, open_low=True, unit="m"))
     elif kind == "cylinder":
-        _keys(where, d, {"name", "shape", "radius", "length"}, {"position", "rpy_deg"})
-        size = (_pos(f"{where}.radius", d["radius"]), _pos(f"{where}.length", d["length"]) / 2)
-    elif kind == "sphere":
-        _keys(where, d, {"name", "shape", "radius"}, {"position", "rpy_deg"})
-        size = (_pos(f"{where}.radius", d["radius"]),)
+        size = (values.number(d["radius"], f"{where}.radius", low=0, open_low=True, unit="m"),
+                values.number(d["length"], f"{where}.length", low=0, open_low=True, unit="m") / 2)
     else:
-        raise TemplateError(f"{where}.shape: expected box, cylinder or sphere, got {kind!r}")
-    return Shape(str(d["name"]), kind, size, _pose(where, d))
+        size = (values.number(d["radius"], f"{where}.radius", low=0, open_low=True, unit="m"),)
+    return Shape(values.text(d["name"], f"{where}.name"), kind, size, _pose(where, d))
+
+
+def _free_yaw(where: str, yaw: Any) -> tuple[float, ...] | Literal["any"]:
+    if yaw == "any":
+        return "any"
+    degrees = values.sequence(yaw, where, of="degrees (or 'any')")
+    if not degrees:
+        values.fail(where, "must list at least one turn in degrees, or be 'any'")
+    return tuple(float(np.deg2rad(v)) for v in values.numbers(degrees, where, len(degrees), unit="deg"))
+
+
+def _wrench(where: str, d: Any) -> WrenchRange:
+    w = _section(where, d, set(), {"force_min", "force_max"})
+    low = values.number(w.get("force_min", 0.0), f"{where}.force_min", low=0, unit="N")
+    high = w.get("force_max", float("inf"))
+    if high != float("inf"):
+        high = values.number(high, f"{where}.force_max", low=low, open_low=True, unit="N")
+    return WrenchRange(low, float(high))
+
+
+def _touch(where: str, d: Any) -> TouchExpectation:
+    t = _section(where, d, {"pads", "min"}, set())
+    pads = values.sequence(t["pads"], f"{where}.pads", of="pads")
+    if not pads:
+        values.fail(f"{where}.pads", f"must list at least one of {', '.join(TOUCH_PADS)}")
+    chosen = tuple(values.choice(p, f"{where}.pads[{i}]", TOUCH_PADS) for i, p in enumerate(pads))
+    return TouchExpectation(chosen, values.number(t["min"], f"{where}.min", low=0, open_low=True, unit="N"))
 
 
 def _waypoint(where: str, d: Any) -> Waypoint:
-    d = _keys(
-        where,
-        d,
-        {"name", "site", "position", "rpy_deg", "hand", "motion"},
-        {"on_arrival", "effort", "free_yaw", "tolerance", "wrench", "touch"},
-    )
-    site = d["site"]
-    if site not in END_EFFECTOR_SITES:
-        raise TemplateError(f"{where}.site: {site!r} is not an end-effector site {sorted(END_EFFECTOR_SITES)}")
-    motion = d["motion"]
-    if motion not in MOTIONS:
-        raise TemplateError(f"{where}.motion: expected one of {list(MOTIONS)}, got {motion!r}")
-    tol = _keys(f"{where}.tolerance", d.get("tolerance", {}), set(), {"position", "angle_deg"})
+    d = _section(where, d, {"name", "site", "position", "rpy_deg", "hand", "motion"},
+                 {"on_arrival", "effort", "free_yaw", "tolerance", "wrench", "touch"})
+    tol = _section(f"{where}.tolerance", d.get("tolerance", {}), set(), {"position", "angle_deg"})
     tolerance = Tolerance(
-        _pos(f"{where}.tolerance.position", tol.get("position", 0.01)),
-        float(np.deg2rad(_pos(f"{where}.tolerance.angle_deg", tol.get("angle_deg", 3.0)))),
+        values.number(tol.get("position", 0.01), f"{where}.tolerance.position", low=0, open_low=True, unit="m"),
+        float(np.deg2rad(values.number(tol.get("angle_deg", 3.0), f"{where}.tolerance.angle_deg", low=0, open_low=True,
+                                       unit="deg"))),
     )
-    yaw = d.get("free_yaw", [0.0])
-    if yaw == "any":
-        free_yaw: tuple[float, ...] | Literal["any"] = "any"
-    else:
-        if not isinstance(yaw, list) or not yaw:
-            raise TemplateError(f"{where}.free_yaw: expected a list of degrees or 'any', got {yaw!r}")
-        free_yaw = tuple(float(np.deg2rad(v)) for v in _vec(f"{where}.free_yaw", yaw, len(yaw)))
-    wrench = None
-    if "wrench" in d:
-        w = _keys(f"{where}.wrench", d["wrench"], set(), {"force_min", "force_max"})
-        wrench = WrenchRange(float(w.get("force_min", 0.0)), float(w.get("force_max", float("inf"))))
-        if not 0 <= wrench.force_min < wrench.force_max:
-            raise TemplateError(f"{where}.wrench: need 0 <= force_min < force_max, got {d['wrench']!r}")
-    touch = None
-    if "touch" in d:
-        t = _keys(f"{where}.touch", d["touch"], {"pads", "min"}, set())
-        pads = tuple(t["pads"]) if isinstance(t["pads"], list) else ()
-        if not pads or any(p not in TOUCH_PADS for p in pads):
-            raise TemplateError(f"{where}.touch.pads: expected a list from {list(TOUCH_PADS)}, got {t['pads']!r}")
-        touch = TouchExpectation(pads, _pos(f"{where}.touch.min", t["min"]))
-    effort = d.get("effort", 1.0)
-    if isinstance(effort, bool) or not isinstance(effort, (int, float)) or not 0.0 < effort <= 1.0:
-        raise TemplateError(f"{where}.effort: expected a grip effort in (0, 1], got {effort!r}")
     return Waypoint(
-        name=str(d["name"]),
-        site=site,
+        name=values.text(d["name"], f"{where}.name"),
+        site=values.choice(d["site"], f"{where}.site", END_EFFECTOR_SITES),
         pose=_pose(where, d),
         hand=_preset(f"{where}.hand", d["hand"]),
-        motion=motion,
+        motion=values.choice(d["motion"], f"{where}.motion", MOTIONS),
         tolerance=tolerance,
         on_arrival=_preset(f"{where}.on_arrival", d["on_arrival"]) if "on_arrival" in d else None,
-        free_yaw=free_yaw,
-        wrench=wrench,
-        touch=touch,
-        effort=float(effort),
+        free_yaw=_free_yaw(f"{where}.free_yaw", d.get("free_yaw", [0.0])),
+        wrench=_wrench(f"{where}.wrench", d["wrench"]) if "wrench" in d else None,
+        touch=_touch(f"{where}.touch", d["touch"]) if "touch" in d else None,
+        effort=values.number(d.get("effort", 1.0), f"{where}.effort", low=0, high=1, open_low=True),
     )
 
 
 def _waypoint_set(where: str, name: str, d: Any) -> WaypointSet:
-    d = _keys(where, d, {"waypoints"}, {"description"})
-    raw = d["waypoints"]
-    if not isinstance(raw, list) or not raw:
-        raise TemplateError(f"{where}.waypoints: expected a non-empty list")
+    d = _section(where, d, {"waypoints"}, {"description"})
+    raw = values.sequence(d["waypoints"], f"{where}.waypoints", of="waypoints")
+    if not raw:
+        values.fail(f"{where}.waypoints", "must list at least one waypoint")
     wps = tuple(_waypoint(f"{where}.waypoints[{i}]", w) for i, w in enumerate(raw))
     names = [w.name for w in wps]
     if len(set(names)) != len(names):
-        raise TemplateError(f"{where}: duplicate waypoint names {names}")
+        values.fail(f"{where}.waypoints", f"duplicate waypoint names {names}")
     sides = {w.side for w in wps}
     if len(sides) != 1:
-        raise TemplateError(f"{where}: all waypoints of a set must use one hand, got {sorted(sides)}")
+        values.fail(f"{where}.waypoints", f"all waypoints of a set must use one hand, got {sorted(sides)}")
     return WaypointSet(name, str(d.get("description", "")), wps)
 
 
 def parse_template(data: Any, *, source: str = "<template>") -> Template:
-    """Validate one template document; raises :class:`TemplateError` naming the bad field."""
-    d = _keys(source, data, {"name", "collision", "waypoint_sets"}, {"description"})
-    if not isinstance(d["collision"], list):
-        raise TemplateError(f"{source}.collision: expected a list of shapes")
-    shapes = tuple(_shape(f"{source}.collision[{i}]", s) for i, s in enumerate(d["collision"]))
-    sets = d["waypoint_sets"]
-    if not isinstance(sets, Mapping) or not sets:
-        raise TemplateError(f"{source}.waypoint_sets: expected a non-empty mapping")
-    return Template(
-        name=str(d["name"]),
-        description=str(d.get("description", "")),
-        collision=shapes,
-        waypoint_sets={str(k): _waypoint_set(f"{source}.waypoint_sets.{k}", str(k), v) for k, v in sets.items()},
-    )
+    """Validate one template document; raises :class:`TemplateError` naming ``source``, the bad
+    field and its rule; nothing of a refused document is kept."""
+    with in_file(source, TemplateError):
+        d = _section("template", data, {"name", "collision", "waypoint_sets"}, {"description"})
+        shapes = tuple(_shape(f"collision[{i}]", s)
+                       for i, s in enumerate(values.sequence(d["collision"], "collision", of="shapes")))
+        sets = values.mapping(d["waypoint_sets"], "waypoint_sets")
+        if not sets:
+            values.fail("waypoint_sets", "must name at least one waypoint set")
+        return Template(
+            name=values.text(d["name"], "name"),
+            description=str(d.get("description", "")),
+            collision=shapes,
+            waypoint_sets={str(k): _waypoint_set(f"waypoint_sets.{k}", str(k), v) for k, v in sets.items()},
+        )
 
 
 def load_template(path: str | Path) -> Template:
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise TemplateError(f"{path}: not valid YAML: {e}") from None
-    template = parse_template(data, source=path.name)
-    if template.name != path.stem:
-        raise TemplateError(f"{path}: name {template.name!r} must equal the file name {path.stem!r}")
+    """The template file at ``path``, whose ``name`` must be its file's stem."""
+    data = read_yaml(path, TemplateError)
+    template = parse_template(data, source=str(path))
+    if template.name != Path(path).stem:
+        raise TemplateError(str(path), "name", f"must equal the file's name {Path(path).stem!r}, got {template.name!r}")
     return template
 
 

@@ -54,11 +54,11 @@ def test_a_new_object_needs_only_a_new_file(tmp_path: Path) -> None:
         (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][0].update(hand="fist"), "hand"),
         (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][0].update(motion="jump"), "motion"),
         (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][0].update(site="r_elbow"), "site"),
-        (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][0].update(speed=3), "unknown keys"),
+        (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][0].update(speed=3), r"waypoints\[0\]\.speed: unknown field"),
         (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][1].update(site="l_palm"), "one hand"),
         (lambda d: d["collision"][0].update(extents=[0.2, -1, 0.3]), "extents"),
         (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][1].update(wrench={"force_min": 9, "force_max": 3}), "wrench"),
-        (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][0].pop("position"), "missing"),
+        (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][0].pop("position"), r"waypoints\[0\]\.position: required"),
         (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][1].update(effort=1.5), r"\.effort"),
         (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][1].update(effort=0), r"\.effort"),
         (lambda d: d["waypoint_sets"]["front_handle_right"]["waypoints"][1].update(effort="soft"), r"\.effort"),
@@ -84,8 +84,22 @@ def test_grip_effort_is_read_per_waypoint_and_defaults_to_full() -> None:
 
 def test_file_name_must_match(tmp_path: Path) -> None:
     (tmp_path / "other.yaml").write_text(yaml.safe_dump(_doc()))
-    with pytest.raises(TemplateError, match="file name"):
+    with pytest.raises(TemplateError, match="file's name"):
         load_template(tmp_path / "other.yaml")
+
+
+def test_a_broken_template_file_is_named_with_its_field_and_rule(tmp_path: Path) -> None:
+    doc = _doc()
+    doc["waypoint_sets"]["front_handle_right"]["waypoints"][1]["effort"] = 1.5
+    path = tmp_path / "ctb.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(TemplateError) as refused:
+        load_template(path)
+    assert str(refused.value) == (f"{path}: waypoint_sets.front_handle_right.waypoints[1].effort: "
+                                  "must be in (0, 1], got 1.5")
+    path.write_text("name: [ctb")
+    with pytest.raises(TemplateError, match=rf"{path}: file: not valid YAML"):
+        load_template(path)
 
 
 def _scene_on_bus() -> tuple[PlanningScene, TopicBus]:

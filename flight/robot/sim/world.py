@@ -39,7 +39,7 @@ __all__ = [
     "BAG_HALF",
     "BAG_POSE",
     "BAY",
-    "MarkerSpec",
+    "PrintedMarker",
     "OPS_DIR",
     "World",
     "build_world",
@@ -68,8 +68,9 @@ _RACK_RGBA = "0.72 0.74 0.78 1"
 
 
 @dataclass(frozen=True)
-class MarkerSpec:
-    """One printed marker, as the object dictionary describes it."""
+class PrintedMarker:
+    """One marker as the world prints it: its object, and its pose on that object (the inverse of
+    the dictionary's object-in-marker pose)."""
 
     object: str
     id: int
@@ -84,7 +85,7 @@ class World:
 
     model: mujoco.MjModel
     xml: str
-    markers: dict[int, MarkerSpec]
+    markers: dict[int, PrintedMarker]
     marker_geom: dict[int, int]  # marker id -> geom id
     hooks: list[Any] = field(default_factory=list)  # faults (flight/robot/sim/faults.py), called by physics
     spec: WorldSpec = field(default_factory=WorldSpec)
@@ -114,18 +115,18 @@ def _quat_wxyz(rot: Rotation) -> np.ndarray:
     return np.array([w, x, y, z])
 
 
-def load_markers(objects_yaml: Path) -> dict[int, MarkerSpec]:
+def load_markers(objects_yaml: Path) -> dict[int, PrintedMarker]:
     """The dictionary's markers as the world prints them (read by the one dictionary parser, so
     a malformed file is refused naming its file and field: :class:`DictionaryError`)."""
     dictionary = load_dictionary(objects_yaml)
     if dictionary.aruco_dictionary != "DICT_4X4_50":
         raise DictionaryError(str(objects_yaml), "aruco_dictionary", "the simulated world prints DICT_4X4_50 markers only")
-    out: dict[int, MarkerSpec] = {}
+    out: dict[int, PrintedMarker] = {}
     for obj in dictionary.objects.values():
         for m in obj.markers:
             inv = rotation_of(m.object_in_marker).inv()
             quiet = m.quiet_zone if m.quiet_zone is not None else 0.2 * m.size
-            out[m.id] = MarkerSpec(obj.name, m.id, m.size, quiet, (-inv.apply(m.object_in_marker.position), _quat_wxyz(inv)))
+            out[m.id] = PrintedMarker(obj.name, m.id, m.size, quiet, (-inv.apply(m.object_in_marker.position), _quat_wxyz(inv)))
     return out
 
 
@@ -159,7 +160,7 @@ def _rack(world: ET.Element, map_yaml: Path, rack: tuple[np.ndarray, np.ndarray]
     return front
 
 
-def _printed(marker: MarkerSpec, spec: WorldSpec, lift: np.ndarray) -> MarkerSpec:
+def _printed(marker: PrintedMarker, spec: WorldSpec, lift: np.ndarray) -> PrintedMarker:
     """The marker as printed and stuck on: its error in its own face's plane, plus ``lift``
     (object frame) for a half CTB, whose markers keep their place relative to the front handle."""
     err = spec.markers.get(marker.id)
@@ -170,10 +171,10 @@ def _printed(marker: MarkerSpec, spec: WorldSpec, lift: np.ndarray) -> MarkerSpe
     if err is not None:
         pos = pos + r_m.apply([err.dx_m, err.dy_m, 0.0])
         r_m = r_m * Rotation.from_euler("z", err.rot_deg, degrees=True)
-    return MarkerSpec(marker.object, marker.id, marker.size, marker.quiet_zone, (pos + lift, _quat_wxyz(r_m)))
+    return PrintedMarker(marker.object, marker.id, marker.size, marker.quiet_zone, (pos + lift, _quat_wxyz(r_m)))
 
 
-def _marker_geom(body: ET.Element, spec: MarkerSpec) -> None:
+def _marker_geom(body: ET.Element, spec: PrintedMarker) -> None:
     pos, quat = spec.marker_in_object
     half = spec.size / 2 + spec.quiet_zone
     # a thin plate whose +z face carries the texture: image right = geom +x, image up = geom +y;
@@ -193,7 +194,7 @@ def _bag_pose(spec: WorldSpec, rack: tuple[np.ndarray, np.ndarray]) -> tuple[np.
     return rot @ p_map + shift, np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
 
 
-def _bag(world: ET.Element, markers: Sequence[MarkerSpec], spec: WorldSpec,
+def _bag(world: ET.Element, markers: Sequence[PrintedMarker], spec: WorldSpec,
          pose: tuple[np.ndarray, np.ndarray]) -> None:
     pos, quat = pose
     bag = ET.SubElement(world, "body", name="ctb", pos=_f(*pos), quat=_f(*quat))
@@ -246,7 +247,7 @@ def _template_lift(size: str) -> np.ndarray:
 
 
 def _others(world: ET.Element, spec: WorldSpec, rack: tuple[np.ndarray, np.ndarray],
-            markers: dict[str, list[MarkerSpec]]) -> dict[str, tuple[str, np.ndarray]]:
+            markers: dict[str, list[PrintedMarker]]) -> dict[str, tuple[str, np.ndarray]]:
     """What stands in the other slots, fixed to the rack (the robot does not handle them): bags
     carrying their slot's bag object's markers (placed as the ctb's, a half bag's as a half
     CTB's), or boxes without markers; returns the bags' slots, bodies and template frames."""
@@ -302,7 +303,7 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     faults with ``on_build(world)`` edit the model."""
     spec = spec if spec is not None else WorldSpec()
     markers = load_markers(Path(objects_yaml))
-    by_object: dict[str, list[MarkerSpec]] = {}
+    by_object: dict[str, list[PrintedMarker]] = {}
     for marker in markers.values():
         by_object.setdefault(marker.object, []).append(marker)
     unknown = set(by_object) - {"ctb", "restraint", *(other_bag_object(s) for s in SLOTS)}
