@@ -190,12 +190,13 @@ def _preset(where: str, v: Any) -> HandPreset:
 
 
 def _shape(where: str, d: Any) -> Shape:
-    kind = values.choice(_section(where, d, {"name", "shape"}, {"extents", "radius", "length", "position", "rpy_deg"})["shape"],
-                         f"{where}.shape", ("box", "cylinder", "sphere"))
+    section = _section(where, d, {"name", "shape"}, {"extents", "radius", "length", "position", "rpy_deg"})
+    kind = values.choice(section["shape"], f"{where}.shape", ("box", "cylinder", "sphere"))
     dims = {"box": {"extents"}, "cylinder": {"radius", "length"}, "sphere": {"radius"}}[kind]
     _section(where, d, {"name", "shape"} | dims, {"position", "rpy_deg"})
     if kind == "box":
-        size: tuple[float, ...] = tuple(e / 2 for e in values.numbers(d["extents"], f"{where}.extents", 3, low=0, open_low=True, unit="m"))
+        extents = values.numbers(d["extents"], f"{where}.extents", 3, low=0, open_low=True, unit="m")
+        size: tuple[float, ...] = tuple(e / 2 for e in extents)
     elif kind == "cylinder":
         size = (values.number(d["radius"], f"{where}.radius", low=0, open_low=True, unit="m"),
                 values.number(d["length"], f"{where}.length", low=0, open_low=True, unit="m") / 2)
