@@ -7,6 +7,7 @@ decides on the world's truth."""
 
 from __future__ import annotations
 
+import json
 import math
 import sqlite3
 import time
@@ -154,7 +155,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
         watch.success_at = None  # the stow's success is what counts from here
     cid, t0, final, stopped = trial.run(mission, args, mission_wait, wall_wait, say, after_row)
     truth = watch.poll()
-    figures = mission_figures(console, t0, final, setup_help=(setup or {}).get("help_requests", 0))
+    figures = mission_figures(console, t0, final, after_row)
     started = (truth or {}).get("mission_started")
     if setup is not None:  # the stow's own start on board, not the setup's
         started = ((final or {}).get("body", {}).get("figures") or {}).get("started", started)
@@ -225,9 +226,9 @@ def after_abort(operator: ScriptedOperator, clock: Any, grace: float) -> str | N
     return f"the operator aborted at t={last['t']:.1f} and no final report came down within {grace:.0f} s"
 
 
-def mission_figures(console: Console, t0: float, final: dict[str, Any] | None, setup_help: int = 0) -> dict[str, Any]:
-    """What the ground's records say about the trial (``setup_help``: the help requests of a
-    setup command before it, not the task's)."""
+def mission_figures(console: Console, t0: float, final: dict[str, Any] | None, after_row: int = 0) -> dict[str, Any]:
+    """What the ground's records say about the trial (``after_row``: the downlink row of a setup
+    command's final report; its help requests are the setup's, not the task's)."""
     conn = console.conn
     by_name = dict(conn.execute("SELECT name, COUNT(*) FROM commands GROUP BY name").fetchall())
     rejected = [dict(zip(("id", "name", "code", "detail"), r)) for r in conn.execute(
@@ -238,7 +239,8 @@ def mission_figures(console: Console, t0: float, final: dict[str, Any] | None, s
         "commands_refused": rejected, "sim_time_s": (final["received_at"] if final else now) - t0,
         "final_report": None, "final_delay_s": None, "recoveries": 0,
     }
-    out["help_requests"] -= setup_help
+    out["help_asked"] = help_asked(conn, after_row)
+    out["help_requests"] = len(out["help_asked"])
     if final is not None:
         body = final["body"]
         figures = body.get("figures") or {}
@@ -247,6 +249,18 @@ def mission_figures(console: Console, t0: float, final: dict[str, Any] | None, s
         out["final_delay_s"] = final["received_at"] - body["t"]
         out["recoveries"] = int(figures.get("recoveries_tactile", 0) or 0)
     return out
+
+
+def help_asked(conn: sqlite3.Connection, after_row: int = 0) -> list[dict[str, Any]]:
+    """Every help request the ground received after downlink row ``after_row``, answered or not:
+    its element, reason and on-board time."""
+    rows = conn.execute("SELECT body FROM downlink WHERE type='HelpRequest' AND id > ? ORDER BY id", (after_row,))
+    asked = []
+    for (body,) in rows:
+        request = json.loads(body)
+        asked.append({"id": request.get("id"), "element": request.get("element"), "reason": request.get("reason"),
+                      "t": request.get("t")})
+    return asked
 
 
 def ground_counts(conn: sqlite3.Connection) -> dict[str, int]:

@@ -61,7 +61,7 @@ class ConditionStats:
     bytes_down: list[float] = field(default_factory=list)
     bytes_total: list[float] = field(default_factory=list)  # trials with both directions counted
     failure_reasons: Counter = field(default_factory=Counter)
-    help_reasons: Counter = field(default_factory=Counter)  # "element: reason" of each help request answered
+    help_reasons: Counter = field(default_factory=Counter)  # "element: reason" of each help request, answered or not
     group: str = ""  # the task (a sweep over tasks) or the scenario file the trials are of
     scenarios: set[str] = field(default_factory=set)  # the scenario files the trials came from
 
@@ -97,9 +97,8 @@ def condition_stats(rows: Sequence[dict[str, Any]]) -> list[ConditionStats]:
         s.trials += 1
         if row.get("scenario"):
             s.scenarios.add(str(row["scenario"]))
-        for decision in row.get("operator_decisions") or []:
-            if isinstance(decision, dict) and decision.get("reason"):
-                s.help_reasons[_reason_class(f"{decision.get('element') or '?'}: {decision['reason']}")] += 1
+        for request in _help_asked(row):
+            s.help_reasons[_reason_class(f"{request.get('element') or '?'}: {request['reason']}")] += 1
         outcome = row.get("outcome") if row.get("outcome") in OUTCOME_LABELS else "failed"
         s.counts[outcome] += 1
         if outcome == "failed":
@@ -115,6 +114,15 @@ def condition_stats(rows: Sequence[dict[str, Any]]) -> list[ConditionStats]:
         if up is not None and down is not None:
             s.bytes_total.append(up + down)
     return list(stats.values())
+
+
+def _help_asked(row: dict[str, Any]) -> list[dict[str, Any]]:
+    """The trial's help requests with a reason: every one the ground received (``help_asked``),
+    or, in a summary written before it was kept, the ones the operator answered."""
+    asked = row.get("help_asked")
+    if asked is None:
+        asked = row.get("operator_decisions") or []
+    return [r for r in asked if isinstance(r, dict) and r.get("reason")]
 
 
 # (ConditionStats list, row key): times only from successful trials (a failed trial's time says

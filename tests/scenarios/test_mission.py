@@ -133,6 +133,8 @@ def test_restraint_marker_beyond_the_search_asks_once_and_the_operators_adjust_f
     events = [r[0] for r in downlink(s, "SELECT json_extract(body, '$.name') FROM downlink WHERE type='Event'")]
     assert "recover" in events  # the press missed, the check caught it, the robot tried on its own first
     assert s["help_requests"] == 1 and not s["operator_decisions"], why(s)  # none by the script
+    [asked] = s["help_asked"]  # the summary keeps the request the person answered, not only the script's
+    assert "search_exhausted" in asked["reason"], why(s)
     req = answered["request"]
     assert "search_exhausted" in req["reason"] and req["view"]["size"] == [640, 480], req["reason"]
     # the robot's templates came down with the snapshot's camera and were drawn on it

@@ -63,6 +63,17 @@ def test_a_sweep_over_tasks_gives_the_papers_table_per_task() -> None:
     assert "| Task | Condition |" in overview and "| stow-ctb | lunar-supervisory | supervisory |" in overview
 
 
+def test_help_reasons_count_every_request_asked_not_only_those_answered() -> None:
+    rows = _rows("remove-ctb-paper", "remove-ctb", 3, failed=1)
+    # the failed trial asked twice; the operator answered the first, the time limit came before the second
+    rows[0]["operator_decisions"] = [{"request": "h1", "element": "press", "reason": "no_plan", "action": "retry"}]
+    rows[0]["help_asked"] = [{"id": "h1", "element": "press", "reason": "no_plan"},
+                             {"id": "h2", "element": "press", "reason": "search_exhausted"}]
+    rows[1]["help_asked"] = []
+    [stats] = condition_stats(rows)
+    assert stats.help_reasons == {"press: no_plan": 1, "press: search_exhausted": 1}
+
+
 def test_files_of_one_task_are_reported_per_file_each_with_its_reference() -> None:
     rows = _rows("remove-ctb-paper", "remove-ctb", 20, helped=2, failed=1) + _rows("remove-ctb-upper", "remove-ctb", 4)
     assert grouping(rows) == "scenario"
