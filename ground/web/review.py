@@ -3,9 +3,10 @@ recordings in rerun's web viewer, all served by the station itself behind its lo
 
 The viewer's program (HTML-less: ``re_viewer.js`` and its WebAssembly) ships inside the rerun
 CLI, which serves it over HTTP. :class:`ViewerAssets` starts that CLI on demand, bound to
-loopback only, fetches each file once and keeps it, and stops the process by its PID when the
-station stops; the browser never talks to it (it fetches the program and the ``.rrd`` files from
-the station, with the station's session cookie)."""
+loopback only, fetches the files once, keeps them and stops the process by its PID at once, so
+no child of the station outlives it even when the station is killed; the browser never talks to
+it (it fetches the program and the ``.rrd`` files from the station, with the station's session
+cookie)."""
 
 from __future__ import annotations
 
@@ -90,21 +91,29 @@ class ViewerAssets:
         raise ViewerError(f"the rerun web viewer server did not answer within {_START_TIMEOUT_S:g} s")
 
     def file(self, name: str) -> tuple[bytes, str]:
-        """One of the viewer's files and its media type (fetched once, then kept)."""
+        """One of the viewer's files and its media type (all fetched at the first ask, then kept)."""
         if name not in _ASSET_NAMES:
             raise ViewerError(f"no viewer file {name!r}")
         with self._lock:
             if name not in self._files:
-                base = self._start()
-                try:
-                    with urllib.request.urlopen(f"{base}/{name}", timeout=60) as r:
-                        self._files[name] = (r.read(), r.headers.get_content_type())
-                except (OSError, urllib.error.HTTPError) as exc:
-                    raise ViewerError(f"the rerun web viewer server did not give {name}: {exc}") from None
+                self._fetch_all()
             return self._files[name]
 
+    def _fetch_all(self) -> None:
+        """Every viewer file from a CLI started for it and stopped as soon as it has given them."""
+        base = self._start()
+        try:
+            for asset in sorted(_ASSET_NAMES - self._files.keys()):
+                try:
+                    with urllib.request.urlopen(f"{base}/{asset}", timeout=60) as r:
+                        self._files[asset] = (r.read(), r.headers.get_content_type())
+                except (OSError, urllib.error.HTTPError) as exc:
+                    raise ViewerError(f"the rerun web viewer server did not give {asset}: {exc}") from None
+        finally:
+            self.stop()
+
     def stop(self) -> None:
-        """Stop the viewer's server (this process's child, by its PID)."""
+        """Stop the viewer's server if it runs (this process's child, by its PID)."""
         process, self.process, self.base = self.process, None, None
         if process is None or process.poll() is not None:
             return
