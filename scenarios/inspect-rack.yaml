@@ -1,6 +1,6 @@
 # "Inspect the rack" (issue 14): one operator command; the robot looks into every slot and reports
 # which hold a bag, each with its estimated pose and how sure. The judge compares the report with
-# the world's truth: every slot right (bag or no bag: 0 missed, 0 phantom), each bag within 2 cm.
+# the world's truth: every slot right (bag or no bag: 0 missed, 0 phantom), each bag within 1 cm.
 # `scenarios run inspect-rack` without --world draws its world from this file's world: section.
 name: inspect-rack
 description: Inspect every slot of the rack over the lunar link, on a varied world.

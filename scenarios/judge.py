@@ -32,7 +32,7 @@ __all__ = ["INSPECT_TOLERANCE_M", "MIN_BAG_OUT_M", "Verdict", "bag_held", "inspe
            "judge_inspection", "stow_conditions", "success_conditions", "TruthWatch", "read_truth"]
 
 MIN_BAG_OUT_M = 0.3
-INSPECT_TOLERANCE_M = 0.02  # a reported bag's position against the truth
+INSPECT_TOLERANCE_M = 0.01  # a reported bag's position against the truth (issue 14: within 1 cm)
 
 
 @dataclass(frozen=True)

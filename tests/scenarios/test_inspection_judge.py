@@ -19,7 +19,7 @@ def _final(table: dict, outcome: str = "succeeded") -> dict:
     return {"outcome": outcome, "t": 85.0, "figures": {"inspection": table}}
 
 
-GOOD = {"lower-left": _row([2.176, 0.871, 1.209]), "lower-middle": {"bag": None}, "upper-left": _row([2.18, 0.86, 1.86])}
+GOOD = {"lower-left": _row([2.176, 0.871, 1.209]), "lower-middle": {"bag": None}, "upper-left": _row([2.176, 0.86, 1.86])}
 
 
 def test_a_report_that_matches_the_world_succeeds_in_its_task_time() -> None:
@@ -36,6 +36,8 @@ def test_missed_phantom_off_and_uninspected_slots_are_each_named() -> None:
         "lower-left: a bag missed", "lower-middle: a phantom bag (bag_x)",
         "upper-left: the bag reported 2.5 cm from where it is"]
     assert inspection_errors({}, TRUTH["slot_bags"], SLOTS[:1]) == ["lower-left: not inspected"]
+    near = {**GOOD, "upper-left": _row([2.17, 0.86, 1.872])}  # 1.2 cm off: over the 1 cm
+    assert inspection_errors(near, TRUTH["slot_bags"], SLOTS) == ["upper-left: the bag reported 1.2 cm from where it is"]
     verdict = judge_inspection(TRUTH, _final(wrong), SLOTS, help_requests=0, time_limit_s=300.0)
     assert verdict.outcome == "failed" and "a bag missed" in (verdict.failure_reason or "")
     assert judge_inspection(TRUTH, _final(GOOD, "failed"), SLOTS, help_requests=0, time_limit_s=None).outcome == "failed"
