@@ -3,10 +3,12 @@ composed on the page written as the library's YAML and checked with
 :func:`shared.procedure.check_procedure` (the check of ``ground procedure check`` and of the
 flight), saved under the run folder's ``procedures/``, and the built-in missions as examples.
 
-A composed Block comes as JSON: ``{"doc", "children": {NAME: {"type", "params": {P: TEXT},
-"timeout"?}}, "subscriptions": [{"source", "event", "target", "handler", "autonomy"?}]}``; a
-parameter's text is read as the manifest declares it (a ``str`` stays text, a number is read
-as one, lists and dicts as YAML), so a value the check refuses is refused for what it is.
+A composed Block comes as JSON: ``{"doc", "params": {NAME: {"type", "default"?: TEXT, "range"?:
+[TEXT, TEXT], "doc"?}}, "children": {NAME: {"type", "params": {P: TEXT}, "timeout"?}},
+"subscriptions": [{"source", "event", "target", "handler", "autonomy"?}]}``; a parameter's text
+is read as the manifest (or the Block's own declaration, for a default) types it (a ``str`` stays
+text, a number is read as one, lists and dicts as YAML; ``$name`` is a Block parameter), so a
+value the check refuses is refused for what it is.
 The examples are the Block files of the missions the flight listed, read from the repository's
 ``flight/task_library/blocks/`` (the ground never imports the flight; it reads the files as text)."""
 
@@ -72,17 +74,42 @@ def _value(text: Any, spec: Param | None) -> Any:
         return text
 
 
+def _declaration(name: str, raw: Any) -> dict[str, Any]:
+    """One Block parameter's declaration from the page: its type, and its default and range read
+    as that type (what the check refuses, it refuses naming the parameter)."""
+    if not isinstance(raw, dict) or not isinstance(raw.get("type"), str):
+        raise EditorError(f"the Block parameter {name!r} must be {{type, default?, range?, doc?}}")
+    try:
+        kind = Param.type_from_name(raw["type"])
+    except ValueError:
+        raise EditorError(f"the Block parameter {name!r} has no known type: {raw['type']!r}") from None
+    out: dict[str, Any] = {"type": raw["type"]}
+    if raw.get("default") not in (None, ""):
+        out["default"] = _value(raw["default"], Param(name, kind))
+    else:
+        out["required"] = True
+    bounds = raw.get("range")
+    if isinstance(bounds, list) and any(b not in (None, "") for b in bounds):
+        out["range"] = [_value(b, Param(name, float)) for b in bounds]
+    if raw.get("doc"):
+        out["doc"] = str(raw["doc"])
+    return out
+
+
 def compose(block: Any, manifest: Manifest) -> str:
     """The composed Block as the library's YAML (EditorError if it is not shaped as one)."""
     if not isinstance(block, dict):
         raise EditorError("the block must be a JSON object")
     children, subs = block.get("children") or {}, block.get("subscriptions") or []
-    if not isinstance(children, dict) or not isinstance(subs, list):
-        raise EditorError("the block's children must be a mapping and its subscriptions a list")
+    declared = block.get("params") or {}
+    if not isinstance(children, dict) or not isinstance(subs, list) or not isinstance(declared, dict):
+        raise EditorError("the block's params and children must be mappings and its subscriptions a list")
     out: dict[str, Any] = {}
     if block.get("doc"):
         out["doc"] = str(block["doc"])
     out["outcomes"] = ["succeeded", "failed"]
+    if declared:
+        out["params"] = {str(name): _declaration(str(name), raw) for name, raw in declared.items()}
     elements: dict[str, Any] = {}
     for name, child in children.items():
         if not isinstance(child, dict) or not isinstance(child.get("type"), str) or \
@@ -151,4 +178,5 @@ def example(name: str, missions: list[str]) -> dict[str, Any]:
     subs = [{"source": s.source, "event": s.event, "target": s.target, "handler": s.handler,
              "autonomy": s.autonomy.label if s.autonomy.value else None} for s in doc.subscriptions]
     return {"name": name, "file": str(path.relative_to(EXAMPLES.parents[2])), "text": text, "doc": doc.doc,
-            "outcomes": list(doc.outcomes), "inputs": list(doc.inputs), "children": children, "subscriptions": subs}
+            "outcomes": list(doc.outcomes), "inputs": list(doc.inputs), "children": children, "subscriptions": subs,
+            "params": {p.name: p.to_dict() for p in doc.params}}

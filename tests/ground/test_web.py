@@ -314,6 +314,24 @@ def test_the_editor_builds_a_block_checks_it_on_the_field_saves_and_sends_it(bro
         duration.locator("input").fill("5")
         page.wait_for_function("() => document.getElementById('check-status').textContent === 'no problems'")
         assert "bad" not in duration.get_attribute("class")
+        # a parameter of the Block itself, which the element's field names: its default out of its range first
+        for field, value in (("#param-name", "pause_s"), ("#param-default", "90"), ("#param-low", "0"),
+                             ("#param-high", "60"), ("#param-doc", "how long to pause")):
+            page.fill(field, value)
+        page.click("#add-param")
+        assert page.locator('[data-param="pause_s"]').inner_text().startswith("$pause_s: float [0, 60] = 90")
+        page.wait_for_function("() => document.getElementById('check-status').textContent === '1 problem'")
+        assert "bad parameter declaration" in page.locator("#issues").inner_text()
+        assert "must be in [0, 60], got 90" in page.locator("#issues").inner_text()
+        page.locator('[data-param="pause_s"] button').click()
+        for field, value in (("#param-name", "pause_s"), ("#param-default", "5"), ("#param-low", "0"),
+                             ("#param-high", "60")):
+            page.fill(field, value)
+        page.click("#add-param")
+        duration.locator("input").fill("$pause_s")  # offered in the field's list
+        assert page.locator('#block-refs option[value="$pause_s"]').count() == 1
+        page.wait_for_function("() => document.getElementById('check-status').textContent === 'no problems'"
+                               " && document.getElementById('yaml').textContent.includes('$pause_s')")
         page.fill("#block-name", "../pause")
         page.click("#save")
         _refused(page, "save refused: the procedure's name '../pause' must be a word")
@@ -325,7 +343,9 @@ def test_the_editor_builds_a_block_checks_it_on_the_field_saves_and_sends_it(bro
         text = path.read_text()
         doc = parse_procedure(text, str(path), "short_pause")
         assert check_procedure(doc, manifest) == []
-        assert doc.children["pause"].type == "wait" and doc.children["pause"].params == {"duration": 5.0}
+        assert doc.children["pause"].type == "wait" and doc.children["pause"].params == {"duration": "$pause_s"}
+        [pause_s] = doc.params
+        assert (pause_s.name, pause_s.type, pause_s.default, pause_s.range) == ("pause_s", float, 5.0, (0.0, 60.0))
         assert [(s.source, s.event, s.target, s.handler) for s in doc.subscriptions] == [
             ("self", "start", "pause", "start"), ("pause", "done", "self", "succeeded")]
         assert _commands(db) == []  # nothing went up while a problem stood
@@ -341,7 +361,8 @@ def test_the_editor_builds_a_block_checks_it_on_the_field_saves_and_sends_it(bro
         press = page.locator('[data-node="press_buckle"]')
         press.wait_for()
         assert press.locator('[data-field="children.press_buckle.params.plan_type"] input').is_disabled()
-        assert page.locator("#save").is_disabled()
+        assert page.locator("#save").is_disabled() and page.locator("#add-param").is_disabled()
+        assert page.locator('[data-param="search_budget_s"]').inner_text().startswith("$search_budget_s: float [10, 600] = 150")
         assert page.locator("#yaml").inner_text().strip() == MISSION_FILE.read_text().strip()
     finally:
         served.stop()

@@ -2,10 +2,11 @@
 // fields, subscriptions as edges, laid out in layers from the Block's start. Every change is
 // checked by the station (the check of `ground procedure check`); its problems are drawn on
 // the node and the field they name. Saving and sending are POSTs the station refuses while a
-// problem stands. A built-in mission opens read-only as an example.
+// problem stands. A built-in mission opens read-only as an example. The Block's own parameters are
+// declared beside the library; an element's field takes one as "$name" (offered in its list).
 "use strict";
 let lib = null;                                // {elements, missions, examples}
-const own = { children: {}, subscriptions: [] };  // the Block being composed; param values as typed text
+const own = { params: {}, children: {}, subscriptions: [] };  // the Block being composed; values as typed text
 let shown = own;                               // own, or an example (read-only)
 let checkTimer = null;
 window.r2 = { checks: 0 };                     // checks answered (the test waits on it)
@@ -35,9 +36,11 @@ function paramInput(name, pname, spec, value) {
   if (spec && (spec.choices || spec.type === "bool")) {
     input = el("select", {}, el("option", { value: "" }, "(default)"),
       ...(spec.choices || ["true", "false"]).map((c) => el("option", { value: asText(c) }, asText(c))));
+    if (isOwn()) input.append(...Object.keys(own.params).map((p) => el("option", { value: "$" + p }, "$" + p)));
   } else {
-    input = el("input", { type: spec && (spec.type === "float" || spec.type === "int") ? "number" : "text", step: "any" });
-    if (spec && spec.range) { input.min = spec.range[0]; input.max = spec.range[1]; }
+    // text, not a number input: a field may name a Block parameter ("$name", from the list)
+    const numeric = spec && (spec.type === "float" || spec.type === "int");
+    input = el("input", { type: "text", list: "block-refs", ...(numeric ? { inputmode: "decimal" } : {}) });
     if (spec && spec.default !== undefined) input.placeholder = asText(spec.default);
   }
   input.name = pname;
@@ -141,6 +144,33 @@ function drawGraph() {
   drawEdgeList();
 }
 
+// ---------------------------------------------------------------- the Block's parameters
+function declarationText(name, p) {
+  const range = p.range && p.range.some((b) => b !== "" && b !== null && b !== undefined) ? ` [${p.range[0]}, ${p.range[1]}]` : "";
+  const dflt = p.default === undefined || p.default === "" ? " (required)" : ` = ${asText(p.default)}`;
+  return `$${name}: ${p.type}${range}${dflt}` + (p.doc ? ` - ${p.doc}` : "");
+}
+
+function drawParams() {
+  const params = shown.params || {};
+  document.getElementById("block-params").replaceChildren(...Object.entries(params).map(([n, p]) =>
+    el("div", { "data-param": n }, declarationText(n, p),
+      ...(isOwn() ? [el("button", { title: "remove", onclick: () => { delete own.params[n]; changed(); } }, "x")] : []),
+      el("span", { class: "issue" }))));
+  document.getElementById("block-refs").replaceChildren(...Object.keys(own.params).map((n) => option("$" + n)));
+}
+
+function addParam() {
+  const v = (id) => document.getElementById(id).value.trim();
+  const name = v("param-name");
+  if (!/^[A-Za-z_][A-Za-z0-9_]*$/.test(name)) { show("a Block parameter's name is a word of letters, digits and _", "error"); return; }
+  if (own.params[name]) { show(`there is a Block parameter ${name} already: remove it first`, "error"); return; }
+  own.params[name] = { type: v("param-type"), default: v("param-default"), range: [v("param-low"), v("param-high")],
+    doc: v("param-doc") };
+  for (const id of ["param-name", "param-default", "param-low", "param-high", "param-doc"]) document.getElementById(id).value = "";
+  changed();
+}
+
 function drawEdgeList() {
   document.getElementById("edges").replaceChildren(...shown.subscriptions.map((s, i) => el("div", { "data-sub": i },
     `${s.source}.${s.event} -> ${s.target}.${s.handler}` + (s.autonomy ? ` @${s.autonomy}` : ""),
@@ -200,12 +230,13 @@ function addSubscription() {
   changed();
 }
 
-function changed() { drawGraph(); fillSubscriptionForm(); scheduleCheck(); }
+function changed() { drawParams(); drawGraph(); fillSubscriptionForm(); scheduleCheck(); }
 
 // ---------------------------------------------------------------- the station's check
 function request() {
   return { name: document.getElementById("block-name").value.trim(),
-    block: { doc: document.getElementById("block-doc").value, children: own.children, subscriptions: own.subscriptions } };
+    block: { doc: document.getElementById("block-doc").value, params: own.params, children: own.children,
+      subscriptions: own.subscriptions } };
 }
 
 function scheduleCheck() { clearTimeout(checkTimer); checkTimer = setTimeout(check, 250); }
@@ -279,8 +310,9 @@ async function openExample() {
   try { shown = await getJSON("/api/editor/example/" + encodeURIComponent(name)); } catch (e) { show(`example refused: ${e.message}`, "error"); return; }
   document.getElementById("graph-title").textContent = `example ${name} (read-only, ${shown.file})`;
   document.getElementById("yaml").textContent = shown.text;
-  for (const id of ["save", "send", "check", "add-element", "add-sub"]) document.getElementById(id).disabled = true;
+  for (const id of ["save", "send", "check", "add-element", "add-sub", "add-param"]) document.getElementById(id).disabled = true;
   document.getElementById("edit-own").hidden = false;
+  drawParams();
   drawGraph();
   drawIssues([]);
   document.getElementById("check-status").textContent = "read-only example";
@@ -289,7 +321,7 @@ async function openExample() {
 function editOwn() {
   shown = own;
   document.getElementById("graph-title").textContent = "Block";
-  for (const id of ["save", "send", "check", "add-element", "add-sub"]) document.getElementById(id).disabled = false;
+  for (const id of ["save", "send", "check", "add-element", "add-sub", "add-param"]) document.getElementById(id).disabled = false;
   document.getElementById("edit-own").hidden = true;
   changed();
 }
@@ -311,6 +343,7 @@ async function start() {
 
 document.getElementById("add-element").onclick = addElement;
 document.getElementById("add-sub").onclick = addSubscription;
+document.getElementById("add-param").onclick = addParam;
 document.getElementById("check").onclick = check;
 document.getElementById("save").onclick = save;
 document.getElementById("send").onclick = send;
