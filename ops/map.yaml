@@ -1,8 +1,17 @@
 # Known static structure in odom (the frame where the carriage stands at zero carriage joints).
-# The planner's validity checker uses these boxes; the simulator builds its rack from this file at
-# this pose plus the world's drawn offset (flight/robot/sim/world_spec.py: the rack as built).
+# The planner's validity checker uses these boxes; the simulator builds its racks from this file at
+# these poses plus the world's drawn offsets (flight/robot/sim/world_spec.py: the racks as built).
 # Box `size` is the full edge lengths (m); `pose.rpy_deg` is extrinsic x-y-z (scipy "xyz").
 frame: odom
+# Where each rack stands (shared/rack_map.py): every rack is built to the layout below (its
+# `boxes` and `slots`), written where rack1 stands; a rack's copy is the layout turned `yaw_deg`
+# about the odom origin's vertical, then moved by `position`. rack1's slots keep the layout's
+# names (lower-middle); rack2's are rack2-lower-middle and so on, its boxes rack2/<box>. rack2
+# stands to the robot's right as it faces rack1, its bays open towards +y: its front (y -2.45)
+# is 2.3 m from where the robot carries a bag clear of rack1, and it holds no rack1 box's place.
+racks:
+  rack1: {position: [0.0, 0.0], yaw_deg: 0}
+  rack2: {position: [-0.3, -0.6], yaw_deg: -90}
 boxes:
   # two shelves of three bays (0.84 m inner width, 0.03 m dividers; bay centres y = +0.87, 0, -0.87)
   - {name: rack_left_wall,   size: [0.86, 0.03, 2.3],  pose: {position: [2.28, 1.305, 1.15],  rpy_deg: [0, 0, 0]}}
@@ -61,7 +70,7 @@ stations:
       left_ready: {l_joint0: -0.9, l_joint1: 0.2, l_joint2: -1.0, l_joint3: -1.6,
                    l_joint4: 1.5708, l_wrist_pitch: 0.0, l_wrist_yaw: 0.0}
 
-# The rack's slots: each bay's open front, centred, on its shelf's top; +x out of the rack (the
+# The layout's slots: each bay's open front, centred, on its shelf's top; +x out of the rack (the
 # way a bag in it faces). The robot stands and looks by them first (flight/slots.py); what it
 # works on is what it sees there.
 slots:
