@@ -113,3 +113,86 @@ objects:
         size: 0.06
         quiet_zone: 0.012
         object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  # rack two's bags, one object per slot's bag, as rack one's
+  bag_rack2_lower_left:
+    template: ctb
+    markers:
+      - id: 22
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 23
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  bag_rack2_lower_middle:
+    template: ctb
+    markers:
+      - id: 24
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 25
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  bag_rack2_lower_right:
+    template: ctb
+    markers:
+      - id: 26
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 27
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  bag_rack2_upper_left:
+    template: ctb
+    markers:
+      - id: 28
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 29
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  bag_rack2_upper_middle:
+    template: ctb
+    markers:
+      - id: 30
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 31
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  bag_rack2_upper_right:
+    template: ctb
+    markers:
+      - id: 32
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+      - id: 33
+        size: 0.06
+        quiet_zone: 0.012
+        object_in_marker: {position: [-0.16, -0.12, -0.1255], rpy_deg: [-90, -90, 0]}
+  # rack two's labels: two plates on its front, one on each divider of its middle bay, 0.72 m over
+  # its lower shelf (above a held bag's top, in the head cameras' view from in front of the
+  # bay). The object is named as the rack; its frame is the rack's lower-middle slot frame (the
+  # bay's open front, centred, on the shelf's top, +x out of the rack: shared/rack_map.py's
+  # LABEL_SLOT): seen, it places every slot of the rack.
+  rack2:
+    template: rack_labels
+    markers:
+      - id: 40                      # on the middle bay's left divider, as the robot faces the rack
+        size: 0.05
+        quiet_zone: 0.01
+        object_in_marker: {position: [0.435, -0.72, -0.002], rpy_deg: [-90, -90, 0]}
+      - id: 41                      # on its right divider
+        size: 0.05
+        quiet_zone: 0.01
+        object_in_marker: {position: [-0.435, -0.72, -0.002], rpy_deg: [-90, -90, 0]}

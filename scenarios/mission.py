@@ -16,6 +16,7 @@ from typing import Any
 
 from ground.console import Console
 from flight.robot.sim.world_spec import SLOTS
+from shared.rack_map import RACK_ONE
 from scenarios.mission_params import draw_params, target_slot
 from scenarios.judge import TruthWatch, Verdict, bag_held, judge, judge_inspection, stow_conditions
 from scenarios.operator_model import ScriptedOperator
@@ -161,7 +162,8 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
         started = ((final or {}).get("body", {}).get("figures") or {}).get("started", started)
     verdict: Verdict
     if mission == "inspect-rack":
-        verdict = judge_inspection(truth, figures["final_report"], list(SLOTS), help_requests=figures["help_requests"],
+        rack_one = [s for s, v in SLOTS.items() if v.rack == RACK_ONE]  # the rack inspect-rack looks into
+        verdict = judge_inspection(truth, figures["final_report"], rack_one, help_requests=figures["help_requests"],
                                    time_limit_s=time_limit)
     else:
         verdict = judge(truth, help_requests=figures["help_requests"], time_limit_s=time_limit,

@@ -6,9 +6,10 @@ Layout (each leaf a value or ``{uniform: [lo, hi]}``, ``{normal: [mean, std]}``,
 clipped to the field's range)::
 
     world:
-      rack: {dx_m: .., dy_m: .., yaw_deg: ..}
+      rack: {dx_m: .., dy_m: .., yaw_deg: ..}          # rack one against the map
+      rack2: {dx_m: .., dy_m: .., yaw_deg: ..}         # rack two against the map
       bag: {slot: .., size: .., sideways_m: .., depth_m: .., yaw_deg: .., mass_kg: .., friction: ..}
-      others: {choice: [empty, box, single, half]}   # every slot but the bag's; or {slot: ..}
+      others: {choice: [empty, box, single, half]}   # every slot of every rack but the bag's; or {slot: ..}
       restraint: {buckle_force_n: .., strap_tension_n: .., cross_z_m: ..}
       markers: {dx_m: .., dy_m: .., rot_deg: ..}      # each marker its own draw; or {id: {..}}
       sensing: {light_intensity: .., ..., encoder_noise_rad: .., odometry_noise_m: ..}
@@ -39,7 +40,7 @@ __all__ = ["Draw", "Rule", "WorldSection", "draw_leaf", "draw_world", "load_worl
            "parse_world"]
 
 DISTRIBUTIONS = ("uniform", "normal", "lognormal", "choice")
-_SECTIONS = ("rack", "bag", "restraint", "sensing")
+_SECTIONS = ("rack", "rack2", "bag", "restraint", "sensing")
 OBJECTS_YAML = Path(__file__).resolve().parents[1] / "ops" / "objects.yaml"
 
 

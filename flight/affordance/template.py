@@ -278,9 +278,7 @@ def parse_template(data: Any, *, source: str = "<template>") -> Template:
         d = _section("template", data, {"name", "collision", "waypoint_sets"}, {"description"})
         shapes = tuple(_shape(f"collision[{i}]", s)
                        for i, s in enumerate(values.sequence(d["collision"], "collision", of="shapes")))
-        sets = values.mapping(d["waypoint_sets"], "waypoint_sets")
-        if not sets:
-            values.fail("waypoint_sets", "must name at least one waypoint set")
+        sets = values.mapping(d["waypoint_sets"], "waypoint_sets")  # empty for a landmark: seen, never handled
         return Template(
             name=values.text(d["name"], "name"),
             description=str(d.get("description", "")),

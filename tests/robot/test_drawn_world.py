@@ -19,6 +19,7 @@ from flight.robot.sim.robot import MujocoRobot
 from flight.robot.sim.restraint import RELEASE_FORCE, housing_pose
 from flight.robot.sim.world import BAG_HALF, BAG_POSE, OPS_DIR, build_world
 from flight.robot.sim.world_spec import BAG_SIZES, SLOTS, WorldSpec, world_from_dict
+from shared.rack_map import RACK_ONE, load_rack_map
 from flight.simhost import SimHost
 from scenarios.judge import success_conditions
 from scenarios.scenario_file import load_scenario, trial_world
@@ -42,19 +43,21 @@ def test_the_default_world_is_the_nominal_one() -> None:
     bag = oracle.object_pose("ctb")
     assert np.allclose(bag.position, BAG_POSE[0]) and abs(abs(_yaw(bag.quaternion)) - math.pi) < 1e-9
     assert np.allclose(oracle.object_pose("restraint").position, housing_pose(BAG_POSE, BAG_HALF)[0])
-    for box in yaml.safe_load((OPS_DIR / "map.yaml").read_text())["boxes"]:
-        assert np.allclose(sim.model.geom_pos[sim.world.geom(box["name"])], box["pose"]["position"]), box["name"]
+    for box in load_rack_map(OPS_DIR / "map.yaml").boxes:  # both racks where the map has them
+        assert np.allclose(sim.model.geom_pos[sim.world.geom(box.name)], box.position), box.name
     m = sim.model
     assert m.jnt_stiffness[sim.world.joint("buckle_button_slide")] * 0.006 == pytest.approx(RELEASE_FORCE)
     assert m.body_mass[sim.world.body("ctb")] == pytest.approx(1.8, abs=0.1)
     assert not any(hasattr(h, "after_capture") for h in sim.hooks)
 
 
-@pytest.mark.parametrize("slot", list(SLOTS))
+@pytest.mark.parametrize("slot", [s for s, v in SLOTS.items() if v.rack == RACK_ONE] + ["rack2-upper-left"])
 def test_a_bag_in_each_slot_is_built_where_the_spec_says(slot: str) -> None:
-    size = "single" if slot.startswith("lower") else "half"
+    size = "single" if "lower" in slot else "half"
+    offset = {"dx_m": 0.01, "dy_m": -0.015, "yaw_deg": 0.8}  # each rack's, along its own layout's axes
+    other = "rack2" if SLOTS[slot].rack == RACK_ONE else "rack"
     spec = {"bag": {"slot": slot, "size": size, "sideways_m": 0.03, "depth_m": -0.02, "yaw_deg": 6},
-            "rack": {"dx_m": 0.01, "dy_m": -0.015, "yaw_deg": 0.8}}
+            "rack" if other == "rack2" else "rack2": offset, other: {"dx_m": -0.03}}
     sim, oracle = _rig(spec)
     sim.step(500, 0.0)  # settles on its shelf, does not fall through
     bag = oracle.object_pose("ctb")
@@ -62,11 +65,14 @@ def test_a_bag_in_each_slot_is_built_where_the_spec_says(slot: str) -> None:
     yaw = math.radians(0.8)
     r = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
     centre = np.array([2.28, 0.0])
-    xy = r @ (np.array([2.175 - 0.02, s.y + 0.03]) - centre) + centre + [0.01, -0.015]
+    layout = r @ (np.array([2.175 - 0.02, s.y + 0.03]) - centre) + centre + [0.01, -0.015]
+    pose = load_rack_map().racks[s.rack]  # the rack stands where the map has it, the offset on top
+    xy = np.array(pose.apply([*layout, 0.0])[:2])
     assert np.allclose(bag.position[:2], xy, atol=2e-3), (bag.position, xy)
     assert bag.position[2] == pytest.approx(s.shelf_top + BAG_SIZES[size][2], abs=3e-3)
-    assert math.degrees(_yaw(bag.quaternion)) % 360 == pytest.approx(180 + 6 + 0.8, abs=0.3)
+    assert math.degrees(_yaw(bag.quaternion)) % 360 == pytest.approx((180 + 6 + 0.8 + pose.yaw_deg) % 360, abs=0.3)
     assert abs(oracle.bag_displacement()) < 3e-3 and not oracle.bag_clear() and not oracle.bag_on_floor()
+    assert oracle.bag_bay() == slot and oracle.bag_on_shelf(slot)
     # the restraint is fitted to the bag as it was put there
     housing = oracle.object_pose("restraint").position
     expected = housing_pose(sim.world.bag_start, BAG_SIZES[size], WorldSpec().restraint.builder_spec(BAG_SIZES[size]))[0]

@@ -16,6 +16,7 @@ from flight.robot.interface import FaultState, Pose, RobotInterface
 from flight.robot.sim.physics import Simulation
 from flight.robot.sim.restraint import WOUND_SLACK
 from flight.robot.sim.world_spec import BAY_HALF_WIDTH, RACK_BACK_X, RACK_FRONT_X, SLOTS
+from shared.rack_map import box_name
 
 __all__ = ["WorldOracle", "descends_from"]
 
@@ -64,7 +65,8 @@ class WorldOracle:
         hands = {w.body(h) for h in _HANDS}
         self._hand_geoms = {g for g in range(m.ngeom) if descends_from(m, int(m.geom_bodyid[g]), hands)}
         self._floor = w.geom("floor")
-        self._shelves = {shelf: w.geom(name) for shelf, name in _SHELVES.items()}
+        self._shelves = {(rack, shelf): w.geom(box_name(rack, name)) for rack in w.racks
+                         for shelf, name in _SHELVES.items()}
 
     # ------------------------------------------------------------------ poses
     def object_names(self) -> tuple[str, ...]:
@@ -143,11 +145,13 @@ class WorldOracle:
 
     def bag_bay(self) -> str | None:
         """The slot whose bay holds the whole bag body (every corner between its walls, its
-        shelf and the shelf above, behind the rack's front), or None."""
-        in_rack = (self.bag_corners() - self._rack_shift) @ self._rack_rot  # the map's frame
-        if in_rack[:, 0].min() < RACK_FRONT_X - _BAY_MARGIN or in_rack[:, 0].max() > RACK_BACK_X + _BAY_MARGIN:
-            return None
+        shelf and the shelf above, behind its rack's front), or None."""
+        corners = self.bag_corners()
         for name, slot in SLOTS.items():
+            rot, shift = self.sim.world.racks[slot.rack]
+            in_rack = (corners - shift) @ rot  # the layout's frame
+            if in_rack[:, 0].min() < RACK_FRONT_X - _BAY_MARGIN or in_rack[:, 0].max() > RACK_BACK_X + _BAY_MARGIN:
+                continue
             if (np.all(np.abs(in_rack[:, 1] - slot.y) <= BAY_HALF_WIDTH + _BAY_MARGIN)
                     and in_rack[:, 2].min() >= slot.shelf_top - _BAY_MARGIN
                     and in_rack[:, 2].max() <= slot.shelf_top + slot.headroom + _BAY_MARGIN):
@@ -156,7 +160,7 @@ class WorldOracle:
 
     def bag_on_shelf(self, slot: str) -> bool:
         """The bag touches the shelf slot ``slot``'s bay stands on."""
-        return self._touching({self._shelves[slot.split("-")[0]]})
+        return self._touching({self._shelves[SLOTS[slot].rack, SLOTS[slot].shelf]})
 
     def bag_in_hand(self) -> bool:
         """A hand's geom touches the bag."""

@@ -30,9 +30,9 @@ from flight.perception.dictionary import DictionaryError, load_dictionary
 from flight.robot.sim import model as robot_model
 from flight.robot.sim.restraint import Bay, build_restraint
 from flight.robot.sim.sensing import CameraEffects
-from shared.rack_map import load_rack_map
+from shared.rack_map import LABEL_SLOT, RACK_ONE, load_rack_map, slot_name
 from flight.robot.sim.world_spec import (
-    BAG_SIZES, BAY_HALF_WIDTH, RACK_FRONT_X, SLOT_X, SLOTS, WorldSpec, rack_transform,
+    BAG_SIZES, BAY_HALF_WIDTH, RACK_FRONT_X, RACKS, SLOT_X, SLOTS, WorldSpec, layout_transform, rack_transform,
 )
 
 __all__ = [
@@ -45,6 +45,7 @@ __all__ = [
     "build_world",
     "load_markers",
     "other_bag_object",
+    "rack_label_object",
 ]
 
 OPS_DIR = Path(__file__).resolve().parents[3] / "ops"
@@ -90,8 +91,10 @@ class World:
     hooks: list[Any] = field(default_factory=list)  # faults (flight/robot/sim/faults.py), called by physics
     spec: WorldSpec = field(default_factory=WorldSpec)
     bag_start: tuple[np.ndarray, np.ndarray] = BAG_POSE  # the bag's pose as built (position, quaternion)
-    rack: tuple[np.ndarray, np.ndarray] = (np.eye(3), np.zeros(3))  # (R, t): p_true = R @ p_map + t
-    rack_front_x: float = 0.0  # the rack's front (its ledge), map frame
+    # the bag's rack as built: (R, t) with p_true = R @ p_layout + t (rack one: p_layout = p_map)
+    rack: tuple[np.ndarray, np.ndarray] = (np.eye(3), np.zeros(3))
+    rack_front_x: float = 0.0  # a rack's front (its ledge), layout frame
+    racks: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)  # every rack as ``rack``
     # slot -> (body, the bag template's frame in that body): every bag the rack holds, the frame
     # its markers place (a half bag's sits lower than its centre, as its handle does)
     slot_bags: dict[str, tuple[str, np.ndarray]] = field(default_factory=dict)
@@ -145,14 +148,14 @@ def marker_png(marker_id: int, size: float, quiet_zone: float) -> bytes:
 
 
 
-def _rack(world: ET.Element, map_yaml: Path, rack: tuple[np.ndarray, np.ndarray]) -> float:
-    """The map's boxes at the true rack's pose; returns the rack's front x in the map frame."""
-    rot, shift = rack
+def _rack(world: ET.Element, map_yaml: Path, spec: WorldSpec) -> float:
+    """The map's boxes, each at its true rack's pose; returns a rack's front x in the layout."""
     front = math.inf
     for box in load_rack_map(map_yaml).boxes:
+        rot, shift = rack_transform(spec.rack_of(box.rack), RACKS[box.rack])
         size, pos, name = np.asarray(box.size) / 2, np.asarray(box.position), box.name
         r_box = Rotation.from_euler("xyz", box.rpy_deg, degrees=True)
-        if name.startswith("rack_"):
+        if box.rack == RACK_ONE:
             front = min(front, float(pos[0] - size[0]))
         quat = _quat_wxyz(Rotation.from_matrix(rot) * r_box)
         ET.SubElement(world, "geom", name=name, type="box", size=_f(*size), pos=_f(*(rot @ pos + shift)),
@@ -185,13 +188,17 @@ def _marker_geom(body: ET.Element, spec: PrintedMarker) -> None:
                   conaffinity="0", mass="0")
 
 
+def _heading(rot: np.ndarray) -> float:
+    return math.atan2(float(rot[1, 0]), float(rot[0, 0]))
+
+
 def _bag_pose(spec: WorldSpec, rack: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """The bag's start pose in odom: its slot's place, shifted and turned in the bay, on the true rack."""
+    """The bag's start pose in odom: its slot's place, shifted and turned in the bay, on its true rack."""
     bag, slot = spec.bag, SLOTS[spec.bag.slot]
     rot, shift = rack
-    p_map = np.array([SLOT_X + bag.depth_m, slot.y + bag.sideways_m, slot.shelf_top + BAG_SIZES[bag.size][2]])
-    yaw = math.pi + math.radians(bag.yaw_deg + spec.rack.yaw_deg)
-    return rot @ p_map + shift, np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+    p_layout = np.array([SLOT_X + bag.depth_m, slot.y + bag.sideways_m, slot.shelf_top + BAG_SIZES[bag.size][2]])
+    yaw = math.pi + math.radians(bag.yaw_deg) + _heading(rot)
+    return rot @ p_layout + shift, np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
 
 
 def _bag(world: ET.Element, markers: Sequence[PrintedMarker], spec: WorldSpec,
@@ -241,23 +248,43 @@ def other_bag_object(slot: str) -> str:
     return f"bag_{slot.replace('-', '_')}"
 
 
+def rack_label_object(rack: str) -> str:
+    """The object dictionary's name of a rack's labels (markers fixed to its front, if it has
+    any): the rack's name. Its frame is the rack's :data:`LABEL_SLOT` frame (ops/objects.yaml)."""
+    return rack
+
+
+def _labels(world: ET.Element, spec: WorldSpec, markers: dict[str, list[PrintedMarker]]) -> None:
+    """Each rack's front labels, fixed to the true rack: their object frame at the layout's
+    lower-middle bay front, on the shelf, +x out of the rack."""
+    for rack in RACKS:
+        printed = markers.get(rack_label_object(rack), [])
+        if not printed:
+            continue
+        rot, shift = layout_transform(spec, rack)
+        pos = rot @ np.array([RACK_FRONT_X, 0.0, SLOTS[slot_name(rack, LABEL_SLOT)].shelf_top]) + shift
+        quat = _quat_wxyz(Rotation.from_matrix(rot) * Rotation.from_euler("z", 180, degrees=True))
+        body = ET.SubElement(world, "body", name=f"{rack}_labels", pos=_f(*pos), quat=_f(*quat))
+        for marker in printed:
+            _marker_geom(body, _printed(marker, spec, np.zeros(3)))
+
+
 def _template_lift(size: str) -> np.ndarray:
     """Where a bag's template frame sits in its body (its markers keep their place by the handle)."""
     return np.array([0.0, 0.0, BAG_SIZES[size][2] - BAG_HALF[2]])
 
 
-def _others(world: ET.Element, spec: WorldSpec, rack: tuple[np.ndarray, np.ndarray],
-            markers: dict[str, list[PrintedMarker]]) -> dict[str, tuple[str, np.ndarray]]:
-    """What stands in the other slots, fixed to the rack (the robot does not handle them): bags
+def _others(world: ET.Element, spec: WorldSpec, markers: dict[str, list[PrintedMarker]]) -> dict[str, tuple[str, np.ndarray]]:
+    """What stands in the other slots, fixed to their racks (the robot does not handle them): bags
     carrying their slot's bag object's markers (placed as the ctb's, a half bag's as a half
     CTB's), or boxes without markers; returns the bags' slots, bodies and template frames."""
-    rot, shift = rack
     bags: dict[str, tuple[str, np.ndarray]] = {}
-    r_quat = _f(*_quat_wxyz(Rotation.from_matrix(rot) * Rotation.from_euler("z", 180, degrees=True)))
     for slot_name, kind in sorted(spec.others.items()):
         if kind == "empty":
             continue
         slot = SLOTS[slot_name]
+        rot, shift = layout_transform(spec, slot.rack)
+        r_quat = _f(*_quat_wxyz(Rotation.from_matrix(rot) * Rotation.from_euler("z", 180, degrees=True)))
         half = _CLUTTER_BOX if kind == "box" else BAG_SIZES[kind]
         # set back so the front stands where a nominal bag's does, a little deeper for a box
         x = SLOT_X + (0.06 if kind == "box" else 0.0) + half[0] - BAG_HALF[0]
@@ -277,12 +304,11 @@ def _others(world: ET.Element, spec: WorldSpec, rack: tuple[np.ndarray, np.ndarr
 
 
 def _bay(spec: WorldSpec, rack: tuple[np.ndarray, np.ndarray]) -> Bay:
-    """The bag's bay as built: its slot's open front at the true rack's pose."""
+    """The bag's bay as built: its slot's open front at its true rack's pose."""
     rot, shift = rack
     slot = SLOTS[spec.bag.slot]
     front = rot @ np.array([RACK_FRONT_X, slot.y, slot.shelf_top]) + shift
-    yaw = math.atan2(float(rot[1, 0]), float(rot[0, 0]))
-    return Bay(front_centre=tuple(float(v) for v in front), yaw=yaw, inner_width=2 * BAY_HALF_WIDTH)
+    return Bay(front_centre=tuple(float(v) for v in front), yaw=_heading(rot), inner_width=2 * BAY_HALF_WIDTH)
 
 
 def _lights(root: ET.Element, world: ET.Element, spec: WorldSpec) -> None:
@@ -306,7 +332,8 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     by_object: dict[str, list[PrintedMarker]] = {}
     for marker in markers.values():
         by_object.setdefault(marker.object, []).append(marker)
-    unknown = set(by_object) - {"ctb", "restraint", *(other_bag_object(s) for s in SLOTS)}
+    unknown = set(by_object) - {"ctb", "restraint", *(other_bag_object(s) for s in SLOTS),
+                                *(rack_label_object(r) for r in RACKS)}
     if unknown:
         raise ValueError(f"{objects_yaml}: the world has no object(s) {sorted(unknown)}")
 
@@ -330,11 +357,13 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     _lights(root, world, spec)
     ET.SubElement(world, "geom", name="floor", type="plane", size="6 6 0.1", material="mat_floor",
                   contype="1", conaffinity="1")
-    rack = rack_transform(spec.rack)
-    rack_front = _rack(world, Path(map_yaml), rack)
+    racks = {name: layout_transform(spec, name) for name in RACKS}
+    rack = racks[SLOTS[spec.bag.slot].rack]
+    rack_front = _rack(world, Path(map_yaml), spec)
     bag_pose = _bag_pose(spec, rack)
     _bag(world, by_object.get("ctb", []), spec, bag_pose)
-    slot_bags = {spec.bag.slot: ("ctb", _template_lift(spec.bag.size)), **_others(world, spec, rack, by_object)}
+    slot_bags = {spec.bag.slot: ("ctb", _template_lift(spec.bag.size)), **_others(world, spec, by_object)}
+    _labels(world, spec, by_object)
     root.extend(sections)
     bag_half = BAG_SIZES[spec.bag.size]
     try:
@@ -353,7 +382,7 @@ def build_world(objects_yaml: Path | str = OPS_DIR / "objects.yaml", map_yaml: P
     ET.indent(root)
     xml = ET.tostring(root, encoding="unicode")
     compiled = mujoco.MjModel.from_xml_string(xml, assets)
-    out = World(compiled, xml, markers, {}, [], spec, bag_pose, rack, rack_front, slot_bags)
+    out = World(compiled, xml, markers, {}, [], spec, bag_pose, rack, rack_front, racks, slot_bags)
     # the markers printed on something in this world (a slot's bag object only where it stands)
     out.marker_geom = {mid: g for mid in markers if (g := out.geom(f"marker_{mid}")) >= 0}
     if CameraEffects.needed(spec.sensing):

@@ -5,9 +5,12 @@ file's ``world:`` section draws one per trial and is validated against :data:`FI
 spec is the simulator's truth and the harness's: the autonomy believes ``ops/map.yaml`` and
 its own sensors, never this.
 
-The rack (``ops/map.yaml``) has two shelves of three bays; a slot is ``<shelf>-<bay>`` with
-left/right as the robot facing the rack sees them (left = +y). The true rack stands at the
-map's pose plus the spec's offset (the rack as built against the rack as surveyed).
+Every rack (``ops/map.yaml``) has two shelves of three bays; a layout slot is ``<shelf>-<bay>``
+with left/right as the robot facing the rack sees them (left = +y of the layout), and a slot's
+name says its rack (:func:`shared.rack_map.slot_name`). The geometry here is the layout's (the
+coordinates where rack one stands); each true rack stands at the map's pose plus its own drawn
+offset (the rack as built against the rack as surveyed): ``rack`` for rack one, ``rack2`` for
+rack two.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import numpy as np
 from flight.robot.sim.restraint import BUCKLE_FORCE_RANGE, STRAP_TENSION_RANGE, RestraintSpec, nominal_cross_z
 from shared import values
 from shared.errors import FileFieldError, in_file
+from shared.rack_map import RACK_ONE, RackPose, load_rack_map, slot_name
 
 __all__ = [
     "BAG_SIZES",
@@ -29,6 +33,7 @@ __all__ = [
     "Field",
     "MARKER_FIELDS",
     "OTHER_KINDS",
+    "RACKS",
     "RACK_BACK_X",
     "RACK_FRONT_X",
     "SLOTS",
@@ -43,6 +48,7 @@ __all__ = [
     "WorldSpec",
     "bag_footprint_y",
     "bag_front_x",
+    "layout_transform",
     "rack_transform",
     "world_from_dict",
 ]
@@ -50,20 +56,27 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Slot:
-    """One bay of one shelf, in the map's (odom) frame."""
+    """One bay of one shelf of one rack, in the layout's frame."""
 
     y: float  # bay centre
     shelf_top: float  # z of the shelf surface the contents stand on
     headroom: float  # clear height above the shelf
+    rack: str = RACK_ONE
+    shelf: str = "lower"
 
 
 BAY_HALF_WIDTH = 0.42  # inner half width of every bay (0.84 m between dividers)
-RACK_CENTRE = (2.28, 0.0)  # the rack's offset turns about this point (x, y of the map)
+RACK_CENTRE = (2.28, 0.0)  # a rack's offset turns about this point (x, y of the layout)
 RACK_FRONT_X = 1.85  # the bays' open front; the lower shelf's ledge runs 0.15 m further out
 RACK_BACK_X = 2.69  # inner face of the back panel
 SLOT_X = 2.175  # a bag's nominal centre, 0.2 m of bay in front of it
+RACKS: dict[str, RackPose] = load_rack_map().racks
+_RACK_SECTIONS = {RACK_ONE: "rack", "rack2": "rack2"}  # each rack's section of a world (its offset)
+if set(RACKS) != set(_RACK_SECTIONS):
+    raise RuntimeError(f"ops/map.yaml has racks {sorted(RACKS)}; the simulated world builds {sorted(_RACK_SECTIONS)}")
 SLOTS: dict[str, Slot] = {
-    f"{shelf}-{bay}": Slot(y, top, room)
+    slot_name(rack, f"{shelf}-{bay}"): Slot(y, top, room, rack, shelf)
+    for rack in RACKS
     for shelf, top, room in (("lower", 1.0, 0.80), ("upper", 1.83, 0.46))
     for bay, y in (("left", 0.87), ("middle", 0.0), ("right", -0.87))
 }
@@ -105,6 +118,9 @@ FIELDS: dict[str, Field] = {
     "rack.dx_m": Field(-0.05, 0.05, "m"),
     "rack.dy_m": Field(-0.05, 0.05, "m"),
     "rack.yaw_deg": Field(-3.0, 3.0, "deg"),
+    "rack2.dx_m": Field(-0.05, 0.05, "m"),
+    "rack2.dy_m": Field(-0.05, 0.05, "m"),
+    "rack2.yaw_deg": Field(-3.0, 3.0, "deg"),
     "bag.slot": Field(choices=tuple(SLOTS)),
     "bag.size": Field(choices=tuple(BAG_SIZES)),
     "bag.sideways_m": Field(-0.2, 0.2, "m (+ = left)"),
@@ -133,7 +149,7 @@ MARKER_FIELDS = ("dx_m", "dy_m", "rot_deg")
 
 @dataclass(frozen=True)
 class RackSpec:
-    """The true rack against the map: shifted in x/y and turned about the rack's centre."""
+    """A true rack against the map: shifted in x/y (of its layout) and turned about its centre."""
 
     dx_m: float = 0.0
     dy_m: float = 0.0
@@ -198,11 +214,16 @@ class WorldSpec:
     """One whole world; the defaults are the nominal world."""
 
     rack: RackSpec = field(default_factory=RackSpec)
+    rack2: RackSpec = field(default_factory=RackSpec)
     bag: BagSpec = field(default_factory=BagSpec)
     others: dict[str, str] = field(default_factory=dict)  # slot -> kind, for slots other than the bag's
     restraint: RestraintSection = field(default_factory=RestraintSection)
     markers: dict[int, MarkerError] = field(default_factory=dict)  # marker id -> error
     sensing: SensingSpec = field(default_factory=SensingSpec)
+
+    def rack_of(self, rack: str) -> RackSpec:
+        """The offset of ``rack`` (a rack of the map) as built."""
+        return getattr(self, _RACK_SECTIONS[rack])
 
     def to_dict(self) -> dict[str, Any]:
         """The concrete world as :func:`world_from_dict` reads it (JSON-ready)."""
@@ -223,8 +244,9 @@ def world_from_dict(data: Any, source: str = "<world>", prefix: str = "world.") 
 
 def _world(data: Any, prefix: str) -> WorldSpec:
     data = values.mapping({} if data is None else data, prefix.rstrip(".") or "world")
-    values.known(data, {"rack", "bag", "others", "restraint", "markers", "sensing"}, prefix)
+    values.known(data, {"rack", "rack2", "bag", "others", "restraint", "markers", "sensing"}, prefix)
     rack = _section(RackSpec, data.get("rack"), "rack", prefix)
+    rack2 = _section(RackSpec, data.get("rack2"), "rack2", prefix)
     bag = _section(BagSpec, data.get("bag"), "bag", prefix)
     restraint = _section(RestraintSection, data.get("restraint"), "restraint", prefix, rename={"cross_z": "cross_z_m"})
     sensing = _section(SensingSpec, data.get("sensing"), "sensing", prefix, extra={"seed"})
@@ -242,7 +264,7 @@ def _world(data: Any, prefix: str) -> WorldSpec:
         except (TypeError, ValueError):
             values.fail(f"{prefix}markers.{key}", "must be a marker id (an integer)")
         markers[mid] = _section(MarkerError, err, f"markers.{key}", prefix, table="markers")
-    spec = WorldSpec(rack, bag, others, restraint, markers, sensing)
+    spec = WorldSpec(rack, rack2, bag, others, restraint, markers, sensing)
     _check_fit(spec, prefix)
     try:
         restraint.builder_spec(BAG_SIZES[bag.size]).validate(BAG_SIZES[bag.size])
@@ -308,10 +330,22 @@ def _section(cls: type, raw: Any, name: str, prefix: str, *, rename: dict[str, s
     return cls(**fields)
 
 
-def rack_transform(rack: RackSpec) -> tuple[np.ndarray, np.ndarray]:
-    """(R, t) with p_true = R @ p_map + t: the true rack against the map."""
-    yaw = math.radians(rack.yaw_deg)
-    c, s = math.cos(yaw), math.sin(yaw)
-    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    centre = np.array([*RACK_CENTRE, 0.0])
-    return rot, centre - rot @ centre + np.array([rack.dx_m, rack.dy_m, 0.0])
+def _yaw_matrix(deg: float) -> np.ndarray:
+    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rack_transform(rack: RackSpec, pose: RackPose = RackPose((0.0, 0.0), 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """(R, t) with p_true = R @ p_map + t: the true rack standing at ``pose`` against the map
+    (its offset ``dx_m``, ``dy_m`` along its layout's axes, turned about its centre)."""
+    rot = _yaw_matrix(rack.yaw_deg)
+    centre = np.array(pose.apply([*RACK_CENTRE, 0.0]))
+    return rot, centre - rot @ centre + _yaw_matrix(pose.yaw_deg) @ np.array([rack.dx_m, rack.dy_m, 0.0])
+
+
+def layout_transform(spec: WorldSpec, rack: str) -> tuple[np.ndarray, np.ndarray]:
+    """(R, t) with p_true = R @ p_layout + t: where the true ``rack`` has a point of the layout."""
+    pose = RACKS[rack]
+    rot, shift = rack_transform(spec.rack_of(rack), pose)
+    r_pose = _yaw_matrix(pose.yaw_deg)
+    return rot @ r_pose, rot @ np.array([*pose.position, 0.0]) + shift
