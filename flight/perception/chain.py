@@ -75,6 +75,11 @@ class PerceptionChain:
             max_age=float(cfg["max_age"]), min_samples=int(cfg["min_samples"]),
         )
         self.at_supervisor = ATSupervisor(bus, dictionary, clock, stale_after=float(cfg["stale_after"]))
+        self._objects = frozenset(dictionary.objects)
+
+    def knows(self, obj: str) -> bool:
+        """Whether the object dictionary has ``obj`` (markers perception can place it by)."""
+        return obj in self._objects
 
     def poll(self) -> None:
         """Capture if a frame is due (the rest of the chain runs on it), then expire stale templates."""

@@ -4,7 +4,9 @@ recovery; the Block files are under ``blocks/``. Importing this package register
 
 from pathlib import Path
 
-from flight.task_library import affordance, holding, inspection, lifting, motion, perception, recovery, standing, stowing  # noqa: F401  (register the Tasks)
+from flight.task_library import (  # noqa: F401  (register the Tasks)
+    affordance, holding, inspection, lifting, motion, perception, rack_frames, recovery, standing, stowing, travel,
+)
 from flight.taskforce import REGISTRY
 
 BLOCKS_FOLDER = Path(__file__).resolve().parent / "blocks"

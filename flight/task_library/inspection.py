@@ -16,12 +16,12 @@ import numpy as np
 from flight.geometry import rotation_of
 from flight.perception.messages import ObjectPose
 from flight.robot.interface import Pose
-from flight.slots import find_slot
 from flight.task_library.memory import memory_of
+from flight.task_library.rack_frames import slot_frame
 from flight.task_library.standing import heading_of
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
-__all__ = ["InspectSlot", "in_bay", "finding"]
+__all__ = ["InspectSlot", "VerifySlotFree", "finding", "in_bay"]
 
 # the bay of a slot in its own frame (origin at the bay's open front on the shelf, +x out of the
 # rack): what lies within these bounds of the slot frame is in that slot
@@ -82,7 +82,7 @@ class InspectSlot(Task):
             self._poses.setdefault(msg.object, []).append(msg)
 
     def on_start(self, event: ElementEvent) -> str | None:
-        self._slot, why = find_slot(self.services.slots, self.p["slot"])
+        self._slot, why = slot_frame(self, self.p["slot"])
         if self._slot is None:
             self.finish("failed", reason="bad_params", detail=why)
             return None
@@ -90,19 +90,50 @@ class InspectSlot(Task):
         return None
 
     def update(self) -> str | None:
+        row = self._looked()
+        if row is not None:
+            memory_of(self).found(self.p["slot"], row)
+            self.finish("done", **row)
+        return None
+
+    def _looked(self, ignore: tuple[str, ...] = ()) -> dict[str, Any] | None:
+        """The slot's row once the robot has looked long enough (None before), ``ignore`` left out."""
         if self.now - self._since < self.p["settle_s"] + self.p["observe_s"]:
             return None
         scene = self.services.scene
         bags = {obj: [p for p in poses if in_bay(self._slot, p.pose)] for obj, poses in self._poses.items()
-                if obj in scene and scene.get(obj).template.name == self.p["template"]}
+                if obj in scene and scene.get(obj).template.name == self.p["template"] and obj not in ignore}
         bags = {obj: poses for obj, poses in bags.items() if len(poses) >= self.p["min_sightings"]}
-        if bags:
-            obj = max(bags, key=lambda o: len(bags[o]))
-            row = finding(obj, bags[obj])
-            if len(bags) > 1:
-                row["others"] = sorted(set(bags) - {obj})
+        if not bags:
+            return {"bag": None}
+        obj = max(bags, key=lambda o: len(bags[o]))
+        row = finding(obj, bags[obj])
+        if len(bags) > 1:
+            row["others"] = sorted(set(bags) - {obj})
+        return row
+
+
+@register_task("verify_slot_free")
+class VerifySlotFree(InspectSlot):
+    """Checks by looking, before a bag goes in, that slot ``slot`` holds no bag: as
+    :class:`InspectSlot` looks, the objects of ``ignore`` (the bag in the hand) left out. A bag
+    seen in the bay fails ``slot_occupied`` (its watcher asks the operator: a full bay is never
+    pushed into). It sees bags by their markers: an unmarked box is not seen, and the carry into
+    the bay is bounded on the wrist force."""
+
+    params = InspectSlot.params + (
+        Param("ignore", list, [], doc="objects that are not in the bay whatever perception says (the held bag)"),
+    )
+
+    def update(self) -> str | None:
+        row = self._looked(tuple(str(o) for o in self.p["ignore"]))
+        if row is None:
+            return None
+        if row["bag"] is not None:
+            self.finish("failed", reason="slot_occupied",
+                        detail=f"{self.p['slot']} is not free: {row['bag']} seen in its bay at {row['position']} "
+                               f"({row['sightings']} sightings); take it out or name another slot (a full bay is "
+                               f"never pushed into)", **row)
         else:
-            row = {"bag": None}
-        memory_of(self).found(self.p["slot"], row)
-        self.finish("done", **row)
+            self.finish("done", **row)
         return None

@@ -15,6 +15,9 @@ Per step (the name a step's Tasks share in their ``step`` parameter, e.g. ``gras
   the one thing of a plan a restarted flight uses, and only backwards (a press cut by a crash
   leaves the finger on the housing, where no plan may start: it backs out the way it came,
   which was free when it was planned and which the arm has just travelled).
+
+Per rack: where the robot saw it (``located``: its labels' pose, from which its slots' frames
+follow, :mod:`flight.task_library.rack_frames`).
 """
 
 from __future__ import annotations
@@ -92,6 +95,7 @@ class StepMemory(JournaledMemory):
         super().__init__()
         self._steps: dict[str, StepRecord] = {}
         self._findings: dict[str, dict[str, Any]] = {}
+        self._racks: dict[str, Pose] = {}
 
     # ---- what the Tasks record
     def planned(self, step: str, plan: Plan, estimates: dict[str, Pose], began: float | None) -> None:
@@ -109,7 +113,15 @@ class StepMemory(JournaledMemory):
         """What an inspection of ``slot`` found (plain data: it goes down in the final report)."""
         self.changed({"finding": slot, "row": dict(row)})
 
+    def located(self, rack: str, pose: Pose) -> None:
+        """The robot saw ``rack``'s labels at ``pose`` (odom)."""
+        self.changed({"rack": rack, "pose": _pose_out(pose)})
+
     # ---- what the Tasks read
+    def rack_pose(self, rack: str) -> Pose | None:
+        """Where the robot last saw ``rack``'s labels (None: not seen this mission)."""
+        return self._racks.get(rack)
+
     def findings(self) -> dict[str, dict[str, Any]]:
         """Every slot inspected, in the order they were, with what was found there."""
         return {slot: dict(row) for slot, row in self._findings.items()}
@@ -146,6 +158,9 @@ class StepMemory(JournaledMemory):
 
     # ---- journal
     def apply(self, change: Change) -> None:
+        if "rack" in change:
+            self._racks[_str(change, "rack")] = _pose_in(change.get("pose"), str(change["rack"]))
+            return
         if "finding" in change:
             row = change.get("row")
             if not isinstance(row, dict):
@@ -163,6 +178,8 @@ class StepMemory(JournaledMemory):
             rec.reference = Reference(None if began is None else float(began), dict(rec.estimates))
 
     def snapshot(self) -> Iterator[Change]:
+        for rack, pose in self._racks.items():
+            yield {"rack": rack, "pose": _pose_out(pose)}
         for slot, row in self._findings.items():
             yield {"finding": slot, "row": dict(row)}
         for step, rec in self._steps.items():

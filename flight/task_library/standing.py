@@ -21,8 +21,8 @@ from flight.geometry import pose_from, rotation_of
 from flight.robot.description import CARRIAGE_Z_RANGE
 from flight.robot.interface import Pose, Side
 from flight.robot.joints import CARRIAGE_JOINTS
-from flight.slots import find_slot
 from flight.task_library.memory import memory_of
+from flight.task_library.rack_frames import slot_frame
 from flight.task_library.motion import MoveToStation
 from flight.taskforce import ElementEvent, Param, register_task
 
@@ -155,7 +155,7 @@ class MoveNearObject(MoveToStation):
 
     def _squared(self, pose: Pose) -> Pose | None:
         """The object's pose turned about ``turn_about`` to the heading of slot ``square_to``."""
-        slot = self.services.slots.get(self.p["square_to"])
+        slot, _ = slot_frame(self, self.p["square_to"])
         about = self.p["turn_about"]
         if slot is None or len(about) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in about):
             self.finish("failed", reason="bad_params", detail=f"square_to must be a slot of the map "
@@ -180,7 +180,7 @@ class MoveNearObject(MoveToStation):
             self.finish("failed", reason="bad_params", detail="give one of object and slot")
             return None
         if self.p["slot"]:
-            pose, why = find_slot(s.slots, self.p["slot"])
+            pose, why = slot_frame(self, self.p["slot"])
             if pose is None:
                 self.finish("failed", reason="bad_params", detail=why)
             return pose

@@ -1,7 +1,8 @@
 """Stowing a held bag in a slot: carrying it there by where the hand holds it, checking that the
 hand let it go, and checking by looking that it sits in the slot's bay and stays there.
 
-The slot's frame comes from the map (structure, where the bay is); where the base stands is
+The slot's frame comes from the map (structure, where the bay is), carried by its rack's labels
+where the robot located them (:mod:`flight.task_library.rack_frames`); where the base stands is
 found from where the robot's own kinematics put its hand, so the bag, not the base, lands at
 the place asked for. The seated check reads only perception's filtered poses of the bag, the
 released check only the wrist and the finger servos: no simulator truth."""
@@ -17,9 +18,9 @@ from flight.geometry import rotation_of
 from flight.perception.messages import ObjectPose
 from flight.robot.interface import HandPreset, Pose
 from flight.robot.joints import CARRIAGE_JOINTS
-from flight.slots import find_slot
 from flight.task_library.affordance import PlanHandLine
 from flight.task_library.holding import SIDES, WristWindow, hand_reading, hooking_fingers
+from flight.task_library.rack_frames import slot_frame
 from flight.task_library.standing import PullNearObject, heading_of
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
@@ -108,7 +109,7 @@ class CarryToSlot(PullNearObject):
             self.finish("failed", reason="bad_station", detail=f"no station {self.p['station']!r} "
                         f"(known: {', '.join(sorted(self.services.stations))})")
             return None
-        slot = self.services.slots.get(self.p["slot"])
+        slot, _ = slot_frame(self, self.p["slot"])
         at = self.p["hand_at"]
         if slot is None or len(at) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in at):
             self.finish("failed", reason="bad_params", detail=f"slot must be a slot of the map "
@@ -140,7 +141,7 @@ class PlanHandOverSlot(PlanHandLine):
     )
 
     def update(self) -> str | None:
-        slot, why = find_slot(self.services.slots, self.p["slot"])
+        slot, why = slot_frame(self, self.p["slot"])
         if slot is None:
             self.finish("failed", reason="bad_params", detail=why)
             return None
@@ -243,7 +244,7 @@ class VerifySeated(Task):
             self._poses.append(msg)
 
     def on_start(self, event: ElementEvent) -> str | None:
-        self._slot, why = find_slot(self.services.slots, self.p["slot"])
+        self._slot, why = slot_frame(self, self.p["slot"])
         if self._slot is None:
             self.finish("failed", reason="bad_params", detail=why)
             return None
