@@ -59,6 +59,11 @@ stations:
   carry_clear:
     joints: {carriage_x: 0.55, carriage_y: 0.25, carriage_z: 0.0, carriage_yaw: 0.0, waist: 0.0,
              neck_0: -0.262, neck_1: -0.305, neck_2: -0.262}
+  # carrying a bag to another rack and looking for its labels (0.72 m over its lower shelf, on
+  # the middle bay's dividers): the head level, over the held bag's top
+  carry_look_labels:
+    joints: {carriage_x: 0.55, carriage_y: 0.25, carriage_z: 0.0, carriage_yaw: 0.0, waist: 0.0,
+             neck_0: 0.0, neck_1: -0.305, neck_2: 0.0}
   # standing back from a slot after a stow (the base placed by the slot): the arms go back to
   # their ready postures out of the bay, before the robot steps up to look at what it stowed
   stow_back:

@@ -1,20 +1,21 @@
 # "Transfer the CTB" (issue 14): one operator command; the robot takes the bag out of its slot
-# (remove-ctb's steps) out of `from` (the slot the world drew for the bag) and stows it in `to` of
-# the same rack, checking by looking that it is seated and retained. The judge: the whole bag
-# inside to's bay, resting on its shelf, out of the hand, never on the floor. Every trial's world
-# leaves `to` empty (a world that fills it is refused). `scenarios run transfer-ctb` without
-# --world or --param draws its world and takes its params from this file's. `to` is the bag's
-# right-hand neighbour: the simulated restraint's released strap is drawn 0.53 m to the robot's
-# left, into the left neighbour's bay.
+# (remove-ctb's steps) out of `from` (the slot the world drew for the bag), carries it 2.3 m to
+# the second rack, locates that rack by its labels, checks by looking that `to` is free and stows
+# the bag there, checking by looking that it is seated and retained. The judge: the whole bag
+# inside to's bay of rack two, resting on its shelf, out of the hand, never on the floor. Every
+# trial's world leaves `to` empty (a world that fills it is refused). `scenarios run
+# transfer-ctb` without --world or --param draws its world and takes its params from this
+# file's. Rack one's lower-left stays empty: the released strap is drawn 0.53 m to the robot's
+# left, into that bay.
 name: transfer-ctb
-description: Transfer the bag from lower-middle to lower-right over the lunar link, on a varied world.
+description: Transfer the bag from rack one's lower-middle to rack two's over the lunar link, on a varied world.
 mission: transfer-ctb
 mode: supervisory
 link: lunar
 trials: 20
 seed: 1
 time_limit_s: 600
-params: {from: $world.bag.slot, to: lower-right}   # the transfer_ctb Block's params
+params: {from: $world.bag.slot, to: rack2-lower-middle}   # the transfer_ctb Block's params
 operator:
   response_time_s: {distribution: lognormal, median: 20, sigma: 0.4}
   correction_error_mm: 3.0
@@ -22,18 +23,26 @@ operator:
 faults: []
 world:
   rack: {dx_m: {uniform: [-0.02, 0.02]}, dy_m: {uniform: [-0.02, 0.02]}, yaw_deg: {uniform: [-1, 1]}}
+  rack2: {dx_m: {uniform: [-0.02, 0.02]}, dy_m: {uniform: [-0.02, 0.02]}, yaw_deg: {uniform: [-1, 1]}}
   bag:
     slot: lower-middle
     sideways_m: {uniform: [-0.03, 0.03]}
     depth_m: {uniform: [-0.02, 0.02]}
     yaw_deg: {uniform: [-3, 3]}
-  # the upper slots hold anything; lower-left is behind the strap's way; lower-right is params.to
+  # rack one: the upper slots hold anything; lower-left is behind the strap's way. Rack two:
+  # lower-middle is params.to; every other slot holds anything
   others:
     lower-left: empty
-    lower-right: empty
+    lower-right: {choice: [empty, box, single, half]}
     upper-left: {choice: [empty, box, single, half]}
     upper-middle: {choice: [empty, box, single, half]}
     upper-right: {choice: [empty, box, single, half]}
+    rack2-lower-left: {choice: [empty, box, single, half]}
+    rack2-lower-middle: empty
+    rack2-lower-right: {choice: [empty, box, single, half]}
+    rack2-upper-left: {choice: [empty, box, single, half]}
+    rack2-upper-middle: {choice: [empty, box, single, half]}
+    rack2-upper-right: {choice: [empty, box, single, half]}
   markers: {dx_m: {uniform: [-0.002, 0.002]}, dy_m: {uniform: [-0.002, 0.002]}, rot_deg: {uniform: [-1, 1]}}
   sensing:
     light_intensity: {uniform: [0.8, 1.2]}

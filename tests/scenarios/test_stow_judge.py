@@ -36,6 +36,7 @@ def test_a_bag_resting_in_its_slots_bay_out_of_the_hand_is_stowed() -> None:
 @pytest.mark.parametrize(("changes", "words"), [
     ({"bag_bay": "lower-middle"}, "not inside the bay of lower-right (it is in lower-middle)"),
     ({"bag_bay": None}, "in no bay"),
+    ({"bag_bay": "rack2-lower-right"}, "(it is in rack2-lower-right)"),  # the right bay of the wrong rack
     ({"bag_on_shelf": False}, "not resting on lower-right's shelf"),
     ({"bag_in_hand": True}, "still in the robot's hand"),
     ({"bag_dropped": True, "bag_on_floor": False}, "on the floor"),  # it fell once, even if put back
@@ -72,30 +73,40 @@ def test_a_world_that_fills_the_stows_slot_is_refused_naming_the_field() -> None
 
 def test_a_stow_scenario_names_its_slot_and_every_trial_leaves_it_free() -> None:
     base = {"mission": "transfer-ctb", "trials": 3}
-    # without params, the task's own file's (from the world's bag slot to lower-right)
+    # without params, the task's own file's (from the world's bag slot to rack two's lower-middle)
     assert trial_params(parse_scenario(base, source="s.yaml"), 4, {"bag": {"slot": "lower-left"}}) == {
-        "from": "lower-left", "to": "lower-right"}
+        "from": "lower-left", "to": "rack2-lower-middle"}
     with pytest.raises(ScenarioError, match=r"s.yaml: params.to: names lower-left, as params.from does"):
         parse_scenario({**base, "params": {"from": "lower-left", "to": "lower-left"}}, source="s.yaml")
     filled = parse_scenario({**base, "params": {"to": "lower-right"}, "world": {"others": {"choice": ["box"]}}},
                             source="s.yaml")
     with pytest.raises(ScenarioError, match=r"world.others.lower-right: is 'box'.*\(drawn for seed 4\)"):
         trial_params(filled, 4, trial_world(filled, 4))
-    for mission in ("stow-ctb", "transfer-ctb"):
+    # a slot of the second rack is refused the same way when the world fills it
+    second = parse_scenario({**base, "world": {"others": {"rack2-lower-middle": "single"}}}, source="s.yaml")
+    with pytest.raises(ScenarioError, match=r"world.others.rack2-lower-middle: is 'single': rack2-lower-middle is "
+                                            r"where the bag is to be stowed \(params.to\) and must be empty"):
+        trial_params(second, 4, trial_world(second, 4))
+    for mission, expected in (("stow-ctb", "lower-right"), ("transfer-ctb", "rack2-lower-middle")):
         scenario = load_scenario(TASK_FILES[mission])
         assert default_world(mission, 1) == trial_world(scenario, 1)  # what `scenarios run` draws
+        racks_filled = set()
         for seed in range(2, 12):
             world = trial_world(scenario, seed)
             target = target_slot(mission, trial_params(scenario, seed, world))
-            assert target == "lower-right"
+            assert target == expected
             assert world["others"][target] == "empty" and world["bag"]["slot"] != target
+            racks_filled |= {s.split("-")[0] for s, kind in world["others"].items() if kind != "empty"}
+        if mission == "transfer-ctb":  # the second rack's other slots hold things too, as the first's
+            assert "rack2" in racks_filled and world["rack2"] != {"dx_m": 0.0, "dy_m": 0.0, "yaw_deg": 0.0}
 
 
 def test_the_stow_commands_name_the_bags_slot_and_the_target() -> None:
     world = {"bag": {"slot": "lower-left"}, "others": {"upper-left": "empty"}}
     transfer = load_scenario(TASK_FILES["transfer-ctb"])
     args = trial_params(transfer, 1, world)
-    assert args == {"from": "lower-left", "to": "lower-right"} and target_slot("transfer-ctb", args) == "lower-right"
+    assert args == {"from": "lower-left", "to": "rack2-lower-middle"}
+    assert target_slot("transfer-ctb", args) == "rack2-lower-middle"
     args = trial_params(parse_scenario({"mission": "stow-ctb", "params": {"slot": "upper-left"}}), 1, world)
     assert args == {"slot": "upper-left"} and target_slot("stow-ctb", args) == "upper-left"
     assert target_slot("stow-ctb", {}) == "lower-right"  # the Block's default
