@@ -46,7 +46,7 @@ def test_a_wrong_argument_is_refused_and_nothing_starts(flight, args: dict, word
     ("stow-ctb", {"slot": "cellar"}, "slot: no slot 'cellar' in the map"),
     ("transfer-ctb", {"to": "attic"}, "to: no slot 'attic' in the map"),
     ("transfer-ctb", {"from": "lower-left", "to": "lower-left"}, "from and to name the same slot (lower-left)"),
-    ("transfer-ctb", {"from": "lower-right"}, "from and to name the same slot (lower-right)"),  # `to`'s default
+    ("transfer-ctb", {"from": "rack2-lower-middle"}, "from and to name the same slot (rack2-lower-middle)"),  # `to`'s default
     ("transfer-ctb", {"search_budget_s": 1.0}, "search_budget_s"),
 ])
 def test_a_stow_or_transfer_with_a_wrong_slot_is_refused_and_nothing_starts(flight, mission: str, args: dict,

@@ -39,9 +39,9 @@ def test_a_block_parameter_reaches_into_a_steps_nested_params() -> None:
 def test_the_maps_slots_are_the_simulated_racks_bays_as_built() -> None:
     # the map is what the robot believes, the simulated rack what is there (drawn off the map by a
     # few cm per trial): undisturbed, each slot of the one is a bay of the other
-    from flight.robot.sim.world_spec import RACK_FRONT_X, SLOTS
+    from flight.robot.sim.world_spec import RACK_FRONT_X, RACKS, SLOTS
 
     slots = load_slots(MAP)
     assert set(slots) == set(SLOTS)
-    for name, bay in SLOTS.items():
-        assert slots[name].position == pytest.approx([RACK_FRONT_X, bay.y, bay.shelf_top]), name
+    for name, bay in SLOTS.items():  # each rack's bays, its layout's, where the map stands that rack
+        assert slots[name].position == pytest.approx(RACKS[bay.rack].apply([RACK_FRONT_X, bay.y, bay.shelf_top])), name

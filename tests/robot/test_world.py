@@ -88,8 +88,10 @@ def test_markers_sit_where_the_dictionary_says(rig) -> None:
             assert np.linalg.norm(predicted - true_obj.position) < 1e-6
             r_pred = r_m * Rotation.from_euler("xyz", oim["rpy_deg"], degrees=True)
             assert (r_pred.inv() * r_obj).magnitude() < 1e-6
-            # the marker faces the robot (-x odom)
-            assert r_m.apply([0, 0, 1]) @ np.array([-1.0, 0, 0]) > 0.99
+            # the marker faces out of its object's front (rack one's: the robot, -x odom)
+            assert r_m.apply([0, 0, 1]) @ r_obj.apply([1.0, 0, 0]) > 0.99
+            if obj in ("ctb", "restraint"):
+                assert r_m.apply([0, 0, 1]) @ np.array([-1.0, 0, 0]) > 0.99
 
 
 def test_the_other_slots_bags_carry_their_slots_markers_where_the_truth_says() -> None:

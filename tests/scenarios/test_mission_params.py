@@ -62,7 +62,9 @@ def test_world_bag_slot_is_the_slot_the_trials_world_drew(tmp_path: Path) -> Non
     ({"search_budget_s": "long"}, "params.search_budget_s", "must be a finite number in [10, 600], got 'long'"),
     ({"slot": 3}, "params.slot", "must be text, got 3"),
     ({"slot": "shelf-3"}, "params.slot", "must be one of lower-left, lower-middle, lower-right, upper-left, "
-                                         "upper-middle, upper-right, got 'shelf-3'"),
+                                         "upper-middle, upper-right, rack2-lower-left, rack2-lower-middle, "
+                                         "rack2-lower-right, rack2-upper-left, rack2-upper-middle, rack2-upper-right, "
+                                         "got 'shelf-3'"),
     ({"slot": {"uniform": [1, 2]}}, "params.slot.uniform", "a named value is fixed or drawn with choice"),
     ({"slot": "$world.bag.place"}, "params.slot", "a reference is $world.<field> of the trial's world"),
     ({"slot": "$bag.slot"}, "params.slot", "a reference is $world.<field>"),

@@ -33,8 +33,9 @@ def test_the_paper_world_draws_the_same_world_from_the_same_seed() -> None:
         spec = world_from_dict(w)  # concrete and valid
         assert spec.bag.slot.startswith("lower-") and abs(spec.bag.sideways_m) <= 0.05 and abs(spec.bag.yaw_deg) <= 8
         assert 1.8 <= spec.bag.mass_kg <= 15 and 10 <= spec.restraint.buckle_force_n <= 25
-        # every marker's print error: the target's (bag 7, 8; buckle 3) and the other bags' (10-21)
-        assert {3, 7, 8} <= set(spec.markers) <= {3, 7, 8, *range(10, 22)} and spec.sensing.seed in s.seeds
+        # every marker's print error: the target's (bag 7, 8; buckle 3), the other bags' (10-33) and
+        # rack two's labels (40, 41)
+        assert {3, 7, 8} <= set(spec.markers) <= {3, 7, 8, *range(10, 34), 40, 41} and spec.sensing.seed in s.seeds
         assert spec.bag.slot not in spec.others
     # a concrete world is a valid section and draws to itself
     assert draw_world(parse_world(first[0], "w"), 999, "w") == first[0]

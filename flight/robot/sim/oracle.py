@@ -51,6 +51,8 @@ class WorldOracle:
         self.robot = robot
         w = sim.world
         self._bodies = {name: w.body(body) for name, body in _OBJECT_BODIES.items()}
+        # a rack's labels, where the world has them: their body's frame is their object frame
+        self._bodies.update({rack: b for rack in w.racks if (b := w.body(f"{rack}_labels")) >= 0})
         strap = w.joint("restraint_strap_slide")
         self._strap_adr = int(sim.model.jnt_qposadr[strap])
         # wound in to its stop, the buckle housing is out of the bag's way (the world is built so)
