@@ -65,6 +65,11 @@ class MarkerDisplaced:
             m.geom_quat[g] = [qw, qx, qy, qz]
 
 
+def _unit(rng: np.random.Generator) -> np.ndarray:
+    v = rng.normal(0.0, 1.0, 3)
+    return v / np.linalg.norm(v)
+
+
 @dataclass
 class MarkerNoise:
     """Per-frame jitter of the printed markers' rendered poses, and now and then an errant one
@@ -77,22 +82,21 @@ class MarkerNoise:
     errant_rot_deg: float = 20.0
     marker_ids: tuple[int, ...] | None = None  # None: all
     seed: int = 0
-    _rng: np.random.Generator = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        self._rng = np.random.default_rng(self.seed)
+    # one stream per marker (seed, id): a marker printed elsewhere in the world leaves the others' draws alone
+    _rngs: dict[int, np.random.Generator] = field(init=False, repr=False, default_factory=dict)
 
     def perturb_scene(self, sim: Simulation, camera: str, t: float) -> None:
         d = sim.data
         for mid, g in sim.world.marker_geom.items():
             if self.marker_ids is not None and mid not in self.marker_ids:
                 continue
-            errant = self._rng.random() < self.share
-            dp = self._rng.normal(0.0, self.std_m, 3)
-            rv = np.radians(self._rng.normal(0.0, self.std_deg, 3))
+            rng = self._rngs.setdefault(mid, np.random.default_rng([self.seed, mid]))
+            errant = rng.random() < self.share
+            dp = rng.normal(0.0, self.std_m, 3)
+            rv = np.radians(rng.normal(0.0, self.std_deg, 3))
             if errant:
-                dp += self._rng.normal(0.0, 1.0, 3) / np.sqrt(3) * self.errant_offset
-                rv += np.radians(self.errant_rot_deg) * self._unit()
+                dp += rng.normal(0.0, 1.0, 3) / np.sqrt(3) * self.errant_offset
+                rv += np.radians(self.errant_rot_deg) * _unit(rng)
             r = d.geom_xmat[g].reshape(3, 3)
             # keep the tilted plate in front of the surface it is printed on, or it hides
             lift = float(sim.model.geom_size[g][0]) * np.sin(min(np.linalg.norm(rv), 0.5)) + 0.001
@@ -101,9 +105,6 @@ class MarkerNoise:
             d.geom_xmat[g] = (Rotation.from_rotvec(rv).as_matrix() @ r).reshape(9)
             d.geom_xpos[g] += dp
 
-    def _unit(self) -> np.ndarray:
-        v = self._rng.normal(0.0, 1.0, 3)
-        return v / np.linalg.norm(v)
 
 
 @dataclass
