@@ -19,7 +19,6 @@ import numpy as np
 
 from flight.planning.collision import CollisionChecker
 from flight.planning.planner import JointSpacePlanner
-from flight.planning.trajectory import resample
 from flight.planning.world import ENV_PREFIX_MAP, ENV_PREFIX_SCENE, PlanningWorld
 from flight.robot.interface import JointState
 
@@ -118,4 +117,4 @@ def plan_base_route(world: PlanningWorld, state: JointState, goal: dict[str, flo
     ok, bad = checker.check_path(found.path, max_step=CHECK_STEP, clearance=clearance)
     if not ok:
         return None, f"the planned route is not clear on re-check: {checker.why(bad)}"
-    return resample(found.path, 1.0), ""
+    return found.path, ""

@@ -55,4 +55,3 @@ class TravelToSlot(PullNearObject):
         trajectory = time_parameterize(names, path, limits)
         robot.start_trajectory(trajectory)
         self._deadline = self.now + 2 * float(trajectory.times[-1]) + 5.0
-        self._route_points = len(route)
