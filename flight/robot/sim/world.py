@@ -255,8 +255,8 @@ def rack_label_object(rack: str) -> str:
 
 
 def _labels(world: ET.Element, spec: WorldSpec, markers: dict[str, list[PrintedMarker]]) -> None:
-    """Each rack's front labels, fixed to the true rack: their object frame at the layout's
-    lower-middle bay front, on the shelf, +x out of the rack."""
+    """Each rack's front labels, fixed to the true rack: their object frame at the front of the
+    layout's :data:`LABEL_SLOT` bay, on its shelf, +x out of the rack."""
     for rack in RACKS:
         printed = markers.get(rack_label_object(rack), [])
         if not printed:
@@ -279,17 +279,17 @@ def _others(world: ET.Element, spec: WorldSpec, markers: dict[str, list[PrintedM
     carrying their slot's bag object's markers (placed as the ctb's, a half bag's as a half
     CTB's), or boxes without markers; returns the bags' slots, bodies and template frames."""
     bags: dict[str, tuple[str, np.ndarray]] = {}
-    for slot_name, kind in sorted(spec.others.items()):
+    for filled, kind in sorted(spec.others.items()):
         if kind == "empty":
             continue
-        slot = SLOTS[slot_name]
+        slot = SLOTS[filled]
         rot, shift = layout_transform(spec, slot.rack)
         r_quat = _f(*_quat_wxyz(Rotation.from_matrix(rot) * Rotation.from_euler("z", 180, degrees=True)))
         half = _CLUTTER_BOX if kind == "box" else BAG_SIZES[kind]
         # set back so the front stands where a nominal bag's does, a little deeper for a box
         x = SLOT_X + (0.06 if kind == "box" else 0.0) + half[0] - BAG_HALF[0]
         pos = rot @ np.array([x, slot.y, slot.shelf_top + half[2]]) + shift
-        name = f"slot_{slot_name.replace('-', '_')}"
+        name = f"slot_{filled.replace('-', '_')}"
         body = ET.SubElement(world, "body", name=name, pos=_f(*pos), quat=r_quat)
         rgba = "0.55 0.45 0.35 1" if kind == "box" else "0.82 0.80 0.72 1"
         ET.SubElement(body, "geom", name=f"{name}_{kind}", type="box", size=_f(*half), rgba=rgba,
@@ -297,9 +297,9 @@ def _others(world: ET.Element, spec: WorldSpec, markers: dict[str, list[PrintedM
         if kind != "box":
             _handles(body, half, f"{name}_")
             lift = _template_lift(kind)
-            for marker in markers.get(other_bag_object(slot_name), []):
+            for marker in markers.get(other_bag_object(filled), []):
                 _marker_geom(body, _printed(marker, spec, lift))
-            bags[slot_name] = (name, lift)
+            bags[filled] = (name, lift)
     return bags
 
 
