@@ -4,7 +4,7 @@ recovery; the Block files are under ``blocks/``. Importing this package register
 
 from pathlib import Path
 
-from flight.task_library import affordance, holding, inspection, lifting, motion, perception, recovery, standing, stowing  # noqa: F401  (register the Tasks)
+from flight.task_library import affordance, headroom, holding, inspection, lifting, motion, perception, recovery, standing, stowing  # noqa: F401  (register the Tasks)
 from flight.taskforce import REGISTRY
 
 BLOCKS_FOLDER = Path(__file__).resolve().parent / "blocks"

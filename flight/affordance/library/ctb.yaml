@@ -19,6 +19,19 @@
 # the fingertips do not reach it; 0.4 and 0.7 passed the same trials).
 # The approach comes straight down from 8 cm above. The mission draws the bag out with a carriage
 # move, the hand closed (the `pull` waypoint is for an arm-only pull).
+# Front handle from below (a bag deep in an upper bay: the rack's top is 8 mm over the bar, no room
+# for the hook from above): an underhand hook of the index. Palm up and towards the robot, the
+# fingers pointing into the bay and 55 deg up (rpy (0, -55, 180): f = (-0.57, 0, 0.82), n =
+# (0.82, 0, 0.57)); the POINT preset keeps the index straight (0.097 long from its base, 0.045
+# past the palm centre along f) and curls the other fingers into the palm, clear of the bar. The
+# index passes under the bar's front into the 33 mm gap between the bar's back (x 0.158) and the
+# face (x 0.125): its tip at (0.142, 0, 0.2315), 8.5 mm clear of the face and the bar's bottom
+# quadrant, 10 mm under the rack's top (palm = tip - 0.142 f + 0.014 n). Closing at effort 0.6
+# curls it over the bar's back; the carriage then draws the bag out (the `pull` waypoint's wrench
+# bounds that). Measured in the simulator (the bag in upper-middle): a 4.9 kg bag at friction 0.26
+# came 12 cm out, a 1.8 kg one at 0.15 16 cm; pulled by its top the bag tips forward about its
+# front edge until its back corner meets the rack's top (~11 deg), and a 15 kg bag at 0.4 wedges
+# there (4 cm, 144 N) and the finger slips. The approach is straight along f from 6 cm back.
 # Side handle: a hook from below: the palm faces the bag and down at 45 deg (n), the open fingers
 # point up and in (f), 20 mm off the bar, the bar 75 mm out along them: palm = bar - 0.02 n -
 # 0.075 f; pregrasp = palm - 0.08 n.
@@ -75,6 +88,38 @@ waypoint_sets:
         motion: lift
         tolerance: {position: 0.08, angle_deg: 15}
         wrench: {force_max: 300}
+  under_front_handle_right:
+    description: >-
+      right hand hooks the front handle from below with the index (palm up, the index up behind
+      the bar) to draw a bag out from under a low shelf, then lets go
+    waypoints:
+      - name: pregrasp
+        site: r_palm
+        position: [0.2693, 0, 0.0741]
+        rpy_deg: [0, -55, 180]
+        hand: point
+        motion: free
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 15}
+      - name: grasp
+        site: r_palm
+        position: [0.2349, 0, 0.1232]
+        rpy_deg: [0, -55, 180]
+        hand: point
+        on_arrival: power
+        effort: 0.6
+        motion: approach
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 30}
+      - name: pull
+        site: r_palm
+        position: [0.2949, 0, 0.1232]
+        rpy_deg: [0, -55, 180]
+        hand: power
+        effort: 0.6
+        motion: pull
+        tolerance: {position: 0.03, angle_deg: 6}
+        wrench: {force_max: 100}
   front_handle_left:
     description: left hand wraps the front handle from above and pulls the bag out
     waypoints:

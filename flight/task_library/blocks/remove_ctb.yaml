@@ -62,6 +62,56 @@ children:
   # the wrist read with the hand free and still (after the press): what the held checks measure
   # the bag's weight from; without it they use the sensor's model tare of the hand
   tare_wrist: {type: tare_wrist, params: {side: right}}
+  # the hook from above needs the room over the bag's front handle: its hand (the fingers over the
+  # bar to 5 cm behind it, the wrist 11 cm in front of it, the approach from 8 cm above) must be
+  # clear of the rack. A single CTB deep in an upper bay has the rack's top 8 mm over its handle:
+  # the robot first draws it out from below (judged on the bag it sees against the map's boxes)
+  headroom:
+    type: check_headroom
+    params: {object: ctb, region: &hand_room [[0.10, -0.06, 0.245], [0.36, 0.06, 0.40]], margin_m: 0.01}
+  # drawing the bag out from below: the index hooks up behind the bar (palm up), the carriage
+  # backs off 0.25 m along the bag's outward axis with the arm held (a bag pulled by its top tips
+  # forward until its back corner meets the rack's top: it comes as far as it slides), the hand
+  # lets go, drops clear of the bar, and the robot stands back where it looks into an upper bay
+  # (the carriage 0.63 m up) to see how far the bag came
+  hook_under:
+    type: supervised_step
+    params:
+      plan_type: plan_step
+      plan_params: {step: hook_under, object: ctb, waypoint_set: under_front_handle_right, last: 1}
+      execute_type: execute_step
+      execute_params: {step: hook_under}
+  # a pull stopped for its force (the bag wedged) ends the stroke as a finished one does: the look
+  # after it tells how far the bag came
+  draw_under:
+    type: pull_near_object
+    params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.075, -0.25, 180.0],
+             reach_top_m: 1.23, template: ctb, waypoint_set: under_front_handle_right}
+  let_go_under: {type: open_hand, params: {side: right}}
+  drop_under:
+    type: supervised_step
+    params:
+      plan_type: plan_hand_line
+      plan_params: {step: drop_under, side: right, offset: [0.0, 0.0, -0.06], holding: ctb, force_max: 60.0}
+      execute_type: execute_step
+      execute_params: {step: drop_under}
+  look_under:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: rack_front, object: ctb, reference_step: hook_under, stand_off: [1.075, -0.25, 180.0],
+                       reach_top_m: 1.41}
+  headroom_again:
+    type: check_headroom
+    params: {object: ctb, region: *hand_room, margin_m: 0.01, fresh_s: 1.5, max_no_room: 2}
+  # back where the robot works the bag, by its template as seen now
+  approach_under:
+    type: supervised_step
+    params: &stand_by_bag
+      execute_type: move_near_object
+      execute_params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0], max_move_m: 0.5,
+                       reach_top_m: 1.23}
+  approach_again: {type: supervised_step, params: *stand_by_bag}
   grasp_handle:
     type: supervised_step
     params:
@@ -144,8 +194,20 @@ subscriptions:
   - look.done -> approach.start
   - approach.succeeded -> press_buckle.start
   - press_buckle.succeeded -> tare_wrist.start
-  - tare_wrist.done -> grasp_handle.start
-  - tare_wrist.failed -> grasp_handle.start
+  - tare_wrist.done -> headroom.start
+  - tare_wrist.failed -> headroom.start
+  - headroom.room -> grasp_handle.start
+  - headroom.no_room -> hook_under.start
+  - hook_under.succeeded -> draw_under.start
+  - draw_under.done -> let_go_under.start
+  - draw_under.failed -> let_go_under.start
+  - let_go_under.done -> drop_under.start
+  - drop_under.succeeded -> look_under.start
+  - look_under.succeeded -> headroom_again.start
+  - headroom_again.room -> approach_again.start
+  - approach_again.succeeded -> grasp_handle.start
+  - headroom_again.no_room -> approach_under.start
+  - approach_under.succeeded -> hook_under.start
   - grasp_handle.succeeded -> pull_bag.start
   - pull_bag.succeeded -> hold_after_pull.start
   - hold_after_pull.succeeded -> lift_bag.start
@@ -156,6 +218,14 @@ subscriptions:
   - look.failed -> self.failed
   - approach.failed -> self.failed
   - press_buckle.failed -> self.failed
+  - headroom.failed -> self.failed
+  - hook_under.failed -> self.failed
+  - let_go_under.failed -> self.failed
+  - drop_under.failed -> self.failed
+  - look_under.failed -> self.failed
+  - headroom_again.failed -> self.failed
+  - approach_under.failed -> self.failed
+  - approach_again.failed -> self.failed
   - grasp_handle.failed -> self.failed
   - pull_bag.failed -> self.failed
   - hold_after_pull.failed -> self.failed

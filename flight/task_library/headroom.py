@@ -1,0 +1,110 @@
+"""Whether the room a grasp's hand needs by an object is clear of the rack, from what the robot sees.
+
+A grasp template works only where its hand fits: the hook from above a bag's front handle needs
+the space over the handle, which a bag deep in a bay of the upper shelf does not have (the rack's
+top is a few mm above the handle). The check is the perceived template (the bag as perception
+placed it) against the map's boxes (``ops/map.yaml``), never the simulator's truth: a region
+given in the object's frame, grown by a margin, must not overlap any box.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from flight.geometry import rotation_of
+from flight.planning.world import MapBox
+from flight.robot.interface import Pose
+from flight.task_library.sightings import Sightings
+from flight.taskforce import ElementEvent, Param, Task, register_task
+
+__all__ = ["CheckHeadroom", "region_blocked"]
+
+
+def _overlap(c1: np.ndarray, r1: np.ndarray, h1: np.ndarray, c2: np.ndarray, r2: np.ndarray, h2: np.ndarray) -> bool:
+    """Two oriented boxes (centre, rotation matrix whose columns are the axes, half sizes)
+    overlap: no separating axis among their 15 candidates."""
+    axes = [r1[:, i] for i in range(3)] + [r2[:, i] for i in range(3)]
+    axes += [np.cross(r1[:, i], r2[:, j]) for i in range(3) for j in range(3)]
+    d = c2 - c1
+    for axis in axes:
+        n = float(np.linalg.norm(axis))
+        if n < 1e-9:
+            continue  # parallel edges: the face axes already cover it
+        a = axis / n
+        reach1 = float(np.sum(h1 * np.abs(r1.T @ a)))
+        reach2 = float(np.sum(h2 * np.abs(r2.T @ a)))
+        if abs(float(d @ a)) > reach1 + reach2:
+            return False
+    return True
+
+
+def region_blocked(object_pose: Pose, region: Sequence[Sequence[float]], boxes: Sequence[MapBox],
+                   margin: float = 0.0) -> list[str]:
+    """The map boxes that reach into ``region`` ([[x0, y0, z0], [x1, y1, z1]], corners in the
+    object's frame) grown by ``margin`` on every side."""
+    lo, hi = (np.asarray(c, dtype=float) for c in region)
+    if lo.shape != (3,) or hi.shape != (3,) or not np.all(hi > lo) or not np.all(np.isfinite([lo, hi])):
+        raise ValueError(f"region must be [[x0, y0, z0], [x1, y1, z1]] with x1 > x0, y1 > y0, z1 > z0, got {region!r}")
+    rot = rotation_of(object_pose)
+    centre = np.asarray(object_pose.position, dtype=float) + rot.apply((lo + hi) / 2)
+    half = (hi - lo) / 2 + margin
+    return [b.name for b in boxes
+            if _overlap(centre, rot.as_matrix(), half, np.asarray(b.pose.position, dtype=float),
+                        rotation_of(b.pose).as_matrix(), np.asarray(b.half_size, dtype=float))]
+
+
+@register_task("check_headroom")
+class CheckHeadroom(Task):
+    """Ends ``room`` when the region a grasp's hand needs by the object's template is clear of
+    the map's boxes, ``no_room`` when a box reaches into it (naming it). The flow that makes room
+    (drawing the bag out from below) comes back here; past ``max_no_room`` times without room it
+    ends ``failed`` (the bag does not come out)."""
+
+    outcomes = ("room", "no_room", "failed")
+    params = (
+        Param("object", str, required=True),
+        Param("region", list, required=True, doc="[[x0, y0, z0], [x1, y1, z1]] in the object's frame: where "
+              "the grasp's hand goes (its approach included)"),
+        Param("margin_m", float, 0.01, (0.0, 0.1), doc="the planner's clearance to the map"),
+        Param("fresh_s", float, 0.0, (0.0, 30.0), doc="wait for a sighting this long after the check began "
+              "(the object was just moved: not judged on where it was); 0: the template as it is"),
+        Param("wait_s", float, 10.0, (0.0, 120.0), doc="how long to wait for the template (or its sighting)"),
+        Param("max_no_room", int, 3, (1, 20), doc="how many times it may find no room in one run of the mission"),
+    )
+
+    def setup(self) -> None:
+        self._seen = Sightings(self.services.bus, self.p["object"])
+        self._no_room = 0
+
+    def on_start(self, event: ElementEvent) -> str | None:
+        self._since = self.now
+        return None
+
+    def update(self) -> str | None:
+        scene, obj = self.services.scene, self.p["object"]
+        fresh = self.p["fresh_s"] <= 0 or max(self._seen.newest, scene.get(obj).stamp if obj in scene else -np.inf) \
+            >= self._since + self.p["fresh_s"]
+        if obj not in scene or not fresh:
+            if self.now - self._since < self.p["wait_s"] + self.p["fresh_s"]:
+                return None
+            self.finish("failed", reason="no_template",
+                        detail=f"no {'template' if obj not in scene else 'new sighting'} of {obj} to judge its headroom")
+            return None
+        try:
+            blocked = region_blocked(scene.get(obj).pose, self.p["region"], self.services.planner.world.map_boxes,
+                                     self.p["margin_m"])
+        except ValueError as exc:
+            self.finish("failed", reason="bad_params", detail=str(exc))
+            return None
+        if not blocked:
+            self.finish("room")
+            return None
+        self._no_room += 1
+        if self._no_room > self.p["max_no_room"]:
+            self.finish("failed", reason="no_room", detail=f"{obj}: still no room for the hand after "
+                        f"{self.p['max_no_room']} tries ({', '.join(blocked)} in the way)")
+            return None
+        self.finish("no_room", blocked=blocked, tries=self._no_room)
+        return None
