@@ -82,22 +82,31 @@ class CheckHeadroom(Task):
         self._since = self.now
         return None
 
-    def update(self) -> str | None:
+    def _pose(self) -> tuple[Pose | None, float]:
+        """The object's template pose, or (high in a bay the rack hides its markers from where the
+        robot works, and a template no longer seen goes stale) perception's newest pose of it;
+        and when it was seen."""
         scene, obj = self.services.scene, self.p["object"]
-        fresh = self.p["fresh_s"] <= 0 or max(self._seen.newest, scene.get(obj).stamp if obj in scene else -np.inf) \
-            >= self._since + self.p["fresh_s"]
-        if obj not in scene or not fresh:
+        if obj in scene:
+            inst = scene.get(obj)
+            return inst.pose, max(self._seen.newest, inst.stamp)
+        latest = self._seen.latest
+        return (None, -np.inf) if latest is None else (latest.pose, float(latest.stamp))
+
+    def update(self) -> str | None:
+        pose, seen = self._pose()
+        if pose is None or (self.p["fresh_s"] > 0 and seen < self._since + self.p["fresh_s"]):
             if self.now - self._since < self.p["wait_s"] + self.p["fresh_s"]:
                 return None
-            self.finish("failed", reason="no_template",
-                        detail=f"no {'template' if obj not in scene else 'new sighting'} of {obj} to judge its headroom")
+            self.finish("failed", reason="no_template", detail=f"no {'pose' if pose is None else 'new sighting'} "
+                        f"of {self.p['object']} to judge the room by it")
             return None
         try:
-            blocked = region_blocked(scene.get(obj).pose, self.p["region"], self.services.planner.world.map_boxes,
-                                     self.p["margin_m"])
+            blocked = region_blocked(pose, self.p["region"], self.services.planner.world.map_boxes, self.p["margin_m"])
         except ValueError as exc:
             self.finish("failed", reason="bad_params", detail=str(exc))
             return None
+        obj = self.p["object"]
         if not blocked:
             self.finish("room")
             return None

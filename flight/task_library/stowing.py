@@ -152,17 +152,20 @@ class PlanHandOverSlot(PlanHandLine):
 @register_task("open_hand")
 class OpenHand(Task):
     """Opens a hand where it is (letting go of what it holds, the arm still) and waits
-    ``settle_s`` for the fingers to open and what it held to come to rest."""
+    ``settle_s`` for the fingers to open and what it held to come to rest; ``point`` opens only
+    the index (a hook of the index let go where the other fingers, opened, would push on what
+    it held)."""
 
     outcomes = ("done", "failed")
     params = (
         Param("side", str, "right", choices=SIDES),
         Param("settle_s", float, 1.5, (0.1, 10.0)),
+        Param("preset", str, "open", choices=(HandPreset.OPEN.value, HandPreset.POINT.value)),
     )
     repeat_safe = True  # an open hand opened again does nothing
 
     def on_start(self, event: ElementEvent) -> str | None:
-        self.services.robot.set_hand(self.p["side"], HandPreset.OPEN)
+        self.services.robot.set_hand(self.p["side"], HandPreset(self.p["preset"]))
         self._since = self.now
         return None
 

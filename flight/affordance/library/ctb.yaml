@@ -28,7 +28,7 @@
 # face (x 0.125): its tip at (0.142, 0, 0.2315), 8.5 mm clear of the face and the bar's bottom
 # quadrant, 10 mm under the rack's top (palm = tip - 0.142 f + 0.014 n). Closing at effort 0.6
 # curls it over the bar's back; the carriage then draws the bag out (the `pull` waypoint's wrench
-# bounds that). Measured in the simulator (the bag in upper-middle): a 4.9 kg bag at friction 0.26
+# bounds that); `release` lets go. Measured in the simulator (the bag in upper-middle): a 4.9 kg bag at friction 0.26
 # came 12 cm out, a 1.8 kg one at 0.15 16 cm; pulled by its top the bag tips forward about its
 # front edge until its back corner meets the rack's top (~11 deg), and a 15 kg bag at 0.4 wedges
 # there (4 cm, 144 N) and the finger slips. The approach is straight along f from 6 cm back.
@@ -120,6 +120,16 @@ waypoint_sets:
         motion: pull
         tolerance: {position: 0.03, angle_deg: 6}
         wrench: {force_max: 100}
+      # letting go: the index straight again (the others stay curled: opened, they would push
+      # into the bar and the face), the hand 6 cm down out of the gap behind the bar
+      - name: release
+        site: r_palm
+        position: [0.2349, 0, 0.0632]
+        rpy_deg: [0, -55, 180]
+        hand: point
+        motion: retreat
+        tolerance: {position: 0.03, angle_deg: 8}
+        wrench: {force_max: 150}
   front_handle_left:
     description: left hand wraps the front handle from above and pulls the bag out
     waypoints:

@@ -69,11 +69,19 @@ children:
   headroom:
     type: check_headroom
     params: {object: ctb, region: &hand_room [[0.10, -0.06, 0.245], [0.36, 0.06, 0.40]], margin_m: 0.01}
-  # drawing the bag out from below: the index hooks up behind the bar (palm up), the carriage
-  # backs off 0.25 m along the bag's outward axis with the arm held (a bag pulled by its top tips
-  # forward until its back corner meets the rack's top: it comes as far as it slides), the hand
-  # lets go, drops clear of the bar, and the robot stands back where it looks into an upper bay
-  # (the carriage 0.63 m up) to see how far the bag came
+  # drawing the bag out from below, the carriage as low as where the robot looks into an upper bay
+  # (0.63 m up: over a single CTB, 0.81 m, the rack's top hides its markers, and the hook from
+  # below plans there as well): stand by the bag as the press saw it, the index hooks up behind
+  # the bar (palm up), the carriage backs off 0.25 m along the bag's outward axis with the arm
+  # held (a bag pulled by its top tips forward until its back corner meets the rack's top: it
+  # comes as far as it slides), the hand lets go and drops out of the gap behind the bar, and the robot stands
+  # back to see how far the bag came
+  approach_under:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: rack_front, object: ctb, reference_step: press, stand_off: [0.825, -0.25, 180.0],
+                       max_move_m: 0.5, reach_top_m: 1.41}
   hook_under:
     type: supervised_step
     params:
@@ -86,15 +94,25 @@ children:
   draw_under:
     type: pull_near_object
     params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.075, -0.25, 180.0],
-             reach_top_m: 1.23, template: ctb, waypoint_set: under_front_handle_right}
-  let_go_under: {type: open_hand, params: {side: right}}
-  drop_under:
+             reach_top_m: 1.41, template: ctb, waypoint_set: under_front_handle_right}
+  # the bag tipped forward onto its front edge (its top ~8 cm out) stays wedged under the rack's
+  # top, leaning on the index behind its bar (let go so, the hand drags it further over as it
+  # drops): the carriage steps 8 cm back in, the closed index pushing the face upright (a bag that
+  # slid out flat is pushed back ~6 cm), before the hand opens and drops clear
+  right_under:
     type: supervised_step
     params:
-      plan_type: plan_hand_line
-      plan_params: {step: drop_under, side: right, offset: [0.0, 0.0, -0.06], holding: ctb, force_max: 60.0}
+      execute_type: move_near_object
+      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [0.995, -0.25, 180.0],
+                       reach_top_m: 1.41, speed: 0.3}
+  let_go_under: {type: open_hand, params: {side: right, preset: point}}
+  release_under:
+    type: supervised_step
+    params:
+      plan_type: plan_step
+      plan_params: {step: release_under, object: ctb, waypoint_set: under_front_handle_right, first: 3, last: 3}
       execute_type: execute_step
-      execute_params: {step: drop_under}
+      execute_params: {step: release_under}
   look_under:
     type: supervised_step
     params:
@@ -104,14 +122,20 @@ children:
   headroom_again:
     type: check_headroom
     params: {object: ctb, region: *hand_room, margin_m: 0.01, fresh_s: 1.5, max_no_room: 2}
-  # back where the robot works the bag, by its template as seen now
-  approach_under:
+  # by the bag as seen now: again for another stroke, or (drawn out, its face out of the bay and
+  # seen from any height) where the hook from above works it
+  approach_under_again:
     type: supervised_step
-    params: &stand_by_bag
+    params:
+      execute_type: move_near_object
+      execute_params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0], max_move_m: 0.5,
+                       reach_top_m: 1.41}
+  approach_again:
+    type: supervised_step
+    params:
       execute_type: move_near_object
       execute_params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0], max_move_m: 0.5,
                        reach_top_m: 1.23}
-  approach_again: {type: supervised_step, params: *stand_by_bag}
   grasp_handle:
     type: supervised_step
     params:
@@ -197,17 +221,19 @@ subscriptions:
   - tare_wrist.done -> headroom.start
   - tare_wrist.failed -> headroom.start
   - headroom.room -> grasp_handle.start
-  - headroom.no_room -> hook_under.start
+  - headroom.no_room -> approach_under.start
+  - approach_under.succeeded -> hook_under.start
   - hook_under.succeeded -> draw_under.start
-  - draw_under.done -> let_go_under.start
-  - draw_under.failed -> let_go_under.start
-  - let_go_under.done -> drop_under.start
-  - drop_under.succeeded -> look_under.start
+  - draw_under.done -> right_under.start
+  - draw_under.failed -> right_under.start
+  - right_under.succeeded -> let_go_under.start
+  - let_go_under.done -> release_under.start
+  - release_under.succeeded -> look_under.start
   - look_under.succeeded -> headroom_again.start
   - headroom_again.room -> approach_again.start
   - approach_again.succeeded -> grasp_handle.start
-  - headroom_again.no_room -> approach_under.start
-  - approach_under.succeeded -> hook_under.start
+  - headroom_again.no_room -> approach_under_again.start
+  - approach_under_again.succeeded -> hook_under.start
   - grasp_handle.succeeded -> pull_bag.start
   - pull_bag.succeeded -> hold_after_pull.start
   - hold_after_pull.succeeded -> lift_bag.start
@@ -220,12 +246,14 @@ subscriptions:
   - press_buckle.failed -> self.failed
   - headroom.failed -> self.failed
   - hook_under.failed -> self.failed
+  - right_under.failed -> self.failed
   - let_go_under.failed -> self.failed
-  - drop_under.failed -> self.failed
+  - release_under.failed -> self.failed
   - look_under.failed -> self.failed
   - headroom_again.failed -> self.failed
   - approach_under.failed -> self.failed
   - approach_again.failed -> self.failed
+  - approach_under_again.failed -> self.failed
   - grasp_handle.failed -> self.failed
   - pull_bag.failed -> self.failed
   - hold_after_pull.failed -> self.failed
