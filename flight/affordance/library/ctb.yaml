@@ -25,10 +25,10 @@
 # (0.82, 0, 0.57)); the POINT preset keeps the index straight (0.097 long from its base, 0.045
 # past the palm centre along f) and curls the other fingers into the palm, clear of the bar. The
 # index passes under the bar's front into the 33 mm gap between the bar's back (x 0.158) and the
-# face (x 0.125): its tip at (0.142, 0, 0.2315), 8.5 mm clear of the face and the bar's bottom
-# quadrant, 10 mm under the rack's top (palm = tip - 0.142 f + 0.014 n). Closing at effort 0.6
+# face (x 0.125): its tip at (0.142, 0, 0.2315), 8.5 mm clear of the face, 10 mm under the rack's
+# top (palm = tip - 0.142 f + 0.014 n); the straight finger passes 1.6 mm under the bar's front. Closing at effort 0.6
 # curls it over the bar's back; the carriage then draws the bag out (the `pull` waypoint's wrench
-# bounds that); `release` lets go. Measured in the simulator (the bag in upper-middle): a 4.9 kg bag at friction 0.26
+# bounds that). Measured in the simulator (the bag in upper-middle): a 4.9 kg bag at friction 0.26
 # came 12 cm out, a 1.8 kg one at 0.15 16 cm; pulled by its top the bag tips forward about its
 # front edge until its back corner meets the rack's top (~11 deg), and a 15 kg bag at 0.4 wedges
 # there (4 cm, 144 N) and the finger slips. The approach is straight along f from 6 cm back.
@@ -120,16 +120,6 @@ waypoint_sets:
         motion: pull
         tolerance: {position: 0.03, angle_deg: 6}
         wrench: {force_max: 100}
-      # letting go: the index straight again (the others stay curled: opened, they would push
-      # into the bar and the face), the hand 6 cm down out of the gap behind the bar
-      - name: release
-        site: r_palm
-        position: [0.2349, 0, 0.0632]
-        rpy_deg: [0, -55, 180]
-        hand: point
-        motion: retreat
-        tolerance: {position: 0.03, angle_deg: 8}
-        wrench: {force_max: 150}
   front_handle_left:
     description: left hand wraps the front handle from above and pulls the bag out
     waypoints:

@@ -109,8 +109,11 @@ children:
   release_under:
     type: supervised_step
     params:
-      plan_type: plan_step
-      plan_params: {step: release_under, object: ctb, waypoint_set: under_front_handle_right, first: 3, last: 3}
+      # the bag leans back on the index behind its bar: the hand goes 5 cm down and 1.5 cm in
+      # (+x of odom: into the rack for its slots), the index pushing the face upright as it slides
+      # down out of the gap (drawn out along the index, it would drag the bar with it)
+      plan_type: plan_hand_line
+      plan_params: {step: release_under, side: right, offset: [0.015, 0.0, -0.05], holding: ctb, force_max: 150.0}
       execute_type: execute_step
       execute_params: {step: release_under}
   look_under:
