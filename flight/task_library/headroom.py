@@ -71,7 +71,8 @@ class CheckHeadroom(Task):
         Param("fresh_s", float, 0.0, (0.0, 30.0), doc="wait for a sighting this long after the check began "
               "(the object was just moved: not judged on where it was); 0: the template as it is"),
         Param("wait_s", float, 10.0, (0.0, 120.0), doc="how long to wait for the template (or its sighting)"),
-        Param("max_no_room", int, 3, (1, 20), doc="how many times it may find no room in one run of the mission"),
+        Param("max_no_room", int, 3, (0, 20), doc="how many times it may find no room in one run of the mission "
+              "(0: room or fail)"),
     )
 
     def setup(self) -> None:

@@ -72,7 +72,7 @@ children:
   # drawing the bag out from below, the carriage as low as where the robot looks into an upper bay
   # (0.63 m up: over a single CTB, 0.81 m, the rack's top hides its markers, and the hook from
   # below plans there as well): stand by the bag as the press saw it, the index hooks up behind
-  # the bar (palm up), the carriage backs off 0.25 m along the bag's outward axis with the arm
+  # the bar (palm up), the carriage backs off 0.30 m along the bag's outward axis with the arm
   # held (a bag pulled by its top tips forward until its back corner meets the rack's top: it
   # comes as far as it slides), the hand lets go and drops out of the gap behind the bar, and the robot stands
   # back to see how far the bag came
@@ -93,7 +93,7 @@ children:
   # after it tells how far the bag came
   draw_under:
     type: pull_near_object
-    params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.075, -0.25, 180.0],
+    params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.125, -0.25, 180.0],
              reach_top_m: 1.41, template: ctb, waypoint_set: under_front_handle_right}
   # the bag tipped forward onto its front edge (its top ~8 cm out) stays wedged under the rack's
   # top, leaning on the index behind its bar (let go so, the hand drags it further over as it
@@ -103,28 +103,28 @@ children:
     type: supervised_step
     params:
       execute_type: move_near_object
-      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [0.995, -0.25, 180.0],
+      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.045, -0.25, 180.0],
                        reach_top_m: 1.41, speed: 0.3}
   let_go_under: {type: open_hand, params: {side: right, preset: point}}
+  # the bag leans back on the index behind its bar and the index's tip is pressed up against the
+  # rack's top: the carriage backs the straight index out along itself, the way it came in
+  # (6 cm along -f: 3.4 cm out, 4.9 cm down), the arm held, the wrist force watched (drawn
+  # straight down, the inclined index would jam between the bar and the face)
   release_under:
     type: supervised_step
     params:
-      # the bag leans back on the index behind its bar: the hand goes 5 cm down and 1.5 cm in
-      # (+x of odom: into the rack for its slots), the index pushing the face upright as it slides
-      # down out of the gap (drawn out along the index, it would drag the bar with it)
-      plan_type: plan_hand_line
-      plan_params: {step: release_under, side: right, offset: [0.015, 0.0, -0.05], holding: ctb, force_max: 150.0}
-      execute_type: execute_step
-      execute_params: {step: release_under}
+      execute_type: pull_near_object
+      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.079, -0.25, 180.0],
+                       reach_top_m: 1.459, speed: 0.3, template: ctb, waypoint_set: under_front_handle_right}
   look_under:
     type: supervised_step
     params:
       execute_type: move_near_object
-      execute_params: {station: rack_front, object: ctb, reference_step: hook_under, stand_off: [1.075, -0.25, 180.0],
+      execute_params: {station: rack_front, object: ctb, reference_step: hook_under, stand_off: [1.175, -0.25, 180.0],
                        reach_top_m: 1.41}
   headroom_again:
     type: check_headroom
-    params: {object: ctb, region: *hand_room, margin_m: 0.01, fresh_s: 1.5, max_no_room: 2}
+    params: {object: ctb, region: *hand_room, margin_m: 0.01, fresh_s: 1.5, max_no_room: 0}
   # by the bag as seen now: again for another stroke, or (drawn out, its face out of the bay and
   # seen from any height) where the hook from above works it
   approach_under_again:
