@@ -77,9 +77,17 @@ def _mission_reach_tops() -> dict[str, float]:
 
 def test_the_carriage_lifts_to_a_bag_on_the_upper_shelf_and_stays_down_for_the_lower() -> None:
     tops = _mission_reach_tops()
-    assert set(tops) == {"move_to_rack", "approach", "pull_bag", "carry_clear"}
+    under = {"approach_under", "right_under", "look_under"}  # drawing a bag out from under a low top
+    assert set(tops) == {"move_to_rack", "approach", "pull_bag", "carry_clear", "approach_again", "release_under"} | under
     by_bag = tops["approach"]
-    assert {tops["pull_bag"], tops["carry_clear"]} == {by_bag}
+    assert {tops["pull_bag"], tops["carry_clear"], tops["approach_again"]} == {by_bag}
+    # from below, a single CTB on the upper shelf is worked from the height the robot looks into
+    # an upper slot from (its markers in view); the release lowers the carriage along the index
+    single_upper = pose_from([2.175, 0.0, 1.83 + 0.21], Rotation.from_euler("z", 180, degrees=True))
+    look = standing_height(pose_from([1.85, 0.0, 1.83], Rotation.from_euler("z", 180, degrees=True)), tops["move_to_rack"])
+    for step in under:
+        assert standing_height(single_upper, tops[step]) == pytest.approx(look, abs=1e-9)
+    assert standing_height(single_upper, tops["release_under"]) == pytest.approx(look - 0.049, abs=1e-9)
     # the templates' frames as perception places them: a single CTB's 0.21 m over its shelf, a
     # half one's 0.03 m (its markers keep their place by the handle); a few mm of estimate error
     for shelf in (1.0, 1.83):
