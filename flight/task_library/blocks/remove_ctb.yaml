@@ -72,7 +72,7 @@ children:
   # drawing the bag out from below, the carriage as low as where the robot looks into an upper bay
   # (0.63 m up: over a single CTB, 0.81 m, the rack's top hides its markers, and the hook from
   # below plans there as well): stand by the bag as the press saw it, the index hooks up behind
-  # the bar (palm up), the carriage backs off 0.33 m along the bag's outward axis with the arm
+  # the bar (palm up), the carriage backs off 0.27 m along the bag's outward axis with the arm
   # held (a bag pulled by its top tips forward until its back corner meets the rack's top: it
   # comes as far as it slides), the hand lets go and drops out of the gap behind the bar, and the robot stands
   # back to see how far the bag came
@@ -93,7 +93,7 @@ children:
   # after it tells how far the bag came
   draw_under:
     type: pull_near_object
-    params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.155, -0.25, 180.0],
+    params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.095, -0.25, 180.0],
              reach_top_m: 1.41, template: ctb, waypoint_set: under_front_handle_right}
   # the bag tipped forward onto its front edge (its top ~8 cm out) stays wedged under the rack's
   # top, leaning on the index behind its bar (let go so, the hand drags it further over as it
@@ -103,7 +103,7 @@ children:
     type: supervised_step
     params:
       execute_type: move_near_object
-      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.075, -0.25, 180.0],
+      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.015, -0.25, 180.0],
                        reach_top_m: 1.41, speed: 0.3}
   let_go_under: {type: open_hand, params: {side: right, preset: point}}
   # the bag leans back on the index behind its bar and the index's tip is pressed up against the
@@ -114,13 +114,13 @@ children:
     type: supervised_step
     params:
       execute_type: pull_near_object
-      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.109, -0.25, 180.0],
+      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.049, -0.25, 180.0],
                        reach_top_m: 1.459, speed: 0.3, template: ctb, waypoint_set: under_front_handle_right}
   look_under:
     type: supervised_step
     params:
       execute_type: move_near_object
-      execute_params: {station: rack_front, object: ctb, reference_step: hook_under, stand_off: [1.205, -0.25, 180.0],
+      execute_params: {station: rack_front, object: ctb, reference_step: hook_under, stand_off: [1.145, -0.25, 180.0],
                        reach_top_m: 1.41}
   headroom_again:
     type: check_headroom
