@@ -19,8 +19,8 @@ from flight.control.checks import WristTare, carried_weight, finger_strain
 from flight.robot.joints import HAND_JOINTS
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
-__all__ = ["SIDES", "TARE_NOISE_FACTOR", "TareWrist", "VerifyHeld", "WristWindow", "finger_joints", "hand_reading",
-           "hooking_fingers"]
+__all__ = ["SIDES", "TARE_NOISE_FACTOR", "TareWrist", "VerifyHeld", "WristWindow", "finger_joints", "fingers_on",
+           "hand_reading", "hooking_fingers"]
 
 SIDES = ("right", "left")
 TARE_NOISE_FACTOR = 6.0  # a weight must stand this many tare standard deviations clear of it
@@ -41,6 +41,11 @@ def hooking_fingers(task: Task) -> dict[str, tuple[str, ...]] | None:
         task.finish("failed", reason="bad_params", detail=f"no fingers {unknown} in the {task.p['side']} hand")
         return None
     return fingers
+
+
+def fingers_on(strain: dict[str, float], min_strain_nm: float) -> list[str]:
+    """The fingers of ``strain`` (each finger's summed |effort|, N m) that strain on something."""
+    return [f for f, nm in strain.items() if nm >= min_strain_nm]
 
 
 def hand_reading(task: Task, fingers: dict[str, tuple[str, ...]],
@@ -113,7 +118,8 @@ class TareWrist(Task):
 @register_task("verify_held")
 class VerifyHeld(Task):
     """Checks that a hand holds what it grasped: at least ``min_fingers`` of the hooking fingers
-    strain their joints by ``min_strain_nm`` against it, and (``min_weight_n`` > 0, a lifted
+    (``fingers``: the ones that must carry the load, not any finger touching it) strain their
+    joints by ``min_strain_nm`` against it, and (``min_weight_n`` > 0, a lifted
     load) the wrist carries that much weight over its tare (``tare_wrist``; without one, over
     the sensor's model tare of the hand, and the payload says so)."""
 
@@ -139,7 +145,7 @@ class VerifyHeld(Task):
         if not self._window.sample():
             return None
         strain, weight, tare = hand_reading(self, self._fingers, self._window)
-        on = [f for f, nm in strain.items() if nm >= self.p["min_strain_nm"]]
+        on = fingers_on(strain, self.p["min_strain_nm"])
         need = self.p["min_weight_n"]
         if need > 0 and tare is not None:
             need = max(need, TARE_NOISE_FACTOR * tare.noise)

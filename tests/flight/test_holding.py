@@ -7,9 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 
 from flight.stations import load_stations
 from flight.control.checks import WristTare
+from flight.task_library import MISSION_FILE
+from flight.task_library.holding import fingers_on
 from tests.flight.task_rig import TaskRig, payload
 from tests.planning.flight_world import PlanningWorldFixture
 
@@ -95,3 +98,19 @@ def test_a_dropped_bag_is_not_held(rig: TaskRig) -> None:
     assert outcome == "failed" and dropped["reason"] == "not_held", dropped
     assert abs(dropped["weight_n"]) < 3.0 and dropped["fingers_on"] == [], dropped
     assert "the wrist carries" in dropped["detail"] and "fingers strain on something" in dropped["detail"], dropped
+
+
+def test_the_missions_grasp_check_wants_the_index_and_middle_on_the_bar(rig: TaskRig) -> None:
+    """A hook from above closed off the end of the bar, only the ring and little on it (measured
+    in the simulator, a single CTB drawn out of an upper bay), let the bag drop on the carry: the
+    mission's grasp check refuses it and passes the hook over the bar's middle (this rig's)."""
+    check = yaml.safe_load(MISSION_FILE.read_text())["children"]["grasp_handle"]["params"]["check_params"]
+    need, min_strain = check["min_fingers"], 0.1  # verify_held's default strain
+
+    def passes(strain: dict[str, float]) -> bool:
+        return len(fingers_on({f: strain[f] for f in check["fingers"]}, min_strain)) >= need
+
+    ring_and_little = {"index": 0.02, "middle": 0.09, "ring": 0.38, "little": 0.28}
+    assert not passes(ring_and_little)
+    assert len(fingers_on(ring_and_little, min_strain)) >= 2  # two fingers on: a count of any two would pass it
+    assert passes(rig.gripped["strain_nm"]), rig.gripped  # type: ignore[attr-defined]

@@ -143,9 +143,12 @@ children:
       execute_type: execute_step
       execute_params: {step: grasp}
       # the hooking fingers strain on the bar (its weight on the proximal links, a hook can
-      # touch no pad at all)
+      # touch no pad at all); the index and the middle carry the bag (in a hook over the middle
+      # of the bar they strain 2.5-5 N m, the ring and little under 0.5): a hook of the ring and
+      # little alone (the hand closed off the end of the bar) lets the bag go on the carry, so it
+      # is grasped again, never pulled
       check_type: verify_held
-      check_params: {side: right}
+      check_params: {side: right, fingers: [index, middle], min_fingers: 2}
   pull_bag:
     type: supervised_step
     params:
