@@ -9,17 +9,21 @@ given in the object's frame, grown by a margin, must not overlap any box.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
-from flight.geometry import rotation_of
+from flight.geometry import pose_from, rotation_of
 from flight.planning.world import MapBox
 from flight.robot.interface import Pose
+from flight.robot.joints import CARRIAGE_JOINTS
 from flight.task_library.sightings import Sightings
+from flight.task_library.standing import PullNearObject
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
-__all__ = ["CheckHeadroom", "region_blocked"]
+__all__ = ["CheckHeadroom", "DrawUntilRoom", "levelled", "region_blocked"]
 
 
 def _overlap(c1: np.ndarray, r1: np.ndarray, h1: np.ndarray, c2: np.ndarray, r2: np.ndarray, h2: np.ndarray) -> bool:
@@ -53,6 +57,21 @@ def region_blocked(object_pose: Pose, region: Sequence[Sequence[float]], boxes: 
     return [b.name for b in boxes
             if _overlap(centre, rot.as_matrix(), half, np.asarray(b.pose.position, dtype=float),
                         rotation_of(b.pose).as_matrix(), np.asarray(b.half_size, dtype=float))]
+
+
+def levelled(pose: Pose, about: Sequence[float]) -> Pose:
+    """``pose`` tipped back upright (its +z up) about the point ``about`` (in its own frame): where
+    a bag tipped forward onto its front edge by a pull on its top comes to rest when let go."""
+    rot = rotation_of(pose)
+    up = rot.apply([0.0, 0.0, 1.0])
+    axis = np.cross(up, [0.0, 0.0, 1.0])
+    sin = float(np.linalg.norm(axis))
+    if sin < 1e-12:
+        return pose
+    tilt = Rotation.from_rotvec(axis / sin * math.atan2(sin, float(up[2])))
+    position = np.asarray(pose.position, dtype=float)
+    pivot = position + rot.apply(np.asarray(about, dtype=float))
+    return pose_from(pivot + tilt.apply(position - pivot), tilt * rot)
 
 
 @register_task("check_headroom")
@@ -118,3 +137,87 @@ class CheckHeadroom(Task):
             return None
         self.finish("no_room", blocked=blocked, tries=self._no_room)
         return None
+
+
+@register_task("draw_until_room")
+class DrawUntilRoom(PullNearObject):
+    """A pull (``pull_near_object``) that stops as soon as the robot sees room: every new pose
+    perception gives of the object during the move is judged, tipped back upright about
+    ``rest_about`` (where it rests when let go), against the region the next grasp's hand needs,
+    with ``extra_margin_m`` more than the check after it (what letting go moves it back). One
+    continuous move (stopped and started again, a bag wedged under a low top breaks loose at a
+    higher pull each time). The filtered pose runs behind the bag: a hooked bag comes with the
+    hand, so the pose is moved on by what the base has moved since ``lag_s`` before its stamp
+    (a bag that slips in the hook is judged farther out than it is: the draw stops early and the
+    check after it finds no room, never a bag drawn over the shelf's edge). At ``stand_off`` (the longest stroke) without room it ends too, and at once when
+    perception gives no new pose for ``blind_s``. Ends ``done`` with ``room`` true or false and ``drawn_m``; a pull stopped for its force ends ``failed``
+    ``unexpected_force`` as the pull does."""
+
+    params = PullNearObject.params + (
+        Param("region", list, required=True, doc="[[x0, y0, z0], [x1, y1, z1]] in the object's frame (check_headroom's)"),
+        Param("margin_m", float, 0.01, (0.0, 0.1)),
+        Param("extra_margin_m", float, 0.02, (0.0, 0.1), doc="added to margin_m for the draw to stop"),
+        Param("rest_about", list, required=True, doc="[x, y, z] in the object's frame: the edge it rests on when "
+              "tipped by the pull"),
+        Param("lag_s", float, 0.5, (0.0, 2.0), doc="how far the filtered pose runs behind its stamp (its window's "
+              "samples are up to 1 s older)"),
+        Param("blind_s", float, 2.0, (0.1, 30.0), doc="no new pose of the object this long: the draw stops (room "
+              "false), never drawn on blind"),
+    )
+
+    def setup(self) -> None:
+        super().setup()
+        self._seen = Sightings(self.services.bus, self.p["object"])
+
+    def _base_xy(self) -> np.ndarray:
+        state = self.services.robot.joint_state()
+        return np.array([state.get(n) for n in CARRIAGE_JOINTS[:2]])
+
+    def _moved_since(self, t: float) -> np.ndarray:
+        """How far the base has moved (x, y) since mission time ``t`` (the draw's start before it)."""
+        times, xy = zip(*self._track)
+        then = np.array([np.interp(t, times, [p[i] for p in xy]) for i in range(2)])
+        return xy[-1] - then
+
+    def on_start(self, event: ElementEvent) -> str | None:
+        about = self.p["rest_about"]
+        if len(about) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in about):
+            self.finish("failed", reason="bad_params", detail=f"rest_about must be [x, y, z], got {about!r}")
+            return None
+        self._judged = self._seen.newest
+        self._start_xy = self._base_xy()
+        self._track: list[tuple[float, np.ndarray]] = [(self.now, self._start_xy)]
+        return super().on_start(event)
+
+    def update(self) -> str | None:
+        self._track.append((self.now, self._base_xy()))
+        latest = self._seen.latest
+        if latest is not None and latest.stamp > self._judged:
+            self._judged = float(latest.stamp)
+            rest = levelled(latest.pose, self.p["rest_about"])
+            ahead = self._moved_since(float(latest.stamp) - self.p["lag_s"])
+            rest = Pose(np.asarray(rest.position, dtype=float) + [ahead[0], ahead[1], 0.0], rest.quaternion)
+            try:
+                blocked = region_blocked(rest, self.p["region"],
+                                         self.services.planner.world.map_boxes,
+                                         self.p["margin_m"] + self.p["extra_margin_m"])
+            except ValueError as exc:
+                self.services.robot.stop()
+                self.finish("failed", reason="bad_params", detail=str(exc))
+                return None
+            if not blocked:
+                self.services.robot.stop()
+                self._end(room=True)
+                return None
+        if self.now - max(self._judged, self._track[0][0]) > self.p["blind_s"]:
+            self.services.robot.stop()
+            self._end(room=False, detail=f"{self.p['object']} not seen for {self.p['blind_s']:g} s")
+            return None
+        return super().update()
+
+    def arrived(self) -> None:
+        self._end(room=False)
+
+    def _end(self, room: bool, **why: str) -> None:
+        drawn = float(np.linalg.norm(self._base_xy() - self._start_xy))
+        self.finish("done", room=room, drawn_m=round(drawn, 3), peak_force_n=round(self._peak, 1), **why)

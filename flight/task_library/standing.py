@@ -101,6 +101,9 @@ class MoveNearObject(MoveToStation):
               "(where the hand holds it)"),
         Param("keep_height", bool, False, doc="the carriage stays no lower than it is (a bag the slide lifted "
               "until it hung in the hook is not let down onto the ledge it is leaving)"),
+        Param("from_base", bool, False, doc="stand_off is a step from where the base stands now (x, y along the "
+              "object's floor axes, yaw added), not a place by the object (a hand hooked on a bag drawn an unknown "
+              "length steps relative to where the draw stopped); the height still follows reach_top_m"),
     )
 
     def on_start(self, event: ElementEvent) -> str | None:
@@ -141,6 +144,8 @@ class MoveNearObject(MoveToStation):
         except ValueError as exc:
             self.finish("failed", reason="no_standing_place", detail=str(exc))
             return None
+        if self.p["from_base"]:
+            base.update(self._stepped(heading_of(pose), offset))
         z_name = CARRIAGE_JOINTS[2]
         if self.p["keep_height"]:
             here_z = self.services.robot.joint_state().get(z_name)
@@ -152,6 +157,16 @@ class MoveNearObject(MoveToStation):
                         detail=f"the place by {self.p['object']} is {move:.2f} m away (> {self.p['max_move_m']:g} m)")
             return None
         return {**joints, **base}
+
+    def _stepped(self, heading: float, step: Sequence[float]) -> dict[str, float]:
+        """The carriage's x, y and yaw targets a step ``step`` = (x, y, yaw_deg) from where they
+        are now, x and y along the floor axes of an object with heading ``heading``."""
+        x_name, y_name, _, yaw_name = CARRIAGE_JOINTS
+        state = self.services.robot.joint_state()
+        dx, dy, dyaw_deg = (float(v) for v in step)
+        c, s = math.cos(heading), math.sin(heading)
+        return {x_name: state.get(x_name) + c * dx - s * dy, y_name: state.get(y_name) + s * dx + c * dy,
+                yaw_name: math.remainder(state.get(yaw_name) + math.radians(dyaw_deg), 2 * math.pi)}
 
     def _squared(self, pose: Pose) -> Pose | None:
         """The object's pose turned about ``turn_about`` to the heading of slot ``square_to``."""
@@ -245,6 +260,10 @@ class PullNearObject(MoveNearObject):
                 return None
         outcome = super().update()
         if outcome == "done":
-            self.finish("done", peak_force_n=round(self._peak, 1))
+            self.arrived()
             return None
         return outcome
+
+    def arrived(self) -> None:
+        """The base stands where the move went (called every tick until the Task finishes)."""
+        self.finish("done", peak_force_n=round(self._peak, 1))

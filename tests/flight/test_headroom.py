@@ -16,7 +16,7 @@ from flight.geometry import pose_from, rotation_of
 from flight.planning.world import load_map
 from flight.robot.sim import model as robot_model
 from flight.task_library import MISSION_FILE
-from flight.task_library.headroom import region_blocked
+from flight.task_library.headroom import levelled, region_blocked
 
 ROOT = Path(__file__).resolve().parents[2]
 BOXES = load_map(ROOT / "ops" / "map.yaml")
@@ -93,3 +93,39 @@ def test_the_hook_from_below_puts_the_index_up_behind_the_bar_clear_of_face_bar_
     a, b = base[[0, 2]], tip[[0, 2]]
     t = np.clip(np.dot(bar - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
     assert np.linalg.norm(a + t * (b - a) - bar) > 0.012 + finger_r + 0.001
+
+
+def _draw_params() -> dict:
+    return yaml.safe_load(MISSION_FILE.read_text())["children"]["draw_under"]["params"]
+
+
+def test_a_bag_tipped_onto_its_front_edge_is_levelled_about_that_edge() -> None:
+    edge = _draw_params()["rest_about"]
+    upright = _bag("upper", "single", 0.2, 6.0)
+    rot = rotation_of(upright)
+    pivot = np.asarray(upright.position) + rot.apply(edge)
+    # pulled by its top it tips forward (its top out of the bay) about its front bottom edge
+    tip = Rotation.from_rotvec(rot.apply([0.0, 1.0, 0.0]) * np.radians(11.0))
+    tipped = pose_from(pivot + tip.apply(np.asarray(upright.position) - pivot), tip * rot)
+    assert tipped.position[2] > upright.position[2] + 0.01  # its centre rose
+    back = levelled(tipped, edge)
+    assert np.allclose(back.position, upright.position, atol=1e-9)
+    assert (rotation_of(back) * rot.inv()).magnitude() < 1e-9
+
+
+def test_the_draw_stops_where_the_check_after_it_finds_room_with_the_push_back_to_spare() -> None:
+    """Judged tipped, the bag's top stands ~4 cm farther out than where it comes to rest: the
+    draw judges it levelled, and stops where the check after it (its margin) still finds room
+    once the step back in has pushed the bag back by the extra margin."""
+    draw, region = _draw_params(), _mission_region()
+    edge, margin = draw["rest_about"], draw["margin_m"] + draw["extra_margin_m"]
+    out = next(d for d in np.arange(0.0, 0.4, 0.005) if not region_blocked(_bag("upper", "single", d), region, BOXES, margin))
+    pushed_back = _bag("upper", "single", out - draw["extra_margin_m"] + 0.002)
+    assert region_blocked(pushed_back, region, BOXES, draw["margin_m"]) == []
+    upright = _bag("upper", "single", out - 0.04)
+    rot = rotation_of(upright)
+    pivot = np.asarray(upright.position) + rot.apply(edge)
+    tip = Rotation.from_rotvec(rot.apply([0.0, 1.0, 0.0]) * np.radians(11.0))
+    tipped = pose_from(pivot + tip.apply(np.asarray(upright.position) - pivot), tip * rot)
+    assert region_blocked(tipped, region, BOXES, margin) == []  # tipped, it looks drawn far enough
+    assert region_blocked(levelled(tipped, edge), region, BOXES, margin) == ["rack_top"]  # it is not

@@ -89,22 +89,31 @@ children:
       plan_params: {step: hook_under, object: ctb, waypoint_set: under_front_handle_right, last: 1}
       execute_type: execute_step
       execute_params: {step: hook_under}
-  # a pull stopped for its force (the bag wedged) ends the stroke as a finished one does: the look
-  # after it tells how far the bag came
+  # the stroke stops when the robot sees room: the carriage backs off along the bag's outward
+  # axis (as the hook saw it), the arm held, and every pose perception gives of the bag meanwhile
+  # is judged as the bag will rest when let go (pulled by its top it tips forward onto its front
+  # bottom edge), moved on by what the hand has moved since (the filtered pose runs ~0.5 s
+  # behind): it stops once the hook from above has room there with 1 cm more than the check
+  # after it (stepping back in to right the bag pushes it back), at the longest stroke, 0.40 m
+  # (the hook takes up ~5 cm and the bag lags the hand as it tips), or when the bag is not seen
+  # for 2 s. A pull stopped for its force (the bag wedged) ends the stroke as a finished one
+  # does: the look after it tells how far the bag came
   draw_under:
-    type: pull_near_object
-    params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.095, -0.25, 180.0],
-             reach_top_m: 1.41, template: ctb, waypoint_set: under_front_handle_right}
+    type: draw_until_room
+    params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.225, -0.25, 180.0],
+             reach_top_m: 1.41, template: ctb, waypoint_set: under_front_handle_right,
+             region: *hand_room, margin_m: 0.01, extra_margin_m: 0.01, rest_about: [0.125, 0.0, -0.21], lag_s: 0.5}
   # the bag tipped forward onto its front edge (its top ~8 cm out) stays wedged under the rack's
   # top, leaning on the index behind its bar (let go so, the hand drags it further over as it
-  # drops): the carriage steps 8 cm back in, the closed index pushing the face upright (a bag that
-  # slid out flat is pushed back ~6 cm), before the hand opens and drops clear
+  # drops): the carriage steps 8 cm back in from where the draw stopped, the closed index pushing
+  # the face upright (a bag that slid out flat is pushed back ~6 cm), before the hand opens and
+  # drops clear
   right_under:
     type: supervised_step
     params:
       execute_type: move_near_object
-      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.015, -0.25, 180.0],
-                       reach_top_m: 1.41, speed: 0.3}
+      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [-0.08, 0.0, 0.0],
+                       from_base: true, reach_top_m: 1.41, speed: 0.3}
   let_go_under: {type: open_hand, params: {side: right, preset: point}}
   # the bag leans back on the index behind its bar and the index's tip is pressed up against the
   # rack's top: the carriage backs the straight index out along itself, the way it came in
@@ -114,14 +123,16 @@ children:
     type: supervised_step
     params:
       execute_type: pull_near_object
-      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.049, -0.25, 180.0],
-                       reach_top_m: 1.459, speed: 0.3, template: ctb, waypoint_set: under_front_handle_right}
+      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [0.034, 0.0, 0.0],
+                       from_base: true, reach_top_m: 1.459, speed: 0.3, template: ctb,
+                       waypoint_set: under_front_handle_right}
+  # 5 cm farther back than where the draw stopped, to see the bag
   look_under:
     type: supervised_step
     params:
       execute_type: move_near_object
-      execute_params: {station: rack_front, object: ctb, reference_step: hook_under, stand_off: [1.145, -0.25, 180.0],
-                       reach_top_m: 1.41}
+      execute_params: {station: rack_front, object: ctb, reference_step: hook_under, stand_off: [0.096, 0.0, 0.0],
+                       from_base: true, reach_top_m: 1.41}
   headroom_again:
     type: check_headroom
     params: {object: ctb, region: *hand_room, margin_m: 0.01, fresh_s: 1.5, max_no_room: 0}
