@@ -149,9 +149,10 @@ class DrawUntilRoom(PullNearObject):
     higher pull each time). The filtered pose runs behind the bag: a hooked bag comes with the
     hand, so the pose is moved on by what the base has moved since ``lag_s`` before its stamp
     (a bag that slips in the hook is judged farther out than it is: the draw stops early and the
-    check after it finds no room, never a bag drawn over the shelf's edge). At ``stand_off`` (the longest stroke) without room it ends too, and at once when
-    perception gives no new pose for ``blind_s``. Ends ``done`` with ``room`` true or false and ``drawn_m``; a pull stopped for its force ends ``failed``
-    ``unexpected_force`` as the pull does."""
+    check after it finds no room, never a bag drawn over the shelf's edge). At ``stand_off``
+    (the longest stroke) without room it ends too, and at once when perception gives no new
+    pose for ``blind_s``. Ends ``done`` with ``room`` true or false and ``drawn_m``; a pull
+    stopped for its force ends ``failed`` ``unexpected_force`` as the pull does."""
 
     params = PullNearObject.params + (
         Param("region", list, required=True, doc="[[x0, y0, z0], [x1, y1, z1]] in the object's frame (check_headroom's)"),
