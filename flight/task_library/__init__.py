@@ -5,7 +5,8 @@ recovery; the Block files are under ``blocks/``. Importing this package register
 from pathlib import Path
 
 from flight.task_library import (  # noqa: F401  (register the Tasks)
-    affordance, holding, inspection, lifting, motion, perception, rack_frames, recovery, standing, stowing, travel,
+    affordance, headroom, holding, inspection, lifting, motion, perception, rack_frames, recovery, standing, stowing,
+    travel,
 )
 from flight.taskforce import REGISTRY
 

@@ -62,6 +62,88 @@ children:
   # the wrist read with the hand free and still (after the press): what the held checks measure
   # the bag's weight from; without it they use the sensor's model tare of the hand
   tare_wrist: {type: tare_wrist, params: {side: right}}
+  # the hook from above needs the room over the bag's front handle: its hand (the fingers over the
+  # bar to 5 cm behind it, the wrist 11 cm in front of it, the approach from 8 cm above) must be
+  # clear of the rack. A single CTB deep in an upper bay has the rack's top 8 mm over its handle:
+  # the robot first draws it out from below (judged on the bag it sees against the map's boxes)
+  headroom:
+    type: check_headroom
+    params: {object: ctb, region: &hand_room [[0.10, -0.06, 0.245], [0.36, 0.06, 0.40]], margin_m: 0.01}
+  # drawing the bag out from below, the carriage as low as where the robot looks into an upper bay
+  # (0.63 m up: over a single CTB, 0.81 m, the rack's top hides its markers, and the hook from
+  # below plans there as well): stand by the bag as the press saw it, the index hooks up behind
+  # the bar (palm up), the carriage backs off 0.27 m along the bag's outward axis with the arm
+  # held (a bag pulled by its top tips forward until its back corner meets the rack's top: it
+  # comes as far as it slides), the hand lets go and drops out of the gap behind the bar, and the robot stands
+  # back to see how far the bag came
+  approach_under:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: rack_front, object: ctb, reference_step: press, stand_off: [0.825, -0.25, 180.0],
+                       max_move_m: 0.5, reach_top_m: 1.41}
+  hook_under:
+    type: supervised_step
+    params:
+      plan_type: plan_step
+      plan_params: {step: hook_under, object: ctb, waypoint_set: under_front_handle_right, last: 1}
+      execute_type: execute_step
+      execute_params: {step: hook_under}
+  # the stroke stops when the robot sees room: the carriage backs off along the bag's outward
+  # axis (as the hook saw it), the arm held, and every pose perception gives of the bag meanwhile
+  # is judged as the bag will rest when let go (pulled by its top it tips forward onto its front
+  # bottom edge), moved on by what the hand has moved since (the filtered pose runs ~0.5 s
+  # behind): it stops once the hook from above has room there with 1 cm more than the check
+  # after it (stepping back in to right the bag pushes it back), at the longest stroke, 0.40 m
+  # (the hook takes up ~5 cm and the bag lags the hand as it tips), or when the bag is not seen
+  # for 2 s. A pull stopped for its force (the bag wedged) ends the stroke as a finished one
+  # does: the look after it tells how far the bag came
+  draw_under:
+    type: draw_until_room
+    params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [1.225, -0.25, 180.0],
+             reach_top_m: 1.41, template: ctb, waypoint_set: under_front_handle_right,
+             region: *hand_room, margin_m: 0.01, extra_margin_m: 0.01, rest_about: [0.125, 0.0, -0.21], lag_s: 0.5}
+  # the bag tipped forward onto its front edge (its top ~8 cm out) stays wedged under the rack's
+  # top, leaning on the index behind its bar (let go so, the hand drags it further over as it
+  # drops): the carriage steps 8 cm back in from where the draw stopped, the closed index pushing
+  # the face upright (a bag that slid out flat is pushed back ~6 cm), before the hand opens and
+  # drops clear
+  right_under:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [-0.08, 0.0, 0.0],
+                       from_base: true, reach_top_m: 1.41, speed: 0.3}
+  let_go_under: {type: open_hand, params: {side: right, preset: point}}
+  # the bag leans back on the index behind its bar and the index's tip is pressed up against the
+  # rack's top: the carriage backs the straight index out along itself, the way it came in
+  # (6 cm along -f: 3.4 cm out, 4.9 cm down), the arm held, the wrist force watched (drawn
+  # straight down, the inclined index would jam between the bar and the face)
+  release_under:
+    type: supervised_step
+    params:
+      execute_type: pull_near_object
+      execute_params: {station: pull_out, object: ctb, reference_step: hook_under, stand_off: [0.034, 0.0, 0.0],
+                       from_base: true, reach_top_m: 1.459, speed: 0.3, template: ctb,
+                       waypoint_set: under_front_handle_right}
+  # 5 cm farther back than where the draw stopped, to see the bag
+  look_under:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: rack_front, object: ctb, reference_step: hook_under, stand_off: [0.096, 0.0, 0.0],
+                       from_base: true, reach_top_m: 1.41}
+  headroom_again:
+    type: check_headroom
+    params: {object: ctb, region: *hand_room, margin_m: 0.01, fresh_s: 1.5, max_no_room: 0}
+  # by the bag as seen now (drawn out, its face out of the bay and seen from any height), where
+  # the hook from above works it
+  approach_again:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0], max_move_m: 0.5,
+                       reach_top_m: 1.23}
   grasp_handle:
     type: supervised_step
     params:
@@ -72,9 +154,12 @@ children:
       execute_type: execute_step
       execute_params: {step: grasp}
       # the hooking fingers strain on the bar (its weight on the proximal links, a hook can
-      # touch no pad at all)
+      # touch no pad at all); the index and the middle carry the bag (in a hook over the middle
+      # of the bar they strain 2.5-5 N m, the ring and little under 0.5): a hook of the ring and
+      # little alone (the hand closed off the end of the bar) lets the bag go on the carry, so it
+      # is grasped again, never pulled
       check_type: verify_held
-      check_params: {side: right}
+      check_params: {side: right, fingers: [index, middle], min_fingers: 2}
   pull_bag:
     type: supervised_step
     params:
@@ -144,8 +229,20 @@ subscriptions:
   - look.done -> approach.start
   - approach.succeeded -> press_buckle.start
   - press_buckle.succeeded -> tare_wrist.start
-  - tare_wrist.done -> grasp_handle.start
-  - tare_wrist.failed -> grasp_handle.start
+  - tare_wrist.done -> headroom.start
+  - tare_wrist.failed -> headroom.start
+  - headroom.room -> grasp_handle.start
+  - headroom.no_room -> approach_under.start
+  - approach_under.succeeded -> hook_under.start
+  - hook_under.succeeded -> draw_under.start
+  - draw_under.done -> right_under.start
+  - draw_under.failed -> right_under.start
+  - right_under.succeeded -> let_go_under.start
+  - let_go_under.done -> release_under.start
+  - release_under.succeeded -> look_under.start
+  - look_under.succeeded -> headroom_again.start
+  - headroom_again.room -> approach_again.start
+  - approach_again.succeeded -> grasp_handle.start
   - grasp_handle.succeeded -> pull_bag.start
   - pull_bag.succeeded -> hold_after_pull.start
   - hold_after_pull.succeeded -> lift_bag.start
@@ -156,6 +253,15 @@ subscriptions:
   - look.failed -> self.failed
   - approach.failed -> self.failed
   - press_buckle.failed -> self.failed
+  - headroom.failed -> self.failed
+  - hook_under.failed -> self.failed
+  - right_under.failed -> self.failed
+  - let_go_under.failed -> self.failed
+  - release_under.failed -> self.failed
+  - look_under.failed -> self.failed
+  - headroom_again.failed -> self.failed
+  - approach_under.failed -> self.failed
+  - approach_again.failed -> self.failed
   - grasp_handle.failed -> self.failed
   - pull_bag.failed -> self.failed
   - hold_after_pull.failed -> self.failed
