@@ -177,7 +177,7 @@ def test_a_hidden_marker_is_placed_by_the_operator_who_also_judges_the_press(tmp
         with pytest.raises(Rejected, match="from perception"):  # the bag has perception's template
             bag = {"object": "ctb", "position": [2.0, 0.0, 1.2]}
             auto.actions.answer(OperatorAction("place", request=req.id, params=bag), auto.app)
-        for params, words in (({"object": "drill", "position": [2.0, 0, 1.2]}, "one of .*ctb, restraint"),
+        for params, words in (({"object": "drill", "position": [2.0, 0, 1.2]}, "one of .*ctb, .*restraint"),
                               ({"object": "restraint", "position": "2,0,1.2"}, "params.position"),
                               ({"object": "restraint", "position": [2000.0, 0, 1200.0]}, "beyond the 3 m")):
             with pytest.raises(Rejected, match=words):
