@@ -1,4 +1,5 @@
-"""`scenarios`: the main job (`run`), benchmarks (`bench NAME`) and latency sweeps (`sweep`)."""
+"""`scenarios`: the main job (`run`), benchmarks (`bench NAME`), latency sweeps (`sweep`) and a
+finished trial replayed in-process (`replay`)."""
 
 from __future__ import annotations
 
@@ -103,6 +104,32 @@ def run(
         print_summary(summary, say)
     if summary.get("could_not_run") or summary.get("interrupted"):
         raise typer.Exit(1)
+
+
+@app.command()
+def replay(
+    trial: Path = typer.Argument(..., help="a finished trial's folder (its summary.json, world.json, faults.json)"),
+    out: Path = typer.Option(..., "--out", help="a fresh folder for the replay's flight store and world state"),
+    max_s: float = typer.Option(400.0, "--max-s", min=1.0, help="mission seconds the replay may run"),
+    as_json: bool = typer.Option(False, "--json", help="print the end as one JSON object"),
+) -> None:
+    """Replay a trial's world in-process (no link, no operator: the first help request ends it),
+    printing each step of the mission as it ends and where the bag truly is."""
+    from scenarios.replay import ReplayError, replay_trial
+
+    say = (lambda text: typer.echo(text, err=True)) if as_json else typer.echo
+    try:
+        end = replay_trial(trial, out, max_s=max_s, say=say)
+    except ReplayError as exc:
+        typer.echo(f"scenarios replay: {exc}", err=True)
+        raise typer.Exit(2) from exc
+    figures = {"outcome": end.outcome, "stopped": end.stopped, "mission_s": round(end.mission_s, 1),
+               "wall_s": round(end.wall_s, 1), "truth": end.truth}
+    if as_json:
+        typer.echo(json.dumps(figures, default=str))
+    else:
+        typer.echo(f"outcome {end.outcome or '-'}" + (f", stopped: {end.stopped}" if end.stopped else "")
+                   + f"; {end.mission_s:.1f} mission s in {end.wall_s:.0f} s of wall time")
 
 
 # `scenarios sweep FILE ...`: the latency sweep engine lives in scenarios/sweep.py.
