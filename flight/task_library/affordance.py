@@ -130,7 +130,8 @@ class PlanHandLine(Task):
     params = (
         Param("step", str, required=True, doc="name under which the plan is kept for execute_step"),
         Param("side", str, "right", choices=("right", "left")),
-        Param("offset", list, required=True, doc="[dx, dy, dz] m in odom"),
+        Param("offset", list, required=True, length=3, range=(-MAX_HAND_LINE_M, MAX_HAND_LINE_M),
+              doc="[dx, dy, dz] m in odom"),
         Param("holding", str, required=True, doc="the object in the hand (its template may be touched)"),
         Param("force_max", float, 150.0, (1.0, 400.0), doc="N at the wrist: the held weight and more stops it"),
         Param("tolerance_m", float, 0.03, (0.001, 0.2), doc="how near the line's end the loaded arm must come"),
@@ -143,8 +144,7 @@ class PlanHandLine(Task):
     def update(self) -> str | None:
         s = self.services
         offset = self.p["offset"]
-        if len(offset) != 3 or not all(isinstance(v, (int, float)) and np.isfinite(v) for v in offset) \
-                or float(np.linalg.norm(offset)) > MAX_HAND_LINE_M:
+        if float(np.linalg.norm(offset)) > MAX_HAND_LINE_M:
             self.finish("failed", reason="bad_params", detail=f"offset must be [dx, dy, dz] within "
                         f"{MAX_HAND_LINE_M:g} m, got {offset!r}")
             return None

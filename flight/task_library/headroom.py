@@ -158,7 +158,7 @@ class DrawUntilRoom(PullNearObject):
         Param("region", list, required=True, doc="[[x0, y0, z0], [x1, y1, z1]] in the object's frame (check_headroom's)"),
         Param("margin_m", float, 0.01, (0.0, 0.1)),
         Param("extra_margin_m", float, 0.02, (0.0, 0.1), doc="added to margin_m for the draw to stop"),
-        Param("rest_about", list, required=True, doc="[x, y, z] in the object's frame: the edge it rests on when "
+        Param("rest_about", list, required=True, length=3, doc="[x, y, z] in the object's frame: the edge it rests on when "
               "tipped by the pull"),
         Param("lag_s", float, 0.5, (0.0, 2.0), doc="how far the filtered pose runs behind its stamp (its window's "
               "samples are up to 1 s older)"),
@@ -181,10 +181,6 @@ class DrawUntilRoom(PullNearObject):
         return xy[-1] - then
 
     def on_start(self, event: ElementEvent) -> str | None:
-        about = self.p["rest_about"]
-        if len(about) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in about):
-            self.finish("failed", reason="bad_params", detail=f"rest_about must be [x, y, z], got {about!r}")
-            return None
         self._judged = self._seen.newest
         self._start_xy = self._base_xy()
         self._track: list[tuple[float, np.ndarray]] = [(self.now, self._start_xy)]

@@ -87,7 +87,7 @@ class MoveNearObject(MoveToStation):
     params = MoveToStation.params + (
         Param("object", str, "", doc="the template the base is placed by"),
         Param("slot", str, "", doc="or a slot of the map (where to stand and look before anything is seen)"),
-        Param("stand_off", list, required=True, doc="[x, y, yaw_deg]: the base in the object's floor frame"),
+        Param("stand_off", list, required=True, length=3, doc="[x, y, yaw_deg]: the base in the object's floor frame"),
         Param("reach_top_m", float, 0.0, (0.0, 3.0), doc="the highest the object's frame may be above the floor "
               "for the arms to work it with the carriage lowered: a higher object lifts the carriage by the "
               "excess (0: the carriage keeps the station's height)"),
@@ -97,7 +97,7 @@ class MoveNearObject(MoveToStation):
         Param("square_to", str, "", doc="a slot of the map: the object, held, is turned about ``turn_about`` to "
               "face the way the slot does (a bag turned in its bay leaves the shelf's edge one corner first "
               "and rolls off it; squared, its back leaves the edge all at once)"),
-        Param("turn_about", list, [0.0, 0.0], doc="[x, y] in the object's floor frame: the point it turns about "
+        Param("turn_about", list, [0.0, 0.0], length=2, doc="[x, y] in the object's floor frame: the point it turns about "
               "(where the hand holds it)"),
         Param("keep_height", bool, False, doc="the carriage stays no lower than it is (a bag the slide lifted "
               "until it hung in the hook is not let down onto the ledge it is leaving)"),
@@ -136,9 +136,6 @@ class MoveNearObject(MoveToStation):
             if pose is None:
                 return None
         offset = self.p["stand_off"]
-        if len(offset) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in offset):
-            self.finish("failed", reason="bad_params", detail=f"stand_off must be [x, y, yaw_deg], got {offset!r}")
-            return None
         try:
             base = base_pose_near(pose, offset, self.p["reach_top_m"] or None)
         except ValueError as exc:
@@ -171,11 +168,9 @@ class MoveNearObject(MoveToStation):
     def _squared(self, pose: Pose) -> Pose | None:
         """The object's pose turned about ``turn_about`` to the heading of slot ``square_to``."""
         slot, _ = slot_frame(self, self.p["square_to"])
-        about = self.p["turn_about"]
-        if slot is None or len(about) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in about):
+        if slot is None:
             self.finish("failed", reason="bad_params", detail=f"square_to must be a slot of the map "
-                        f"({', '.join(sorted(self.services.slots))}) and turn_about [x, y], got "
-                        f"{self.p['square_to']!r}, {about!r}")
+                        f"({', '.join(sorted(self.services.slots))}), got {self.p['square_to']!r}")
             return None
         try:
             psi = heading_of(pose)
@@ -187,7 +182,7 @@ class MoveNearObject(MoveToStation):
             self.finish("failed", reason="no_standing_place", detail=f"{self.p['object']} is turned "
                         f"{math.degrees(turn):.0f} deg from slot {self.p['square_to']} (> {MAX_SQUARE_TURN_DEG:g})")
             return None
-        return turned_to(pose, heading_of(slot), about)
+        return turned_to(pose, heading_of(slot), self.p["turn_about"])
 
     def _object_pose(self) -> Pose | None:
         s, obj, step = self.services, self.p["object"], self.p["reference_step"]

@@ -98,7 +98,7 @@ class CarryToSlot(PullNearObject):
     stops the move)."""
 
     params = tuple(p for p in PullNearObject.params if p.name != "stand_off") + (
-        Param("hand_at", list, required=True, doc="[x, y]: where the palm goes in the slot's floor frame (+x out of the bay)"),
+        Param("hand_at", list, required=True, length=2, doc="[x, y]: where the palm goes in the slot's floor frame (+x out of the bay)"),
         Param("facing_deg", float, 180.0, (-360.0, 360.0), doc="the base's heading from the slot's (180: facing the rack)"),
         Param("side", str, "right", choices=SIDES),
     )
@@ -111,9 +111,9 @@ class CarryToSlot(PullNearObject):
             return None
         slot, _ = slot_frame(self, self.p["slot"])
         at = self.p["hand_at"]
-        if slot is None or len(at) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in at):
+        if slot is None:
             self.finish("failed", reason="bad_params", detail=f"slot must be a slot of the map "
-                        f"({', '.join(sorted(self.services.slots))}) and hand_at [x, y], got {self.p['slot']!r}, {at!r}")
+                        f"({', '.join(sorted(self.services.slots))}), got {self.p['slot']!r}")
             return None
         state = self.services.robot.joint_state()
         x_name, y_name, _, yaw_name = CARRIAGE_JOINTS  # the carriage stands at the station's height
@@ -228,10 +228,10 @@ class VerifySeated(Task):
         Param("settle_s", float, 1.0, (0.0, 30.0)),
         Param("observe_s", float, 3.0, (0.5, 60.0)),
         Param("min_sightings", int, 3, (1, 1000)),
-        Param("depth_m", list, [0.15, 0.75], doc="[min, max]: the centre this far into the bay (m): its front "
+        Param("depth_m", list, [0.15, 0.75], length=2, range=(0.0, 1.5), doc="[min, max]: the centre this far into the bay (m): its front "
               "inside the bay's front, its back at most at the back panel (0.84 m in), with the estimate's error"),
         Param("max_sideways_m", float, 0.12, (0.0, 0.4)),
-        Param("height_m", list, [0.0, 0.25], doc="[min, max]: the template frame over the shelf (m)"),
+        Param("height_m", list, [0.0, 0.25], length=2, range=(-0.5, 1.0), doc="[min, max]: the template frame over the shelf (m)"),
         Param("max_turn_deg", float, 20.0, (0.0, 90.0), doc="as far as a bay holds bags turned (the world's)"),
         Param("max_tilt_deg", float, 5.0, (0.0, 90.0)),
         Param("max_drift_m", float, 0.01, (0.001, 0.2)),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 from pathlib import Path
 
@@ -110,3 +111,24 @@ def test_the_carriage_lifts_to_a_bag_on_the_upper_shelf_and_stays_down_for_the_l
     # the slide's range bounds it; without a reach the carriage keeps the station's height
     assert standing_height(pose_from([2.0, 0.0, 3.5], Rotation.identity()), by_bag) == CARRIAGE_Z_RANGE[1]
     assert "carriage_z" not in base_pose_near(_bag(2.175, 0.0, 0.0), STAND_OFF)
+
+
+@pytest.mark.parametrize("task,params,named", [
+    ("move_near_object", {"station": "rack_front", "object": "ctb", "stand_off": [0.8, -0.25]}, "stand_off"),
+    ("move_near_object", {"station": "rack_front", "object": "ctb", "stand_off": [0.8, -0.25, "x"]}, "stand_off[2]"),
+    ("move_near_object", {"station": "rack_front", "object": "ctb", "stand_off": [0.8, 0, 0], "turn_about": [0.17]},
+     "turn_about"),
+    ("carry_to_slot", {"station": "carry_clear", "slot": "lower-right", "hand_at": [0.45, float("nan")],
+                       "template": "ctb", "waypoint_set": "stow_front_handle_right", "waypoint": "carry"}, "hand_at[1]"),
+    ("plan_hand_line", {"step": "lift", "offset": [0.0, 0.0, 0.5], "holding": "ctb"}, "offset[2]"),
+    ("verify_seated", {"slot": "lower-right", "depth_m": [0.15]}, "depth_m"),
+])
+def test_a_list_param_of_the_wrong_length_or_value_is_refused_when_the_task_is_built(
+        task: str, params: dict, named: str) -> None:
+    """Refused when the Block is built (before anything runs), naming the element, not found mid-mission."""
+    from flight.taskforce.registry import REGISTRY, discover
+
+    discover("flight.task_library")
+    base, _, index = named.partition("[")
+    with pytest.raises(ValueError, match=re.escape(f"parameter {base!r}" + (f"[{index}" if index else ""))):
+        REGISTRY.lookup(task)(**params)
