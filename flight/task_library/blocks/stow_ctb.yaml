@@ -23,15 +23,18 @@ children:
       check_params: {side: right, min_weight_n: 8.0}
       max_check_retries: 0
   # the bag hangs in the hook, its back-bottom corner lowest (~0.59 m under the palm): raised to
-  # 0.7 m over the shelf, that corner passes over the shelf's edge
+  # 0.7 m over the shelf, that corner passes over the shelf's edge. The carriage's slide lifts
+  # the robot, the arm held: an arm raising a heavy bag sags under it (its controller
+  # compensates its own weight, not the bag's: 5 cm at 12 kg) and its tracking watch stops it.
+  # The line is planned only for its end; the slide rises until the encoders put the palm there
   raise_bag:
     type: supervised_step
     params:
       plan_type: plan_hand_over_slot
       plan_params: {step: raise, side: right, slot: $slot, height_m: 0.7, holding: ctb, force_max: 150.0,
                     tolerance_m: 0.04, tolerance_deg: 15.0}
-      execute_type: execute_step
-      execute_params: {step: raise}
+      execute_type: make_up_lift
+      execute_params: {step: raise, side: right, max_rise_m: 0.5, probe_m: 0.0}
       check_type: verify_held
       check_params: {side: right, min_weight_n: 8.0}
       max_check_retries: 0
@@ -49,15 +52,17 @@ children:
       max_check_retries: 0
   # lowered, the bag's back-bottom corner (under the hand as it hangs) lands on the shelf and the
   # bag turns ~15 deg towards lying on its bottom, the hand pressing it onto that corner; lower
-  # still, the bag is a strut on its corner and jams
+  # still, the bag is a strut on its corner and jams. A single CTB's corner lands with the palm
+  # 0.54 m over the shelf; a half CTB (its markers and handle where a single one's are) still
+  # hangs there: the hand goes on down 2 cm at a time, to 0.34 m (a half CTB's corner lands near
+  # 0.36), until the shelf takes a quarter of the weight the wrist carried with the bag hanging
+  # (a heavy bag sags the arm: the line may end 8 cm short)
   lower_bag:
     type: supervised_step
     params:
-      plan_type: plan_hand_over_slot
-      plan_params: {step: lower, side: right, slot: $slot, height_m: 0.54, holding: ctb, force_max: 150.0,
-                    tolerance_m: 0.04, tolerance_deg: 20.0}
-      execute_type: execute_step
-      execute_params: {step: lower}
+      execute_type: lower_until_rest
+      execute_params: {slot: $slot, side: right, holding: ctb, height_m: 0.54, floor_m: 0.34, step_m: 0.02,
+                       share: 0.25, force_max: 150.0, tolerance_m: 0.08, tolerance_deg: 20.0}
       check_type: verify_held
       check_params: {side: right}
       max_check_retries: 0

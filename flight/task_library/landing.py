@@ -1,0 +1,150 @@
+"""Lowering a held bag until it rests on the shelf, found by the wrist, not by the bag's size.
+
+A bag hanging in the hook has its lowest corner as far under the palm as the bag is tall: a
+single CTB's back-bottom corner lands on the shelf with the palm ~0.54 m over it, a half CTB's
+~0.18 m lower. The robot cannot tell the two apart by their markers (a half bag carries them
+where a single one does, by its handle), so it lowers to the first height, then on by short
+steps while the wrist still carries the bag's weight as it did hanging free; once a share of
+that weight has gone (the corner takes it), the bag rests and the hand stays. Lower still, a
+bag on its corner is a strut between the hand and the shelf and jams. The weight is the wrist's
+over its tare (:class:`~flight.task_library.holding.TareWrist`); the bag's mass and size are
+never known."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flight.affordance.template import Tolerance
+from flight.control.checks import carried_weight
+from flight.control.executor import Execution
+from flight.robot.interface import Pose
+from flight.task_library.holding import SIDES, WristWindow
+from flight.task_library.rack_frames import slot_frame
+from flight.taskforce import ElementEvent, Param, Task, register_task
+
+__all__ = ["LowerUntilRest", "rests"]
+
+
+def rests(hanging_n: float, now_n: float, share: float) -> bool:
+    """Whether a bag that weighed ``hanging_n`` on the wrist hanging free and weighs ``now_n``
+    now has put at least ``share`` of its weight on something else."""
+    return now_n <= (1.0 - share) * hanging_n
+
+
+@register_task("lower_until_rest")
+class LowerUntilRest(Task):
+    """Lowers the closed ``side`` hand straight down to ``height_m`` over slot ``slot``'s shelf,
+    then on by ``step_m`` at a time, no lower than ``floor_m``, until the wrist carries
+    ``share`` less than it did with the bag hanging free (read, the arm still, before the first
+    move); each move stops where the wrist, read in the motion, says so already. Ends ``done``
+    with ``rests`` true, or false at ``floor_m`` (the release and the seated check after it
+    judge such a bag); ``failed`` when a line cannot be planned or its motion
+    is stopped (the executor's wrench watch, against ``force_max``)."""
+
+    outcomes = ("done", "failed")
+    params = (
+        Param("slot", str, required=True, doc="a slot of the map: its shelf is what the bag lands on"),
+        Param("side", str, "right", choices=SIDES),
+        Param("holding", str, required=True, doc="the object in the hand (its template may be touched)"),
+        Param("height_m", float, required=True, range=(0.0, 0.8), doc="the palm over the shelf for the first move"),
+        Param("floor_m", float, required=True, range=(0.0, 0.8), doc="the palm never goes lower over the shelf"),
+        Param("step_m", float, 0.02, (0.005, 0.1), doc="each further move down while the bag still hangs"),
+        Param("share", float, 0.25, (0.05, 0.9), doc="the share of its hanging weight the shelf must take"),
+        Param("force_max", float, 150.0, (1.0, 400.0), doc="N at the wrist: more stops a move"),
+        Param("tolerance_m", float, 0.04, (0.001, 0.2)),
+        Param("tolerance_deg", float, 20.0, (0.1, 45.0)),
+        Param("settle_s", float, 0.5, (0.0, 5.0), doc="after each move, for the bag to stop swinging"),
+        Param("window_s", float, 0.3, (0.05, 5.0), doc="the wrist is read over this window, the arm still"),
+    )
+
+    def on_start(self, event: ElementEvent) -> str | None:
+        self._shelf_z: float | None = None
+        slot, why = slot_frame(self, self.p["slot"])
+        if slot is None:
+            self.finish("failed", reason="bad_params", detail=why)
+            return None
+        if self.p["floor_m"] > self.p["height_m"]:
+            self.finish("failed", reason="bad_params", detail=f"floor_m {self.p['floor_m']:g} is above height_m "
+                        f"{self.p['height_m']:g}")
+            return None
+        self._shelf_z = float(slot.position[2])
+        self._hanging: float | None = None
+        self._run: Execution | None = None
+        self._moves, self._stops = 0, 0
+        self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
+        return None
+
+    def update(self) -> str | None:
+        if self._run is not None:
+            outcome = self._run.step()
+            if outcome is None and not self._unloading():
+                return None
+            self._run = None
+            if outcome is None:
+                self.services.robot.stop()  # the shelf takes the bag: stop here, then read it still
+                self._stops += 1
+            elif not outcome.ok:
+                self.finish("failed", reason=outcome.reason.value, detail=outcome.detail, **self._figures())
+                return None
+            self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
+        if not self._window.sample():
+            return None
+        weight = self._weight()
+        if self._hanging is None:
+            self._hanging = weight
+        elif rests(self._hanging, weight, self.p["share"]):
+            self.finish("done", rests=True, **self._figures(weight))
+            return None
+        over = self._palm().position[2] - self._shelf_z
+        target = self.p["height_m"] if self._moves == 0 else max(self.p["floor_m"], over - self.p["step_m"])
+        if self._moves > 0 and over - target < 1e-3:
+            self.finish("done", rests=False, **self._figures(weight))
+            return None
+        self._move_to(target)
+        return None
+
+    def on_pause(self) -> None:
+        self.services.robot.stop()
+
+    def on_resume(self) -> None:
+        # the arm stopped part-way: read the wrist again where it stands, then go on down
+        self._run = None
+        self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
+
+    def _unloading(self) -> bool:
+        """Whether the wrist, read now in the motion, carries the share less that says the bag
+        rests (a bag whose corner meets the shelf before the move's end is not pressed on)."""
+        if self._hanging is None:
+            return False
+        tare = self.services.tares.get(self.p["side"])
+        force = np.asarray(self.services.robot.wrist_wrench(self.p["side"]).force, dtype=float)
+        return rests(self._hanging, carried_weight(force, tare.force if tare is not None else np.zeros(3)),
+                     self.p["share"])
+
+    def _move_to(self, over_shelf: float) -> None:
+        s = self.services
+        state = s.robot.joint_state()
+        palm = self._palm()
+        goal = Pose(np.array([palm.position[0], palm.position[1], self._shelf_z + over_shelf]), palm.quaternion)
+        plan = s.planner.plan_hand_line(self.p["side"], goal, state, holding=self.p["holding"],
+                                        force_max=self.p["force_max"], stamp=self.now,
+                                        tolerance=Tolerance(self.p["tolerance_m"], np.deg2rad(self.p["tolerance_deg"])))
+        self._moves += 1
+        self._run = Execution(s.robot, s.planner.kin, plan, s.clock)
+
+    def _palm(self) -> Pose:
+        s = self.services
+        return s.planner.site_pose(self.p["side"], s.robot.joint_state())
+
+    def _weight(self) -> float:
+        tare = self.services.tares.get(self.p["side"])
+        return carried_weight(self._window.mean(), tare.force if tare is not None else np.zeros(3))
+
+    def _figures(self, weight: float | None = None) -> dict[str, float | int]:
+        out: dict[str, float | int] = {"moves": self._moves, "stopped": self._stops,
+                                       "over_shelf_m": round(float(self._palm().position[2] - self._shelf_z), 3)}
+        if self._hanging is not None:
+            out["hanging_n"] = round(self._hanging, 1)
+        if weight is not None:
+            out["weight_n"] = round(weight, 1)
+        return out
