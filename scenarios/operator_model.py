@@ -14,7 +14,7 @@ answers ``skip`` (it moved) or ``retry`` (it did not: the step is tried again). 
 trouble without a visible template error gets ``retry`` (a few times); an e-stop gets the model's
 ``estop_response`` (``reset``: the faults are cleared and the robot goes on; ``abort``: the
 paper's accounting, where an e-stop ended the attempt); another fault gets ``abort`` of the whole
-mission. An answer the robot refuses (a reset while the fault's cause persists) is answered
+mission, and so does a bag the robot says is heavier than one arm may carry (left for the crew). An answer the robot refuses (a reset while the fault's cause persists) is answered
 again after another response time. Every answer goes through the same
 :class:`ground.console.Console` methods as the CLI.
 """
@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from flight.task_library.lifting import OVER_PAYLOAD
 from ground.console import Console
 from ground.help import HelpInfo
 from scenarios.scenario_file import OperatorModel, ResponseTime
@@ -88,6 +89,8 @@ def decide(h: HelpInfo, truth: dict[str, Any] | None, *, offsets: dict[str, np.n
         return Decision(Action(estop_response), {}, f"e-stop ({faults}): {estop_response}")
     if _is_fault(h):
         return Decision(Action.ABORT, {}, f"fault: {h.reason}")
+    if OVER_PAYLOAD in h.reason:
+        return Decision(Action.ABORT, {}, "the bag is heavier than one arm may carry: left on its shelf for the crew")
     if isinstance(h.context.get("unobserved"), str) and Action.SKIP in h.responses and h.jpeg_path is not None:
         moved = _moved(h, truth)
         if moved is not None and moved >= float(h.context.get("min_move_m") or 0.0):

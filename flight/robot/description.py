@@ -20,12 +20,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["CARRIAGE_Z_RANGE", "COMMAND_FRACTION", "JointLimit", "LIMITS", "command_speeds", "limit"]
+__all__ = ["ARM_PAYLOAD_N", "CARRIAGE_Z_RANGE", "COMMAND_FRACTION", "JointLimit", "LIMITS", "command_speeds", "limit"]
 
 # The planner and the station moves command at most this share of a joint's speed limit; the
 # controller's rate limit sits at the same share, so the servo's lag and overshoot (and a
 # contact letting go) have headroom below the limit itself.
 COMMAND_FRACTION = 0.9
+
+# N: what one arm is rated to carry, R2's ~9 kg: a bag heavier than that is never hung on one
+# hand (its hook held 15 kg only marginally and let a 10.9 kg bag go as the slide lifted it)
+ARM_PAYLOAD_N = 9.0 * 9.81
 
 # m: the carriage's vertical slide, 0 where the robot stands on the floor (its waist 1.0 m up);
 # the upper shelf is 0.83 m above the lower one

@@ -9,24 +9,28 @@ bag's weight comes onto the hand as it rises and the arm sags further, so the sh
 again from the encoders after each rise until it is made up. Reaching the line's end is not
 proof that the bag hangs (a bag turned in its bay, or heavier, still rests on the ledge): the
 slide then rises on by small steps for as long as each puts more of the bag's weight on the
-wrist; once a step adds nothing, the bag's back has left the ledge. The hand's height is the
-robot's own forward kinematics, the load its wrist sensor; the bag's mass is never known."""
+wrist; once a step adds nothing, the bag's back has left the ledge. A bag heavier than one arm
+is rated to carry shows it on the wrist before it hangs (its back still on the ledge): the rise
+stops, the slide goes back down to where it started, and the Task fails ``over_payload`` for
+the operator to decide (never hung on one hook). The hand's height is the robot's own forward
+kinematics, the load its wrist sensor; the bag's mass is never known."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from flight.control.checks import carried_weight
-from flight.robot.description import CARRIAGE_Z_RANGE, command_speeds
+from flight.robot.description import ARM_PAYLOAD_N, CARRIAGE_Z_RANGE, command_speeds
 from flight.robot.joints import CARRIAGE_JOINTS
 from flight.task_library.holding import SIDES, WristWindow
 from flight.task_library.memory import memory_of
 from flight.task_library.motion import MIN_JERK_PEAK, min_jerk_trajectory
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
-__all__ = ["MakeUpLift"]
+__all__ = ["MakeUpLift", "OVER_PAYLOAD"]
 
 Z_JOINT = CARRIAGE_JOINTS[2]
+OVER_PAYLOAD = "over_payload"  # the failure reason of a load over the arm's payload (the operator reads it)
 
 
 @register_task("make_up_lift")
@@ -36,8 +40,9 @@ class MakeUpLift(Task):
     then on in steps of ``probe_m`` while each step puts more than ``gain_n`` more weight on
     the wrist (the bag's back still rests on the ledge: rising takes more of its weight; once it
     hangs, rising lifts no more), all within ``max_rise_m``. Watched on the wrist: a load above
-    ``max_weight_n`` over the tare is the bag caught on the rack above, not its weight, and
-    stops the rise."""
+    ``payload_n`` over the tare is more than the arm may carry (the slide returns to its start
+    and the Task fails ``over_payload``); one above ``max_weight_n`` is the bag caught on the
+    rack above, not its weight, and stops the rise."""
 
     outcomes = ("done", "failed")
     params = (
@@ -49,6 +54,8 @@ class MakeUpLift(Task):
         Param("probe_m", float, 0.01, (0.0, 0.1), doc="each further rise while the load grows (0: none)"),
         Param("gain_n", float, 2.0, (0.1, 50.0), doc="a further rise that adds less weight than this: the bag hangs"),
         Param("speed", float, 0.5, (0.05, 1.0), doc="share of the slide's command speed"),
+        Param("payload_n", float, ARM_PAYLOAD_N, (1.0, 1000.0), doc="N over the wrist's tare the arm may carry: "
+              "more stops the rise and lets the slide back down"),
         Param("max_weight_n", float, 200.0, (10.0, 1000.0), doc="N over the wrist's tare: more stops the rise"),
         Param("settle_s", float, 0.5, (0.0, 5.0), doc="after each rise, for the arm to settle under the load"),
         Param("window_s", float, 0.3, (0.05, 5.0), doc="the wrist's load is read over this window, the arm still"),
@@ -65,6 +72,7 @@ class MakeUpLift(Task):
         self._rounds, self._probes, self._moving = 0, 0, False
         self._window = self._settled_window()
         self._loads: list[float] = []  # the wrist's load after each settle (N over the tare)
+        self._refused: dict[str, float] | None = None  # over the payload: going back down, then failing
         return None
 
     def update(self) -> str | None:
@@ -78,11 +86,18 @@ class MakeUpLift(Task):
                 self.finish("failed", reason="fault", detail=status.aborted_reason)
                 return None
             weight = self._weight(np.asarray(robot.wrist_wrench(self.p["side"]).force, dtype=float))
+            if self._refused is not None:
+                if not status.active:
+                    self._refuse_done()
+                return None
             if weight > self.p["max_weight_n"]:
                 robot.stop()
                 self.finish("failed", reason="unexpected_force", detail=f"the wrist carries {weight:.0f} N over its "
                             f"tare while the carriage rises (> {self.p['max_weight_n']:g} N): caught on something",
                             weight_n=round(weight, 1))
+                return None
+            if weight > self.p["payload_n"]:
+                self._refuse(weight)
                 return None
             if status.active:
                 return None
@@ -90,6 +105,9 @@ class MakeUpLift(Task):
         if not self._window.sample():
             return None
         self._loads.append(self._weight(self._window.mean()))
+        if self._loads[-1] > self.p["payload_n"]:
+            self._refuse(self._loads[-1])
+            return None
         short = self._target_z - self._palm_z()
         risen = self._slide_z() - self._z0
         room = min(self.p["max_rise_m"] - risen, CARRIAGE_Z_RANGE[1] - self._slide_z())
@@ -114,6 +132,30 @@ class MakeUpLift(Task):
 
     def on_resume(self) -> None:
         self._moving, self._window = False, self._settled_window()  # read again, then rise by what is missing
+        if self._refused is not None:
+            self._refuse(self._refused["weight_n"])  # on back down
+
+    def _refuse(self, weight: float) -> None:
+        """Over the payload: stop, and take the slide back down to where the Task began (the
+        bag's back onto the ledge again, the load what the arm held before the rise)."""
+        robot = self.services.robot
+        robot.stop()
+        self._refused = {"weight_n": round(weight, 1), "risen_mm": round((self._slide_z() - self._z0) * 1e3, 1)}
+        z = self._slide_z()
+        if z - self._z0 <= 1e-3:
+            self._refuse_done()
+            return
+        speed = self.p["speed"] * command_speeds((Z_JOINT,))[0]
+        robot.start_trajectory(min_jerk_trajectory((Z_JOINT,), np.array([z]), np.array([self._z0]),
+                                                   max(1.0, MIN_JERK_PEAK * (z - self._z0) / speed)))
+        self._moving = True
+
+    def _refuse_done(self) -> None:
+        assert self._refused is not None
+        self.finish("failed", reason=OVER_PAYLOAD,
+                    detail=f"the wrist carries {self._refused['weight_n']:.0f} N over its tare, more than one arm "
+                           f"may carry ({self.p['payload_n']:.0f} N): the bag is not hung on one hand; the slide "
+                           f"is back down and the bag's back on its ledge", **self._refused)
 
     def _settled_window(self) -> WristWindow:
         """The wrist's load read once the arm has settled under it where it stands now."""

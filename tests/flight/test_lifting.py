@@ -67,15 +67,15 @@ def test_a_hand_at_the_lift_end_is_left_where_it_is_when_rising_takes_no_more_we
 
 
 def test_the_slide_rises_on_while_each_step_takes_more_of_the_bags_weight() -> None:
-    # a bag whose back rests on the ledge until the hand is 35 mm higher: the wrist's load grows
-    # with the rise, then stays at the bag's weight
+    # an 8 kg bag whose back rests on the ledge until the hand is 35 mm higher: the wrist's load
+    # grows with the rise, then stays at the bag's weight
     rig, _ = _rig_with_lift_planned(0.005)
     robot = rig.world.robot
     real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
 
     def loaded(side: str) -> Wrench:
         w = real(side)
-        load = 40.0 + 60.0 * min(1.0, max(0.0, robot.joint_state().get(Z) - z0) / 0.035)
+        load = 40.0 + 40.0 * min(1.0, max(0.0, robot.joint_state().get(Z) - z0) / 0.035)
         return Wrench(np.asarray(w.force) + [0.0, 0.0, load], w.torque, w.stamp)
 
     robot.wrist_wrench = loaded  # type: ignore[method-assign]
@@ -84,7 +84,7 @@ def test_the_slide_rises_on_while_each_step_takes_more_of_the_bags_weight() -> N
     done = payload(events, "finish", "done")
     risen = robot.joint_state().get(Z) - z0
     assert 0.035 <= risen <= 0.035 + 0.021 and not done["limited"], done  # one step past the plateau, at most two
-    assert done["weight_n"] == pytest.approx(100.0, abs=3.0)
+    assert done["weight_n"] == pytest.approx(80.0, abs=3.0)
 
 
 def test_a_wrist_load_far_over_any_bag_stops_the_rise() -> None:
@@ -110,3 +110,40 @@ def test_no_lift_on_record_fails_with_a_reason() -> None:
     outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=5.0)
     assert outcome == "failed"
     assert payload(events, "finish", "failed")["reason"] == "no_plan"
+
+
+def test_a_bag_over_the_arms_payload_is_not_hung_the_slide_goes_back_down() -> None:
+    # a 12 kg bag: its back on the ledge, the wrist takes more of its 118 N as the slide rises,
+    # past the 88 N one arm may carry before the bag would hang
+    rig, _ = _rig_with_lift_planned(0.06)
+    robot = rig.world.robot
+    real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
+
+    def heavy(side: str) -> Wrench:
+        w = real(side)
+        load = 60.0 + 58.0 * min(1.0, max(0.0, robot.joint_state().get(Z) - z0) / 0.05)
+        return Wrench(np.asarray(w.force) + [0.0, 0.0, load], w.torque, w.stamp)
+
+    robot.wrist_wrench = heavy  # type: ignore[method-assign]
+    outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=60.0)
+    assert outcome == "failed", events
+    failed = payload(events, "finish", "failed")
+    assert failed["reason"] == "over_payload", failed
+    assert 88.0 < failed["weight_n"] < 100.0 and 10.0 < failed["risen_mm"] < 35.0, failed  # stopped on the way up
+    assert robot.joint_state().get(Z) == pytest.approx(z0, abs=2e-3)  # and back down where it began
+
+
+def test_a_bag_within_the_payload_is_lifted_until_it_hangs() -> None:
+    rig, _ = _rig_with_lift_planned(0.03)
+    robot = rig.world.robot
+    real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
+
+    def light(side: str) -> Wrench:  # an 8 kg bag, hanging once the slide has risen 3 cm
+        w = real(side)
+        load = 40.0 + 38.5 * min(1.0, max(0.0, robot.joint_state().get(Z) - z0) / 0.03)
+        return Wrench(np.asarray(w.force) + [0.0, 0.0, load], w.torque, w.stamp)
+
+    robot.wrist_wrench = light  # type: ignore[method-assign]
+    outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=60.0)
+    assert outcome == "succeeded", events
+    assert payload(events, "finish", "done")["weight_n"] == pytest.approx(78.5, abs=3.0)

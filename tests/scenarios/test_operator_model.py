@@ -96,6 +96,13 @@ def test_faults_abort_and_so_does_a_spent_operator():
     assert far.action == "abort" and "too far" in far.why
 
 
+def test_a_bag_over_one_arms_payload_is_left_for_the_crew_never_retried():
+    h = info("1 failed executions of remove_ctb.finish_lift.execute: over_payload", est("ctb"),
+             element="remove_ctb.finish_lift.execute")
+    d = run(h)
+    assert d.action == "abort" and "one arm" in d.why
+
+
 def test_response_times():
     rng = np.random.default_rng(1)
     assert draw_response_time(ResponseTime("fixed", {"value": 7.5}), rng) == 7.5

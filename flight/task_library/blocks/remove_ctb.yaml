@@ -200,12 +200,15 @@ children:
   # where the loaded arm sagged short of the lift's end (a heavy bag), the carriage's slide
   # lifts the robot by what is missing, read again from the encoders as more of the bag's
   # weight comes onto the hand, so the bag hangs in the hook before its back leaves the ledge;
-  # the carry then keeps that height
+  # the carry then keeps that height. A bag heavier than one arm is rated to carry (R2's ~9 kg)
+  # shows it on the wrist before it hangs: the slide goes back down, the bag's back on its
+  # ledge, and the operator is asked at once (a retry would only lift it again)
   finish_lift:
     type: supervised_step
     params:
       execute_type: make_up_lift
       execute_params: {step: lift, side: right}
+      max_execute_retries: 0
   carry_clear:
     type: supervised_step
     params:
