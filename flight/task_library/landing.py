@@ -1,12 +1,14 @@
 """Lowering a held bag until it rests on the shelf, found by the wrist, not by the bag's size.
 
 A bag hanging in the hook has its lowest corner as far under the palm as the bag is tall: a
-single CTB's back-bottom corner lands on the shelf with the palm ~0.54 m over it, a half CTB's
-~0.18 m lower. The robot cannot tell the two apart by their markers (a half bag carries them
-where a single one does, by its handle), so it lowers to the first height, then on by short
-steps while the wrist still carries the bag's weight as it did hanging free; once a share of
-that weight has gone (the corner takes it), the bag rests and the hand stays. Lower still, a
-bag on its corner is a strut between the hand and the shelf and jams. The weight is the wrist's
+single CTB's back-bottom corner lands on the shelf a little above a palm ~0.54 m over it, and
+the last centimetres press it onto that corner, turning it ~15 deg towards its bottom (let go
+unturned, it falls onto its back); a half CTB's corner lands ~0.18 m lower. The robot cannot
+tell the two apart by their markers (a half bag carries them where a single one does, by its
+handle), so it lowers to the first height whatever the wrist says, then on by short steps
+while the wrist still carries the bag's weight as it did hanging free; once a share of that
+weight has gone (the corner takes it), in a step's motion or after it, the bag rests and the
+hand stays. Lower still, a bag on its corner is a strut between the hand and the shelf and jams. The weight is the wrist's
 over its tare (:class:`~flight.task_library.holding.TareWrist`); the bag's mass and size are
 never known."""
 
@@ -36,7 +38,7 @@ class LowerUntilRest(Task):
     """Lowers the closed ``side`` hand straight down to ``height_m`` over slot ``slot``'s shelf,
     then on by ``step_m`` at a time, no lower than ``floor_m``, until the wrist carries
     ``share`` less than it did with the bag hanging free (read, the arm still, before the first
-    move); each move stops where the wrist, read in the motion, says so already. Ends ``done``
+    move); each step after the first stops where the wrist, read in the motion, says so. Ends ``done``
     with ``rests`` true, or false at ``floor_m`` (the release and the seated check after it
     judge such a bag); ``failed`` when a line cannot be planned or its motion
     is stopped (the executor's wrench watch, against ``force_max``)."""
@@ -77,7 +79,7 @@ class LowerUntilRest(Task):
     def update(self) -> str | None:
         if self._run is not None:
             outcome = self._run.step()
-            if outcome is None and not self._unloading():
+            if outcome is None and (self._moves == 1 or not self._unloading()):
                 return None
             self._run = None
             if outcome is None:
@@ -113,7 +115,7 @@ class LowerUntilRest(Task):
 
     def _unloading(self) -> bool:
         """Whether the wrist, read now in the motion, carries the share less that says the bag
-        rests (a bag whose corner meets the shelf before the move's end is not pressed on)."""
+        rests (a bag whose corner meets the shelf during a step is not pressed on further)."""
         if self._hanging is None:
             return False
         tare = self.services.tares.get(self.p["side"])

@@ -68,15 +68,24 @@ def test_a_bag_that_lands_on_the_first_move_is_left_there() -> None:
     assert done["hanging_n"] == pytest.approx(HANGING_N, abs=2.0)
 
 
-def test_a_bag_that_lands_above_the_first_height_stops_the_move_where_it_lands() -> None:
-    # a heavy bag hangs lower in the hook: its corner meets the shelf 4 cm before the move's end,
-    # and the hand does not go on pressing it into the shelf
+def test_the_first_move_presses_a_bag_onto_its_corner_a_later_step_stops_where_it_lands() -> None:
+    # a single CTB's corner meets the shelf 1 cm before the first move's end: the move goes on
+    # (pressed onto its corner the bag turns towards its bottom); a half CTB's meets it 1 cm into
+    # a later 3 cm step, which stops there, not pressing it further
     rig, over, shelf_z, bag = _rig_with_bag()
-    first = over - 0.08
-    land = bag["land"] = first + 0.04
+    first = over - 0.04
+    bag["land"] = first + 0.01
     done = _lower(rig, first, first - 0.12)
-    assert done["rests"] is True and done["moves"] == 1 and done["stopped"] == 1, done
-    assert land - 0.012 <= _over(rig, shelf_z) <= land, done
+    assert done["rests"] is True and done["moves"] == 1 and done["stopped"] == 0, done
+    assert _over(rig, shelf_z) == pytest.approx(first, abs=0.006)
+    rig, over, shelf_z, bag = _rig_with_bag()
+    first = over - 0.04
+    land = bag["land"] = first - 0.07  # in the third 3 cm step
+    params = {"slot": SLOT, "holding": "ctb", "height_m": first, "floor_m": first - 0.12, "step_m": 0.03, "share": 0.25}
+    outcome, events = rig.run(("lower", "lower_until_rest", params), max_s=120.0)
+    done = payload(events, "lower", "done")
+    assert done["rests"] is True and done["moves"] == 4 and done["stopped"] == 1, done
+    assert land - 0.012 <= _over(rig, shelf_z) <= land - 0.002, done
 
 
 def test_a_bag_still_hanging_at_the_first_height_is_lowered_on_until_it_rests() -> None:
