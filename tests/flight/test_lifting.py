@@ -38,6 +38,22 @@ def _palm_z(rig: TaskRig) -> float:
     return float(rig.world.planner.site_pose("right", rig.world.robot.joint_state()).position[2])
 
 
+def _bag_on_the_ledge(rig: TaskRig, resting_n: float, hanging_n: float, hangs_after_m: float) -> float:
+    """A bag whose back rests on the ledge: the wrist carries ``resting_n`` before the slide rises
+    and more with every mm it rises, ``hanging_n`` (its weight) once it has risen
+    ``hangs_after_m`` and the bag hangs. Returns the slide's height at the start."""
+    robot = rig.world.robot
+    real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
+
+    def loaded(side: str) -> Wrench:
+        w = real(side)
+        share = min(1.0, max(0.0, robot.joint_state().get(Z) - z0) / hangs_after_m)
+        return Wrench(np.asarray(w.force) + [0.0, 0.0, resting_n + (hanging_n - resting_n) * share], w.torque, w.stamp)
+
+    robot.wrist_wrench = loaded  # type: ignore[method-assign]
+    return z0
+
+
 def test_a_hand_short_of_the_lift_end_is_raised_there_and_the_carry_keeps_that_height_when_told() -> None:
     rig, target_z = _rig_with_lift_planned(0.045)
     rig.services.stations["carry_clear"] = station_joints("carry_clear")
@@ -71,14 +87,7 @@ def test_the_slide_rises_on_while_each_step_takes_more_of_the_bags_weight() -> N
     # grows with the rise, then stays at the bag's weight
     rig, _ = _rig_with_lift_planned(0.005)
     robot = rig.world.robot
-    real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
-
-    def loaded(side: str) -> Wrench:
-        w = real(side)
-        load = 40.0 + 40.0 * min(1.0, max(0.0, robot.joint_state().get(Z) - z0) / 0.035)
-        return Wrench(np.asarray(w.force) + [0.0, 0.0, load], w.torque, w.stamp)
-
-    robot.wrist_wrench = loaded  # type: ignore[method-assign]
+    z0 = _bag_on_the_ledge(rig, 40.0, 80.0, 0.035)
     outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=60.0)
     assert outcome == "succeeded", events
     done = payload(events, "finish", "done")
@@ -117,14 +126,7 @@ def test_a_bag_over_the_arms_payload_is_not_hung_the_slide_goes_back_down() -> N
     # past the 88 N one arm may carry before the bag would hang
     rig, _ = _rig_with_lift_planned(0.06)
     robot = rig.world.robot
-    real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
-
-    def heavy(side: str) -> Wrench:
-        w = real(side)
-        load = 60.0 + 58.0 * min(1.0, max(0.0, robot.joint_state().get(Z) - z0) / 0.05)
-        return Wrench(np.asarray(w.force) + [0.0, 0.0, load], w.torque, w.stamp)
-
-    robot.wrist_wrench = heavy  # type: ignore[method-assign]
+    z0 = _bag_on_the_ledge(rig, 60.0, 118.0, 0.05)
     outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=60.0)
     assert outcome == "failed", events
     failed = payload(events, "finish", "failed")
@@ -135,15 +137,7 @@ def test_a_bag_over_the_arms_payload_is_not_hung_the_slide_goes_back_down() -> N
 
 def test_a_bag_within_the_payload_is_lifted_until_it_hangs() -> None:
     rig, _ = _rig_with_lift_planned(0.03)
-    robot = rig.world.robot
-    real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
-
-    def light(side: str) -> Wrench:  # an 8 kg bag, hanging once the slide has risen 3 cm
-        w = real(side)
-        load = 40.0 + 38.5 * min(1.0, max(0.0, robot.joint_state().get(Z) - z0) / 0.03)
-        return Wrench(np.asarray(w.force) + [0.0, 0.0, load], w.torque, w.stamp)
-
-    robot.wrist_wrench = light  # type: ignore[method-assign]
+    _bag_on_the_ledge(rig, 40.0, 78.5, 0.03)  # an 8 kg bag, hanging once the slide has risen 3 cm
     outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=60.0)
     assert outcome == "succeeded", events
     assert payload(events, "finish", "done")["weight_n"] == pytest.approx(78.5, abs=3.0)
