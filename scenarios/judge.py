@@ -13,8 +13,8 @@ An inspect-rack trial (:func:`judge_inspection`) succeeds when the flight's fina
 for every slot of the rack, whether it holds a bag as the world does (0 missed, 0 phantom), each
 bag's position within :data:`INSPECT_TOLERANCE_M` of the truth, no e-stop standing, in time.
 A stow-ctb or transfer-ctb trial (:func:`stow_conditions`) succeeds when the whole bag is inside
-the bay of the slot it was to go to, resting on that bay's shelf, out of the robot's hand, never
-on the floor, no e-stop standing, in time. Truth comes from the sim host's
+the bay of the slot it was to go to, resting on that bay's shelf on its bottom (tilted at most
+:data:`STOW_MAX_TILT_DEG`), out of the robot's hand, never on the floor, no e-stop standing, in time. Truth comes from the sim host's
 ``DIR/truth.json`` (harness side); :class:`TruthWatch` follows that file during the run so the
 moment success first held, and any e-stop on the way, are known even if the world changes later.
 """
@@ -28,11 +28,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-__all__ = ["INSPECT_TOLERANCE_M", "MIN_BAG_OUT_M", "Verdict", "bag_held", "inspection_errors", "judge",
-           "judge_inspection", "stow_conditions", "success_conditions", "TruthWatch", "read_truth"]
+__all__ = ["INSPECT_TOLERANCE_M", "MIN_BAG_OUT_M", "STOW_MAX_TILT_DEG", "Verdict", "bag_held", "bag_tilt_deg",
+           "inspection_errors", "judge", "judge_inspection", "stow_conditions", "success_conditions", "TruthWatch",
+           "read_truth"]
 
 MIN_BAG_OUT_M = 0.3
 INSPECT_TOLERANCE_M = 0.01  # a reported bag's position against the truth (issue 14: within 1 cm)
+STOW_MAX_TILT_DEG = 10.0  # a stowed bag stands on its bottom: one lying on its back or side is not seated
 
 
 @dataclass(frozen=True)
@@ -90,7 +92,22 @@ def stow_conditions(truth: dict[str, Any], slot: str) -> str | None:
         return f"the bag is not resting on {slot}'s shelf"
     if truth.get("bag_in_hand"):
         return "the bag is still in the robot's hand"
+    tilt = bag_tilt_deg(truth)
+    if tilt is None:
+        return "the truth has no pose of the bag"
+    if tilt > STOW_MAX_TILT_DEG:
+        return f"the bag lies tilted {tilt:.0f} deg (on its back or side), not on its bottom (max {STOW_MAX_TILT_DEG:g})"
     return None
+
+
+def bag_tilt_deg(truth: dict[str, Any]) -> float | None:
+    """How far the bag's up axis leans from the vertical (deg), from its true orientation
+    (``objects.ctb.quaternion``, w x y z); None when the truth has none."""
+    q = ((truth.get("objects") or {}).get("ctb") or {}).get("quaternion")
+    if q is None:
+        return None
+    _, x, y, _ = (float(v) for v in q)
+    return math.degrees(math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y)))))
 
 
 def judge(truth: dict[str, Any] | None, *, help_requests: int, time_limit_s: float | None,

@@ -1,7 +1,7 @@
 # "Stow the CTB" (issue 14): the robot must start holding a bag, so each trial first runs
 # remove-ctb (its setup command: the bag taken out of the world's bag slot; reported apart in the
 # summary's setup, not judged), then the task's one command, stow-ctb slot=<params.slot>, judged
-# alone: the whole bag inside that slot's bay, resting on its shelf, out of the hand, never on the
+# alone: the whole bag inside that slot's bay, resting on its shelf on its bottom, out of the hand, never on the
 # floor; its help requests and task time are the stow's. Every trial's world leaves that slot empty
 # (a world that fills it is refused before any trial runs).
 name: stow-ctb

@@ -2,7 +2,7 @@
 # (remove-ctb's steps) out of `from` (the slot the world drew for the bag), carries it 2.3 m to
 # the second rack, locates that rack by its labels, checks by looking that `to` is free and stows
 # the bag there, checking by looking that it is seated and retained. The judge: the whole bag
-# inside to's bay of rack two, resting on its shelf, out of the hand, never on the floor. Every
+# inside to's bay of rack two, resting on its shelf on its bottom, out of the hand, never on the floor. Every
 # trial's world leaves `to` empty (a world that fills it is refused). `scenarios run
 # transfer-ctb` without --world or --param draws its world and takes its params from this
 # file's.

@@ -153,8 +153,8 @@ class MakeUpLift(Task):
     def _refuse_done(self) -> None:
         assert self._refused is not None
         self.finish("failed", reason=OVER_PAYLOAD,
-                    detail=f"the wrist carries {self._refused['weight_n']:.0f} N over its tare, more than one arm "
-                           f"may carry ({self.p['payload_n']:.0f} N): the bag is not hung on one hand; the slide "
+                    detail=f"the wrist carries {self._refused['weight_n']:.1f} N over its tare, more than one arm "
+                           f"may carry ({self.p['payload_n']:.1f} N): the bag is not hung on one hand; the slide "
                            f"is back down and the bag's back on its ledge", **self._refused)
 
     def _settled_window(self) -> WristWindow:

@@ -1,5 +1,5 @@
 """The stow judge (stow-ctb, transfer-ctb) on synthetic truth: the whole bag inside the bay of
-the slot it was to go to, on that bay's shelf, out of the hand, never on the floor; and a
+the slot it was to go to, on that bay's shelf on its bottom, out of the hand, never on the floor; and a
 scenario whose world fills that slot is refused, naming the file and the field."""
 
 from __future__ import annotations
@@ -14,7 +14,9 @@ from scenarios.run import default_world
 from scenarios.scenario_file import ScenarioError, load_scenario, parse_scenario, trial_params, trial_world
 
 STOWED = {"t": 400.0, "mission_started": 10.0, "estop": False, "estop_reasons": [], "bag_bay": "lower-right",
-          "bag_on_shelf": True, "bag_in_hand": False, "bag_on_floor": False, "bag_dropped": False}
+          "bag_on_shelf": True, "bag_in_hand": False, "bag_on_floor": False, "bag_dropped": False,
+          "objects": {"ctb": {"position": [2.2, -0.87, 1.21], "quaternion": [0.0, 0.0, 0.0, 1.0]}}}  # w x y z: turned 180
+ON_ITS_BACK = {"ctb": {"position": [2.2, -0.87, 1.125], "quaternion": [0.01358, 0.70698, -0.01358, 0.70697]}}
 
 
 def _judge(truth: dict, slot: str = "lower-right", **kw) -> tuple[str, str | None]:
@@ -41,6 +43,8 @@ def test_a_bag_resting_in_its_slots_bay_out_of_the_hand_is_stowed() -> None:
     ({"bag_in_hand": True}, "still in the robot's hand"),
     ({"bag_dropped": True, "bag_on_floor": False}, "on the floor"),  # it fell once, even if put back
     ({"estop": True, "estop_reasons": ["wrist overload"]}, "e-stop: wrist overload"),
+    ({"objects": ON_ITS_BACK}, "tilted 90 deg (on its back or side)"),  # as a stow that let the bag fall back left it
+    ({"objects": {}}, "no pose of the bag"),
 ])
 def test_each_condition_of_a_stow_fails_with_its_reason(changes: dict, words: str) -> None:
     outcome, reason = _judge({**STOWED, **changes})
