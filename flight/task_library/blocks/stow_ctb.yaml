@@ -66,6 +66,16 @@ children:
       check_type: verify_held
       check_params: {side: right}
       max_check_retries: 0
+  # the bag stands on its back corner, its centre of mass nearly over it (hanging, the corner is
+  # under the handle): let go so, it may fall onto its back. The carriage draws the hand 6 cm out
+  # of the bay, the arm held, tipping the bag about its corner towards its bottom (laid flat, the
+  # handle is 0.30 m out from that corner), its centre of mass out over the corner
+  tip_bag:
+    type: supervised_step
+    params:
+      execute_type: carry_to_slot
+      execute_params: {station: carry_clear, slot: $slot, hand_at: [-0.14, 0.0], speed: 0.2, max_move_m: 0.3,
+                       template: ctb, waypoint_set: stow_front_handle_right, waypoint: carry}
   # the hand opens where it is: the bag tips forward onto its bottom about its back corner and
   # slides into the bay (the arm, folded so far in, has no room to lift the hand; the open
   # fingers lie over the bag's top)
@@ -100,7 +110,8 @@ subscriptions:
   - carry_to_slot.succeeded -> raise_bag.start
   - raise_bag.succeeded -> insert_bag.start
   - insert_bag.succeeded -> lower_bag.start
-  - lower_bag.succeeded -> release_bag.start
+  - lower_bag.succeeded -> tip_bag.start
+  - tip_bag.succeeded -> release_bag.start
   - release_bag.succeeded -> back_off.start
   - back_off.succeeded -> stand_back.start
   - stand_back.succeeded -> look_at_slot.start
@@ -109,6 +120,7 @@ subscriptions:
   - raise_bag.failed -> self.failed
   - insert_bag.failed -> self.failed
   - lower_bag.failed -> self.failed
+  - tip_bag.failed -> self.failed
   - release_bag.failed -> self.failed
   - back_off.failed -> self.failed
   - stand_back.failed -> self.failed
