@@ -58,16 +58,6 @@ def _over(rig: TaskRig, shelf_z: float) -> float:
     return float(rig.world.planner.site_pose("right", rig.world.robot.joint_state()).position[2]) - shelf_z
 
 
-def test_a_bag_that_lands_on_the_first_move_is_left_there() -> None:
-    rig, over, shelf_z, bag = _rig_with_bag()
-    first = over - 0.05
-    bag["land"] = first + 0.005  # the corner meets the shelf 5 mm above it
-    done = _lower(rig, first, first - 0.12)
-    assert done["rests"] is True and done["moves"] == 1, done
-    assert _over(rig, shelf_z) == pytest.approx(first, abs=0.01)
-    assert done["hanging_n"] == pytest.approx(HANGING_N, abs=2.0)
-
-
 def test_the_first_move_presses_a_bag_onto_its_corner_a_later_step_stops_where_it_lands() -> None:
     # a single CTB's corner meets the shelf 1 cm before the first move's end: the move goes on
     # (pressed onto its corner the bag turns towards its bottom); a half CTB's meets it 1 cm into
@@ -78,6 +68,7 @@ def test_the_first_move_presses_a_bag_onto_its_corner_a_later_step_stops_where_i
     done = _lower(rig, first, first - 0.12)
     assert done["rests"] is True and done["moves"] == 1 and done["stopped"] == 0, done
     assert _over(rig, shelf_z) == pytest.approx(first, abs=0.006)
+    assert done["hanging_n"] == pytest.approx(HANGING_N, abs=2.0)  # read before the first move
     rig, over, shelf_z, bag = _rig_with_bag()
     first = over - 0.04
     land = bag["land"] = first - 0.07  # in the third 3 cm step
@@ -88,23 +79,14 @@ def test_the_first_move_presses_a_bag_onto_its_corner_a_later_step_stops_where_i
     assert land - 0.012 <= _over(rig, shelf_z) <= land - 0.002, done
 
 
-def test_a_bag_still_hanging_at_the_first_height_is_lowered_on_until_it_rests() -> None:
-    rig, over, shelf_z, bag = _rig_with_bag()
-    first = over - 0.03
-    land = bag["land"] = first - 0.07  # a smaller bag: its corner 7 cm lower
-    done = _lower(rig, first, first - 0.12)
-    assert done["rests"] is True and done["moves"] >= 4, done
-    # stopped within one step past where the corner met the shelf, the load a quarter down or more
-    assert land - 0.02 - 0.01 <= _over(rig, shelf_z) <= land, done
-    assert done["weight_n"] <= 0.75 * done["hanging_n"]
-
-
 def test_a_bag_that_never_lands_ends_at_the_floor_height_not_lower() -> None:
     rig, over, shelf_z, _ = _rig_with_bag()  # the bag never meets the shelf
     first = over - 0.03
-    done = _lower(rig, first, first - 0.08)
-    assert done["rests"] is False, done
-    assert _over(rig, shelf_z) == pytest.approx(first - 0.08, abs=0.01)
+    params = {"slot": SLOT, "holding": "ctb", "height_m": first, "floor_m": first - 0.07, "step_m": 0.04, "share": 0.25}
+    outcome, events = rig.run(("lower", "lower_until_rest", params), max_s=120.0)
+    done = payload(events, "lower", "done")
+    assert done["rests"] is False and done["moves"] == 3, done  # 4 cm, then the 3 cm left to the floor height
+    assert _over(rig, shelf_z) == pytest.approx(first - 0.07, abs=0.01)
 
 
 def test_a_share_of_the_weight_taken_is_rest_less_is_not() -> None:
