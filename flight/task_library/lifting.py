@@ -31,6 +31,7 @@ __all__ = ["MakeUpLift", "OVER_PAYLOAD"]
 
 Z_JOINT = CARRIAGE_JOINTS[2]
 OVER_PAYLOAD = "over_payload"  # the failure reason of a load over the arm's payload (the operator reads it)
+LOST_SHARE = 0.5  # a rise never takes weight off the hand: a load fallen below this share of its peak is a bag let go
 
 
 @register_task("make_up_lift")
@@ -42,7 +43,9 @@ class MakeUpLift(Task):
     hangs, rising lifts no more), all within ``max_rise_m``. Watched on the wrist: a load above
     ``payload_n`` over the tare is more than the arm may carry (the slide returns to its start
     and the Task fails ``over_payload``); one above ``max_weight_n`` is the bag caught on the
-    rack above, not its weight, and stops the rise."""
+    rack above, not its weight, and stops the rise; a load of ``min_load_n`` or more fallen under
+    half its peak (read still) is the bag come out of the hook: ``failed`` ``not_held``, never
+    ``done``."""
 
     outcomes = ("done", "failed")
     params = (
@@ -57,6 +60,8 @@ class MakeUpLift(Task):
         Param("payload_n", float, ARM_PAYLOAD_N, (1.0, 1000.0), doc="N over the wrist's tare the arm may carry: "
               "more stops the rise and lets the slide back down"),
         Param("max_weight_n", float, 200.0, (10.0, 1000.0), doc="N over the wrist's tare: more stops the rise"),
+        Param("min_load_n", float, 8.0, (0.0, 100.0), doc="a load that never reached this is no bag (an empty hand): "
+              "its fall is not watched"),
         Param("settle_s", float, 0.5, (0.0, 5.0), doc="after each rise, for the arm to settle under the load"),
         Param("window_s", float, 0.3, (0.05, 5.0), doc="the wrist's load is read over this window, the arm still"),
     )
@@ -107,6 +112,11 @@ class MakeUpLift(Task):
         self._loads.append(self._weight(self._window.mean()))
         if self._loads[-1] > self.p["payload_n"]:
             self._refuse(self._loads[-1])
+            return None
+        if max(self._loads) >= self.p["min_load_n"] and self._loads[-1] < LOST_SHARE * max(self._loads):
+            self.finish("failed", reason="not_held", detail=f"the wrist's load fell from {max(self._loads):.0f} to "
+                        f"{self._loads[-1]:.0f} N as the slide rose: the bag came out of the hook",
+                        weight_n=round(self._loads[-1], 1), peak_n=round(max(self._loads), 1))
             return None
         short = self._target_z - self._palm_z()
         risen = self._slide_z() - self._z0

@@ -141,3 +141,21 @@ def test_a_bag_within_the_payload_is_lifted_until_it_hangs() -> None:
     outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=60.0)
     assert outcome == "succeeded", events
     assert payload(events, "finish", "done")["weight_n"] == pytest.approx(78.5, abs=3.0)
+
+
+def test_a_bag_that_comes_out_of_the_hook_as_the_slide_rises_fails_the_lift() -> None:
+    # 7009's world at 22.3 min: 75 N on the wrist, then nothing once the slide had risen a little
+    rig, _ = _rig_with_lift_planned(0.04)
+    robot = rig.world.robot
+    real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
+
+    def slipping(side: str) -> Wrench:
+        w = real(side)
+        load = 75.0 if robot.joint_state().get(Z) - z0 < 0.02 else 0.0
+        return Wrench(np.asarray(w.force) + [0.0, 0.0, load], w.torque, w.stamp)
+
+    robot.wrist_wrench = slipping  # type: ignore[method-assign]
+    outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=60.0)
+    assert outcome == "failed", events
+    failed = payload(events, "finish", "failed")
+    assert failed["reason"] == "not_held" and failed["peak_n"] == pytest.approx(75.0, abs=2.0), failed
