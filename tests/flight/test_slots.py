@@ -24,12 +24,13 @@ def test_the_map_names_the_slots_with_frames_facing_out_of_the_rack() -> None:
 
 
 def test_a_block_parameter_reaches_into_a_steps_nested_params() -> None:
-    spec = BlockSpec("outer", params=(Param("slot", str, "lower-middle"),))
+    spec = BlockSpec("outer", params=(Param("slot", str, "lower-middle"), Param("bag", str, "ctb")))
     spec.add("go", "supervised_step", execute_type="move_near_object",
-             execute_params={"station": "rack_front", "slot": "$slot", "stand_off": [0.5, "$slot", 180.0]})
-    block = build(spec, "outer", REGISTRY, {"slot": "upper-left"})
-    step = block.children["go"].children["execute"]
-    assert step.p["slot"] == "upper-left" and step.p["stand_off"][1] == "upper-left"
+             execute_params={"station": "rack_front", "slot": "$slot", "stand_off": [0.5, -0.25, 180.0]})
+    spec.add("look", "wait_for_templates", objects=["restraint", "$bag"])  # into a list, too
+    block = build(spec, "outer", REGISTRY, {"slot": "upper-left", "bag": "bag_upper_left"})
+    assert block.children["go"].children["execute"].p["slot"] == "upper-left"
+    assert block.children["look"].p["objects"] == ["restraint", "bag_upper_left"]
     bad = BlockSpec("outer")
     bad.add("go", "supervised_step", execute_type="move_near_object", execute_params={"slot": "$nothing"})
     with pytest.raises(DefinitionError, match="names no parameter"):
