@@ -14,8 +14,8 @@ for every slot of the rack, whether it holds a bag as the world does (0 missed, 
 bag's position within :data:`INSPECT_TOLERANCE_M` of the truth, no e-stop standing, in time.
 A stow-ctb or transfer-ctb trial (:func:`stow_conditions`) succeeds when the whole bag is inside
 the bay of the slot it was to go to, resting on that bay's shelf on its bottom (tilted at most
-:data:`STOW_MAX_TILT_DEG`), out of the robot's hand, never on the floor, no e-stop standing, in time. Truth comes from the sim host's
-``DIR/truth.json`` (harness side); :class:`TruthWatch` follows that file during the run so the
+:data:`STOW_MAX_TILT_DEG`), out of the robot's hand, never on the floor, no e-stop standing, in
+time. Truth comes from the sim host's ``DIR/truth.json`` (harness side); :class:`TruthWatch` follows that file during the run so the
 moment success first held, and any e-stop on the way, are known even if the world changes later.
 """
 

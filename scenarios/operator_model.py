@@ -14,8 +14,9 @@ answers ``skip`` (it moved) or ``retry`` (it did not: the step is tried again). 
 trouble without a visible template error gets ``retry`` (a few times); an e-stop gets the model's
 ``estop_response`` (``reset``: the faults are cleared and the robot goes on; ``abort``: the
 paper's accounting, where an e-stop ended the attempt); another fault gets ``abort`` of the whole
-mission, and so does a bag the robot says is heavier than one arm may carry (left for the crew). An answer the robot refuses (a reset while the fault's cause persists) is answered
-again after another response time. Every answer goes through the same
+mission, and so does a bag the robot says is heavier than one arm may carry (left for the crew).
+An answer the robot refuses (a reset while the fault's cause persists) is answered again after
+another response time. Every answer goes through the same
 :class:`ground.console.Console` methods as the CLI.
 """
 
@@ -29,12 +30,11 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from flight.task_library.lifting import OVER_PAYLOAD
 from ground.console import Console
 from ground.help import HelpInfo
 from scenarios.scenario_file import OperatorModel, ResponseTime
 from shared.clock import Clock
-from shared.operator_vocabulary import MAX_OFFSET_M, MAX_PLACE_M, Action
+from shared.operator_vocabulary import MAX_OFFSET_M, MAX_PLACE_M, OVER_PAYLOAD, Action
 
 __all__ = ["Decision", "ScriptedOperator", "decide", "draw_response_time", "NOTICE_M", "MAX_RETRIES", "JUDGED_STEPS"]
 

@@ -1,5 +1,6 @@
 """The operator's vocabulary, one home for both ends of the link: the actions an operator sends,
-the answers a help request may offer, the autonomy levels, and how far a correction may go.
+the answers a help request may offer, the autonomy levels, how far a correction may go, and the
+failure reasons the operator answers by their name.
 
 The ground checks an action against it before anything is signed (a typo costs a round trip
 on a delayed link) and the flight checks it again on board (it never trusts the ground); both
@@ -21,6 +22,7 @@ __all__ = [
     "MAX_ROTATION_DEG",
     "MAX_PLACE_M",
     "MAX_PLACE_RPY_DEG",
+    "OVER_PAYLOAD",
 ]
 
 
@@ -86,3 +88,8 @@ MAX_ROTATION_DEG = 20.0
 # A placement (``place``): farther than this from odom's origin is off the work site (mm typed for m).
 MAX_PLACE_M = 3.0
 MAX_PLACE_RPY_DEG = 360.0  # each of roll, pitch, yaw, degrees
+
+# A failure reason a help request names that the operator answers without a retry: the robot
+# found the bag heavier than one arm is rated to carry and set it back down (flight's
+# make_up_lift); a person leaves such a bag for the crew.
+OVER_PAYLOAD = "over_payload"

@@ -20,7 +20,7 @@ from flight.robot.joints import HAND_JOINTS
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
 __all__ = ["SIDES", "TARE_NOISE_FACTOR", "TareWrist", "VerifyHeld", "WristWindow", "finger_joints", "fingers_on",
-           "hand_reading", "hooking_fingers"]
+           "hand_reading", "hooking_fingers", "weight_over_tare"]
 
 SIDES = ("right", "left")
 TARE_NOISE_FACTOR = 6.0  # a weight must stand this many tare standard deviations clear of it
@@ -48,14 +48,19 @@ def fingers_on(strain: dict[str, float], min_strain_nm: float) -> list[str]:
     return [f for f, nm in strain.items() if nm >= min_strain_nm]
 
 
+def weight_over_tare(task: Task, force: np.ndarray) -> float:
+    """The weight (N) the wrist of ``task``'s ``side`` hand reads in ``force`` over its tare
+    (``tare_wrist``'s; without one, the sensor's model tare of the hand)."""
+    tare = task.services.tares.get(task.p["side"])
+    return carried_weight(force, tare.force if tare is not None else np.zeros(3))
+
+
 def hand_reading(task: Task, fingers: dict[str, tuple[str, ...]],
                  window: WristWindow) -> tuple[dict[str, float], float, WristTare | None]:
     """What the hand feels now: each finger's strain, the weight the wrist carries over its tare
     (the model's tare without one), and that tare."""
     strain = finger_strain(task.services.robot.joint_state(), fingers)
-    tare = task.services.tares.get(task.p["side"])
-    weight = carried_weight(window.mean(), tare.force if tare is not None else np.zeros(3))
-    return strain, weight, tare
+    return strain, weight_over_tare(task, window.mean()), task.services.tares.get(task.p["side"])
 
 
 class WristWindow:

@@ -17,10 +17,9 @@ from __future__ import annotations
 import numpy as np
 
 from flight.affordance.template import Tolerance
-from flight.control.checks import carried_weight
 from flight.control.executor import Execution
 from flight.robot.interface import Pose
-from flight.task_library.holding import SIDES, WristWindow
+from flight.task_library.holding import SIDES, WristWindow, weight_over_tare
 from flight.task_library.rack_frames import slot_frame
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
@@ -91,7 +90,7 @@ class LowerUntilRest(Task):
             self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
         if not self._window.sample():
             return None
-        weight = self._weight()
+        weight = weight_over_tare(self, self._window.mean())
         if self._hanging is None:
             self._hanging = weight
         elif rests(self._hanging, weight, self.p["share"]):
@@ -118,10 +117,8 @@ class LowerUntilRest(Task):
         rests (a bag whose corner meets the shelf during a step is not pressed on further)."""
         if self._hanging is None:
             return False
-        tare = self.services.tares.get(self.p["side"])
         force = np.asarray(self.services.robot.wrist_wrench(self.p["side"]).force, dtype=float)
-        return rests(self._hanging, carried_weight(force, tare.force if tare is not None else np.zeros(3)),
-                     self.p["share"])
+        return rests(self._hanging, weight_over_tare(self, force), self.p["share"])
 
     def _move_to(self, over_shelf: float) -> None:
         s = self.services
@@ -137,10 +134,6 @@ class LowerUntilRest(Task):
     def _palm(self) -> Pose:
         s = self.services
         return s.planner.site_pose(self.p["side"], s.robot.joint_state())
-
-    def _weight(self) -> float:
-        tare = self.services.tares.get(self.p["side"])
-        return carried_weight(self._window.mean(), tare.force if tare is not None else np.zeros(3))
 
     def _figures(self, weight: float | None = None) -> dict[str, float | int]:
         out: dict[str, float | int] = {"moves": self._moves, "stopped": self._stops,

@@ -19,18 +19,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from flight.control.checks import carried_weight
 from flight.robot.description import ARM_PAYLOAD_N, CARRIAGE_Z_RANGE, command_speeds
 from flight.robot.joints import CARRIAGE_JOINTS
-from flight.task_library.holding import SIDES, WristWindow
+from flight.task_library.holding import SIDES, WristWindow, weight_over_tare
 from flight.task_library.memory import memory_of
 from flight.task_library.motion import MIN_JERK_PEAK, min_jerk_trajectory
 from flight.taskforce import ElementEvent, Param, Task, register_task
+from shared.operator_vocabulary import OVER_PAYLOAD
 
-__all__ = ["MakeUpLift", "OVER_PAYLOAD"]
+__all__ = ["MakeUpLift"]
 
 Z_JOINT = CARRIAGE_JOINTS[2]
-OVER_PAYLOAD = "over_payload"  # the failure reason of a load over the arm's payload (the operator reads it)
 LOST_SHARE = 0.5  # a rise never takes weight off the hand: a load fallen below this share of its peak is a bag let go
 
 
@@ -90,7 +89,7 @@ class MakeUpLift(Task):
             if status.aborted_reason:
                 self.finish("failed", reason="fault", detail=status.aborted_reason)
                 return None
-            weight = self._weight(np.asarray(robot.wrist_wrench(self.p["side"]).force, dtype=float))
+            weight = weight_over_tare(self, np.asarray(robot.wrist_wrench(self.p["side"]).force, dtype=float))
             if self._refused is not None:
                 if not status.active:
                     self._refuse_done()
@@ -109,7 +108,7 @@ class MakeUpLift(Task):
             self._moving, self._window = False, self._settled_window()
         if not self._window.sample():
             return None
-        self._loads.append(self._weight(self._window.mean()))
+        self._loads.append(weight_over_tare(self, self._window.mean()))
         if self._loads[-1] > self.p["payload_n"]:
             self._refuse(self._loads[-1])
             return None
@@ -150,8 +149,8 @@ class MakeUpLift(Task):
         bag's back onto the ledge again, the load what the arm held before the rise)."""
         robot = self.services.robot
         robot.stop()
-        self._refused = {"weight_n": round(weight, 1), "risen_mm": round((self._slide_z() - self._z0) * 1e3, 1)}
         z = self._slide_z()
+        self._refused = {"weight_n": round(weight, 1), "risen_mm": round((z - self._z0) * 1e3, 1)}
         if z - self._z0 <= 1e-3:
             self._refuse_done()
             return
@@ -185,7 +184,3 @@ class MakeUpLift(Task):
     def _palm_z(self) -> float:
         s = self.services
         return float(s.planner.site_pose(self.p["side"], s.robot.joint_state()).position[2])
-
-    def _weight(self, force: np.ndarray) -> float:
-        tare = self.services.tares.get(self.p["side"])
-        return carried_weight(force, tare.force if tare is not None else np.zeros(3))

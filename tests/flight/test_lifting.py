@@ -4,6 +4,8 @@ the arm got there, nothing moves; a load on the wrist far above any bag's weight
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
@@ -38,20 +40,26 @@ def _palm_z(rig: TaskRig) -> float:
     return float(rig.world.planner.site_pose("right", rig.world.robot.joint_state()).position[2])
 
 
-def _bag_on_the_ledge(rig: TaskRig, resting_n: float, hanging_n: float, hangs_after_m: float) -> float:
-    """A bag whose back rests on the ledge: the wrist carries ``resting_n`` before the slide rises
-    and more with every mm it rises, ``hanging_n`` (its weight) once it has risen
-    ``hangs_after_m`` and the bag hangs. Returns the slide's height at the start."""
+def _load_as_the_slide_rises(rig: TaskRig, load_at: Callable[[float], float]) -> float:
+    """The wrist carries ``load_at(risen)`` N more than it reads, ``risen`` the metres the slide has
+    risen since now. Returns the slide's height now."""
     robot = rig.world.robot
     real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
 
     def loaded(side: str) -> Wrench:
         w = real(side)
-        share = min(1.0, max(0.0, robot.joint_state().get(Z) - z0) / hangs_after_m)
-        return Wrench(np.asarray(w.force) + [0.0, 0.0, resting_n + (hanging_n - resting_n) * share], w.torque, w.stamp)
+        return Wrench(np.asarray(w.force) + [0.0, 0.0, load_at(robot.joint_state().get(Z) - z0)], w.torque, w.stamp)
 
     robot.wrist_wrench = loaded  # type: ignore[method-assign]
     return z0
+
+
+def _bag_on_the_ledge(rig: TaskRig, resting_n: float, hanging_n: float, hangs_after_m: float) -> float:
+    """A bag whose back rests on the ledge: the wrist carries ``resting_n`` before the slide rises
+    and more with every mm it rises, ``hanging_n`` (its weight) once it has risen
+    ``hangs_after_m`` and the bag hangs. Returns the slide's height at the start."""
+    return _load_as_the_slide_rises(
+        rig, lambda risen: resting_n + (hanging_n - resting_n) * min(1.0, max(0.0, risen) / hangs_after_m))
 
 
 def test_a_hand_short_of_the_lift_end_is_raised_there_and_the_carry_keeps_that_height_when_told() -> None:
@@ -146,15 +154,7 @@ def test_a_bag_within_the_payload_is_lifted_until_it_hangs() -> None:
 def test_a_bag_that_comes_out_of_the_hook_as_the_slide_rises_fails_the_lift() -> None:
     # 7009's world at 22.3 min: 75 N on the wrist, then nothing once the slide had risen a little
     rig, _ = _rig_with_lift_planned(0.04)
-    robot = rig.world.robot
-    real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
-
-    def slipping(side: str) -> Wrench:
-        w = real(side)
-        load = 75.0 if robot.joint_state().get(Z) - z0 < 0.02 else 0.0
-        return Wrench(np.asarray(w.force) + [0.0, 0.0, load], w.torque, w.stamp)
-
-    robot.wrist_wrench = slipping  # type: ignore[method-assign]
+    _load_as_the_slide_rises(rig, lambda risen: 75.0 if risen < 0.02 else 0.0)
     outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift"}), max_s=60.0)
     assert outcome == "failed", events
     failed = payload(events, "finish", "failed")
