@@ -191,18 +191,20 @@ class MotionPlanner:
         force_max: float,
         tolerance: Tolerance,
         stamp: float = 0.0,
+        hand: HandPreset = HandPreset.POWER,
     ) -> Plan:
         """A straight line of the palm from where it is to ``goal`` (odom) with the hand closed on
         ``holding`` (what it may touch on the way): a lift of what it holds, where no template
-        waypoint applies because the object moves with the hand."""
+        waypoint applies because the object moves with the hand. ``hand`` is the hand's preset
+        on the way: open, the hand follows down what it has just let go."""
         wp = Waypoint("hand_line", PALM_SITES[side], Pose(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])),
-                      HandPreset.POWER, "lift", tolerance, wrench=WrenchRange(force_max=force_max))
+                      hand, "lift", tolerance, wrench=WrenchRange(force_max=force_max))
         self.world.sync()
         group = ARM_JOINTS[side]
         self.world.set_state(state)
         q = np.array([state.position[state.names.index(n)] for n in group])
         if self.hand_pose is not None:
-            self.world.set_joints(self.hand_pose(side, HandPreset.POWER))
+            self.world.set_joints(self.hand_pose(side, hand))
         seg = self._plan_waypoint(holding, wp, goal, group, q)
         if isinstance(seg, Outcome):
             return Plan(Outcome("plan", seg.reason, seg.detail, holding, "hand_line", wp.name, stamp, seg.figures),

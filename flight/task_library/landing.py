@@ -8,9 +8,12 @@ tell the two apart by their markers (a half bag carries them where a single one 
 handle), so it lowers to the first height whatever the wrist says, then on by short steps
 while the wrist still carries the bag's weight as it did hanging free; once a share of that
 weight has gone (the corner takes it), in a step's motion or after it, the bag rests and the
-hand stays. Lower still, a bag on its corner is a strut between the hand and the shelf and jams. The weight is the wrist's
-over its tare (:class:`~flight.task_library.holding.TareWrist`); the bag's mass and size are
-never known."""
+hand stays. Lower still, a bag on its corner is a strut between the hand and the shelf and jams.
+
+Tipped onto its bottom and let go, a heavy bag may fall onto the open fingers and rest there,
+half turned: the open hand then follows it down by short steps until the wrist no longer
+carries it. The weight is the wrist's over its tare
+(:class:`~flight.task_library.holding.TareWrist`); the bag's mass and size are never known."""
 
 from __future__ import annotations
 
@@ -18,18 +21,37 @@ import numpy as np
 
 from flight.affordance.template import Tolerance
 from flight.control.executor import Execution
-from flight.robot.interface import Pose
+from flight.robot.interface import HandPreset, Pose
 from flight.task_library.holding import SIDES, WristWindow, weight_over_tare
 from flight.task_library.rack_frames import slot_frame
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
-__all__ = ["LowerUntilRest", "rests"]
+__all__ = ["LetGoOntoShelf", "LowerUntilRest", "rests"]
 
 
 def rests(hanging_n: float, now_n: float, share: float) -> bool:
     """Whether a bag that weighed ``hanging_n`` on the wrist hanging free and weighs ``now_n``
     now has put at least ``share`` of its weight on something else."""
     return now_n <= (1.0 - share) * hanging_n
+
+
+def palm_pose(task: Task) -> Pose:
+    """Where the Task's ``side`` palm is now, from the encoders."""
+    s = task.services
+    return s.planner.site_pose(task.p["side"], s.robot.joint_state())
+
+
+def line_down(task: Task, z: float, hand: HandPreset = HandPreset.POWER) -> Execution:
+    """The Task's ``side`` hand moved straight down to height ``z``, its orientation kept and
+    its fingers as ``hand`` says, touching what it holds or let go (``holding``), the move
+    stopped past ``force_max`` at the wrist (the Task's params)."""
+    s, p = task.services, task.p
+    palm = palm_pose(task)
+    goal = Pose(np.array([palm.position[0], palm.position[1], z]), palm.quaternion)
+    plan = s.planner.plan_hand_line(p["side"], goal, s.robot.joint_state(), holding=p["holding"],
+                                    force_max=p["force_max"], stamp=task.now,
+                                    tolerance=Tolerance(p["tolerance_m"], np.deg2rad(p["tolerance_deg"])), hand=hand)
+    return Execution(s.robot, s.planner.kin, plan, s.clock)
 
 
 @register_task("lower_until_rest")
@@ -121,25 +143,90 @@ class LowerUntilRest(Task):
         return rests(self._hanging, weight_over_tare(self, force), self.p["share"])
 
     def _move_to(self, over_shelf: float) -> None:
-        s = self.services
-        state = s.robot.joint_state()
-        palm = self._palm()
-        goal = Pose(np.array([palm.position[0], palm.position[1], self._shelf_z + over_shelf]), palm.quaternion)
-        plan = s.planner.plan_hand_line(self.p["side"], goal, state, holding=self.p["holding"],
-                                        force_max=self.p["force_max"], stamp=self.now,
-                                        tolerance=Tolerance(self.p["tolerance_m"], np.deg2rad(self.p["tolerance_deg"])))
         self._moves += 1
-        self._run = Execution(s.robot, s.planner.kin, plan, s.clock)
+        self._run = line_down(self, self._shelf_z + over_shelf)
 
     def _palm(self) -> Pose:
-        s = self.services
-        return s.planner.site_pose(self.p["side"], s.robot.joint_state())
+        return palm_pose(self)
 
     def _figures(self, weight: float | None = None) -> dict[str, float | int]:
         out: dict[str, float | int] = {"moves": self._moves, "stopped": self._stops,
                                        "over_shelf_m": round(float(self._palm().position[2] - self._shelf_z), 3)}
         if self._hanging is not None:
             out["hanging_n"] = round(self._hanging, 1)
+        if weight is not None:
+            out["weight_n"] = round(weight, 1)
+        return out
+
+
+@register_task("let_go_onto_shelf")
+class LetGoOntoShelf(Task):
+    """Opens the ``side`` hand where it is; while the wrist, read still, carries ``max_weight_n``
+    or more over its tare (the bag fell onto the open fingers and rests there, half turned), the
+    open hand goes on down by ``step_m``, no further than ``max_drop_m`` in all, each step
+    stopped where the wrist, read in the motion, goes light (the bag lies on its bottom and the
+    fingers are free). Ends ``done`` with ``light`` true or false (``verify_released`` then
+    judges the hand); ``failed`` when a line cannot be planned or its motion is stopped."""
+
+    outcomes = ("done", "failed")
+    params = (
+        Param("side", str, "right", choices=SIDES),
+        Param("holding", str, required=True, doc="the object let go (its template may be touched)"),
+        Param("max_weight_n", float, 8.0, (0.5, 500.0), doc="a wrist this light carries no bag (verify_released's)"),
+        Param("step_m", float, 0.02, (0.005, 0.1), doc="each move down while the bag rests on the fingers"),
+        Param("max_drop_m", float, 0.08, (0.0, 0.3), doc="the most the open hand goes down in all"),
+        Param("open_s", float, 1.5, (0.1, 10.0), doc="for the fingers to open and the bag to fall"),
+        Param("force_max", float, 150.0, (1.0, 400.0), doc="N at the wrist: more stops a move"),
+        Param("tolerance_m", float, 0.04, (0.001, 0.2)),
+        Param("tolerance_deg", float, 20.0, (0.1, 45.0)),
+        Param("settle_s", float, 0.5, (0.0, 5.0), doc="after each move, for the bag to come to rest"),
+        Param("window_s", float, 0.3, (0.05, 5.0), doc="the wrist is read over this window, the arm still"),
+    )
+
+    def on_start(self, event: ElementEvent) -> str | None:
+        self.services.robot.set_hand(self.p["side"], HandPreset.OPEN)
+        self._z0 = float(palm_pose(self).position[2])
+        self._run: Execution | None = None
+        self._moves = 0
+        self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["open_s"])
+        return None
+
+    def update(self) -> str | None:
+        if self._run is not None:
+            outcome = self._run.step()
+            if outcome is None and not self._light(self.services.robot.wrist_wrench(self.p["side"]).force):
+                return None
+            self._run = None
+            if outcome is None:
+                self.services.robot.stop()  # the fingers are free: stop here, then read it still
+            elif not outcome.ok:
+                self.finish("failed", reason=outcome.reason.value, detail=outcome.detail, **self._figures())
+                return None
+            self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
+        if not self._window.sample():
+            return None
+        weight = weight_over_tare(self, self._window.mean())
+        dropped = self._z0 - float(palm_pose(self).position[2])
+        if self._light(self._window.mean()) or dropped >= self.p["max_drop_m"] - 1e-3:
+            self.finish("done", light=self._light(self._window.mean()), **self._figures(weight))
+            return None
+        self._moves += 1
+        self._run = line_down(self, self._z0 - min(self.p["max_drop_m"], dropped + self.p["step_m"]), HandPreset.OPEN)
+        return None
+
+    def on_pause(self) -> None:
+        self.services.robot.stop()
+
+    def on_resume(self) -> None:
+        self._run = None
+        self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
+
+    def _light(self, force: np.ndarray) -> bool:
+        return weight_over_tare(self, np.asarray(force, dtype=float)) < self.p["max_weight_n"]
+
+    def _figures(self, weight: float | None = None) -> dict[str, float | int]:
+        out: dict[str, float | int] = {"moves": self._moves,
+                                       "dropped_m": round(self._z0 - float(palm_pose(self).position[2]), 3)}
         if weight is not None:
             out["weight_n"] = round(weight, 1)
         return out
