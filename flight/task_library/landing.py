@@ -161,11 +161,12 @@ class LowerUntilRest(Task):
 
 @register_task("let_go_onto_shelf")
 class LetGoOntoShelf(Task):
-    """Opens the ``side`` hand where it is; while the wrist, read still, carries ``max_weight_n``
-    or more over its tare (the bag fell onto the open fingers and rests there, half turned), the
-    open hand goes on down by ``step_m``, no further than ``max_drop_m`` in all, each step
-    stopped where the wrist, read in the motion, goes light (the bag lies on its bottom and the
-    fingers are free). Ends ``done`` with ``light`` true or false (``verify_released`` then
+    """Opens the hand and follows a bag left on its fingers down until the wrist is light.
+
+    Opened where it is: while the wrist, read still, carries ``max_weight_n`` or more over its
+    tare (the bag fell onto the open fingers and rests there, half turned), the open hand goes
+    on down by ``step_m``, no further than ``max_drop_m`` in all, each step stopped where the
+    wrist, read in the motion, goes light (the bag lies on its bottom and the fingers are free). Ends ``done`` with ``light`` true or false (``verify_released`` then
     judges the hand); ``failed`` when a line cannot be planned or its motion is stopped."""
 
     outcomes = ("done", "failed")
