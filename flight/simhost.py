@@ -158,9 +158,9 @@ class SimHost:
     def truth(self) -> dict[str, Any]:
         o = self.oracle
         bag_out = o.bag_displacement()
-        in_hand, on_floor = o.bag_in_hand(), o.bag_on_floor()
+        in_hand, on_floor, on_robot = o.bag_in_hand(), o.bag_on_floor(), o.bag_on_robot()
         bay = o.bag_bay()
-        self._dropped = self._dropped or on_floor
+        self._dropped = self._dropped or on_floor or on_robot
         fault = self.robot.fault_state()
         return {
             "t": round(self.clock.now(), 3),
@@ -173,6 +173,7 @@ class SimHost:
             "bag_clear": o.bag_clear(),
             "bag_in_hand": in_hand,
             "bag_on_floor": on_floor,
+            "bag_on_robot": on_robot,
             "bag_dropped": self._dropped,
             "bag_held": in_hand and not self._dropped,
             "bag_bay": bay,

@@ -58,13 +58,26 @@ def bag_held(truth: dict[str, Any] | None) -> bool:
     return bool((truth or {}).get("bag_held")) and not (truth or {}).get("bag_dropped")
 
 
+def dropped_where(truth: dict[str, Any]) -> str | None:
+    """The failure reason of a bag that fell (on the floor, or out of the hand onto the robot's
+    body), or None."""
+    if truth.get("bag_on_floor"):
+        return "the bag was dropped: it is on the floor"
+    if truth.get("bag_on_robot"):
+        return "the bag was dropped: it lies on the robot, out of its hand"
+    if truth.get("bag_dropped"):
+        return "the bag was dropped: it fell on the floor or the robot during the task"
+    return None
+
+
 def success_conditions(truth: dict[str, Any]) -> str | None:
     """None when the world is in the success state, else what is missing."""
     if truth.get("estop"):
         reasons = truth.get("estop_reasons") or []
         return "e-stop" + (f": {'; '.join(map(str, reasons))}" if reasons else "")
-    if truth.get("bag_dropped") or truth.get("bag_on_floor"):
-        return "the bag was dropped: it is on the floor"
+    dropped = dropped_where(truth)
+    if dropped:
+        return dropped
     if not truth.get("strap_released"):
         return "the strap was not released"
     out = float(truth.get("bag_out_m") or 0.0)
@@ -83,8 +96,9 @@ def stow_conditions(truth: dict[str, Any], slot: str) -> str | None:
     if truth.get("estop"):
         reasons = truth.get("estop_reasons") or []
         return "e-stop" + (f": {'; '.join(map(str, reasons))}" if reasons else "")
-    if truth.get("bag_dropped") or truth.get("bag_on_floor"):
-        return "the bag was dropped: it is on the floor"
+    dropped = dropped_where(truth)
+    if dropped:
+        return dropped
     bay = truth.get("bag_bay")
     if bay != slot:
         return f"the bag is not inside the bay of {slot} ({f'it is in {bay}' if bay else 'in no bay'})"

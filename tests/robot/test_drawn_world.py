@@ -146,6 +146,21 @@ def test_a_dropped_bag_is_in_the_truth_and_fails_the_judge(tmp_path: Path) -> No
         host.close()
 
 
+def test_a_bag_fallen_onto_the_robots_platform_is_dropped_though_not_on_the_floor(tmp_path: Path) -> None:
+    host = SimHost(tmp_path, ManualClock())
+    try:
+        adr = host.sim.model.jnt_qposadr[host.sim.world.joint("ctb_free")]
+        host.sim.data.qpos[adr:adr + 3] = [0.2, 0.0, 0.4]  # over the carriage's platform, in front of its column
+        host.sim.step(1500, 0.0)
+        truth = host.truth()
+        assert truth["bag_on_robot"] and not truth["bag_on_floor"] and not truth["bag_in_hand"], truth
+        assert truth["bag_dropped"] and not truth["bag_held"]
+        assert success_conditions({**truth, "strap_released": True}) == \
+            "the bag was dropped: it lies on the robot, out of its hand"
+    finally:
+        host.close()
+
+
 @pytest.mark.parametrize("kind", ["single", "box"])
 def test_a_released_strap_retracts_past_whatever_stands_in_the_neighbour_bay(kind: str) -> None:
     sim, oracle = _rig({"others": {"lower-left": kind, "lower-right": kind, "upper-middle": kind},

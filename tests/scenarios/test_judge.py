@@ -37,10 +37,14 @@ def test_each_condition_fails_with_its_reason(changes, words):
 
 
 def test_a_bag_on_the_floor_fails_with_its_own_reason_whatever_else_holds():
-    for changes in ({"bag_on_floor": True, "bag_held": False, "bag_dropped": True},
-                    {"bag_dropped": True, "bag_held": False, "bag_out_m": 0.1, "bag_clear": False}):
+    for changes, words in (
+            ({"bag_on_floor": True, "bag_held": False, "bag_dropped": True}, "it is on the floor"),
+            ({"bag_on_robot": True, "bag_held": False, "bag_dropped": True, "bag_out_m": 0.1, "bag_clear": False},
+             "it lies on the robot, out of its hand"),
+            ({"bag_dropped": True, "bag_held": False, "bag_out_m": 0.1, "bag_clear": False},
+             "it fell on the floor or the robot during the task")):  # picked up again, or lying elsewhere
         v = judge(truth(**changes), help_requests=0, time_limit_s=180)
-        assert (v.outcome, v.failure_reason) == ("failed", "the bag was dropped: it is on the floor")
+        assert (v.outcome, v.failure_reason) == ("failed", f"the bag was dropped: {words}")
 
 
 def test_time_limit_counts_from_the_mission_start_on_board():

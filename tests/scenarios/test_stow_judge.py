@@ -42,6 +42,7 @@ def test_a_bag_resting_in_its_slots_bay_out_of_the_hand_is_stowed() -> None:
     ({"bag_on_shelf": False}, "not resting on lower-right's shelf"),
     ({"bag_in_hand": True}, "still in the robot's hand"),
     ({"bag_dropped": True, "bag_on_floor": False}, "on the floor"),  # it fell once, even if put back
+    ({"bag_on_robot": True, "bag_dropped": True, "bag_bay": None}, "it lies on the robot"),
     ({"estop": True, "estop_reasons": ["wrist overload"]}, "e-stop: wrist overload"),
     ({"objects": ON_ITS_BACK}, "tilted 90 deg (on its back or side)"),  # as a stow that let the bag fall back left it
     ({"objects": {}}, "no pose of the bag"),

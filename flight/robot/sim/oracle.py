@@ -24,6 +24,7 @@ _OBJECT_BODIES = {"ctb": "ctb", "restraint": "restraint"}
 _CLEAR_MARGIN = 0.01  # m: the bag's rearmost point this far in front of the rack's front
 _FLOOR_Z = 0.05  # m: a bag whose lowest point is below this is on the floor
 _HANDS = ("r_hand", "l_hand")
+_CARRIAGE = "carriage"  # the robot's root body: its platform and column (not the arms, which touch a bag let go)
 _SHELVES = {"lower": "rack_shelf", "upper": "rack_upper_shelf"}  # the geom each shelf's bays stand on
 _BAY_MARGIN = 0.01  # m: a bag corner this far outside a bay's walls (or under its shelf's top) still counts in it
 
@@ -66,6 +67,8 @@ class WorldOracle:
         self._bag_box = w.geom("ctb_box")
         hands = {w.body(h) for h in _HANDS}
         self._hand_geoms = {g for g in range(m.ngeom) if descends_from(m, int(m.geom_bodyid[g]), hands)}
+        carriage = w.body(_CARRIAGE)
+        self._carriage_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == carriage}
         self._floor = w.geom("floor")
         self._shelves = {(rack, shelf): w.geom(box_name(rack, name)) for rack in w.racks
                          for shelf, name in _SHELVES.items()}
@@ -170,6 +173,11 @@ class WorldOracle:
 
     def bag_on_floor(self) -> bool:
         return self._touching({self._floor}) or float(self.bag_corners()[:, 2].min()) < _FLOOR_Z
+
+    def bag_on_robot(self) -> bool:
+        """The bag lies on the carriage (its platform or column), out of the hands: fallen out of
+        the hook. An arm touching a bag it has just let go in its bay is not this."""
+        return self._touching(self._carriage_geoms) and not self.bag_in_hand()
 
     def bag_held(self) -> bool:
         """In the robot's hand and off the floor."""
