@@ -142,6 +142,7 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
                  "help_requests": ground_counts(console.conn)["help_requests"]}
         if sfinal is not None:
             setup["sim_time_s"] = sfinal["received_at"] - st0
+            setup["ended_at"] = sfinal["received_at"]  # mission time: the link's bytes until then are the setup's
             after_row = sfinal["id"]
         if setup["outcome"] != "succeeded":
             figures = mission_figures(console, st0, None)

@@ -110,10 +110,20 @@ def condition_stats(rows: Sequence[dict[str, Any]]) -> list[ConditionStats]:
         for attr, key in _TRIAL_FIGURES:
             if (v := _num(row.get(key))) is not None:
                 getattr(s, attr).append(v)
-        up, down = _num(row.get("bytes_up")), _num(row.get("bytes_down"))
+        for d in ("up", "down"):
+            if (v := _num(_task_bytes(row, d))) is not None:
+                getattr(s, f"bytes_{d}").append(v)
+        up, down = _num(_task_bytes(row, "up")), _num(_task_bytes(row, "down"))
         if up is not None and down is not None:
             s.bytes_total.append(up + down)
     return list(stats.values())
+
+
+def _task_bytes(row: dict[str, Any], direction: str) -> Any:
+    """The task's own link bytes one way: a setup command's (stow-ctb's remove-ctb) taken off;
+    a row written before they were kept apart has only the trial's."""
+    own = row.get(f"task_bytes_{direction}")
+    return own if own is not None else row.get(f"bytes_{direction}")
 
 
 def _help_asked(row: dict[str, Any]) -> list[dict[str, Any]]:
@@ -131,8 +141,7 @@ _SUCCESS_FIGURES = (("task_time_s", "sim_time_s"), ("robot_time_s", "robot_time_
                     ("added_time_s", "added_time_s"), ("added_round_trips", "added_round_trips"),
                     ("wall_time_s", "wall_time_s"), ("moving_s", "moving_s"), ("compute_s", "compute_s"))
 _TRIAL_FIGURES = (("operator_commands", "operator_commands"), ("steps", "steps_sent"),
-                  ("help_requests", "help_requests"), ("bytes_up", "bytes_up"), ("bytes_down", "bytes_down"),
-                  ("clock_rate", "clock_rate"), ("rtt_s", "rtt_profile_s"))
+                  ("help_requests", "help_requests"), ("clock_rate", "clock_rate"), ("rtt_s", "rtt_profile_s"))
 
 
 def _reason_class(reason: Any) -> str:

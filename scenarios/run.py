@@ -238,13 +238,16 @@ class Stack:
         self.stop_all()
 
     # ------------------------------------------------------------ figures
-    def link_counters(self) -> dict[str, Any] | None:
-        """The emulator's last counters line (its final one once it has stopped)."""
+    def link_counters(self, until: float | None = None) -> dict[str, Any] | None:
+        """The emulator's last counters line (its final one once it has stopped); with
+        ``until``, its last line at or before that mission time."""
         path = self.run_dir / "link-counters.jsonl"
         if not path.exists():
             return None
-        lines = path.read_text().strip().splitlines()
-        return json.loads(lines[-1]) if lines else None
+        rows = [json.loads(line) for line in path.read_text().strip().splitlines() if line]
+        if until is not None:
+            rows = [r for r in rows if float(r.get("mission_time", 0.0)) <= until]
+        return rows[-1] if rows else None
 
     def transport(self) -> dict[str, Any]:
         """What the two networks' sessions were opened with (each router records its own)."""
@@ -325,6 +328,13 @@ def finish_summary(summary: dict[str, Any], stack: "Stack", wall0: float, *, ver
         summary["bytes_down"] = counters["down"]["bytes_sent"]
         summary["messages_up"] = counters["up"]["sent"]
         summary["messages_down"] = counters["down"]["sent"]
+        summary["task_bytes_up"], summary["task_bytes_down"] = summary["bytes_up"], summary["bytes_down"]
+        setup = summary.get("setup") or {}
+        before = stack.link_counters(until=setup["ended_at"]) if setup.get("ended_at") is not None else None
+        if before is not None:  # the task's own bytes: the setup command's taken off
+            setup["bytes_up"], setup["bytes_down"] = before["up"]["bytes_sent"], before["down"]["bytes_sent"]
+            summary["task_bytes_up"] -= setup["bytes_up"]
+            summary["task_bytes_down"] -= setup["bytes_down"]
     summary["bytes_by_type"] = _bytes_by_type(run_dir)
     if counters:  # bundle framing, acknowledgements, redundant copies and retransmissions
         summary["link_overhead_bytes"] = {

@@ -137,3 +137,14 @@ def test_two_files_of_one_name_are_refused() -> None:
         sweep.run_sweeps([s, s], Path("/nonexistent"))
     with pytest.raises(ScenarioError):
         parse_scenario({"mission": "stow-ctb", "params": {"slot": "nowhere"}})
+
+
+def test_a_task_with_a_setup_counts_only_its_own_bytes() -> None:
+    # stow-ctb's trial first runs remove-ctb: its 740 B up and 2.8 KB down are the setup's
+    rows = _rows("stow-ctb", "stow-ctb", 3)
+    for row in rows:
+        row.update(bytes_up=2225, bytes_down=5571, task_bytes_up=1485, task_bytes_down=2771)
+    old = _rows("remove-ctb-paper", "remove-ctb", 2)  # rows with the trial's bytes only
+    stow, remove = condition_stats(rows + old)
+    assert stow.bytes_up == [1485] * 3 and stow.bytes_down == [2771] * 3 and stow.bytes_total == [4256] * 3
+    assert remove.bytes_up == [1500] * 2 and remove.bytes_down == [4000] * 2
