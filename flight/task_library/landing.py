@@ -12,7 +12,9 @@ hand stays. Lower still, a bag on its corner is a strut between the hand and the
 
 Tipped onto its bottom and let go, a heavy bag may fall onto the open fingers and rest there,
 half turned: the open hand then follows it down by short steps until the wrist no longer
-carries it. The weight is the wrist's over its tare
+carries it; or the opened fingers still reach down through the gap between its handle's bar
+and its face, and it leans on them: the open hand then rises by short steps until they are
+out of the gap. The weight is the wrist's over its tare
 (:class:`~flight.task_library.holding.TareWrist`); the bag's mass and size are never known."""
 
 from __future__ import annotations
@@ -20,9 +22,10 @@ from __future__ import annotations
 import numpy as np
 
 from flight.affordance.template import Tolerance
+from flight.control.checks import finger_strain
 from flight.control.executor import Execution
 from flight.robot.interface import HandPreset, Pose
-from flight.task_library.holding import SIDES, WristWindow, weight_over_tare
+from flight.task_library.holding import SIDES, WristWindow, fingers_on, hooking_fingers, weight_over_tare
 from flight.task_library.rack_frames import slot_frame
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
@@ -41,13 +44,12 @@ def palm_pose(task: Task) -> Pose:
     return s.planner.site_pose(task.p["side"], s.robot.joint_state())
 
 
-def line_down(task: Task, z: float, hand: HandPreset = HandPreset.POWER) -> Execution:
-    """The Task's ``side`` hand moved straight down to height ``z``, its orientation kept and
-    its fingers as ``hand`` says, touching what it holds or let go (``holding``), the move
-    stopped past ``force_max`` at the wrist (the Task's params)."""
+def hand_line(task: Task, position: np.ndarray, hand: HandPreset = HandPreset.POWER) -> Execution:
+    """The Task's ``side`` hand moved in a straight line to ``position`` (odom), its orientation
+    kept and its fingers as ``hand`` says, touching what it holds or let go (``holding``), the
+    move stopped past ``force_max`` at the wrist (the Task's params)."""
     s, p = task.services, task.p
-    palm = palm_pose(task)
-    goal = Pose(np.array([palm.position[0], palm.position[1], z]), palm.quaternion)
+    goal = Pose(np.asarray(position, dtype=float), palm_pose(task).quaternion)
     plan = s.planner.plan_hand_line(p["side"], goal, s.robot.joint_state(), holding=p["holding"],
                                     force_max=p["force_max"], stamp=task.now,
                                     tolerance=Tolerance(p["tolerance_m"], np.deg2rad(p["tolerance_deg"])), hand=hand)
@@ -144,7 +146,8 @@ class LowerUntilRest(Task):
 
     def _move_to(self, over_shelf: float) -> None:
         self._moves += 1
-        self._run = line_down(self, self._shelf_z + over_shelf)
+        palm = self._palm().position
+        self._run = hand_line(self, np.array([palm[0], palm[1], self._shelf_z + over_shelf]))
 
     def _palm(self) -> Pose:
         return palm_pose(self)
@@ -161,21 +164,30 @@ class LowerUntilRest(Task):
 
 @register_task("let_go_onto_shelf")
 class LetGoOntoShelf(Task):
-    """Opens the hand and follows a bag left on its fingers down until the wrist is light.
+    """Opens the hand and follows a bag left on its fingers until the hand is free.
 
-    Opened where it is: while the wrist, read still, carries ``max_weight_n`` or more over its
-    tare (the bag fell onto the open fingers and rests there, half turned), the open hand goes
-    on down by ``step_m``, no further than ``max_drop_m`` in all, each step stopped where the
-    wrist, read in the motion, goes light (the bag lies on its bottom and the fingers are free). Ends ``done`` with ``light`` true or false (``verify_released`` then
-    judges the hand); ``failed`` when a line cannot be planned or its motion is stopped."""
+    Opened where it is, the bag tipped onto its back corner falls onto its bottom and the hand
+    is free: the wrist, read still, carries less than ``max_weight_n`` over its tare either way
+    and no hooking finger strains ``max_strain_nm`` (``verify_released``'s test). Else, when the
+    wrist carries the bag (fallen forward onto the open fingers, half turned), the open hand
+    goes on down by ``step_m`` (at most ``max_drop_m`` in all) for it to lie on its bottom;
+    when the fingers are caught (they reach down through the gap between the handle's bar and
+    the bag's face, and the bag leans on them, pushing the wrist up), the open hand rises by
+    ``step_m`` (at most ``max_lift_m``), the fingers leaving the gap. Each move stops where the
+    hand, read in the motion, is free. Ends ``done`` with ``free`` true or false
+    (``verify_released`` then judges the hand); ``failed`` when a line cannot be planned or its
+    motion is stopped."""
 
     outcomes = ("done", "failed")
     params = (
         Param("side", str, "right", choices=SIDES),
         Param("holding", str, required=True, doc="the object let go (its template may be touched)"),
+        Param("fingers", list, ["index", "middle", "ring", "little"]),
+        Param("max_strain_nm", float, 0.1, (0.01, 10.0), doc="a finger straining this much is caught"),
         Param("max_weight_n", float, 8.0, (0.5, 500.0), doc="a wrist this light carries no bag (verify_released's)"),
-        Param("step_m", float, 0.02, (0.005, 0.1), doc="each move down while the bag rests on the fingers"),
+        Param("step_m", float, 0.02, (0.005, 0.1), doc="each move down, or up, while the bag is on the fingers"),
         Param("max_drop_m", float, 0.08, (0.0, 0.3), doc="the most the open hand goes down in all"),
+        Param("max_lift_m", float, 0.08, (0.0, 0.3), doc="the most the open hand rises in all"),
         Param("open_s", float, 1.5, (0.1, 10.0), doc="for the fingers to open and the bag to fall"),
         Param("force_max", float, 150.0, (1.0, 400.0), doc="N at the wrist: more stops a move"),
         Param("tolerance_m", float, 0.04, (0.001, 0.2)),
@@ -185,34 +197,43 @@ class LetGoOntoShelf(Task):
     )
 
     def on_start(self, event: ElementEvent) -> str | None:
+        fingers = hooking_fingers(self)
+        if fingers is None:
+            return None
+        self._fingers = fingers
         self.services.robot.set_hand(self.p["side"], HandPreset.OPEN)
         self._z0 = float(palm_pose(self).position[2])
         self._run: Execution | None = None
-        self._moves = 0
+        self._moves = {"down": 0, "up": 0}
         self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["open_s"])
         return None
 
     def update(self) -> str | None:
         if self._run is not None:
             outcome = self._run.step()
-            if outcome is None and not self._light(self.services.robot.wrist_wrench(self.p["side"]).force):
+            if outcome is None and not self._free(self.services.robot.wrist_wrench(self.p["side"]).force):
                 return None
             self._run = None
             if outcome is None:
-                self.services.robot.stop()  # the fingers are free: stop here, then read it still
+                self.services.robot.stop()  # the hand is free: stop here, then read it still
             elif not outcome.ok:
                 self.finish("failed", reason=outcome.reason.value, detail=outcome.detail, **self._figures())
                 return None
             self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
         if not self._window.sample():
             return None
-        weight = weight_over_tare(self, self._window.mean())
-        dropped = self._z0 - float(palm_pose(self).position[2])
-        if self._light(self._window.mean()) or dropped >= self.p["max_drop_m"] - 1e-3:
-            self.finish("done", light=self._light(self._window.mean()), **self._figures(weight))
+        force = self._window.mean()
+        weight = weight_over_tare(self, force)
+        way = None if self._free(force) else "down" if weight >= self.p["max_weight_n"] else "up"
+        moved = self._z0 - float(palm_pose(self).position[2])
+        left = {"down": self.p["max_drop_m"] - moved, "up": self.p["max_lift_m"] + moved}
+        if way is None or left[way] < 1e-3:
+            self.finish("done", free=way is None, **self._figures(weight))
             return None
-        self._moves += 1
-        self._run = line_down(self, self._z0 - min(self.p["max_drop_m"], dropped + self.p["step_m"]), HandPreset.OPEN)
+        self._moves[way] += 1
+        step = min(left[way], self.p["step_m"])
+        here = np.asarray(palm_pose(self).position, dtype=float)
+        self._run = hand_line(self, here + [0.0, 0.0, -step if way == "down" else step], HandPreset.OPEN)
         return None
 
     def on_pause(self) -> None:
@@ -222,11 +243,14 @@ class LetGoOntoShelf(Task):
         self._run = None
         self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
 
-    def _light(self, force: np.ndarray) -> bool:
-        return weight_over_tare(self, np.asarray(force, dtype=float)) < self.p["max_weight_n"]
+    def _free(self, force: np.ndarray) -> bool:
+        """Nothing rests on or leans on the hand: the wrist light either way, no finger caught."""
+        strain = finger_strain(self.services.robot.joint_state(), self._fingers)
+        return (abs(weight_over_tare(self, np.asarray(force, dtype=float))) < self.p["max_weight_n"]
+                and not fingers_on(strain, self.p["max_strain_nm"]))
 
     def _figures(self, weight: float | None = None) -> dict[str, float | int]:
-        out: dict[str, float | int] = {"moves": self._moves,
+        out: dict[str, float | int] = {"moves_down": self._moves["down"], "moves_up": self._moves["up"],
                                        "dropped_m": round(self._z0 - float(palm_pose(self).position[2]), 3)}
         if weight is not None:
             out["weight_n"] = round(weight, 1)

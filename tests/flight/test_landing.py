@@ -4,7 +4,8 @@ shelf, then falls as the hand goes on down. A bag that lands on the first move s
 that still hangs is lowered on by steps until it rests; one that lands before a move's end
 stops it there; one that never lands ends at the floor. Let go (`let_go_onto_shelf`), a bag
 that falls clear leaves the hand where it opened; one resting on the open fingers is followed
-down until the wrist is light, never further than the Task's drop."""
+down, one leaning on fingers caught in its handle is left by the hand rising, until the hand
+is free, never further than the Task's drop or lift."""
 
 from __future__ import annotations
 
@@ -95,10 +96,12 @@ def test_a_share_of_the_weight_taken_is_rest_less_is_not() -> None:
     assert rests(60.0, 45.0, 0.25) and not rests(60.0, 46.0, 0.25) and not rests(60.0, 60.0, 0.25)
 
 
-def _rig_with_bag_on_the_fingers(load_n: float, clear_after_m: float) -> tuple[TaskRig, float, list[HandPreset]]:
-    """The hand at the rack with a bag of ``load_n`` resting on it until the palm has gone
-    ``clear_after_m`` below where it starts (then the bag lies on its bottom and the wrist is
-    light). Returns the rig, the palm's start height and the hand presets commanded."""
+def _rig_with_bag_on_the_fingers(load_n: float, clear_down_m: float = 1.0,
+                                 clear_up_m: float = 1.0) -> tuple[TaskRig, float, list[HandPreset]]:
+    """The hand at the rack with a bag of ``load_n`` on it (negative: leaning on fingers caught
+    in its handle, the wrist pushed up) until the palm has gone ``clear_down_m`` below, or
+    ``clear_up_m`` above, where it starts (then the bag lies on its bottom and the hand is
+    free). Returns the rig, the palm's start height and the hand presets commanded."""
     f = PlanningWorldFixture()
     f.go_to_station("rack_front")
     rig = TaskRig(f)
@@ -110,7 +113,8 @@ def _rig_with_bag_on_the_fingers(load_n: float, clear_after_m: float) -> tuple[T
     def bag(side: str) -> Wrench:
         w = real(side)
         down = z0 - float(f.planner.site_pose("right", robot.joint_state()).position[2])
-        return Wrench(np.asarray(w.force) + [0.0, 0.0, load_n if down < clear_after_m else 0.0], w.torque, w.stamp)
+        on = down < clear_down_m and -down < clear_up_m
+        return Wrench(np.asarray(w.force) + [0.0, 0.0, load_n if on else 0.0], w.torque, w.stamp)
 
     def told(side: str, preset: HandPreset, effort: float = 1.0) -> None:
         presets.append(preset)
@@ -121,37 +125,46 @@ def _rig_with_bag_on_the_fingers(load_n: float, clear_after_m: float) -> tuple[T
     return rig, z0, presets
 
 
-def _let_go(rig: TaskRig, max_drop_m: float = 0.08) -> dict:
-    params = {"holding": "ctb", "step_m": 0.02, "max_drop_m": max_drop_m}
+def _let_go(rig: TaskRig, max_m: float = 0.08) -> dict:
+    params = {"holding": "ctb", "step_m": 0.02, "max_drop_m": max_m, "max_lift_m": max_m}
     outcome, events = rig.run(("release", "let_go_onto_shelf", params), max_s=120.0)
     assert outcome == "succeeded", events
     return payload(events, "release", "done")
 
 
-def _palm_z(rig: TaskRig) -> float:
-    return float(rig.world.planner.site_pose("right", rig.world.robot.joint_state()).position[2])
+def _down(rig: TaskRig, z0: float) -> float:
+    return z0 - float(rig.world.planner.site_pose("right", rig.world.robot.joint_state()).position[2])
 
 
 def test_a_bag_that_falls_clear_as_the_hand_opens_leaves_the_hand_where_it_opened() -> None:
-    rig, z0, presets = _rig_with_bag_on_the_fingers(40.0, 0.0)
+    rig, z0, presets = _rig_with_bag_on_the_fingers(40.0, clear_down_m=0.0)
     done = _let_go(rig)
     assert presets == [HandPreset.OPEN]
-    assert done["light"] is True and done["moves"] == 0, done
-    assert _palm_z(rig) == pytest.approx(z0, abs=0.003)
+    assert done["free"] is True and done["moves_down"] == 0 and done["moves_up"] == 0, done
+    assert abs(_down(rig, z0)) < 0.003
 
 
 def test_a_bag_resting_on_the_open_fingers_is_followed_down_until_the_wrist_is_light() -> None:
     # it lies on its bottom once the hand is 3 cm down: the second 2 cm step stops there
-    rig, z0, presets = _rig_with_bag_on_the_fingers(40.0, 0.03)
+    rig, z0, presets = _rig_with_bag_on_the_fingers(40.0, clear_down_m=0.03)
     done = _let_go(rig)
     assert presets and set(presets) == {HandPreset.OPEN}, presets  # it never closes on the bag again
-    assert done["light"] is True and done["moves"] == 2, done
-    assert 0.03 <= z0 - _palm_z(rig) <= 0.037, done
+    assert done["free"] is True and done["moves_down"] == 2 and done["moves_up"] == 0, done
+    assert 0.03 <= _down(rig, z0) <= 0.037, done
+
+
+def test_a_bag_leaning_on_fingers_caught_in_its_handle_is_left_by_the_hand_rising() -> None:
+    # the wrist pushed up until the hand has risen 3 cm: the fingers are out of the handle's gap
+    rig, z0, presets = _rig_with_bag_on_the_fingers(-40.0, clear_up_m=0.03)
+    done = _let_go(rig)
+    assert set(presets) == {HandPreset.OPEN}, presets
+    assert done["free"] is True and done["moves_up"] == 2 and done["moves_down"] == 0, done
+    assert 0.03 <= -_down(rig, z0) <= 0.037, done
 
 
 def test_a_bag_that_stays_on_the_fingers_is_followed_no_further_than_the_drop() -> None:
-    rig, z0, _ = _rig_with_bag_on_the_fingers(40.0, 1.0)
-    done = _let_go(rig, max_drop_m=0.05)
-    assert done["light"] is False and done["moves"] == 3, done  # 2, 2, then the 1 cm left
-    assert z0 - _palm_z(rig) == pytest.approx(0.05, abs=0.006)
+    rig, z0, _ = _rig_with_bag_on_the_fingers(40.0)
+    done = _let_go(rig, max_m=0.05)
+    assert done["free"] is False and done["moves_down"] == 3, done  # 2, 2, then the 1 cm left
+    assert _down(rig, z0) == pytest.approx(0.05, abs=0.006)
     assert done["weight_n"] == pytest.approx(40.0, abs=2.0)
