@@ -38,6 +38,16 @@ def rests(hanging_n: float, now_n: float, share: float) -> bool:
     return now_n <= (1.0 - share) * hanging_n
 
 
+# the hand's lines (hand_line) and the wrist read after each (WristWindow), as both Tasks move
+MOVE_AND_READ = (
+    Param("force_max", float, 150.0, (1.0, 400.0), doc="N at the wrist: more stops a move"),
+    Param("tolerance_m", float, 0.04, (0.001, 0.2)),
+    Param("tolerance_deg", float, 20.0, (0.1, 45.0)),
+    Param("settle_s", float, 0.5, (0.0, 5.0), doc="after each move, for the bag to come to rest"),
+    Param("window_s", float, 0.3, (0.05, 5.0), doc="the wrist is read over this window, the arm still"),
+)
+
+
 def palm_pose(task: Task) -> Pose:
     """Where the Task's ``side`` palm is now, from the encoders."""
     s = task.services
@@ -56,8 +66,66 @@ def hand_line(task: Task, position: np.ndarray, hand: HandPreset = HandPreset.PO
     return Execution(s.robot, s.planner.kin, plan, s.clock)
 
 
+class LinesThenReads(Task):
+    """A Task that moves the hand by short lines and reads the wrist, the arm still, after each
+    (``_run``: the line moving now; ``_window``: the reading), a line stopped early where
+    ``_stop_now`` says, in its motion."""
+
+    def _begin(self, settle_s: float) -> None:
+        self._run: Execution | None = None
+        self._stops = 0
+        self._window = WristWindow(self, self.p["side"], self.p["window_s"], settle_s)
+
+    def update(self) -> str | None:
+        if self._run is not None and not self._line_done():
+            return None
+        if self._window.sample():
+            self._on_reading(self._window.mean())
+        return None
+
+    def _on_reading(self, force: np.ndarray) -> None:
+        """The wrist, read still after a line (or at the start): finish, or start the next line."""
+        raise NotImplementedError
+
+    def _stop_now(self) -> bool:
+        """Whether the line moving now should stop here (read each tick of its motion)."""
+        return False
+
+    def _line_done(self) -> bool | None:
+        """Steps the running line: None while it runs; False when it failed (the Task is
+        finished); True once it ended, or was stopped by :meth:`_stop_now`, and the wrist is
+        being read afresh."""
+        assert self._run is not None
+        outcome = self._run.step()
+        if outcome is None and not self._stop_now():
+            return None
+        self._run = None
+        if outcome is None:
+            self.services.robot.stop()  # stop here, then read the wrist still
+            self._stops += 1
+        elif not outcome.ok:
+            self.finish("failed", reason=outcome.reason.value, detail=outcome.detail, **self._figures())
+            return False
+        self._read_again()
+        return True
+
+    def _read_again(self) -> None:
+        self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
+
+    def _figures(self, weight: float | None = None) -> dict[str, float | int]:
+        raise NotImplementedError
+
+    def on_pause(self) -> None:
+        self.services.robot.stop()
+
+    def on_resume(self) -> None:
+        # the arm stopped part-way: read the wrist again where it stands, then go on
+        self._run = None
+        self._read_again()
+
+
 @register_task("lower_until_rest")
-class LowerUntilRest(Task):
+class LowerUntilRest(LinesThenReads):
     """Lowers the closed ``side`` hand straight down to ``height_m`` over slot ``slot``'s shelf,
     then on by ``step_m`` at a time, no lower than ``floor_m``, until the wrist carries
     ``share`` less than it did with the bag hanging free (read, the arm still, before the first
@@ -75,12 +143,7 @@ class LowerUntilRest(Task):
         Param("floor_m", float, required=True, range=(0.0, 0.8), doc="the palm never goes lower over the shelf"),
         Param("step_m", float, 0.02, (0.005, 0.1), doc="each further move down while the bag still hangs"),
         Param("share", float, 0.25, (0.05, 0.9), doc="the share of its hanging weight the shelf must take"),
-        Param("force_max", float, 150.0, (1.0, 400.0), doc="N at the wrist: more stops a move"),
-        Param("tolerance_m", float, 0.04, (0.001, 0.2)),
-        Param("tolerance_deg", float, 20.0, (0.1, 45.0)),
-        Param("settle_s", float, 0.5, (0.0, 5.0), doc="after each move, for the bag to stop swinging"),
-        Param("window_s", float, 0.3, (0.05, 5.0), doc="the wrist is read over this window, the arm still"),
-    )
+    ) + MOVE_AND_READ
 
     def on_start(self, event: ElementEvent) -> str | None:
         self._shelf_z: float | None = None
@@ -94,52 +157,29 @@ class LowerUntilRest(Task):
             return None
         self._shelf_z = float(slot.position[2])
         self._hanging: float | None = None
-        self._run: Execution | None = None
-        self._moves, self._stops = 0, 0
-        self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
+        self._moves = 0
+        self._begin(self.p["settle_s"])
         return None
 
-    def update(self) -> str | None:
-        if self._run is not None:
-            outcome = self._run.step()
-            if outcome is None and (self._moves == 1 or not self._unloading()):
-                return None
-            self._run = None
-            if outcome is None:
-                self.services.robot.stop()  # the shelf takes the bag: stop here, then read it still
-                self._stops += 1
-            elif not outcome.ok:
-                self.finish("failed", reason=outcome.reason.value, detail=outcome.detail, **self._figures())
-                return None
-            self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
-        if not self._window.sample():
-            return None
-        weight = weight_over_tare(self, self._window.mean())
+    def _on_reading(self, force: np.ndarray) -> None:
+        weight = weight_over_tare(self, force)
         if self._hanging is None:
             self._hanging = weight
         elif rests(self._hanging, weight, self.p["share"]):
             self.finish("done", rests=True, **self._figures(weight))
-            return None
+            return
         over = self._palm().position[2] - self._shelf_z
         target = self.p["height_m"] if self._moves == 0 else max(self.p["floor_m"], over - self.p["step_m"])
         if self._moves > 0 and over - target < 1e-3:
             self.finish("done", rests=False, **self._figures(weight))
-            return None
+            return
         self._move_to(target)
-        return None
 
-    def on_pause(self) -> None:
-        self.services.robot.stop()
-
-    def on_resume(self) -> None:
-        # the arm stopped part-way: read the wrist again where it stands, then go on down
-        self._run = None
-        self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
-
-    def _unloading(self) -> bool:
+    def _stop_now(self) -> bool:
         """Whether the wrist, read now in the motion, carries the share less that says the bag
-        rests (a bag whose corner meets the shelf during a step is not pressed on further)."""
-        if self._hanging is None:
+        rests (a bag whose corner meets the shelf during a step is not pressed on further; the
+        first move presses a single CTB onto its corner, so it goes on)."""
+        if self._hanging is None or self._moves == 1:
             return False
         force = np.asarray(self.services.robot.wrist_wrench(self.p["side"]).force, dtype=float)
         return rests(self._hanging, weight_over_tare(self, force), self.p["share"])
@@ -163,7 +203,7 @@ class LowerUntilRest(Task):
 
 
 @register_task("let_go_onto_shelf")
-class LetGoOntoShelf(Task):
+class LetGoOntoShelf(LinesThenReads):
     """Opens the hand and follows a bag left on its fingers until the hand is free.
 
     Opened where it is, the bag tipped onto its back corner falls onto its bottom and the hand
@@ -189,12 +229,7 @@ class LetGoOntoShelf(Task):
         Param("max_drop_m", float, 0.08, (0.0, 0.3), doc="the most the open hand goes down in all"),
         Param("max_lift_m", float, 0.08, (0.0, 0.3), doc="the most the open hand rises in all"),
         Param("open_s", float, 1.5, (0.1, 10.0), doc="for the fingers to open and the bag to fall"),
-        Param("force_max", float, 150.0, (1.0, 400.0), doc="N at the wrist: more stops a move"),
-        Param("tolerance_m", float, 0.04, (0.001, 0.2)),
-        Param("tolerance_deg", float, 20.0, (0.1, 45.0)),
-        Param("settle_s", float, 0.5, (0.0, 5.0), doc="after each move, for the bag to come to rest"),
-        Param("window_s", float, 0.3, (0.05, 5.0), doc="the wrist is read over this window, the arm still"),
-    )
+    ) + MOVE_AND_READ
 
     def on_start(self, event: ElementEvent) -> str | None:
         fingers = hooking_fingers(self)
@@ -203,45 +238,25 @@ class LetGoOntoShelf(Task):
         self._fingers = fingers
         self.services.robot.set_hand(self.p["side"], HandPreset.OPEN)
         self._z0 = float(palm_pose(self).position[2])
-        self._run: Execution | None = None
         self._moves = {"down": 0, "up": 0}
-        self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["open_s"])
+        self._begin(self.p["open_s"])
         return None
 
-    def update(self) -> str | None:
-        if self._run is not None:
-            outcome = self._run.step()
-            if outcome is None and not self._free(self.services.robot.wrist_wrench(self.p["side"]).force):
-                return None
-            self._run = None
-            if outcome is None:
-                self.services.robot.stop()  # the hand is free: stop here, then read it still
-            elif not outcome.ok:
-                self.finish("failed", reason=outcome.reason.value, detail=outcome.detail, **self._figures())
-                return None
-            self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
-        if not self._window.sample():
-            return None
-        force = self._window.mean()
+    def _on_reading(self, force: np.ndarray) -> None:
         weight = weight_over_tare(self, force)
         way = None if self._free(force) else "down" if weight >= self.p["max_weight_n"] else "up"
         moved = self._z0 - float(palm_pose(self).position[2])
         left = {"down": self.p["max_drop_m"] - moved, "up": self.p["max_lift_m"] + moved}
         if way is None or left[way] < 1e-3:
             self.finish("done", free=way is None, **self._figures(weight))
-            return None
+            return
         self._moves[way] += 1
         step = min(left[way], self.p["step_m"])
         here = np.asarray(palm_pose(self).position, dtype=float)
         self._run = hand_line(self, here + [0.0, 0.0, -step if way == "down" else step], HandPreset.OPEN)
-        return None
 
-    def on_pause(self) -> None:
-        self.services.robot.stop()
-
-    def on_resume(self) -> None:
-        self._run = None
-        self._window = WristWindow(self, self.p["side"], self.p["window_s"], self.p["settle_s"])
+    def _stop_now(self) -> bool:
+        return self._free(self.services.robot.wrist_wrench(self.p["side"]).force)
 
     def _free(self, force: np.ndarray) -> bool:
         """Nothing rests on or leans on the hand: the wrist light either way, no finger caught."""
