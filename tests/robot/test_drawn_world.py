@@ -4,6 +4,7 @@ against the map, the restraint's forces, sensor noise, and the judge's truth of 
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -21,7 +22,7 @@ from flight.robot.sim.world import BAG_HALF, BAG_POSE, OPS_DIR, build_world
 from flight.robot.sim.world_spec import BAG_SIZES, SLOTS, WorldSpec, world_from_dict
 from shared.rack_map import RACK_ONE, load_rack_map
 from flight.simhost import SimHost
-from scenarios.judge import success_conditions
+from scenarios.judge import bag_tilt_deg, success_conditions
 from scenarios.scenario_file import load_scenario, trial_world
 from shared.clock import ManualClock
 
@@ -142,6 +143,33 @@ def test_a_dropped_bag_is_in_the_truth_and_fails_the_judge(tmp_path: Path) -> No
         assert truth["bag_on_floor"] and truth["bag_dropped"] and truth["bag_clear"] and not truth["bag_held"]
         released = {**truth, "strap_released": True}
         assert success_conditions(released) == "the bag was dropped: it is on the floor"
+    finally:
+        host.close()
+
+
+def test_a_bag_that_tilts_after_its_last_other_change_is_written_to_the_truth(tmp_path: Path) -> None:
+    # the judge reads a stowed bag's tilt from truth.json: a bag let go that comes to rest on its
+    # back, in the same bay, touching the same shelf, must not leave its mid-fall pose there
+    host = SimHost(tmp_path, ManualClock())
+    try:
+        before = json.loads((tmp_path / "truth.json").read_text())
+        adr = host.sim.model.jnt_qposadr[host.sim.world.joint("ctb_free")]
+        qpos = host.sim.data.qpos
+        now = Rotation.from_quat(np.roll(qpos[adr + 3:adr + 7], -1))
+        centre = qpos[adr:adr + 3].copy()
+        # rolled 4 deg about its bottom's left edge (its right side up), pressed 1 mm into the
+        # shelf: as far out of its bay as it was, in the same bay, on the same shelf
+        edge = centre + now.apply([0.0, -BAG_HALF[1], -BAG_HALF[2] - 0.001])
+        lift = Rotation.from_rotvec(now.apply([np.radians(4.0), 0.0, 0.0]))
+        qpos[adr:adr + 3] = edge + lift.apply(centre - edge)
+        qpos[adr + 3:adr + 7] = np.roll((lift * now).as_quat(), 1)  # w first
+        mujoco.mj_forward(host.sim.model, host.sim.data)
+        truth = host.truth()
+        assert all(truth[k] == before[k] for k in ("bag_bay", "bag_on_shelf", "bag_in_hand", "bag_clear"))
+        assert round(truth["bag_out_m"], 2) == round(before["bag_out_m"], 2)
+        host.write_truth()
+        written = json.loads((tmp_path / "truth.json").read_text())
+        assert bag_tilt_deg(written) == pytest.approx(4.0, abs=0.5), written["objects"]["ctb"]
     finally:
         host.close()
 
