@@ -67,17 +67,17 @@ children:
       check_params: {side: right}
       max_check_retries: 0
   # the bag stands on its back corner, its centre of mass nearly over it (hanging, the corner is
-  # under the handle): let go so, it may fall onto its back. The carriage draws the hand 20 cm
-  # out of the bay, to its front, the arm held, tipping the bag about its corner towards its
-  # bottom (laid flat, the handle is 0.30 m out from that corner), its centre of mass well out
-  # over the corner: the hand lags the carriage under a heavy bag (drawn 6 cm, an 8 kg bag still
-  # leaned back), and the opening fingers push the bag back a few degrees (drawn 14 cm, a 7.7 kg
-  # bag fell back onto its back when they left it)
+  # under the handle): let go so, it may fall onto its back. The carriage draws the hand 14 cm
+  # out of the bay, the arm held, tipping the bag about its corner towards its bottom (laid flat,
+  # the handle is 0.30 m out from that corner), its centre of mass out over the corner: the hand
+  # lags the carriage under a heavy bag (drawn 6 cm, an 8 kg bag still leaned back). Drawn
+  # further, the bag is let go nearer the bay's front and lies too far out (drawn 20 cm, 2 of 17
+  # stowed bags lay with their centre 0.12-0.14 m into the bay)
   tip_bag:
     type: supervised_step
     params:
       execute_type: carry_to_slot
-      execute_params: {station: carry_clear, slot: $slot, hand_at: [0.0, 0.0], speed: 0.2, max_move_m: 0.3,
+      execute_params: {station: carry_clear, slot: $slot, hand_at: [-0.06, 0.0], speed: 0.2, max_move_m: 0.3,
                        template: ctb, waypoint_set: stow_front_handle_right, waypoint: carry}
   # the hand opens where it is: the bag tips forward onto its bottom about its back corner and
   # slides into the bay (the arm, folded so far in, has no room to lift the hand; the open
