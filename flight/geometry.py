@@ -6,6 +6,7 @@ and logs are stable."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -15,7 +16,7 @@ from flight.robot.interface import Pose
 
 __all__ = [
     "quat_wxyz", "rotation_of", "pose_from", "compose", "inverse", "pose_from_rpy_deg", "rot_z",
-    "pose_from_rvec_tvec", "matrix_of", "position_error", "angle_error", "pose_error",
+    "pose_from_rvec_tvec", "matrix_of", "position_error", "angle_error", "pose_error", "tilt_deg",
 ]
 
 
@@ -78,3 +79,10 @@ def angle_error(a: Pose, b: Pose) -> float:
 def pose_error(a: Pose, b: Pose) -> tuple[float, float]:
     """Position distance (m) and rotation angle (rad) between two poses."""
     return position_error(a, b), angle_error(a, b)
+
+
+def tilt_deg(quaternion: Sequence[float] | np.ndarray) -> float:
+    """How far a body's up axis leans from the vertical (deg), from its (w, x, y, z) quaternion
+    (normalised here: an estimate's may be off unit length)."""
+    w, x, y, z = (float(v) for v in quaternion)
+    return math.degrees(math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y) / (w * w + x * x + y * y + z * z)))))

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import logging
-import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,6 +22,7 @@ import mujoco
 import numpy as np
 
 from flight.control.outcome import Outcome, Reason
+from flight.geometry import tilt_deg
 from flight.perception.dictionary import load_dictionary
 from flight.planning.motion import MotionPlanner, Plan
 from flight.robot.sim.fault_catalogue import Applies, FaultContext, FaultError, fault_kind
@@ -97,13 +97,6 @@ def _world_faults(faults: Sequence[dict[str, Any]], seed: int, objects_yaml: Pat
         if kind.applies is Applies.WORLD and kind.build is not None:
             out += kind.build(f["params"], FaultContext(seed=seed * 100 + i, markers=markers))
     return out
-
-
-def _tilt_deg(quaternion: list[float]) -> float:
-    """How far a body's up axis leans from the vertical (deg), from its w-first quaternion: a
-    bag settling onto its bottom, or onto its back, after its last other change is written."""
-    _, x, y, _ = quaternion
-    return math.degrees(math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y)))))
 
 
 class SimHost:
@@ -196,7 +189,8 @@ class SimHost:
         truth = self.truth()
         key = (truth["strap_released"], round(truth["bag_out_m"], 2), truth["bag_clear"], truth["estop"],
                truth["mission_started"], truth["bag_held"], truth["bag_dropped"], truth["bag_in_hand"],
-               truth["bag_bay"], truth["bag_on_shelf"], round(_tilt_deg(truth["objects"]["ctb"]["quaternion"]) / 2))
+               truth["bag_bay"], truth["bag_on_shelf"],
+               round(tilt_deg(truth["objects"]["ctb"]["quaternion"]) / 2))  # a bag settling after its last other change
         if not force and key == self._last_truth:
             return
         self._last_truth = key

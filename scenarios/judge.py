@@ -28,6 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from flight.geometry import tilt_deg
+
 __all__ = ["INSPECT_TOLERANCE_M", "MIN_BAG_OUT_M", "STOW_MAX_TILT_DEG", "Verdict", "bag_held", "bag_tilt_deg",
            "inspection_errors", "judge", "judge_inspection", "stow_conditions", "success_conditions", "TruthWatch",
            "read_truth"]
@@ -118,10 +120,7 @@ def bag_tilt_deg(truth: dict[str, Any]) -> float | None:
     """How far the bag's up axis leans from the vertical (deg), from its true orientation
     (``objects.ctb.quaternion``, w x y z); None when the truth has none."""
     q = ((truth.get("objects") or {}).get("ctb") or {}).get("quaternion")
-    if q is None:
-        return None
-    _, x, y, _ = (float(v) for v in q)
-    return math.degrees(math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y)))))
+    return None if q is None else tilt_deg(q)
 
 
 def judge(truth: dict[str, Any] | None, *, help_requests: int, time_limit_s: float | None,

@@ -110,10 +110,10 @@ def condition_stats(rows: Sequence[dict[str, Any]]) -> list[ConditionStats]:
         for attr, key in _TRIAL_FIGURES:
             if (v := _num(row.get(key))) is not None:
                 getattr(s, attr).append(v)
-        for d in ("up", "down"):
-            if (v := _num(_task_bytes(row, d))) is not None:
-                getattr(s, f"bytes_{d}").append(v)
         up, down = _num(_task_bytes(row, "up")), _num(_task_bytes(row, "down"))
+        for series, v in ((s.bytes_up, up), (s.bytes_down, down)):
+            if v is not None:
+                series.append(v)
         if up is not None and down is not None:
             s.bytes_total.append(up + down)
     return list(stats.values())

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from flight.geometry import rotation_of
+from flight.geometry import rotation_of, tilt_deg
 from flight.perception.messages import ObjectPose
 from flight.robot.interface import HandPreset, Pose
 from flight.robot.joints import CARRIAGE_JOINTS
@@ -51,8 +51,7 @@ def in_slot_frame(slot: Pose, pose: Pose) -> tuple[np.ndarray, float, float]:
     """``pose`` (odom) in the slot's frame: its position, its heading against the slot's (deg) and
     its tilt off the floor plane (deg: the angle of its up axis from the vertical)."""
     position = rotation_of(slot).inv().apply(np.asarray(pose.position, float) - np.asarray(slot.position, float))
-    up = rotation_of(pose).apply([0.0, 0.0, 1.0])
-    tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(up[2])))))
+    tilt = tilt_deg(pose.quaternion)
     x_axis = rotation_of(pose).apply([1.0, 0.0, 0.0])
     turn = math.remainder(math.atan2(float(x_axis[1]), float(x_axis[0])) - heading_of(slot), 2 * math.pi)
     return position, math.degrees(turn), tilt
