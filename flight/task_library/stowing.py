@@ -24,7 +24,7 @@ from flight.task_library.rack_frames import slot_frame
 from flight.task_library.standing import PullNearObject, heading_of
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
-__all__ = ["CarryToSlot", "OpenHand", "PlanHandOverSlot", "VerifyReleased", "VerifySeated", "base_for_hand", "in_slot_frame", "seated_errors"]
+__all__ = ["CarryToSlot", "CheckDepth", "across_slot", "OpenHand", "PlanHandOverSlot", "VerifyReleased", "VerifySeated", "base_for_hand", "in_slot_frame", "seated_errors"]
 
 
 def base_for_hand(slot: Pose, hand_at: Sequence[float], base: Sequence[float], hand: Sequence[float],
@@ -45,6 +45,11 @@ def base_for_hand(slot: Pose, hand_at: Sequence[float], base: Sequence[float], h
     c2, s2 = math.cos(yaw), math.sin(yaw)
     x_name, y_name, _, yaw_name = CARRIAGE_JOINTS
     return {x_name: tx - (c2 * local[0] - s2 * local[1]), y_name: ty - (s2 * local[0] + c2 * local[1]), yaw_name: yaw}
+
+
+def across_slot(slot: Pose, point: Sequence[float]) -> float:
+    """How far ``point`` (odom) lies across the slot: its y in the slot's frame."""
+    return float(rotation_of(slot).inv().apply(np.asarray(point, dtype=float) - np.asarray(slot.position, dtype=float))[1])
 
 
 def in_slot_frame(slot: Pose, pose: Pose) -> tuple[np.ndarray, float, float]:
@@ -100,6 +105,9 @@ class CarryToSlot(PullNearObject):
         Param("hand_at", list, required=True, length=2, doc="[x, y]: where the palm goes in the slot's floor frame (+x out of the bay)"),
         Param("facing_deg", float, 180.0, (-360.0, 360.0), doc="the base's heading from the slot's (180: facing the rack)"),
         Param("side", str, "right", choices=SIDES),
+        Param("keep_sideways", bool, False, doc="the palm keeps its place across the slot (hand_at's y is not used) "
+              "and the base its heading (facing_deg is not used): a push along the bay at the bag's middle, "
+              "wherever it lies, the finger not swung across the face as a base turning about its centre would"),
     )
 
     def goal_joints(self) -> dict[str, float] | None:
@@ -118,7 +126,11 @@ class CarryToSlot(PullNearObject):
         x_name, y_name, _, yaw_name = CARRIAGE_JOINTS  # the carriage stands at the station's height
         base = [state.get(x_name), state.get(y_name), state.get(yaw_name)]
         hand = self.services.planner.site_pose(self.p["side"], state).position
-        goal = base_for_hand(slot, at, base, hand, self.p["facing_deg"])
+        facing = self.p["facing_deg"]
+        if self.p["keep_sideways"]:
+            at = [at[0], across_slot(slot, hand)]
+            facing = math.degrees(base[2] - heading_of(slot))
+        goal = base_for_hand(slot, at, base, hand, facing)
         move = math.hypot(goal[x_name] - base[0], goal[y_name] - base[1])
         if move > self.p["max_move_m"]:
             self.finish("failed", reason="no_standing_place",
@@ -269,4 +281,29 @@ class VerifySeated(Task):
                         + "; ".join(errors), **figures)
         else:
             self.finish("done", **figures)
+        return None
+
+
+@register_task("check_depth")
+class CheckDepth(VerifySeated):
+    """Looks how deep ``object`` lies in slot ``slot``'s bay, as :class:`VerifySeated` looks:
+    ``shallow`` when it lies flat and square on the shelf but its centre is less than
+    ``depth_m``'s minimum into the bay (let go near the bay's front: a push along the bay seats
+    it), else ``deep`` (the seated check after it judges the rest, a bag not seen included)."""
+
+    outcomes = ("deep", "shallow", "failed")
+
+    def update(self) -> str | None:
+        if self.now - self._since < self.p["settle_s"] + self.p["observe_s"]:
+            return None
+        if len(self._poses) < self.p["min_sightings"]:
+            self.finish("deep", sightings=len(self._poses))
+            return None
+        figures, errors = seated_errors(
+            self._slot, [p.pose for p in self._poses], depth_m=self.p["depth_m"], max_sideways_m=self.p["max_sideways_m"],
+            height_m=self.p["height_m"], max_turn_deg=self.p["max_turn_deg"], max_tilt_deg=self.p["max_tilt_deg"],
+            max_drift_m=self.p["max_drift_m"])
+        flat = (figures["tilt_deg"] <= self.p["max_tilt_deg"] and abs(figures["turn_deg"]) <= self.p["max_turn_deg"]
+                and figures["drift_mm"] <= self.p["max_drift_m"] * 1000)
+        self.finish("shallow" if flat and figures["depth_m"] < self.p["depth_m"][0] else "deep", **figures)
         return None

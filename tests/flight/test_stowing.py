@@ -20,7 +20,8 @@ from flight.slots import load_slots
 from flight.task_library import STOW_FILE, TRANSFER_FILE
 from flight.task_library.memory import StepMemory
 from flight.task_library.services import Services
-from flight.task_library.stowing import base_for_hand
+from flight.task_library.standing import heading_of
+from flight.task_library.stowing import across_slot, base_for_hand
 from flight.taskforce import REGISTRY, BlockSpec, Engine, build
 from flight.taskforce.manifest import library_manifest
 from flight.topics import TopicBus
@@ -42,7 +43,7 @@ def test_the_stow_and_transfer_blocks_check_against_the_library(path: Path) -> N
                                                                                              "to": "upper-right"})
     # the slot the command names reaches the carry and the seated check
     carries = [el for el in root.walk() if el.name == "execute" and el.parent.name == "carry_to_slot"]
-    seated = [el for el in root.walk() if el.name == "check" and el.parent.name == "look_at_slot"]
+    seated = [el for el in root.walk() if el.name == "check" and el.parent.name == "seated"]
     want = "lower-left" if path == STOW_FILE else "upper-right"
     assert [el.p["slot"] for el in carries + seated] == [want, want]
 
@@ -66,14 +67,37 @@ def test_the_base_is_placed_so_the_hand_lands_at_the_slot_place(base, hand, slot
     assert np.allclose(landed, want, atol=1e-9), (landed, want)
 
 
-def _seated(slot: str, seen: Callable[[float], tuple[list[float], float, float]] | None) -> tuple[str | None, dict]:
-    """Run verify_seated on ``slot`` while ``seen(t)`` gives the bag's estimate (position, yaw
-    deg, tilt deg about its y axis) each tick; None: nothing seen."""
+@pytest.mark.parametrize("slot", ["lower-right", "upper-left"])
+def test_a_push_along_the_bay_keeps_the_hand_where_it_is_across_the_slot(slot) -> None:
+    # the push's place: the palm 0.02 m into the bay, as far across it as the bag's face it
+    # touches, the base keeping its heading (turned 0.05 rad with the bag it stood by)
+    pose, base, hand = SLOTS[slot], (1.2, -0.6, 0.05), (1.75, -0.81 if slot == "lower-right" else 0.93)
+    goal = base_for_hand(pose, [-0.02, across_slot(pose, [*hand, 0.0])], base, hand,
+                         math.degrees(base[2] - heading_of(pose)))
+    x_name, y_name, _, yaw_name = CARRIAGE_JOINTS
+    assert math.remainder(goal[yaw_name] - base[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+    c, s = math.cos(base[2]), math.sin(base[2])
+    local = (c * (hand[0] - base[0]) + s * (hand[1] - base[1]), -s * (hand[0] - base[0]) + c * (hand[1] - base[1]))
+    yaw = goal[yaw_name]
+    landed = [goal[x_name] + math.cos(yaw) * local[0] - math.sin(yaw) * local[1],
+              goal[y_name] + math.sin(yaw) * local[0] + math.cos(yaw) * local[1], 0.0]
+    assert across_slot(pose, landed) == pytest.approx(across_slot(pose, [*hand, 0.0]), abs=1e-9)
+    inward = Rotation.from_quat(np.roll(pose.quaternion, -1)).inv().apply(np.asarray(landed) - pose.position)[0]
+    assert inward == pytest.approx(-0.02, abs=1e-9)
+
+
+def _seated(slot: str, seen: Callable[[float], tuple[list[float], float, float]] | None,
+            check: str = "verify_seated") -> tuple[str | None, dict]:
+    """Run ``check`` (verify_seated, or check_depth: its shallow end is the rig's failure) on
+    ``slot`` while ``seen(t)`` gives the bag's estimate (position, yaw deg, tilt deg about its y
+    axis) each tick; None: nothing seen. The rig's outcome and the check's end payload (its
+    event's name as ``end``)."""
     clock, bus = ManualClock(), TopicBus()
     services = Services(None, clock, bus, None, None, None, {}, SLOTS)  # type: ignore[arg-type]
     spec = BlockSpec("rig")
-    spec.add("check", "verify_seated", slot=slot, settle_s=0.5, observe_s=2.0)
-    spec.connect("self.start", "check.start").connect("check.done", "self.succeeded").connect("check.failed", "self.failed")
+    spec.add("check", check, slot=slot, settle_s=0.5, observe_s=2.0)
+    ok, other = ("done", "failed") if check == "verify_seated" else ("deep", "shallow")
+    spec.connect("self.start", "check.start").connect(f"check.{ok}", "self.succeeded").connect(f"check.{other}", "self.failed")
     engine = Engine(build(spec, "rig", REGISTRY), clock, services=services, memory=StepMemory())
     events: list = []
     engine.on_event(events.append)
@@ -87,8 +111,8 @@ def _seated(slot: str, seen: Callable[[float], tuple[list[float], float, float]]
             bus.publish(object_pose_topic("ctb"), ObjectPose("ctb", pose_from(p, rot), clock.now(), 8))
         engine.tick()
         clock.advance(0.05)
-    [end] = [e for e in events if e.source == "rig.check" and e.name in ("done", "failed")]
-    return engine.outcome, dict(end.payload)
+    [end] = [e for e in events if e.source == "rig.check" and e.name in ("done", "failed", "deep", "shallow")]
+    return engine.outcome, {**end.payload, "end": end.name}
 
 
 def test_a_bag_resting_in_its_bay_is_seated() -> None:
@@ -110,3 +134,16 @@ def test_a_bag_resting_in_its_bay_is_seated() -> None:
 def test_a_bag_out_of_its_bay_tilted_sliding_or_unseen_is_not_seated(slot, seen, words) -> None:
     outcome, figures = _seated(slot, seen)
     assert outcome == "failed" and words in figures["detail"], figures
+
+
+@pytest.mark.parametrize(("seen", "end"), [
+    (lambda t: (SEATED, 178.0, 1.0), "deep"),  # 0.35 m in: nothing to push
+    (lambda t: ([1.95, -0.87, 1.21], 181.0, 0.5), "shallow"),  # flat and square, its centre 0.10 m in
+    (lambda t: ([1.95, -0.87, 1.3], 180.0, 25.0), "deep"),  # propped on its corner: no push seats it
+    (lambda t: ([1.95, -0.87, 1.21], 150.0, 0.0), "deep"),  # turned 30 deg: pushed, it would turn further
+    (lambda t: ([1.95 - 0.015 * t, -0.87, 1.21], 180.0, 0.0), "deep"),  # sliding out: not a push's case
+    (None, "deep"),  # unseen: the seated check after it says so
+])
+def test_only_a_bag_lying_flat_and_square_too_far_out_is_found_shallow(seen, end) -> None:
+    _, figures = _seated("lower-right", seen, check="check_depth")
+    assert figures["end"] == end, figures

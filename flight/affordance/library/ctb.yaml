@@ -32,6 +32,15 @@
 # came 12 cm out, a 1.8 kg one at 0.15 16 cm; pulled by its top the bag tips forward about its
 # front edge until its back corner meets the rack's top (~11 deg), and a 15 kg bag at 0.4 wedges
 # there (4 cm, 144 N) and the finger slips. The approach is straight along f from 6 cm back.
+# Front face, pushed (a bag let go near the bay's front lies too far out): the right index
+# (POINT preset, the point frame's +z along the push) touches the face's middle 5 cm over the
+# template frame (a single CTB's face 0.26 m over its shelf, a half CTB's 0.08: the template
+# frame sits by the handle, 0.21 and 0.03 m over the shelf) and the carriage pushes the bag
+# along the bay, the arm held, bounded by `push`'s wrench (up to a 15 kg bag's friction on the
+# shelf, ~60 N): pushed lower than 0.125 m / friction (0.31 m at 0.4) a box slides, it does
+# not tip. The touch stops 1 cm short of the face. A face a few centimetres over the shelf leaves
+# no room under the hand and the wrist for the level push: the `_from_above` set pushes the same
+# point from 30 deg above (rpy [180, 60, 0]).
 # Side handle: a hook from below: the palm faces the bag and down at 45 deg (n), the open fingers
 # point up and in (f), 20 mm off the bar, the bar 75 mm out along them: palm = bar - 0.02 n -
 # 0.075 f; pregrasp = palm - 0.08 n.
@@ -149,6 +158,68 @@ waypoint_sets:
         hand: power
         effort: 1.0
         motion: pull
+        tolerance: {position: 0.03, angle_deg: 6}
+        wrench: {force_max: 80}
+  push_face_right:
+    description: >-
+      right index touches the bag's front face for the carriage to push the bag along the bay
+    waypoints:
+      - name: prepush
+        site: r_point
+        position: [0.20, 0, 0.05]
+        rpy_deg: [180, 90, 0]
+        hand: point
+        motion: free
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 15}
+      - name: touch
+        site: r_point
+        position: [0.135, 0, 0.05]
+        rpy_deg: [180, 90, 0]
+        hand: point
+        motion: approach
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 30}
+      - name: push
+        site: r_point
+        position: [0.125, 0, 0.05]
+        rpy_deg: [180, 90, 0]
+        hand: point
+        motion: approach
+        free_yaw: any
+        tolerance: {position: 0.03, angle_deg: 6}
+        wrench: {force_max: 80}
+  push_face_right_from_above:
+    description: >-
+      right index touches the bag's front face for the carriage to push the bag along the bay
+    waypoints:
+      - name: prepush
+        site: r_point
+        position: [0.191, 0, 0.0825]
+        rpy_deg: [180, 60, 0]
+        hand: point
+        motion: free
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 15}
+      - name: touch
+        site: r_point
+        position: [0.135, 0, 0.05]
+        rpy_deg: [180, 60, 0]
+        hand: point
+        motion: approach
+        free_yaw: any
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 30}
+      - name: push
+        site: r_point
+        position: [0.125, 0, 0.05]
+        rpy_deg: [180, 60, 0]
+        hand: point
+        motion: approach
+        free_yaw: any
         tolerance: {position: 0.03, angle_deg: 6}
         wrench: {force_max: 80}
   side_handle_left:

@@ -3,7 +3,8 @@ doc: >
   its front handle (as remove-ctb leaves it): carry it in front of the slot (the base placed so
   the hand lands at a place of the slot's frame, from the map), raise it so its lowest corner
   clears the shelf's edge, carry it into the bay, lower it onto the shelf (its back corner lands
-  first and slides in as it lies down), let go (the hand opens and retreats up), check that the hand let go, stand back and step up to the slot, and check by
+  first and slides in as it lies down), let go (the hand opens and retreats up), check that the hand let go, stand back and step up to the slot;
+  a bag seen lying flat but too far out is pushed along the bay by its face; then check by
   looking that the bag is seated and retained: its markers' pose inside the bay within the
   tolerances, flat on the shelf, not drifting. Every step is watched; each carriage move with
   the bag is bounded on the wrist force.
@@ -111,6 +112,53 @@ children:
       # where remove-ctb first looks into a slot: the bag's markers in both cameras' views
       execute_type: move_near_object
       execute_params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0]}
+  # a bag let go near the bay's front may lie flat but too far out (its centre 0.06-0.14 m into
+  # the bay, the seated check needs 0.15; under 0.2 m, for the estimate's error): it is pushed
+  # along the bay by its face. The robot
+  # stands by the bag as it sees it (where remove-ctb works a bag), the index touches the face
+  # and the carriage pushes, the arm held, until the fingertip is 0.16 m into the bay (the bag's
+  # centre ~0.29 m in, as bags stand in their bays), bounded on the wrist; it draws the hand
+  # back out, stands back and looks again
+  depth: {type: check_depth, params: {slot: $slot, object: ctb, depth_m: [0.2, 0.75]}}
+  approach_push:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: rack_front, object: ctb, stand_off: [0.825, -0.25, 180.0], max_move_m: 0.6,
+                       reach_top_m: 1.23}
+  touch_face:
+    type: supervised_step
+    params:
+      plan_type: plan_step
+      plan_params: {step: push, object: ctb, waypoint_set: push_face_right, alternates: [push_face_right_from_above],
+                    last: 1, fresh_s: 1.5}
+      execute_type: execute_step
+      execute_params: {step: push}
+  push_in:
+    type: supervised_step
+    params:
+      execute_type: carry_to_slot
+      execute_params: {station: carry_clear, slot: $slot, hand_at: [-0.02, 0.0], keep_sideways: true, keep_height: true,
+                       speed: 0.2, max_move_m: 0.5, template: ctb, waypoint_set: push_face_right, waypoint: push}
+  push_out:
+    type: supervised_step
+    params:
+      execute_type: carry_to_slot
+      execute_params: {station: carry_clear, slot: $slot, hand_at: [0.35, 0.0], keep_sideways: true, keep_height: true,
+                       speed: 0.3, max_move_m: 0.6, template: ctb, waypoint_set: push_face_right, waypoint: push}
+  stand_back_again:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: stow_back, slot: $slot, stand_off: [1.0, -0.25, 180.0]}
+  look_again:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0]}
+  seated:
+    type: supervised_step
+    params:
       check_type: verify_seated
       check_params: {slot: $slot, object: ctb}
 subscriptions:
@@ -123,7 +171,16 @@ subscriptions:
   - release_bag.succeeded -> back_off.start
   - back_off.succeeded -> stand_back.start
   - stand_back.succeeded -> look_at_slot.start
-  - look_at_slot.succeeded -> self.succeeded
+  - look_at_slot.succeeded -> depth.start
+  - depth.deep -> seated.start
+  - depth.shallow -> approach_push.start
+  - approach_push.succeeded -> touch_face.start
+  - touch_face.succeeded -> push_in.start
+  - push_in.succeeded -> push_out.start
+  - push_out.succeeded -> stand_back_again.start
+  - stand_back_again.succeeded -> look_again.start
+  - look_again.succeeded -> seated.start
+  - seated.succeeded -> self.succeeded
   - carry_to_slot.failed -> self.failed
   - raise_bag.failed -> self.failed
   - insert_bag.failed -> self.failed
@@ -133,3 +190,11 @@ subscriptions:
   - back_off.failed -> self.failed
   - stand_back.failed -> self.failed
   - look_at_slot.failed -> self.failed
+  - depth.failed -> self.failed
+  - approach_push.failed -> self.failed
+  - touch_face.failed -> self.failed
+  - push_in.failed -> self.failed
+  - push_out.failed -> self.failed
+  - stand_back_again.failed -> self.failed
+  - look_again.failed -> self.failed
+  - seated.failed -> self.failed
