@@ -272,16 +272,20 @@ class VerifySeated(Task):
             self.finish("failed", reason="not_seen", detail=f"{self.p['object']} seen {len(self._poses)} times in "
                         f"{self.p['observe_s']:g} s (needs {self.p['min_sightings']})", sightings=len(self._poses))
             return None
-        figures, errors = seated_errors(
-            self._slot, [p.pose for p in self._poses], depth_m=self.p["depth_m"], max_sideways_m=self.p["max_sideways_m"],
-            height_m=self.p["height_m"], max_turn_deg=self.p["max_turn_deg"], max_tilt_deg=self.p["max_tilt_deg"],
-            max_drift_m=self.p["max_drift_m"])
+        figures, errors = self._judged()
         if errors:
             self.finish("failed", reason="not_seated", detail=f"{self.p['object']} is not seated in {self.p['slot']}: "
                         + "; ".join(errors), **figures)
         else:
             self.finish("done", **figures)
         return None
+
+    def _judged(self) -> tuple[dict[str, float], list[str]]:
+        """The poses seen, judged against the params' tolerances (:func:`seated_errors`)."""
+        return seated_errors(
+            self._slot, [p.pose for p in self._poses], depth_m=self.p["depth_m"], max_sideways_m=self.p["max_sideways_m"],
+            height_m=self.p["height_m"], max_turn_deg=self.p["max_turn_deg"], max_tilt_deg=self.p["max_tilt_deg"],
+            max_drift_m=self.p["max_drift_m"])
 
 
 @register_task("check_depth")
@@ -299,10 +303,7 @@ class CheckDepth(VerifySeated):
         if len(self._poses) < self.p["min_sightings"]:
             self.finish("deep", sightings=len(self._poses))
             return None
-        figures, errors = seated_errors(
-            self._slot, [p.pose for p in self._poses], depth_m=self.p["depth_m"], max_sideways_m=self.p["max_sideways_m"],
-            height_m=self.p["height_m"], max_turn_deg=self.p["max_turn_deg"], max_tilt_deg=self.p["max_tilt_deg"],
-            max_drift_m=self.p["max_drift_m"])
+        figures, _ = self._judged()
         flat = (figures["tilt_deg"] <= self.p["max_tilt_deg"] and abs(figures["turn_deg"]) <= self.p["max_turn_deg"]
                 and figures["drift_mm"] <= self.p["max_drift_m"] * 1000)
         self.finish("shallow" if flat and figures["depth_m"] < self.p["depth_m"][0] else "deep", **figures)

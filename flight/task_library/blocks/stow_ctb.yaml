@@ -114,11 +114,10 @@ children:
       execute_params: {station: rack_front, slot: $slot, stand_off: [0.5, -0.25, 180.0]}
   # a bag let go near the bay's front may lie flat but too far out (its centre 0.06-0.14 m into
   # the bay, the seated check needs 0.15; under 0.2 m, for the estimate's error): it is pushed
-  # along the bay by its face. The robot
-  # stands by the bag as it sees it (where remove-ctb works a bag), the index touches the face
-  # and the carriage pushes, the arm held, until the fingertip is 0.16 m into the bay (the bag's
-  # centre ~0.29 m in, as bags stand in their bays), bounded on the wrist; it draws the hand
-  # back out, stands back and looks again
+  # along the bay by its face. The robot stands by the bag as it sees it (where remove-ctb works
+  # a bag), the index touches the face and the carriage pushes, the arm held, until the
+  # fingertip is 0.16 m into the bay (the bag's centre ~0.29 m in, as bags stand in their bays),
+  # bounded on the wrist; it draws the hand back out, stands back and looks again
   depth: {type: check_depth, params: {slot: $slot, object: ctb, depth_m: [0.2, 0.75]}}
   approach_push:
     type: supervised_step
