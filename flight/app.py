@@ -25,17 +25,16 @@ from flight.dispatcher import Dispatcher, Rejected
 from shared.auth import AuthError, Key, Verifier
 from shared.clock import Clock
 from shared.codec import DecodeError
-from shared.delivery import Delivery, Endpoint
+from shared.delivery import PRIORITY_CONTROL, PRIORITY_REPORT, Delivery, Endpoint
 from shared.ratelimit import LimitedLog, TokenBuckets
 from shared.protocol import (
     MAX_COMMAND_BYTES, Ack, Command, Event, Message, OperatorAction, Rejection, Signed, decode, encode,
 )
 
-__all__ = ["FlightApp", "PRIORITY_CONTROL", "PRIORITY_REPORT", "PRIORITY_BULK"]
+__all__ = ["FlightApp"]
 
 log = logging.getLogger("flight")
 
-PRIORITY_BULK, PRIORITY_REPORT, PRIORITY_CONTROL = 0, 1, 2
 REJECTIONS_BURST = 20
 REJECTIONS_PER_S = 0.5
 _WINDOWS_KEY = "auth.windows"

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from flight.app import PRIORITY_BULK, FlightApp
+from flight.app import FlightApp
 from flight.dispatcher import Rejected
 from flight.downlink import Downlink
 from flight.procedure_commands import ProcedureCommands, check_params, command_args
@@ -18,6 +18,7 @@ from flight.task_library import INSPECT_FILE, MISSION_FILE, STOW_FILE, TRANSFER_
 from flight.taskforce.report import snapshot_of
 from flight.teleop_steps import DEFAULT_SLOT
 from shared.clock import Clock
+from shared.delivery import PRIORITY_BULK
 from shared.operator_vocabulary import AutonomyLevel
 from shared.protocol import Command
 

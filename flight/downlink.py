@@ -8,7 +8,7 @@ import logging
 from typing import Any
 
 from flight.affordance.scene import PlanningScene
-from flight.app import PRIORITY_BULK, PRIORITY_CONTROL, PRIORITY_REPORT, FlightApp
+from flight.app import FlightApp
 from flight.help_view import camera_view, snapshot_jpeg
 from flight.mission_time import MissionTime
 from flight.perception.dictionary import ObjectDictionary
@@ -20,6 +20,7 @@ from flight.taskforce.help import PendingHelp
 from flight.taskforce.render import graph
 from flight.taskforce.report import StateReporter
 from shared.clock import Clock
+from shared.delivery import PRIORITY_BULK, PRIORITY_CONTROL, PRIORITY_REPORT
 from shared.protocol import CameraView, Event, FinalReport, HelpRequest
 
 __all__ = ["Downlink", "REPORT_PERIOD_S", "SNAPSHOT_QUALITY"]

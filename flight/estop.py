@@ -9,11 +9,11 @@ import logging
 from collections.abc import Callable
 from typing import Any
 
-from flight.app import PRIORITY_CONTROL
 from flight.dispatcher import Rejected
 from flight.robot.interface import RobotFault, RobotInterface
 from flight.taskforce import Engine, Task
 from shared.clock import Clock
+from shared.delivery import PRIORITY_CONTROL
 from shared.operator_vocabulary import ESTOP_RESPONSES
 from shared.protocol import Event, Message
 from shared.states import ElementState

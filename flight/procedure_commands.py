@@ -8,10 +8,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from flight.app import PRIORITY_BULK, PRIORITY_REPORT, FlightApp
+from flight.app import FlightApp
 from flight.dispatcher import Rejected
 from flight.procedures import ProcedureLibrary, ProcedureRefused
 from shared.clock import Clock
+from shared.delivery import PRIORITY_BULK, PRIORITY_REPORT
 from shared.operator_vocabulary import AutonomyLevel
 from shared.params import Param
 from shared.protocol import Command, Event

@@ -9,7 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from flight.app import PRIORITY_REPORT, FlightApp
+from flight.app import FlightApp
 from flight.compute import ComputeMeter
 from flight.downlink import Downlink
 from flight.estop import EStop
@@ -23,6 +23,7 @@ from flight.taskforce import REGISTRY, Block, Engine, build
 from flight.taskforce.block import DefinitionError
 from flight.teleop_steps import TeleopStep
 from shared.clock import Clock
+from shared.delivery import PRIORITY_REPORT
 from shared.operator_vocabulary import AUTONOMY_LEVELS, AutonomyLevel
 from shared.protocol import Event
 

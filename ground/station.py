@@ -27,7 +27,7 @@ from ground.records import command_of, create_tables, to_jsonable
 from shared import keys as kx
 from shared.clock import Clock
 from shared.codec import DecodeError, Limits, unpack
-from shared.delivery import Delivery, DeliveryOutcome
+from shared.delivery import PRIORITY_CONTROL, Delivery, DeliveryOutcome
 from shared.link import LinkEnd, open_link_end, store_path
 from shared.link_profile import LinkProfile
 from shared.protocol import Ack, Message, Rejection, decode
@@ -112,7 +112,7 @@ class Station:
         for cid, kind, name, args, payload in rows:
             now = self.clock.now()
             with self.store.transaction() as conn:
-                _, seq = self.end.endpoint.send(payload, stream=COMMAND_STREAM, priority=2)
+                _, seq = self.end.endpoint.send(payload, stream=COMMAND_STREAM, priority=PRIORITY_CONTROL)
                 conn.execute("UPDATE commands SET status='queued', bundle_seq=?, queued_at=? WHERE id=?",
                              (seq, now, cid))
             log.info("%s %s %s queued as bundle %d", kind, cid, name, seq)

@@ -7,7 +7,11 @@ so that losing every copy has a ~1 % chance: on a 44-minute round trip a retrans
 lifetime ends. An expired bundle is reported as expired locally and replaced by a *skip* that
 tells the receiver to stop waiting for that sequence number; the receiver reports it as expired
 too. Acks (cumulative + selective ranges, plus the receiver's measured loss of copies) are
-sent with redundancy as well. A bundle over ``BIG_BUNDLE_BYTES`` (a help request's snapshot)
+sent with redundancy as well. A bundle below control priority (a state report, a picture) may
+wait :data:`LAZY_ACK_S` for its ack, gathered into one with the others that arrive meanwhile
+(every copy of an ack costs its seal, 33 B: one ack per report was most of a mission's uplink);
+its sender allows for that wait before it retransmits and takes no RTT sample from it. A control
+bundle, and any retransmission, is acked at once, with everything gathered so far. A bundle over ``BIG_BUNDLE_BYTES`` (a help request's snapshot)
 goes as one copy per round: its copies would cost more than the retransmission they may save.
 
 Outages are not loss (:mod:`shared.outage`): when nothing at all is heard since a round left,
@@ -49,11 +53,18 @@ from shared.ratelimit import LimitedLog
 from shared.seal import LinkSeal, SealRefused, SealSetupError
 from shared.store import InboxRow, OutRow, Store
 
-__all__ = ["Endpoint", "LinkEstimate", "LossEstimator", "copies_for", "Delivery", "DeliveryOutcome"]
+__all__ = ["Endpoint", "LAZY_ACK_S", "LinkEstimate", "LossEstimator", "PRIORITY_BULK", "PRIORITY_CONTROL",
+           "PRIORITY_REPORT", "copies_for", "Delivery", "DeliveryOutcome"]
 
 log = logging.getLogger(__name__)
 refusals_log = LimitedLog(log)
 
+# Bundle priorities, one class per stream: acks, rejections, commands, help requests, final
+# reports; state reports and events; tree snapshots and images
+PRIORITY_BULK, PRIORITY_REPORT, PRIORITY_CONTROL = 0, 1, 2
+# How long a receiver may hold the ack of a first copy below control priority, gathering others
+# (under the 10 s of silence after which the leading end probes a quiet link)
+LAZY_ACK_S = 5.0
 TARGET_ALL_LOST = 0.01  # chance of losing every copy of a round we size redundancy for
 MAX_COPIES = 8
 BIG_BUNDLE_BYTES = 4096  # payloads larger than this go as one copy per round
@@ -63,6 +74,13 @@ MAX_REORDER_BUNDLES = 256  # bundles held out of order, per stream
 MAX_REORDER_BYTES = 2 * 1024 * 1024  # their payload bytes, per stream
 MAX_INBOUND_BYTES = 16 * 1024 * 1024  # arrived, not yet serviced (a flood must not grow memory)
 Delivery = InboxRow
+
+
+def _ack_hold(priority: int, tx: int) -> float:
+    """How long the ack of a bundle's round ``tx`` may wait at the receiver: the first round of
+    a bundle below control priority, :data:`LAZY_ACK_S`; else none (a retransmission means its
+    sender is waiting)."""
+    return LAZY_ACK_S if priority < PRIORITY_CONTROL and tx == 1 else 0.0
 
 
 def copies_for(loss: float, target: float = TARGET_ALL_LOST) -> int:
@@ -441,7 +459,7 @@ class Endpoint:
                 self.watch.talked(now)
                 self.store.note_round(r.stream, r.seq, r.tx, r.first_tx)
                 backoff = 2 ** min(r.tx - o.contact_tx - 1, 3)
-                o.next_tx = plan.stretch(now, now + self.estimate.rto(k) * backoff)
+                o.next_tx = plan.stretch(now, now + self.estimate.rto(k) * backoff + _ack_hold(r.priority, r.tx))
                 self.counters.rounds += 1
                 if r.tx > 1:
                     self.counters.retransmissions += 1
@@ -529,8 +547,8 @@ class Endpoint:
                 r = o.row
                 if r.status == "pending":
                     self.store.set_status(r.stream, r.seq, "acked", now)
-                    if r.tx == 1 and o.round_start is not None:
-                        self.estimate.add_rtt(now - o.round_start)  # Karn: single-round only
+                    if r.tx == 1 and o.round_start is not None and not _ack_hold(r.priority, r.tx):
+                        self.estimate.add_rtt(now - o.round_start)  # Karn: single-round, prompt acks only
                     self.counters.acked += 1
                     self._report(DeliveryOutcome(r.stream, r.seq, "acked", r.first_tx, now, r.tx))
                 else:  # the skip of an expired bundle arrived
@@ -602,7 +620,7 @@ class Endpoint:
                 # an outage are not loss)
                 self.estimate.loss_in.add(0, b.copies)
             self._seen_tx[(b.stream, b.seq)] = (b.tx, now)
-            self._schedule_ack(now)
+            self._schedule_ack(now, _ack_hold(b.priority, b.tx))
         if known:
             self.counters.duplicates_dropped += 1
             return
@@ -637,8 +655,10 @@ class Endpoint:
             self.counters.delivered += 1
         self.store.after_commit(self._inbox_ready.set)
 
-    def _schedule_ack(self, now: float) -> None:
-        due = now + self.estimate.ack_delay
+    def _schedule_ack(self, now: float, hold: float = 0.0) -> None:
+        """An ack due after the usual gathering delay, or after ``hold`` (a lazy one): the
+        earliest due of those asked for wins."""
+        due = now + max(hold, self.estimate.ack_delay)
         if self._ack_due is None or due < self._ack_due:
             self._ack_due = due
 

@@ -37,12 +37,13 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from flight.app import PRIORITY_CONTROL, FlightApp
+from flight.app import FlightApp
 from ground.console import Console
 from scenarios.bench._linksim import LinkSim
 from scenarios.run import Stack
 from shared.auth import generate_key, sign
 from shared.codec import pack
+from shared.delivery import PRIORITY_CONTROL
 from shared.link_profile import load_profile
 from shared.operator_vocabulary import Action
 from shared.outage import ContactPlan, PlannedGap

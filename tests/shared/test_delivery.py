@@ -7,7 +7,10 @@ import struct
 import pytest
 
 from shared.bundle import AckBundle, DataBundle, StreamAck, encode_bundle
-from shared.delivery import MAX_INBOUND_BYTES, MAX_REORDER_BUNDLES, MAX_REORDER_BYTES, LossEstimator, copies_for
+from shared.delivery import (
+    LAZY_ACK_S, MAX_INBOUND_BYTES, MAX_REORDER_BUNDLES, MAX_REORDER_BYTES, PRIORITY_CONTROL, PRIORITY_REPORT, LossEstimator,
+    copies_for,
+)
 from shared.link_profile import LinkProfile, Outage
 from scenarios.bench._linksim import LinkSim, direction
 
@@ -100,16 +103,34 @@ def test_expired_bundle_reported_on_both_sides_and_stream_continues(tmp_path):
     assert row[0] == "expired"
 
 
-def test_ack_time_is_one_rtt_on_a_clean_link(tmp_path):
+def test_ack_time_of_a_control_bundle_is_one_rtt_on_a_clean_link(tmp_path):
     d = direction(1.28)
     sim = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path)
     for i in range(20):
-        sim.ground.send(b"x%d" % i)
+        sim.ground.send(b"x%d" % i, priority=PRIORITY_CONTROL)
         sim.run_until(lambda: sim.ground.pending() == 0, 30.0)
     times = [o.t - o.first_tx for o in sim.outcomes["g"]]
     assert len(times) == 20
     assert max(times) <= 1.05 * 2.56
     assert sim.ground.stats()["retransmissions"] == 0
+
+
+def test_reports_are_acked_together_within_the_lazy_hold_and_never_resent_for_it(tmp_path):
+    # the flight's state reports every 2 s for a minute: the ground gathers their acks for up to
+    # LAZY_ACK_S, so a few acks cover them all; none is retransmitted while its ack waits
+    d = direction(1.28)
+    sim = LinkSim(LinkProfile("t", "<t>", d, d), tmp_path)
+    start = sim.clock.now()
+    for i in range(30):
+        sim.flight.send(b"report-%d" % i, stream=PRIORITY_REPORT, priority=PRIORITY_REPORT)
+        while sim.clock.now() < start + 2.0 * (i + 1):
+            sim.step(until=start + 2.0 * (i + 1))
+    sim.run_until(lambda: sim.flight.pending() == 0, 30.0)
+    times = [o.t - o.first_tx for o in sim.outcomes["f"]]
+    assert len(times) == 30 and sim.clock.now() - start < 90.0
+    assert max(times) <= 2.56 * 1.05 + LAZY_ACK_S
+    assert sim.ground.stats()["ack_bundles"] <= 30 // 2, sim.ground.stats()  # one ack per ~2.5 reports or fewer
+    assert sim.flight.stats()["retransmissions"] == 0
 
 
 def _genuine(sim: LinkSim, bundle: DataBundle | AckBundle, side: str = "g") -> bytes:
@@ -142,6 +163,7 @@ def test_unauthenticated_input_is_refused_counted_and_takes_nothing(tmp_path, ca
     sim.ground.send(b"ok")
     sim.run_until(lambda: len(sim.received["f"]) == 1 and len(sim.received["g"]) == 1, 10.0)
     assert [d.payload for d in sim.received["f"]] == [b"ok"] and [d.payload for d in sim.received["g"]] == [b"report"]
+    sim.run_until(lambda: sim.flight.pending() == 0, 10.0)  # the report's ack may wait LAZY_ACK_S
     stats = sim.flight.stats()
     assert (stats["refused_not_sealed"], stats["refused_forged"]) == (6, 504), stats
     assert len([r for r in caplog.records if "forged" in r.getMessage()]) <= 10
