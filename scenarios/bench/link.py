@@ -92,7 +92,7 @@ def bench_profile(name: str, folder: Path, seed: int = 1) -> dict[str, Any]:
         while sent < N_COMMANDS and sim.clock.now() >= next_send:
             sent += 1
             cmd = sign(Command(COMMAND[0], COMMAND[1], sim.clock.now(), lifetime, "op", key.key_id, sent), key)
-            sim.ground.send(encode(cmd), priority=2)
+            sim.ground.send(encode(cmd), priority=PRIORITY_CONTROL)
             next_send += pace
         app.poll()
         return sent == N_COMMANDS and sim.ground.pending() == 0 and len(sim.received["g"]) >= 2 * N_COMMANDS
@@ -143,7 +143,7 @@ def bench_outage(name: str, folder: Path, seed: int = 1, *, planned: bool = Fals
             sent += 1
             cmd = sign(Command(COMMAND[0], COMMAND[1], now, 4 * profile.rtt_s + 3600, "op", key.key_id, sent), key)
             payload = encode(cmd)
-            sizes[sim.ground.send(payload, priority=2)[1]] = len(payload)
+            sizes[sim.ground.send(payload, priority=PRIORITY_CONTROL)[1]] = len(payload)
             next_send += OUTAGE_COMMAND_PACE_S
         if help_seq is None and now >= help_at:
             help_seq = app.send_down(HelpRequest(

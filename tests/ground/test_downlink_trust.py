@@ -9,6 +9,7 @@ from ground.records import create_tables
 from ground.station import record_downlink
 from scenarios.bench._linksim import LinkSim, direction
 from shared.bundle import DataBundle, encode_bundle
+from shared.delivery import PRIORITY_CONTROL
 from shared.link_profile import LinkProfile
 from shared.protocol import Ack, FinalReport, HelpRequest, Rejection, encode
 from tests.ground.helpers import GroundDB
@@ -28,7 +29,7 @@ def test_forged_final_report_and_help_request_are_refused_before_anything_is_sto
         sim.ground.receive(bundle)  # plaintext
         sim.ground.receive(intruder.flight.seal.seal(bundle))  # sealed, with the wrong secret
     sim.ground.service()
-    sim.flight.send(encode(FinalReport("failed", 60.0, {"mode": "full"})), stream=2, priority=2)
+    sim.flight.send(encode(FinalReport("failed", 60.0, {"mode": "full"})), stream=PRIORITY_CONTROL, priority=PRIORITY_CONTROL)
     handler = {"g": lambda row: record_downlink(conn, row)}
     sim.run_until(lambda: conn.execute("SELECT COUNT(*) FROM downlink").fetchone()[0] >= 1, 10.0, handler)
     sim.run_until(lambda: False, 1.0, handler)
