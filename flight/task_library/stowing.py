@@ -293,15 +293,17 @@ class CheckDepth(VerifySeated):
     """Looks how deep ``object`` lies in slot ``slot``'s bay, as :class:`VerifySeated` looks:
     ``shallow`` when it lies flat and square on the shelf but its centre is less than
     ``depth_m``'s minimum into the bay (let go near the bay's front: a push along the bay seats
-    it), else ``deep`` (the seated check after it judges the rest, a bag not seen included)."""
+    it), ``unseen`` when it was not seen ``min_sightings`` times (a half CTB low in its bay has its
+    markers at the edge of the view: looked at from farther back), else ``deep`` (the seated
+    check after it judges the rest)."""
 
-    outcomes = ("deep", "shallow", "failed")
+    outcomes = ("deep", "shallow", "unseen", "failed")
 
     def update(self) -> str | None:
         if self.now - self._since < self.p["settle_s"] + self.p["observe_s"]:
             return None
         if len(self._poses) < self.p["min_sightings"]:
-            self.finish("deep", sightings=len(self._poses))
+            self.finish("unseen", sightings=len(self._poses))
             return None
         figures, _ = self._judged()
         flat = (figures["tilt_deg"] <= self.p["max_tilt_deg"] and abs(figures["turn_deg"]) <= self.p["max_turn_deg"]

@@ -88,7 +88,7 @@ def test_a_push_along_the_bay_keeps_the_hand_where_it_is_across_the_slot(slot) -
 
 def _seated(slot: str, seen: Callable[[float], tuple[list[float], float, float]] | None,
             check: str = "verify_seated") -> tuple[str | None, dict]:
-    """Run ``check`` (verify_seated, or check_depth: its shallow end is the rig's failure) on
+    """Run ``check`` (verify_seated, or check_depth: its shallow and unseen ends are the rig's failure) on
     ``slot`` while ``seen(t)`` gives the bag's estimate (position, yaw deg, tilt deg about its y
     axis) each tick; None: nothing seen. The rig's outcome and the check's end payload (its
     event's name as ``end``)."""
@@ -96,8 +96,10 @@ def _seated(slot: str, seen: Callable[[float], tuple[list[float], float, float]]
     services = Services(None, clock, bus, None, None, None, {}, SLOTS)  # type: ignore[arg-type]
     spec = BlockSpec("rig")
     spec.add("check", check, slot=slot, settle_s=0.5, observe_s=2.0)
-    ok, other = ("done", "failed") if check == "verify_seated" else ("deep", "shallow")
-    spec.connect("self.start", "check.start").connect(f"check.{ok}", "self.succeeded").connect(f"check.{other}", "self.failed")
+    ok, others = ("done", ["failed"]) if check == "verify_seated" else ("deep", ["shallow", "unseen"])
+    spec.connect("self.start", "check.start").connect(f"check.{ok}", "self.succeeded")
+    for other in others:
+        spec.connect(f"check.{other}", "self.failed")
     engine = Engine(build(spec, "rig", REGISTRY), clock, services=services, memory=StepMemory())
     events: list = []
     engine.on_event(events.append)
@@ -111,7 +113,7 @@ def _seated(slot: str, seen: Callable[[float], tuple[list[float], float, float]]
             bus.publish(object_pose_topic("ctb"), ObjectPose("ctb", pose_from(p, rot), clock.now(), 8))
         engine.tick()
         clock.advance(0.05)
-    [end] = [e for e in events if e.source == "rig.check" and e.name in ("done", "failed", "deep", "shallow")]
+    [end] = [e for e in events if e.source == "rig.check" and e.name in ("done", "failed", "deep", "shallow", "unseen")]
     return engine.outcome, {**end.payload, "end": end.name}
 
 
@@ -142,7 +144,7 @@ def test_a_bag_out_of_its_bay_tilted_sliding_or_unseen_is_not_seated(slot, seen,
     (lambda t: ([1.95, -0.87, 1.3], 180.0, 25.0), "deep"),  # propped on its corner: no push seats it
     (lambda t: ([1.95, -0.87, 1.21], 150.0, 0.0), "deep"),  # turned 30 deg: pushed, it would turn further
     (lambda t: ([1.95 - 0.015 * t, -0.87, 1.21], 180.0, 0.0), "deep"),  # sliding out: not a push's case
-    (None, "deep"),  # unseen: the seated check after it says so
+    (None, "unseen"),  # looked at again from farther back
 ])
 def test_only_a_bag_lying_flat_and_square_too_far_out_is_found_shallow(seen, end) -> None:
     _, figures = _seated("lower-right", seen, check="check_depth")

@@ -150,6 +150,14 @@ children:
     params:
       execute_type: move_near_object
       execute_params: {station: stow_back, slot: $slot, stand_off: [1.0, -0.25, 180.0]}
+  # a bag the look did not see (a half CTB turned low in its bay: its face's markers at the
+  # bottom edge of the head cameras' view, cut off) is looked at from 0.35 m farther back, where
+  # the same markers stand higher in the view
+  look_back:
+    type: supervised_step
+    params:
+      execute_type: move_near_object
+      execute_params: {station: rack_front, slot: $slot, stand_off: [0.85, -0.25, 180.0]}
   look_again:
     type: supervised_step
     params:
@@ -173,6 +181,8 @@ subscriptions:
   - look_at_slot.succeeded -> depth.start
   - depth.deep -> seated.start
   - depth.shallow -> approach_push.start
+  - depth.unseen -> look_back.start
+  - look_back.succeeded -> seated.start
   - approach_push.succeeded -> touch_face.start
   - touch_face.succeeded -> push_in.start
   - push_in.succeeded -> push_out.start
@@ -196,4 +206,5 @@ subscriptions:
   - push_out.failed -> self.failed
   - stand_back_again.failed -> self.failed
   - look_again.failed -> self.failed
+  - look_back.failed -> self.failed
   - seated.failed -> self.failed
