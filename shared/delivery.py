@@ -62,8 +62,8 @@ refusals_log = LimitedLog(log)
 # Bundle priorities, one class per stream: acks, rejections, commands, help requests, final
 # reports; state reports and events; tree snapshots and images
 PRIORITY_BULK, PRIORITY_REPORT, PRIORITY_CONTROL = 0, 1, 2
-# How long a receiver may hold the ack of a first copy below control priority, gathering others
-# (under the 10 s of silence after which the leading end probes a quiet link)
+# How long a receiver may hold the ack of a first round below control priority, gathering others
+# (a transfer's reports come down every 2-15 s: held 5 s, 34 acks covered its 40 bundles)
 LAZY_ACK_S = 5.0
 TARGET_ALL_LOST = 0.01  # chance of losing every copy of a round we size redundancy for
 MAX_COPIES = 8
