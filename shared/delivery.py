@@ -11,8 +11,9 @@ sent with redundancy as well. A bundle below control priority (a state report, a
 wait :data:`LAZY_ACK_S` for its ack, gathered into one with the others that arrive meanwhile
 (every copy of an ack costs its seal, 33 B: one ack per report was most of a mission's uplink);
 its sender allows for that wait before it retransmits and takes no RTT sample from it. A control
-bundle, and any retransmission, is acked at once, with everything gathered so far. A bundle over ``BIG_BUNDLE_BYTES`` (a help request's snapshot)
-goes as one copy per round: its copies would cost more than the retransmission they may save.
+bundle, and any retransmission, is acked at once, with everything gathered so far. A bundle over
+``BIG_BUNDLE_BYTES`` (a help request's snapshot) goes as one copy per round: its copies would
+cost more than the retransmission they may save.
 
 Outages are not loss (:mod:`shared.outage`): when nothing at all is heard since a round left,
 the endpoint holds every round and sends small probes; when the peer is heard again it sends
