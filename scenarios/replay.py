@@ -3,8 +3,10 @@
 ``scenarios replay TRIAL_DIR`` rebuilds the trial from its folder (its ``world.json``, the faults
 the sim host played, its seed, mission and params from ``summary.json``) and runs the flight's
 autonomy and the simulator in one process on one manual clock, with no link, no ground and no
-operator: the first help request ends the replay and is printed. Each step of the mission is
-printed as it ends, with what it reported and where the bag truly is, so a failure reads as a
+operator: the first help request ends the replay and is printed. A mission with a setup command
+(stow-ctb: remove-ctb first, so the robot holds a bag) runs it first, as a trial does. Each step
+of the mission is printed as it ends (``depth`` 2 prints the steps' parts too: a transfer's
+unstow steps), with what it reported and where the bag truly is, so a failure reads as a
 story. It is a debugging aid, not a trial: the robot's thinking moves when each motion starts,
 so a replay need not take the path the trial took, and it is never judged.
 """
@@ -27,17 +29,28 @@ from flight.robot.sim.fault_catalogue import fault_kind
 from flight.robot.sim.world_spec import world_from_dict
 from flight.simhost import SimHost
 from flight.taskforce.events import ElementEvent
-from scenarios.bench._linksim import offline_endpoint
+from scenarios.mission import SETUP
+from scenarios.mission_params import draw_params
+from scenarios.offline_link import offline_endpoint
 from shared.clock import ManualClock
 from shared.errors import FieldError
 from shared.protocol import Command
 
 __all__ = ["REPLAYABLE", "Replay", "ReplayError", "replay_trial", "trial_inputs"]
 
-# missions one command starts with nothing before it (stow-ctb's setup runs remove-ctb first)
-REPLAYABLE = ("remove-ctb", "transfer-ctb", "inspect-rack")
-_STEP_DEPTH = 1  # the mission's own steps (``remove_ctb.press_buckle``), not their parts
+REPLAYABLE = ("remove-ctb", "transfer-ctb", "inspect-rack", "stow-ctb")
 _ENDINGS = ("succeeded", "failed", "done")
+
+
+def _run(auto: Autonomy, host: SimHost, clock: ManualClock, max_s: float) -> str | None:
+    """Tick the running engine and the world until the block ends; why it stopped before, if it did."""
+    while not auto.engine.finished:
+        if clock.now() >= max_s:
+            return f"the replay's limit of {max_s:g} mission s"
+        if not auto.tick():
+            return "help: " + "; ".join(h.reason for h in auto.engine.pending_help())
+        host.tick()
+    return None
 
 
 class ReplayError(ValueError):
@@ -48,7 +61,7 @@ class ReplayError(ValueError):
 class Replay:
     """What one replay ended with."""
 
-    outcome: str | None  # the mission's outcome, or None: stopped by help or the time limit
+    outcome: str | None  # the mission's outcome, or None: stopped by help, the time limit or a failed setup
     stopped: str | None  # why it ended before the mission did
     mission_s: float
     wall_s: float
@@ -89,11 +102,17 @@ def trial_inputs(trial: Path) -> tuple[str, dict[str, Any], int, list[dict[str, 
             [str(f["name"]) for f in left_out])
 
 
-def replay_trial(trial: Path, out: Path, *, max_s: float = 400.0, say: Callable[[str], None] = print) -> Replay:
-    """Run the trial's mission again in-process in its world, into the fresh folder ``out``."""
+def replay_trial(trial: Path, out: Path, *, max_s: float = 400.0, depth: int = 1,
+                 say: Callable[[str], None] = print) -> Replay:
+    """Run the trial's mission (after its setup command, if it has one) again in-process in its
+    world, into the fresh folder ``out``, printing the end of each element ``depth`` levels under
+    the mission (1: the mission's own steps, ``remove_ctb.press_buckle``)."""
     mission, params, seed, faults, world_data, left_out = trial_inputs(trial)
     try:
         world = world_from_dict(world_data)
+        commands = [Command(mission, dict(params))]
+        if mission in SETUP:  # its task file's params, drawn from the world as the trial drew them
+            commands.insert(0, Command(SETUP[mission], draw_params({}, SETUP[mission], world_data, seed)))
     except FieldError as exc:
         raise ReplayError(f"{trial / 'world.json'}: {exc}") from None
     if out.exists() and any(out.iterdir()):
@@ -109,29 +128,28 @@ def replay_trial(trial: Path, out: Path, *, max_s: float = 400.0, say: Callable[
     start = host.oracle.object_pose("ctb").position.copy()
 
     def step_ended(event: ElementEvent) -> None:
-        if event.source.count(".") == _STEP_DEPTH and event.name in _ENDINGS:
+        if 1 <= event.source.count(".") <= depth and event.name in _ENDINGS:
             moved = np.round(host.oracle.object_pose("ctb").position - start, 3).tolist()
             say(f"{clock.now():7.1f} s  {event.source} {event.name}  {str(event.payload)[:160]}  bag moved {moved}")
 
-    command = Command(mission, dict(params))
-    wall0, stopped = time.monotonic(), None
+    wall0, stopped, outcome = time.monotonic(), None, None
     try:
-        try:
-            app.dispatcher.resolve(command)(command, app)  # the mission's engine is made by its command
-        except Rejected as exc:
-            raise ReplayError(f"{trial / 'summary.json'}: the flight refused {mission} {params}: {exc}") from None
-        auto.engine.on_event(step_ended)
-        while not auto.engine.finished:
-            if clock.now() >= max_s:
-                stopped = f"the replay's limit of {max_s:g} mission s"
+        for command in commands:
+            if len(commands) > 1:
+                say(f"{clock.now():7.1f} s  {command.name} {command.args}")
+            try:
+                app.dispatcher.resolve(command)(command, app)  # the mission's engine is made by its command
+            except Rejected as exc:
+                raise ReplayError(f"{trial / 'summary.json'}: the flight refused {command.name} {command.args}: "
+                                  f"{exc}") from None
+            auto.engine.on_event(step_ended)
+            stopped = _run(auto, host, clock, max_s)
+            outcome = auto.engine.outcome if auto.engine.finished else None
+            if stopped is None and command is not commands[-1] and outcome != "succeeded":
+                stopped, outcome = f"the setup ({command.name}) ended {outcome}", None
+            if stopped is not None:
                 break
-            if not auto.tick():
-                stopped = "help: " + "; ".join(h.reason for h in auto.engine.pending_help())
-                break
-            host.tick()
-        truth = host.truth()
-        return Replay(auto.engine.outcome if auto.engine.finished else None, stopped, clock.now(),
-                      time.monotonic() - wall0, truth)
+        return Replay(outcome, stopped, clock.now(), time.monotonic() - wall0, host.truth())
     finally:
         auto.close()
         host.close()

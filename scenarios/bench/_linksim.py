@@ -13,7 +13,7 @@ from pathlib import Path
 
 from link_emulator.channel import Channel
 from shared.auth import generate_key, load_keys
-from shared.clock import Clock, ManualClock
+from shared.clock import ManualClock
 from shared.delivery import Delivery, DeliveryOutcome, Endpoint
 from shared.link_profile import DirectionProfile, LinkProfile
 from shared.outage import LEADING_DIRECTION
@@ -117,12 +117,3 @@ def direction(delay: float = 1.28, loss: float = 0.0, dup: float = 0.0, reorder:
         delay_s=delay, jitter=Jitter("normal", 0.005) if delay else Jitter(), loss=Loss(p=loss),
         duplicate_p=dup, reorder_p=reorder, reorder_delay_s=0.2, outages=outages,
     )
-
-
-def offline_endpoint(run_dir: Path, clock: Clock) -> Endpoint:
-    """The flight's endpoint with no link at all (in-process missions that look only at what
-    it was asked to send), sealed like any other under a key of ``run_dir/link-keys``."""
-    keys = run_dir / "link-keys"
-    if not (keys.is_dir() and load_keys(keys)):
-        generate_key(keys, "link")
-    return Endpoint("f", "g", Store(run_dir / "flight.db"), clock, lambda _b: None, seal=LinkSeal.load(keys, "f"))

@@ -43,7 +43,7 @@ from flight.robot.sim.physics import Simulation
 from flight.robot.sim.robot import MujocoRobot
 from flight.simhost import SimHost
 from scenarios.bench._restraint_hold import hold_figures
-from scenarios.bench._linksim import offline_endpoint
+from scenarios.offline_link import offline_endpoint
 from shared.clock import ManualClock
 from shared.protocol import Command
 

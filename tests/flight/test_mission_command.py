@@ -11,7 +11,7 @@ from flight.app import FlightApp
 from flight.autonomy import Autonomy
 from flight.dispatcher import Rejected
 from flight.simhost import SimHost
-from scenarios.bench._linksim import offline_endpoint
+from scenarios.offline_link import offline_endpoint
 from shared.clock import ManualClock
 from shared.protocol import Command
 

@@ -21,7 +21,7 @@ from flight.dispatcher import Rejected
 from flight.robot.sim.model import HAND_JOINTS
 from flight.simhost import SimHost
 from flight.taskforce import PendingHelp
-from scenarios.bench._linksim import offline_endpoint
+from scenarios.offline_link import offline_endpoint
 from shared.clock import ManualClock
 from shared.protocol import TIME_UNIT_S, Command, OperatorAction, StateReport, decode
 from shared.states import ElementState as S

@@ -95,7 +95,7 @@ def test_the_flight_sends_its_library_keeps_an_uplinked_procedure_and_runs_it_by
     from flight.autonomy import Autonomy
     from flight.dispatcher import Rejected
     from flight.simhost import SimHost
-    from scenarios.bench._linksim import offline_endpoint
+    from scenarios.offline_link import offline_endpoint
     from shared.procedure import Manifest
     from shared.protocol import Command, Event, FinalReport, decode
 

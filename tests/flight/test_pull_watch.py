@@ -18,7 +18,7 @@ from flight.app import FlightApp
 from flight.autonomy import Autonomy
 from flight.simhost import SimHost
 from flight.taskforce import ElementEvent
-from scenarios.bench._linksim import offline_endpoint
+from scenarios.offline_link import offline_endpoint
 from shared.clock import ManualClock
 from shared.protocol import Command
 

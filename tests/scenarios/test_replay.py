@@ -37,10 +37,20 @@ def test_a_trial_is_rebuilt_from_its_folder_and_the_link_and_runner_faults_are_l
         replay_trial(trial, tmp_path / "out", max_s=4.0, say=said.append)
 
 
+def test_a_stow_runs_its_setup_first_with_the_slot_the_world_drew(tmp_path: Path) -> None:
+    trial = _trial(tmp_path / "trial", mission="stow-ctb")
+    (trial / "summary.json").write_text(json.dumps({"mission": "stow-ctb", "seed": 3, "params": {"slot": "lower-right"}}))
+    said: list[str] = []
+    end = replay_trial(trial, tmp_path / "out", max_s=4.0, depth=2, say=said.append)
+    assert said[0].split() == ["0.0", "s", "remove-ctb", "{'slot':", "'lower-middle'}"]  # the nominal world's bag slot
+    assert end.outcome is None and end.stopped == "the replay's limit of 4 mission s"
+    assert not any("stow-ctb" in line for line in said)  # the stow waits for its setup to succeed
+
+
 @pytest.mark.parametrize("spoil, words", [
     (lambda t: (t / "summary.json").unlink(), r"summary\.json: cannot read"),
     (lambda t: (t / "world.json").write_text("{"), r"world\.json: not valid JSON"),
-    (lambda t: (t / "summary.json").write_text(json.dumps({"mission": "stow-ctb"})), "mission: must be one of"),
+    (lambda t: (t / "summary.json").write_text(json.dumps({"mission": "ping"})), "mission: must be one of"),
     (lambda t: (t / "faults.json").write_text(json.dumps([{"name": "gremlins"}])), "unknown fault 'gremlins'"),
     (lambda t: (t / "world.json").write_text(json.dumps({"bag": {"mass_kg": -1}})), r"world\.json: .*mass_kg"),
 ])
