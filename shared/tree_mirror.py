@@ -186,11 +186,22 @@ class TreeMirror:
                 branches[n.path] = branches[parent].add(label)
         return root
 
-    def _outline(self) -> list[list[float]]:
-        """Positions of the elements (tree order) as an outline, one row each, indented by depth,
+    def _shown(self) -> list[MirrorNode]:
+        """The elements the graph draws, in tree order: the mission and its steps, and the parts
+        of each element that has started (a step still to come, or a branch the mission never
+        took, stays one row)."""
+        shown: dict[str, MirrorNode] = {}
+        for p, n in self.nodes.items():
+            parent = p.rsplit(".", 1)[0] if "." in p else None
+            if (parent is None or "." not in parent
+                    or (parent in shown and shown[parent].state is not ElementState.IDLE)):
+                shown[p] = n
+        return list(shown.values())
+
+    def _outline(self, rows: list[MirrorNode]) -> list[list[float]]:
+        """Positions of ``rows`` (tree order) as an outline, one row each, indented by depth,
         wrapped into a few columns (a new column only at a top-level step) so a tree of tens of
         elements stays about as wide as it is tall."""
-        rows = list(self.nodes.values())
         columns = max(1, math.ceil(math.sqrt(len(rows) / GRAPH_ROWS_PER_COLUMN_WIDTH)))
         per_column = math.ceil(len(rows) / columns)
         out, column, row = [], 0, 0
@@ -210,16 +221,21 @@ class TreeMirror:
     def graph(self) -> dict[str, list[dict[str, Any]]]:
         """Nodes and edges (containment and subscriptions) for rerun's GraphNodes/GraphEdges;
         each node's ``position`` lays the tree out as an outline (one row per element in tree
-        order, indented by depth), ``step`` marks the running step."""
+        order, indented by depth; an element not yet started hides its parts), ``step`` marks the
+        running step."""
         steps = self.running_steps()
-        nodes = [{"id": p, "label": f"{n.name}: {n.state.name.lower()}", "type": n.type, "kind": n.kind,
-                  "state": int(n.state), "step": p in steps, "position": xy}
-                 for (p, n), xy in zip(self.nodes.items(), self._outline())]
+        rows = self._shown()
+        nodes = [{"id": n.path, "label": f"{n.name}: {n.state.name.lower()}", "type": n.type, "kind": n.kind,
+                  "state": int(n.state), "step": n.path in steps, "position": xy}
+                 for n, xy in zip(rows, self._outline(rows))]
+        drawn = {n.path for n in rows}
         edges: list[dict[str, Any]] = []
-        for p in self.nodes:
-            if "." in p:
-                edges.append({"src": p.rsplit(".", 1)[0], "dst": p, "kind": "contains", "label": ""})
+        for n in rows:
+            if "." in n.path:
+                edges.append({"src": n.path.rsplit(".", 1)[0], "dst": n.path, "kind": "contains", "label": ""})
         for src, event, dst, handler, autonomy in self.edges:
+            if src not in drawn or dst not in drawn:
+                continue
             edges.append({"src": src, "dst": dst, "kind": "subscription", "label": f"{event} -> {handler}",
                           "autonomy": autonomy})
         return {"nodes": nodes, "edges": edges}

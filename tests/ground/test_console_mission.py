@@ -170,6 +170,20 @@ def test_the_tree_graph_is_laid_out_as_an_outline_with_the_running_step_marked()
     assert mirror.running_steps() == {"m.a.p"}
 
 
+def test_the_graph_draws_a_step_not_yet_started_as_one_row():
+    mirror = TreeMirror()
+    elements = [("m", "remove_ctb", "block", 1), ("m.a", "x", "block", 1), ("m.a.p", "plan", "task", 1),
+                ("m.b", "y", "block", 0), ("m.b.p", "plan", "task", 0), ("m.b.p.q", "z", "task", 0)]
+    mirror.apply(snapshot_message(0.0, 2, 0, elements, [("m.a", "done", "m.b", "start", 0),
+                                                        ("m.b.p", "done", "m.b.p.q", "start", 0)]))
+    graph = mirror.graph()
+    assert [n["id"] for n in graph["nodes"]] == ["m", "m.a", "m.a.p", "m.b"]  # m.b idle: its parts hidden
+    assert {(e["src"], e["dst"]) for e in graph["edges"]} == {("m", "m.a"), ("m.a", "m.a.p"), ("m", "m.b"),
+                                                              ("m.a", "m.b")}
+    rows = [n["position"][1] for n in graph["nodes"]]
+    assert rows == sorted(rows) and len(set(rows)) == len(rows)
+
+
 def test_a_new_blocks_tree_ignores_the_changes_of_the_block_before(tmp_path):
     """Teleop runs one Block per step, each numbering its changes from 0: with the snapshot on the
     reports' stream, the changes before it are not applied to the new tree."""
