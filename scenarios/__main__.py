@@ -111,7 +111,8 @@ def replay(
     trial: Path = typer.Argument(..., help="a finished trial's folder (its summary.json, world.json, faults.json)"),
     out: Path = typer.Option(..., "--out", help="a fresh folder for the replay's flight store and world state"),
     max_s: float = typer.Option(400.0, "--max-s", min=1.0, help="mission seconds the replay may run"),
-    depth: int = typer.Option(1, "--depth", min=1, max=6, help="levels of the block tree printed (2: each step's parts)"),
+    depth: int = typer.Option(1, "--depth", min=1, max=6,
+                              help="levels of the block tree printed (2: each step's parts)"),
     as_json: bool = typer.Option(False, "--json", help="print the end as one JSON object"),
 ) -> None:
     """Replay a trial's world in-process (no link, no operator: the first help request ends it;

@@ -29,7 +29,8 @@ def test_forged_final_report_and_help_request_are_refused_before_anything_is_sto
         sim.ground.receive(bundle)  # plaintext
         sim.ground.receive(intruder.flight.seal.seal(bundle))  # sealed, with the wrong secret
     sim.ground.service()
-    sim.flight.send(encode(FinalReport("failed", 60.0, {"mode": "full"})), stream=PRIORITY_CONTROL, priority=PRIORITY_CONTROL)
+    final = encode(FinalReport("failed", 60.0, {"mode": "full"}))
+    sim.flight.send(final, stream=PRIORITY_CONTROL, priority=PRIORITY_CONTROL)  # the flight's stream per priority
     handler = {"g": lambda row: record_downlink(conn, row)}
     sim.run_until(lambda: conn.execute("SELECT COUNT(*) FROM downlink").fetchone()[0] >= 1, 10.0, handler)
     sim.run_until(lambda: False, 1.0, handler)

@@ -39,7 +39,8 @@ def test_a_trial_is_rebuilt_from_its_folder_and_the_link_and_runner_faults_are_l
 
 def test_a_stow_runs_its_setup_first_with_the_slot_the_world_drew(tmp_path: Path) -> None:
     trial = _trial(tmp_path / "trial", mission="stow-ctb")
-    (trial / "summary.json").write_text(json.dumps({"mission": "stow-ctb", "seed": 3, "params": {"slot": "lower-right"}}))
+    summary = {"mission": "stow-ctb", "seed": 3, "params": {"slot": "lower-right"}}
+    (trial / "summary.json").write_text(json.dumps(summary))
     said: list[str] = []
     end = replay_trial(trial, tmp_path / "out", max_s=4.0, depth=2, say=said.append)
     assert said[0].split() == ["0.0", "s", "remove-ctb", "{'slot':", "'lower-middle'}"]  # the nominal world's bag slot

@@ -8,8 +8,8 @@ import pytest
 
 from shared.bundle import AckBundle, DataBundle, StreamAck, encode_bundle
 from shared.delivery import (
-    LAZY_ACK_S, MAX_INBOUND_BYTES, MAX_REORDER_BUNDLES, MAX_REORDER_BYTES, PRIORITY_CONTROL, PRIORITY_REPORT, LossEstimator,
-    copies_for,
+    LAZY_ACK_S, MAX_INBOUND_BYTES, MAX_REORDER_BUNDLES, MAX_REORDER_BYTES, PRIORITY_CONTROL, PRIORITY_REPORT,
+    LossEstimator, copies_for,
 )
 from shared.link_profile import LinkProfile, Outage
 from scenarios.bench._linksim import LinkSim, direction
