@@ -71,7 +71,9 @@ def wait_limits(stack: Any, time_limit: float, wall_limit_s: float | None) -> tu
 
 
 # a task whose robot must first hold a bag: the command run before it to get there (judged apart)
-SETUP = {"stow-ctb": "remove-ctb"}
+# and the params it is given (the stow holds the bag in one hand: one over one arm's payload is
+# left in its bay, not carried out in both)
+SETUP: dict[str, tuple[str, dict[str, Any]]] = {"stow-ctb": ("remove-ctb", {"two_hands": "failed"})}
 
 
 class _Trial:
@@ -134,8 +136,8 @@ def supervise(stack: Any, console: Console, model: OperatorModel, *, time_limit:
     setup: dict[str, Any] | None = None
     after_row = 0
     if mission in SETUP:
-        name = SETUP[mission]
-        setup_args = draw_params({}, name, stack.world, seed)  # its task file's: the bag's slot
+        name, given = SETUP[mission]
+        setup_args = draw_params(given, name, stack.world, seed)  # and its task file's: the bag's slot
         scid, st0, sfinal, sstopped = trial.run(name, setup_args, mission_wait, wall_wait, say)
         setup = {"mission": name, "args": setup_args, "command_id": scid, "stopped": sstopped,
                  "outcome": (sfinal or {}).get("body", {}).get("outcome"),

@@ -112,7 +112,8 @@ def replay_trial(trial: Path, out: Path, *, max_s: float = 400.0, depth: int = 1
         world = world_from_dict(world_data)
         commands = [Command(mission, dict(params))]
         if mission in SETUP:  # its task file's params, drawn from the world as the trial drew them
-            commands.insert(0, Command(SETUP[mission], draw_params({}, SETUP[mission], world_data, seed)))
+            name, given = SETUP[mission]
+            commands.insert(0, Command(name, draw_params(given, name, world_data, seed)))
     except FieldError as exc:
         raise ReplayError(f"{trial / 'world.json'}: {exc}") from None
     if out.exists() and any(out.iterdir()):

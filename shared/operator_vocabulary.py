@@ -89,7 +89,7 @@ MAX_ROTATION_DEG = 20.0
 MAX_PLACE_M = 3.0
 MAX_PLACE_RPY_DEG = 360.0  # each of roll, pitch, yaw, degrees
 
-# A failure reason a help request names that the operator answers without a retry: the robot
-# found the bag heavier than one arm is rated to carry and set it back down (flight's
-# make_up_lift); a person leaves such a bag for the crew.
+# A failure reason a help request or a final report names that the operator answers without a
+# retry: the robot found the bag heavier than its hands are rated to carry and set it back down
+# (flight's make_up_lift); a person leaves such a bag for the crew.
 OVER_PAYLOAD = "over_payload"

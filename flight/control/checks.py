@@ -6,7 +6,7 @@ fingers whose servos strain against what they closed on."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,12 +30,14 @@ class ReachError:
 
 @dataclass(frozen=True)
 class WristTare:
-    """A wrist sensor's reading with the hand free and still: its mean force (N, base frame)
-    and the standard deviation of the vertical force over the reading (N)."""
+    """A wrist sensor's reading with the hand free and still: its mean force (N, base frame),
+    the standard deviation of the vertical force over the reading (N) and its mean torque (N m,
+    base frame, about the sensor)."""
 
     force: np.ndarray
     noise: float
     stamp: float
+    torque: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 def reach_error(kin: Kinematics, state: JointState, site: str, target: Pose) -> ReachError:

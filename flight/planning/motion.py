@@ -174,12 +174,12 @@ class MotionPlanner:
         plan.outcome = Outcome("plan", Reason.SUCCESS, f"{len(plan.segments)} segments", object, waypoint_set, None, stamp, figures)
         return plan
 
-    def site_pose(self, side: Side, state: JointState) -> Pose:
-        """Where the ``side`` hand's palm is (odom) at the joints of ``state``."""
+    def site_pose(self, side: Side, state: JointState, site: str | None = None) -> Pose:
+        """Where the ``side`` arm's ``site`` (its palm by default) is (odom) at the joints of ``state``."""
         group = ARM_JOINTS[side]
         self.world.set_state(state)
         q = np.array([state.position[state.names.index(n)] for n in group])
-        return self.kin.site_pose(self._full(group, q), PALM_SITES[side])
+        return self.kin.site_pose(self._full(group, q), PALM_SITES[side] if site is None else site)
 
     def plan_hand_line(
         self,

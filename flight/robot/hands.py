@@ -1,7 +1,13 @@
 """Hand presets: joint targets per preset; grip effort scales the finger servos' torque limits.
 
 POWER closes the fingers past any object they meet, so the servos squeeze it with a force set by
-the effort; POINT keeps the index straight (for pressing buttons) and curls the rest away.
+the effort; POINT keeps the index straight (for pressing buttons) and curls the rest away; HOOK
+keeps the index and middle straight and folds the rest: two hands on one short bar, each hooking
+with two fingers, their ring and little fingers clear of the bar's end posts and the thumbs
+folded under the palms, clear of each other (POWER then closes the two straight fingers);
+UNHOOK straightens the hooking fingers' outer links and keeps their knuckles bent, the fingers
+pointing straight out of the palm's face: a hook that drew its bar up to the palm, the face
+behind its fingers, cannot open (the opening fingers sweep into the face) but so slides out.
 """
 
 from __future__ import annotations
@@ -26,6 +32,14 @@ PRESETS: dict[HandPreset, dict[str, float]] = {
         "index_0": 0.7, "index_1": 0.6, "index_2": 0.4,
         "middle_0": 0.7, "middle_1": 0.6, "middle_2": 0.4,
         "ring_0": 1.2, "little_0": 1.2,
+    },
+    HandPreset.HOOK: {
+        "thumb_0": 1.2, "thumb_1": 0.2, "thumb_2": 0.9, "thumb_3": 0.9,
+        "ring_0": 1.55, "little_0": 1.55,
+    },
+    HandPreset.UNHOOK: {
+        "thumb_0": 0.2,
+        "index_0": 1.55, "middle_0": 1.55, "ring_0": 0.9, "little_0": 0.9,
     },
     HandPreset.POINT: {
         "thumb_0": 1.3, "thumb_1": 0.5, "thumb_2": 0.9, "thumb_3": 0.8,

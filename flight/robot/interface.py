@@ -98,6 +98,8 @@ class HandPreset(str, Enum):
     PINCH = "pinch"
     POWER = "power"
     POINT = "point"  # index extended, others curled: for pressing buttons
+    UNHOOK = "unhook"  # knuckles bent, outer links straight: fingers straight out of the palm, to slide off a bar
+    HOOK = "hook"  # index and middle straight, the rest folded: a hook beside the other hand on one bar
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ the autonomy never needs the model to know them.
 from __future__ import annotations
 
 __all__ = ["ARM_JOINTS", "CAMERAS", "CARRIAGE_JOINTS", "CARRIAGE_SLIDES", "HAND_JOINTS", "JOINT_NAMES", "NECK_JOINTS",
-           "PALM_SITES", "ROBOT_SITES", "TOUCH_PADS", "WAIST_JOINT"]
+           "PALM_SITES", "ROBOT_SITES", "TOUCH_PADS", "WAIST_JOINT", "WRIST_SITES"]
 
 # the rig the robot hangs in: floor slides x and y and the vertical slide z (read by odometry),
 # then the turn about z
@@ -36,5 +36,7 @@ JOINT_NAMES: tuple[str, ...] = (
 )
 ROBOT_SITES: tuple[str, ...] = ("r_palm", "l_palm", "r_point", "l_point", "r_wrist_ft", "l_wrist_ft")
 PALM_SITES: dict[str, str] = {"right": "r_palm", "left": "l_palm"}  # where a hand holds what it grasps
+# where each wrist's force/torque sensor reads
+WRIST_SITES: dict[str, str] = {"right": "r_wrist_ft", "left": "l_wrist_ft"}
 CAMERAS: tuple[str, ...] = ("head_left", "head_right")
 TOUCH_PADS: tuple[str, ...] = ("palm", "thumb", "index", "middle", "ring", "little")

@@ -14,7 +14,7 @@ import numpy as np
 
 from flight.affordance.template import Tolerance
 from flight.control.executor import Execution
-from flight.planning.motion import Plan
+from flight.planning.motion import ARM_JOINTS, Plan
 from flight.planning.trajectory import time_parameterize
 from flight.robot.interface import HandPreset, JointState, Pose
 from flight.task_library.memory import ContactPath, memory_of
@@ -48,6 +48,15 @@ def plan_first(planner: Any, object: str, waypoint_sets: Sequence[str], state: J
     return first
 
 
+def with_arm_at_plan_end(state: JointState, plan: Plan) -> JointState:
+    """``state`` with ``plan``'s arm where the plan ends: another arm's plan is then checked
+    against this arm where it will be, not where it is."""
+    position = np.array(state.position, dtype=float)
+    for name, value in zip(ARM_JOINTS[plan.side], plan.segments[-1].q_goal):
+        position[state.names.index(name)] = value
+    return replace(state, position=position)
+
+
 def block_began(task: Task) -> float | None:
     """When the task's block started its current run (what the step memory's reference keys on)."""
     parent = task.parent
@@ -71,6 +80,8 @@ class PlanStep(Task):
         Param("fresh_s", float, 0.0, (0.0, 30.0), doc="a re-plan in the same run of the step waits for a "
               "template sighted this long after it began (the failed contact may have moved the object: the "
               "filter's window must hold only new sightings); 0: plan with the template as it is"),
+        Param("beside", str, "", doc="a step of the other arm, planned before and not yet executed: this "
+              "arm's plan is checked against that arm where its plan ends (two hands on one handle)"),
     )
 
     def setup(self) -> None:
@@ -102,8 +113,15 @@ class PlanStep(Task):
                 return None
         last = None if self.p["last"] < 0 else self.p["last"]
         estimates = {name: inst.pose for name, inst in s.scene.instances().items()}
+        state = s.robot.joint_state()
+        if self.p["beside"]:
+            other = memory_of(self).plan(self.p["beside"])
+            if other is None or not other.ok or other.side is None:
+                self.finish("failed", reason="no_plan", detail=f"no plan of step {self.p['beside']!r} to plan beside")
+                return None
+            state = with_arm_at_plan_end(state, other)
         plan = plan_first(s.planner, self.p["object"], [self.p["waypoint_set"], *self.p["alternates"]],
-                          s.robot.joint_state(), first=self.p["first"], last=last, stamp=self.now)
+                          state, first=self.p["first"], last=last, stamp=self.now)
         began = self._began
         memory_of(self).planned(self.p["step"], plan, estimates, began)
         if s.recorder is not None and plan.ok:
@@ -124,7 +142,8 @@ class PlanHandLine(Task):
     front off the shelf before its back leaves the ledge), where a template's waypoints do not
     apply as the object moves with the hand. A re-plan (the loaded arm stopped short) goes to
     the same end, never ``offset`` further (after a restart of the flight process the end is
-    taken afresh from where the hand is)."""
+    taken afresh from where the hand is). ``hand`` is held on the way (open: a hand that has let
+    go and leaves, or slides its hook off a bar)."""
 
     outcomes = ("done", "failed")
     params = (
@@ -136,6 +155,8 @@ class PlanHandLine(Task):
         Param("force_max", float, 150.0, (1.0, 400.0), doc="N at the wrist: the held weight and more stops it"),
         Param("tolerance_m", float, 0.03, (0.001, 0.2), doc="how near the line's end the loaded arm must come"),
         Param("tolerance_deg", float, 6.0, (0.1, 30.0), doc="and how little turned from its start orientation"),
+        Param("hand", str, HandPreset.POWER.value,
+              choices=(HandPreset.POWER.value, HandPreset.OPEN.value, HandPreset.UNHOOK.value)),
     )
 
     def setup(self) -> None:
@@ -154,7 +175,7 @@ class PlanHandLine(Task):
             self._goal = (began, Pose(np.asarray(start.position, dtype=float) + np.asarray(offset, dtype=float),
                                       start.quaternion))
         plan = s.planner.plan_hand_line(self.p["side"], self._goal[1], s.robot.joint_state(), holding=self.p["holding"],
-                                        force_max=self.p["force_max"], stamp=self.now,
+                                        force_max=self.p["force_max"], stamp=self.now, hand=HandPreset(self.p["hand"]),
                                         tolerance=Tolerance(self.p["tolerance_m"], np.deg2rad(self.p["tolerance_deg"])))
         estimates = {name: inst.pose for name, inst in s.scene.instances().items()}
         memory.planned(self.p["step"], plan, estimates, began)
@@ -164,6 +185,7 @@ class PlanHandLine(Task):
             self.finish("failed", reason=plan.outcome.reason.value, detail=plan.outcome.detail,
                         waypoint=plan.outcome.waypoint)
         return None
+
 
 @register_task("execute_step")
 class ExecuteStep(Task):

@@ -48,10 +48,11 @@ def fingers_on(strain: dict[str, float], min_strain_nm: float) -> list[str]:
     return [f for f, nm in strain.items() if nm >= min_strain_nm]
 
 
-def weight_over_tare(task: Task, force: np.ndarray) -> float:
-    """The weight (N) the wrist of ``task``'s ``side`` hand reads in ``force`` over its tare
-    (``tare_wrist``'s; without one, the sensor's model tare of the hand)."""
-    tare = task.services.tares.get(task.p["side"])
+def weight_over_tare(task: Task, force: np.ndarray, side: str | None = None) -> float:
+    """The weight (N) the wrist of the ``side`` hand (``task``'s ``side`` param by default)
+    reads in ``force`` over its tare (``tare_wrist``'s; without one, the sensor's model tare of
+    the hand)."""
+    tare = task.services.tares.get(task.p["side"] if side is None else side)
     return carried_weight(force, tare.force if tare is not None else np.zeros(3))
 
 
@@ -64,27 +65,33 @@ def hand_reading(task: Task, fingers: dict[str, tuple[str, ...]],
 
 
 class WristWindow:
-    """Wrist force samples over a window of mission time that begins ``settle_s`` from now (for
-    what the hand holds to stop swinging), restarted while the arm moves."""
+    """Wrist force (and torque) samples over a window of mission time that begins ``settle_s``
+    from now (for what the hand holds to stop swinging), restarted while the arm moves."""
 
     def __init__(self, task: Task, side: str, window_s: float, settle_s: float = 0.0) -> None:
         self.task, self.side, self.window_s = task, side, window_s
         self.samples: list[np.ndarray] = []
+        self.torques: list[np.ndarray] = []
         self.since = task.now + settle_s
 
     def sample(self) -> bool:
         """Take one sample; True once the window is full."""
         robot = self.task.services.robot
         if robot.trajectory_status().active:
-            self.samples, self.since = [], self.task.now
+            self.samples, self.torques, self.since = [], [], self.task.now
             return False
         if self.task.now < self.since:
             return False  # still settling
-        self.samples.append(np.asarray(robot.wrist_wrench(self.side).force, dtype=float))
+        wrench = robot.wrist_wrench(self.side)
+        self.samples.append(np.asarray(wrench.force, dtype=float))
+        self.torques.append(np.asarray(wrench.torque, dtype=float))
         return self.task.now - self.since >= self.window_s and len(self.samples) >= 3
 
     def mean(self) -> np.ndarray:
         return np.mean(self.samples, axis=0)
+
+    def mean_torque(self) -> np.ndarray:
+        return np.mean(self.torques, axis=0)
 
     def noise(self) -> float:
         """The standard deviation of the vertical force over the window (N)."""
@@ -114,7 +121,7 @@ class TareWrist(Task):
                 self.finish("failed", reason="not_still", detail=f"the arm did not stand still {self.p['window_s']:g} s "
                                                                 f"within {self.p['timeout_s']:g} s to tare the wrist")
             return None
-        tare = WristTare(self._window.mean(), self._window.noise(), self.now)
+        tare = WristTare(self._window.mean(), self._window.noise(), self.now, self._window.mean_torque())
         self.services.tares[self.p["side"]] = tare
         self.finish("done", tare_n=[round(float(v), 2) for v in tare.force], noise_n=round(tare.noise, 3))
         return None

@@ -16,7 +16,7 @@ import numpy as np
 
 from flight.geometry import rotation_of, tilt_deg
 from flight.perception.messages import ObjectPose
-from flight.robot.interface import HandPreset, Pose
+from flight.robot.interface import Pose
 from flight.robot.joints import CARRIAGE_JOINTS
 from flight.task_library.affordance import PlanHandLine
 from flight.task_library.holding import SIDES, WristWindow, hand_reading, hooking_fingers
@@ -24,7 +24,7 @@ from flight.task_library.rack_frames import slot_frame
 from flight.task_library.standing import PullNearObject, heading_of
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
-__all__ = ["CarryToSlot", "CheckDepth", "across_slot", "OpenHand", "PlanHandOverSlot", "VerifyReleased", "VerifySeated", "base_for_hand", "in_slot_frame", "seated_errors"]
+__all__ = ["CarryToSlot", "CheckDepth", "across_slot", "PlanHandOverSlot", "VerifyReleased", "VerifySeated", "base_for_hand", "in_slot_frame", "seated_errors"]
 
 
 def base_for_hand(slot: Pose, hand_at: Sequence[float], base: Sequence[float], hand: Sequence[float],
@@ -159,30 +159,6 @@ class PlanHandOverSlot(PlanHandLine):
         palm = self.services.planner.site_pose(self.p["side"], self.services.robot.joint_state()).position
         self.p["offset"] = [0.0, 0.0, float(slot.position[2]) + self.p["height_m"] - float(palm[2])]
         return super().update()
-
-
-@register_task("open_hand")
-class OpenHand(Task):
-    """Opens a hand where it is (letting go of what it holds, the arm still) and waits
-    ``settle_s`` for the fingers to open and what it held to come to rest; ``point`` opens only
-    the index (a hook of the index let go where the other fingers, opened, would push on what
-    it held)."""
-
-    outcomes = ("done", "failed")
-    params = (
-        Param("side", str, "right", choices=SIDES),
-        Param("settle_s", float, 1.5, (0.1, 10.0)),
-        Param("preset", str, "open", choices=(HandPreset.OPEN.value, HandPreset.POINT.value)),
-    )
-    repeat_safe = True  # an open hand opened again does nothing
-
-    def on_start(self, event: ElementEvent) -> str | None:
-        self.services.robot.set_hand(self.p["side"], HandPreset(self.p["preset"]))
-        self._since = self.now
-        return None
-
-    def update(self) -> str | None:
-        return "done" if self.now - self._since >= self.p["settle_s"] else None
 
 
 @register_task("verify_released")

@@ -50,7 +50,7 @@ steps:
       execute_params: {step: lift}
   finish_lift:
     type: make_up_lift
-    params: {step: lift, side: right}
+    params: {step: lift, sides: [right]}
   carry_clear:
     type: move_near_object
     params: {station: carry_clear, object: ctb, reference_step: grasp, stand_off: [1.625, -0.25, 180.0], reach_top_m: 1.23, speed: 0.4,

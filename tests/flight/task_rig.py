@@ -31,19 +31,24 @@ class TaskRig:
         self.peak_force_n = 0.0  # the right wrist's, over the last run
 
     def run(self, *steps: tuple[str, str, dict[str, Any]], max_s: float = 300.0,
-            on_tick: Callable[[list[ElementEvent]], None] | None = None) -> tuple[str | None, list[ElementEvent]]:
+            on_tick: Callable[[list[ElementEvent]], None] | None = None,
+            ends: dict[str, str] | None = None) -> tuple[str | None, list[ElementEvent]]:
         """Run ``(name, type, params)`` steps in turn (each on the one before's end: a Task's
         ``done``, a Block's ``succeeded``); the block's outcome and the events. ``on_tick(events so far)`` after every tick (a test's
-        change to the world at a moment of the run)."""
+        change to the world at a moment of the run). ``ends`` maps the last step's
+        outcomes to the rig's, in place of its ``done`` (``{"light": "succeeded", "heavy": "failed"}``)."""
         spec = BlockSpec("rig")
         for name, type_, params in steps:
             spec.add(name, type_, **params)
             spec.connect(f"{name}.failed", "self.failed")
+        ends_of_last = ends
         # a Task ends done, a Block succeeded
         ends = ["succeeded" if isinstance(REGISTRY.lookup(type_), BlockSpec) else "done" for _, type_, _ in steps]
         for (a, _, _), (b, _, _), end in zip(steps, steps[1:], ends):
             spec.connect(f"{a}.{end}", f"{b}.start")
-        spec.connect("self.start", f"{steps[0][0]}.start").connect(f"{steps[-1][0]}.{ends[-1]}", "self.succeeded")
+        spec.connect("self.start", f"{steps[0][0]}.start")
+        for outcome, rig_outcome in (ends_of_last or {ends[-1]: "succeeded"}).items():
+            spec.connect(f"{steps[-1][0]}.{outcome}", f"self.{rig_outcome}")
         engine = Engine(build(spec, "rig", REGISTRY), self.world.clock, services=self.services, memory=self.memory)
         events: list[ElementEvent] = []
         engine.on_event(events.append)
@@ -55,7 +60,7 @@ class TaskRig:
             self.world.robot.advance(TICK_S)
             self.peak_force_n = max(self.peak_force_n, float(np.linalg.norm(self.world.robot.wrist_wrench("right").force)))
             for obj in ("restraint", "ctb"):
-                pose = self.world.oracle.object_pose(obj)
+                pose = self.world.oracle.template_pose(obj)
                 self.bus.publish(object_pose_topic(obj), ObjectPose(obj, pose, self.world.clock.now(), 8))
             if on_tick is not None:
                 on_tick(events)

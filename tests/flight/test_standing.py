@@ -70,18 +70,23 @@ def test_a_turned_bag_is_squared_to_its_slot_about_the_hooked_bar(dyaw: float) -
 
 
 def _mission_reach_tops() -> dict[str, float]:
-    """The reach_top_m of each standing place of the remove-ctb mission file."""
-    doc = yaml.safe_load(MISSION.read_text())
-    return {name: child["params"]["execute_params"]["reach_top_m"] for name, child in doc["children"].items()
-            if "reach_top_m" in (child.get("params") or {}).get("execute_params", {})}
+    """The reach_top_m of each standing place of the remove-ctb mission file and of the Block it
+    takes a bag in both hands with."""
+    tops = {}
+    for path in (MISSION, MISSION.with_name("take_in_both_hands.yaml")):
+        doc = yaml.safe_load(path.read_text())
+        tops.update({name: child["params"]["execute_params"]["reach_top_m"] for name, child in doc["children"].items()
+                     if "reach_top_m" in (child.get("params") or {}).get("execute_params", {})})
+    return tops
 
 
 def test_the_carriage_lifts_to_a_bag_on_the_upper_shelf_and_stays_down_for_the_lower() -> None:
     tops = _mission_reach_tops()
     under = {"approach_under", "right_under", "look_under"}  # drawing a bag out from under a low top
-    assert set(tops) == {"move_to_rack", "approach", "pull_bag", "carry_clear", "approach_again", "release_under"} | under
+    pair = {"back_out", "approach_pair", "pull_pair", "carry_pair"}  # a bag over one arm's payload, in both hands
+    assert set(tops) == {"move_to_rack", "approach", "pull_bag", "carry_clear", "approach_again", "release_under"} | under | pair
     by_bag = tops["approach"]
-    assert {tops["pull_bag"], tops["carry_clear"], tops["approach_again"]} == {by_bag}
+    assert {tops["pull_bag"], tops["carry_clear"], tops["approach_again"]} | {tops[step] for step in pair} == {by_bag}
     # from below, a single CTB on the upper shelf is worked from the height the robot looks into
     # an upper slot from (its markers in view); the release lowers the carriage along the index
     single_upper = pose_from([2.175, 0.0, 1.83 + 0.21], Rotation.from_euler("z", 180, degrees=True))

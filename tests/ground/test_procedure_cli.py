@@ -34,7 +34,7 @@ def test_check_passes_the_built_in_mission_and_names_each_error(tmp_path: Path, 
     assert ok.exit_code == 0 and "no problems" in ok.output, ok.output
     broken = tmp_path / "remove_ctb.yaml"
     broken.write_text(MISSION_FILE.read_text().replace("timeout_s: 20.0", "timeout_s: -3")
-                      .replace("type: tare_wrist", "type: tare_wrists"))
+                      .replace("type: tare_wrist, params: {side: right}", "type: tare_wrists, params: {side: right}"))
     bad = runner.invoke(app, ["procedure", "check", str(broken), "--manifest", str(manifest_file)])
     assert bad.exit_code == 1, bad.output
     lines = [line for line in bad.output.splitlines() if line.startswith(str(broken))]

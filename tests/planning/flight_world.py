@@ -70,7 +70,7 @@ class PlanningWorldFixture:
     def place_from_truth(self, *objects: str) -> None:
         """Test-only stand-in for perception: a TemplatePlacement at the true pose."""
         for obj in objects:
-            pose = self.oracle.object_pose(obj)
+            pose = self.oracle.template_pose(obj)
             self.scene.on_upsert(SimpleNamespace(object=obj, template=TEMPLATE_OF[obj], pose=pose, stamp=self.clock.now()))
 
     def plan(self, obj: str, waypoint_set: str, **kw: int) -> Plan:

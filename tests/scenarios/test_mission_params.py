@@ -27,7 +27,7 @@ def _load(tmp_path: Path, **fields) -> object:
 
 def test_the_declarations_are_the_mission_blocks_own() -> None:
     remove = declared("remove-ctb")
-    assert set(remove) == {"side", "slot", "search_budget_s"} and remove["search_budget_s"].range == (10.0, 600.0)
+    assert set(remove) == {"side", "slot", "search_budget_s", "two_hands"} and remove["search_budget_s"].range == (10.0, 600.0)
     assert set(declared("transfer-ctb")) == {"from", "to", "search_budget_s"}
     assert declared("ping") == {}
 
@@ -56,7 +56,7 @@ def test_world_bag_slot_is_the_slot_the_trials_world_drew(tmp_path: Path) -> Non
 
 @pytest.mark.parametrize(("params", "where", "words"), [
     ({"slots": "lower-left"}, "params.slots",
-     "the remove_ctb Block declares no such param (its params: side, slot, search_budget_s)"),
+     "the remove_ctb Block declares no such param (its params: side, slot, search_budget_s, two_hands)"),
     ({"search_budget_s": 5}, "params.search_budget_s", "must be in [10, 600], got 5"),
     ({"search_budget_s": {"uniform": [100, 900]}}, "params.search_budget_s.uniform[1]", "must be in [10, 600], got 900"),
     ({"search_budget_s": "long"}, "params.search_budget_s", "must be a finite number in [10, 600], got 'long'"),

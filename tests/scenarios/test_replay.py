@@ -43,7 +43,8 @@ def test_a_stow_runs_its_setup_first_with_the_slot_the_world_drew(tmp_path: Path
     (trial / "summary.json").write_text(json.dumps(summary))
     said: list[str] = []
     end = replay_trial(trial, tmp_path / "out", max_s=4.0, depth=2, say=said.append)
-    assert said[0].split() == ["0.0", "s", "remove-ctb", "{'slot':", "'lower-middle'}"]  # the nominal world's bag slot
+    # the nominal world's bag slot, the bag taken in one hand (the stow holds it so)
+    assert said[0].split() == ["0.0", "s", "remove-ctb", "{'slot':", "'lower-middle',", "'two_hands':", "'failed'}"]
     assert end.outcome is None and end.stopped == "the replay's limit of 4 mission s"
     assert not any("stow-ctb" in line for line in said)  # the stow waits for its setup to succeed
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import msgpack
 import pytest
+import yaml
 
 import flight.task_library  # noqa: F401  (registers the robot's library)
 from flight.task_library import MISSION_FILE
@@ -54,7 +55,8 @@ def test_every_problem_is_named_with_its_line_and_field(manifest: Manifest) -> N
     assert (_line_of(broken, "wait_for_template"), "children.look.type") in found, issues
     assert (_line_of(broken, "grip: 2"), "children.tare_wrist.params.grip") in found, issues
     assert (_line_of(broken, "approach.finished"), "subscriptions[3]") in found, issues
-    assert (_line_of(broken, "nowhere.start"), "subscriptions[24]") in found, issues
+    at = yaml.safe_load(TEXT)["subscriptions"].index("carry_clear.succeeded -> self.succeeded")
+    assert (_line_of(broken, "nowhere.start"), f"subscriptions[{at}]") in found, issues
     assert (_line_of(broken, "slot: $bay,"), "children.move_to_rack.params.execute_params") in found, issues
     assert len(issues) == 5, [i.render("broken.yaml") for i in issues]
     text = "\n".join(i.render("broken.yaml") for i in issues)

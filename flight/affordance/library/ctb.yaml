@@ -41,6 +41,14 @@
 # not tip. The touch stops 1 cm short of the face. A face a few centimetres over the shelf leaves
 # no room under the hand and the wrist for the level push: the `_from_above` set pushes the same
 # point from 30 deg above (rpy [180, 60, 0]).
+# Both hands on the front handle (a bag over one arm's payload): the bar between its posts is
+# 0.14 m long and a hand 0.086 m wide, so each hand hooks with its index and middle only (the
+# HOOK preset: ring and little folded clear of the posts, the thumb under the palm), the palms
+# 0.058 m either side of the bar's middle (the indexes 0.031 m from it, the middles 0.049), each
+# turned the way its single hook is, by 6 deg (not 10: the turned fingertips converge on the
+# other hand's). The robot stands square in front of the bag. Both hands reach their grasp poses open,
+# then close together at half effort: closed at full effort the two hooks squeeze the bar up into
+# the palms, lift the bag's front and tip it (15 deg) until the fingers slip off the bar.
 # Side handle: a hook from below: the palm faces the bag and down at 45 deg (n), the open fingers
 # point up and in (f), 20 mm off the bar, the bar 75 mm out along them: palm = bar - 0.02 n -
 # 0.075 f; pregrasp = palm - 0.08 n.
@@ -222,6 +230,48 @@ waypoint_sets:
         free_yaw: any
         tolerance: {position: 0.03, angle_deg: 6}
         wrench: {force_max: 80}
+  pair_front_handle_right:
+    description: >-
+      right hand of the two hooked side by side on the front handle (a bag over one arm's
+      payload): reached open, closed with the other hand
+    waypoints:
+      - name: pregrasp
+        site: r_palm
+        position: [0.255, 0.058, 0.3215]
+        rpy_deg: [0, 180, 6]
+        hand: hook
+        motion: free
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 15}
+      - name: grasp
+        site: r_palm
+        position: [0.255, 0.058, 0.2415]
+        rpy_deg: [0, 180, 6]
+        hand: hook
+        motion: approach
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 30}
+  pair_front_handle_left:
+    description: >-
+      left hand of the two hooked side by side on the front handle (a bag over one arm's
+      payload): reached open, closed with the other hand
+    waypoints:
+      - name: pregrasp
+        site: l_palm
+        position: [0.255, -0.058, 0.3215]
+        rpy_deg: [0, 180, -6]
+        hand: hook
+        motion: free
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 15}
+      - name: grasp
+        site: l_palm
+        position: [0.255, -0.058, 0.2415]
+        rpy_deg: [0, 180, -6]
+        hand: hook
+        motion: approach
+        tolerance: {position: 0.01, angle_deg: 3}
+        wrench: {force_max: 30}
   side_handle_left:
     description: >-
       left hand hooks the handle on the bag's -y side (the robot's left), the same hook turned to

@@ -84,6 +84,16 @@ class WorldOracle:
         b = self._bodies[name]
         return Pose(self.sim.data.xpos[b].copy(), self.sim.data.xquat[b].copy())
 
+    def template_pose(self, name: str) -> Pose:
+        """Where an object's template frame really is: a bag's by its front handle (what its
+        markers place; a half CTB's lower than its centre), any other object's its body's."""
+        pose = self.object_pose(name)
+        lifts = [lift for body, lift in self.sim.world.slot_bags.values() if body == name]
+        if not lifts:
+            return pose
+        r = self.sim.data.xmat[self._bodies[name]].reshape(3, 3)
+        return Pose(pose.position + r @ lifts[0], pose.quaternion)
+
     def marker_pose(self, marker_id: int) -> Pose:
         """Where the printed marker really is (marker frame: origin on the printed face)."""
         if marker_id not in self.sim.world.marker_geom:

@@ -13,6 +13,9 @@ params:
   slot: {type: str, default: lower-middle}
   # how long the robot may search the buckle's button by touch before it asks for help
   search_budget_s: {type: float, default: 150.0, range: [10.0, 600.0]}
+  two_hands: {type: str, default: done, choices: [done, failed], doc: "a bag over one arm's payload: done, a
+    tall bag is carried out in both hands (single CTBs of 8-12 kg held; a half CTB is too short: it fails
+    over_payload); failed, it is left in its bay, the hand free, and the Block fails over_payload"}
 children:
   # station moves are watched too: a motion the controller dropped is tried again from where
   # the robot stopped (twice), then the operator is asked
@@ -160,6 +163,11 @@ children:
       # is grasped again, never pulled
       check_type: verify_held
       check_params: {side: right, fingers: [index, middle], min_fingers: 2}
+  # the bag weighed before it is pulled (weighing.py): the slide rises by centimetres, the arm
+  # held, until a rise adds no weight (the front off the shelf: the hand bears half the bag),
+  # and goes back down. A bag heavier than one arm is rated to carry (R2's ~9 kg) is let go as
+  # it lay and taken in both hands (below)
+  heft: {type: heft_bag, params: {side: right, slot: $slot}}
   pull_bag:
     type: supervised_step
     params:
@@ -207,7 +215,7 @@ children:
     type: supervised_step
     params:
       execute_type: make_up_lift
-      execute_params: {step: lift, side: right}
+      execute_params: {step: lift, sides: [right]}
       max_execute_retries: 0
   carry_clear:
     type: supervised_step
@@ -226,6 +234,41 @@ children:
       check_type: verify_held
       check_params: {side: right, min_weight_n: 8.0}
       max_check_retries: 0
+  # ---- a bag over one arm's payload, in both hands (the paper's bags weigh up to 15 kg, R2's
+  # arms carry ~9 each). The heft set the bag down as it lay in its bay. The hook cannot open
+  # there: it drew the bar up to the palm, the face behind its fingers. The fingers' outer links
+  # straighten (UNHOOK), the fingers pointing down into the gap, and the hand rises out of it;
+  # then it opens; the left wrist is read free; the robot stands square in front of the bag as
+  # it sees it now
+  unhook: {type: open_hand, params: {side: right, preset: unhook}}
+  lift_off:
+    type: supervised_step
+    params:
+      plan_type: plan_hand_line
+      plan_params: {step: lift_off, side: right, offset: [0.0, 0.0, 0.08], holding: ctb, hand: unhook,
+                    force_max: 40.0, tolerance_m: 0.03, tolerance_deg: 6.0}
+      execute_type: execute_step
+      execute_params: {step: lift_off}
+  let_go_front: {type: open_hand, params: {side: right}}
+  released_front:
+    type: supervised_step
+    params:
+      check_type: verify_released
+      check_params: {side: right}
+      max_check_retries: 0
+  in_both_hands:
+    type: relay
+    params: {outcome: $two_hands, reason: over_payload,
+             detail: "the bag weighs more than one arm may carry; it is left in its bay, the hand free"}
+  # two hooks on the front handle hold a tall bag; a half CTB hangs from its top handle steeply
+  # and slid out of them (bag_size.py): it stays in its bay
+  bag_height: {type: check_bag_height, params: {slot: $slot}}
+  too_short:
+    type: relay
+    params: {outcome: failed, reason: over_payload,
+             detail: "the bag weighs more than one arm may carry and is too short to hang from both hands; it is
+               left in its bay, the hand free"}
+  both_hands: {type: take_in_both_hands, params: {slot: $slot}}
 subscriptions:
   - self.start -> move_to_rack.start
   - move_to_rack.succeeded -> look.start
@@ -246,11 +289,20 @@ subscriptions:
   - look_under.succeeded -> headroom_again.start
   - headroom_again.room -> approach_again.start
   - approach_again.succeeded -> grasp_handle.start
-  - grasp_handle.succeeded -> pull_bag.start
+  - grasp_handle.succeeded -> heft.start
+  - heft.light -> pull_bag.start
+  - heft.heavy -> unhook.start
+  - unhook.done -> lift_off.start
+  - lift_off.succeeded -> let_go_front.start
   - pull_bag.succeeded -> hold_after_pull.start
   - hold_after_pull.succeeded -> lift_bag.start
   - lift_bag.succeeded -> finish_lift.start
   - finish_lift.succeeded -> carry_clear.start
+  - let_go_front.done -> released_front.start
+  - released_front.succeeded -> in_both_hands.start
+  - in_both_hands.done -> bag_height.start
+  - bag_height.tall -> both_hands.start
+  - bag_height.short -> too_short.start
   - carry_clear.succeeded -> self.succeeded
   - move_to_rack.failed -> self.failed
   - look.failed -> self.failed
@@ -268,6 +320,16 @@ subscriptions:
   - grasp_handle.failed -> self.failed
   - pull_bag.failed -> self.failed
   - hold_after_pull.failed -> self.failed
+  - heft.failed -> self.failed
   - lift_bag.failed -> self.failed
   - finish_lift.failed -> self.failed
   - carry_clear.failed -> self.failed
+  - unhook.failed -> self.failed
+  - let_go_front.failed -> self.failed
+  - released_front.failed -> self.failed
+  - in_both_hands.failed -> self.failed
+  - bag_height.failed -> self.failed
+  - too_short.failed -> self.failed
+  - lift_off.failed -> self.failed
+  - both_hands.succeeded -> self.succeeded
+  - both_hands.failed -> self.failed

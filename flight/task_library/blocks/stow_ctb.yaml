@@ -12,6 +12,9 @@ outcomes: [succeeded, failed]
 params:
   slot: {type: str, default: lower-right}
 children:
+  # the stow holds the bag in the right hand: one in both hands (remove-ctb's carry of a bag over
+  # one arm's payload) is not stowed, the Block fails at once with the bag held
+  one_hand: {type: verify_released, params: {side: left}}
   carry_to_slot:
     type: supervised_step
     params:
@@ -35,7 +38,7 @@ children:
       plan_params: {step: raise, side: right, slot: $slot, height_m: 0.7, holding: ctb, force_max: 150.0,
                     tolerance_m: 0.04, tolerance_deg: 15.0}
       execute_type: make_up_lift
-      execute_params: {step: raise, side: right, max_rise_m: 0.5, probe_m: 0.0}
+      execute_params: {step: raise, sides: [right], max_rise_m: 0.5, probe_m: 0.0}
       check_type: verify_held
       check_params: {side: right, min_weight_n: 8.0}
       max_check_retries: 0
@@ -169,7 +172,9 @@ children:
       check_type: verify_seated
       check_params: {slot: $slot, object: ctb}
 subscriptions:
-  - self.start -> carry_to_slot.start
+  - self.start -> one_hand.start
+  - one_hand.done -> carry_to_slot.start
+  - one_hand.failed -> self.failed
   - carry_to_slot.succeeded -> raise_bag.start
   - raise_bag.succeeded -> insert_bag.start
   - insert_bag.succeeded -> lower_bag.start

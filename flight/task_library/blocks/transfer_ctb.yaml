@@ -15,7 +15,8 @@ params:
   # how long the robot may search the buckle's button by touch before it asks for help
   search_budget_s: {type: float, default: 150.0, range: [10.0, 600.0]}
 children:
-  unstow: {type: remove_ctb, params: {slot: $from, search_budget_s: $search_budget_s}}
+  # the stow holds the bag in one hand: a bag over one arm's payload is left in its bay
+  unstow: {type: remove_ctb, params: {slot: $from, search_budget_s: $search_budget_s, two_hands: failed}}
   travel:
     type: supervised_step
     params:

@@ -14,12 +14,18 @@ __all__ = ["Relay", "Wait", "Join", "Caller", "Repeat"]
 
 @register_task("relay")
 class Relay(Task):
-    """Ends as soon as it starts, with ``outcome`` (a linear flow's junction, or a stand-in)."""
+    """Ends as soon as it starts, with ``outcome`` (a linear flow's junction, or a stand-in; a
+    Block param for the outcome makes it a switch), a failure naming ``reason`` and ``detail``."""
 
     outcomes = ("done", "failed")
-    params = (Param("outcome", str, "done", choices=("done", "failed")),)
+    params = (Param("outcome", str, "done", choices=("done", "failed")),
+              Param("reason", str, "", doc="a failure's reason ('': none)"),
+              Param("detail", str, ""))
 
     def on_start(self, event: ElementEvent) -> str | None:
+        if self.p["outcome"] == "failed" and self.p["reason"]:
+            self.finish("failed", reason=self.p["reason"], detail=self.p["detail"])
+            return None
         return self.p["outcome"]
 
 
