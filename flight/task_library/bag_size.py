@@ -12,6 +12,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+from flight.affordance.scene import TemplateInstance
 from flight.affordance.template import Shape
 from flight.robot.interface import Pose
 from flight.task_library.rack_frames import slot_frame
@@ -22,22 +23,32 @@ __all__ = ["BagBox", "CheckBagHeight", "bag_box"]
 
 @dataclass(frozen=True)
 class BagBox:
-    """A bag as the robot sees it: its template's ``pose`` (odom), the template's ``body`` box and
-    the top of the shelf it stands on (``shelf_z``, odom)."""
+    """A bag as the robot sees it: its template ``instance`` (where perception placed it, the
+    operator's offset), the template's ``body`` box and the top of the shelf it stands on
+    (``shelf_z``, odom)."""
 
-    pose: Pose
+    instance: TemplateInstance
     body: Shape
     shelf_z: float
+
+    @property
+    def pose(self) -> Pose:
+        """Where the template is (odom): perception's placement with the operator's offset."""
+        return self.instance.pose
 
     @property
     def height(self) -> float:
         """From the shelf to the box's top (m), the bag standing level."""
         return float(self.pose.position[2] + self.body.pose.position[2] + self.body.size[2] - self.shelf_z)
 
+    def seen_at(self, placed: Pose) -> "BagBox":
+        """The same bag placed anew by perception (the operator's offset kept)."""
+        return dataclasses.replace(self, instance=dataclasses.replace(self.instance, placed_pose=placed))
 
-def bag_box(task: Any, object: str, body: str, slot: str, seen: Pose | None = None) -> tuple[BagBox | None, str]:
-    """The bag ``object`` where its template (or ``seen``, the operator's offset applied) puts it,
-    its ``body`` box and the ``slot``'s shelf; None and why when one of them is missing."""
+
+def bag_box(task: Any, object: str, body: str, slot: str) -> tuple[BagBox | None, str]:
+    """The bag ``object`` where its template puts it, its ``body`` box and the ``slot``'s shelf;
+    None and why when one of them is missing."""
     scene = task.services.scene
     if object not in scene:
         return None, f"no template for {object} in the scene"
@@ -49,8 +60,7 @@ def bag_box(task: Any, object: str, body: str, slot: str, seen: Pose | None = No
     frame, why = slot_frame(task, slot)
     if frame is None:
         return None, why
-    pose = instance.pose if seen is None else dataclasses.replace(instance, placed_pose=seen).pose
-    return BagBox(pose, shape, float(frame.position[2])), ""
+    return BagBox(instance, shape, float(frame.position[2])), ""
 
 
 @register_task("check_bag_height")
@@ -64,12 +74,21 @@ class CheckBagHeight(Task):
         Param("object", str, "ctb"),
         Param("body", str, "body", doc="the template's box that is the bag"),
         Param("min_height_m", float, 0.33, (0.0, 2.0), doc="between a half CTB's 0.24 m and a single's 0.42"),
+        Param("wait_s", float, 5.0, (0.0, 60.0), doc="how long to wait for the bag's template (a hand over its "
+              "markers, perception took it out of the scene)"),
     )
 
     def on_start(self, event: ElementEvent) -> str | None:
+        self._since = self.now
+        return None
+
+    def update(self) -> str | None:
+        if self.p["object"] not in self.services.scene and self.now - self._since < self.p["wait_s"]:
+            return None
         box, why = bag_box(self, self.p["object"], self.p["body"], self.p["slot"])
         if box is None:
-            self.finish("failed", reason="bad_params", detail=why)
+            self.finish("failed", reason="no_template" if self.p["object"] not in self.services.scene else "bad_params",
+                        detail=why)
             return None
         self.finish("tall" if box.height >= self.p["min_height_m"] else "short", height_m=round(box.height, 3))
         return None

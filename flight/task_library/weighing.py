@@ -114,6 +114,11 @@ class HeftBag(Task):
         self._seen = Sightings(self.services.bus, self.p["object"])
 
     def on_start(self, event: ElementEvent) -> str | None:
+        box, why = bag_box(self, self.p["object"], self.p["body"], self.p["slot"])
+        if box is None:
+            self.finish("failed", reason="bad_params", detail=why)
+            return None
+        self._box = box  # as the grasp saw it
         self._z0 = self._slide_z()
         self._loads: list[float] = []
         self._moving, self._weighing, self._verdict = False, False, ""
@@ -178,16 +183,19 @@ class HeftBag(Task):
             self._conclude(self._verdict)  # on back down
 
     def _weigh(self) -> None:
-        """Weigh the hanging bag once it is seen still (or the wait is over), then conclude."""
+        """Weigh the hanging bag once it is seen still, then conclude. Not seen within the wait
+        (a hand over a half CTB's markers), it is weighed where it was last seen: before the rise,
+        its edge further back than it is now, which weighs it heavier (+13 to +45 % so measured)."""
         seen = self._seen.latest
         fresh = seen is not None and seen.stamp >= self._still + self.p["fresh_s"]
         if not fresh and self.now - self._still < self.p["fresh_s"] + self.p["wait_s"]:
             return
-        edge, why = self._edge(seen.pose if fresh and seen is not None else None)
-        if edge is None:
-            self.services.robot.stop()
-            self.finish("failed", reason="bad_params", detail=why)
-            return
+        if fresh and seen is not None:
+            box = self._box.seen_at(seen.pose)
+        else:
+            box, _ = bag_box(self, self.p["object"], self.p["body"], self.p["slot"])
+            box = box if box is not None else self._box
+        edge = RestingEdge.of(box.pose, box.body.size, np.asarray(box.body.pose.position, dtype=float), box.shelf_z)
         force, torque = self._window.mean(), self._window.mean_torque()
         tare = self.services.tares.get(self.p["side"])
         if tare is not None:
@@ -201,14 +209,6 @@ class HeftBag(Task):
         self._weighed = {"weight_n": round(weight, 1), "tilt_deg": round(math.degrees(edge.tilt), 1),
                          "lever_m": round(edge.lever, 3), "seen_anew": fresh}
         self._conclude("heavy" if weight > self._heavy_n() else "light")
-
-    def _edge(self, seen: Pose | None) -> tuple[RestingEdge | None, str]:
-        """The bag's back bottom edge where ``seen`` puts the bag (None: its template as it is),
-        on the shelf the robot believes."""
-        box, why = bag_box(self, self.p["object"], self.p["body"], self.p["slot"], seen)
-        if box is None:
-            return None, why
-        return RestingEdge.of(box.pose, box.body.size, np.asarray(box.body.pose.position, dtype=float), box.shelf_z), ""
 
     def _heavy_n(self) -> float:
         return self.p["payload_n"] * self.p["margin"]

@@ -32,11 +32,12 @@ class TaskRig:
 
     def run(self, *steps: tuple[str, str, dict[str, Any]], max_s: float = 300.0,
             on_tick: Callable[[list[ElementEvent]], None] | None = None,
-            ends: dict[str, str] | None = None) -> tuple[str | None, list[ElementEvent]]:
+            ends: dict[str, str] | None = None, unseen: tuple[str, ...] = ()) -> tuple[str | None, list[ElementEvent]]:
         """Run ``(name, type, params)`` steps in turn (each on the one before's end: a Task's
         ``done``, a Block's ``succeeded``); the block's outcome and the events. ``on_tick(events so far)`` after every tick (a test's
         change to the world at a moment of the run). ``ends`` maps the last step's
-        outcomes to the rig's, in place of its ``done`` (``{"light": "succeeded", "heavy": "failed"}``)."""
+        outcomes to the rig's, in place of its ``done`` (``{"light": "succeeded", "heavy": "failed"}``).
+        The ``unseen`` objects' poses are not put on the bus (markers hidden)."""
         spec = BlockSpec("rig")
         for name, type_, params in steps:
             spec.add(name, type_, **params)
@@ -60,6 +61,8 @@ class TaskRig:
             self.world.robot.advance(TICK_S)
             self.peak_force_n = max(self.peak_force_n, float(np.linalg.norm(self.world.robot.wrist_wrench("right").force)))
             for obj in ("restraint", "ctb"):
+                if obj in unseen:
+                    continue
                 pose = self.world.oracle.template_pose(obj)
                 self.bus.publish(object_pose_topic(obj), ObjectPose(obj, pose, self.world.clock.now(), 8))
             if on_tick is not None:

@@ -3,6 +3,8 @@ over the shelf the map gives: a single CTB is tall enough to hang from both hand
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import pytest
 
 import flight.task_library  # noqa: F401  (registers the robot's library Tasks)
@@ -27,6 +29,27 @@ def test_a_bag_is_as_tall_as_it_stands_over_its_shelf(size: str, verdict: str) -
                               ends={"tall": "succeeded", "short": "failed"})
     end = payload(events, "height", verdict)
     assert end["height_m"] == pytest.approx(2 * BAG_SIZES[size][2], abs=0.01), end
+
+
+def test_a_bag_out_of_sight_is_waited_for() -> None:
+    """Perception took the template out of the scene (a hand over the markers): the check waits
+    for it, then measures; never seen again, it fails no_template."""
+    rig = _rig("half")
+    template = rig.world.scene.get("ctb")
+    rig.world.scene.on_remove(SimpleNamespace(object="ctb"))
+
+    def back(events: list) -> None:
+        if rig.world.clock.now() > 2.0 and "ctb" not in rig.world.scene:
+            rig.world.scene.on_upsert(SimpleNamespace(object="ctb", template=template.template.name,
+                                                      pose=template.placed_pose, stamp=rig.world.clock.now()))
+
+    outcome, events = rig.run(("height", "check_bag_height", {"slot": "lower-middle"}), on_tick=back,
+                              ends={"tall": "succeeded", "short": "failed"})
+    assert payload(events, "height", "short")["height_m"] == pytest.approx(0.24, abs=0.01)
+    rig.world.scene.on_remove(SimpleNamespace(object="ctb"))
+    outcome, events = rig.run(("height", "check_bag_height", {"slot": "lower-middle", "wait_s": 1.0}),
+                              ends={"tall": "succeeded"})
+    assert payload(events, "height", "failed")["reason"] == "no_template"
 
 
 def test_a_slot_the_map_does_not_have_is_refused_by_name() -> None:

@@ -72,12 +72,27 @@ def test_a_hooked_bag_is_weighed_in_its_bay_whatever_its_friction(mass_kg: float
     assert rig.world.robot.joint_state().get(Z) < z0 + end["risen_mm"] / 1e3
 
 
+def test_a_bag_not_seen_hanging_is_weighed_where_it_was_last_seen_and_set_down() -> None:
+    """A hand over a half CTB's markers: the heft weighs by the template as the grasp saw it (its
+    edge further back than the bag's, which slid towards the hand: heavier than it is) and still
+    lowers the bag onto its shelf."""
+    mass_kg = 7.0
+    rig, z0, lay = _hooked(mass_kg, 0.3)
+    outcome, events = rig.run(HEFT, max_s=120.0, ends=ENDS, unseen=("ctb",))
+    end = payload(events, "heft", "heavy" if outcome == "failed" else "light")
+    assert not end["seen_anew"] and end["weight_n"] > mass_kg * 9.81 * 1.05, end
+    assert rig.world.robot.joint_state().get(Z) < z0 + end["risen_mm"] / 1e3
+    assert abs(rig.world.oracle.object_pose("ctb").position[2] - lay.position[2]) < 0.005
+
+
 def _loaded(load_at: Callable[[float], float]) -> tuple[TaskRig, float]:
     """The hand at the rack; its wrist carries ``load_at(risen)`` N more than it reads, ``risen``
     the metres the slide stands over where it stood at the start. The rig and that height."""
     f = PlanningWorldFixture()
     f.go_to_station("rack_front")
+    f.place_from_truth("ctb")
     rig = TaskRig(f)
+    rig.services.slots.update(load_slots())
     robot = f.robot
     real, z0 = robot.wrist_wrench, robot.joint_state().get(Z)
 

@@ -260,14 +260,6 @@ children:
     type: relay
     params: {outcome: $two_hands, reason: over_payload,
              detail: "the bag weighs more than one arm may carry; it is left in its bay, the hand free"}
-  # two hooks on the front handle hold a tall bag; a half CTB hangs from its top handle steeply
-  # and slid out of them (bag_size.py): it stays in its bay
-  bag_height: {type: check_bag_height, params: {slot: $slot}}
-  too_short:
-    type: relay
-    params: {outcome: failed, reason: over_payload,
-             detail: "the bag weighs more than one arm may carry and is too short to hang from both hands; it is
-               left in its bay, the hand free"}
   both_hands: {type: take_in_both_hands, params: {slot: $slot}}
 subscriptions:
   - self.start -> move_to_rack.start
@@ -300,9 +292,7 @@ subscriptions:
   - finish_lift.succeeded -> carry_clear.start
   - let_go_front.done -> released_front.start
   - released_front.succeeded -> in_both_hands.start
-  - in_both_hands.done -> bag_height.start
-  - bag_height.tall -> both_hands.start
-  - bag_height.short -> too_short.start
+  - in_both_hands.done -> both_hands.start
   - carry_clear.succeeded -> self.succeeded
   - move_to_rack.failed -> self.failed
   - look.failed -> self.failed
@@ -328,8 +318,6 @@ subscriptions:
   - let_go_front.failed -> self.failed
   - released_front.failed -> self.failed
   - in_both_hands.failed -> self.failed
-  - bag_height.failed -> self.failed
-  - too_short.failed -> self.failed
   - lift_off.failed -> self.failed
   - both_hands.succeeded -> self.succeeded
   - both_hands.failed -> self.failed

@@ -14,15 +14,24 @@ params:
 children:
   tare_left: {type: tare_wrist, params: {side: left}}
   # the hand closes on nothing (open, its ring and little fingers hang below the bar's top) and
-  # the carriage backs 0.2 m out, its height kept, the arm held: the hand leaves the bay over the
-  # bag before the robot takes its next standing place (at another height)
+  # the carriage backs 0.2 m out, its height kept, the arm held, along the bag's outward axis as
+  # the grasp saw it (the hand over a half CTB hides its markers): the hand leaves the bay over
+  # the bag before the robot takes its next standing place (at another height)
   fist: {type: close_hands, params: {sides: [right], effort: 0.3}}
   back_out:
     type: supervised_step
     params:
       execute_type: move_near_object
-      execute_params: {station: rack_front, object: ctb, stand_off: [0.2, 0.0, 0.0], from_base: true, keep_height: true,
-                       reach_top_m: 1.23}
+      execute_params: {station: rack_front, object: ctb, reference_step: grasp, stand_off: [0.2, 0.0, 0.0],
+                       from_base: true, keep_height: true, reach_top_m: 1.23}
+  # two hooks on the front handle hold a tall bag; a half CTB hangs from its top handle steeply
+  # and slid out of them (bag_size.py): it stays in its bay
+  bag_height: {type: check_bag_height, params: {slot: $slot}}
+  too_short:
+    type: relay
+    params: {outcome: failed, reason: over_payload,
+             detail: "the bag weighs more than one arm may carry and is too short to hang from both hands; it is
+               left in its bay, the hand free"}
   approach_pair:
     type: supervised_step
     params:
@@ -111,7 +120,9 @@ subscriptions:
   - self.start -> tare_left.start
   - tare_left.done -> fist.start
   - fist.done -> back_out.start
-  - back_out.succeeded -> approach_pair.start
+  - back_out.succeeded -> bag_height.start
+  - bag_height.tall -> approach_pair.start
+  - bag_height.short -> too_short.start
   - approach_pair.succeeded -> plan_pair.start
   - plan_pair.succeeded -> plan_pair_left.start
   - plan_pair_left.succeeded -> reach_pair.start
@@ -128,6 +139,8 @@ subscriptions:
   - tare_left.failed -> self.failed
   - fist.failed -> self.failed
   - back_out.failed -> self.failed
+  - bag_height.failed -> self.failed
+  - too_short.failed -> self.failed
   - approach_pair.failed -> self.failed
   - plan_pair.failed -> self.failed
   - plan_pair_left.failed -> self.failed
