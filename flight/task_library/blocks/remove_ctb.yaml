@@ -164,9 +164,10 @@ children:
       check_type: verify_held
       check_params: {side: right, fingers: [index, middle], min_fingers: 2}
   # the bag weighed before it is pulled (weighing.py): the slide rises by centimetres, the arm
-  # held, until a rise adds no weight (the front off the shelf: the hand bears half the bag),
-  # and goes back down. A bag heavier than one arm is rated to carry (R2's ~9 kg) is let go as
-  # it lay and taken in both hands (below)
+  # held, until a rise adds no weight (the front off the shelf, the bag on its back edge: it is
+  # weighed by the moments about that edge, where the bag is seen), and goes back down. A bag
+  # heavier than one arm is rated to carry (R2's ~9 kg) is let go as it lay and, if tall, taken
+  # in both hands (below)
   heft: {type: heft_bag, params: {side: right, slot: $slot}}
   pull_bag:
     type: supervised_step
