@@ -32,6 +32,7 @@ from shared.operator_vocabulary import OVER_PAYLOAD
 
 __all__ = ["MakeUpLift"]
 
+TOGETHER = "both"  # a refusal for what the hands carry together, not one wrist
 LOST_SHARE = 0.5  # a rise never takes weight off the hand: a load fallen below this share of its peak is a bag let go
 
 
@@ -43,8 +44,9 @@ class MakeUpLift(Task):
     in steps of ``probe_m`` while each step puts more than ``gain_n`` more weight on the wrists
     (the bag's back still rests on the ledge: rising takes more of its weight; once it hangs,
     rising lifts no more), all within ``max_rise_m``. Watched on each wrist: a load above
-    ``payload_n`` over its tare is more than one arm may carry (the slide goes back down until
-    the hands bear under ``rest_share`` of it, and the Task fails ``over_payload``); one above
+    ``payload_n`` over its tare is more than one arm may carry, and the hands' load over
+    ``total_n`` more than their hooks may hold (the slide goes back down until the hands bear
+    under ``rest_share`` of it, and the Task fails ``over_payload``); one above
     ``max_weight_n`` is the bag caught on the rack above, not its weight, and stops the rise; a load (summed over the
     hands) of ``min_load_n`` or more fallen under half its peak (read still) is the bag come out
     of the hooks: ``failed`` ``not_held``, never ``done``."""
@@ -63,6 +65,8 @@ class MakeUpLift(Task):
         Param("payload_n", float, ARM_PAYLOAD_N, (1.0, 1000.0), doc="N over a wrist's tare its arm may carry: "
               "more stops the rise and lets the slide back down"),
         Param("max_weight_n", float, 200.0, (10.0, 1000.0), doc="N over a wrist's tare: more stops the rise"),
+        Param("total_n", float, 1000.0, (1.0, 1000.0), doc="N over the tares the hands may carry together (what "
+              "their hooks hold): more stops the rise and lets the slide back down, as the payload does"),
         Param("min_load_n", float, 8.0, (0.0, 100.0), doc="a load that never reached this is no bag (an empty hand): "
               "its fall is not watched"),
         Param("rest_share", float, 0.25, (0.0, 1.0), doc="going back down over the payload, the slide stops where "
@@ -122,6 +126,9 @@ class MakeUpLift(Task):
             if weight > self.p["payload_n"]:
                 self._refuse(side, weight)
                 return None
+            if sum(weights.values()) > self.p["total_n"]:
+                self._refuse(TOGETHER, sum(weights.values()))
+                return None
             if status.active:
                 return None
             self._moving, self._windows = False, self._settled_windows()
@@ -132,6 +139,9 @@ class MakeUpLift(Task):
         side, weight = max(weights.items(), key=lambda kv: kv[1])
         if weight > self.p["payload_n"]:
             self._refuse(side, weight)
+            return None
+        if self._loads[-1] > self.p["total_n"]:
+            self._refuse(TOGETHER, self._loads[-1])
             return None
         if max(self._loads) >= self.p["min_load_n"] and self._loads[-1] < LOST_SHARE * max(self._loads):
             self.finish("failed", reason="not_held", detail=f"the wrists' load fell from {max(self._loads):.0f} to "
@@ -184,10 +194,14 @@ class MakeUpLift(Task):
     def _refuse_done(self) -> None:
         assert self._refused is not None
         r = self._refused
-        self.finish("failed", reason=OVER_PAYLOAD,
-                    detail=f"the {r['side']} wrist carries {r['weight_n']:.1f} N over its tare, more than one arm may "
-                           f"carry ({self.p['payload_n']:.1f} N): the bag is not hung on that hand; the slide went back "
-                           f"down until the bag rested", **r)
+        if r["side"] == TOGETHER:
+            told = (f"the hands carry {r['weight_n']:.1f} N together over their tares, more than their hooks may "
+                    f"({self.p['total_n']:.1f} N)")
+        else:
+            told = (f"the {r['side']} wrist carries {r['weight_n']:.1f} N over its tare, more than one arm may carry "
+                    f"({self.p['payload_n']:.1f} N)")
+        self.finish("failed", reason=OVER_PAYLOAD, detail=f"{told}: the bag is not hung on them; the slide went back "
+                    f"down until the bag rested", **r)
 
     def _settled_windows(self) -> dict[str, WristWindow]:
         """Each wrist's load read once the arm has settled under it where it stands now."""

@@ -151,6 +151,17 @@ def test_a_bag_within_the_payload_is_lifted_until_it_hangs() -> None:
     assert payload(events, "finish", "done")["weight_n"] == pytest.approx(78.5, abs=3.0)
 
 
+def test_a_bag_over_what_the_hooks_hold_together_is_not_hung() -> None:
+    # an 8 kg bag, within one arm's payload, over what the hands' hooks are given to hold (70 N)
+    rig, _ = _rig_with_lift_planned(0.06)
+    z0 = _bag_on_the_ledge(rig, 40.0, 78.5, 0.05)
+    outcome, events = rig.run(("finish", "make_up_lift", {"step": "lift", "total_n": 70.0}), max_s=60.0)
+    failed = payload(events, "finish", "failed")
+    assert outcome == "failed" and failed["reason"] == "over_payload" and failed["side"] == "both", failed
+    assert 70.0 < failed["weight_n"] < 78.5 and "together" in failed["detail"], failed
+    assert rig.world.robot.joint_state().get(Z) == pytest.approx(z0, abs=2e-3)
+
+
 def test_a_bag_that_comes_out_of_the_hook_as_the_slide_rises_fails_the_lift() -> None:
     # 7009's world at 22.3 min: 75 N on the wrist, then nothing once the slide had risen a little
     rig, _ = _rig_with_lift_planned(0.04)

@@ -98,7 +98,10 @@ children:
     type: supervised_step
     params:
       execute_type: make_up_lift
-      execute_params: {sides: [right, left], rise_m: 0.15, max_rise_m: 0.35}
+      # two hooks of two fingers each held bags of up to 11.7 kg (115 N, 53-62 N a wrist) in every
+      # run; a 12.4 kg one (122 N) lost a hand on the carry in one of two, and a 15 kg one (147 N)
+      # fell from both: a heavier bag is not hung on them, and rests on its ledge again
+      execute_params: {sides: [right, left], rise_m: 0.15, max_rise_m: 0.35, total_n: 115.0}
       max_execute_retries: 0
   carry_pair:
     type: supervised_step
