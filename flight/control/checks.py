@@ -6,7 +6,7 @@ fingers whose servos strain against what they closed on."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,7 +37,7 @@ class WristTare:
     force: np.ndarray
     noise: float
     stamp: float
-    torque: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    torque: np.ndarray
 
 
 def reach_error(kin: Kinematics, state: JointState, site: str, target: Pose) -> ReachError:

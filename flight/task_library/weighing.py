@@ -81,7 +81,7 @@ class HeftBag(Task):
     (read in the motion, the wrist swings over what it bears). Once a step adds no more, the bag
     hangs on its back edge: it is weighed (:func:`weight_on_edge`) where a sighting ``fresh_s``
     after the arm stopped puts the ``object`` (the filter's window then holds only the still bag;
-    none within ``wait_s``: its template as it is) on the ``slot``'s shelf. Then the slide goes
+    none within ``wait_s`` more: where it was last seen) on the ``slot``'s shelf. Then the slide goes
     back down until the wrist bears what it bore at the start (lowered on, the hand would press
     the bag onto the shelf: the heft drew it nearer the palm). Ends ``heavy`` when the weight is
     over what one arm may carry (``payload_n`` × ``margin``) or the hand alone bears that before

@@ -18,6 +18,15 @@ from flight.topics import TopicBus
 from tests.planning.flight_world import PlanningWorldFixture
 
 TICK_S = 0.05  # the flight loop's tick_dt
+# the mission's own steps up to the hook on the front handle: the wrist tared free, the strap
+# pressed free, the grasp planned and reached
+HOOK_STEPS: tuple[tuple[str, str, dict[str, Any]], ...] = (
+    ("tare", "tare_wrist", {"side": "right"}),
+    ("plan_press", "plan_step", {"step": "press", "object": "restraint", "waypoint_set": "press_button"}),
+    ("press", "execute_step", {"step": "press"}),
+    ("plan_grasp", "plan_step", {"step": "grasp", "object": "ctb", "waypoint_set": "front_handle_right", "last": 1}),
+    ("grasp", "execute_step", {"step": "grasp"}),
+)
 
 
 class TaskRig:

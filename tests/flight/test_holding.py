@@ -13,17 +13,10 @@ from flight.stations import load_stations
 from flight.control.checks import WristTare
 from flight.task_library import MISSION_FILE
 from flight.task_library.holding import fingers_on
-from tests.flight.task_rig import TaskRig, payload
+from tests.flight.task_rig import HOOK_STEPS, TaskRig, payload
 from tests.planning.flight_world import PlanningWorldFixture
 
-STEPS = (
-    ("tare", "tare_wrist", {"side": "right"}),
-    ("plan_press", "plan_step", {"step": "press", "object": "restraint", "waypoint_set": "press_button"}),
-    ("press", "execute_step", {"step": "press"}),
-    ("plan_grasp", "plan_step", {"step": "grasp", "object": "ctb", "waypoint_set": "front_handle_right", "last": 1}),
-    ("grasp", "execute_step", {"step": "grasp"}),
-    ("on_the_shelf", "verify_held", {"side": "right", "min_weight_n": 8.0}),
-)
+STEPS = (*HOOK_STEPS, ("on_the_shelf", "verify_held", {"side": "right", "min_weight_n": 8.0}))
 PULL_AND_CARRY = (
     ("pull", "pull_near_object", {"station": "pull_out", "object": "ctb", "reference_step": "grasp",
                                   "stand_off": [1.275, -0.25, 180.0], "template": "ctb",
@@ -77,7 +70,8 @@ def test_a_carried_bag_weighs_on_the_wrist_over_its_tare(rig: TaskRig) -> None:
     # measured from the tare: a tare 10 N higher leaves 10 N less of the bag
     free = rig.services.tares["right"]
     try:
-        rig.services.tares["right"] = WristTare(free.force + np.array([0.0, 0.0, 10.0]), free.noise, free.stamp)
+        rig.services.tares["right"] = WristTare(free.force + np.array([0.0, 0.0, 10.0]), free.noise, free.stamp,
+                                               free.torque)
         outcome, less = _held(rig)
         assert outcome == "failed" and less["weight_n"] == pytest.approx(held["weight_n"] - 10.0, abs=1.0), less
     finally:

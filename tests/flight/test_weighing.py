@@ -20,19 +20,12 @@ from flight.robot.joints import CARRIAGE_JOINTS
 from flight.robot.sim.world_spec import BagSpec, WorldSpec
 from flight.slots import load_slots
 from flight.task_library.weighing import RestingEdge, weight_on_edge
-from tests.flight.task_rig import TaskRig, payload
+from tests.flight.task_rig import HOOK_STEPS, TaskRig, payload
 from tests.planning.flight_world import PlanningWorldFixture
 
 Z = CARRIAGE_JOINTS[2]
 HEFT = ("heft", "heft_bag", {"side": "right", "slot": "lower-middle"})
 ENDS = {"light": "succeeded", "heavy": "failed"}
-HOOK = (
-    ("tare", "tare_wrist", {"side": "right"}),
-    ("plan_press", "plan_step", {"step": "press", "object": "restraint", "waypoint_set": "press_button"}),
-    ("press", "execute_step", {"step": "press"}),
-    ("plan_grasp", "plan_step", {"step": "grasp", "object": "ctb", "waypoint_set": "front_handle_right", "last": 1}),
-    ("grasp", "execute_step", {"step": "grasp"}),
-)
 
 
 def _hooked(mass_kg: float, friction: float) -> tuple[TaskRig, float, Pose]:
@@ -45,7 +38,7 @@ def _hooked(mass_kg: float, friction: float) -> tuple[TaskRig, float, Pose]:
     rig = TaskRig(world)
     rig.services.slots.update(load_slots())
     lay = world.oracle.object_pose("ctb")
-    outcome, events = rig.run(*HOOK)
+    outcome, events = rig.run(*HOOK_STEPS)
     assert outcome == "succeeded", events
     return rig, world.robot.joint_state().get(Z), lay
 
