@@ -5,7 +5,7 @@ recovery; the Block files are under ``blocks/``. Importing this package register
 from pathlib import Path
 
 from flight.task_library import (  # noqa: F401  (register the Tasks)
-    affordance, bag_size, gripping, headroom, holding, inspection, landing, lifting, motion, perception, rack_frames,
+    affordance, backing_off, bag_size, gripping, headroom, holding, inspection, landing, lifting, motion, perception, rack_frames,
     recovery, standing, stowing, travel, weighing,
 )
 from flight.taskforce import REGISTRY

@@ -22,7 +22,8 @@ from flight.task_library.sightings import Sightings
 from flight.taskforce import ElementEvent, Param, Task, register_task
 from shared.states import ElementState
 
-__all__ = ["MAX_HAND_LINE_M", "PlanStep", "PlanHandLine", "ExecuteStep", "VerifyTouch", "plan_first", "pose_dict"]
+__all__ = ["MAX_HAND_LINE_M", "PlanStep", "PlanHandLine", "ExecuteStep", "VerifyTouch", "on_contact_path", "plan_first",
+           "pose_dict"]
 
 MAX_HAND_LINE_M = 0.3  # a longer straight move of a loaded hand is a carry, not a lift
 
@@ -223,7 +224,7 @@ class ExecuteStep(Task):
         s = self.services
         self._failure = None
         detail = "the flight process restarted during this motion; replanning from here"
-        found = _on_contact_path(memory_of(self).contact_paths(self.p["step"]), s.robot.joint_state())
+        found = on_contact_path(memory_of(self).contact_paths(self.p["step"]), s.robot.joint_state())
         if found is None or s.robot.fault_state().estop:  # e-stopped: nothing may move until the reset
             self.finish("failed", reason="interrupted", detail=detail)
             return None
@@ -300,7 +301,7 @@ class ExecuteStep(Task):
 ON_PATH_RAD = 0.15  # an arm this close (every joint) to a point of a contact path is on it
 
 
-def _on_contact_path(paths: list[ContactPath], state: JointState) -> tuple[ContactPath, int] | None:
+def on_contact_path(paths: list[ContactPath], state: JointState) -> tuple[ContactPath, int] | None:
     """The contact path the arm is on and the index of its nearest point, or None."""
     best: tuple[float, ContactPath, int] | None = None
     for path in paths:

@@ -100,10 +100,13 @@ class StepMemory(JournaledMemory):
     # ---- what the Tasks record
     def planned(self, step: str, plan: Plan, estimates: dict[str, Pose], began: float | None) -> None:
         """``step`` planned ``plan`` with the objects at ``estimates``; its block began at
-        ``began``: the first plan since then is also the step's reference."""
+        ``began``: the first plan since then is also the step's reference. A failed plan leaves
+        the contact paths of the plan before it: the arm may still be on one (a grasp whose
+        check failed, backed off along its path after the re-plan met the hand in contact)."""
         self._record(step).plan = plan
-        change: Change = {"step": step, "estimates": {name: _pose_out(p) for name, p in estimates.items()},
-                          "contact_paths": [c.to_dict() for c in _contact_paths(plan)]}
+        change: Change = {"step": step, "estimates": {name: _pose_out(p) for name, p in estimates.items()}}
+        if plan.ok:
+            change["contact_paths"] = [c.to_dict() for c in _contact_paths(plan)]
         ref = self._record(step).reference
         if ref is None or ref.began != began:
             change["began"] = began
@@ -172,7 +175,8 @@ class StepMemory(JournaledMemory):
         if not isinstance(poses, dict):
             raise ValueError(f"step memory change of {change['step']!r} has no estimates mapping")
         rec.estimates = {str(name): _pose_in(p, name) for name, p in poses.items()}
-        rec.contact_paths = [ContactPath.from_dict(c) for c in change.get("contact_paths", [])]
+        if "contact_paths" in change:
+            rec.contact_paths = [ContactPath.from_dict(c) for c in change["contact_paths"]]
         if "began" in change:
             began = change["began"]
             rec.reference = Reference(None if began is None else float(began), dict(rec.estimates))

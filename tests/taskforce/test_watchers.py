@@ -149,3 +149,21 @@ def test_library_supervised_step_with_parameterised_types():
     eng.run_until_idle(50)
     assert eng.by_path["step"].state is S.SKIPPED and eng.outcome == "succeeded"
     assert all(el.state.final for el in eng.root.walk())
+
+
+def test_library_supervised_step_undoes_before_it_redoes_a_failed_check():
+    from tests.taskforce.helpers import REG
+    from flight.taskforce import build, Engine
+    from shared.clock import ManualClock
+
+    spec = REG.lookup("supervised_step")
+    block = build(spec, "step", REG, {"plan_type": "flaky", "check_type": "flaky", "check_params": {"fail_times": 1},
+                                      "undo_type": "flaky", "undo_params": {"fail_times": 1}})
+    eng = Engine(block, ManualClock())
+    eng.start()
+    eng.run_until_idle(50)
+    # the check failed once: undone (that failed, counted as an execution's failure: replanned),
+    # then redone, and the check passed
+    assert eng.outcome == "succeeded", [(e.path, e.state) for e in eng.root.walk()]
+    assert eng.by_path["step.undo"].starts == 1 and eng.by_path["step.check"].starts == 2
+    assert eng.by_path["step.plan"].starts == 2 and not eng.pending_help()

@@ -163,6 +163,10 @@ children:
       # is grasped again, never pulled
       check_type: verify_held
       check_params: {side: right, fingers: [index, middle], min_fingers: 2}
+      # the hand that did not grip still rests on the handle: it opens and backs off along its
+      # approach before the grasp is planned again
+      undo_type: back_off_step
+      undo_params: {step: grasp}
   # the bag weighed before it is pulled (weighing.py): the slide rises by centimetres, the arm
   # held, until a rise adds no weight (the front off the shelf, the bag on its back edge: it is
   # weighed by the moments about that edge, where the bag is seen), and goes back down. A bag
