@@ -3,8 +3,7 @@
 A bag's template frame sits by its front handle, whatever its size (a half CTB's handle is on
 its top, 0.26 m over the shelf; a single CTB's 0.44 m), so the template's box may reach below a
 smaller bag's bottom: the shelf under it tells how tall the bag is. Two hooks on the front handle
-hold a tall bag hanging by it; a half CTB hangs from it steeply (50 deg) and slid out of them
-(10.7 kg), so only a tall bag goes in both hands."""
+hold less of a half CTB, which hangs from it more steeply (50 deg), than of a single one."""
 
 from __future__ import annotations
 

@@ -32,7 +32,7 @@ from flight.planning.motion import Plan
 from flight.robot.interface import HandPreset, Pose, Side
 from flight.taskforce.memory import Change, JournaledMemory
 
-__all__ = ["ContactPath", "Reference", "StepRecord", "StepMemory", "memory_of"]
+__all__ = ["ContactPath", "Reference", "StepRecord", "StepMemory", "Weighing", "memory_of"]
 
 PATH_DECIMALS = 6  # rad: a journaled path point to a micro-radian
 
@@ -80,6 +80,15 @@ class ContactPath:
             raise ValueError(f"step memory contact path: {exc}") from None
 
 
+@dataclass(frozen=True)
+class Weighing:
+    """What a heft found: the bag's weight (N; None when the hand alone bore more than one arm
+    may carry before the bag's front left the shelf, and the heft stopped) and that load."""
+
+    weight_n: float | None
+    load_n: float
+
+
 @dataclass
 class StepRecord:
     estimates: dict[str, Pose] = field(default_factory=dict)
@@ -96,6 +105,7 @@ class StepMemory(JournaledMemory):
         self._steps: dict[str, StepRecord] = {}
         self._findings: dict[str, dict[str, Any]] = {}
         self._racks: dict[str, Pose] = {}
+        self._weighings: dict[str, Weighing] = {}
 
     # ---- what the Tasks record
     def planned(self, step: str, plan: Plan, estimates: dict[str, Pose], began: float | None) -> None:
@@ -120,10 +130,18 @@ class StepMemory(JournaledMemory):
         """The robot saw ``rack``'s labels at ``pose`` (odom)."""
         self.changed({"rack": rack, "pose": _pose_out(pose)})
 
+    def weighed(self, object: str, weighing: Weighing) -> None:
+        """A heft of ``object`` in its bay weighed it (what decides how it may be carried)."""
+        self.changed({"weighed": object, "weight_n": weighing.weight_n, "load_n": weighing.load_n})
+
     # ---- what the Tasks read
     def rack_pose(self, rack: str) -> Pose | None:
         """Where the robot last saw ``rack``'s labels (None: not seen this mission)."""
         return self._racks.get(rack)
+
+    def weighing(self, object: str) -> Weighing | None:
+        """The last heft's weighing of ``object`` this mission (None: not weighed)."""
+        return self._weighings.get(object)
 
     def findings(self) -> dict[str, dict[str, Any]]:
         """Every slot inspected, in the order they were, with what was found there."""
@@ -164,6 +182,14 @@ class StepMemory(JournaledMemory):
         if "rack" in change:
             self._racks[_str(change, "rack")] = _pose_in(change.get("pose"), str(change["rack"]))
             return
+        if "weighed" in change:
+            try:
+                weight = change["weight_n"]
+                self._weighings[_str(change, "weighed")] = Weighing(None if weight is None else float(weight),
+                                                                    float(change["load_n"]))
+            except (KeyError, TypeError, ValueError) as exc:
+                raise ValueError(f"step memory weighing of {change['weighed']!r}: {exc}") from None
+            return
         if "finding" in change:
             row = change.get("row")
             if not isinstance(row, dict):
@@ -186,6 +212,8 @@ class StepMemory(JournaledMemory):
             yield {"rack": rack, "pose": _pose_out(pose)}
         for slot, row in self._findings.items():
             yield {"finding": slot, "row": dict(row)}
+        for object, w in self._weighings.items():
+            yield {"weighed": object, "weight_n": w.weight_n, "load_n": w.load_n}
         for step, rec in self._steps.items():
             if rec.reference is not None:
                 yield {"step": step, "estimates": {n: _pose_out(p) for n, p in rec.reference.poses.items()},

@@ -29,11 +29,12 @@ from flight.robot.interface import Pose
 from flight.robot.joints import CARRIAGE_JOINTS, WRIST_SITES
 from flight.task_library.bag_size import bag_box
 from flight.task_library.holding import SIDES, WristWindow, weight_over_tare
+from flight.task_library.memory import Weighing, memory_of
 from flight.task_library.sightings import Sightings
 from flight.task_library.slide import move_slide, slide_z, stopped_by_fault
 from flight.taskforce import ElementEvent, Param, Task, register_task
 
-__all__ = ["HeftBag", "RestingEdge", "weight_on_edge"]
+__all__ = ["CheckBagWeight", "HeftBag", "RestingEdge", "weight_on_edge"]
 
 
 def weight_on_edge(force: np.ndarray, torque: np.ndarray, sensor: np.ndarray, edge: "RestingEdge") -> float:
@@ -224,6 +225,9 @@ class HeftBag(Task):
         self._move_to(self._z0)
 
     def _finish(self) -> None:
+        weight = self._weighed["weight_n"]
+        memory_of(self).weighed(self.p["object"], Weighing(None if weight is None else float(weight),
+                                                           round(self._loads[-1], 1)))
         self.finish(self._verdict, **self._weighed, load_n=round(self._loads[-1], 1),
                     heavy_over_n=round(self._heavy_n(), 1), risen_mm=round(self._risen * 1e3, 1),
                     loads_n=[round(x, 1) for x in self._loads])
@@ -234,3 +238,30 @@ class HeftBag(Task):
 
     def _slide_z(self) -> float:
         return slide_z(self)
+
+
+@register_task("check_bag_weight")
+class CheckBagWeight(Task):
+    """Ends ``within`` when the last heft of ``object`` weighed it at ``max_n`` or less, else
+    ``over`` (also when the heft stopped on the hand's load alone, the bag's front still on the
+    shelf: unweighed, such a bag is over); ``failed`` (``no_weight``) when it was never weighed. What two hooks on the front handle hold depends on how the bag hangs from it
+    (bag_size.py): the Block gives each height its own ``max_n``."""
+
+    outcomes = ("within", "over", "failed")
+    params = (
+        Param("object", str, "ctb"),
+        Param("max_n", float, required=True, range=(1.0, 1000.0), doc="the most the bag may weigh"),
+    )
+
+    def on_start(self, event: ElementEvent) -> str | None:
+        weighed = memory_of(self).weighing(self.p["object"])
+        if weighed is None:
+            self.finish("failed", reason="no_weight", detail=f"{self.p['object']} was not weighed this mission")
+            return None
+        if weighed.weight_n is None:
+            self.finish("over", detail=f"the hand alone bore {weighed.load_n:.1f} N before the bag's front left "
+                        f"the shelf: not weighed, more than {self.p['max_n']:g} N", load_n=weighed.load_n)
+            return None
+        verdict = "within" if weighed.weight_n <= self.p["max_n"] else "over"
+        self.finish(verdict, weight_n=weighed.weight_n, max_n=self.p["max_n"])
+        return None

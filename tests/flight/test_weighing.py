@@ -19,6 +19,7 @@ from flight.robot.interface import Pose
 from flight.robot.joints import CARRIAGE_JOINTS
 from flight.robot.sim.world_spec import BagSpec, WorldSpec
 from flight.slots import load_slots
+from flight.task_library.memory import Weighing
 from flight.task_library.weighing import RestingEdge, weight_on_edge
 from tests.flight.task_rig import HOOK_STEPS, TaskRig, payload
 from tests.planning.flight_world import PlanningWorldFixture
@@ -55,6 +56,7 @@ def test_a_hooked_bag_is_weighed_in_its_bay_whatever_its_friction(mass_kg: float
     end = payload(events, "heft", verdict)
     assert outcome == ENDS[verdict], events
     assert end["seen_anew"] and end["weight_n"] == pytest.approx(mass_kg * 9.81, rel=0.07), end
+    assert rig.memory.weighing("ctb") == Weighing(end["weight_n"], end["load_n"])  # what the two-hand take reads
     assert end["tilt_deg"] > 0.5, end  # weighed hanging, its front off the shelf
     # back down until the hand bears what it bore at the start: the bag lies on its shelf as it lay,
     # nearer the hand (the hook drew it 4-6 cm, and raised, its back slid towards the hand)

@@ -13,9 +13,10 @@ params:
   slot: {type: str, default: lower-middle}
   # how long the robot may search the buckle's button by touch before it asks for help
   search_budget_s: {type: float, default: 150.0, range: [10.0, 600.0]}
-  two_hands: {type: str, default: done, choices: [done, failed], doc: "a bag over one arm's payload: done, a
-    tall bag is carried out in both hands (single CTBs of 8-12 kg held; a half CTB is too short: it fails
-    over_payload); failed, it is left in its bay, the hand free, and the Block fails over_payload"}
+  two_hands: {type: str, default: done, choices: [done, failed], doc: "a bag over one arm's payload: done, it
+    is carried out in both hands if it weighs what two hooks hold of a bag that tall (a single CTB up to
+    115 N, a half one up to 95 N; a heavier one stays in its bay and the Block fails over_payload); failed,
+    it is left in its bay, the hand free, and the Block fails over_payload"}
 children:
   # station moves are watched too: a motion the controller dropped is tried again from where
   # the robot stopped (twice), then the operator is asked

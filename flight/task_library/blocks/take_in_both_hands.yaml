@@ -2,7 +2,8 @@ doc: >
   A bag over one arm's payload (R2's ~9 kg; the paper's bags weigh up to 15 kg) taken out of its
   bay in both hands, as remove-ctb leaves it after weighing it: in its bay, the strap released, the
   right hand let go and free over it. The left wrist is tared, the right hand closed on nothing
-  and the carriage backed out; the robot stands square in front of the bag as it sees it, both
+  and the carriage backed out; a bag heavier than two hooks hold of a bag that tall (by the
+  heft's weight) stays there. Else the robot stands square in front of the bag as it sees it, both
   hands hook the front handle side by side (planned on one sighting, the left checked against
   the right arm where its plan ends, reached open, closed together at half effort, each checked
   to hold), the carriage draws the bag out onto the ledge, the slide lifts both hands until it
@@ -24,14 +25,20 @@ children:
       execute_type: move_near_object
       execute_params: {station: rack_front, object: ctb, reference_step: grasp, stand_off: [0.2, 0.0, 0.0],
                        from_base: true, keep_height: true, reach_top_m: 1.23}
-  # two hooks on the front handle hold a tall bag; a half CTB hangs from its top handle steeply
-  # and slid out of them (bag_size.py): it stays in its bay
+  # what two hooks on the front handle hold depends on how the bag hangs from it (bag_size.py),
+  # against the heft's weight (heavier by a few percent): single CTBs of up to 11.7 kg (115 N)
+  # were held in every run, a 12.4 kg one lost a hand on the carry in one of two, a 15 kg one
+  # fell; a half CTB hangs more steeply: up to 10.0 kg (98 N) held, 10.7 kg (105 N) slid out and
+  # fell. A heavier bag stays in its bay, never pulled (pulled out past its centre of mass and
+  # let down onto its ledge again, a 12.5 kg one slid off the ledge into the hooks)
   bag_height: {type: check_bag_height, params: {slot: $slot}}
-  too_short:
+  fits_tall: {type: check_bag_weight, params: {max_n: 115.0}}
+  fits_short: {type: check_bag_weight, params: {max_n: 95.0}}
+  too_heavy:
     type: relay
     params: {outcome: failed, reason: over_payload,
-             detail: "the bag weighs more than one arm may carry and is too short to hang from both hands; it is
-               left in its bay, the hand free"}
+             detail: "the bag weighs more than two hooks on its front handle may hold of a bag that tall; it is left
+               in its bay, the hand free"}
   approach_pair:
     type: supervised_step
     params:
@@ -124,8 +131,12 @@ subscriptions:
   - tare_left.done -> fist.start
   - fist.done -> back_out.start
   - back_out.succeeded -> bag_height.start
-  - bag_height.tall -> approach_pair.start
-  - bag_height.short -> too_short.start
+  - bag_height.tall -> fits_tall.start
+  - bag_height.short -> fits_short.start
+  - fits_tall.within -> approach_pair.start
+  - fits_short.within -> approach_pair.start
+  - fits_tall.over -> too_heavy.start
+  - fits_short.over -> too_heavy.start
   - approach_pair.succeeded -> plan_pair.start
   - plan_pair.succeeded -> plan_pair_left.start
   - plan_pair_left.succeeded -> reach_pair.start
@@ -143,7 +154,9 @@ subscriptions:
   - fist.failed -> self.failed
   - back_out.failed -> self.failed
   - bag_height.failed -> self.failed
-  - too_short.failed -> self.failed
+  - fits_tall.failed -> self.failed
+  - fits_short.failed -> self.failed
+  - too_heavy.failed -> self.failed
   - approach_pair.failed -> self.failed
   - plan_pair.failed -> self.failed
   - plan_pair_left.failed -> self.failed
