@@ -112,13 +112,22 @@ class Execution:
         motion cut short (it met something on the way) is backed out the same way: stopped
         there, the arm may stand against what it met and between the cameras and the object's
         markers, so the re-plan would find no template. None when there is nothing to undo or
-        the hand is closed (it would drag what it holds)."""
+        the hand is closed (it would drag what it holds). A hand this segment closed on arrival (a
+        grasp whose touch fell short: the hook may hold the bar all the same) first opens to the
+        shape it came in, the arm held still ``hand_settle_s`` meanwhile."""
         state = self.robot.joint_state()
+        current = self.segment
+        if current is not None and current.waypoint.cartesian and self._preset is not None \
+                and self._preset[0] is not current.waypoint.hand and current.waypoint.hand is not HandPreset.POWER:
+            back = self._reversed(current, state, limits)
+            if back is None:
+                return None
+            self._set_hand(current, current.waypoint.hand)
+            return _after_dwell(back, self.config.hand_settle_s)
         before = self.plan.segments[self._k - 1] if self._k > 0 else None
         # a segment stopped at its start leaves the hand where the one before it ended (on the
         # button): that one is undone instead; so is the push a retreat leaves (reversed, a
         # retreat leads back into the contact)
-        current = self.segment
         if current is not None and not current.waypoint.cartesian:
             return self._reversed(current, state, limits) if current.waypoint.hand is not HandPreset.POWER else None
         for seg in ((before,) if current is not None and current.waypoint.motion == "retreat" else (current, before)):
@@ -313,6 +322,12 @@ class Execution:
         if self.on_outcome is not None:
             self.on_outcome(self.outcome)
         return self.outcome
+
+
+def _after_dwell(traj: JointTrajectory, dwell_s: float) -> JointTrajectory:
+    """``traj`` begun after holding its first point for ``dwell_s`` (a hand opening first)."""
+    times = np.concatenate([[0.0], traj.times + dwell_s])
+    return JointTrajectory(traj.joint_names, times, np.vstack([traj.positions[:1], traj.positions]))
 
 
 def run(execution: Execution, *, step_s: float = 0.02, max_s: float = 600.0) -> Outcome:

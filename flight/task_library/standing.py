@@ -31,7 +31,10 @@ __all__ = ["FORCE_DEBOUNCE_S", "MoveNearObject", "PullNearObject", "base_pose_ne
 
 FORCE_DEBOUNCE_S = 0.05  # a wrist force must stay above its limit this long to count
 MAX_BASE_TILT_DEG = 20.0  # an object tilted more than this has no floor heading to stand by
-MAX_SQUARE_TURN_DEG = 15.0  # more than this from its slot's heading, what is held is not the slot's object
+# more than this from its slot's heading, what is held is not the slot's object: the bays hold bags
+# turned up to 8 deg, and the hooks turn one further (8 deg by one grasp; 16 deg after the grasp,
+# the heft and the let-go of a half CTB taken in both hands)
+MAX_SQUARE_TURN_DEG = 25.0
 
 
 def heading_of(pose: Pose) -> float:
