@@ -1,6 +1,5 @@
 """Backing off a contact: the hand opens where it is and the arm goes back along the step's
-contact path to where that motion began (a grasp the check refused; a hand leaving a bar for
-another handle).
+contact path to where that motion began.
 
 A grasp that closed on too little (one finger on the bar) leaves the hand on the handle, the
 palm touching it: no plan may start in contact, so every re-plan of the grasp fails there. Backed
@@ -23,8 +22,9 @@ __all__ = ["BackOffStep"]
 @register_task("back_off_step")
 class BackOffStep(Task):
     """Opens the hand of ``step``'s contact path the arm is on to the shape it had on that path
-    (open where it closed there) and reverses the path to its start; done at once where the arm is on none of the step's contact paths (nothing to undo:
-    the re-plan decides), failed when the e-stop holds the arm or the motion back stops."""
+    (open where it closed there) and reverses the path to its start; done at once where the arm
+    is on none of the step's contact paths (nothing to undo: the re-plan decides), failed when
+    the e-stop holds the arm or the motion back stops."""
 
     outcomes = ("done", "failed")
     params = (
@@ -44,7 +44,7 @@ class BackOffStep(Task):
         if found is None:
             return self._done(f"not on a contact path of {self.p['step']!r}: nothing to back off")
         self._path = found[0]
-        # the shape the hand came in (a hook's, clear of a hand beside it on the same bar)
+        # the shape the hand came in: its fingers were clear of what is around them then
         came = self._path.hand
         s.robot.set_hand(self._path.side, HandPreset.OPEN if came is HandPreset.POWER else came)
         self._since = self.now

@@ -111,8 +111,8 @@ class StepMemory(JournaledMemory):
     def planned(self, step: str, plan: Plan, estimates: dict[str, Pose], began: float | None) -> None:
         """``step`` planned ``plan`` with the objects at ``estimates``; its block began at
         ``began``: the first plan since then is also the step's reference. A failed plan leaves
-        the contact paths of the plan before it: the arm may still be on one (a grasp whose
-        check failed, backed off along its path after the re-plan met the hand in contact)."""
+        the contact paths of the plan before it: the arm is still where that one's motion left
+        it, and backing off (a restart, ``back_off_step``) goes along them."""
         self._record(step).plan = plan
         change: Change = {"step": step, "estimates": {name: _pose_out(p) for name, p in estimates.items()}}
         if plan.ok:
