@@ -15,15 +15,15 @@ import numpy as np
 from flight.affordance.template import Tolerance
 from flight.control.executor import Execution
 from flight.planning.motion import ARM_JOINTS, Plan
-from flight.planning.trajectory import time_parameterize
-from flight.robot.interface import HandPreset, JointState, Pose
+from flight.planning.trajectory import JointLimits, time_parameterize
+from flight.robot.interface import HandPreset, JointState, JointTrajectory, Pose
 from flight.task_library.memory import ContactPath, memory_of
 from flight.task_library.sightings import Sightings
 from flight.taskforce import ElementEvent, Param, Task, register_task
 from shared.states import ElementState
 
-__all__ = ["MAX_HAND_LINE_M", "PlanStep", "PlanHandLine", "ExecuteStep", "VerifyTouch", "on_contact_path", "plan_first",
-           "pose_dict"]
+__all__ = ["MAX_HAND_LINE_M", "PlanStep", "PlanHandLine", "ExecuteStep", "VerifyTouch", "back_along", "on_contact_path",
+           "plan_first", "pose_dict"]
 
 MAX_HAND_LINE_M = 0.3  # a longer straight move of a loaded hand is a carry, not a lift
 
@@ -236,11 +236,8 @@ class ExecuteStep(Task):
         if holding is not None or path.hand is HandPreset.POWER or k == 0:
             self.finish("failed", reason="interrupted", detail=detail)  # backing out would drag what it holds
             return None
-        state = s.robot.joint_state()
-        q = np.array([state.get(n) for n in path.joints])
         self._resumed = f"restarted on the way to {path.waypoint}"
-        s.robot.start_trajectory(time_parameterize(path.joints, np.vstack([q, path.path[k::-1]]),
-                                                   s.planner.limits(path.side)))
+        s.robot.start_trajectory(back_along(path, s.robot.joint_state(), k, s.planner.limits(path.side)))
         return None
 
     def update(self) -> str | None:
@@ -311,6 +308,12 @@ def on_contact_path(paths: list[ContactPath], state: JointState) -> tuple[Contac
         if gaps[k] <= ON_PATH_RAD and (best is None or gaps[k] < best[0]):
             best = (float(gaps[k]), path, k)
     return None if best is None else (best[1], best[2])
+
+
+def back_along(path: ContactPath, state: JointState, k: int, limits: JointLimits) -> JointTrajectory:
+    """The arm from where it is back along ``path``, from its point ``k`` to its start."""
+    q = np.array([state.get(n) for n in path.joints])
+    return time_parameterize(path.joints, np.vstack([q, path.path[k::-1]]), limits)
 
 
 def _holding(touch: dict[str, float], path: ContactPath) -> float | None:

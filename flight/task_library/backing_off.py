@@ -9,9 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from flight.planning.trajectory import time_parameterize
 from flight.robot.interface import HandPreset
-from flight.task_library.affordance import on_contact_path
+from flight.task_library.affordance import back_along, on_contact_path
 from flight.task_library.memory import ContactPath, memory_of
 from flight.taskforce import ElementEvent, Param, Task, register_task
 from shared.states import ElementState
@@ -62,8 +61,7 @@ class BackOffStep(Task):
             k = int(np.argmin(np.max(np.abs(path.path - q), axis=1)))
             if k == 0:
                 return self._done(f"the hand opened at the start of {path.waypoint}")
-            s.robot.start_trajectory(time_parameterize(path.joints, np.vstack([q, path.path[k::-1]]),
-                                                       s.planner.limits(path.side)))
+            s.robot.start_trajectory(back_along(path, state, k, s.planner.limits(path.side)))
             self._moving = True
             return None
         status = s.robot.trajectory_status()

@@ -11,6 +11,9 @@ from typing import Any
 import numpy as np
 
 from flight.perception.messages import ObjectPose, object_pose_topic
+from flight.robot.sim.world_spec import WorldSpec
+from flight.slots import load_slots
+from flight.stations import load_stations
 from flight.task_library.memory import StepMemory
 from flight.task_library.services import Services
 from flight.taskforce import REGISTRY, BlockSpec, ElementEvent, Engine, build
@@ -77,6 +80,18 @@ class TaskRig:
             if on_tick is not None:
                 on_tick(events)
         return engine.outcome, events
+
+
+def rig_at_rack(spec: WorldSpec | None = None) -> TaskRig:
+    """The robot standing at ``rack_front`` in a world of ``spec``, the templates placed where the
+    objects are, the map's slots and stations known: a rig for the mission's steps at the bag."""
+    world = PlanningWorldFixture(spec=spec)
+    world.go_to_station()
+    world.place_from_truth("ctb", "restraint")
+    rig = TaskRig(world)
+    rig.services.slots.update(load_slots())
+    rig.services.stations.update(load_stations())
+    return rig
 
 
 def payload(events: list[ElementEvent], source: str, name: str) -> dict[str, Any]:

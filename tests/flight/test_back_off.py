@@ -16,18 +16,16 @@ import pytest
 
 from flight.geometry import tilt_deg
 from flight.robot.interface import HandPreset, Pose
-from tests.flight.task_rig import HOOK_STEPS, TaskRig, payload
-from tests.planning.flight_world import TEMPLATE_OF, PlanningWorldFixture
+from tests.flight.task_rig import HOOK_STEPS, TaskRig, payload, rig_at_rack
+from tests.planning.flight_world import TEMPLATE_OF
 
 REPLAN = ("replan", "plan_step", {"step": "grasp", "object": "ctb", "waypoint_set": "front_handle_right", "last": 1})
 
 
 @pytest.fixture(scope="module")
 def hooked() -> TaskRig:
-    world = PlanningWorldFixture()
-    world.go_to_station()
-    world.place_from_truth("ctb", "restraint")
-    rig = TaskRig(world)
+    rig = rig_at_rack()
+    world = rig.world
     rig.lay = world.oracle.object_pose("ctb").position.copy()  # type: ignore[attr-defined]  # before the hook
     outcome, events = rig.run(*HOOK_STEPS)
     assert outcome == "succeeded", events
@@ -61,10 +59,8 @@ def test_a_grasp_whose_touch_falls_short_opens_before_it_backs_out() -> None:
     """The hook closes on the bar but the executor's touch on arrival asks more than the pads feel
     (a hook can strain on the bar and touch no pad): backing out closed would drag the bag along
     the approach; the hand first opens as it came, then the arm goes back."""
-    world = PlanningWorldFixture()
-    world.go_to_station()
-    world.place_from_truth("ctb", "restraint")
-    rig = TaskRig(world)
+    rig = rig_at_rack()
+    world = rig.world
     outcome, events = rig.run(*HOOK_STEPS[:-1])  # tared, pressed, the grasp planned
     assert outcome == "succeeded", events
     plan = rig.memory.plan("grasp")

@@ -9,12 +9,10 @@ import numpy as np
 import pytest
 import yaml
 
-from flight.stations import load_stations
 from flight.control.checks import WristTare
 from flight.task_library import MISSION_FILE
 from flight.task_library.holding import fingers_on
-from tests.flight.task_rig import HOOK_STEPS, TaskRig, payload
-from tests.planning.flight_world import PlanningWorldFixture
+from tests.flight.task_rig import HOOK_STEPS, TaskRig, payload, rig_at_rack
 
 STEPS = (*HOOK_STEPS, ("on_the_shelf", "verify_held", {"side": "right", "min_weight_n": 8.0}))
 PULL_AND_CARRY = (
@@ -31,11 +29,7 @@ BAG_N = 1.8 * 9.81
 @pytest.fixture(scope="module")
 def rig() -> TaskRig:
     """The bag hooked on the shelf, the held check run there: (rig, its failure payload)."""
-    world = PlanningWorldFixture()
-    world.go_to_station()
-    world.place_from_truth("ctb", "restraint")
-    rig = TaskRig(world)
-    rig.services.stations.update(load_stations())
+    rig = rig_at_rack()
     outcome, events = rig.run(*STEPS)
     assert outcome == "failed", events  # the shelf carries the bag: no weight on the wrist yet
     rig.on_the_shelf = payload(events, "on_the_shelf", "failed")  # type: ignore[attr-defined]

@@ -21,7 +21,7 @@ from flight.robot.sim.world_spec import BagSpec, WorldSpec
 from flight.slots import load_slots
 from flight.task_library.memory import Weighing
 from flight.task_library.weighing import RestingEdge, weight_on_edge
-from tests.flight.task_rig import HOOK_STEPS, TaskRig, payload
+from tests.flight.task_rig import HOOK_STEPS, TaskRig, payload, rig_at_rack
 from tests.planning.flight_world import PlanningWorldFixture
 
 Z = CARRIAGE_JOINTS[2]
@@ -33,11 +33,8 @@ def _hooked(mass_kg: float, friction: float) -> tuple[TaskRig, float, Pose]:
     """A bag of ``mass_kg`` on its shelf, its strap released and its front handle hooked by the
     mission's own steps: the rig, the slide's height then and the bag's place before the hook
     (closing, the hook draws the handle up into the palm: the bag's front rises)."""
-    world = PlanningWorldFixture(spec=WorldSpec(bag=BagSpec(mass_kg=mass_kg, friction=friction)))
-    world.go_to_station()
-    world.place_from_truth("ctb", "restraint")
-    rig = TaskRig(world)
-    rig.services.slots.update(load_slots())
+    rig = rig_at_rack(WorldSpec(bag=BagSpec(mass_kg=mass_kg, friction=friction)))
+    world = rig.world
     lay = world.oracle.object_pose("ctb")
     outcome, events = rig.run(*HOOK_STEPS)
     assert outcome == "succeeded", events
