@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from flight.robot.sim.world_spec import BagSpec, WorldSpec, world_from_dict
+from flight.robot.sim.world_spec import BAG_SIZES, BagSpec, WorldSpec, world_from_dict
 from flight.slots import load_slots
 from flight.stations import load_stations
 from flight.taskforce import ElementEvent
@@ -30,6 +30,8 @@ def main(argv: list[str]) -> None:
         _, params, _, _, world_data, _ = replay.trial_inputs(Path(argv[0]))
         spec, slot, rest = world_from_dict(world_data), params.get("slot", slot), argv[1:]
     else:
+        if argv[1:2] and argv[1] not in BAG_SIZES:
+            raise ValueError(f"the size must be one of {sorted(BAG_SIZES)}, got {argv[1]!r}")
         spec = WorldSpec(bag=BagSpec(mass_kg=float(argv[0]), size=argv[1], friction=float(argv[2])))
         rest = argv[3:]
     max_s = float(rest[0]) if rest else 400.0
@@ -57,4 +59,7 @@ def main(argv: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    try:
+        main(sys.argv[1:])
+    except (IndexError, ValueError) as exc:
+        sys.exit(f"rig_mission: {exc}\n{__doc__.split('usage:')[1].split('Prints')[0].rstrip()}")
